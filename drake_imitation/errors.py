@@ -1,0 +1,23 @@
+"""Errors a user can fix: bad demonstrations, files, scenarios.
+
+Every message names what is wrong and where (file, field, index). The CLI
+prints these without a traceback and exits non-zero; anything else is a bug.
+"""
+
+
+class ImitationError(ValueError):
+    """Base class of every error caused by user input."""
+
+
+class DemonstrationError(ImitationError):
+    """A demonstration is malformed (shape, NaN, order, missing object)."""
+
+
+class ModelFileError(ImitationError):
+    """A saved file (demonstration, task model) is corrupt or of another
+    format version."""
+
+
+class ScenarioError(ImitationError):
+    """A scenario file has an unknown field, a wrong type, or names a model
+    or frame that does not exist."""
