@@ -1,0 +1,47 @@
+"""Kinematics of a frame on a Drake MultibodyPlant (the robot arm)."""
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+
+class PlantKinematics:
+    """End-effector position and translational Jacobian of a plant frame.
+
+    The plant holds only the imitating arm (a controller plant, the usual
+    Drake pattern), so q is exactly the arm's joint positions.
+
+    Args:
+        plant: A finalized MultibodyPlant.
+        frame: A Frame of `plant` (the end effector, e.g. the tool frame).
+        context: Optional plant context to work in; a new one by default.
+    """
+
+    def __init__(self, plant, frame, context=None):
+        self.plant = plant
+        self.frame = frame
+        self._context = context or plant.CreateDefaultContext()
+        self.position_lower_limits = plant.GetPositionLowerLimits()
+        self.position_upper_limits = plant.GetPositionUpperLimits()
+        self.velocity_limits = plant.GetVelocityUpperLimits()
+        self._world = plant.world_frame()
+        self._origin = np.zeros(3)
+
+    @property
+    def num_positions(self):
+        return self.plant.num_positions()
+
+    def _set(self, q):
+        self.plant.SetPositions(self._context, q)
+
+    def position(self, q):
+        """World position (3,) of the frame's origin at configuration q."""
+        self._set(q)
+        return self.frame.CalcPoseInWorld(self._context).translation()
+
+    def jacobian(self, q):
+        """(3, m) translational Jacobian of the frame origin w.r.t. q."""
+        self._set(q)
+        return self.plant.CalcJacobianTranslationalVelocity(
+            self._context, JacobianWrtVariable.kQDot, self.frame,
+            self._origin, self._world, self._world,
+        )

@@ -1,0 +1,89 @@
+"""The relation-model controller: the incremental reproduction as a system."""
+
+import time
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+class RelationController(LeafSystem):
+    """Drives an arm by the learned relations (Eq. 10-16), periodically.
+
+    .. pydrake_system::
+
+        name: RelationController
+        input_ports:
+        - arm_positions
+        - object_positions
+        - held_objects
+        output_ports:
+        - desired_state
+        - gripper_command
+
+    `arm_positions` (m) are the measured joint positions q_t;
+    `object_positions` (3n) the objects' positions x_i(t) stacked in
+    `policy.relation_names` order; `held_objects` (n) 1.0 for an object the
+    gripper holds. At every update (rate `update_rate`) the controller takes
+    one `IncrementalPolicy` step towards the learned Gaussians at t + period
+    and holds the result: `desired_state` = [q_hat, (q_hat - q_prev) /
+    period] for joint-level position control, `gripper_command` 1.0 where
+    the learned mean gripper command passes 0.5 (closed), else 0.0.
+
+    Args:
+        policy: An `IncrementalPolicy`.
+        kinematics: The arm's `PlantKinematics` (a controller plant).
+        update_rate: Hz.
+        obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+    """
+
+    def __init__(self, policy, kinematics, *, update_rate, obstacles=()):
+        LeafSystem.__init__(self)
+        m, n = policy.num_positions, len(policy.relation_names)
+        self._policy = policy
+        self._kinematics = kinematics
+        self._period = 1.0 / update_rate
+        self._obstacles = tuple(obstacles)
+        self._q = self.DeclareVectorInputPort("arm_positions", m)
+        self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
+        self._held = self.DeclareVectorInputPort("held_objects", n)
+        self._state = self.DeclareDiscreteState(2 * m + 1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            self._period, 0.0, self._Update)
+        ticket = {self.xd_ticket(self._state)}
+        self.DeclareVectorOutputPort(
+            "desired_state", BasicVector(2 * m),
+            lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]), ticket)
+        self.DeclareVectorOutputPort(
+            "gripper_command", BasicVector(1),
+            lambda c, o: o.SetFromVector(self._x(c)[2 * m:]), ticket)
+        self.update_seconds = []
+        """Wall-clock duration of every update (instrumentation)."""
+
+    def _x(self, context):
+        return context.get_discrete_state(self._state).get_value()
+
+    def _Initialize(self, context, discrete_state):
+        m = self._policy.num_positions
+        x = np.zeros(2 * m + 1)
+        x[:m] = self._q.Eval(context)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+
+    def _Update(self, context, discrete_state):
+        start = time.perf_counter()
+        m = self._policy.num_positions
+        q = self._q.Eval(context)
+        objects = self._objects.Eval(context).reshape(-1, 3)
+        held = self._held.Eval(context) > 0.5
+        kin = self._kinematics
+        q_next, _, grip = self._policy.step(
+            context.get_time() + self._period, q, kin.position(q),
+            kin.jacobian(q), objects, self._obstacles, dt=self._period,
+            attached=held,
+        )
+        x = np.empty(2 * m + 1)
+        x[:m] = q_next
+        x[m: 2 * m] = (q_next - self._x(context)[:m]) / self._period
+        x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        self.update_seconds.append(time.perf_counter() - start)

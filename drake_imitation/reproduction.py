@@ -1,0 +1,299 @@
+"""Incremental reproduction of a learned task (Sec. V-A, Eq. 10-16).
+
+`IncrementalPolicy` is one step of the paper's incremental optimisation:
+given the time, the configuration, the end effector's position and Jacobian
+and the objects' positions, it returns the mean and covariance of the
+product of the N + 1 Gaussians (N relations, the joint relation, and any
+obstacle constraints). `reproduce` runs it over a kinematic model alone; the
+Drake `RelationController` runs the same policy inside a simulation.
+
+Pure numpy; no pydrake.
+"""
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from drake_imitation.errors import ImitationError
+from drake_imitation.fusion import fuse, task_information
+from drake_imitation.obstacles import obstacle_constraint
+
+
+class IncrementalPolicy:
+    """The incremental maximum-likelihood step of Eq. 10-16.
+
+    All learned tracks are stacked on one time grid at construction, so a
+    step costs one table lookup, one SVD of J and one small solve.
+
+    Args:
+        model: A learned `TaskModel`.
+        num_positions: Joints m of the imitator.
+        damping: lambda of the damped least squares (Eq. 12-13).
+        joint_constraints: Use the learned joint relation (Eq. 14). Only
+            meaningful when the imitator's body matches the demonstrator's.
+        rest_variance: rad^2, variance of a zero-displacement prior on each
+            joint per step; keeps the fusion invertible when the relations
+            leave joint directions free. np.inf disables it.
+        singular_value_floor: see `fusion.task_information`.
+        position_lower_limits, position_upper_limits: (m,) joint limits the
+            step is clipped to (None: unlimited).
+        velocity_limits: (m,) rad/s; a step of length dt moves each joint at
+            most velocity_limit * dt (None: unlimited).
+    """
+
+    def __init__(
+        self, model, num_positions, *, damping=0.1, joint_constraints=True,
+        rest_variance=1.0, singular_value_floor=1e-3,
+        position_lower_limits=None, position_upper_limits=None,
+        velocity_limits=None,
+    ):
+        m = int(num_positions)
+        if damping < 0 or not np.isfinite(damping):
+            raise ImitationError(f"damping must be >= 0, got {damping!r}")
+        if not rest_variance > 0:
+            raise ImitationError(
+                f"rest_variance must be > 0, got {rest_variance!r}"
+            )
+        self.relation_names = tuple(sorted(model.relations))
+        self.joint_constraints = bool(joint_constraints)
+        if self.joint_constraints:
+            if model.joints is None:
+                raise ImitationError(
+                    "joint constraints are on but the task model learned no "
+                    "joint relation (the demonstrations had no joints)"
+                )
+            if model.joints.dim != m:
+                raise ImitationError(
+                    f"joint constraints need an imitator with "
+                    f"{model.joints.dim} joints like the demonstrator, got "
+                    f"{m}; switch joint constraints off for another body"
+                )
+        self.num_positions = m
+        self.damping = float(damping)
+        self.rest_variance = float(rest_variance)
+        self.singular_value_floor = float(singular_value_floor)
+        self.duration = float(model.duration)
+        self._lower = _limits(position_lower_limits, m, -np.inf)
+        self._upper = _limits(position_upper_limits, m, np.inf)
+        self._velocity = _limits(velocity_limits, m, np.inf)
+
+        tracks = [model.relations[n] for n in self.relation_names]
+        if self.joint_constraints:
+            tracks.append(model.joints)
+        if model.gripper is not None:
+            tracks.append(model.gripper)
+        grid = tracks[0].times if tracks else np.array([0.0, self.duration])
+        columns = [np.zeros((len(grid), 0))]
+        for track in tracks:
+            columns += [track.mean(grid), track.variance(grid)]
+        self._grid = np.asarray(grid, dtype=float)
+        self._table = np.hstack(columns)
+        self._has_gripper = model.gripper is not None
+
+    def _lookup(self, t):
+        g = self._grid
+        i = int(np.clip(np.searchsorted(g, t), 1, len(g) - 1))
+        w = float(np.clip((t - g[i - 1]) / (g[i] - g[i - 1]), 0.0, 1.0))
+        return (1.0 - w) * self._table[i - 1] + w * self._table[i]
+
+    def targets(self, t):
+        """Learned means and variances at model time t.
+
+        Returns:
+            dict with `relation_mean`, `relation_variance` (n, 3),
+            `joint_mean`, `joint_variance` (m,) or None, `gripper` float or
+            None (the mean gripper command).
+        """
+        row = self._lookup(t)
+        n, m = len(self.relation_names), self.num_positions
+        rel = row[: 6 * n].reshape(n, 2, 3)
+        out = {
+            "relation_mean": rel[:, 0],
+            "relation_variance": rel[:, 1],
+            "joint_mean": None,
+            "joint_variance": None,
+            "gripper": None,
+        }
+        k = 6 * n
+        if self.joint_constraints:
+            out["joint_mean"] = row[k : k + m]
+            out["joint_variance"] = row[k + m : k + 2 * m]
+            k += 2 * m
+        if self._has_gripper:
+            out["gripper"] = float(row[k])
+        return out
+
+    def step(self, t_next, q, end_effector, jacobian, objects,
+             obstacles=(), dt=None, attached=None):
+        """One incremental step towards model time t_next.
+
+        Args:
+            t_next: Model time t + 1 whose learned Gaussians are targeted.
+            q: (m,) current configuration q_t.
+            end_effector: (3,) x_E(t).
+            jacobian: (3, m) J at q_t.
+            objects: (n, 3) object positions x_i(t), in `relation_names`
+                order.
+            obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+            dt: Step length in seconds for the velocity limit (None: none).
+            attached: (n,) bools, True for objects the robot holds. A held
+                object moves with the end effector, so its relation does not
+                change with q (its Jacobian is zero) and it constrains
+                nothing; without this, any grasp offset would be chased
+                forever.
+
+        Returns:
+            (q_next (m,), covariance Sigma_hat (m, m), gripper command or
+            None). q_next is Eq. 15 clipped to the joint and velocity limits.
+        """
+        target = self.targets(t_next)
+        x_E = np.asarray(end_effector, dtype=float)
+        # Eq. 11: the end-effector displacement each relation asks for.
+        delta = np.asarray(objects, dtype=float) - x_E - target[
+            "relation_mean"]
+        precision = 1.0 / target["relation_variance"]
+        if attached is not None:
+            precision = np.where(
+                np.asarray(attached, dtype=bool)[:, None], 0.0, precision)
+        task_precision = precision.sum(axis=0)
+        task_weighted = (precision * delta).sum(axis=0)
+        for obstacle in obstacles:
+            displacement, variance = obstacle_constraint(x_E, obstacle)
+            task_precision = task_precision + 1.0 / variance
+            task_weighted = task_weighted + displacement / variance
+        terms = []
+        if len(self.relation_names) or len(obstacles):
+            terms.append(task_information(
+                jacobian, task_precision, task_weighted, self.damping,
+                self.singular_value_floor,
+            ))
+        if self.joint_constraints:
+            # Eq. 14: the joint relation, already in joint space.
+            joint_precision = 1.0 / target["joint_variance"]
+            terms.append((
+                np.diag(joint_precision),
+                joint_precision * (target["joint_mean"] - q),
+            ))
+        if not terms:
+            m = self.num_positions
+            terms.append((np.zeros((m, m)), np.zeros(m)))
+        step, covariance = fuse(terms, self.rest_variance)  # Eq. 15-16
+        if dt is not None:
+            reach = self._velocity * dt
+            step = np.clip(step, -reach, reach)
+        q_next = np.clip(q + step, self._lower, self._upper)
+        return q_next, covariance, target["gripper"]
+
+
+def _limits(values, m, default):
+    if values is None:
+        return np.full(m, default)
+    values = np.asarray(values, dtype=float)
+    if values.shape != (m,):
+        raise ImitationError(f"limits must have shape ({m},), got "
+                             f"{values.shape}")
+    return values
+
+
+@dataclasses.dataclass
+class Reproduction:
+    """A reproduced motion.
+
+    Attributes:
+        time: (N,) seconds, model time.
+        q: (N, m) configurations.
+        end_effector: (N, 3) end-effector positions.
+        gripper: (N,) gripper commands (NaN if the model has none).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    end_effector: np.ndarray
+    gripper: np.ndarray
+
+
+def reproduce(
+    model, kinematics, q0, objects, *, obstacles=(), joint_constraints=True,
+    damping=0.1, rate=100.0, duration=None, rest_variance=1.0,
+):
+    """Reproduces a learned task on a kinematic imitator (Sec. V-A).
+
+    Args:
+        model: A `TaskModel`.
+        kinematics: `PointKinematics`, `PlantKinematics` or anything with
+            `num_positions`, `position(q)`, `jacobian(q)` (and optionally
+            `position_lower_limits`, `position_upper_limits`,
+            `velocity_limits`).
+        q0: (m,) initial configuration.
+        objects: mapping name -> (3,) position, or a callable of time that
+            returns such a mapping (objects that move).
+        obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+        joint_constraints: Use the learned joint relation.
+        damping: lambda.
+        rate: Steps per second.
+        duration: Seconds to run; the model's duration by default.
+        rest_variance: see `IncrementalPolicy`.
+
+    Returns:
+        A `Reproduction`.
+    """
+    if not rate > 0:
+        raise ImitationError(f"rate must be > 0, got {rate!r}")
+    policy = IncrementalPolicy(
+        model, kinematics.num_positions, damping=damping,
+        joint_constraints=joint_constraints, rest_variance=rest_variance,
+        position_lower_limits=getattr(
+            kinematics, "position_lower_limits", None),
+        position_upper_limits=getattr(
+            kinematics, "position_upper_limits", None),
+        velocity_limits=getattr(kinematics, "velocity_limits", None),
+    )
+    object_at = objects if callable(objects) else (lambda t: objects)
+    duration = model.duration if duration is None else float(duration)
+    dt = 1.0 / rate
+    times = np.arange(int(np.ceil(duration * rate)) + 1) * dt
+    q = np.array(q0, dtype=float)
+    if q.shape != (kinematics.num_positions,):
+        raise ImitationError(
+            f"q0 must have shape ({kinematics.num_positions},), got "
+            f"{q.shape}"
+        )
+    qs, ees, grips = [], [], []
+    for t in times:
+        x_E = kinematics.position(q)
+        positions = _object_array(object_at(t), policy.relation_names, t)
+        qs.append(q)
+        ees.append(x_E)
+        grip = policy.targets(t)["gripper"]
+        grips.append(np.nan if grip is None else grip)
+        q, _, _ = policy.step(
+            t + dt, q, x_E, kinematics.jacobian(q), positions, obstacles,
+            dt=dt,
+        )
+    return Reproduction(
+        time=times, q=np.array(qs), end_effector=np.array(ees),
+        gripper=np.array(grips),
+    )
+
+
+def _object_array(objects, names, t):
+    if not isinstance(objects, Mapping):
+        raise ImitationError(
+            f"objects at t={t:.3f} must be a mapping name -> position"
+        )
+    missing = [n for n in names if n not in objects]
+    if missing:
+        raise ImitationError(
+            f"objects at t={t:.3f} lack {missing}; the task model relates "
+            f"the end effector to {list(names)}"
+        )
+    out = np.array([np.asarray(objects[n], dtype=float) for n in names])
+    if out.shape != (len(names), 3) or not np.all(np.isfinite(out)):
+        raise ImitationError(
+            f"objects at t={t:.3f} must be finite 3-vectors"
+        )
+    return out.reshape(len(names), 3)
+
+
+__all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]

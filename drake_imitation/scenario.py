@@ -1,0 +1,321 @@
+"""Scenarios: what is demonstrated, learned and reproduced, from YAML.
+
+A scenario is one plain dataclass tree loaded with Drake's
+`yaml_load_typed`, so unknown fields and wrong types are rejected. The
+static scene (table, anything welded) is Drake's own model directives.
+Every field says its meaning and unit.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.multibody.parsing import ModelDirective, PackageMap
+
+from drake_imitation.errors import ScenarioError
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+PACKAGE_XML = MODELS_DIR / "package.xml"
+
+
+def _vec(*values):
+    return dataclasses.field(default_factory=lambda: list(values))
+
+
+@dataclasses.dataclass
+class ArmConfig:
+    """An arm (demonstrator's or imitator's) and where it stands."""
+
+    # Model file: package://drake_imitation/..., or a path relative to the
+    # scenario file.
+    file: str = "package://drake_imitation/human_arm.sdf"
+    # Name of the arm's model instance in the plant.
+    name: str = "arm"
+    # Frame of the model welded to the world.
+    base_frame: str = "base"
+    # Frame whose origin is the end effector x_E (tool or grasp point).
+    end_effector_frame: str = "tool"
+    # World position of the base frame, metres.
+    base_position: list[float] = _vec(0.0, 0.0, 0.0)
+    # World orientation of the base frame, roll-pitch-yaw in degrees.
+    base_rpy_deg: list[float] = _vec(0.0, 0.0, 0.0)
+    # Joint positions at the start, radians (one per joint).
+    initial_positions: list[float] = dataclasses.field(default_factory=list)
+    # Joint-level position control gains: N m / rad and N m s / rad.
+    kp: float = 800.0
+    kd: float = 60.0
+
+
+@dataclasses.dataclass
+class SceneObject:
+    """An object whose relation to the end effector is learned."""
+
+    # Relation name (what `TaskModel.relations` is keyed by).
+    name: str = ""
+    # Model file with a single body.
+    file: str = ""
+    # True: a free body (it can be grasped and falls); False: welded.
+    free: bool = False
+
+
+@dataclasses.dataclass
+class Box:
+    """An axis-aligned box of positions, metres: sampled uniformly."""
+
+    low: list[float] = _vec(0.0, 0.0, 0.0)
+    high: list[float] = _vec(0.0, 0.0, 0.0)
+
+
+@dataclasses.dataclass
+class DemonstrationConfig:
+    """The simulated person demonstrating pick-and-place."""
+
+    # Number of demonstrations recorded.
+    num_demonstrations: int = 4
+    # Seed of everything random in the demonstrations.
+    seed: int = 0
+    # Capture rate, Hz (the paper: 5 Hz).
+    sample_rate: float = 5.0
+    # How demonstrations are captured: "ground_truth" (the simulated state).
+    capture: str = "ground_truth"
+    # Object positions (body origin, world) per demonstration, by name.
+    placements: dict[str, Box] = dataclasses.field(default_factory=dict)
+    # The object carried and the object it is placed at.
+    carried: str = "cup"
+    goal: str = "target"
+    # Height of the carried object's origin above the goal when placed, m.
+    place_height: float = 0.05
+    # Range of the whole demonstration's duration, seconds.
+    duration: list[float] = _vec(5.5, 7.5)
+    # Per-segment speed-profile variation: the segment's phase is raised
+    # to a power exp(u), u uniform in [-speed_variation, speed_variation].
+    speed_variation: float = 0.3
+    # Amplitude (standard deviation) of smooth sideways path deviations, m.
+    path_deviation: float = 0.01
+    # Standard deviation of where the hand grasps and places, m.
+    placement_noise: float = 0.003
+    # Height of the lift above the grasp and of the approach, m.
+    lift_height: float = 0.12
+    approach_height: float = 0.08
+
+
+@dataclasses.dataclass
+class LearningConfig:
+    """Alignment and Parzen estimation (Sec. IV-B, IV-C)."""
+
+    # Parzen window h, seconds (Eq. 7-9).
+    bandwidth: float = 0.2
+    # Align the demonstrations by DDTW first.
+    align: bool = True
+    # Variance floors: m^2 for relations, rad^2 for joints.
+    relation_variance_floor: float = 1e-5
+    joint_variance_floor: float = 1e-4
+
+
+@dataclasses.dataclass
+class ReproductionConfig:
+    """The incremental reproduction (Sec. V-A)."""
+
+    # Object positions (body origin, world) in the new situation, metres.
+    placements: dict[str, list[float]] = dataclasses.field(
+        default_factory=dict)
+    # Use the learned joint relation (only for a human-like imitator).
+    joint_constraints: bool = True
+    # Damping lambda of the damped least squares (Eq. 12-13).
+    damping: float = 0.1
+    # Variance of the per-step stay-put prior per joint, rad^2.
+    rest_variance: float = 1.0
+    # Controller update rate, Hz.
+    controller_rate: float = 200.0
+    # Simulated time after the model's duration, seconds.
+    extra_time: float = 1.0
+
+
+@dataclasses.dataclass
+class GraspConfig:
+    """When the gripper holds an object (see `grasp.GraspLatch`)."""
+
+    # The object is grasped when the gripper closes with the object's
+    # origin within this distance of the end effector, metres.
+    reach: float = 0.03
+    # The grasp breaks (the object is dropped) beyond this distance, m.
+    break_distance: float = 0.06
+    # Stiffness and damping of the holding spring: N/m, N s/m.
+    stiffness: float = 2000.0
+    damping: float = 40.0
+    # Rotational stiffness and damping: N m/rad, N m s/rad.
+    rotational_stiffness: float = 2.0
+    rotational_damping: float = 0.05
+
+
+@dataclasses.dataclass
+class SuccessConfig:
+    """When a pick-and-place counts as done."""
+
+    # Largest horizontal distance of the placed object from the goal, m.
+    placement_tolerance: float = 0.02
+    # Largest tilt of the placed object, degrees.
+    upright_tolerance_deg: float = 10.0
+
+
+@dataclasses.dataclass
+class Scenario:
+    """Demonstrate -> learn -> reproduce -> measure."""
+
+    # Static scene (table, ...) as Drake model directives.
+    directives: list[ModelDirective] = dataclasses.field(default_factory=list)
+    # The objects related to the end effector.
+    objects: list[SceneObject] = dataclasses.field(default_factory=list)
+    # The person's arm and the robot's arm.
+    demonstrator: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    imitator: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    demonstration: DemonstrationConfig = dataclasses.field(
+        default_factory=DemonstrationConfig)
+    learning: LearningConfig = dataclasses.field(
+        default_factory=LearningConfig)
+    reproduction: ReproductionConfig = dataclasses.field(
+        default_factory=ReproductionConfig)
+    grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
+    success: SuccessConfig = dataclasses.field(default_factory=SuccessConfig)
+    # Time step of the discrete MultibodyPlant, seconds.
+    time_step: float = 0.001
+    # Where the scenario was read from (set by `load_scenario`).
+    source_path: str = ""
+
+
+def load_scenario(path=None, *, data=None):
+    """Loads and validates a scenario.
+
+    Args:
+        path: A YAML file.
+        data: YAML text instead of a file (for tests).
+
+    Returns:
+        A validated `Scenario`; relative model paths are made absolute.
+
+    Raises:
+        ScenarioError: naming the file and the field.
+    """
+    where = str(path) if path is not None else "<scenario text>"
+    try:
+        if path is not None:
+            text = Path(path).read_text()
+        else:
+            text = data
+    except OSError as e:
+        raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=text)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ScenarioError(f"{where}: {e}") from None
+    base = Path(path).resolve().parent if path is not None else Path.cwd()
+    scenario.source_path = where
+    validate_scenario(scenario, where, base)
+    return scenario
+
+
+def resolve_model_file(file, where, field, base=None):
+    """Returns an absolute path for a model file named in a scenario."""
+    base = Path.cwd() if base is None else Path(base)
+    if file.startswith("package://"):
+        package_map = PackageMap()
+        package_map.AddPackageXml(str(PACKAGE_XML))
+        package, _, rest = file[len("package://"):].partition("/")
+        if not package_map.Contains(package):
+            raise ScenarioError(
+                f"{where}: {field}: unknown package '{package}' in {file!r}"
+            )
+        resolved = Path(package_map.GetPath(package)) / rest
+    else:
+        resolved = (base / file).resolve()
+    if not resolved.is_file():
+        raise ScenarioError(f"{where}: {field}: model file {file!r} not found")
+    return str(resolved)
+
+
+def _check_vector(value, where, field, size=3):
+    v = np.asarray(value, dtype=float)
+    if v.shape != (size,) or not np.all(np.isfinite(v)):
+        raise ScenarioError(
+            f"{where}: {field}: expected {size} finite numbers, got {value!r}"
+        )
+
+
+def _check_positive(value, where, field):
+    if not (np.isfinite(value) and value > 0):
+        raise ScenarioError(f"{where}: {field}: must be > 0, got {value!r}")
+
+
+def validate_scenario(scenario, where, base=None):
+    """Checks what the YAML schema cannot; raises ScenarioError."""
+    for key in ("demonstrator", "imitator"):
+        arm = getattr(scenario, key)
+        arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
+        _check_vector(arm.base_position, where, f"{key}.base_position")
+        _check_vector(arm.base_rpy_deg, where, f"{key}.base_rpy_deg")
+        if not arm.name:
+            raise ScenarioError(f"{where}: {key}.name: must not be empty")
+    names = [o.name for o in scenario.objects]
+    if not names:
+        raise ScenarioError(f"{where}: objects: at least one is needed")
+    for i, obj in enumerate(scenario.objects):
+        if not obj.name or names.count(obj.name) > 1:
+            raise ScenarioError(
+                f"{where}: objects[{i}].name: must be unique and non-empty, "
+                f"got {obj.name!r}"
+            )
+        obj.file = resolve_model_file(
+            obj.file, where, f"objects[{i}].file", base)
+    demo = scenario.demonstration
+    if demo.num_demonstrations < 1:
+        raise ScenarioError(
+            f"{where}: demonstration.num_demonstrations: must be >= 1")
+    _check_positive(demo.sample_rate, where, "demonstration.sample_rate")
+    if demo.capture != "ground_truth":
+        raise ScenarioError(
+            f"{where}: demonstration.capture: unknown mode "
+            f"{demo.capture!r} (known: 'ground_truth')"
+        )
+    for role in ("carried", "goal"):
+        if getattr(demo, role) not in names:
+            raise ScenarioError(
+                f"{where}: demonstration.{role}: no object named "
+                f"{getattr(demo, role)!r} (objects: {names})"
+            )
+    if len(demo.duration) != 2 or not 0 < demo.duration[0] <= demo.duration[1]:
+        raise ScenarioError(
+            f"{where}: demonstration.duration: expected [low, high] seconds "
+            f"with 0 < low <= high, got {demo.duration!r}"
+        )
+    for section, placements in (
+        ("demonstration", demo.placements),
+        ("reproduction", scenario.reproduction.placements),
+    ):
+        for name in names:
+            if name not in placements:
+                raise ScenarioError(
+                    f"{where}: {section}.placements: no position for "
+                    f"object {name!r}"
+                )
+        for name in placements:
+            if name not in names:
+                raise ScenarioError(
+                    f"{where}: {section}.placements.{name}: no such object "
+                    f"(objects: {names})"
+                )
+    for name, box in demo.placements.items():
+        field = f"demonstration.placements.{name}"
+        _check_vector(box.low, where, field + ".low")
+        _check_vector(box.high, where, field + ".high")
+        if np.any(np.asarray(box.low) > np.asarray(box.high)):
+            raise ScenarioError(f"{where}: {field}: low must be <= high")
+    for name, p in scenario.reproduction.placements.items():
+        _check_vector(p, where, f"reproduction.placements.{name}")
+    _check_positive(scenario.learning.bandwidth, where, "learning.bandwidth")
+    _check_positive(scenario.reproduction.controller_rate, where,
+                    "reproduction.controller_rate")
+    _check_positive(scenario.time_step, where, "time_step")
+    if scenario.reproduction.damping < 0:
+        raise ScenarioError(f"{where}: reproduction.damping: must be >= 0")
+    return scenario
