@@ -5,9 +5,11 @@ The grasp rule: an object is grasped when the gripper command closes
 effector; it is held while the command stays closed; it is released when
 the command opens, and dropped if it is ever pulled more than
 `break_distance` away. A held object is pulled onto the end effector by a
-stiff spring-damper (position and orientation, with the object's weight
-carried), the reaction acting on the hand, like a firm grip of fingers that
-are not simulated themselves.
+stiff spring-damper, with the object's weight carried and the reaction
+acting on the hand, like a firm grip of fingers that are not simulated
+themselves. The grip keeps the object's orientation as it was when grasped,
+as a person keeps a cup upright whatever the wrist does (the arms' wrists
+are not asked to, since only positions are learned).
 """
 
 import numpy as np
@@ -77,7 +79,7 @@ class GraspLatch(LeafSystem):
             self._CalcForces)
         self.DeclareVectorOutputPort(
             "held_objects", BasicVector(len(self._objects)), self._CalcHeld,
-            {self.xd_ticket(self._state)})
+            {self.discrete_state_ticket(self._state)})
 
     def _tool_pose(self, poses):
         return poses[int(self._hand)] @ self._X_HT
@@ -108,9 +110,8 @@ class GraspLatch(LeafSystem):
             if best is not None:
                 held = best[0]
                 x[_GRASPS] += 1
-                R_TC = X_WT.rotation().inverse() @ poses[
-                    int(self._objects[held][0])].rotation()
-                x[_QUAT] = R_TC.ToQuaternion().wxyz()
+                x[_QUAT] = poses[int(self._objects[held][0])].rotation(
+                    ).ToQuaternion().wxyz()
         x[_HELD] = held
         x[_PREVIOUS] = 1.0 if closed else 0.0
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)
@@ -142,13 +143,13 @@ class GraspLatch(LeafSystem):
         force = (c.stiffness * (p_WT - p_WC)
                  + c.damping * (v_WT - V_WC.translational())
                  - mass * self._gravity)
-        R_TC = RotationMatrix(Quaternion(x[_QUAT] / np.linalg.norm(
+        R_grasped = RotationMatrix(Quaternion(x[_QUAT] / np.linalg.norm(
             x[_QUAT])))
-        error = (X_WT.rotation() @ R_TC @ X_WC.rotation().inverse())
+        error = R_grasped @ X_WC.rotation().inverse()
         angle_axis = error.ToAngleAxis()
         torque = (c.rotational_stiffness * angle_axis.angle()
                   * angle_axis.axis()
-                  + c.rotational_damping * (w_H - V_WC.rotational()))
+                  - c.rotational_damping * V_WC.rotational())
         on_object = ExternallyAppliedSpatialForce()
         on_object.body_index = body
         on_object.p_BoBq_B = np.zeros(3)

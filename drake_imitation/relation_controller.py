@@ -50,7 +50,7 @@ class RelationController(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             self._period, 0.0, self._Update)
-        ticket = {self.xd_ticket(self._state)}
+        ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * m),
             lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]), ticket)

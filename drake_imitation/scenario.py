@@ -30,8 +30,6 @@ class ArmConfig:
     # Model file: package://drake_imitation/..., or a path relative to the
     # scenario file.
     file: str = "package://drake_imitation/human_arm.sdf"
-    # Name of the arm's model instance in the plant.
-    name: str = "arm"
     # Frame of the model welded to the world.
     base_frame: str = "base"
     # Frame whose origin is the end effector x_E (tool or grasp point).
@@ -254,8 +252,6 @@ def validate_scenario(scenario, where, base=None):
         arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
         _check_vector(arm.base_position, where, f"{key}.base_position")
         _check_vector(arm.base_rpy_deg, where, f"{key}.base_rpy_deg")
-        if not arm.name:
-            raise ScenarioError(f"{where}: {key}.name: must not be empty")
     names = [o.name for o in scenario.objects]
     if not names:
         raise ScenarioError(f"{where}: objects: at least one is needed")

@@ -1,0 +1,218 @@
+"""One run of the whole pipeline: demonstrate -> learn -> reproduce ->
+measure, with every output written atomically into one folder."""
+
+import json
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from drake_imitation.alignment import align
+from drake_imitation.atomic_files import write_text_atomic
+from drake_imitation.demonstrate import record_demonstrations
+from drake_imitation.errors import ImitationError
+from drake_imitation.relation_controller import RelationController
+from drake_imitation.relations import learn_task
+from drake_imitation.reproduction import IncrementalPolicy
+from drake_imitation.station import build_station
+
+# Rate of the reproduction log used for the metrics and plots, Hz.
+LOG_RATE = 50.0
+
+
+def learn_from_scenario(demos, scenario):
+    """`learn_task` with the scenario's learning settings."""
+    config = scenario.learning
+    return learn_task(
+        demos, bandwidth=config.bandwidth, align=config.align,
+        relation_variance_floor=config.relation_variance_floor,
+        joint_variance_floor=config.joint_variance_floor,
+    )
+
+
+def run_reproduction(scenario, model, *, meshcat=None, duration=None):
+    """Reproduces the learned task in the scenario's new situation.
+
+    Args:
+        scenario: A `Scenario`.
+        model: The learned `TaskModel`.
+        meshcat: Meshcat to record the run in, or None.
+        duration: Simulated seconds; model duration + extra_time by default.
+
+    Returns:
+        dict with `station`, `context` (final), `log` (a `Demonstration` of
+        the reproduction at LOG_RATE), `controller`, `wall_s`, `sim_s`.
+    """
+    config = scenario.reproduction
+    controllers = []
+
+    def make_controller(builder, kinematics, names):
+        policy = IncrementalPolicy(
+            model, kinematics.num_positions, damping=config.damping,
+            joint_constraints=config.joint_constraints,
+            rest_variance=config.rest_variance,
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+            velocity_limits=kinematics.velocity_limits,
+        )
+        if list(policy.relation_names) != list(names):
+            raise ImitationError(
+                f"the task model relates the end effector to "
+                f"{list(policy.relation_names)}, the scenario has objects "
+                f"{list(names)}; list them in this order"
+            )
+        controllers.append(builder.AddNamedSystem(
+            "relation_controller", RelationController(
+                policy, kinematics, update_rate=config.controller_rate)))
+        return controllers[0]
+
+    station = build_station(
+        scenario, scenario.imitator, config.placements, make_controller,
+        field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
+    )
+    simulator = Simulator(station.diagram)
+    context = simulator.get_mutable_context()
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(
+            set_transforms_while_recording=False)
+    simulator.Initialize()
+    sim_s = model.duration + config.extra_time if duration is None else (
+        duration)
+    start = time.perf_counter()
+    simulator.AdvanceTo(sim_s)
+    wall_s = time.perf_counter() - start
+    if station.visualizer is not None:
+        station.visualizer.StopRecording()
+        station.visualizer.PublishRecording()
+    return {
+        "station": station, "context": context,
+        "log": station.recorder.demonstration(),
+        "controller": controllers[0], "wall_s": wall_s, "sim_s": sim_s,
+    }
+
+
+def placement_metrics(scenario, run):
+    """Success of a pick-and-place, measured on the simulated plant."""
+    station, context = run["station"], run["context"]
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    demo = scenario.demonstration
+    names = station.object_names
+    carried = station.object_bodies[names.index(demo.carried)]
+    X_WC = plant.EvalBodyPoseInWorld(plant_context, carried)
+    goal = np.asarray(scenario.reproduction.placements[demo.goal])
+    cup = X_WC.translation()
+    error = float(np.linalg.norm(cup[:2] - goal[:2]))
+    height_error = float(abs(cup[2] - goal[2] - demo.place_height))
+    tilt = float(np.degrees(np.arccos(np.clip(
+        X_WC.rotation().matrix()[2, 2], -1.0, 1.0))))
+    grasp_context = station.grasp.GetMyContextFromRoot(context)
+    grasps = station.grasp.grasps(grasp_context)
+    drops = station.grasp.drops(grasp_context)
+    held_now = bool(station.grasp.GetOutputPort("held_objects").Eval(
+        grasp_context).max() > 0.5)
+    success = bool(
+        grasps >= 1 and drops == 0 and not held_now
+        and error <= scenario.success.placement_tolerance
+        and height_error <= 0.01
+        and tilt <= scenario.success.upright_tolerance_deg
+        and np.all(np.isfinite(cup))
+    )
+    return {
+        "success": success,
+        "placement_error_m": error,
+        "placement_height_error_m": height_error,
+        "tilt_deg": tilt,
+        "grasps": grasps,
+        "drops": drops,
+        "released": not held_now,
+    }
+
+
+def path_distance_to_demos(log, aligned_demos):
+    """RMS distance of the reproduced end-effector path to each demo's.
+
+    Each aligned demonstration is on model time; the reproduction's log is
+    sampled at the same times. Returns one distance per demonstration, m.
+    """
+    out = []
+    for demo in aligned_demos:
+        t = np.clip(demo.time, log.time[0], log.time[-1])
+        path = np.column_stack([
+            np.interp(t, log.time, log.end_effector[:, k]) for k in range(3)])
+        out.append(float(np.sqrt(np.mean(np.sum(
+            (path - demo.end_effector) ** 2, axis=1)))))
+    return out
+
+
+def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
+    """Runs demonstrate -> learn -> reproduce -> measure.
+
+    Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
+    `metrics.json`, `replay.html` (a self-contained Meshcat recording) and
+    PNG plots. Everything is written into a temporary folder first and
+    moved into place at the end, so a failed run leaves nothing behind.
+
+    Args:
+        scenario: A `Scenario`.
+        out_dir: Output folder; it must not exist or be empty unless
+            `overwrite`.
+        meshcat: A live Meshcat to show the run in; a private one (for the
+            replay only) by default.
+        overwrite: Replace an existing non-empty `out_dir`.
+
+    Returns:
+        The metrics dict.
+    """
+    from drake_imitation import plots
+
+    out_dir = Path(out_dir)
+    if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
+        raise ImitationError(
+            f"output folder {out_dir} exists and is not empty; choose "
+            f"another --out or pass --overwrite"
+        )
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.",
+                                 dir=out_dir.parent))
+    try:
+        recorded = record_demonstrations(scenario)
+        demos = [d for d, _ in recorded]
+        for i, demo in enumerate(demos):
+            demo.save(work / "demos" / f"demo_{i:03d}.npz")
+        start = time.perf_counter()
+        model = learn_from_scenario(demos, scenario)
+        learning_s = time.perf_counter() - start
+        model.save(work / "task_model.npz")
+
+        meshcat = meshcat or Meshcat()
+        run = run_reproduction(scenario, model, meshcat=meshcat)
+        metrics = placement_metrics(scenario, run)
+        updates = np.asarray(run["controller"].update_seconds)
+        distances = path_distance_to_demos(run["log"], align(demos))
+        metrics.update({
+            "num_demonstrations": len(demos),
+            "learning_s": learning_s,
+            "controller_update_us": float(np.median(updates) * 1e6),
+            "realtime_factor": run["sim_s"] / run["wall_s"],
+            "path_distance_to_demos_m": distances,
+            "min_path_distance_to_demos_m": min(distances),
+            "model_duration_s": model.duration,
+            "scenario": scenario.source_path,
+        })
+        (work / "replay.html").write_text(meshcat.StaticHtml())
+        plots.plot_relations(model, work / "relations.png")
+        plots.plot_reproduction(demos, run["log"], work / "paths.png")
+        write_text_atomic(work / "metrics.json",
+                          json.dumps(metrics, indent=2) + "\n")
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        work.rename(out_dir)
+    finally:
+        if work.exists():
+            shutil.rmtree(work)
+    return metrics

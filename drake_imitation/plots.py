@@ -1,0 +1,81 @@
+"""PNG figures of a learned task and of a reproduction (matplotlib, Agg)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from drake_imitation.atomic_files import atomic_path  # noqa: E402
+
+_AXES = "xyz"
+
+
+def plot_relations(model, path):
+    """Mean +- sigma over time of every relation (and the gripper).
+
+    Where the band is narrow the demonstrator enforced the relation: the
+    paper's key idea, shown per object and axis.
+    """
+    names = list(model.relation_names)
+    rows = len(names) + (model.gripper is not None)
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.4 * rows), sharex=True,
+                             squeeze=False)
+    t = model.relations[names[0]].times if names else np.linspace(
+        0, model.duration, 100)
+    for ax, name in zip(axes[:, 0], names, strict=False):
+        track = model.relations[name]
+        mean, sigma = track.mean(t), np.sqrt(track.variance(t))
+        for k in range(mean.shape[1]):
+            ax.plot(t, mean[:, k], label=_AXES[k])
+            ax.fill_between(t, mean[:, k] - sigma[:, k],
+                            mean[:, k] + sigma[:, k], alpha=0.25)
+        ax.set_ylabel(f"{name} - x_E [m]")
+        ax.legend(loc="upper right", ncol=3, fontsize=8)
+        ax.grid(alpha=0.3)
+    if model.gripper is not None:
+        ax = axes[-1, 0]
+        mean = model.gripper.mean(t)[:, 0]
+        sigma = np.sqrt(model.gripper.variance(t)[:, 0])
+        ax.plot(t, mean, color="k")
+        ax.fill_between(t, mean - sigma, mean + sigma, color="k", alpha=0.2)
+        ax.axhline(0.5, color="r", lw=0.8, ls="--")
+        ax.set_ylabel("gripper")
+    axes[-1, 0].set_xlabel("model time [s]")
+    fig.suptitle("Learned relations: mean +- sigma (Eq. 7-9)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_reproduction(demos, log, path):
+    """Top and side views of the demonstrated and reproduced hand paths."""
+    fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for i, demo in enumerate(demos):
+        ee = demo.end_effector
+        kw = {"color": "0.6", "lw": 1, "label": "demonstrations" if i == 0
+              else None}
+        top.plot(ee[:, 0], ee[:, 1], **kw)
+        side.plot(demo.time, ee[:, 2], **kw)
+    ee = log.end_effector
+    top.plot(ee[:, 0], ee[:, 1], color="C3", lw=2, label="reproduction")
+    side.plot(log.time, ee[:, 2], color="C3", lw=2)
+    for name, positions in log.objects.items():
+        top.plot(positions[0, 0], positions[0, 1], "o", label=f"{name} start")
+        top.plot(positions[-1, 0], positions[-1, 1], "x",
+                 label=f"{name} end")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.axis("equal")
+    top.legend(fontsize=8)
+    side.set_xlabel("time [s]")
+    side.set_ylabel("end-effector z [m]")
+    for ax in (top, side):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _save(fig, path):
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)

@@ -1,0 +1,271 @@
+"""The simulated world as one Drake Diagram, built from a scenario.
+
+Plant (discrete, with contact) + SceneGraph + the static scene from model
+directives + one arm under joint-level position control + the related
+objects + the grasp latch + a commander (the simulated person or the
+relation controller, supplied as a callback) + a recorder, and Meshcat when
+asked. The arm's kinematics come from a separate controller plant holding
+only the arm, the usual Drake pattern.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import (
+    CollisionFilterDeclaration,
+    GeometrySet,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import (
+    ModelDirectives,
+    Parser,
+    ProcessModelDirectives,
+)
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer
+
+from drake_imitation.body_positions import BodyPositions
+from drake_imitation.errors import ScenarioError
+from drake_imitation.grasp import GraspLatch
+from drake_imitation.plant_kinematics import PlantKinematics
+from drake_imitation.recorder import DemonstrationRecorder
+from drake_imitation.scenario import PACKAGE_XML
+
+
+@dataclasses.dataclass
+class Station:
+    """A built world and the handles a run needs.
+
+    Attributes:
+        diagram: The Diagram.
+        plant: Its MultibodyPlant.
+        scene_graph: Its SceneGraph.
+        arm: The arm's model instance.
+        kinematics: `PlantKinematics` of the arm's end effector.
+        object_names: Relation names, in `object_positions` order.
+        object_bodies: Body of each object, same order.
+        commander: The system that commands the arm.
+        grasp: The `GraspLatch`.
+        recorder: The `DemonstrationRecorder`.
+        visualizer: MeshcatVisualizer or None.
+    """
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    arm: object
+    kinematics: PlantKinematics
+    object_names: list
+    object_bodies: list
+    commander: object
+    grasp: GraspLatch
+    recorder: DemonstrationRecorder
+    visualizer: object = None
+
+
+def make_parser(plant):
+    """A Parser that knows `package://drake_imitation`."""
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    parser.SetAutoRenaming(True)
+    return parser
+
+
+def arm_base_pose(arm_config):
+    return RigidTransform(
+        RollPitchYaw(np.radians(arm_config.base_rpy_deg)),
+        np.asarray(arm_config.base_position, dtype=float),
+    )
+
+
+def add_arm(plant, arm_config, field):
+    """Adds and welds an arm; checks its frames. Returns the instance."""
+    parser = make_parser(plant)
+    try:
+        (arm,) = parser.AddModels(arm_config.file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}.file: cannot load: {e}") from None
+    for key in ("base_frame", "end_effector_frame"):
+        name = getattr(arm_config, key)
+        if not plant.HasFrameNamed(name, arm):
+            raise ScenarioError(
+                f"{field}.{key}: no frame {name!r} in model "
+                f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
+            )
+    plant.WeldFrames(
+        plant.world_frame(), plant.GetFrameByName(arm_config.base_frame, arm),
+        arm_base_pose(arm_config))
+    return arm
+
+
+def make_arm_kinematics(arm_config, field):
+    """`PlantKinematics` of an arm alone (a controller plant)."""
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    return PlantKinematics(
+        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
+
+
+def initial_positions(arm_config, num_positions, field):
+    q0 = np.asarray(arm_config.initial_positions, dtype=float)
+    if q0.size == 0:
+        return np.zeros(num_positions)
+    if q0.shape != (num_positions,):
+        raise ScenarioError(
+            f"{field}.initial_positions: the arm has {num_positions} joints, "
+            f"got {q0.size} values"
+        )
+    return q0
+
+
+def build_station(
+    scenario, arm_config, placements, make_commander, *, field,
+    record_rate, meshcat=None,
+):
+    """Builds the world for one demonstration or one reproduction.
+
+    Args:
+        scenario: The `Scenario` (static scene, objects, grasp, time step).
+        arm_config: The `ArmConfig` of the arm acting in this world.
+        placements: mapping object name -> (3,) position of its body origin.
+        make_commander: callback(builder, kinematics, object_names) ->
+            a system with output ports `desired_state` and
+            `gripper_command`, and optionally input ports `arm_positions`,
+            `object_positions`, `held_objects` (connected if present).
+        field: Scenario field of the arm, for error messages.
+        record_rate: Hz of the `DemonstrationRecorder`.
+        meshcat: A Meshcat to visualise in, or None.
+
+    Returns:
+        A `Station`.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=scenario.time_step,
+            discrete_contact_approximation="sap",
+        ),
+        builder,
+    )
+    parser = make_parser(plant)
+    try:
+        ProcessModelDirectives(
+            ModelDirectives(directives=scenario.directives), plant, parser)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"directives: {e}") from None
+    arm = add_arm(plant, arm_config, field)
+    plant.set_gravity_enabled(arm, False)  # ideal gravity compensation
+    for i in range(plant.num_actuators()):
+        actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(i))
+        if actuator.model_instance() == arm:
+            actuator.set_controller_gains(
+                PdControllerGains(p=arm_config.kp, d=arm_config.kd))
+    bodies, graspable = [], []
+    for i, obj in enumerate(scenario.objects):
+        (instance,) = parser.AddModels(obj.file)
+        (body_index,) = _single_body(plant, instance, f"objects[{i}].file")
+        body = plant.get_body(body_index)
+        X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
+        if obj.free:
+            plant.SetDefaultFloatingBaseBodyPose(body, X)
+        else:
+            plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
+        bodies.append(body)
+        graspable.append(obj.free)
+    plant.Finalize()
+    m = plant.num_positions(arm)
+    if plant.num_actuated_dofs(arm) != m:
+        raise ScenarioError(
+            f"{field}.file: every joint of the arm needs an actuator "
+            f"(an effort limit); {m - plant.num_actuated_dofs(arm)} have none"
+        )
+    plant.SetDefaultPositions(arm, initial_positions(arm_config, m, field))
+    _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable)
+
+    kinematics = make_arm_kinematics(arm_config, field)
+    names = [o.name for o in scenario.objects]
+    tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    grasp = builder.AddNamedSystem("grasp", GraspLatch(
+        tool.body().index(), tool.GetFixedPoseInBodyFrame(),
+        [(b.index(), b.default_mass(), g) for b, g in zip(
+            bodies, graspable, strict=True)],
+        scenario.grasp, plant.gravity_field().gravity_vector(),
+    ))
+    positions = builder.AddNamedSystem(
+        "object_positions", BodyPositions([b.index() for b in bodies]))
+    demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
+    commander = make_commander(builder, kinematics, names)
+    recorder = builder.AddNamedSystem(
+        "recorder", DemonstrationRecorder(kinematics, names, record_rate))
+
+    connect = builder.Connect
+    connect(plant.get_state_output_port(arm), demux.get_input_port())
+    connect(plant.get_body_poses_output_port(),
+            grasp.GetInputPort("body_poses"))
+    connect(plant.get_body_spatial_velocities_output_port(),
+            grasp.GetInputPort("body_spatial_velocities"))
+    connect(grasp.GetOutputPort("spatial_forces"),
+            plant.get_applied_spatial_force_input_port())
+    connect(plant.get_body_poses_output_port(), positions.get_input_port())
+    connect(commander.GetOutputPort("desired_state"),
+            plant.get_desired_state_input_port(arm))
+    sources = {
+        "arm_positions": demux.get_output_port(0),
+        "object_positions": positions.get_output_port(),
+        "held_objects": grasp.GetOutputPort("held_objects"),
+        "gripper_command": commander.GetOutputPort("gripper_command"),
+    }
+    for system in (commander, recorder, grasp):
+        for name, source in sources.items():
+            if system.HasInputPort(name) and not (
+                    system is grasp and name != "gripper_command"):
+                connect(source, system.GetInputPort(name))
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams())
+    diagram = builder.Build()
+    diagram.set_name("drake_imitation_station")
+    return Station(
+        diagram=diagram, plant=plant, scene_graph=scene_graph, arm=arm,
+        kinematics=kinematics, object_names=names, object_bodies=bodies,
+        commander=commander, grasp=grasp, recorder=recorder,
+        visualizer=visualizer,
+    )
+
+
+def _single_body(plant, instance, field):
+    bodies = plant.GetBodyIndices(instance)
+    if len(bodies) != 1:
+        raise ScenarioError(
+            f"{field}: an object model must have exactly one body, "
+            f"{plant.GetModelInstanceName(instance)!r} has {len(bodies)}"
+        )
+    return bodies
+
+
+def _exclude_arm_object_collisions(plant, scene_graph, arm, bodies,
+                                   graspable):
+    """The gripper overlaps what it holds: no contact arm <-> graspable."""
+    arm_geometries = [
+        g for b in plant.GetBodyIndices(arm)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    ]
+    held_geometries = [
+        g for b, free in zip(bodies, graspable, strict=True) if free
+        for g in plant.GetCollisionGeometriesForBody(b)
+    ]
+    if arm_geometries and held_geometries:
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet(arm_geometries), GeometrySet(held_geometries)))
