@@ -1,35 +1,49 @@
-"""Object positions read off the plant, as one vector."""
+"""Object positions read off the plant, as one vector, in C++ systems.
+
+A free body's position is part of its model instance's state ([quaternion,
+position, velocities]); a welded body's never changes. Selecting the former
+with a `MatrixGain` and holding the latter in a `ConstantVectorSource`, then
+stacking them, keeps this off the Python path that runs every step.
+"""
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    MatrixGain,
+    Multiplexer,
+)
 
 
-class BodyPositions(LeafSystem):
-    """Stacks the world positions of some bodies' origins.
-
-    .. pydrake_system::
-
-        name: BodyPositions
-        input_ports:
-        - body_poses
-        output_ports:
-        - positions
+def add_object_positions(builder, plant, bodies, placements):
+    """Adds systems that output the bodies' world positions, stacked.
 
     Args:
-        bodies: BodyIndex of each body, in output order.
+        builder: The DiagramBuilder holding `plant` (finalized).
+        plant: The MultibodyPlant.
+        bodies: Bodies whose origin positions are wanted, in output order;
+            each is either a floating body or welded to the world.
+        placements: (3,) world position of each welded body, same order.
+
+    Returns:
+        The output port with the 3 * len(bodies) stacked positions.
     """
+    mux = builder.AddNamedSystem(
+        "object_positions", Multiplexer([3] * len(bodies)))
+    for i, (body, position) in enumerate(zip(bodies, placements,
+                                             strict=True)):
+        name = f"object_positions.{body.name()}"
+        if body.is_floating_base_body():
+            # A one-body model instance: state [q_wxyz, p_WB, w, v].
+            instance = body.model_instance()
+            select = np.zeros((3, plant.num_multibody_states(instance)))
+            select[:, 4:7] = np.eye(3)
+            gain = builder.AddNamedSystem(name, MatrixGain(select))
+            builder.Connect(plant.get_state_output_port(instance),
+                            gain.get_input_port())
+            source = gain.get_output_port()
+        else:
+            source = builder.AddNamedSystem(name, ConstantVectorSource(
+                np.asarray(position, dtype=float))).get_output_port()
+        builder.Connect(source, mux.get_input_port(i))
+    return mux.get_output_port()
 
-    def __init__(self, bodies):
-        LeafSystem.__init__(self)
-        self._bodies = [int(b) for b in bodies]
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclareVectorOutputPort(
-            "positions", BasicVector(3 * len(self._bodies)), self._Calc)
-
-    def _Calc(self, context, output):
-        poses = self._poses.Eval(context)
-        output.SetFromVector(np.concatenate(
-            [poses[b].translation() for b in self._bodies]))

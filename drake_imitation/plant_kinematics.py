@@ -25,13 +25,19 @@ class PlantKinematics:
         self.velocity_limits = plant.GetVelocityUpperLimits()
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
+        self._q = None
 
     @property
     def num_positions(self):
         return self.plant.num_positions()
 
     def _set(self, q):
-        self.plant.SetPositions(self._context, q)
+        # Setting positions invalidates the plant's kinematics cache; skip
+        # it when q is unchanged (position() then jacobian() at one q).
+        q = np.asarray(q, dtype=float)
+        if self._q is None or not np.array_equal(q, self._q):
+            self.plant.SetPositions(self._context, q)
+            self._q = q.copy()
 
     def position(self, q):
         """World position (3,) of the frame's origin at configuration q."""

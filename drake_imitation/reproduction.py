@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from drake_imitation.errors import ImitationError
-from drake_imitation.fusion import fuse, task_information
+from drake_imitation.fusion import task_information
 from drake_imitation.obstacles import obstacle_constraint
 
 
@@ -78,23 +78,37 @@ class IncrementalPolicy:
         self._upper = _limits(position_upper_limits, m, np.inf)
         self._velocity = _limits(velocity_limits, m, np.inf)
 
-        tracks = [model.relations[n] for n in self.relation_names]
+        # One table of every learned track on one grid, columns: relation
+        # means (3n), relation variances (3n), joint means and variances
+        # (m each, if used), gripper mean (1, if learned).
+        relations = [model.relations[n] for n in self.relation_names]
+        extra = []
         if self.joint_constraints:
-            tracks.append(model.joints)
+            extra.append(model.joints)
         if model.gripper is not None:
-            tracks.append(model.gripper)
-        grid = tracks[0].times if tracks else np.array([0.0, self.duration])
+            extra.append(model.gripper)
+        first = (relations + extra)[:1]
+        grid = first[0].times if first else np.array([0.0, self.duration])
         columns = [np.zeros((len(grid), 0))]
-        for track in tracks:
+        columns += [r.mean(grid) for r in relations]
+        columns += [r.variance(grid) for r in relations]
+        for track in extra:
             columns += [track.mean(grid), track.variance(grid)]
         self._grid = np.asarray(grid, dtype=float)
         self._table = np.hstack(columns)
         self._has_gripper = model.gripper is not None
+        # Column of the gripper mean (the last two columns are its mean and
+        # variance).
+        self._gripper_column = self._table.shape[1] - 2
+        self._rest_precision = (
+            1.0 / self.rest_variance if np.isfinite(self.rest_variance)
+            else 0.0)
 
     def _lookup(self, t):
+        """The table row at time t, linearly interpolated (t clamped)."""
         g = self._grid
-        i = int(np.clip(np.searchsorted(g, t), 1, len(g) - 1))
-        w = float(np.clip((t - g[i - 1]) / (g[i] - g[i - 1]), 0.0, 1.0))
+        i = min(max(int(np.searchsorted(g, t)), 1), len(g) - 1)
+        w = min(max((t - g[i - 1]) / (g[i] - g[i - 1]), 0.0), 1.0)
         return (1.0 - w) * self._table[i - 1] + w * self._table[i]
 
     def targets(self, t):
@@ -106,22 +120,18 @@ class IncrementalPolicy:
             None (the mean gripper command).
         """
         row = self._lookup(t)
-        n, m = len(self.relation_names), self.num_positions
-        rel = row[: 6 * n].reshape(n, 2, 3)
+        n3, m = 3 * len(self.relation_names), self.num_positions
         out = {
-            "relation_mean": rel[:, 0],
-            "relation_variance": rel[:, 1],
+            "relation_mean": row[:n3].reshape(-1, 3),
+            "relation_variance": row[n3: 2 * n3].reshape(-1, 3),
             "joint_mean": None,
             "joint_variance": None,
-            "gripper": None,
+            "gripper": (float(row[self._gripper_column])
+                        if self._has_gripper else None),
         }
-        k = 6 * n
         if self.joint_constraints:
-            out["joint_mean"] = row[k : k + m]
-            out["joint_variance"] = row[k + m : k + 2 * m]
-            k += 2 * m
-        if self._has_gripper:
-            out["gripper"] = float(row[k])
+            out["joint_mean"] = row[2 * n3: 2 * n3 + m]
+            out["joint_variance"] = row[2 * n3 + m: 2 * n3 + 2 * m]
         return out
 
     def step(self, t_next, q, end_effector, jacobian, objects,
@@ -147,43 +157,42 @@ class IncrementalPolicy:
             (q_next (m,), covariance Sigma_hat (m, m), gripper command or
             None). q_next is Eq. 15 clipped to the joint and velocity limits.
         """
-        target = self.targets(t_next)
+        row = self._lookup(t_next)
+        n3, m = 3 * len(self.relation_names), self.num_positions
         x_E = np.asarray(end_effector, dtype=float)
         # Eq. 11: the end-effector displacement each relation asks for.
-        delta = np.asarray(objects, dtype=float) - x_E - target[
-            "relation_mean"]
-        precision = 1.0 / target["relation_variance"]
+        delta = (np.asarray(objects, dtype=float) - x_E).ravel() - row[:n3]
+        precision = 1.0 / row[n3: 2 * n3]
         if attached is not None:
-            precision = np.where(
-                np.asarray(attached, dtype=bool)[:, None], 0.0, precision)
-        task_precision = precision.sum(axis=0)
-        task_weighted = (precision * delta).sum(axis=0)
+            precision = precision * np.repeat(
+                ~np.asarray(attached, dtype=bool), 3)
+        task_precision = precision.reshape(-1, 3).sum(axis=0)
+        task_weighted = (precision * delta).reshape(-1, 3).sum(axis=0)
         for obstacle in obstacles:
             displacement, variance = obstacle_constraint(x_E, obstacle)
             task_precision = task_precision + 1.0 / variance
             task_weighted = task_weighted + displacement / variance
-        terms = []
-        if len(self.relation_names) or len(obstacles):
-            terms.append(task_information(
+        if n3 or len(obstacles):
+            information, eta = task_information(
                 jacobian, task_precision, task_weighted, self.damping,
-                self.singular_value_floor,
-            ))
+                self.singular_value_floor)
+        else:
+            information, eta = np.zeros((m, m)), np.zeros(m)
+        diagonal = np.full(m, self._rest_precision)
         if self.joint_constraints:
             # Eq. 14: the joint relation, already in joint space.
-            joint_precision = 1.0 / target["joint_variance"]
-            terms.append((
-                np.diag(joint_precision),
-                joint_precision * (target["joint_mean"] - q),
-            ))
-        if not terms:
-            m = self.num_positions
-            terms.append((np.zeros((m, m)), np.zeros(m)))
-        step, covariance = fuse(terms, self.rest_variance)  # Eq. 15-16
+            joint_precision = 1.0 / row[2 * n3 + m: 2 * n3 + 2 * m]
+            diagonal += joint_precision
+            eta = eta + joint_precision * (row[2 * n3: 2 * n3 + m] - q)
+        information[np.diag_indices(m)] += diagonal
+        covariance = np.linalg.inv(information)  # Eq. 16
+        step = covariance @ eta  # Eq. 15
         if dt is not None:
             reach = self._velocity * dt
-            step = np.clip(step, -reach, reach)
-        q_next = np.clip(q + step, self._lower, self._upper)
-        return q_next, covariance, target["gripper"]
+            step = np.minimum(np.maximum(step, -reach), reach)
+        q_next = np.minimum(np.maximum(q + step, self._lower), self._upper)
+        return q_next, covariance, (
+            float(row[self._gripper_column]) if self._has_gripper else None)
 
 
 def _limits(values, m, default):

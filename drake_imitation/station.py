@@ -32,7 +32,7 @@ from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
-from drake_imitation.body_positions import BodyPositions
+from drake_imitation.body_positions import add_object_positions
 from drake_imitation.errors import ScenarioError
 from drake_imitation.grasp import GraspLatch
 from drake_imitation.plant_kinematics import PlantKinematics
@@ -200,8 +200,8 @@ def build_station(
             bodies, graspable, strict=True)],
         scenario.grasp, plant.gravity_field().gravity_vector(),
     ))
-    positions = builder.AddNamedSystem(
-        "object_positions", BodyPositions([b.index() for b in bodies]))
+    object_positions = add_object_positions(
+        builder, plant, bodies, [placements[n] for n in names])
     demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
     commander = make_commander(builder, kinematics, names)
     recorder = builder.AddNamedSystem(
@@ -215,12 +215,11 @@ def build_station(
             grasp.GetInputPort("body_spatial_velocities"))
     connect(grasp.GetOutputPort("spatial_forces"),
             plant.get_applied_spatial_force_input_port())
-    connect(plant.get_body_poses_output_port(), positions.get_input_port())
     connect(commander.GetOutputPort("desired_state"),
             plant.get_desired_state_input_port(arm))
     sources = {
         "arm_positions": demux.get_output_port(0),
-        "object_positions": positions.get_output_port(),
+        "object_positions": object_positions,
         "held_objects": grasp.GetOutputPort("held_objects"),
         "gripper_command": commander.GetOutputPort("gripper_command"),
     }
