@@ -1,1 +1,74 @@
-"""drake_imitation."""
+"""drake_imitation: imitation learning with generalized task descriptions.
+
+An implementation of Eppner, Sturm, Bennewitz, Stachniss and Burgard,
+"Imitation Learning with Generalized Task Descriptions" (ICRA 2009) on
+Drake: demonstrations are aligned by derivative dynamic time warping,
+time-indexed Gaussian relations between the end effector and each object
+(and the joint angles) are learned with a Parzen kernel, and the task is
+reproduced by fusing those Gaussians in joint space, in new situations and
+on other arms.
+
+The core (demonstrations, alignment, relations, fusion, reproduction) is
+pure numpy; the Drake parts (PlantKinematics, systems, scenarios,
+simulation) load pydrake on first use, so `import drake_imitation` stays
+light.
+"""
+
+from drake_imitation.alignment import align, ddtw, derivative_estimate
+from drake_imitation.demonstration import Demonstration
+from drake_imitation.errors import (
+    DemonstrationError,
+    ImitationError,
+    ModelFileError,
+    ScenarioError,
+)
+from drake_imitation.kinematics import PointKinematics
+from drake_imitation.obstacles import Obstacle, obstacle_constraint
+from drake_imitation.relations import GaussianTrack, TaskModel, learn_task
+from drake_imitation.reproduction import (
+    IncrementalPolicy,
+    Reproduction,
+    reproduce,
+)
+
+_LAZY = {
+    "PlantKinematics": "drake_imitation.plant_kinematics",
+    "RelationController": "drake_imitation.relation_controller",
+    "GraspLatch": "drake_imitation.grasp",
+    "SimulatedDemonstrator": "drake_imitation.demonstrator",
+    "DemonstrationRecorder": "drake_imitation.recorder",
+    "Scenario": "drake_imitation.scenario",
+    "load_scenario": "drake_imitation.scenario",
+    "simulate": "drake_imitation.experiment",
+    "build_station": "drake_imitation.station",
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'drake_imitation' has no attribute {name!r}")
+
+
+__all__ = [
+    "Demonstration",
+    "DemonstrationError",
+    "GaussianTrack",
+    "ImitationError",
+    "IncrementalPolicy",
+    "ModelFileError",
+    "Obstacle",
+    "PointKinematics",
+    "Reproduction",
+    "ScenarioError",
+    "TaskModel",
+    "align",
+    "ddtw",
+    "derivative_estimate",
+    "learn_task",
+    "obstacle_constraint",
+    "reproduce",
+    *_LAZY,
+]

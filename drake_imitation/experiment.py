@@ -1,6 +1,7 @@
 """One run of the whole pipeline: demonstrate -> learn -> reproduce ->
 measure, with every output written atomically into one folder."""
 
+import contextlib
 import json
 import shutil
 import tempfile
@@ -149,13 +150,74 @@ def path_distance_to_demos(log, aligned_demos):
     return out
 
 
+@contextlib.contextmanager
+def output_folder(out_dir, overwrite=False):
+    """A temporary folder that becomes `out_dir` only if the block succeeds.
+
+    Raises:
+        ImitationError: if `out_dir` exists, is not empty, and not
+            `overwrite` (results are never replaced by accident).
+    """
+    out_dir = Path(out_dir)
+    if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())
+                             ) and not overwrite:
+        raise ImitationError(
+            f"output folder {out_dir} exists and is not empty; choose "
+            f"another --out or pass --overwrite"
+        )
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.",
+                                 dir=out_dir.parent))
+    try:
+        yield work
+        if out_dir.is_dir():
+            shutil.rmtree(out_dir)
+        elif out_dir.exists():
+            out_dir.unlink()
+        work.rename(out_dir)
+    finally:
+        if work.exists():
+            shutil.rmtree(work)
+
+
+def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
+    """Runs the reproduction, writes replay and plots, returns metrics."""
+    from drake_imitation import plots
+
+    meshcat = meshcat or Meshcat()
+    run = run_reproduction(scenario, model, meshcat=meshcat)
+    metrics = placement_metrics(scenario, run)
+    updates = np.asarray(run["controller"].update_seconds)
+    metrics.update({
+        "controller_update_us": float(np.median(updates) * 1e6),
+        "realtime_factor": run["sim_s"] / run["wall_s"],
+        "model_duration_s": model.duration,
+        "scenario": scenario.source_path,
+    })
+    if demos:
+        distances = path_distance_to_demos(run["log"], align(demos))
+        metrics["path_distance_to_demos_m"] = distances
+        metrics["min_path_distance_to_demos_m"] = min(distances)
+        plots.plot_reproduction(demos, run["log"], work / "paths.png")
+    (work / "replay.html").write_text(meshcat.StaticHtml())
+    plots.plot_relations(model, work / "relations.png")
+    run["log"].save(work / "reproduction.npz")
+    return metrics
+
+
+def _write_metrics(work, metrics):
+    write_text_atomic(work / "metrics.json",
+                      json.dumps(metrics, indent=2) + "\n")
+
+
 def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
     """Runs demonstrate -> learn -> reproduce -> measure.
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
-    `metrics.json`, `replay.html` (a self-contained Meshcat recording) and
-    PNG plots. Everything is written into a temporary folder first and
-    moved into place at the end, so a failed run leaves nothing behind.
+    `reproduction.npz` (the reproduced motion), `metrics.json`,
+    `replay.html` (a self-contained Meshcat recording) and PNG plots.
+    Everything is written into a temporary folder first and moved into
+    place at the end, so a failed run leaves nothing behind.
 
     Args:
         scenario: A `Scenario`.
@@ -168,51 +230,31 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
     Returns:
         The metrics dict.
     """
-    from drake_imitation import plots
-
-    out_dir = Path(out_dir)
-    if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
-        raise ImitationError(
-            f"output folder {out_dir} exists and is not empty; choose "
-            f"another --out or pass --overwrite"
-        )
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.",
-                                 dir=out_dir.parent))
-    try:
-        recorded = record_demonstrations(scenario)
-        demos = [d for d, _ in recorded]
+    with output_folder(out_dir, overwrite) as work:
+        demos = [d for d, _ in record_demonstrations(scenario)]
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         start = time.perf_counter()
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start
         model.save(work / "task_model.npz")
+        metrics = _reproduce_and_measure(scenario, model, work, meshcat,
+                                         demos)
+        metrics.update({"num_demonstrations": len(demos),
+                        "learning_s": learning_s})
+        _write_metrics(work, metrics)
+    return metrics
 
-        meshcat = meshcat or Meshcat()
-        run = run_reproduction(scenario, model, meshcat=meshcat)
-        metrics = placement_metrics(scenario, run)
-        updates = np.asarray(run["controller"].update_seconds)
-        distances = path_distance_to_demos(run["log"], align(demos))
-        metrics.update({
-            "num_demonstrations": len(demos),
-            "learning_s": learning_s,
-            "controller_update_us": float(np.median(updates) * 1e6),
-            "realtime_factor": run["sim_s"] / run["wall_s"],
-            "path_distance_to_demos_m": distances,
-            "min_path_distance_to_demos_m": min(distances),
-            "model_duration_s": model.duration,
-            "scenario": scenario.source_path,
-        })
-        (work / "replay.html").write_text(meshcat.StaticHtml())
-        plots.plot_relations(model, work / "relations.png")
-        plots.plot_reproduction(demos, run["log"], work / "paths.png")
-        write_text_atomic(work / "metrics.json",
-                          json.dumps(metrics, indent=2) + "\n")
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        work.rename(out_dir)
-    finally:
-        if work.exists():
-            shutil.rmtree(work)
+
+def reproduce_saved(scenario, model, out_dir, *, meshcat=None,
+                    overwrite=False):
+    """Reproduces a saved `TaskModel` in the scenario's new situation.
+
+    Writes `metrics.json`, `reproduction.npz`, `replay.html` and plots into
+    `out_dir` (atomically, as `simulate`). Returns the metrics.
+    """
+    with output_folder(out_dir, overwrite) as work:
+        metrics = _reproduce_and_measure(scenario, model, work, meshcat)
+        metrics["num_demonstrations"] = model.num_demonstrations
+        _write_metrics(work, metrics)
     return metrics

@@ -1,0 +1,243 @@
+"""The `drake-imitation` command line: a thin layer over the library.
+
+    drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
+    drake-imitation learn DEMO.npz ... -o MODEL.npz
+    drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
+    drake-imitation inspect MODEL.npz [--plot PNG]
+    drake-imitation bench [--json] [--repeats N]
+
+Errors in the user's input print one line naming what is wrong and where,
+and exit with status 2; nothing half-written is left behind.
+"""
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from drake_imitation.errors import ImitationError
+
+# Relations whose standard deviation stays below this are reported as
+# "tight" by `inspect`, metres.
+TIGHT_SIGMA = 0.01
+
+
+def _simulate(args):
+    from drake_imitation.experiment import simulate
+    from drake_imitation.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    meshcat = _live_meshcat() if args.meshcat else None
+    metrics = simulate(scenario, args.out, meshcat=meshcat,
+                       overwrite=args.overwrite)
+    _print_metrics(metrics, args.out)
+    if meshcat is not None:
+        _serve(meshcat)
+    return 0 if metrics["success"] else 1
+
+
+def _reproduce(args):
+    from drake_imitation.experiment import reproduce_saved
+    from drake_imitation.relations import TaskModel
+    from drake_imitation.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    model = TaskModel.load(args.model)
+    meshcat = _live_meshcat() if args.meshcat else None
+    metrics = reproduce_saved(scenario, model, args.out, meshcat=meshcat,
+                              overwrite=args.overwrite)
+    _print_metrics(metrics, args.out)
+    if meshcat is not None:
+        _serve(meshcat)
+    return 0 if metrics["success"] else 1
+
+
+def _learn(args):
+    from drake_imitation.demonstration import Demonstration
+    from drake_imitation.relations import learn_task
+
+    demos = [Demonstration.load(p) for p in args.demos]
+    model = learn_task(demos, bandwidth=args.bandwidth,
+                       align=not args.no_align)
+    model.save(args.output)
+    print(f"learned from {len(demos)} demonstrations -> {args.output}")
+    print(describe(model))
+    return 0
+
+
+def _inspect(args):
+    from drake_imitation.relations import TaskModel
+
+    model = TaskModel.load(args.model)
+    print(describe(model))
+    if args.plot:
+        from drake_imitation.plots import plot_relations
+
+        plot_relations(model, args.plot)
+        print(f"plot: {args.plot}")
+    return 0
+
+
+def _bench(args):
+    from drake_imitation.bench import run_benchmarks
+
+    figures = run_benchmarks(repeats=args.repeats,
+                             log=None if args.json else print)
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    return 0
+
+
+def describe(model):
+    """A text summary of a task model: where each relation is tight."""
+    lines = [
+        f"duration {model.duration:.2f} s, {model.num_demonstrations} "
+        f"demonstrations, bandwidth {model.bandwidth:.3f} s",
+    ]
+    for name in model.relation_names:
+        track = model.relations[name]
+        t = track.times
+        sigma = np.sqrt(track.variance(t)).max(axis=1)
+        k = int(np.argmin(sigma))
+        lines.append(
+            f"relation {name} - x_E: sigma {sigma.min() * 100:.1f} cm .. "
+            f"{sigma.max() * 100:.1f} cm, tightest at t = {t[k]:.2f} s "
+            f"(mean {np.round(track.mean(t[k]), 3).tolist()} m)"
+        )
+        spans = _spans(t, sigma < TIGHT_SIGMA)
+        lines.append(
+            f"  tight (sigma < {TIGHT_SIGMA * 100:.0f} cm): "
+            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
+        )
+    if model.joints is not None:
+        t = model.joints.times
+        sigma = np.sqrt(model.joints.variance(t))
+        lines.append(
+            f"joints ({model.joints.dim}): sigma {sigma.min():.3f} .. "
+            f"{sigma.max():.3f} rad"
+        )
+    if model.gripper is not None:
+        t = model.gripper.times
+        closed = model.gripper.mean(t)[:, 0] >= 0.5
+        spans = _spans(t, closed)
+        lines.append(
+            "gripper closed: "
+            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
+        )
+    return "\n".join(lines)
+
+
+def _spans(t, mask):
+    spans, start = [], None
+    for ti, on in zip(t, mask, strict=True):
+        if on and start is None:
+            start = ti
+        if not on and start is not None:
+            spans.append((start, ti))
+            start = None
+    if start is not None:
+        spans.append((start, t[-1]))
+    return spans
+
+
+def _print_metrics(metrics, out):
+    keys = ("success", "placement_error_m", "tilt_deg", "grasps", "drops",
+            "num_demonstrations", "learning_s", "controller_update_us",
+            "realtime_factor", "min_path_distance_to_demos_m")
+    for key in keys:
+        if key in metrics:
+            value = metrics[key]
+            text = f"{value:.4g}" if isinstance(value, float) else value
+            print(f"{key}: {text}")
+    print(f"outputs: {out}")
+
+
+def _live_meshcat():
+    from pydrake.geometry import Meshcat
+
+    meshcat = Meshcat()
+    print(f"Meshcat: {meshcat.web_url()}")
+    return meshcat
+
+
+def _serve(meshcat):
+    print("Meshcat keeps serving the run; press Ctrl+C to quit.")
+    try:
+        import time
+
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+
+
+def make_parser():
+    parser = argparse.ArgumentParser(
+        prog="drake-imitation",
+        description="Imitation learning with generalized task descriptions "
+        "(Eppner et al., ICRA 2009) on Drake.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("simulate", help="demonstrate, learn, reproduce and "
+                       "measure a scenario")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--meshcat", action="store_true",
+                   help="show the reproduction live in Meshcat")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty output folder")
+    p.set_defaults(run=_simulate)
+
+    p = sub.add_parser("reproduce", help="reproduce a saved task model in a "
+                       "scenario's situation")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--model", required=True, help="task model .npz")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--meshcat", action="store_true")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(run=_reproduce)
+
+    p = sub.add_parser("learn", help="learn a task model from demonstrations")
+    p.add_argument("demos", nargs="+", help="demonstration .npz files")
+    p.add_argument("-o", "--output", required=True, help="task model .npz")
+    p.add_argument("--bandwidth", type=float, default=0.2,
+                   help="Parzen window h, seconds (default 0.2)")
+    p.add_argument("--no-align", action="store_true",
+                   help="skip the DDTW alignment")
+    p.set_defaults(run=_learn)
+
+    p = sub.add_parser("inspect", help="summarise a task model")
+    p.add_argument("model", help="task model .npz")
+    p.add_argument("--plot", help="write mean +- sigma plots to this PNG")
+    p.set_defaults(run=_inspect)
+
+    p = sub.add_parser("bench", help="print performance figures")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object instead of text")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="runs per figure; medians are reported")
+    p.set_defaults(run=_bench)
+    return parser
+
+
+def main(argv=None):
+    args = make_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except ImitationError as e:
+        print(f"drake-imitation {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        name = e.filename or ""
+        print(f"drake-imitation {args.command}: error: {name}: "
+              f"{e.strerror or e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["describe", "main", "make_parser"]
