@@ -1,0 +1,533 @@
+"""Each LeafSystem in isolation: fixed inputs, evaluated outputs and
+discrete updates, against closed forms or independent computations."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_imitation.body_positions import add_object_positions
+from drake_imitation.demonstrator import SimulatedDemonstrator
+from drake_imitation.grasp import GraspLatch
+from drake_imitation.recorder import DemonstrationRecorder
+from drake_imitation.relation_controller import RelationController
+from drake_imitation.relations import GaussianTrack, TaskModel
+from drake_imitation.reproduction import IncrementalPolicy
+from drake_imitation.scenario import ArmConfig, GraspConfig
+from drake_imitation.station import make_arm_kinematics, make_parser
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+HUMAN_ARM = str(MODELS_DIR / "human_arm.sdf")
+Q0 = np.array([0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0])
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+def arm_kinematics():
+    return make_arm_kinematics(
+        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
+        "imitator",
+    )
+
+
+@pytest.fixture(scope="module")
+def kinematics():
+    return arm_kinematics()
+
+
+def apply_periodic_update(system, context):
+    values = system.EvalUniquePeriodicDiscreteUpdate(context)
+    context.get_mutable_discrete_state().SetFrom(values)
+
+
+# ------------------------------------------------------ PlantKinematics
+
+
+def test_plant_jacobian_matches_finite_differences(kinematics):
+    rng = np.random.default_rng(0)
+    lower = kinematics.position_lower_limits
+    upper = kinematics.position_upper_limits
+    for _ in range(3):
+        q = rng.uniform(lower + 0.1, upper - 0.1)
+        J = kinematics.jacobian(q)
+        assert J.shape == (3, 7)
+        h = 1e-6
+        numeric = np.empty((3, 7))
+        for k in range(7):
+            e = np.zeros(7)
+            e[k] = h
+            numeric[:, k] = (kinematics.position(q + e)
+                             - kinematics.position(q - e)) / (2 * h)
+        np.testing.assert_allclose(J, numeric, rtol=0, atol=1e-6)
+
+
+def test_plant_kinematics_limits_and_base(kinematics):
+    assert kinematics.num_positions == 7
+    np.testing.assert_allclose(kinematics.velocity_limits, np.full(7, 3.0))
+    np.testing.assert_allclose(kinematics.position_lower_limits,
+                               [-1.0, -0.5, -1.5, 0.0, -1.5, -1.2, -0.5])
+    np.testing.assert_allclose(kinematics.position_upper_limits,
+                               [3.0, 2.5, 1.5, 2.6, 1.5, 1.2, 0.6])
+    # All joints zero: the arm hangs straight down from the shoulder at
+    # 1.12 m (its Jacobian has no vertical row then).
+    J = kinematics.jacobian(np.zeros(7))
+    np.testing.assert_allclose(J[2], np.zeros(7), atol=1e-12)
+    p = kinematics.position(np.zeros(7))
+    np.testing.assert_allclose(p[:2], [0.0, 0.0], atol=1e-12)
+    assert p[2] < 1.12 - 0.5
+
+
+# ---------------------------------------------------- RelationController
+
+PERIOD = 0.01
+CUP_MEAN = np.array([0.0, 0.0, -0.02])
+
+
+def controller_model(mean=CUP_MEAN):
+    times = [0.0, 1.0, 2.0, 3.0]
+    relation = GaussianTrack(times, np.tile(mean, (4, 1)),
+                             np.full((4, 3), 1e-3))
+    # The mean gripper command passes 0.5 at t = 1.5 s.
+    gripper = GaussianTrack(times, [0.0, 0.0, 1.0, 1.0], [1e-2] * 4)
+    return TaskModel(duration=3.0, relations={"cup": relation},
+                     gripper=gripper)
+
+
+def controller_policy(kin, model):
+    return IncrementalPolicy(
+        model, 7, joint_constraints=False,
+        position_lower_limits=kin.position_lower_limits,
+        position_upper_limits=kin.position_upper_limits,
+        velocity_limits=kin.velocity_limits,
+    )
+
+
+def make_controller(kin, model=None):
+    model = controller_model() if model is None else model
+    controller = RelationController(
+        controller_policy(kin, model), kin, update_rate=1.0 / PERIOD)
+    return controller, controller.CreateDefaultContext()
+
+
+def fix_controller_inputs(controller, context, q, cup, held=0.0):
+    controller.GetInputPort("arm_positions").FixValue(context, q)
+    controller.GetInputPort("object_positions").FixValue(context, cup)
+    controller.GetInputPort("held_objects").FixValue(context, [held])
+
+
+def test_controller_initialises_to_measured_positions(kinematics):
+    controller, context = make_controller(kinematics)
+    fix_controller_inputs(controller, context, Q0, [0.4, -0.1, 0.8])
+    Simulator(controller, context).Initialize()
+    desired = controller.GetOutputPort("desired_state").Eval(context)
+    np.testing.assert_array_equal(desired, np.concatenate([Q0, np.zeros(7)]))
+    assert controller.GetOutputPort("gripper_command").Eval(context)[0] == 0
+
+
+@pytest.mark.parametrize("held", [0.0, 1.0])
+def test_controller_update_is_one_policy_step(kinematics, held):
+    controller, context = make_controller(kinematics)
+    cup = np.array([0.4, -0.1, 0.8])
+    fix_controller_inputs(controller, context, Q0, cup, held)
+    Simulator(controller, context).Initialize()
+    t = 0.7
+    context.SetTime(t)
+    apply_periodic_update(controller, context)
+    desired = controller.GetOutputPort("desired_state").Eval(context)
+
+    # The same step computed outside the system.
+    kin = arm_kinematics()
+    policy = controller_policy(kin, controller_model())
+    q_next, _, grip = policy.step(
+        t + PERIOD, Q0, kin.position(Q0), kin.jacobian(Q0), [cup],
+        dt=PERIOD, attached=[held > 0.5],
+    )
+    np.testing.assert_allclose(desired[:7], q_next, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(desired[7:], (q_next - Q0) / PERIOD,
+                               rtol=0, atol=1e-9)
+    if held:
+        np.testing.assert_allclose(desired[:7], Q0, atol=1e-12)
+    else:
+        assert np.linalg.norm(q_next - Q0) > 1e-3
+    assert grip < 0.5
+    np.testing.assert_array_equal(
+        controller.GetOutputPort("gripper_command").Eval(context), [0.0])
+
+
+def test_controller_velocity_uses_previous_desired(kinematics):
+    controller, context = make_controller(kinematics)
+    cup = np.array([0.4, -0.1, 0.8])
+    fix_controller_inputs(controller, context, Q0, cup)
+    q_prev = Q0 + 0.01
+    context.SetDiscreteState(np.concatenate([q_prev, np.zeros(8)]))
+    context.SetTime(0.2)
+    apply_periodic_update(controller, context)
+    desired = controller.GetOutputPort("desired_state").Eval(context)
+    np.testing.assert_allclose(desired[7:], (desired[:7] - q_prev) / PERIOD,
+                               rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("t", "closed"),
+    [(0.0, 0.0), (1.0, 0.0), (1.485, 0.0), (1.495, 1.0), (1.6, 1.0),
+     (2.9, 1.0)],
+)
+def test_controller_gripper_closes_where_mean_passes_half(
+        kinematics, t, closed):
+    # The update at t targets t + period: the mean is 0.5 at t + 0.01 = 1.5.
+    controller, context = make_controller(kinematics)
+    fix_controller_inputs(controller, context, Q0, [0.4, -0.1, 0.8])
+    Simulator(controller, context).Initialize()
+    context.SetTime(t)
+    apply_periodic_update(controller, context)
+    command = controller.GetOutputPort("gripper_command").Eval(context)
+    np.testing.assert_array_equal(command, [closed])
+
+
+@pytest.mark.parametrize("where", ["at_end_effector", "far", "singular"])
+def test_controller_outputs_stay_finite_and_within_limits(kinematics, where):
+    mean = np.zeros(3) if where == "at_end_effector" else CUP_MEAN
+    controller, context = make_controller(kinematics, controller_model(mean))
+    q = np.zeros(7) if where == "singular" else Q0.copy()
+    cup = {
+        "at_end_effector": kinematics.position(q),
+        "far": np.array([100.0, 0.0, 0.0]),
+        "singular": kinematics.position(q) + [0.0, 0.0, -0.2],
+    }[where]
+    lower = kinematics.position_lower_limits
+    upper = kinematics.position_upper_limits
+    fix_controller_inputs(controller, context, q, cup)
+    Simulator(controller, context).Initialize()
+    for k in range(30):
+        context.SetTime(k * PERIOD)
+        controller.GetInputPort("arm_positions").FixValue(context, q)
+        apply_periodic_update(controller, context)
+        desired = controller.GetOutputPort("desired_state").Eval(context)
+        assert np.all(np.isfinite(desired)), (k, desired)
+        q_next = desired[:7]
+        assert np.all(q_next >= lower) and np.all(q_next <= upper)
+        # Velocity limit 3 rad/s.
+        assert np.all(np.abs(desired[7:]) <= 3.0 + 1e-9)
+        q = q_next
+    if where == "at_end_effector":
+        # Nothing to do: the arm stays.
+        np.testing.assert_allclose(q, Q0, atol=1e-12)
+
+
+# ----------------------------------------------------------- GraspLatch
+
+HAND, CUP, PLATE, PAD = BodyIndex(1), BodyIndex(2), BodyIndex(3), BodyIndex(4)
+MASSES = {CUP: 0.2, PLATE: 0.5, PAD: 1.0}
+X_HT = RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), [0.0, 0.0, -0.08])
+X_WH = RigidTransform(RollPitchYaw(0.3, -0.2, 0.5), [0.3, 0.0, 1.0])
+# Tool point by hand: p_WT = R_WH p_HT + p_WH.
+TOOL = X_WH.rotation().matrix() @ np.array([0.0, 0.0, -0.08]) + [0.3, 0.0,
+                                                                  1.0]
+FAR = np.array([2.0, 2.0, 0.0])
+
+
+def make_latch():
+    latch = GraspLatch(
+        HAND, X_HT,
+        [(CUP, MASSES[CUP], True), (PLATE, MASSES[PLATE], True),
+         (PAD, MASSES[PAD], False)],
+        GraspConfig(), GRAVITY,
+    )
+    return latch, latch.CreateDefaultContext()
+
+
+def set_world(latch, context, cup=FAR, plate=FAR + 1, pad=FAR + 2,
+              command=0.0, velocities=None):
+    poses = [RigidTransform(), X_WH, RigidTransform(np.asarray(cup, float)),
+             RigidTransform(np.asarray(plate, float)),
+             RigidTransform(np.asarray(pad, float))]
+    if velocities is None:
+        velocities = [SpatialVelocity.Zero()] * 5
+    latch.GetInputPort("body_poses").FixValue(
+        context, AbstractValue.Make(poses))
+    latch.GetInputPort("body_spatial_velocities").FixValue(
+        context, AbstractValue.Make(velocities))
+    latch.GetInputPort("gripper_command").FixValue(context, [command])
+
+
+def held(latch, context):
+    return latch.GetOutputPort("held_objects").Eval(context)
+
+
+def offset(distance, direction=(1.0, 2.0, -0.5)):
+    u = np.asarray(direction) / np.linalg.norm(direction)
+    return TOOL + distance * u
+
+
+def test_tool_point_by_hand_matches_rigid_transform():
+    np.testing.assert_allclose((X_WH @ X_HT).translation(), TOOL, atol=1e-15)
+
+
+def test_latch_starts_open():
+    latch, context = make_latch()
+    set_world(latch, context, cup=TOOL)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.grasps(context) == 0 and latch.drops(context) == 0
+    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
+
+
+def test_closing_within_reach_grasps():
+    latch, context = make_latch()
+    set_world(latch, context, cup=offset(0.025), command=0.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    set_world(latch, context, cup=offset(0.025), command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
+    assert latch.grasps(context) == 1
+
+
+def test_closing_beyond_reach_does_not_grasp():
+    latch, context = make_latch()
+    set_world(latch, context, cup=offset(0.035), command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.grasps(context) == 0
+    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
+
+
+def test_closest_graspable_object_is_grasped():
+    latch, context = make_latch()
+    set_world(latch, context, cup=offset(0.02), plate=offset(0.01, (0, 1, 0)),
+              pad=TOOL, command=1.0)
+    apply_periodic_update(latch, context)
+    # The pad (welded, not graspable) is closest; the plate is next.
+    np.testing.assert_array_equal(held(latch, context), [0, 1, 0])
+
+
+def test_grasp_needs_the_command_to_close():
+    latch, context = make_latch()
+    set_world(latch, context, cup=offset(0.2), command=1.0)
+    apply_periodic_update(latch, context)
+    set_world(latch, context, cup=offset(0.01), command=1.0)
+    for _ in range(3):
+        apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.grasps(context) == 0
+    # Open, then close again: now it grasps.
+    set_world(latch, context, cup=offset(0.01), command=0.0)
+    apply_periodic_update(latch, context)
+    set_world(latch, context, cup=offset(0.01), command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
+    assert latch.grasps(context) == 1
+
+
+def grasped_latch():
+    latch, context = make_latch()
+    set_world(latch, context, cup=TOOL, command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
+    return latch, context
+
+
+def test_opening_releases():
+    latch, context = grasped_latch()
+    set_world(latch, context, cup=TOOL, command=0.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.grasps(context) == 1 and latch.drops(context) == 0
+    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
+
+
+def test_pulled_beyond_break_distance_is_a_drop():
+    latch, context = grasped_latch()
+    # Between reach (0.03) and break_distance (0.06): still held.
+    set_world(latch, context, cup=offset(0.05), command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
+    set_world(latch, context, cup=offset(0.07), command=1.0)
+    apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.drops(context) == 1 and latch.grasps(context) == 1
+
+
+def test_held_object_at_rest_at_tool_point_has_its_weight_carried():
+    latch, context = grasped_latch()
+    forces = latch.GetOutputPort("spatial_forces").Eval(context)
+    assert len(forces) == 2
+    on_object, on_hand = forces
+    weight = MASSES[CUP] * 9.81
+    assert on_object.body_index == CUP
+    np.testing.assert_allclose(on_object.F_Bq_W.translational(),
+                               [0.0, 0.0, weight], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(on_object.F_Bq_W.rotational(), np.zeros(3),
+                               atol=1e-12)
+    np.testing.assert_allclose(on_object.p_BoBq_B, np.zeros(3), atol=1e-15)
+    assert on_hand.body_index == HAND
+    np.testing.assert_allclose(on_hand.F_Bq_W.translational(),
+                               [0.0, 0.0, -weight], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(on_hand.F_Bq_W.rotational(), np.zeros(3),
+                               atol=1e-12)
+    # The reaction acts on the hand at the object's position.
+    np.testing.assert_allclose(
+        X_WH.rotation().matrix() @ on_hand.p_BoBq_B + X_WH.translation(),
+        TOOL, atol=1e-12,
+    )
+
+
+def test_held_object_spring_and_damper():
+    latch, context = grasped_latch()
+    config = GraspConfig()
+    cup = offset(0.02)
+    v_cup = np.array([0.1, -0.2, 0.05])
+    velocities = [SpatialVelocity.Zero()] * 5
+    velocities[int(CUP)] = SpatialVelocity(w=np.zeros(3), v=v_cup)
+    set_world(latch, context, cup=cup, command=1.0, velocities=velocities)
+    (on_object, on_hand) = latch.GetOutputPort("spatial_forces").Eval(context)
+    expected = (config.stiffness * (TOOL - cup) - config.damping * v_cup
+                + [0.0, 0.0, MASSES[CUP] * 9.81])
+    np.testing.assert_allclose(on_object.F_Bq_W.translational(), expected,
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(on_hand.F_Bq_W.translational(), -expected,
+                               rtol=1e-12, atol=1e-12)
+
+
+# ------------------------------------------------------ object positions
+
+
+def test_object_positions_stack_free_and_welded_bodies():
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
+    parser = make_parser(plant)
+    (cup_instance,) = parser.AddModels(str(MODELS_DIR / "cup.sdf"))
+    (pad_instance,) = parser.AddModels(str(MODELS_DIR / "target_pad.sdf"))
+    cup = plant.GetBodyByName("cup", cup_instance)
+    pad = plant.GetBodyByName("target_pad", pad_instance)
+    pad_position = np.array([0.3, 0.2, 0.72])
+    plant.WeldFrames(plant.world_frame(), pad.body_frame(),
+                     RigidTransform(pad_position))
+    plant.Finalize()
+    # Output order is the order given, welded body first here.
+    port = add_object_positions(builder, plant, [pad, cup],
+                                [pad_position, None])
+    builder.ExportOutput(port, "positions")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    X_WC = RigidTransform(RollPitchYaw(0.4, -0.3, 1.2), [0.41, -0.13, 0.9])
+    plant.SetFreeBodyPose(plant_context, cup, X_WC)
+    positions = diagram.GetOutputPort("positions").Eval(context)
+    np.testing.assert_allclose(
+        positions, np.concatenate([pad_position, X_WC.translation()]),
+        rtol=0, atol=1e-12,
+    )
+    # The same as the plant's own body poses.
+    poses = plant.get_body_poses_output_port().Eval(plant_context)
+    np.testing.assert_allclose(positions[3:], poses[int(cup.index())]
+                               .translation(), atol=1e-12)
+    np.testing.assert_allclose(positions[:3], poses[int(pad.index())]
+                               .translation(), atol=1e-12)
+
+
+# -------------------------------------------------- SimulatedDemonstrator
+
+DEMO_TIME = np.array([0.0, 1.0, 2.5, 4.0])
+DEMO_GRIPPER = np.array([0.0, 1.0, 1.0, 0.0])
+
+
+def demo_joints():
+    return np.random.default_rng(5).uniform(-1.0, 1.0, size=(4, 7))
+
+
+def demonstrator_outputs(system, context, t):
+    context.SetTime(t)
+    return (system.GetOutputPort("desired_state").Eval(context),
+            system.GetOutputPort("gripper_command").Eval(context)[0])
+
+
+def test_demonstrator_passes_through_the_samples():
+    joints = demo_joints()
+    system = SimulatedDemonstrator(DEMO_TIME, joints, DEMO_GRIPPER)
+    context = system.CreateDefaultContext()
+    for t, q in zip(DEMO_TIME, joints, strict=True):
+        state, _ = demonstrator_outputs(system, context, t)
+        assert state.shape == (14,)
+        np.testing.assert_allclose(state[:7], q, rtol=0, atol=1e-12)
+    for t in (DEMO_TIME[0], DEMO_TIME[-1]):
+        state, _ = demonstrator_outputs(system, context, t)
+        np.testing.assert_allclose(state[7:], np.zeros(7), atol=1e-12)
+
+
+def test_demonstrator_velocity_is_the_derivative():
+    joints = demo_joints()
+    system = SimulatedDemonstrator(DEMO_TIME, joints, DEMO_GRIPPER)
+    context = system.CreateDefaultContext()
+    h = 1e-6
+    for t in (0.5, 1.7, 3.2):
+        state, _ = demonstrator_outputs(system, context, t)
+        plus, _ = demonstrator_outputs(system, context, t + h)
+        minus, _ = demonstrator_outputs(system, context, t - h)
+        np.testing.assert_allclose(state[7:], (plus[:7] - minus[:7]) / (2 * h),
+                                   atol=1e-5)
+
+
+def test_demonstrator_gripper_is_piecewise_constant():
+    system = SimulatedDemonstrator(DEMO_TIME, demo_joints(), DEMO_GRIPPER)
+    context = system.CreateDefaultContext()
+    for t, expected in [(0.0, 0.0), (0.5, 0.0), (0.999, 0.0), (1.0, 1.0),
+                        (2.0, 1.0), (2.5, 1.0), (3.9, 1.0)]:
+        _, grip = demonstrator_outputs(system, context, t)
+        assert grip == expected, (t, grip)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="SimulatedDemonstrator's ZeroOrderHold drops the last gripper "
+    "sample: with gripper [0, 1, 1, 0] the command at the last sample time "
+    "t = 4 s (and after) is 1.0, not gripper[-1] = 0.0",
+)
+def test_demonstrator_gripper_at_last_sample_is_last_value():
+    system = SimulatedDemonstrator(DEMO_TIME, demo_joints(), DEMO_GRIPPER)
+    context = system.CreateDefaultContext()
+    for t, expected in zip(DEMO_TIME, DEMO_GRIPPER, strict=True):
+        _, grip = demonstrator_outputs(system, context, t)
+        assert grip == expected, (t, grip)
+
+
+# -------------------------------------------------- DemonstrationRecorder
+
+
+def test_recorder_samples_at_its_rate(kinematics):
+    recorder = DemonstrationRecorder(kinematics, ["cup", "target"], 5.0)
+    context = recorder.CreateDefaultContext()
+    objects = np.array([0.4, -0.1, 0.77, 0.3, 0.2, 0.72])
+    recorder.GetInputPort("arm_positions").FixValue(context, Q0)
+    recorder.GetInputPort("object_positions").FixValue(context, objects)
+    recorder.GetInputPort("gripper_command").FixValue(context, [0.7])
+    Simulator(recorder, context).AdvanceTo(1.0)
+    demo = recorder.demonstration()
+    np.testing.assert_allclose(demo.time, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
+                               atol=1e-12)
+    expected_ee = arm_kinematics().position(Q0)
+    np.testing.assert_allclose(demo.end_effector, np.tile(expected_ee, (6, 1)),
+                               atol=1e-12)
+    np.testing.assert_array_equal(demo.joints, np.tile(Q0, (6, 1)))
+    np.testing.assert_array_equal(demo.objects["cup"],
+                                  np.tile(objects[:3], (6, 1)))
+    np.testing.assert_array_equal(demo.objects["target"],
+                                  np.tile(objects[3:], (6, 1)))
+    np.testing.assert_array_equal(demo.gripper, np.full(6, 0.7))
+
+
+def test_recorder_clips_the_gripper_command(kinematics):
+    recorder = DemonstrationRecorder(kinematics, ["cup"], 10.0)
+    context = recorder.CreateDefaultContext()
+    recorder.GetInputPort("arm_positions").FixValue(context, Q0)
+    recorder.GetInputPort("object_positions").FixValue(context, [0, 0, 1.0])
+    recorder.GetInputPort("gripper_command").FixValue(context, [1.3])
+    Simulator(recorder, context).AdvanceTo(0.35)
+    demo = recorder.demonstration()
+    assert demo.num_samples == 4
+    np.testing.assert_array_equal(demo.gripper, np.ones(4))
