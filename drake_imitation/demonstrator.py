@@ -28,8 +28,12 @@ class SimulatedDemonstrator(LeafSystem):
         self._q = PiecewisePolynomial.CubicShapePreserving(
             time, joints.T, zero_end_point_derivatives=True)
         self._v = self._q.derivative(1)
+        # A zero-order hold holds sample i on [t_i, t_i+1): repeat the last
+        # sample one second on so that it is held from its own time on.
+        gripper = np.asarray(gripper, dtype=float)
         self._grip = PiecewisePolynomial.ZeroOrderHold(
-            time, np.asarray(gripper, dtype=float)[None, :])
+            np.append(time, time[-1] + 1.0), np.append(gripper, gripper[-1])[
+                None, :])
         m = joints.shape[1]
         self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * m), self._CalcState)

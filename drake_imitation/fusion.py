@@ -14,7 +14,8 @@ pseudo-inverse of the mapped covariance:
 
     Lambda_i = A^+T Sigma_i^-1 A^+,   eta_i = A^+T Sigma_i^-1 Delta_i,
 
-with A^+ = U diag((s^2 + lambda^2) / s) V^T from the SVD J = U diag(s) V^T.
+with A^+ = U diag((s^2 + lambda^2) / s) V^T = (I + lambda^2 (J J^T)^-1) J
+from the SVD J = U diag(s) V^T.
 For a square, non-singular J this is exactly Eq. 15-16; otherwise it is the
 same Gaussian restricted to the directions the relation constrains. A weak
 "rest" prior (joint displacement zero, variance `rest_variance`) makes the
@@ -25,6 +26,7 @@ Pure numpy; no pydrake.
 """
 
 import numpy as np
+from scipy.linalg import lapack
 
 
 def damped_least_squares(jacobian, damping):
@@ -76,22 +78,29 @@ def task_information(
         precision: (k,) diagonal or (k, k) full task-space information.
         weighted_displacement: (k,) information vector Sigma^-1 Delta.
         damping: lambda of the damped least squares.
-        singular_value_floor: singular values of J below this are raised to
-            it, so a singular J gives a large but finite information.
+        singular_value_floor: singular values of J below this count as
+            this in the damping term, so a singular J gives a finite
+            information.
 
     Returns:
         (Lambda (m, m), eta (m,)): information matrix and vector in joint
         space, Lambda = A^+T Sigma^-1 A^+ and eta = A^+T Sigma^-1 Delta.
     """
     J = np.asarray(jacobian, dtype=float)
-    U, s, Vt = np.linalg.svd(J, full_matrices=False)
-    s = np.maximum(s, singular_value_floor)
-    # Rows of B = A^+ = U diag((s^2 + lambda^2) / s) V^T, written as
-    # B = (U * d) @ Vt; then Lambda = B^T P B and eta = B^T w.
-    B = (U * ((s * s + damping**2) / s)) @ Vt
+    # A^+ = U diag((s^2 + lambda^2)/s) V^T = N J with N = U diag(1 +
+    # lambda^2 / s^2) U^T, and (s^2, U) the eigen-decomposition of the 3x3
+    # J J^T: cheaper than an SVD of J (this runs at 1 kHz). Squared singular
+    # values below floor^2 are raised to it, so a singular J stays finite.
+    eigenvalues, U, info = lapack.dsyev(J @ J.T)  # numpy's eigh: 4x slower
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eigen-decomposition failed ({info})")
+    scale = 1.0 + damping**2 / np.maximum(eigenvalues,
+                                         singular_value_floor**2)
+    N = (U * scale) @ U.T
     P = np.asarray(precision, dtype=float)
-    PB = P[:, None] * B if P.ndim == 1 else P @ B
-    return B.T @ PB, B.T @ np.asarray(weighted_displacement, dtype=float)
+    NP = N * P if P.ndim == 1 else N @ P
+    w = N @ np.asarray(weighted_displacement, dtype=float)
+    return J.T @ (NP @ N) @ J, J.T @ w
 
 
 def fuse(information_terms, rest_variance=np.inf):
@@ -115,5 +124,34 @@ def fuse(information_terms, rest_variance=np.inf):
     eta = sum(e for _, e in terms)
     if np.isfinite(rest_variance):
         Lambda = Lambda + np.eye(len(eta)) / rest_variance
-    covariance = np.linalg.inv(Lambda)
-    return covariance @ eta, covariance
+    return solve_information(Lambda, eta)
+
+
+def solve_information(information, eta, covariance=True):
+    """Mean and covariance of a Gaussian in information form.
+
+    Args:
+        information: (m, m) symmetric positive definite Lambda.
+        eta: (m,) information vector.
+        covariance: Also compute Lambda^-1 (else None is returned for it).
+
+    Returns:
+        (Lambda^-1 eta, Lambda^-1 or None), by a Cholesky factorisation.
+
+    Raises:
+        np.linalg.LinAlgError: if Lambda is not positive definite.
+    """
+    factor, info = lapack.dpotrf(information)
+    pivots = np.abs(np.diag(factor)) if info == 0 else None
+    # A Cholesky factor of a numerically singular matrix can succeed with a
+    # pivot at rounding level: reject a pivot ratio below 1e-7 (condition
+    # number above 1e14), where the solution would be rounding noise.
+    if info != 0 or pivots.min() <= 1e-7 * pivots.max():
+        raise np.linalg.LinAlgError(
+            "the fused information is singular or not positive definite: "
+            "some joint directions are unconstrained (add a rest prior)")
+    mean, _ = lapack.dpotrs(factor, eta)
+    if not covariance:
+        return mean, None
+    upper, _ = lapack.dpotri(factor)
+    return mean, np.triu(upper) + np.triu(upper, 1).T

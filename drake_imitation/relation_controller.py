@@ -79,7 +79,7 @@ class RelationController(LeafSystem):
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period, q, kin.position(q),
             kin.jacobian(q), objects, self._obstacles, dt=self._period,
-            attached=held,
+            attached=held, covariance=False,
         )
         x = np.empty(2 * m + 1)
         x[:m] = q_next

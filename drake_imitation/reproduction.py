@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from drake_imitation.errors import ImitationError
-from drake_imitation.fusion import task_information
+from drake_imitation.fusion import solve_information, task_information
 from drake_imitation.obstacles import obstacle_constraint
 
 
@@ -87,8 +87,11 @@ class IncrementalPolicy:
             extra.append(model.joints)
         if model.gripper is not None:
             extra.append(model.gripper)
-        first = (relations + extra)[:1]
-        grid = first[0].times if first else np.array([0.0, self.duration])
+        tracks = relations + extra
+        grid = (np.unique(np.concatenate([t.times for t in tracks]))
+                if tracks else np.array([0.0, self.duration]))
+        if len(grid) < 2:
+            grid = np.array([grid[0], grid[0] + 1.0])
         columns = [np.zeros((len(grid), 0))]
         columns += [r.mean(grid) for r in relations]
         columns += [r.variance(grid) for r in relations]
@@ -135,7 +138,7 @@ class IncrementalPolicy:
         return out
 
     def step(self, t_next, q, end_effector, jacobian, objects,
-             obstacles=(), dt=None, attached=None):
+             obstacles=(), dt=None, attached=None, covariance=True):
         """One incremental step towards model time t_next.
 
         Args:
@@ -152,10 +155,13 @@ class IncrementalPolicy:
                 change with q (its Jacobian is zero) and it constrains
                 nothing; without this, any grasp offset would be chased
                 forever.
+            covariance: Compute Sigma_hat (False saves time in a loop that
+                needs only the mean).
 
         Returns:
-            (q_next (m,), covariance Sigma_hat (m, m), gripper command or
-            None). q_next is Eq. 15 clipped to the joint and velocity limits.
+            (q_next (m,), covariance Sigma_hat (m, m) or None, gripper
+            command or None). q_next is Eq. 15 clipped to the joint and
+            velocity limits.
         """
         row = self._lookup(t_next)
         n3, m = 3 * len(self.relation_names), self.num_positions
@@ -185,13 +191,13 @@ class IncrementalPolicy:
             diagonal += joint_precision
             eta = eta + joint_precision * (row[2 * n3: 2 * n3 + m] - q)
         information[np.diag_indices(m)] += diagonal
-        covariance = np.linalg.inv(information)  # Eq. 16
-        step = covariance @ eta  # Eq. 15
+        step, sigma = solve_information(  # Eq. 15-16
+            information, eta, covariance)
         if dt is not None:
             reach = self._velocity * dt
             step = np.minimum(np.maximum(step, -reach), reach)
         q_next = np.minimum(np.maximum(q + step, self._lower), self._upper)
-        return q_next, covariance, (
+        return q_next, sigma, (
             float(row[self._gripper_column]) if self._has_gripper else None)
 
 
@@ -297,12 +303,14 @@ def _object_array(objects, names, t):
             f"objects at t={t:.3f} lack {missing}; the task model relates "
             f"the end effector to {list(names)}"
         )
+    if not names:
+        return np.zeros((0, 3))
     out = np.array([np.asarray(objects[n], dtype=float) for n in names])
     if out.shape != (len(names), 3) or not np.all(np.isfinite(out)):
         raise ImitationError(
             f"objects at t={t:.3f} must be finite 3-vectors"
         )
-    return out.reshape(len(names), 3)
+    return out
 
 
 __all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]

@@ -168,14 +168,6 @@ def _seven_joint_problem(seed):
     return J, sigmas, deltas
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fuse() documents LinAlgError for a singular fused information, "
-    "but a numerically rank-3 7x7 information is not always detected: with "
-    "np.linalg.inv seeds 1, 2, 3 return steps of up to 0.25, 0.75, 4.9 rad; "
-    "with a Cholesky solve seed 142 returns a step of 1.84 rad and a "
-    "covariance of 1.3e14 (eigenvalues of Lambda down to -4.6e-14)",
-)
 def test_seven_joints_task_only_without_rest_prior_is_singular():
     undetected = []
     for seed in range(200):

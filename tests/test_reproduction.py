@@ -236,12 +236,6 @@ def test_joint_relation_pulls_towards_the_joint_mean():
     np.testing.assert_allclose(q, mean, atol=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="reproduce() with a model without relations (joint relation "
-    "only) and objects={} raises 'objects at t=0.000 must be finite "
-    "3-vectors': _object_array builds an array of shape (0,), not (0, 3)",
-)
 def test_reproduce_a_joint_only_model():
     mean = np.array([0.3, -0.2, 0.1])
     rep = reproduce(_joint_only_model(mean), PointKinematics(), np.zeros(3),
@@ -344,13 +338,6 @@ def test_learned_model_generalises_to_a_new_object_position():
 # ------------------------------------------------------- known bugs
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="IncrementalPolicy samples every track on the first relation "
-    "track's time grid (and clamps at its end), so tracks on other grids "
-    "are interpolated wrongly: gripper.mean(1.1) = 0.5 but "
-    "targets(1.1)['gripper'] = 0.275",
-)
 def test_policy_targets_tracks_on_different_grids():
     relation = constant_track(np.array([0.1, 0.0, 0.0]), 1e-3, 4.0)
     gripper = GaussianTrack([0.0, 1.0, 1.2, 4.0], [0.0, 0.0, 1.0, 1.0],

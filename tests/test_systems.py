@@ -482,12 +482,6 @@ def test_demonstrator_gripper_is_piecewise_constant():
         assert grip == expected, (t, grip)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="SimulatedDemonstrator's ZeroOrderHold drops the last gripper "
-    "sample: with gripper [0, 1, 1, 0] the command at the last sample time "
-    "t = 4 s (and after) is 1.0, not gripper[-1] = 0.0",
-)
 def test_demonstrator_gripper_at_last_sample_is_last_value():
     system = SimulatedDemonstrator(DEMO_TIME, demo_joints(), DEMO_GRIPPER)
     context = system.CreateDefaultContext()

@@ -1,0 +1,194 @@
+"""Performance figures, measured side by side in one run (medians).
+
+`drake-imitation bench` prints them; `--json` gives the same figures as one
+JSON object with these stable names:
+
+- `controller_update_us`: one `RelationController` update (the Python
+  callback: ports, kinematics, policy step) for the 7-DoF human-like arm
+  with 5 relations and the joint relation. Target <= 50.
+- `controller_update_call_us`: the same update evaluated through Drake
+  (`EvalUniquePeriodicDiscreteUpdate`), including the framework's dispatch.
+- `drake_python_event_us`, `drake_jacobian_us`: the floors this sits on: an
+  empty Python periodic update, and one translational Jacobian of the
+  controller plant at a new q.
+- `learning_s`: `learn_task` on 8 demonstrations x 1000 samples x 5 objects
+  (with joints, gripper, DDTW alignment). Target < 0.5.
+- `ddtw_ms`, `raw_dtw_ms`, `ddtw_over_raw`: `ddtw` against dtaidistance's
+  C DTW path on the raw series of the same demonstrations. Target <= 1.5.
+- `realtime_factor`: simulated over wall-clock time of the closed-loop
+  pick-and-place reproduction with the controller at 1 kHz. Target >= 10.
+"""
+
+import statistics
+import time
+
+import numpy as np
+
+_SCENARIO = "pick_and_place.yaml"
+
+
+def _median_us(function, repeats):
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        samples.append(time.perf_counter() - start)
+    return statistics.median(samples) * 1e6
+
+
+def synthetic_demonstrations(num_demos=8, num_samples=1000, num_objects=5,
+                             num_joints=7, seed=0):
+    """Pick-and-place-like demonstrations of a given size (for timing)."""
+    from drake_imitation.demonstration import Demonstration
+    from drake_imitation.human_motion import pick_and_place_motion
+
+    rng = np.random.default_rng(seed)
+    demos = []
+    for _ in range(num_demos):
+        duration = rng.uniform(6.0, 8.0)
+        motion = pick_and_place_motion(
+            rng, home=[0.3, 0.0, 1.0], grasp=[0.35, -0.15, 0.77],
+            place=[0.35, 0.15, 0.77], duration=duration,
+            rate=(num_samples - 1) / duration,
+        )
+        hand = motion.hand[:num_samples]
+        objects = {
+            f"object{k}": np.tile(rng.uniform(-0.5, 0.5, 3), (len(hand), 1))
+            for k in range(num_objects)
+        }
+        phase = np.linspace(0.0, 1.0, len(hand))[:, None]
+        joints = np.sin(np.pi * phase * rng.uniform(0.5, 2.0, num_joints))
+        demos.append(Demonstration(
+            time=motion.time[:num_samples], end_effector=hand,
+            objects=objects, joints=joints,
+            gripper=motion.gripper[:num_samples]))
+    return demos
+
+
+def bench_controller(repeats):
+    """Controller update time, 7-DoF arm, 5 relations + joint relation."""
+    from pydrake.systems.framework import LeafSystem
+
+    from drake_imitation.relation_controller import RelationController
+    from drake_imitation.relations import learn_task
+    from drake_imitation.reproduction import IncrementalPolicy
+    from drake_imitation.scenario import MODELS_DIR, load_scenario
+    from drake_imitation.station import make_arm_kinematics
+
+    scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
+    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+    model = learn_task(synthetic_demonstrations(
+        num_demos=4, num_samples=40, num_objects=5))
+    policy = IncrementalPolicy(
+        model, 7, position_lower_limits=kinematics.position_lower_limits,
+        position_upper_limits=kinematics.position_upper_limits,
+        velocity_limits=kinematics.velocity_limits)
+    controller = RelationController(policy, kinematics, update_rate=1000.0)
+    context = controller.CreateDefaultContext()
+    rng = np.random.default_rng(0)
+    q0 = np.array(scenario.imitator.initial_positions)
+    controller.GetInputPort("object_positions").FixValue(
+        context, rng.uniform(-0.5, 0.5, 15))
+    controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
+    q_port = controller.GetInputPort("arm_positions")
+    calls = []
+    for k in range(max(repeats, 1) * 200):
+        q_port.FixValue(context, q0 + 0.01 * np.sin(k + np.arange(7)))
+        context.SetTime(1e-3 * k)
+        start = time.perf_counter()
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
+        calls.append(time.perf_counter() - start)
+    inner = np.median(controller.update_seconds) * 1e6
+
+    class Empty(LeafSystem):
+        def __init__(self):
+            LeafSystem.__init__(self)
+            self.DeclareDiscreteState(1)
+            self.DeclarePeriodicDiscreteUpdateEvent(1e-3, 0.0, self._Update)
+
+        def _Update(self, context, state):
+            pass
+
+    empty = Empty()
+    empty_context = empty.CreateDefaultContext()
+    event_us = _median_us(
+        lambda: empty.EvalUniquePeriodicDiscreteUpdate(empty_context),
+        200 * max(repeats, 1))
+    qs = iter(q0 + 0.01 * np.sin(k + np.arange(7))
+              for k in range(400 * max(repeats, 1)))
+    jacobian_us = _median_us(lambda: kinematics.jacobian(next(qs)),
+                             200 * max(repeats, 1))
+    return {
+        "controller_update_us": float(inner),
+        "controller_update_call_us": float(np.median(calls) * 1e6),
+        "drake_python_event_us": float(event_us),
+        "drake_jacobian_us": float(jacobian_us),
+    }
+
+
+def bench_learning(repeats):
+    """learn_task and DDTW timings on 8 x 1000 x 5 demonstrations."""
+    from dtaidistance import dtw
+
+    from drake_imitation.alignment import ddtw
+    from drake_imitation.relations import learn_task
+
+    demos = synthetic_demonstrations()
+    learning = statistics.median(
+        _timed(lambda: learn_task(demos)) for _ in range(repeats))
+    a = np.column_stack([demos[0].end_effector, demos[0].gripper])
+    b = np.column_stack([demos[1].end_effector, demos[1].gripper])
+    ddtw_us, raw_us = [], []
+    for _ in range(repeats):  # interleaved, side by side
+        ddtw_us.append(_timed(lambda: ddtw(a, b)))
+        raw_us.append(_timed(lambda: dtw.warping_path_fast(
+            a, b, include_distance=True)))
+    ddtw_s, raw_s = statistics.median(ddtw_us), statistics.median(raw_us)
+    return {
+        "learning_s": learning,
+        "ddtw_ms": ddtw_s * 1e3,
+        "raw_dtw_ms": raw_s * 1e3,
+        "ddtw_over_raw": ddtw_s / raw_s,
+    }
+
+
+def bench_closed_loop(repeats):
+    """Real-time factor of the pick-and-place reproduction at 1 kHz."""
+    from drake_imitation.demonstrate import record_demonstrations
+    from drake_imitation.experiment import learn_from_scenario, run_reproduction
+    from drake_imitation.scenario import MODELS_DIR, load_scenario
+
+    scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
+    scenario.reproduction.controller_rate = 1000.0
+    demos = [d for d, _ in record_demonstrations(scenario)]
+    model = learn_from_scenario(demos, scenario)
+    factors, updates = [], []
+    for _ in range(max(1, repeats // 2)):
+        run = run_reproduction(scenario, model)
+        factors.append(run["sim_s"] / run["wall_s"])
+        updates.append(np.median(run["controller"].update_seconds) * 1e6)
+    return {
+        "realtime_factor": statistics.median(factors),
+        "closed_loop_controller_update_us": float(statistics.median(updates)),
+    }
+
+
+def _timed(function):
+    start = time.perf_counter()
+    function()
+    return time.perf_counter() - start
+
+
+def run_benchmarks(repeats=5, log=print):
+    """Runs every benchmark; returns the figures (and prints them)."""
+    figures = {}
+    for name, bench in (("controller", bench_controller),
+                        ("learning", bench_learning),
+                        ("closed loop", bench_closed_loop)):
+        result = bench(repeats)
+        figures.update(result)
+        if log is not None:
+            log(f"[{name}]")
+            for key, value in result.items():
+                log(f"  {key}: {value:.4g}")
+    return figures
