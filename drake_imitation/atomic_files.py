@@ -25,6 +25,7 @@ def atomic_path(path):
     )
     os.close(fd)
     tmp = Path(tmp)
+    os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes it 0600
     try:
         yield tmp
         os.replace(tmp, path)
@@ -36,3 +37,10 @@ def write_text_atomic(path, text):
     """Writes `text` to `path` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def current_umask():
+    """The process's umask (read by setting and restoring it)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

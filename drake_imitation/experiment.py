@@ -3,6 +3,7 @@ measure, with every output written atomically into one folder."""
 
 import contextlib
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -13,7 +14,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from drake_imitation.alignment import align
-from drake_imitation.atomic_files import write_text_atomic
+from drake_imitation.atomic_files import current_umask, write_text_atomic
 from drake_imitation.demonstrate import record_demonstrations
 from drake_imitation.errors import ImitationError
 from drake_imitation.relation_controller import RelationController
@@ -35,7 +36,8 @@ def learn_from_scenario(demos, scenario):
     )
 
 
-def run_reproduction(scenario, model, *, meshcat=None, duration=None):
+def run_reproduction(scenario, model, *, meshcat=None, duration=None,
+                     live=False):
     """Reproduces the learned task in the scenario's new situation.
 
     Args:
@@ -43,6 +45,8 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None):
         model: The learned `TaskModel`.
         meshcat: Meshcat to record the run in, or None.
         duration: Simulated seconds; model duration + extra_time by default.
+        live: Show the run in `meshcat` as it happens, in real time (else
+            only the recording is published, at the end).
 
     Returns:
         dict with `station`, `context` (final), `log` (a `Demonstration` of
@@ -79,7 +83,9 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None):
     context = simulator.get_mutable_context()
     if station.visualizer is not None:
         station.visualizer.StartRecording(
-            set_transforms_while_recording=False)
+            set_transforms_while_recording=live)
+    if live:
+        simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()
     sim_s = model.duration + config.extra_time if duration is None else (
         duration)
@@ -168,6 +174,7 @@ def output_folder(out_dir, overwrite=False):
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.",
                                  dir=out_dir.parent))
+    os.chmod(work, 0o777 & ~current_umask())  # mkdtemp makes it 0700
     try:
         yield work
         if out_dir.is_dir():
@@ -184,8 +191,9 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
     """Runs the reproduction, writes replay and plots, returns metrics."""
     from drake_imitation import plots
 
+    live = meshcat is not None
     meshcat = meshcat or Meshcat()
-    run = run_reproduction(scenario, model, meshcat=meshcat)
+    run = run_reproduction(scenario, model, meshcat=meshcat, live=live)
     metrics = placement_metrics(scenario, run)
     updates = np.asarray(run["controller"].update_seconds)
     metrics.update({
@@ -199,7 +207,7 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
         metrics["path_distance_to_demos_m"] = distances
         metrics["min_path_distance_to_demos_m"] = min(distances)
         plots.plot_reproduction(demos, run["log"], work / "paths.png")
-    (work / "replay.html").write_text(meshcat.StaticHtml())
+    write_text_atomic(work / "replay.html", meshcat.StaticHtml())
     plots.plot_relations(model, work / "relations.png")
     run["log"].save(work / "reproduction.npz")
     return metrics
