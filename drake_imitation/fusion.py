@@ -142,7 +142,7 @@ def solve_information(information, eta, covariance=True):
         np.linalg.LinAlgError: if Lambda is not positive definite.
     """
     factor, info = lapack.dpotrf(information)
-    pivots = np.abs(np.diag(factor)) if info == 0 else None
+    pivots = factor.diagonal()  # positive where the factorisation worked
     # A Cholesky factor of a numerically singular matrix can succeed with a
     # pivot at rounding level: reject a pivot ratio below 1e-7 (condition
     # number above 1e14), where the solution would be rounding noise.

@@ -25,19 +25,13 @@ class PlantKinematics:
         self.velocity_limits = plant.GetVelocityUpperLimits()
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
-        self._q = None
 
     @property
     def num_positions(self):
         return self.plant.num_positions()
 
     def _set(self, q):
-        # Setting positions invalidates the plant's kinematics cache; skip
-        # it when q is unchanged (position() then jacobian() at one q).
-        q = np.asarray(q, dtype=float)
-        if self._q is None or not np.array_equal(q, self._q):
-            self.plant.SetPositions(self._context, q)
-            self._q = q.copy()
+        self.plant.SetPositions(self._context, q)
 
     def position(self, q):
         """World position (3,) of the frame's origin at configuration q."""
@@ -47,6 +41,15 @@ class PlantKinematics:
     def jacobian(self, q):
         """(3, m) translational Jacobian of the frame origin w.r.t. q."""
         self._set(q)
+        return self._jacobian()
+
+    def position_and_jacobian(self, q):
+        """Both at once, setting q once (what a controller update needs)."""
+        self._set(q)
+        return (self.frame.CalcPoseInWorld(self._context).translation(),
+                self._jacobian())
+
+    def _jacobian(self):
         return self.plant.CalcJacobianTranslationalVelocity(
             self._context, JacobianWrtVariable.kQDot, self.frame,
             self._origin, self._world, self._world,

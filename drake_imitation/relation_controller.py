@@ -75,15 +75,14 @@ class RelationController(LeafSystem):
         q = self._q.Eval(context)
         objects = self._objects.Eval(context).reshape(-1, 3)
         held = self._held.Eval(context) > 0.5
-        kin = self._kinematics
+        x_E, J = self._kinematics.position_and_jacobian(q)
         q_next, _, grip = self._policy.step(
-            context.get_time() + self._period, q, kin.position(q),
-            kin.jacobian(q), objects, self._obstacles, dt=self._period,
-            attached=held, covariance=False,
+            context.get_time() + self._period, q, x_E, J, objects,
+            self._obstacles, dt=self._period, attached=held,
+            covariance=False,
         )
-        x = np.empty(2 * m + 1)
+        x = discrete_state.get_mutable_value(self._state)
+        x[m: 2 * m] = (q_next - x[:m]) / self._period
         x[:m] = q_next
-        x[m: 2 * m] = (q_next - self._x(context)[:m]) / self._period
         x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
         self.update_seconds.append(time.perf_counter() - start)

@@ -10,6 +10,7 @@ Drake `RelationController` runs the same policy inside a simulation.
 Pure numpy; no pydrake.
 """
 
+import bisect
 import dataclasses
 from collections.abc import Mapping
 
@@ -98,6 +99,7 @@ class IncrementalPolicy:
         for track in extra:
             columns += [track.mean(grid), track.variance(grid)]
         self._grid = np.asarray(grid, dtype=float)
+        self._grid_list = self._grid.tolist()  # bisect beats searchsorted
         self._table = np.hstack(columns)
         self._has_gripper = model.gripper is not None
         # Column of the gripper mean (the last two columns are its mean and
@@ -109,8 +111,8 @@ class IncrementalPolicy:
 
     def _lookup(self, t):
         """The table row at time t, linearly interpolated (t clamped)."""
-        g = self._grid
-        i = min(max(int(np.searchsorted(g, t)), 1), len(g) - 1)
+        g = self._grid_list
+        i = min(max(bisect.bisect_left(g, t), 1), len(g) - 1)
         w = min(max((t - g[i - 1]) / (g[i] - g[i - 1]), 0.0), 1.0)
         return (1.0 - w) * self._table[i - 1] + w * self._table[i]
 
@@ -170,8 +172,9 @@ class IncrementalPolicy:
         delta = (np.asarray(objects, dtype=float) - x_E).ravel() - row[:n3]
         precision = 1.0 / row[n3: 2 * n3]
         if attached is not None:
-            precision = precision * np.repeat(
-                ~np.asarray(attached, dtype=bool), 3)
+            attached = np.asarray(attached, dtype=bool)
+            if attached.any():
+                precision = precision * np.repeat(~attached, 3)
         task_precision = precision.reshape(-1, 3).sum(axis=0)
         task_weighted = (precision * delta).reshape(-1, 3).sum(axis=0)
         for obstacle in obstacles:
@@ -184,13 +187,13 @@ class IncrementalPolicy:
                 self.singular_value_floor)
         else:
             information, eta = np.zeros((m, m)), np.zeros(m)
-        diagonal = np.full(m, self._rest_precision)
+        diagonal = information.reshape(-1)[:: m + 1]  # a view
+        diagonal += self._rest_precision
         if self.joint_constraints:
             # Eq. 14: the joint relation, already in joint space.
             joint_precision = 1.0 / row[2 * n3 + m: 2 * n3 + 2 * m]
             diagonal += joint_precision
             eta = eta + joint_precision * (row[2 * n3: 2 * n3 + m] - q)
-        information[np.diag_indices(m)] += diagonal
         step, sigma = solve_information(  # Eq. 15-16
             information, eta, covariance)
         if dt is not None:
