@@ -1,10 +1,10 @@
 """Obstacle constraints added online during reproduction (Eq. 17-18).
 
 An obstacle that no demonstration had becomes one more Gaussian on the next
-displacement of a point of the robot: an attractor at distance `alpha` on
-the side of the point away from the obstacle, with a variance that grows
-with the distance, so the constraint matters near the obstacle and fades
-far from it. Pure numpy; no pydrake.
+displacement of a point of the robot (the end effector in the paper; the
+closest point of every link here): it asks the point to stand `alpha` away
+from the obstacle, with a variance that grows with the distance (Eq. 18).
+Pure numpy; no pydrake.
 """
 
 import dataclasses
@@ -48,25 +48,76 @@ class Obstacle:
         object.__setattr__(self, "position", tuple(p))
 
 
-def obstacle_constraint(point, obstacle):
-    """The obstacle's Gaussian on the displacement of `point` (Eq. 17-18).
+def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
+    """The Gaussian of Eq. 17-18 for a robot point near an obstacle.
 
-    Eq. 17 prints Delta_O = -alpha (x_E - x_O)/|x_E - x_O|, which points at
-    the obstacle; the text ("an attractor at the opposite side of the end
-    effector") and the purpose say away from it, which is what this returns.
+    Eq. 17 is the mean of a relation between the obstacle and the point,
+    mu_O = -alpha n (the obstacle is to stand alpha away from the point, on
+    the side opposite the normal: "an attractor at the opposite side");
+    through Eq. 11 it asks the point to move by (alpha - d) n. It is applied
+    one-sided, as a potential field: only while d < alpha, so an obstacle
+    pushes and never pulls a distant robot towards itself.
 
     Args:
-        point: (3,) the robot point x_E (end effector or closest point).
+        distance: Signed distance d from the obstacle to the point, metres
+            (negative inside).
+        normal: (3,) unit vector n from the obstacle towards the point.
+        alpha: Desired distance, metres (Eq. 17).
+        beta: Variance at contact, m^2 (Eq. 18).
+        length_scale: Distance scale of Eq. 18, metres (the paper: 1).
+
+    Returns:
+        (displacement (3,), variance): Delta = max(alpha - d, 0) n and
+        Sigma_O = beta * exp(d^2 / length_scale^2) (times I).
+    """
+    n = np.asarray(normal, dtype=float)
+    exponent = min((distance / length_scale) ** 2, 700.0)
+    return max(alpha - distance, 0.0) * n, beta * np.exp(exponent)
+
+
+def obstacle_constraint(point, obstacle):
+    """Eq. 17-18 for a point obstacle (the paper's marker) at the end
+    effector: d = |x_E - x_O|, n = (x_E - x_O) / d (+z when they coincide,
+    so the result is never NaN). See `clearance_constraint`.
+
+    Args:
+        point: (3,) the robot point x_E.
         obstacle: An `Obstacle`.
 
     Returns:
-        (displacement (3,), variance float): Delta_O = alpha * n with n the
-        unit vector from the obstacle to the point (+z when they coincide,
-        so the result is never NaN), and
-        Sigma_O = beta * exp(|x_E - x_O|^2 / length_scale^2) (times I).
+        (displacement (3,), variance float).
     """
     offset = np.asarray(point, dtype=float) - np.asarray(obstacle.position)
     distance = float(np.linalg.norm(offset))
     n = offset / distance if distance > 1e-12 else np.array([0.0, 0.0, 1.0])
-    exponent = min((distance / obstacle.length_scale) ** 2, 700.0)
-    return obstacle.alpha * n, obstacle.beta * np.exp(exponent)
+    return clearance_constraint(distance, n, obstacle.alpha, obstacle.beta,
+                                obstacle.length_scale)
+
+
+@dataclasses.dataclass(frozen=True)
+class ClearanceConstraint:
+    """The closest point of one robot body to one obstacle (whole-body
+    clearance), as `ObstacleConstraintSource` finds it.
+
+    Attributes:
+        body: Name of the robot body the point is fixed to.
+        point_in_body: (3,) the point in that body's frame, metres.
+        distance: Signed distance to the obstacle, metres.
+        normal: (3,) unit vector from the obstacle to the point, world.
+        obstacle: Name of the obstacle.
+        alpha, beta, length_scale: the obstacle's Eq. 17-18 parameters.
+    """
+
+    body: str
+    point_in_body: np.ndarray
+    distance: float
+    normal: np.ndarray
+    obstacle: str
+    alpha: float
+    beta: float
+    length_scale: float = 1.0
+
+    def gaussian(self):
+        """(displacement (3,), variance) of Eq. 17-18 for this point."""
+        return clearance_constraint(self.distance, self.normal, self.alpha,
+                                    self.beta, self.length_scale)

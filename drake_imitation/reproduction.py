@@ -140,7 +140,8 @@ class IncrementalPolicy:
         return out
 
     def step(self, t_next, q, end_effector, jacobian, objects,
-             obstacles=(), dt=None, attached=None, covariance=True):
+             obstacles=(), dt=None, attached=None, covariance=True,
+             point_constraints=()):
         """One incremental step towards model time t_next.
 
         Args:
@@ -159,6 +160,9 @@ class IncrementalPolicy:
                 forever.
             covariance: Compute Sigma_hat (False saves time in a loop that
                 needs only the mean).
+            point_constraints: Gaussians on the displacement of other robot
+                points, as (jacobian (3, m), displacement (3,), variance)
+                triples (the whole-body obstacle constraints).
 
         Returns:
             (q_next (m,), covariance Sigma_hat (m, m) or None, gripper
@@ -187,6 +191,13 @@ class IncrementalPolicy:
                 self.singular_value_floor)
         else:
             information, eta = np.zeros((m, m)), np.zeros(m)
+        for point_jacobian, displacement, variance in point_constraints:
+            L, e = task_information(
+                point_jacobian, np.full(3, 1.0 / variance),
+                displacement / variance, self.damping,
+                self.singular_value_floor)
+            information = information + L
+            eta = eta + e
         diagonal = information.reshape(-1)[:: m + 1]  # a view
         diagonal += self._rest_precision
         if self.joint_constraints:

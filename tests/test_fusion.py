@@ -12,7 +12,11 @@ from drake_imitation.fusion import (
     joint_gaussian,
     task_information,
 )
-from drake_imitation.obstacles import Obstacle, obstacle_constraint
+from drake_imitation.obstacles import (
+    Obstacle,
+    clearance_constraint,
+    obstacle_constraint,
+)
 
 
 def _well_conditioned(rng, k, m, low=0.5, high=2.0):
@@ -287,8 +291,11 @@ def test_obstacle_constraint_direction_magnitude_and_variance(length_scale):
         u /= np.linalg.norm(u)
         point = centre + d * u
         displacement, variance = obstacle_constraint(point, obstacle)
-        # Away from the obstacle (the text of Sec. V-B), length alpha.
-        np.testing.assert_allclose(displacement, 0.07 * u, rtol=1e-12)
+        # Eq. 17 as a relation mean through Eq. 11: stand alpha away, so a
+        # push of (alpha - d) away from the obstacle inside alpha, and no
+        # pull beyond it (one-sided, a potential field).
+        np.testing.assert_allclose(
+            displacement, max(0.07 - d, 0.0) * u, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(
             variance, 2e-3 * np.exp(d**2 / length_scale**2), rtol=1e-12
         )
@@ -312,8 +319,17 @@ def test_obstacle_constraint_far_away_does_not_overflow():
     displacement, variance = obstacle_constraint(
         np.array([100.0, 0.0, 0.0]), obstacle
     )
-    np.testing.assert_allclose(displacement, [0.1, 0.0, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(displacement, [0.0, 0.0, 0.0], atol=1e-15)
     assert np.isfinite(variance) and variance > 1e100
+
+
+def test_clearance_constraint_pushes_to_alpha_inside_only():
+    n = np.array([0.0, 0.6, 0.8])
+    for d, push in [(-0.02, 0.07), (0.0, 0.05), (0.03, 0.02), (0.05, 0.0),
+                    (0.2, 0.0)]:
+        displacement, variance = clearance_constraint(d, n, 0.05, 1e-3, 0.5)
+        np.testing.assert_allclose(displacement, push * n, atol=1e-15)
+        np.testing.assert_allclose(variance, 1e-3 * np.exp((d / 0.5) ** 2))
 
 
 @pytest.mark.parametrize(

@@ -186,12 +186,13 @@ def test_obstacle_pushes_the_point_away():
     model = TaskModel(duration=1.0, relations={})
     policy = IncrementalPolicy(model, 3, joint_constraints=False)
     q = np.array([0.0, 0.0, 1.0])
-    obstacle = Obstacle(position=(0.0, 0.0, 0.8), alpha=0.1, beta=1e-3)
+    obstacle = Obstacle(position=(0.0, 0.0, 0.9), alpha=0.25, beta=1e-3)
     q_next, _, _ = policy.step(0.1, q, q, np.eye(3), np.zeros((0, 3)),
                                obstacles=[obstacle])
-    variance = 1e-3 * np.exp(0.2**2)
+    # d = 0.1 < alpha: asked to move (alpha - d) = 0.15 away (Eq. 17, 11).
+    variance = 1e-3 * np.exp(0.1**2)
     np.testing.assert_allclose(
-        q_next, q + gain(variance) * np.array([0.0, 0.0, 0.1]), rtol=1e-12
+        q_next, q + gain(variance) * np.array([0.0, 0.0, 0.15]), rtol=1e-12
     )
 
 
