@@ -78,6 +78,8 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     station = build_station(
         scenario, scenario.imitator, config.placements, make_controller,
         field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
+        obstacles=config.obstacles,
+        obstacle_constraints=config.obstacle_constraints,
     )
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
@@ -195,6 +197,11 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
     meshcat = meshcat or Meshcat()
     run = run_reproduction(scenario, model, meshcat=meshcat, live=live)
     metrics = placement_metrics(scenario, run)
+    if scenario.reproduction.obstacles:
+        clearance = run["station"].clearance
+        metrics["min_clearance_m"] = float(clearance.min_clearance())
+        metrics["clearance_per_link_m"] = {
+            k: float(v) for k, v in clearance.per_body.items()}
     updates = np.asarray(run["controller"].update_seconds)
     metrics.update({
         "controller_update_us": float(np.median(updates) * 1e6),

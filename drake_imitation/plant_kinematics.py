@@ -25,6 +25,7 @@ class PlantKinematics:
         self.velocity_limits = plant.GetVelocityUpperLimits()
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
+        self._body_frames = {}
 
     @property
     def num_positions(self):
@@ -48,6 +49,23 @@ class PlantKinematics:
         self._set(q)
         return (self.frame.CalcPoseInWorld(self._context).translation(),
                 self._jacobian())
+
+    def point_jacobian(self, body, point_in_body):
+        """(3, m) translational Jacobian of a point fixed to a body, at the
+        q of the last `position`/`jacobian`/`position_and_jacobian` call.
+
+        Args:
+            body: Name of a body of the arm.
+            point_in_body: (3,) the point in that body's frame.
+        """
+        frame = self._body_frames.get(body)
+        if frame is None:
+            frame = self.plant.GetBodyByName(body).body_frame()
+            self._body_frames[body] = frame
+        return self.plant.CalcJacobianTranslationalVelocity(
+            self._context, JacobianWrtVariable.kQDot, frame,
+            np.asarray(point_in_body, dtype=float), self._world, self._world,
+        )
 
     def _jacobian(self):
         return self.plant.CalcJacobianTranslationalVelocity(

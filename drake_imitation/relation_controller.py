@@ -3,6 +3,7 @@
 import time
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 
@@ -16,6 +17,7 @@ class RelationController(LeafSystem):
         - arm_positions
         - object_positions
         - held_objects
+        - obstacle_constraints
         output_ports:
         - desired_state
         - gripper_command
@@ -23,8 +25,13 @@ class RelationController(LeafSystem):
     `arm_positions` (m) are the measured joint positions q_t;
     `object_positions` (3n) the objects' positions x_i(t) stacked in
     `policy.relation_names` order; `held_objects` (n) 1.0 for an object the
-    gripper holds. At every update (rate `update_rate`) the controller takes
-    one `IncrementalPolicy` step towards the learned Gaussians at t + period
+    gripper holds; `obstacle_constraints` a list of
+    `obstacles.ClearanceConstraint` (whole-body closest points, from the
+    `ObstacleConstraintSource`), each fused as the Gaussian of Eq. 17-18 on
+    its point's displacement with that point's Jacobian.
+
+    At every update (rate `update_rate`) the controller takes one
+    `IncrementalPolicy` step towards the learned Gaussians at t + period
     and holds the result: `desired_state` = [q_hat, (q_hat - q_prev) /
     period] for joint-level position control, `gripper_command` 1.0 where
     the learned mean gripper command passes 0.5 (closed), else 0.0.
@@ -46,6 +53,8 @@ class RelationController(LeafSystem):
         self._q = self.DeclareVectorInputPort("arm_positions", m)
         self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
         self._held = self.DeclareVectorInputPort("held_objects", n)
+        self._clearances = self.DeclareAbstractInputPort(
+            "obstacle_constraints", AbstractValue.Make([]))
         self._state = self.DeclareDiscreteState(2 * m + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -75,11 +84,16 @@ class RelationController(LeafSystem):
         q = self._q.Eval(context)
         objects = self._objects.Eval(context).reshape(-1, 3)
         held = self._held.Eval(context) > 0.5
-        x_E, J = self._kinematics.position_and_jacobian(q)
+        kinematics = self._kinematics
+        x_E, J = kinematics.position_and_jacobian(q)
+        points = [
+            (kinematics.point_jacobian(c.body, c.point_in_body), *c.gaussian())
+            for c in self._clearances.Eval(context)
+        ]
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period, q, x_E, J, objects,
             self._obstacles, dt=self._period, attached=held,
-            covariance=False,
+            covariance=False, point_constraints=points,
         )
         x = discrete_state.get_mutable_value(self._state)
         x[m: 2 * m] = (q_next - x[:m]) / self._period

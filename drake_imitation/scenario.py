@@ -112,6 +112,30 @@ class LearningConfig:
 
 
 @dataclasses.dataclass
+class ObstacleConfig:
+    """An obstacle that no demonstration had (Sec. V-B).
+
+    It stands in the world from the start (it has real collision geometry);
+    the robot sees it, and its constraints act, from `appear_time` on.
+    """
+
+    # Name (unique among obstacles).
+    name: str = "obstacle"
+    # "box" (size: 3 edge lengths) or "sphere" (size: [radius]), metres.
+    shape: str = "box"
+    size: list[float] = _vec(0.06, 0.06, 0.06)
+    # World position of the centre, metres.
+    position: list[float] = _vec(0.0, 0.0, 0.0)
+    # When the robot first sees it, seconds from the start.
+    appear_time: float = 0.0
+    # Eq. 17-18: desired distance alpha (m), variance at contact beta (m^2),
+    # distance scale of the variance growth (m; the paper: 1).
+    alpha: float = 0.05
+    beta: float = 1e-4
+    length_scale: float = 1.0
+
+
+@dataclasses.dataclass
 class ReproductionConfig:
     """The incremental reproduction (Sec. V-A)."""
 
@@ -128,6 +152,10 @@ class ReproductionConfig:
     controller_rate: float = 200.0
     # Simulated time after the model's duration, seconds.
     extra_time: float = 1.0
+    # Obstacles in the new situation, and whether their constraints are
+    # used (off: the robot ignores them, to show what they avoid).
+    obstacles: list[ObstacleConfig] = dataclasses.field(default_factory=list)
+    obstacle_constraints: bool = True
 
 
 @dataclasses.dataclass
@@ -308,6 +336,7 @@ def validate_scenario(scenario, where, base=None):
             raise ScenarioError(f"{where}: {field}: low must be <= high")
     for name, p in scenario.reproduction.placements.items():
         _check_vector(p, where, f"reproduction.placements.{name}")
+    _validate_obstacles(scenario, where)
     _check_positive(scenario.learning.bandwidth, where, "learning.bandwidth")
     _check_positive(scenario.reproduction.controller_rate, where,
                     "reproduction.controller_rate")
@@ -315,3 +344,46 @@ def validate_scenario(scenario, where, base=None):
     if scenario.reproduction.damping < 0:
         raise ScenarioError(f"{where}: reproduction.damping: must be >= 0")
     return scenario
+
+
+def _validate_obstacles(scenario, where):
+    names = [o.name for o in scenario.reproduction.obstacles]
+    for i, obstacle in enumerate(scenario.reproduction.obstacles):
+        field = f"reproduction.obstacles[{i}]"
+        if not obstacle.name or names.count(obstacle.name) > 1:
+            raise ScenarioError(
+                f"{where}: {field}.name: must be unique and non-empty, got "
+                f"{obstacle.name!r}")
+        sizes = {"box": 3, "sphere": 1}
+        if obstacle.shape not in sizes:
+            raise ScenarioError(
+                f"{where}: {field}.shape: unknown shape {obstacle.shape!r} "
+                f"(known: 'box', 'sphere')")
+        _check_vector(obstacle.size, where, f"{field}.size",
+                      sizes[obstacle.shape])
+        if min(obstacle.size) <= 0:
+            raise ScenarioError(f"{where}: {field}.size: must be > 0")
+        _check_vector(obstacle.position, where, f"{field}.position")
+        for key in ("alpha", "beta", "length_scale"):
+            _check_positive(getattr(obstacle, key), where, f"{field}.{key}")
+        if obstacle.appear_time < 0:
+            raise ScenarioError(
+                f"{where}: {field}.appear_time: must be >= 0")
+        goal = scenario.reproduction.placements.get(
+            scenario.demonstration.goal)
+        placed = None if goal is None else np.asarray(goal, float) + [
+            0.0, 0.0, scenario.demonstration.place_height]
+        if goal is not None and (_inside(obstacle, goal)
+                                 or _inside(obstacle, placed)):
+            raise ScenarioError(
+                f"{where}: {field}: overlaps the target "
+                f"{scenario.demonstration.goal!r} at {list(goal)}; the task "
+                f"cannot be done there")
+
+
+def _inside(obstacle, point, margin=0.02):
+    """Whether `point` lies within `margin` of the obstacle's volume."""
+    offset = np.abs(np.asarray(point, float) - obstacle.position)
+    if obstacle.shape == "sphere":
+        return np.linalg.norm(offset) <= obstacle.size[0] + margin
+    return bool(np.all(offset <= np.asarray(obstacle.size) / 2 + margin))

@@ -12,10 +12,12 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import (
+    Box,
     CollisionFilterDeclaration,
     GeometrySet,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    Sphere,
 )
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import (
@@ -25,16 +27,23 @@ from pydrake.multibody.parsing import (
 )
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
+    CoulombFriction,
     MultibodyPlant,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+from pydrake.multibody.tree import (
+    JointActuatorIndex,
+    PdControllerGains,
+    SpatialInertia,
+)
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
 from drake_imitation.body_positions import add_object_positions
+from drake_imitation.clearance import ClearanceMonitor
 from drake_imitation.errors import ScenarioError
 from drake_imitation.grasp import GraspLatch
+from drake_imitation.obstacle_source import ObstacleConstraintSource
 from drake_imitation.plant_kinematics import PlantKinematics
 from drake_imitation.recorder import DemonstrationRecorder
 from drake_imitation.scenario import PACKAGE_XML
@@ -55,6 +64,8 @@ class Station:
         commander: The system that commands the arm.
         grasp: The `GraspLatch`.
         recorder: The `DemonstrationRecorder`.
+        obstacle_source: The `ObstacleConstraintSource`.
+        clearance: The `ClearanceMonitor`.
         visualizer: MeshcatVisualizer or None.
     """
 
@@ -68,6 +79,8 @@ class Station:
     commander: object
     grasp: GraspLatch
     recorder: DemonstrationRecorder
+    obstacle_source: ObstacleConstraintSource
+    clearance: ClearanceMonitor
     visualizer: object = None
 
 
@@ -127,9 +140,27 @@ def initial_positions(arm_config, num_positions, field):
     return q0
 
 
+def add_obstacle(plant, config):
+    """Adds a welded box or sphere obstacle; returns its GeometryId."""
+    instance = plant.AddModelInstance(f"obstacle_{config.name}")
+    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
+    body = plant.AddRigidBody(config.name, instance, inertia)
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(np.asarray(config.position, float)))
+    shape = (Box(*config.size) if config.shape == "box"
+             else Sphere(config.size[0]))
+    geometry = plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, f"{config.name}_collision",
+        CoulombFriction(0.5, 0.5))
+    plant.RegisterVisualGeometry(
+        body, RigidTransform(), shape, f"{config.name}_visual",
+        np.array([0.85, 0.2, 0.1, 0.7]))
+    return geometry
+
+
 def build_station(
     scenario, arm_config, placements, make_commander, *, field,
-    record_rate, meshcat=None,
+    record_rate, meshcat=None, obstacles=(), obstacle_constraints=True,
 ):
     """Builds the world for one demonstration or one reproduction.
 
@@ -144,6 +175,9 @@ def build_station(
         field: Scenario field of the arm, for error messages.
         record_rate: Hz of the `DemonstrationRecorder`.
         meshcat: A Meshcat to visualise in, or None.
+        obstacles: `scenario.ObstacleConfig`s in this world.
+        obstacle_constraints: Whether the robot sees the obstacles (else
+            they are only in the world, and measured).
 
     Returns:
         A `Station`.
@@ -181,6 +215,7 @@ def build_station(
             plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
         bodies.append(body)
         graspable.append(obj.free)
+    obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
     plant.Finalize()
     m = plant.num_positions(arm)
     if plant.num_actuated_dofs(arm) != m:
@@ -190,6 +225,9 @@ def build_station(
         )
     plant.SetDefaultPositions(arm, initial_positions(arm_config, m, field))
     _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable)
+    arm_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(arm)]
+    _check_base_clear(plant, scene_graph, arm_config, arm_bodies[0],
+                      obstacles, obstacle_geometries)
 
     kinematics = make_arm_kinematics(arm_config, field)
     names = [o.name for o in scenario.objects]
@@ -203,6 +241,17 @@ def build_station(
     object_positions = add_object_positions(
         builder, plant, bodies, [placements[n] for n in names])
     demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
+    obstacle_source = builder.AddNamedSystem(
+        "obstacle_constraints", ObstacleConstraintSource(
+            plant, arm_bodies, tool.body(), bodies,
+            list(zip(obstacle_geometries, obstacles, strict=True))
+            if obstacle_constraints else []))
+    carried = [b for b, free in zip(bodies, graspable, strict=True) if free]
+    clearance = builder.AddNamedSystem("clearance", ClearanceMonitor(
+        plant, arm_bodies + carried, obstacle_geometries, rate=record_rate))
+    for system in (obstacle_source, clearance):
+        builder.Connect(scene_graph.get_query_output_port(),
+                        system.GetInputPort("geometry_query"))
     commander = make_commander(builder, kinematics, names)
     recorder = builder.AddNamedSystem(
         "recorder", DemonstrationRecorder(kinematics, names, record_rate))
@@ -222,7 +271,11 @@ def build_station(
         "object_positions": object_positions,
         "held_objects": grasp.GetOutputPort("held_objects"),
         "gripper_command": commander.GetOutputPort("gripper_command"),
+        "obstacle_constraints": obstacle_source.GetOutputPort(
+            "obstacle_constraints"),
     }
+    connect(grasp.GetOutputPort("held_objects"),
+            obstacle_source.GetInputPort("held_objects"))
     for system in (commander, recorder, grasp):
         for name, source in sources.items():
             if system.HasInputPort(name) and not (
@@ -239,8 +292,39 @@ def build_station(
         diagram=diagram, plant=plant, scene_graph=scene_graph, arm=arm,
         kinematics=kinematics, object_names=names, object_bodies=bodies,
         commander=commander, grasp=grasp, recorder=recorder,
+        obstacle_source=obstacle_source, clearance=clearance,
         visualizer=visualizer,
     )
+
+
+def _check_base_clear(plant, scene_graph, arm_config, base, obstacles,
+                      geometries):
+    """An obstacle inside the robot's base is a scenario error."""
+    base_geometries = plant.GetCollisionGeometriesForBody(base)
+    if not geometries or not base_geometries:
+        return
+    context = scene_graph.CreateDefaultContext()
+    plant_context = plant.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(
+        _geometry_context(plant, scene_graph, plant_context, context))
+    for config, gid in zip(obstacles, geometries, strict=True):
+        for base_gid in base_geometries:
+            d = query.ComputeSignedDistancePairClosestPoints(
+                gid, base_gid).distance
+            if d <= 0:
+                raise ScenarioError(
+                    f"reproduction.obstacles: {config.name!r} at "
+                    f"{list(config.position)} is inside the base of the "
+                    f"robot ({arm_config.file})")
+
+
+def _geometry_context(plant, scene_graph, plant_context, context):
+    """Poses of the plant's default configuration written into a SceneGraph
+    context (the base and the obstacles are welded: any q will do)."""
+    poses = plant.get_geometry_pose_output_port().Eval(plant_context)
+    scene_graph.get_source_pose_port(plant.get_source_id()).FixValue(
+        context, poses)
+    return context
 
 
 def _single_body(plant, instance, field):

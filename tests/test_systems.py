@@ -115,10 +115,13 @@ def make_controller(kin, model=None):
     return controller, controller.CreateDefaultContext()
 
 
-def fix_controller_inputs(controller, context, q, cup, held=0.0):
+def fix_controller_inputs(controller, context, q, cup, held=0.0,
+                          clearances=()):
     controller.GetInputPort("arm_positions").FixValue(context, q)
     controller.GetInputPort("object_positions").FixValue(context, cup)
     controller.GetInputPort("held_objects").FixValue(context, [held])
+    controller.GetInputPort("obstacle_constraints").FixValue(
+        context, AbstractValue.Make(list(clearances)))
 
 
 def test_controller_initialises_to_measured_positions(kinematics):

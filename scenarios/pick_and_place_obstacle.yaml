@@ -1,0 +1,61 @@
+# Pick-and-place with an obstacle that no demonstration had (the paper's
+# Fig. 7): a ball stands between source and target, reaching higher than
+# the demonstrated carry. The human-like arm moves over it, avoiding it with
+# every link and with the cup it holds, and still places the cup.
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+objects:
+- {name: cup, file: package://drake_imitation/cup.sdf, free: true}
+- {name: target, file: package://drake_imitation/target_pad.sdf, free: false}
+
+demonstrator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+imitator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+demonstration:
+  num_demonstrations: 4
+  seed: 1
+  sample_rate: 5.0
+  capture: ground_truth
+  carried: cup
+  goal: target
+  place_height: 0.05
+  placements:
+    cup: {low: [0.30, -0.20, 0.77], high: [0.36, -0.12, 0.77]}
+    target: {low: [0.30, 0.10, 0.72], high: [0.36, 0.18, 0.72]}
+  duration: [5.5, 7.5]
+
+learning:
+  bandwidth: 0.2
+
+reproduction:
+  joint_constraints: true
+  placements:
+    cup: [0.38, -0.16, 0.77]
+    target: [0.29, 0.21, 0.72]
+  controller_rate: 200.0
+  obstacles:
+  - name: ball
+    shape: sphere
+    size: [0.06]
+    position: [0.33, 0.02, 0.80]
+    alpha: 0.05
+    beta: 1.0e-5
