@@ -7,9 +7,11 @@ Every field says its meaning and unit.
 """
 
 import dataclasses
+import typing
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.parsing import ModelDirective, PackageMap
 
@@ -232,22 +234,99 @@ def load_scenario(path=None, *, data=None):
     except OSError as e:
         raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
     try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: not valid YAML: {e}") from None
+    problem = find_schema_problem(Scenario, {} if raw is None else raw)
+    if problem:
+        raise ScenarioError(f"{where}: {problem}")
+    try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except (RuntimeError, ValueError, TypeError) as e:
         raise ScenarioError(f"{where}: {e}") from None
     base = Path(path).resolve().parent if path is not None else Path.cwd()
     scenario.source_path = where
     validate_scenario(scenario, where, base)
+    try:
+        # The arms' frames, before any simulation is spent.
+        from drake_imitation.station import make_arm_kinematics
+
+        for key in ("demonstrator", "imitator"):
+            make_arm_kinematics(getattr(scenario, key), key)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
     return scenario
+
+
+def find_schema_problem(schema, data, path=""):
+    """The first place where YAML data does not fit a dataclass schema.
+
+    Drake's `yaml_load_typed` rejects the same data, but its messages do not
+    always say where; this walks the data and names the field.
+
+    Returns:
+        A message naming the field ("reproduction.bogus: unknown field
+        ..."), or None if the data fits (as far as plain types go; Drake's
+        own config types, such as model directives, are left to Drake).
+    """
+    where = path or "the scenario"
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping, got {_kind(data)}"
+        hints = typing.get_type_hints(schema)
+        for key, value in data.items():
+            field = f"{path}.{key}" if path else str(key)
+            if key not in hints:
+                return (f"{field}: unknown field (known: "
+                        f"{', '.join(hints)})")
+            problem = find_schema_problem(hints[key], value, field)
+            if problem:
+                return problem
+        return None
+    origin, args = typing.get_origin(schema), typing.get_args(schema)
+    if origin is list:
+        if not isinstance(data, list):
+            return f"{where}: expected a list, got {_kind(data)}"
+        for i, item in enumerate(data):
+            problem = find_schema_problem(args[0], item, f"{path}[{i}]")
+            if problem:
+                return problem
+        return None
+    if origin is dict:
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping, got {_kind(data)}"
+        for key, value in data.items():
+            problem = find_schema_problem(args[1], value, f"{path}.{key}")
+            if problem:
+                return problem
+        return None
+    expected = {float: (int, float), int: (int,), bool: (bool,), str: (str,)}
+    if schema in expected:
+        wrong_bool = isinstance(data, bool) and schema is not bool
+        if wrong_bool or not isinstance(data, expected[schema]):
+            return (f"{where}: expected {schema.__name__}, got "
+                    f"{_kind(data)} {data!r}")
+    return None
+
+
+def _kind(data):
+    return {dict: "a mapping", list: "a list"}.get(
+        type(data), type(data).__name__)
 
 
 def resolve_model_file(file, where, field, base=None):
     """Returns an absolute path for a model file named in a scenario."""
     base = Path.cwd() if base is None else Path(base)
     if file.startswith("package://"):
-        package_map = PackageMap()
-        package_map.AddPackageXml(str(PACKAGE_XML))
         package, _, rest = file[len("package://"):].partition("/")
+        if package == "drake_models":
+            raise ScenarioError(
+                f"{where}: {field}: {file!r}: Drake downloads "
+                f"package://drake_models at run time, which does not work "
+                f"offline; use a model under models/ "
+                f"(package://drake_imitation/...)")
+        package_map = PackageMap.MakeEmpty()
+        package_map.AddPackageXml(str(PACKAGE_XML))
         if not package_map.Contains(package):
             raise ScenarioError(
                 f"{where}: {field}: unknown package '{package}' in {file!r}"

@@ -156,13 +156,6 @@ def test_reproduce_with_missing_model_file(tmp_path, capsys):
     assert listing(tmp_path) == []
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package://drake_models/... passes resolve_model_file's Contains() "
-    "check (Drake's default PackageMap lists drake_models as a remote "
-    "package), so GetPath() tries to download it and its RuntimeError "
-    "escapes: a traceback instead of a ScenarioError. Here networking is "
-    "disabled (DRAKE_ALLOW_NETWORK=none), so nothing is downloaded and "
-    "PackageMap() itself raises the same uncaught RuntimeError"))
 def test_drake_models_package_is_a_scenario_error(tmp_path, capsys,
                                                    monkeypatch):
     monkeypatch.setenv("DRAKE_ALLOW_NETWORK", "none")  # never download
@@ -175,10 +168,6 @@ def test_drake_models_package_is_a_scenario_error(tmp_path, capsys,
     assert "objects[0].file" in message and "drake_models" in message
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a wrong scalar type gives Drake's bare conversion error "
-    "\"invalid literal for int() with base 10: 'four'\", which does not "
-    "name the field demonstration.num_demonstrations"))
 def test_wrong_type_names_the_field(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(edit(
@@ -187,9 +176,6 @@ def test_wrong_type_names_the_field(tmp_path):
         load_scenario(path)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "an unknown nested field gives \"The fields ['bogus'] were unknown to "
-    "the schema\" without the section it is in (reproduction)"))
 def test_unknown_nested_field_names_its_section(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(edit(BASE, ("  controller_rate: 200.0",
@@ -226,9 +212,6 @@ def test_unknown_end_effector_frame(bad_frame):
     assert names == ["bad.yaml"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the unknown-frame error is raised while building the station and "
-    "does not name the scenario file (every load-time ScenarioError does)"))
 def test_unknown_end_effector_frame_names_the_file(bad_frame):
     path, rc, err, _ = bad_frame
     assert str(path) in error_line(rc, err, "simulate")
