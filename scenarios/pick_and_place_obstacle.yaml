@@ -56,6 +56,6 @@ reproduction:
   - name: ball
     shape: sphere
     size: [0.06]
-    position: [0.33, 0.02, 0.80]
+    position: [0.33, 0.02, 0.815]
     alpha: 0.05
     beta: 1.0e-5
