@@ -1,0 +1,179 @@
+"""Constant-velocity Kalman filter of a 3-D position (Sec. IV-A), numpy.
+
+The paper filters the tracked 3-D marker positions with a Kalman filter.
+State x = (p, v) in R^6 (metres, m/s), white-noise acceleration of spectral
+density `q` (m^2/s^3) per axis:
+
+    predict(dt):  F = [[I, dt I], [0, I]],
+                  Q = q [[dt^3/3 I, dt^2/2 I], [dt^2/2 I, dt I]]
+    update(z, R): K = P H^T (H P H^T + R)^-1, H = [I 0],
+                  Joseph form P = (I - K H) P (I - K H)^T + K R K^T.
+
+Plain numpy rather than cv2.KalmanFilter: the filter is 6-D, the noise
+matrices change with every step (dt, the measurement covariance R), and
+numpy lets the update use the Joseph form and the gain limit below; OpenCV
+would need its matrices rewritten before every call anyway.
+
+Dropouts: `predict` alone runs on; the position covariance grows like
+q dt^3 / 3 (and is capped at `max_position_variance`, so that a marker lost
+for minutes still has a finite, meaningful covariance). Nothing in the
+filter can produce NaN: dt is checked, the innovation covariance is
+symmetric positive definite (R is checked, P stays symmetric).
+
+Re-acquisition: after a long dropout the optimal gain is close to 1, and the
+estimate would jump onto the first new measurement (and its velocity by
+innovation / dt). The gain's largest eigenvalue is limited to `max_gain`
+(the covariance stays consistent, the Joseph form holds for any gain), so
+the estimate converges over a few frames instead; a measurement whose
+Mahalanobis distance exceeds `gate` (if given) is rejected as an outlier,
+unless `max_rejections` came in a row (then the filter re-initialises on
+it: the world really moved).
+"""
+
+import numpy as np
+
+from drake_imitation.errors import ImitationError
+
+
+class PositionKalmanFilter:
+    """Constant-velocity Kalman filter of one 3-D point.
+
+    Args:
+        acceleration_psd: q, spectral density of the white acceleration
+            noise (m^2/s^3) per axis.
+        initial_velocity_std: Standard deviation (m/s) of the velocity at
+            initialisation.
+        max_gain: Upper bound in (0, 1] of the position gain's largest
+            eigenvalue (1 = plain Kalman filter).
+        max_position_variance: Cap (m^2) of the predicted position
+            variance per axis.
+        gate: Mahalanobis distance (not squared) beyond which a measurement
+            is an outlier, or None to accept everything.
+        max_rejections: Outliers in a row after which the filter restarts
+            from the measurement.
+    """
+
+    def __init__(self, acceleration_psd=2.0, *, initial_velocity_std=0.5,
+                 max_gain=0.8, max_position_variance=1.0, gate=None,
+                 max_rejections=3):
+        if not acceleration_psd > 0:
+            raise ImitationError(
+                f"acceleration_psd must be positive, got {acceleration_psd}")
+        if not 0 < max_gain <= 1:
+            raise ImitationError(
+                f"max_gain must be in (0, 1], got {max_gain}")
+        self.q = float(acceleration_psd)
+        self.initial_velocity_std = float(initial_velocity_std)
+        self.max_gain = float(max_gain)
+        self.max_position_variance = float(max_position_variance)
+        self.gate = None if gate is None else float(gate)
+        self.max_rejections = int(max_rejections)
+        self.x = np.zeros(6)
+        self.P = np.eye(6)
+        self.initialized = False
+        self.rejections = 0
+        self.time_since_update = np.inf
+
+    @property
+    def position(self):
+        """(3,) estimated position (m); NaN-free, zeros before any data."""
+        return self.x[:3].copy()
+
+    @property
+    def velocity(self):
+        """(3,) estimated velocity (m/s)."""
+        return self.x[3:].copy()
+
+    @property
+    def position_covariance(self):
+        """(3, 3) covariance of the position (m^2)."""
+        return self.P[:3, :3].copy()
+
+    def reset(self, z, R):
+        """Starts the track at measurement z (3,) with covariance R (3x3)."""
+        z, R = _check_measurement(z, R)
+        self.x = np.concatenate([z, np.zeros(3)])
+        self.P = np.zeros((6, 6))
+        self.P[:3, :3] = R
+        self.P[3:, 3:] = self.initial_velocity_std**2 * np.eye(3)
+        self.initialized = True
+        self.rejections = 0
+        self.time_since_update = 0.0
+
+    def predict(self, dt):
+        """Propagates the state by dt >= 0 seconds."""
+        dt = float(dt)
+        if not np.isfinite(dt) or dt < 0:
+            raise ImitationError(f"dt must be finite and >= 0, got {dt}")
+        if not self.initialized or dt == 0:
+            self.time_since_update += dt
+            return
+        F = np.eye(6)
+        F[:3, 3:] = dt * np.eye(3)
+        I3 = np.eye(3)
+        Q = self.q * np.block([
+            [dt**3 / 3 * I3, dt**2 / 2 * I3],
+            [dt**2 / 2 * I3, dt * I3],
+        ])
+        self.x = F @ self.x
+        P = F @ self.P @ F.T + Q
+        # Cap the position variance, scaling the correlations alike.
+        d = np.sqrt(np.maximum(np.diag(P)[:3], 1e-300))
+        s = np.minimum(1.0, np.sqrt(self.max_position_variance) / d)
+        S = np.diag(np.concatenate([s, np.ones(3)]))
+        self.P = S @ (0.5 * (P + P.T)) @ S
+        self.time_since_update += dt
+
+    def update(self, z, R):
+        """Fuses a position measurement.
+
+        Args:
+            z: (3,) measured position (m).
+            R: (3, 3) its covariance (m^2), symmetric positive definite.
+
+        Returns:
+            True if used, False if rejected by the gate.
+        """
+        z, R = _check_measurement(z, R)
+        if not self.initialized:
+            self.reset(z, R)
+            return True
+        innovation = z - self.x[:3]
+        S = self.P[:3, :3] + R
+        S = 0.5 * (S + S.T)
+        if self.gate is not None:
+            d2 = float(innovation @ np.linalg.solve(S, innovation))
+            if d2 > self.gate**2:
+                self.rejections += 1
+                if self.rejections >= self.max_rejections:
+                    self.reset(z, R)
+                    return True
+                return False
+        K = np.linalg.solve(S, self.P[:, :3].T).T  # (6, 3)
+        largest = float(np.max(np.abs(np.linalg.eigvals(K[:3]))))
+        if largest > self.max_gain:
+            K *= self.max_gain / largest
+        self.x = self.x + K @ innovation
+        A = np.eye(6)
+        A[:, :3] -= K
+        P = A @ self.P @ A.T + K @ R @ K.T
+        self.P = 0.5 * (P + P.T)
+        self.rejections = 0
+        self.time_since_update = 0.0
+        return True
+
+
+def _check_measurement(z, R):
+    z = np.asarray(z, dtype=float).reshape(-1)
+    R = np.asarray(R, dtype=float)
+    if z.shape != (3,) or not np.isfinite(z).all():
+        raise ImitationError(f"measurement must be 3 finite numbers, got {z}")
+    if R.shape != (3, 3) or not np.isfinite(R).all():
+        raise ImitationError(
+            f"measurement covariance must be a finite 3x3, got shape "
+            f"{R.shape}")
+    R = 0.5 * (R + R.T)
+    if np.linalg.eigvalsh(R).min() <= 0:
+        raise ImitationError(
+            "measurement covariance must be positive definite")
+    return z, R

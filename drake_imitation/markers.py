@@ -1,0 +1,522 @@
+"""Fiducial marker detection and pose estimation (Sec. IV-A), numpy + OpenCV.
+
+The paper tracks passive square markers (ARToolKit) in the images of one
+monocular camera. Here OpenCV's aruco module finds the markers of any of its
+predefined dictionaries (ArUco 4x4 ... 7x7, the original ArUco, AprilTag
+16h5 ... 36h11); the corners are refined to sub-pixel accuracy and the 6-D
+pose of each marker follows from a square-marker PnP (IPPE).
+
+Conventions (OpenCV's):
+
+- Pixel coordinates (u, v): u to the right, v down, the centre of the
+  top-left pixel at (0, 0).
+- Camera frame C: +x right, +y down, +z along the optical axis.
+- Marker frame M: origin at the centre of the black square, +x to the
+  right and +y up in the marker's printed image, +z out of the printed
+  face (towards a camera that sees it).
+- Corners in OpenCV's order: top-left, top-right, bottom-right,
+  bottom-left of the printed image, i.e. at M coordinates (-L/2, L/2),
+  (L/2, L/2), (L/2, -L/2), (-L/2, -L/2) for a marker of side L.
+
+Degree of visibility (used to weight markers of one compound, Sec. IV-A):
+
+    visibility = min(1, area / full_area_px) * max(0, cos(theta))
+
+where `area` is the marker's apparent area in pixels (the quadrilateral of
+its four corners), `full_area_px` the area from which a marker counts as
+fully resolved (default 40 x 40 px), and `theta` the angle between the
+marker's normal (+z of M) and the ray from the marker's centre to the
+camera. 0 = edge-on or vanishingly small, 1 = large and frontal. Both
+factors shrink where the pose gets less accurate: fewer pixels per edge and
+a foreshortened square.
+
+Pose covariance: from the first-order propagation of an isotropic corner
+noise `sigma_px` (pixels) through the pinhole projection of the four
+corners, Sigma = sigma^2 (J^T J)^-1, in the perturbation X_CM' =
+(exp([w]) R_CM, p_CM + dp) with the 6-vector (w, dp) in the camera frame
+(radians, metres).
+"""
+
+import dataclasses
+import functools
+from collections.abc import Mapping
+
+import cv2
+import numpy as np
+
+from drake_imitation.errors import ImitationError
+
+#: Apparent area (pixels^2) from which a marker counts as fully resolved.
+FULL_AREA_PX = 40.0 * 40.0
+#: Default corner noise (pixels, standard deviation) for the covariance.
+DEFAULT_SIGMA_PX = 0.3
+#: Cells of white quiet zone drawn around a marker by `marker_texture`.
+QUIET_ZONE_CELLS = 1
+
+
+@dataclasses.dataclass
+class MarkerDetection:
+    """One marker seen in one image.
+
+    Attributes:
+        id: The marker's id in its dictionary.
+        corners: (4, 2) pixel coordinates of the black square's corners in
+            OpenCV's order (top-left, top-right, bottom-right, bottom-left
+            of the printed marker).
+        rvec: (3,) Rodrigues vector of R_CM (radians).
+        tvec: (3,) p_CM, the marker's centre in the camera frame (metres).
+        X_CM: (4, 4) homogeneous camera-from-marker transform.
+        visibility: Degree of visibility in [0, 1] (module docstring).
+        covariance: (6, 6) covariance of (rotation, translation) of X_CM in
+            the camera frame (rad^2, m^2; module docstring).
+        reprojection_error_px: RMS distance (pixels) of the corners from the
+            reprojection of the estimated pose.
+        area_px: Apparent area of the marker (pixels^2).
+        cos_view_angle: Cosine of the angle between the marker normal and
+            the ray to the camera.
+        marker_length: Side of the black square (metres).
+    """
+
+    id: int
+    corners: np.ndarray
+    rvec: np.ndarray
+    tvec: np.ndarray
+    X_CM: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+    reprojection_error_px: float
+    area_px: float
+    cos_view_angle: float
+    marker_length: float
+
+
+def dictionary_names():
+    """Every predefined aruco dictionary name this OpenCV knows, sorted."""
+    return sorted(
+        n for n in dir(cv2.aruco)
+        if n.startswith("DICT_") and isinstance(getattr(cv2.aruco, n), int)
+    )
+
+
+@functools.lru_cache(maxsize=None)
+def get_dictionary(name):
+    """The OpenCV aruco dictionary called `name` ("DICT_4X4_50", ...).
+
+    Raises:
+        ImitationError: `name` is not a predefined dictionary; the message
+            lists some valid names.
+    """
+    names = dictionary_names()
+    if not isinstance(name, str) or name not in names:
+        examples = ", ".join(
+            n for n in names if n in (
+                "DICT_4X4_50", "DICT_5X5_100", "DICT_6X6_250",
+                "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_36h11",
+                "DICT_APRILTAG_16h5"))
+        raise ImitationError(
+            f"unknown marker dictionary {name!r}: expected an OpenCV aruco "
+            f"dictionary name such as {examples} ({len(names)} in all)"
+        )
+    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+
+
+def texture_cells(dictionary):
+    """(cells of the black square, cells of the whole texture) per side.
+
+    The black square holds the marker's bits plus a one-cell black border;
+    `marker_texture` adds `QUIET_ZONE_CELLS` of white on every side.
+    """
+    inner = get_dictionary(dictionary).markerSize + 2
+    return inner, inner + 2 * QUIET_ZONE_CELLS
+
+
+def marker_texture(dictionary, id, pixels):
+    """The printed image of a marker with its white quiet zone.
+
+    Args:
+        dictionary: Aruco dictionary name.
+        id: Marker id, 0 <= id < the dictionary's size.
+        pixels: Wanted side of the image (pixels); rounded down to a
+            multiple of the number of cells (at least one pixel per cell).
+
+    Returns:
+        (n, n) uint8 grey image, 0 = black, 255 = white; the black square
+        spans the middle `inner / total` of each side (`texture_cells`).
+
+    Raises:
+        ImitationError: Unknown dictionary or id out of range.
+    """
+    d = get_dictionary(dictionary)
+    size = d.bytesList.shape[0]
+    if not 0 <= int(id) < size:
+        raise ImitationError(
+            f"marker id {id} is not in {dictionary} (ids 0..{size - 1})")
+    inner, total = texture_cells(dictionary)
+    cell = max(1, int(pixels) // total)
+    image = cv2.aruco.generateImageMarker(d, int(id), inner * cell)
+    pad = QUIET_ZONE_CELLS * cell
+    return cv2.copyMakeBorder(
+        image, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
+
+
+def to_grey_uint8(image):
+    """Converts an image to the (H, W) uint8 grey image the detector needs.
+
+    Args:
+        image: (H, W) grey, (H, W, 3) RGB or (H, W, 4) RGBA; uint8 (0..255)
+            or float (0..1, values outside are clipped).
+
+    Raises:
+        ImitationError: Any other shape or dtype, or an empty image.
+    """
+    a = np.asarray(image)
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[:, :, 0]
+    if not (a.ndim == 2 or (a.ndim == 3 and a.shape[2] in (3, 4))):
+        raise ImitationError(
+            f"image must be (H, W), (H, W, 3) or (H, W, 4), got shape "
+            f"{a.shape}")
+    if a.shape[0] < 2 or a.shape[1] < 2:
+        raise ImitationError(f"image is empty (shape {a.shape})")
+    if a.dtype == np.uint8:
+        pass
+    elif a.dtype.kind == "f":
+        if not np.isfinite(a).all():
+            raise ImitationError("float image holds NaN or infinite values")
+        a = (np.clip(a, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    else:
+        raise ImitationError(
+            f"image dtype must be uint8 (0..255) or float (0..1), got "
+            f"{a.dtype}")
+    if a.ndim == 3:
+        code = cv2.COLOR_RGB2GRAY if a.shape[2] == 3 else cv2.COLOR_RGBA2GRAY
+        a = cv2.cvtColor(np.ascontiguousarray(a), code)
+    return np.ascontiguousarray(a)
+
+
+def _check_camera(camera_matrix, dist_coeffs):
+    K = np.asarray(camera_matrix, dtype=float)
+    if K.shape != (3, 3) or not np.isfinite(K).all() or K[0, 0] <= 0 \
+            or K[1, 1] <= 0:
+        raise ImitationError(
+            f"camera_matrix must be a finite 3x3 matrix with fx, fy > 0, got "
+            f"{np.asarray(camera_matrix).tolist()}")
+    if dist_coeffs is None:
+        D = np.zeros(5)
+    else:
+        D = np.asarray(dist_coeffs, dtype=float).ravel()
+        if D.size not in (0, 4, 5, 8, 12, 14) or not np.isfinite(D).all():
+            raise ImitationError(
+                f"dist_coeffs must hold 4, 5, 8, 12 or 14 finite numbers "
+                f"(OpenCV's model), got {D.size}")
+        if D.size == 0:
+            D = np.zeros(5)
+    return K, D
+
+
+def marker_object_points(marker_length):
+    """(4, 3) corners in the marker frame, OpenCV's order (metres)."""
+    h = 0.5 * float(marker_length)
+    return np.array(
+        [[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+
+
+def _projection_jacobian(K, R, t, object_points):
+    """(8, 6) d(corner pixels) / d(w, dp) at the pose (R, t)."""
+    J = np.empty((8, 6))
+    for i, c in enumerate(object_points):
+        r = R @ c
+        x, y, z = r + t
+        fx, fy = K[0, 0], K[1, 1]
+        P = np.array([[fx / z, 0.0, -fx * x / z**2],
+                      [0.0, fy / z, -fy * y / z**2]])
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]],
+                         [-r[1], r[0], 0.0]])
+        J[2 * i:2 * i + 2, :3] = -P @ skew
+        J[2 * i:2 * i + 2, 3:] = P
+    return J
+
+
+def _quad_area(corners):
+    x, y = corners[:, 0], corners[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+class MarkerDetector:
+    """A reusable detector for one dictionary (cheaper than a new one per
+    image; `detect_markers` keeps one per dictionary).
+
+    Args:
+        dictionary: Aruco dictionary name.
+        edge_refinement: Refine corners by fitting lines to the four edges
+            of the black square (sub-pixel edge points along each side,
+            least-squares lines, corners as their intersections) on top of
+            OpenCV's sub-pixel corner search. Corners at acute image angles
+            (oblique markers) are where the corner search alone errs by
+            pixels; the edges stay straight. Used only without lens
+            distortion.
+        sigma_px: Corner noise (pixels) assumed for the covariance; the RMS
+            reprojection error is used instead where it is larger.
+        full_area_px: Apparent area of a fully resolved marker (pixels^2).
+    """
+
+    def __init__(self, dictionary, *, edge_refinement=True,
+                 sigma_px=DEFAULT_SIGMA_PX, full_area_px=FULL_AREA_PX):
+        self.dictionary = dictionary
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        params.cornerRefinementWinSize = 3
+        params.cornerRefinementMaxIterations = 50
+        params.cornerRefinementMinAccuracy = 0.01
+        self._detector = cv2.aruco.ArucoDetector(
+            get_dictionary(dictionary), params)
+        self._inner_cells = texture_cells(dictionary)[0]
+        self.edge_refinement = bool(edge_refinement)
+        self.sigma_px = float(sigma_px)
+        self.full_area_px = float(full_area_px)
+
+    def detect_corners(self, image):
+        """Finds the markers' ids and refined corners.
+
+        Args:
+            image: Any image `to_grey_uint8` accepts.
+
+        Returns:
+            (ids (n,) int, corners (n, 4, 2) float pixels, grey image).
+        """
+        grey = to_grey_uint8(image)
+        corners, ids, _ = self._detector.detectMarkers(grey)
+        if ids is None or len(ids) == 0:
+            return np.zeros(0, dtype=int), np.zeros((0, 4, 2)), grey
+        ids = np.asarray(ids, dtype=int).ravel()
+        corners = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
+        return ids, corners, grey
+
+    def refine_edges(self, grey, corners, iterations=1):
+        """Edge-line refinement of (n, 4, 2) corners (see the class).
+
+        Vectorised over all markers and sides: per iteration one bilinear
+        `cv2.remap` samples intensity profiles across every side; the edge
+        point of a profile is the centroid of its positive gradient (dark
+        inside to bright outside); a weighted total-least-squares line goes
+        through each side's edge points; adjacent lines intersect in the
+        new corners. A marker whose corners move by more than a cell
+        (or 3 px) from OpenCV's keeps OpenCV's.
+        """
+        if len(corners) == 0:
+            return corners.copy()
+        g = grey.astype(np.float32)
+        start = corners.astype(float)
+        quad = start.copy()
+        good = np.ones(len(quad), dtype=bool)
+        for _ in range(iterations):
+            new, ok = self._refine_once(g, quad)
+            good &= ok
+            quad = np.where(good[:, None, None], new, quad)
+        side = np.linalg.norm(np.roll(start, -1, axis=1) - start, axis=2)
+        cell = side.min(axis=1) / self._inner_cells
+        moved = np.abs(quad - start).max(axis=(1, 2))
+        good &= moved <= np.maximum(3.0, cell)
+        return np.where(good[:, None, None], quad, start)
+
+    def _refine_once(self, g, quad):
+        n = len(quad)
+        p0 = quad
+        p1 = np.roll(quad, -1, axis=1)
+        length = np.linalg.norm(p1 - p0, axis=2)  # (n, 4)
+        t = (p1 - p0) / np.maximum(length, 1e-9)[..., None]
+        normal = np.stack([t[..., 1], -t[..., 0]], axis=-1)
+        centre = quad.mean(axis=1, keepdims=True)
+        flip = np.sum(normal * (0.5 * (p0 + p1) - centre), axis=2) < 0
+        normal = np.where(flip[..., None], -normal, normal)  # outward
+        # Width of the quad across each side: the border cell's width there.
+        depth = -np.einsum("nkd,njd->nkj", normal, quad) + np.sum(
+            normal * p0, axis=2)[..., None]  # (n, 4 sides, 4 corners)
+        cell_across = depth.max(axis=2) / self._inner_cells  # (n, 4)
+        cell = cell_across.min(axis=1)
+        half = np.minimum(3.0, 0.8 * cell_across)  # within the border cell
+        na, ns = 16, 9
+        a = np.linspace(0.05, 0.95, na)
+        u = np.linspace(-1.0, 1.0, ns)  # times `half`
+        s = u[None, None, :] * half[..., None]  # (n, 4, ns)
+        base = p0[:, :, None, :] + a[None, None, :, None] * (
+            p1 - p0)[:, :, None, :]  # (n, 4, na, 2)
+        pts = base[:, :, :, None, :] + s[:, :, None, :, None] * normal[
+            :, :, None, None, :]  # (n, 4, na, ns, 2)
+        # Profiles that would reach the neighbouring sides are not used.
+        clear = np.ones(base.shape[:3], dtype=bool)
+        for shift in (1, -1):
+            n_nb = np.roll(normal, shift, axis=1)
+            p_nb = np.roll(p0, shift, axis=1) if shift == 1 else np.roll(
+                p0, -1, axis=1)
+            dist = -np.einsum("nkd,nkad->nka", n_nb, base) + np.sum(
+                n_nb * p_nb, axis=2)[..., None]
+            clear &= dist > 1.5 * half[..., None] + 0.5
+        flat = pts.reshape(-1, ns, 2).astype(np.float32)
+        prof = cv2.remap(
+            g, np.ascontiguousarray(flat[..., 0]),
+            np.ascontiguousarray(flat[..., 1]), cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE).reshape(n, 4, na, ns)
+        grad = np.clip(np.diff(prof, axis=3), 0.0, None)
+        w = grad.sum(axis=3)  # (n, 4, na)
+        mid = 0.5 * (s[..., 1:] + s[..., :-1])  # (n, 4, ns - 1)
+        off = np.einsum("nkaj,nkj->nka", grad, mid) / np.maximum(w, 1e-9)
+        edge = base + off[..., None] * normal[:, :, None, :]
+        weight = np.where((w > 20.0) & clear, w, 0.0)
+        ok = (weight > 0).sum(axis=2).min(axis=1) >= 4
+        W = weight / np.maximum(weight.sum(axis=2, keepdims=True), 1e-9)
+        c = np.einsum("nka,nkad->nkd", W, edge)  # (n, 4, 2)
+        d = edge - c[:, :, None, :]
+        cov = np.einsum("nka,nkad,nkae->nkde", W, d, d)
+        _, vecs = np.linalg.eigh(cov)
+        direction = vecs[..., :, 1]  # (n, 4, 2) largest eigenvalue
+        # Corner i: intersection of side i - 1 and side i.
+        c1, d1 = np.roll(c, 1, axis=1), np.roll(direction, 1, axis=1)
+        c2, d2 = c, direction
+        det = d1[..., 0] * (-d2[..., 1]) - (-d2[..., 0]) * d1[..., 1]
+        ok &= (np.abs(det) > 1e-3).all(axis=1)
+        rhs = c2 - c1
+        u1 = (rhs[..., 0] * (-d2[..., 1]) - (-d2[..., 0]) * rhs[..., 1]) / (
+            np.where(np.abs(det) > 1e-3, det, 1.0))
+        new = c1 + u1[..., None] * d1
+        ok &= np.isfinite(new).all(axis=(1, 2)) & (cell >= 1.5)
+        return new, ok
+
+    def estimate_pose(self, corners, marker_length, K, D):
+        """Square-marker PnP (IPPE) of one marker.
+
+        Args:
+            corners: (4, 2) pixels, OpenCV's order.
+            marker_length: Side of the black square (metres).
+            K: (3, 3) camera matrix. D: distortion coefficients.
+
+        Returns:
+            (rvec, tvec, X_CM, rms reprojection error px) or None when the
+            PnP fails or puts the marker behind the camera.
+        """
+        obj = marker_object_points(marker_length)
+        ok, rvec, tvec = cv2.solvePnP(
+            obj, corners.reshape(4, 1, 2), K, D,
+            flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        if not ok:
+            return None
+        rvec, tvec = rvec.ravel(), tvec.ravel()
+        if not (np.isfinite(rvec).all() and np.isfinite(tvec).all()) \
+                or tvec[2] <= 0:
+            return None
+        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+        rms = float(np.sqrt(np.mean(
+            np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))))
+        X = np.eye(4)
+        X[:3, :3] = cv2.Rodrigues(rvec)[0]
+        X[:3, 3] = tvec
+        return rvec, tvec, X, rms
+
+    def detect(self, image, camera_matrix, dist_coeffs, marker_length):
+        """Detects markers and estimates their poses.
+
+        Args:
+            image: Any image `to_grey_uint8` accepts.
+            camera_matrix: (3, 3) intrinsics K (pixels).
+            dist_coeffs: OpenCV distortion coefficients, or None for none.
+            marker_length: Side (metres) of every marker's black square, or
+                a mapping id -> side; ids absent from the mapping are not
+                reported (their size, hence their pose, is unknown).
+
+        Returns:
+            A list of `MarkerDetection`, sorted by id.
+        """
+        K, D = _check_camera(camera_matrix, dist_coeffs)
+        lengths = _check_lengths(marker_length)
+        ids, corners, grey = self.detect_corners(image)
+        if ids.size and self.edge_refinement and not D.any():
+            corners = self.refine_edges(grey, corners)
+        out = []
+        for marker_id, quad in zip(ids, corners, strict=True):
+            L = lengths.get(int(marker_id)) if isinstance(
+                lengths, dict) else lengths
+            if L is None:
+                continue
+            pose = self.estimate_pose(quad, L, K, D)
+            if pose is None:
+                continue
+            rvec, tvec, X, rms = pose
+            out.append(self._detection(
+                int(marker_id), quad, rvec, tvec, X, rms, L, K))
+        out.sort(key=lambda d: d.id)
+        return out
+
+    def _detection(self, marker_id, quad, rvec, tvec, X, rms, L, K):
+        R = X[:3, :3]
+        to_camera = -tvec / np.linalg.norm(tvec)
+        cos_view = float(np.dot(R[:, 2], to_camera))
+        area = _quad_area(quad)
+        visibility = min(1.0, area / self.full_area_px) * max(0.0, cos_view)
+        J = _projection_jacobian(K, R, tvec, marker_object_points(L))
+        sigma = max(self.sigma_px, rms)
+        info = J.T @ J + 1e-12 * np.eye(6)
+        cov = sigma**2 * np.linalg.inv(info)
+        cov = 0.5 * (cov + cov.T)
+        return MarkerDetection(
+            id=marker_id, corners=quad.copy(), rvec=rvec, tvec=tvec,
+            X_CM=X, visibility=float(visibility), covariance=cov,
+            reprojection_error_px=rms, area_px=float(area),
+            cos_view_angle=cos_view, marker_length=float(L),
+        )
+
+
+def _check_lengths(marker_length):
+    if isinstance(marker_length, Mapping):
+        out = {}
+        for k, v in marker_length.items():
+            out[int(k)] = _check_length(v, f"marker_length[{k}]")
+        return out
+    return _check_length(marker_length, "marker_length")
+
+
+def _check_length(value, field):
+    try:
+        L = float(value)
+    except (TypeError, ValueError):
+        raise ImitationError(
+            f"{field} must be a positive number (metres), got {value!r}"
+        ) from None
+    if not np.isfinite(L) or L <= 0:
+        raise ImitationError(
+            f"{field} must be a positive number (metres), got {value!r}")
+    return L
+
+
+@functools.lru_cache(maxsize=16)
+def _detector(dictionary):
+    return MarkerDetector(dictionary)
+
+
+def detect_markers(image, camera_matrix, dist_coeffs, *, dictionary,
+                   marker_length):
+    """Finds the fiducial markers in an image and their poses.
+
+    OpenCV aruco detection with sub-pixel corners (corner search plus an
+    edge-line fit), then a square-marker PnP (SOLVEPNP_IPPE_SQUARE).
+
+    Args:
+        image: (H, W) grey, (H, W, 3) RGB or (H, W, 4) RGBA image; uint8
+            (0..255) or float (0..1).
+        camera_matrix: (3, 3) intrinsics [[fx, 0, cx], [0, fy, cy],
+            [0, 0, 1]] in pixels, OpenCV's pixel-centre convention.
+        dist_coeffs: OpenCV distortion coefficients, or None.
+        dictionary: An OpenCV aruco dictionary name: "DICT_4X4_50",
+            "DICT_APRILTAG_36h11", ... (`dictionary_names()`).
+        marker_length: Side of the black square (metres), or a mapping
+            id -> side (ids not in it are skipped).
+
+    Returns:
+        A list of `MarkerDetection`, sorted by id; empty if none is seen.
+
+    Raises:
+        ImitationError: Wrong image shape or dtype, unknown dictionary,
+            malformed camera matrix or marker length.
+    """
+    get_dictionary(dictionary)
+    return _detector(dictionary).detect(
+        image, camera_matrix, dist_coeffs, marker_length)
