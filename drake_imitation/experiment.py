@@ -2,6 +2,7 @@
 measure, with every output written atomically into one folder."""
 
 import contextlib
+import copy
 import json
 import os
 import shutil
@@ -202,6 +203,15 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
         metrics["min_clearance_m"] = float(clearance.min_clearance())
         metrics["clearance_per_link_m"] = {
             k: float(v) for k, v in clearance.per_body.items()}
+        # Fig. 7: the same model reproduced in the obstacle-free world.
+        free = copy.deepcopy(scenario)
+        free.reproduction.obstacles = []
+        free_log = run_reproduction(free, model)["log"]
+        free_log.save(work / "reproduction_without_obstacles.npz")
+        plots.plot_relation_with_obstacle(
+            model, scenario.demonstration.goal,
+            {"with obstacle": run["log"], "without obstacle": free_log},
+            work / "obstacle_relation.png")
     updates = np.asarray(run["controller"].update_seconds)
     metrics.update({
         "controller_update_us": float(np.median(updates) * 1e6),

@@ -75,6 +75,36 @@ def plot_reproduction(demos, log, path):
     _save(fig, path)
 
 
+def plot_relation_with_obstacle(model, name, logs, path):
+    """The paper's Fig. 7: one relation's mean +- sigma over time, with the
+    relation as reproduced with and without the obstacle.
+
+    Args:
+        model: The `TaskModel`.
+        name: The relation (object name) to show.
+        logs: mapping label -> reproduction log (a `Demonstration`).
+        path: PNG file.
+    """
+    track = model.relations[name]
+    t = track.times
+    mean, sigma = track.mean(t), np.sqrt(track.variance(t))
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(t, mean[:, k], color="k", label="learned mean")
+        ax.fill_between(t, mean[:, k] - sigma[:, k], mean[:, k] + sigma[:, k],
+                        color="k", alpha=0.2, label="+- sigma")
+        for i, (label, log) in enumerate(logs.items()):
+            relation = log.objects[name] - log.end_effector
+            ax.plot(log.time, relation[:, k], color=f"C{i}", label=label)
+        ax.set_ylabel(f"{name} - x_E, {_AXES[k]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"Relation '{name}': learned and reproduced (Fig. 7)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def _save(fig, path):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
