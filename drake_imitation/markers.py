@@ -98,7 +98,7 @@ def dictionary_names():
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def get_dictionary(name):
     """The OpenCV aruco dictionary called `name` ("DICT_4X4_50", ...).
 
@@ -412,7 +412,8 @@ class MarkerDetector:
         X[:3, 3] = tvec
         return rvec, tvec, X, rms
 
-    def detect(self, image, camera_matrix, dist_coeffs, marker_length):
+    def detect(self, image, camera_matrix, dist_coeffs, marker_length, *,
+               return_unknown=False):
         """Detects markers and estimates their poses.
 
         Args:
@@ -431,11 +432,12 @@ class MarkerDetector:
         ids, corners, grey = self.detect_corners(image)
         if ids.size and self.edge_refinement and not D.any():
             corners = self.refine_edges(grey, corners)
-        out = []
+        out, unknown = [], []
         for marker_id, quad in zip(ids, corners, strict=True):
             L = lengths.get(int(marker_id)) if isinstance(
                 lengths, dict) else lengths
             if L is None:
+                unknown.append(int(marker_id))
                 continue
             pose = self.estimate_pose(quad, L, K, D)
             if pose is None:
@@ -444,7 +446,7 @@ class MarkerDetector:
             out.append(self._detection(
                 int(marker_id), quad, rvec, tvec, X, rms, L, K))
         out.sort(key=lambda d: d.id)
-        return out
+        return (out, unknown) if return_unknown else out
 
     def _detection(self, marker_id, quad, rvec, tvec, X, rms, L, K):
         R = X[:3, :3]

@@ -1,0 +1,975 @@
+"""Marker-based demonstration capture in Drake (Sec. IV-A).
+
+What a real motion-capture rig would do, in simulation: fiducial markers
+rendered on the demonstrator's arm segments and on the objects, a camera
+(`RgbdSensor` + `RenderEngineVtk`) with optional noise, blur and dropped
+frames, the `MarkerTracker` that turns images into marker, compound and
+Kalman-filtered poses, and the `MarkerRecorder` that turns those into a
+`Demonstration` through the anthropomorphic arm model, logging the ground
+truth beside it.
+
+Wiring into a world (see `add_marker_capture` for all of it at once):
+
+1. Before `plant.Finalize()`: `mounts = add_markers_to_plant(plant,
+   marker_set, model_instances)` (marker visuals on the bodies).
+2. After it: `camera = add_camera(builder, scene_graph, CameraConfig())`.
+3. `tracker = builder.AddSystem(MarkerTracker(marker_set, camera))`,
+   connect `camera.image_output` -> tracker `color_image`.
+4. `MarkerRecorder`: connect the tracker's outputs, the commander's
+   `gripper_command`, and for ground truth the arm's positions, the
+   objects' positions and `plant.get_body_poses_output_port()`.
+
+Rendering note (measured, tests/test_markers.py): Drake 1.51's
+RenderEngineVtk draws the scene half a pixel up and to the left of the
+projection by `CameraInfo`'s intrinsics in OpenCV's pixel-centre convention
+(`CameraInfo` puts cx at (W - 1) / 2; the image behaves as if it were at
+W / 2 - 1). `Camera.camera_matrix` is the matrix that matches the images
+(the simulated camera's "calibration"); `RENDER_PIXEL_OFFSET` is that
+shift.
+"""
+
+import dataclasses
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    DepthRange,
+    DepthRenderCamera,
+    GeometryInstance,
+    IllustrationProperties,
+    MakeRenderEngineVtk,
+    Mesh,
+    PerceptionProperties,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
+
+from drake_imitation.arm_model import ArmModel
+from drake_imitation.demonstration import Demonstration
+from drake_imitation.errors import ImitationError, ScenarioError
+from drake_imitation.kalman import PositionKalmanFilter
+from drake_imitation.marker_compounds import (
+    MarkerCompound,
+    MarkerObservation,
+    assign_observations,
+    cuff_compound,
+    fuse_compound,
+    marker_owners,
+    transform,
+)
+from drake_imitation.markers import (
+    MarkerDetector,
+    get_dictionary,
+    marker_texture,
+    texture_cells,
+)
+
+#: Shift (pixels, both axes) of RenderEngineVtk's images against CameraInfo.
+RENDER_PIXEL_OFFSET = 0.5
+#: Default marker dictionary (the issue: a 4x4 ArUco dictionary).
+DEFAULT_DICTIONARY = "DICT_4X4_50"
+#: Texture pixels per marker cell.
+TEXTURE_PIXELS_PER_CELL = 16
+#: Thickness (m) of a marker plate.
+PLATE_THICKNESS = 0.002
+
+
+# ------------------------------------------------------------- the markers
+
+
+@dataclasses.dataclass
+class MarkerSet:
+    """Which markers exist, where they are fixed, what they track.
+
+    Attributes:
+        dictionary: Aruco dictionary name of every marker.
+        compounds: mapping compound name -> `MarkerCompound` (its X_SM are
+            in the frame of `bodies[name]`).
+        bodies: mapping compound name -> (model instance name or None, body
+            name) of the body it is fixed to.
+    """
+
+    dictionary: str
+    compounds: dict
+    bodies: dict
+
+    def __post_init__(self):
+        get_dictionary(self.dictionary)
+        marker_owners(self.compounds.values())  # no id twice
+        size = get_dictionary(self.dictionary).bytesList.shape[0]
+        for c in self.compounds.values():
+            for i in c.ids:
+                if not 0 <= i < size:
+                    raise ScenarioError(
+                        f"marker id {i} of compound {c.name!r} is not in "
+                        f"{self.dictionary} (ids 0..{size - 1})")
+        missing = set(self.compounds) - set(self.bodies)
+        if missing:
+            raise ScenarioError(
+                f"marker compounds {sorted(missing)} name no body")
+
+    @property
+    def lengths(self):
+        """mapping marker id -> side of its black square (m)."""
+        return {i: L for c in self.compounds.values()
+                for i, L in c.lengths.items()}
+
+    @property
+    def owners(self):
+        """mapping marker id -> compound name."""
+        return marker_owners(self.compounds.values())
+
+
+def arm_compounds(model_instance=None, *, first_id=0):
+    """The paper's three cuffs of 4 markers on models/human_arm.sdf.
+
+    Upper arm: ids first_id..+3, 8 cm markers 0.20 m below the shoulder;
+    forearm: +4..+7, 7 cm markers 0.17 m below the elbow; hand: +8..+11,
+    6 cm markers 0.03 m below the wrist. Each on 4 orthogonal faces around
+    the segment axis, outside the segment's surface and far enough from it
+    that neighbouring plates (marker plus quiet zone) do not intersect.
+
+    Args:
+        model_instance: Name of the arm's model instance (None: the body
+            name alone must be unique in the plant).
+        first_id: First marker id.
+
+    Returns:
+        (mapping name -> `MarkerCompound`, mapping name -> body).
+    """
+    spec = {
+        "upper_arm": (0.056, 0.20, 0.08),
+        "forearm": (0.050, 0.17, 0.07),
+        "hand": (0.056, 0.03, 0.06),
+    }
+    compounds, bodies = {}, {}
+    for k, (name, (half, offset, length)) in enumerate(spec.items()):
+        ids = range(first_id + 4 * k, first_id + 4 * k + 4)
+        compounds[name] = cuff_compound(
+            name, ids, half_width=half, axial_offset=offset,
+            marker_length=length)
+        bodies[name] = (model_instance, name)
+    return compounds, bodies
+
+
+def top_marker_compound(name, marker_id, *, height, marker_length):
+    """One marker lying face up on top of an object, its centre `height`
+    (m) above the body origin (the cup: 0.05; the target pad: 0.002)."""
+    X = transform(p=[0.0, 0.0, height + 0.5 * PLATE_THICKNESS])
+    return MarkerCompound(name, {int(marker_id): X},
+                          {int(marker_id): float(marker_length)})
+
+
+def _write_marker_mesh(folder, dictionary, marker_id, length):
+    """Writes a textured thin plate (.obj, .mtl, .png); returns the .obj.
+
+    The plate's front face (+z of M) carries the marker with its quiet
+    zone; every other face samples the white quiet zone.
+    """
+    inner, total = texture_cells(dictionary)
+    image = marker_texture(dictionary, marker_id,
+                           total * TEXTURE_PIXELS_PER_CELL)
+    stem = f"{dictionary}_{marker_id}_{int(round(length * 1e5))}"
+    png, mtl, obj = (folder / f"{stem}.{x}" for x in ("png", "mtl", "obj"))
+    if obj.exists():
+        return obj
+    cv2.imwrite(str(png), image)
+    mtl.write_text(
+        f"newmtl marker\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\n"
+        f"map_Kd {png.name}\n")
+    h = 0.5 * length * total / inner
+    t = PLATE_THICKNESS
+    v = [(-h, -h, 0), (h, -h, 0), (h, h, 0), (-h, h, 0),
+         (-h, -h, -t), (h, -h, -t), (h, h, -t), (-h, h, -t)]
+    white = 0.5 / total  # inside the quiet zone
+    lines = [f"mtllib {mtl.name}", "usemtl marker"]
+    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
+    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", f"vt {white} {white}"]
+    lines += ["vn 0 0 1", "vn 0 0 -1", "vn 1 0 0", "vn -1 0 0", "vn 0 1 0",
+              "vn 0 -1 0"]
+    lines.append("f 1/1/1 2/2/1 3/3/1 4/4/1")
+    faces = [((8, 7, 6, 5), 2), ((2, 6, 7, 3), 3), ((1, 4, 8, 5), 4),
+             ((4, 3, 7, 8), 5), ((1, 5, 6, 2), 6)]
+    for f, n in faces:
+        lines.append("f " + " ".join(f"{i}/5/{n}" for i in f))
+    tmp = obj.with_suffix(".obj.tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(obj)
+    return obj
+
+
+def marker_cache_dir(folder=None):
+    """The folder for marker textures: `folder` (created) or a new
+    temporary one (kept for the process's lifetime)."""
+    if folder is None:
+        return Path(tempfile.mkdtemp(prefix="drake_imitation_markers_"))
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def add_markers_to_plant(plant, marker_set, cache_dir=None):
+    """Registers every marker as a textured visual on its body.
+
+    Call before `plant.Finalize()`. Each marker is a thin plate (.obj with
+    a .mtl naming the marker's .png), with illustration properties
+    (Meshcat) and perception properties (cameras).
+
+    Args:
+        plant: The MultibodyPlant (not finalized), with a SceneGraph.
+        marker_set: The `MarkerSet`.
+        cache_dir: Folder for the generated meshes and textures (created);
+            None for a temporary folder.
+
+    Returns:
+        mapping marker id -> (BodyIndex, (4, 4) X_BM): where each marker is,
+        for the ground truth (`true_marker_poses`).
+
+    Raises:
+        ScenarioError: A compound names a body the plant does not have.
+    """
+    folder = marker_cache_dir(cache_dir)
+    mounts = {}
+    for name, compound in marker_set.compounds.items():
+        instance_name, body_name = marker_set.bodies[name]
+        try:
+            if instance_name is None:
+                body = plant.GetBodyByName(body_name)
+            else:
+                body = plant.GetBodyByName(
+                    body_name, plant.GetModelInstanceByName(instance_name))
+        except RuntimeError as e:
+            raise ScenarioError(
+                f"marker compound {name!r}: no body {body_name!r}"
+                f"{'' if instance_name is None else ' in ' + instance_name}"
+                f": {e}") from None
+        for marker_id in compound.ids:
+            X_BM = np.asarray(compound.X_SM[marker_id], dtype=float)
+            obj = _write_marker_mesh(
+                folder, marker_set.dictionary, marker_id,
+                compound.lengths[marker_id])
+            gi = GeometryInstance(
+                RigidTransform(X_BM), Mesh(str(obj)),
+                f"marker_{marker_set.dictionary}_{marker_id}")
+            gi.set_illustration_properties(IllustrationProperties())
+            gi.set_perception_properties(PerceptionProperties())
+            plant.RegisterVisualGeometry(body, gi)
+            mounts[marker_id] = (body.index(), X_BM)
+    return mounts
+
+
+def true_marker_poses(body_poses, mounts):
+    """mapping id -> (4, 4) X_WM from the plant's `body_poses` output."""
+    return {i: body_poses[int(b)].GetAsMatrix4() @ X_BM
+            for i, (b, X_BM) in mounts.items()}
+
+
+# -------------------------------------------------------------- the camera
+
+
+@dataclasses.dataclass
+class CameraConfig:
+    """A camera looking at the scene.
+
+    Attributes:
+        position: (3,) camera centre in the world (m).
+        target: (3,) point the optical axis passes through (m).
+        up: (3,) world direction that appears up in the image.
+        width, height: Resolution (pixels).
+        fov_y: Vertical field of view (rad), used if `focal` is None.
+        focal: (fx, fy) in pixels, or None.
+        center: (cx, cy) in pixels (OpenCV convention), or None for the
+            image centre.
+        rate: Frames per second.
+        noise_sigma: Standard deviation of Gaussian pixel noise (grey
+            levels of 0..255), 0 for none.
+        blur_sigma: Standard deviation (pixels) of a Gaussian blur, 0 for
+            none.
+        drop_probability: Chance that a frame is lost.
+        seed: Seed of the noise and the drops.
+        renderer: Name of the SceneGraph renderer (added if missing).
+        near, far: Clipping range (m).
+    """
+
+    position: tuple = (1.3, -1.0, 1.5)
+    target: tuple = (0.25, -0.05, 0.95)
+    up: tuple = (0.0, 0.0, 1.0)
+    width: int = 640
+    height: int = 480
+    fov_y: float = np.radians(35.0)
+    focal: tuple = None
+    center: tuple = None
+    rate: float = 30.0
+    noise_sigma: float = 0.0
+    blur_sigma: float = 0.0
+    drop_probability: float = 0.0
+    seed: int = 0
+    renderer: str = "marker_camera_vtk"
+    near: float = 0.05
+    far: float = 10.0
+
+    def __post_init__(self):
+        if self.width < 16 or self.height < 16:
+            raise ScenarioError(
+                f"camera resolution {self.width}x{self.height} is too small")
+        if not self.rate > 0:
+            raise ScenarioError(f"camera rate must be > 0, got {self.rate}")
+        if not 0 <= self.drop_probability < 1:
+            raise ScenarioError(
+                "camera drop_probability must be in [0, 1), got "
+                f"{self.drop_probability}")
+        if self.noise_sigma < 0 or self.blur_sigma < 0:
+            raise ScenarioError("camera noise and blur must be >= 0")
+
+
+def look_at(position, target, up=(0.0, 0.0, 1.0)):
+    """(4, 4) X_WC of a camera at `position` looking at `target` (OpenCV
+    camera frame: z forward, x right, y down)."""
+    p = np.asarray(position, dtype=float)
+    z = np.asarray(target, dtype=float) - p
+    if np.linalg.norm(z) < 1e-9:
+        raise ScenarioError("camera target equals its position")
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, dtype=float))
+    if np.linalg.norm(x) < 1e-9:
+        raise ScenarioError("camera 'up' is parallel to the optical axis")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return transform(np.column_stack([x, y, z]), p)
+
+
+def camera_info(config):
+    """The `CameraInfo` of a `CameraConfig`."""
+    if config.focal is None:
+        if config.center is not None:
+            fy = 0.5 * config.height / np.tan(0.5 * config.fov_y)
+            return CameraInfo(config.width, config.height, fy, fy,
+                              *config.center)
+        return CameraInfo(config.width, config.height, config.fov_y)
+    cx, cy = (config.center if config.center is not None else (
+        config.width / 2 - 0.5, config.height / 2 - 0.5))
+    return CameraInfo(config.width, config.height, *config.focal, cx, cy)
+
+
+@dataclasses.dataclass
+class Camera:
+    """A camera added by `add_camera`.
+
+    Attributes:
+        sensor: The RgbdSensor.
+        imperfections: The `CameraImperfections` system after it.
+        image_output: Output port of the (imperfect) colour image.
+        camera_matrix: (3, 3) K matching the rendered images (OpenCV).
+        dist_coeffs: (5,) zeros (the renderer has no lens distortion).
+        X_WC: (4, 4) pose of the camera frame in the world.
+        config: The `CameraConfig`.
+    """
+
+    sensor: object
+    imperfections: object
+    image_output: object
+    camera_matrix: np.ndarray
+    dist_coeffs: np.ndarray
+    X_WC: np.ndarray
+    config: CameraConfig
+
+
+def rendered_camera_matrix(info):
+    """(3, 3) K of images rendered by RenderEngineVtk for `info`."""
+    K = np.array(info.intrinsic_matrix(), dtype=float)
+    K[0, 2] -= RENDER_PIXEL_OFFSET
+    K[1, 2] -= RENDER_PIXEL_OFFSET
+    return K
+
+
+class CameraImperfections(LeafSystem):
+    """Pixel noise, blur and dropped frames after a camera.
+
+    Stateless: frame k = round(t * rate) draws its noise and its drop from
+    a generator seeded with (seed, k), so every evaluation of one frame
+    gives the same image. A dropped frame is an image with no pixels
+    (0 x 0): "nothing arrived".
+
+    .. pydrake_system::
+
+        name: CameraImperfections
+        input_ports:
+        - color_image
+        output_ports:
+        - color_image
+
+    Args:
+        config: The `CameraConfig` (noise_sigma, blur_sigma,
+            drop_probability, seed, rate).
+    """
+
+    def __init__(self, config):
+        LeafSystem.__init__(self)
+        self._config = config
+        model = AbstractValue.Make(ImageRgba8U(config.width, config.height))
+        self._input = self.DeclareAbstractInputPort("color_image", model)
+        self.DeclareAbstractOutputPort(
+            "color_image", lambda: AbstractValue.Make(ImageRgba8U(0, 0)),
+            self._Calc)
+
+    def _Calc(self, context, output):
+        c = self._config
+        frame = int(round(context.get_time() * c.rate))
+        rng = np.random.default_rng([c.seed, frame])
+        if c.drop_probability > 0 and rng.random() < c.drop_probability:
+            output.set_value(ImageRgba8U(0, 0))
+            return
+        image = self._input.Eval(context)
+        if c.noise_sigma <= 0 and c.blur_sigma <= 0:
+            output.set_value(image)
+            return
+        rgb = np.array(image.data[:, :, :3], dtype=np.float32)
+        if c.blur_sigma > 0:
+            rgb = cv2.GaussianBlur(rgb, (0, 0), c.blur_sigma)
+        if c.noise_sigma > 0:
+            rgb += rng.normal(0.0, c.noise_sigma, rgb.shape).astype(
+                np.float32)
+        out = ImageRgba8U(image.width(), image.height())
+        out.mutable_data[:, :, :3] = np.clip(rgb + 0.5, 0, 255).astype(
+            np.uint8)
+        out.mutable_data[:, :, 3] = 255
+        output.set_value(out)
+
+
+def add_camera(builder, scene_graph, config=None):
+    """Adds a colour camera with RenderEngineVtk and its imperfections.
+
+    Call after the plant is finalized (its geometry registered). Adds the
+    renderer `config.renderer` to the SceneGraph if it has none of that
+    name (VTK renders headless, no display needed).
+
+    Args:
+        builder: The DiagramBuilder holding `scene_graph`.
+        scene_graph: The SceneGraph.
+        config: A `CameraConfig` (defaults: 640x480, 35 deg, 30 Hz, about
+            1.5 m from the arm and the table's workspace).
+
+    Returns:
+        A `Camera`; connect `camera.image_output` to a tracker.
+    """
+    config = CameraConfig() if config is None else config
+    if not scene_graph.HasRenderer(config.renderer):
+        scene_graph.AddRenderer(
+            config.renderer, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    info = camera_info(config)
+    X_WC = look_at(config.position, config.target, config.up)
+    core = RenderCameraCore(
+        config.renderer, info, ClippingRange(config.near, config.far),
+        RigidTransform())
+    sensor = builder.AddNamedSystem("marker_camera", RgbdSensor(
+        SceneGraph.world_frame_id(), RigidTransform(X_WC),
+        ColorRenderCamera(core, False),
+        DepthRenderCamera(core, DepthRange(config.near * 1.01,
+                                           config.far * 0.99))))
+    builder.Connect(scene_graph.get_query_output_port(),
+                    sensor.query_object_input_port())
+    imperfect = builder.AddNamedSystem(
+        "marker_camera_imperfections", CameraImperfections(config))
+    builder.Connect(sensor.color_image_output_port(),
+                    imperfect.get_input_port())
+    return Camera(
+        sensor=sensor, imperfections=imperfect,
+        image_output=imperfect.get_output_port(),
+        camera_matrix=rendered_camera_matrix(info), dist_coeffs=np.zeros(5),
+        X_WC=X_WC, config=config)
+
+
+# ------------------------------------------------------------- the tracker
+
+
+@dataclasses.dataclass
+class MarkerEstimate:
+    """One marker in one frame (`marker_poses` output).
+
+    Attributes:
+        X_WM: (4, 4) marker pose in the world (m).
+        visibility: Degree of visibility in [0, 1].
+        covariance: (6, 6) of (rotation, translation) in the world frame.
+    """
+
+    X_WM: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+
+
+@dataclasses.dataclass
+class TrackedCompound:
+    """A compound's state (`compound_poses` output).
+
+    Attributes:
+        X_WS: (4, 4) last measured pose (its rotation is held while the
+            compound is lost), or None before the first sighting.
+        visibility: Summed visibility in the last frame (0 if not seen).
+        covariance: (6, 6) of the last measurement (world frame), or None.
+        seen: Whether the last frame showed it.
+        position: (3,) Kalman-filtered position of the body origin (m).
+        position_covariance: (3, 3) its covariance (m^2).
+        frames: Frames processed (dropped ones included).
+        frames_lost: Frames in which it was not seen.
+        marker_ids: Markers used in the last frame.
+    """
+
+    X_WS: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+    seen: bool
+    position: np.ndarray
+    position_covariance: np.ndarray
+    frames: int
+    frames_lost: int
+    marker_ids: tuple
+
+    @property
+    def initialized(self):
+        """Whether the compound has been seen at least once."""
+        return self.X_WS is not None
+
+
+class _TrackerState:
+    """The tracker's abstract state (copied by Drake as a whole)."""
+
+    def __init__(self, names):
+        self.filters = {n: PositionKalmanFilter() for n in names}
+        self.compounds = {}
+        self.markers = {}
+        self.last_time = None
+        self.stats = dict(frames=0, frames_dropped=0, unknown_markers=0,
+                          frame_time=None, processing_s=0.0)
+
+    def __deepcopy__(self, memo):
+        import copy
+        new = _TrackerState.__new__(_TrackerState)
+        new.filters = {n: copy.copy(f) for n, f in self.filters.items()}
+        for f in new.filters.values():
+            f.x, f.P = f.x.copy(), f.P.copy()
+        new.compounds = dict(self.compounds)
+        new.markers = dict(self.markers)
+        new.last_time = self.last_time
+        new.stats = dict(self.stats)
+        return new
+
+
+class MarkerTracker(LeafSystem):
+    """Markers, compounds and filtered positions from camera images.
+
+    Every 1 / rate seconds: detect the markers (`MarkerDetector`), put each
+    seen marker into the world (X_WM = X_WC X_CM, covariances rotated
+    alike), fuse each compound's markers by visibility
+    (`fuse_compound`), and run each compound's constant-velocity Kalman
+    filter (prediction every frame, update when seen). A frame with no
+    pixels (a dropped frame) is a prediction only. A marker id of no
+    compound is ignored and counted (`tracking_stats`).
+
+    .. pydrake_system::
+
+        name: MarkerTracker
+        input_ports:
+        - color_image
+        output_ports:
+        - marker_poses
+        - compound_poses
+        - filtered_positions
+        - tracking_stats
+
+    - color_image: ImageRgba8U.
+    - marker_poses: dict id -> `MarkerEstimate` of the last frame.
+    - compound_poses: dict name -> `TrackedCompound`.
+    - filtered_positions: dict name -> ((3,) position m, (3, 3) covariance
+      m^2) of the Kalman filters (zeros and a unit covariance before the
+      first sighting).
+    - tracking_stats: dict with frames, frames_dropped, unknown_markers
+      (detections of ids of no compound), frame_time (s, of the last
+      frame) and processing_s (total time spent on images).
+
+    Args:
+        marker_set: The `MarkerSet`.
+        camera_matrix: (3, 3) K of the images (`Camera.camera_matrix`).
+        X_WC: (4, 4) camera pose in the world.
+        rate: Frames per second (the camera's).
+        dist_coeffs: Distortion coefficients or None.
+        image_size: (width, height) of the images, for the input's model.
+        acceleration_psd: q of the Kalman filters (m^2/s^3).
+        min_visibility: Markers below it are not fused.
+        sigma_px: Corner noise (pixels) for the marker covariances.
+        position_floor_m: Standard deviation (m) added to every measured
+            position's covariance (unmodelled errors).
+    """
+
+    def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
+                 dist_coeffs=None, image_size=(640, 480),
+                 acceleration_psd=2.0, min_visibility=0.02, sigma_px=0.3,
+                 position_floor_m=0.002):
+        LeafSystem.__init__(self)
+        self._set = marker_set
+        self._K = np.asarray(camera_matrix, dtype=float)
+        self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
+        self._X_WC = np.asarray(X_WC, dtype=float)
+        self._rate = float(rate)
+        self._owners = marker_set.owners
+        self._lengths = marker_set.lengths
+        self._detector = MarkerDetector(
+            marker_set.dictionary, sigma_px=sigma_px)
+        self._min_visibility = float(min_visibility)
+        self._floor = float(position_floor_m) ** 2 * np.eye(3)
+        self._names = list(marker_set.compounds)
+        self._q = float(acceleration_psd)
+        self._input = self.DeclareAbstractInputPort(
+            "color_image", AbstractValue.Make(ImageRgba8U(*image_size)))
+        state = _TrackerState(self._names)
+        for f in state.filters.values():
+            f.q = self._q
+        self._state = self.DeclareAbstractState(AbstractValue.Make(state))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            1.0 / self._rate, 0.0, self._Update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
+        deps = {self.abstract_state_ticket(self._state)}
+        self.DeclareAbstractOutputPort(
+            "marker_poses", lambda: AbstractValue.Make({}),
+            lambda c, o: o.set_value(dict(self._get(c).markers)),
+            prerequisites_of_calc=deps)
+        self.DeclareAbstractOutputPort(
+            "compound_poses", lambda: AbstractValue.Make({}),
+            self._CalcCompounds, prerequisites_of_calc=deps)
+        self.DeclareAbstractOutputPort(
+            "filtered_positions", lambda: AbstractValue.Make({}),
+            self._CalcFiltered, prerequisites_of_calc=deps)
+        self.DeclareAbstractOutputPort(
+            "tracking_stats", lambda: AbstractValue.Make({}),
+            lambda c, o: o.set_value(dict(self._get(c).stats)),
+            prerequisites_of_calc=deps)
+
+    @classmethod
+    def from_camera(cls, marker_set, camera, **kwargs):
+        """A tracker matching a `Camera` from `add_camera`."""
+        c = camera.config
+        return cls(marker_set, camera.camera_matrix, camera.X_WC, c.rate,
+                   dist_coeffs=camera.dist_coeffs,
+                   image_size=(c.width, c.height), **kwargs)
+
+    def _get(self, context):
+        return context.get_abstract_state(int(self._state)).get_value()
+
+    def _CalcCompounds(self, context, output):
+        s = self._get(context)
+        out = {}
+        for n in self._names:
+            f = s.filters[n]
+            last = s.compounds.get(n)
+            out[n] = TrackedCompound(
+                X_WS=None if last is None else last["X_WS"],
+                visibility=0.0 if last is None else last["visibility"],
+                covariance=None if last is None else last["covariance"],
+                seen=False if last is None else last["seen"],
+                position=f.position, position_covariance=(
+                    f.position_covariance),
+                frames=s.stats["frames"],
+                frames_lost=s.stats.get("lost_" + n, 0),
+                marker_ids=() if last is None else last["marker_ids"],
+            )
+        output.set_value(out)
+
+    def _CalcFiltered(self, context, output):
+        s = self._get(context)
+        output.set_value({n: (f.position, f.position_covariance)
+                          for n, f in s.filters.items()})
+
+    def process(self, state, image, t):
+        """Processes one image at time t into `state` (a `_TrackerState`);
+        public for benchmarks and tests."""
+        start = time.perf_counter()
+        dt = 0.0 if state.last_time is None else max(0.0, t - state.last_time)
+        state.last_time = t
+        state.stats["frames"] += 1
+        state.stats["frame_time"] = t
+        for f in state.filters.values():
+            f.predict(dt)
+        pixels = np.asarray(image.data) if isinstance(
+            image, ImageRgba8U) else np.asarray(image)
+        observations = []
+        if pixels.size == 0:
+            state.stats["frames_dropped"] += 1
+        else:
+            detections, unknown = self._detector.detect(
+                pixels, self._K, self._D, self._lengths,
+                return_unknown=True)
+            state.stats["unknown_markers"] += len(unknown)
+            R_WC = self._X_WC[:3, :3]
+            A = np.zeros((6, 6))
+            A[:3, :3] = A[3:, 3:] = R_WC
+            for d in detections:
+                observations.append(MarkerObservation(
+                    id=d.id, X_WM=self._X_WC @ d.X_CM,
+                    visibility=d.visibility,
+                    covariance=A @ d.covariance @ A.T))
+        state.markers = {o.id: MarkerEstimate(o.X_WM, o.visibility,
+                                              o.covariance)
+                         for o in observations}
+        by_compound, _ = assign_observations(observations, self._owners)
+        for n in self._names:
+            estimate = fuse_compound(
+                by_compound.get(n, []), self._set.compounds[n],
+                min_visibility=self._min_visibility)
+            last = state.compounds.get(n)
+            if estimate is None:
+                state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
+                if last is not None:
+                    state.compounds[n] = dict(last, seen=False,
+                                              visibility=0.0, marker_ids=())
+                continue
+            R = estimate.covariance[3:, 3:] + self._floor
+            state.filters[n].update(estimate.X_WS[:3, 3], R)
+            state.compounds[n] = dict(
+                X_WS=estimate.X_WS, visibility=estimate.visibility,
+                covariance=estimate.covariance, seen=True,
+                marker_ids=estimate.marker_ids)
+        state.stats["processing_s"] += time.perf_counter() - start
+        return state
+
+    def _Update(self, context, state):
+        import copy
+        s = copy.deepcopy(self._get(context))
+        image = self._input.Eval(context)
+        self.process(s, image, context.get_time())
+        state.get_mutable_abstract_state(int(self._state)).set_value(s)
+
+
+# ------------------------------------------------------------ the recorder
+
+
+class MarkerRecorder(LeafSystem):
+    """Builds a `Demonstration` from the tracker, with ground truth beside.
+
+    Samples at `rate` (like `DemonstrationRecorder`), once every arm
+    compound and object has been seen: joint angles from the arm model
+    (filtered joint centres, the compounds' rotations), the end effector,
+    the objects' filtered positions, the gripper command; and the truth
+    from the plant (joint positions, object positions, marker poses).
+
+    .. pydrake_system::
+
+        name: MarkerRecorder
+        input_ports:
+        - marker_poses
+        - compound_poses
+        - tracking_stats
+        - gripper_command
+        - arm_positions
+        - object_positions
+        - body_poses
+
+    The last three are the ground truth (the same `arm_positions` and
+    `object_positions` as `DemonstrationRecorder` takes, and the plant's
+    `body_poses`); leave them unconnected if there is none (no accuracy).
+
+    Args:
+        arm_model: An `ArmModel` (shoulder position, lengths or
+            calibration).
+        object_names: Objects, in `object_positions` order; each must be a
+            compound of the tracker's `MarkerSet`.
+        rate: Samples per second.
+        mounts: `add_markers_to_plant`'s result, for the true marker poses
+            (or None).
+        arm_compounds: Names of the upper arm, forearm and hand compounds.
+        num_joints: Size of `arm_positions`.
+        truth_kinematics: Something with `position(q)` giving the true end
+            effector (e.g. `PlantKinematics`), or None.
+    """
+
+    def __init__(self, arm_model, object_names, rate, *, mounts=None,
+                 arm_compounds=("upper_arm", "forearm", "hand"),
+                 num_joints=7, truth_kinematics=None):
+        LeafSystem.__init__(self)
+        self._arm = arm_model
+        self._names = list(object_names)
+        self._segments = tuple(arm_compounds)
+        self._mounts = mounts
+        self._truth_kinematics = truth_kinematics
+        empty = AbstractValue.Make({})
+        self._markers = self.DeclareAbstractInputPort("marker_poses", empty)
+        self._compounds = self.DeclareAbstractInputPort(
+            "compound_poses", empty)
+        self._stats = self.DeclareAbstractInputPort("tracking_stats", empty)
+        self._grip = self.DeclareVectorInputPort("gripper_command", 1)
+        self._q_true = self.DeclareVectorInputPort(
+            "arm_positions", num_joints)
+        self._objects_true = self.DeclareVectorInputPort(
+            "object_positions", 3 * len(self._names))
+        self._body_poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
+        self._samples = []
+        self._truth = []
+        self._marker_errors = []
+        self._last_stats = {}
+
+    def _Sample(self, context):
+        compounds = self._compounds.Eval(context)
+        stats = self._stats.Eval(context)
+        self._last_stats = dict(stats)
+        needed = list(self._segments) + self._names
+        missing = [n for n in needed if n not in compounds]
+        if missing:
+            raise ImitationError(
+                f"MarkerRecorder: the tracker has no compound {missing} "
+                f"(it has {sorted(compounds)})")
+        if not all(compounds[n].initialized for n in needed):
+            return
+        upper, fore, hand = (compounds[n] for n in self._segments)
+        q = self._arm.joint_angles(
+            fore.position, hand.position, hand.X_WS[:3, :3],
+            upper.X_WS[:3, :3])
+        ee = self._arm.end_effector(hand.position, hand.X_WS[:3, :3])
+        objects = np.array([compounds[n].position for n in self._names])
+        grip = float(self._grip.Eval(context)[0]) if self._grip.HasValue(
+            context) else 0.0
+        t = context.get_time()
+        self._samples.append((t, q, ee, objects, grip))
+        if self._q_true.HasValue(context):
+            q_true = self._q_true.Eval(context).copy()
+            ee_true = (self._truth_kinematics.position(q_true).copy()
+                       if self._truth_kinematics is not None else None)
+            objects_true = self._objects_true.Eval(context).reshape(
+                -1, 3).copy() if self._objects_true.HasValue(
+                    context) else None
+            self._truth.append((t, q_true, ee_true, objects_true))
+        if self._mounts is not None and self._body_poses.HasValue(context) \
+                and stats.get("frame_time") is not None \
+                and abs(stats["frame_time"] - t) < 1e-6:
+            truth = true_marker_poses(
+                self._body_poses.Eval(context), self._mounts)
+            for i, m in self._markers.Eval(context).items():
+                if i in truth:
+                    self._marker_errors.append(np.linalg.norm(
+                        m.X_WM[:3, 3] - truth[i][:3, 3]))
+
+    @property
+    def num_samples(self):
+        """Samples taken so far."""
+        return len(self._samples)
+
+    def demonstration(self):
+        """The estimated samples as a `Demonstration` (time from 0)."""
+        if len(self._samples) < 2:
+            raise ImitationError(
+                f"MarkerRecorder: {len(self._samples)} samples; the arm "
+                "compounds or an object were never seen together")
+        t, q, ee, objects, grip = zip(*self._samples, strict=True)
+        objects = np.array(objects)
+        return Demonstration(
+            time=np.asarray(t) - t[0], end_effector=np.array(ee),
+            objects={n: objects[:, i] for i, n in enumerate(self._names)},
+            joints=np.array(q), gripper=np.clip(grip, 0.0, 1.0))
+
+    def accuracy(self):
+        """Estimate vs ground truth so far.
+
+        Returns:
+            dict: marker_position_rmse_m (markers seen in frames that
+            coincided with a sample), joint_angle_rmse_rad,
+            end_effector_rmse_m, object_position_rmse_m (each NaN without
+            truth), compound_lost_fraction (name -> fraction of processed
+            frames in which it was not seen, dropped frames included),
+            frames, frames_dropped, unknown_markers, tracker_fps.
+        """
+        out = {"marker_position_rmse_m": _rmse(self._marker_errors)}
+        truth = {s[0]: s for s in self._truth}
+        dq, de, do = [], [], []
+        for t, q, ee, objects, _ in self._samples:
+            if t not in truth:
+                continue
+            _, q_true, ee_true, objects_true = truth[t]
+            dq.append(q - q_true)
+            if ee_true is not None:
+                de.append(np.linalg.norm(ee - ee_true))
+            if objects_true is not None:
+                do.extend(np.linalg.norm(objects - objects_true, axis=1))
+        out["joint_angle_rmse_rad"] = float(np.sqrt(np.mean(
+            np.square(dq)))) if dq else float("nan")
+        out["end_effector_rmse_m"] = _rmse(de)
+        out["object_position_rmse_m"] = _rmse(do)
+        s = self._last_stats
+        frames = max(1, s.get("frames", 0))
+        out["compound_lost_fraction"] = {
+            n: s.get("lost_" + n, 0) / frames
+            for n in list(self._segments) + self._names}
+        out["frames"] = s.get("frames", 0)
+        out["frames_dropped"] = s.get("frames_dropped", 0)
+        out["unknown_markers"] = s.get("unknown_markers", 0)
+        busy = s.get("processing_s", 0.0)
+        out["tracker_fps"] = s.get("frames", 0) / busy if busy else float(
+            "nan")
+        return out
+
+
+def _rmse(errors):
+    return float(np.sqrt(np.mean(np.square(errors)))) if len(
+        errors) else float("nan")
+
+
+# --------------------------------------------------------- all at once
+
+
+@dataclasses.dataclass
+class MarkerCapture:
+    """Handles of `add_marker_capture`.
+
+    Attributes:
+        camera: The `Camera`.
+        tracker: The `MarkerTracker`.
+        recorder: The `MarkerRecorder`.
+    """
+
+    camera: Camera
+    tracker: MarkerTracker
+    recorder: MarkerRecorder
+
+
+def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
+                       arm_model, object_names, *, camera_config=None,
+                       record_rate=5.0, truth_kinematics=None):
+    """Camera + tracker + recorder, wired to each other and to the plant.
+
+    `mounts` comes from `add_markers_to_plant` (called before Finalize).
+    Connected here: the camera to the scene graph, the tracker to the
+    camera, the recorder to the tracker and to `plant`'s body poses. Left
+    to the caller: the recorder's `gripper_command` and, for ground truth,
+    `arm_positions` and `object_positions`.
+
+    Returns:
+        A `MarkerCapture`.
+    """
+    camera = add_camera(builder, scene_graph, camera_config)
+    tracker = builder.AddNamedSystem(
+        "marker_tracker", MarkerTracker.from_camera(marker_set, camera))
+    builder.Connect(camera.image_output, tracker.GetInputPort("color_image"))
+    recorder = builder.AddNamedSystem("marker_recorder", MarkerRecorder(
+        arm_model, object_names, record_rate, mounts=mounts,
+        truth_kinematics=truth_kinematics))
+    for name in ("marker_poses", "compound_poses", "tracking_stats"):
+        builder.Connect(tracker.GetOutputPort(name),
+                        recorder.GetInputPort(name))
+    builder.Connect(plant.get_body_poses_output_port(),
+                    recorder.GetInputPort("body_poses"))
+    return MarkerCapture(camera=camera, tracker=tracker, recorder=recorder)
+
+
+def arm_model_for(base_position, base_rpy_deg=(0.0, 0.0, 0.0), **kwargs):
+    """An `ArmModel` for a human arm welded at `base_position`."""
+    from pydrake.math import RollPitchYaw
+    R = RotationMatrix(RollPitchYaw(np.radians(base_rpy_deg))).matrix()
+    return ArmModel(np.asarray(base_position, dtype=float), R_WB=R, **kwargs)
