@@ -53,7 +53,7 @@ class PositionKalmanFilter:
             from the measurement.
     """
 
-    def __init__(self, acceleration_psd=2.0, *, initial_velocity_std=0.5,
+    def __init__(self, acceleration_psd=0.5, *, initial_velocity_std=0.5,
                  max_gain=0.8, max_position_variance=1.0, gate=None,
                  max_rejections=3):
         if not acceleration_psd > 0:

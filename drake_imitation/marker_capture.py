@@ -612,7 +612,7 @@ class MarkerTracker(LeafSystem):
 
     def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
                  dist_coeffs=None, image_size=(640, 480),
-                 acceleration_psd=2.0, min_visibility=0.02, sigma_px=0.3,
+                 acceleration_psd=0.5, min_visibility=0.02, sigma_px=0.3,
                  position_floor_m=0.002):
         LeafSystem.__init__(self)
         self._set = marker_set
