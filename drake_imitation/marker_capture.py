@@ -64,7 +64,9 @@ from drake_imitation.marker_compounds import (
     assign_observations,
     cuff_compound,
     fuse_compound,
+    invert,
     marker_owners,
+    rotation_angle,
     transform,
 )
 from drake_imitation.markers import (
@@ -82,6 +84,10 @@ DEFAULT_DICTIONARY = "DICT_4X4_50"
 TEXTURE_PIXELS_PER_CELL = 16
 #: Thickness (m) of a marker plate.
 PLATE_THICKNESS = 0.002
+#: How long (s) a compound's last rotation decides IPPE's ambiguity.
+HISTORY_S = 0.5
+#: Reprojection error (px) by which the other IPPE pose may be worse.
+AMBIGUITY_PX = 0.5
 
 
 # ------------------------------------------------------------- the markers
@@ -612,7 +618,7 @@ class MarkerTracker(LeafSystem):
 
     def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
                  dist_coeffs=None, image_size=(640, 480),
-                 acceleration_psd=0.5, min_visibility=0.02, sigma_px=0.3,
+                 acceleration_psd=0.5, min_visibility=0.05, sigma_px=0.3,
                  position_floor_m=0.002):
         LeafSystem.__init__(self)
         self._set = marker_set
@@ -713,7 +719,7 @@ class MarkerTracker(LeafSystem):
             A[:3, :3] = A[3:, 3:] = R_WC
             for d in detections:
                 observations.append(MarkerObservation(
-                    id=d.id, X_WM=self._X_WC @ d.X_CM,
+                    id=d.id, X_WM=self._choose_pose(state, d, t),
                     visibility=d.visibility,
                     covariance=A @ d.covariance @ A.T))
         state.markers = {o.id: MarkerEstimate(o.X_WM, o.visibility,
@@ -736,9 +742,33 @@ class MarkerTracker(LeafSystem):
             state.compounds[n] = dict(
                 X_WS=estimate.X_WS, visibility=estimate.visibility,
                 covariance=estimate.covariance, seen=True,
-                marker_ids=estimate.marker_ids)
+                marker_ids=estimate.marker_ids, time=t)
         state.stats["processing_s"] += time.perf_counter() - start
         return state
+
+    def _choose_pose(self, state, detection, t):
+        """X_WM of a detection, resolving IPPE's two-fold ambiguity.
+
+        Of the two square-marker solutions, the one whose implied body
+        rotation is nearer the compound's last one (if seen within
+        `HISTORY_S`) is taken, as long as its reprojection error is within
+        `AMBIGUITY_PX` of the best; otherwise the best-fitting one.
+        """
+        X = self._X_WC @ detection.X_CM
+        if detection.X_CM_alternative is None or (
+                detection.alternative_error_px
+                > detection.reprojection_error_px + AMBIGUITY_PX):
+            return X
+        name = self._owners.get(detection.id)
+        last = state.compounds.get(name)
+        if last is None or t - last.get("time", -np.inf) > HISTORY_S:
+            return X
+        X_alt = self._X_WC @ detection.X_CM_alternative
+        X_MS = invert(self._set.compounds[name].X_SM[detection.id])
+        R_last = last["X_WS"][:3, :3]
+        angle = rotation_angle(R_last.T @ (X @ X_MS)[:3, :3])
+        angle_alt = rotation_angle(R_last.T @ (X_alt @ X_MS)[:3, :3])
+        return X_alt if angle_alt < angle else X
 
     def _Update(self, context, state):
         import copy

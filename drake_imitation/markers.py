@@ -75,6 +75,10 @@ class MarkerDetection:
         cos_view_angle: Cosine of the angle between the marker normal and
             the ray to the camera.
         marker_length: Side of the black square (metres).
+        X_CM_alternative: (4, 4) the other pose of IPPE's two-fold
+            ambiguity (a mirrored tilt that projects almost alike), or
+            None; a tracker can pick it when it fits the history better.
+        alternative_error_px: Its RMS reprojection error (pixels).
     """
 
     id: int
@@ -88,6 +92,8 @@ class MarkerDetection:
     area_px: float
     cos_view_angle: float
     marker_length: float
+    X_CM_alternative: np.ndarray = None
+    alternative_error_px: float = float("inf")
 
 
 def dictionary_names():
@@ -391,26 +397,34 @@ class MarkerDetector:
             K: (3, 3) camera matrix. D: distortion coefficients.
 
         Returns:
-            (rvec, tvec, X_CM, rms reprojection error px) or None when the
-            PnP fails or puts the marker behind the camera.
+            (rvec, tvec, X_CM, rms reprojection error px, alternative) or
+            None when the PnP fails or puts the marker behind the camera;
+            `alternative` is (rms, rvec, tvec, X_CM) of IPPE's second
+            solution, or None.
         """
         obj = marker_object_points(marker_length)
-        ok, rvec, tvec = cv2.solvePnP(
+        n, rvecs, tvecs, errors = cv2.solvePnPGeneric(
             obj, corners.reshape(4, 1, 2), K, D,
             flags=cv2.SOLVEPNP_IPPE_SQUARE)
-        if not ok:
+        poses = []
+        for k in range(n):
+            rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
+            if not (np.isfinite(rvec).all() and np.isfinite(tvec).all()) \
+                    or tvec[2] <= 0:
+                continue
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+            rms = float(np.sqrt(np.mean(
+                np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))))
+            X = np.eye(4)
+            X[:3, :3] = cv2.Rodrigues(rvec)[0]
+            X[:3, 3] = tvec
+            poses.append((rms, rvec, tvec, X))
+        if not poses:
             return None
-        rvec, tvec = rvec.ravel(), tvec.ravel()
-        if not (np.isfinite(rvec).all() and np.isfinite(tvec).all()) \
-                or tvec[2] <= 0:
-            return None
-        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-        rms = float(np.sqrt(np.mean(
-            np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))))
-        X = np.eye(4)
-        X[:3, :3] = cv2.Rodrigues(rvec)[0]
-        X[:3, 3] = tvec
-        return rvec, tvec, X, rms
+        poses.sort(key=lambda p: p[0])
+        rms, rvec, tvec, X = poses[0]
+        alternative = poses[1] if len(poses) > 1 else None
+        return rvec, tvec, X, rms, alternative
 
     def detect(self, image, camera_matrix, dist_coeffs, marker_length, *,
                return_unknown=False):
@@ -442,9 +456,13 @@ class MarkerDetector:
             pose = self.estimate_pose(quad, L, K, D)
             if pose is None:
                 continue
-            rvec, tvec, X, rms = pose
-            out.append(self._detection(
-                int(marker_id), quad, rvec, tvec, X, rms, L, K))
+            rvec, tvec, X, rms, alternative = pose
+            d = self._detection(int(marker_id), quad, rvec, tvec, X, rms, L,
+                                K)
+            if alternative is not None:
+                d.alternative_error_px, _, _, d.X_CM_alternative = \
+                    alternative
+            out.append(d)
         out.sort(key=lambda d: d.id)
         return (out, unknown) if return_unknown else out
 

@@ -1,0 +1,192 @@
+"""The MarkerTracker in isolation (its color_image input fixed to images
+rendered by Drake), and the whole capture chain on a moving arm: marker
+positions, compound poses and joint angles against ground truth."""
+
+import time
+
+import numpy as np
+import pytest
+from marker_scene import Q0, Scene
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.sensors import ImageRgba8U
+
+from drake_imitation.arm_model import ArmLengths, ArmModel, forward_kinematics
+from drake_imitation.marker_capture import (
+    CameraConfig,
+    MarkerTracker,
+    arm_model_for,
+)
+from drake_imitation.marker_compounds import rotation_angle
+
+ARM = ("upper_arm", "forearm", "hand")
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    return Scene(tmp_path_factory.mktemp("markers"))
+
+
+def isolated_tracker(scene):
+    tracker = MarkerTracker.from_camera(scene.marker_set, scene.camera)
+    context = tracker.CreateDefaultContext()
+    return tracker, context
+
+
+def step(tracker, context, image, t):
+    context.SetTime(t)
+    tracker.get_input_port().FixValue(context, image)
+    state = context.get_mutable_state()
+    tracker.CalcForcedUnrestrictedUpdate(context, state)
+
+
+def test_outputs_on_a_fixed_image(scene):
+    image = scene.render(Q0)
+    truth = scene.true_marker_poses()
+    tracker, context = isolated_tracker(scene)
+    step(tracker, context, image, 0.0)
+    markers = tracker.GetOutputPort("marker_poses").Eval(context)
+    compounds = tracker.GetOutputPort("compound_poses").Eval(context)
+    filtered = tracker.GetOutputPort("filtered_positions").Eval(context)
+    stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+    # One marker of each compound faces the camera at Q0 (the others are
+    # turned away or occluded by the forearm).
+    assert set(compounds) == {"upper_arm", "forearm", "hand", "cup",
+                              "target"}
+    assert all(c.seen for c in compounds.values())
+    assert len(markers) >= 5
+    errors = [np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
+              for i, m in markers.items()]
+    print("marker position errors (m):", np.round(errors, 4))
+    assert np.sqrt(np.mean(np.square(errors))) < 0.01
+    for m in markers.values():
+        assert 0 < m.visibility <= 1
+        assert m.covariance.shape == (6, 6)
+    for name, c in compounds.items():
+        body = scene.plant.GetBodyByName(scene.marker_set.bodies[name][1])
+        X_true = scene.plant.EvalBodyPoseInWorld(
+            scene.plant_context, body).GetAsMatrix4()
+        assert np.linalg.norm(c.X_WS[:3, 3] - X_true[:3, 3]) < 0.02, name
+        assert rotation_angle(c.X_WS[:3, :3].T @ X_true[:3, :3]) < 0.1, name
+        p, P = filtered[name]
+        np.testing.assert_allclose(p, c.X_WS[:3, 3])  # first frame
+        assert P.shape == (3, 3)
+        assert c.frames == 1 and c.frames_lost == 0
+    assert stats["frames"] == 1 and stats["frames_dropped"] == 0
+    assert stats["unknown_markers"] == 0
+
+
+def test_dropped_frame_and_hidden_compound_degrade_gracefully(scene):
+    tracker, context = isolated_tracker(scene)
+    image = scene.render(Q0)
+    step(tracker, context, image, 0.0)
+    step(tracker, context, ImageRgba8U(0, 0), 1 / 30)  # a dropped frame
+    blank = ImageRgba8U(640, 480)
+    blank.mutable_data[:] = 200
+    for k in range(2, 32):  # everything hidden for a second
+        step(tracker, context, blank, k / 30)
+    compounds = tracker.GetOutputPort("compound_poses").Eval(context)
+    stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+    assert stats["frames"] == 32 and stats["frames_dropped"] == 1
+    for c in compounds.values():
+        assert not c.seen and c.initialized
+        assert np.isfinite(c.position).all()
+        assert c.frames_lost == 31
+        assert np.trace(c.position_covariance) > 1e-3
+    step(tracker, context, image, 32 / 30)
+    again = tracker.GetOutputPort("compound_poses").Eval(context)
+    assert all(c.seen for c in again.values())
+
+
+def test_stray_marker_is_counted(tmp_path):
+    # A tracker that knows only the objects: the arm's markers are strays.
+    scene = Scene(tmp_path)
+    from drake_imitation.marker_capture import MarkerSet
+    objects_only = MarkerSet(
+        scene.marker_set.dictionary,
+        {n: c for n, c in scene.marker_set.compounds.items()
+         if n in ("cup", "target")},
+        {n: b for n, b in scene.marker_set.bodies.items()
+         if n in ("cup", "target")})
+    tracker = MarkerTracker.from_camera(objects_only, scene.camera)
+    context = tracker.CreateDefaultContext()
+    step(tracker, context, scene.render(Q0), 0.0)
+    stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+    assert stats["unknown_markers"] >= 3
+    assert set(tracker.GetOutputPort("marker_poses").Eval(context)) == {
+        12, 13}
+
+
+def test_periodic_update_in_a_simulator(scene):
+    tracker, _ = isolated_tracker(scene)
+    simulator = Simulator(tracker)
+    context = simulator.get_mutable_context()
+    tracker.get_input_port().FixValue(context, scene.render(Q0))
+    simulator.AdvanceTo(0.5)
+    stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+    # t = 0, 1/30, ..., 14/30: the update due at 0.5 s is the next step's.
+    assert stats["frames"] == 15
+
+
+def moving_arm(t):
+    """A reach like the pick-and-place's: from Q0 towards the cup."""
+    q1 = np.array([0.7, 0.35, 0.3, 1.2, 0.4, 0.2, 0.1])
+    s = 0.5 - 0.5 * np.cos(np.pi * min(t / 1.5, 1.0))
+    return (1 - s) * Q0 + s * q1
+
+
+def test_capture_of_a_moving_arm(tmp_path):
+    """Noise-free and with pixel noise (sigma 2) and 30 % dropped frames."""
+    results = {}
+    for label, config in (
+            ("clean", CameraConfig()),
+            ("noisy", CameraConfig(noise_sigma=2.0, drop_probability=0.3,
+                                   seed=3))):
+        scene = Scene(tmp_path / label, camera_config=config)
+        tracker, context = isolated_tracker(scene)
+        model = arm_model_for([0.0, 0.0, 1.12], calibration_frames=5)
+        marker_err, q_err, ee_err, busy = [], [], [], 0.0
+        for k in range(46):  # 1.5 s at 30 Hz
+            t = k / 30
+            q = moving_arm(t)
+            image = scene.render(q, t)
+            start = time.perf_counter()
+            step(tracker, context, image, t)
+            busy += time.perf_counter() - start
+            truth = scene.true_marker_poses()
+            for i, m in tracker.GetOutputPort("marker_poses").Eval(
+                    context).items():
+                marker_err.append(np.linalg.norm(
+                    m.X_WM[:3, 3] - truth[i][:3, 3]))
+            c = tracker.GetOutputPort("compound_poses").Eval(context)
+            if not all(c[n].initialized for n in ARM):
+                continue
+            q_hat = model.joint_angles(
+                c["forearm"].position, c["hand"].position,
+                c["hand"].X_WS[:3, :3], c["upper_arm"].X_WS[:3, :3])
+            ee = model.end_effector(c["hand"].position,
+                                    c["hand"].X_WS[:3, :3])
+            X = forward_kinematics(q, [0.0, 0.0, 1.12], ArmLengths())
+            if k >= 5:
+                q_err.append(q_hat - q)
+                ee_err.append(np.linalg.norm(ee - X["tool"][:3, 3]))
+        stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+        results[label] = dict(
+            marker_rmse=np.sqrt(np.mean(np.square(marker_err))),
+            joint_rmse=np.sqrt(np.mean(np.square(q_err))),
+            joint_rmse_each=np.sqrt(np.mean(np.square(q_err), axis=0)),
+            ee_rmse=np.sqrt(np.mean(np.square(ee_err))),
+            fps=46 / busy, dropped=stats["frames_dropped"],
+            lengths=model.lengths,
+        )
+        print(label, results[label])
+    clean = results["clean"]
+    # Measured 0.0106: the grazing table-top markers (cup, target) err by
+    # 9-13 mm at 1.5 m; the arm markers by 0.1-5 mm.
+    assert clean["marker_rmse"] < 0.012
+    assert clean["joint_rmse"] < 0.05
+    assert clean["ee_rmse"] < 0.02
+    noisy = results["noisy"]
+    assert noisy["dropped"] > 5
+    assert noisy["marker_rmse"] < 0.02
+    assert noisy["joint_rmse"] < 0.1
+    assert isinstance(ArmModel, type)
