@@ -818,11 +818,17 @@ class MarkerRecorder(LeafSystem):
         num_joints: Size of `arm_positions`.
         truth_kinematics: Something with `position(q)` giving the true end
             effector (e.g. `PlantKinematics`), or None.
+        offset: Time (s) of the first sample. Drake applies the tracker's
+            update due at t at the start of the step after t, after the
+            publish events at t; sampling a little later (default 0.1 ms)
+            lets each sample see the camera frame of the same instant
+            instead of the one before (sample times that are multiples of
+            the camera period; the lag of the truth is then 0.1 ms).
     """
 
     def __init__(self, arm_model, object_names, rate, *, mounts=None,
                  arm_compounds=("upper_arm", "forearm", "hand"),
-                 num_joints=7, truth_kinematics=None):
+                 num_joints=7, truth_kinematics=None, offset=1e-4):
         LeafSystem.__init__(self)
         self._arm = arm_model
         self._names = list(object_names)
@@ -841,7 +847,9 @@ class MarkerRecorder(LeafSystem):
             "object_positions", 3 * len(self._names))
         self._body_poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
+        self._offset = float(offset)
+        self.DeclarePeriodicPublishEvent(1.0 / rate, self._offset,
+                                         self._Sample)
         self._samples = []
         self._truth = []
         self._marker_errors = []
@@ -879,7 +887,7 @@ class MarkerRecorder(LeafSystem):
             self._truth.append((t, q_true, ee_true, objects_true))
         if self._mounts is not None and self._body_poses.HasValue(context) \
                 and stats.get("frame_time") is not None \
-                and abs(stats["frame_time"] - t) < 1e-6:
+                and abs(stats["frame_time"] - t) <= self._offset + 1e-9:
             truth = true_marker_poses(
                 self._body_poses.Eval(context), self._mounts)
             for i, m in self._markers.Eval(context).items():

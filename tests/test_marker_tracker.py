@@ -190,3 +190,59 @@ def test_capture_of_a_moving_arm(tmp_path):
     assert noisy["marker_rmse"] < 0.02
     assert noisy["joint_rmse"] < 0.1
     assert isinstance(ArmModel, type)
+
+
+def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
+    """add_marker_capture wired into a world; a static arm at Q0 filmed for
+    0.8 s; the recorder's Demonstration and its accuracy against truth."""
+    from marker_scene import CUP, TARGET, marker_set
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_imitation.marker_capture import (
+        add_marker_capture,
+        add_markers_to_plant,
+    )
+    from drake_imitation.station import make_parser
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    parser = make_parser(plant)
+    (arm,) = parser.AddModels(url="package://drake_imitation/human_arm.sdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", arm),
+                     RigidTransform([0.0, 0.0, 1.12]))
+    for url, name, p in (("cup.sdf", "cup", CUP),
+                         ("target_pad.sdf", "target_pad", TARGET)):
+        (m,) = parser.AddModels(url=f"package://drake_imitation/{url}")
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(name, m),
+                         RigidTransform(p))
+    plant.set_gravity_enabled(arm, False)  # it holds still at Q0
+    markers = marker_set()
+    mounts = add_markers_to_plant(plant, markers, tmp_path)
+    plant.Finalize()
+    plant.SetDefaultPositions(arm, Q0)
+    capture = add_marker_capture(
+        builder, plant, scene_graph, markers, mounts,
+        arm_model_for([0.0, 0.0, 1.12], calibration_frames=2),
+        ["cup", "target"], record_rate=5.0)
+    recorder = capture.recorder
+    for port, value in (("gripper_command", [0.0]), ("arm_positions", Q0),
+                        ("object_positions", np.concatenate([CUP, TARGET]))):
+        source = builder.AddSystem(ConstantVectorSource(np.asarray(value)))
+        builder.Connect(source.get_output_port(),
+                        recorder.GetInputPort(port))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.81)
+    demo = recorder.demonstration()
+    assert demo.time.shape == (5,)  # 0, 0.2, ..., 0.8 (+ 0.1 ms)
+    assert set(demo.objects) == {"cup", "target"}
+    accuracy = recorder.accuracy()
+    print(accuracy)
+    assert accuracy["joint_angle_rmse_rad"] < 0.05
+    assert accuracy["marker_position_rmse_m"] < 0.012
+    assert accuracy["object_position_rmse_m"] < 0.015
+    assert accuracy["frames"] == 25  # 0, 1/30, ..., 0.8
+    assert all(v == 0 for v in accuracy["compound_lost_fraction"].values())
