@@ -31,7 +31,7 @@ def add_object_positions(builder, plant, bodies, placements):
         "object_positions", Multiplexer([3] * len(bodies)))
     for i, (body, position) in enumerate(zip(bodies, placements,
                                              strict=True)):
-        name = f"object_positions.{body.name()}"
+        name = f"object_positions.{i}.{body.name()}"
         if body.is_floating_base_body():
             # A one-body model instance: state [q_wxyz, p_WB, w, v].
             instance = body.model_instance()

@@ -21,3 +21,9 @@ class ModelFileError(ImitationError):
 class ScenarioError(ImitationError):
     """A scenario file has an unknown field, a wrong type, or names a model
     or frame that does not exist."""
+
+
+class SimulationError(ImitationError):
+    """The simulation itself failed (for instance the contact solver did not
+    converge); the message says when and why. Usually a scenario asks for
+    something physically extreme (very stiff constraints, deep contact)."""

@@ -16,12 +16,18 @@ from pydrake.systems.analysis import Simulator
 
 from drake_imitation.alignment import align
 from drake_imitation.atomic_files import current_umask, write_text_atomic
-from drake_imitation.demonstrate import record_demonstrations
+from drake_imitation.demonstrate import (
+    advance,
+    corner_placements,
+    record_demonstrations,
+)
 from drake_imitation.errors import ImitationError
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import learn_task
 from drake_imitation.reproduction import IncrementalPolicy
+from drake_imitation.scenario import CORNERS, reproduced_board
 from drake_imitation.station import build_station
+from drake_imitation.whiteboard import in_contact, swept_mask
 
 # Rate of the reproduction log used for the metrics and plots, Hz.
 LOG_RATE = 50.0
@@ -76,11 +82,15 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
                 policy, kinematics, update_rate=config.controller_rate)))
         return controllers[0]
 
+    board, placements = None, config.placements
+    if scenario.task == "whiteboard":
+        board = reproduced_board(scenario)
+        placements = corner_placements(board)
     station = build_station(
-        scenario, scenario.imitator, config.placements, make_controller,
+        scenario, scenario.imitator, placements, make_controller,
         field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
         obstacles=config.obstacles,
-        obstacle_constraints=config.obstacle_constraints,
+        obstacle_constraints=config.obstacle_constraints, board=board,
     )
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
@@ -93,7 +103,7 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     sim_s = model.duration + config.extra_time if duration is None else (
         duration)
     start = time.perf_counter()
-    simulator.AdvanceTo(sim_s)
+    advance(simulator, sim_s, "reproduction")
     wall_s = time.perf_counter() - start
     if station.visualizer is not None:
         station.visualizer.StopRecording()
@@ -141,6 +151,53 @@ def placement_metrics(scenario, run):
         "drops": drops,
         "released": not held_now,
     }
+
+
+def coverage_metrics(scenario, run):
+    """How much of the board the sponge wiped, and where it did not."""
+    board = reproduced_board(scenario)
+    task = scenario.whiteboard
+    path = run["log"].end_effector
+    contact = in_contact(board, path, task.sponge_radius,
+                         task.contact_tolerance)
+    mask, u, v = swept_mask(board, path, contact, task.sponge_radius)
+    blocked = obstacle_cells(board, scenario.reproduction.obstacles, u, v)
+    coverage = float(mask[~blocked].mean())
+    metrics = {
+        "coverage": coverage,
+        "contact_fraction": float(contact.mean()),
+        "board_width_m": board.width,
+        "board_height_m": board.height,
+    }
+    success = coverage >= scenario.success.min_coverage
+    if blocked.any():
+        metrics["obstacle_area_contact_fraction"] = float(mask[blocked].mean())
+        success = success and not mask[blocked].any()
+    metrics["success"] = bool(success)
+    run["coverage"] = (board, mask, u, v, contact, blocked)
+    return metrics
+
+
+def obstacle_cells(board, obstacles, u, v):
+    """Board cells covered by the obstacles' outlines (seen from -x)."""
+    cells = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1)
+    blocked = np.zeros(cells.shape[:2], dtype=bool)
+    for obstacle in obstacles:
+        cu, cv, _ = board.coordinates(np.asarray(obstacle.position, float))
+        offset = np.abs(cells - [cu, cv])
+        if obstacle.shape == "box":
+            half = np.asarray(obstacle.size[1:]) / 2
+            blocked |= np.all(offset <= half, axis=-1)
+        else:
+            blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= obstacle.size[0]
+    return blocked
+
+
+def task_metrics(scenario, run):
+    """The task's own success measures (placement or coverage)."""
+    if scenario.task == "whiteboard":
+        return coverage_metrics(scenario, run)
+    return placement_metrics(scenario, run)
 
 
 def path_distance_to_demos(log, aligned_demos):
@@ -197,7 +254,7 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
     live = meshcat is not None
     meshcat = meshcat or Meshcat()
     run = run_reproduction(scenario, model, meshcat=meshcat, live=live)
-    metrics = placement_metrics(scenario, run)
+    metrics = task_metrics(scenario, run)
     if scenario.reproduction.obstacles:
         clearance = run["station"].clearance
         metrics["min_clearance_m"] = float(clearance.min_clearance())
@@ -209,7 +266,7 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
         free_log = run_reproduction(free, model)["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
-            model, scenario.demonstration.goal,
+            model, _shown_relation(scenario),
             {"with obstacle": run["log"], "without obstacle": free_log},
             work / "obstacle_relation.png")
     updates = np.asarray(run["controller"].update_seconds)
@@ -225,9 +282,19 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
         metrics["min_path_distance_to_demos_m"] = min(distances)
         plots.plot_reproduction(demos, run["log"], work / "paths.png")
     write_text_atomic(work / "replay.html", meshcat.StaticHtml())
+    if "coverage" in run:
+        plots.plot_board(*run["coverage"], run["log"].end_effector,
+                         work / "board.png")
     plots.plot_relations(model, work / "relations.png")
     run["log"].save(work / "reproduction.npz")
     return metrics
+
+
+def _shown_relation(scenario):
+    """The relation Fig. 7 shows: the goal, or the first board corner."""
+    if scenario.task == "whiteboard":
+        return CORNERS[0]
+    return scenario.demonstration.goal
 
 
 def _write_metrics(work, metrics):

@@ -113,3 +113,77 @@ def _sideways(rng, direction):
         d = direction / norm
         v -= v.dot(d) * d
     return v / np.linalg.norm(v)
+
+
+def wiping_motion(
+    rng, *, home, board, strokes, duration, sponge_radius,
+    approach_distance=0.08, speed_variation=0.3, path_deviation=0.01,
+    rate=100.0,
+):
+    """Plans one human-like wipe of a board in a zig-zag.
+
+    The sponge comes from `home` to a point in front of the bottom-left of
+    the board, touches it, wipes up and down `strokes` times each (2 *
+    strokes legs) while working to the right, lifts off, and returns. The
+    legs are spread over the board's width with the sponge's footprint kept
+    inside the board, so the same number of ups and downs covers boards of
+    any size (a larger board: wider gaps between legs).
+
+    Args:
+        rng: numpy Generator.
+        home: (3,) where the hand starts and ends.
+        board: A `whiteboard.Board`.
+        strokes: Number of up-and-down pairs.
+        duration: Total duration, seconds.
+        sponge_radius: Footprint radius, metres; the sponge centre (the end
+            effector) stays this far out of the surface while wiping.
+        approach_distance: How far in front of the board the sponge comes
+            before touching it, metres.
+        speed_variation, path_deviation, rate: as `pick_and_place_motion`
+            (the deviations of the legs stay in the board plane).
+
+    Returns:
+        A `HandMotion` (gripper all zeros: nothing is grasped).
+    """
+    from drake_imitation.whiteboard import NORMAL
+
+    home = np.asarray(home, dtype=float)
+    legs = 2 * int(strokes)
+    mu = min(sponge_radius / board.width, 0.5)
+    mv = min(sponge_radius / board.height, 0.5)
+    us = np.linspace(mu, 1.0 - mu, legs)
+    r = sponge_radius
+    waypoints = [home, board.point(us[0], mv, r + approach_distance),
+                 board.point(us[0], mv, r)]
+    segments = [("reach", 1.5, 1.0), ("touch", 0.5, 0.0)]
+    v = mv
+    for k, u in enumerate(us):
+        if k > 0:
+            waypoints.append(board.point(u, v, r))
+            segments.append(("shift", 0.25, 0.0))
+        v = 1.0 - mv if v == mv else mv
+        waypoints.append(board.point(u, v, r))
+        segments.append(("leg", 0.6, 0.3))
+    waypoints += [board.point(us[-1], v, r + approach_distance), home]
+    segments += [("lift", 0.5, 0.0), ("return", 1.5, 1.0)]
+    shares = np.array([s for _, s, _ in segments])
+    shares = shares * rng.uniform(0.8, 1.25, size=len(shares))
+    ends = np.concatenate([[0.0], np.cumsum(shares)])
+    ends *= duration / ends[-1]
+    time = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
+    hand = np.empty((len(time), 3))
+    for k, (name, _, bow) in enumerate(segments):
+        start, end = waypoints[k], waypoints[k + 1]
+        t0, t1 = ends[k], ends[k + 1]
+        inside = (time >= t0) & (time <= t1)
+        tau = (time[inside] - t0) / (t1 - t0)
+        warped = tau ** np.exp(rng.uniform(-speed_variation, speed_variation))
+        s = minimum_jerk(warped)[:, None]
+        side = _sideways(rng, end - start)
+        if name == "leg":  # stay on the board: bow within its plane
+            side -= side.dot(NORMAL) * NORMAL
+            side /= max(np.linalg.norm(side), 1e-12)
+        offset = bow * rng.normal(0.0, path_deviation) * side
+        hand[inside] = start + s * (end - start) + np.sin(
+            np.pi * tau)[:, None] * offset
+    return HandMotion(time=time, hand=hand, gripper=np.zeros(len(time)))

@@ -81,7 +81,8 @@ class ObstacleConstraintSource(LeafSystem):
             for robot_id, obstacle_id, p_GC, sign in (
                     (pair.id_A, pair.id_B, pair.p_ACa, 1.0),
                     (pair.id_B, pair.id_A, pair.p_BCb, -1.0)):
-                if obstacle_id not in active:
+                if obstacle_id not in active or (
+                        pair.distance > active[obstacle_id].alpha):
                     continue
                 owner = self._owner(robot_id, held)
                 if owner is None:

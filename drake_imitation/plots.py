@@ -105,6 +105,34 @@ def plot_relation_with_obstacle(model, name, logs, path):
     _save(fig, path)
 
 
+def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
+    """The board seen from the front: swept area, obstacle outline, and the
+    sponge path (solid where in contact). Fig. 8 and 9."""
+    fig, ax = plt.subplots(figsize=(7, 7 * board.height / board.width + 1))
+    extent = [0, board.width, 0, board.height]
+    ax.imshow(mask.T, origin="lower", extent=extent, cmap="Blues",
+              vmin=0, vmax=1.6, alpha=0.9)
+    if blocked.any():
+        ax.contour(u, v, blocked.T.astype(float), levels=[0.5],
+                   colors="r", linewidths=2)
+    pu, pv, _ = board.coordinates(path_3d)
+    ax.plot(pu, pv, color="0.6", lw=0.8, label="sponge path")
+    wiping = np.where(contact, pv, np.nan)
+    ax.plot(pu, wiping, color="k", lw=1.2, label="in contact")
+    ax.set_xlim(-0.05, board.width + 0.05)
+    ax.set_ylim(-0.05, board.height + 0.05)
+    ax.add_patch(plt.Rectangle((0, 0), board.width, board.height, fill=False,
+                               lw=1.5))
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the board [m]")
+    ax.set_ylabel("up the board [m]")
+    ax.set_title(f"swept in contact: {mask[~blocked].mean():.0%} of the "
+                 f"board" + (" (obstacle in red)" if blocked.any() else ""))
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def _save(fig, path):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")

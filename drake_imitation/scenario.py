@@ -15,9 +15,11 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.parsing import ModelDirective, PackageMap
 
-from drake_imitation.errors import ScenarioError
+from drake_imitation.errors import ImitationError, ScenarioError
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+TASKS = ("pick_and_place", "whiteboard")
+CORNERS = tuple(f"corner_{i}" for i in range(4))
 PACKAGE_XML = MODELS_DIR / "package.xml"
 
 
@@ -98,6 +100,49 @@ class DemonstrationConfig:
     # Height of the lift above the grasp and of the approach, m.
     lift_height: float = 0.12
     approach_height: float = 0.08
+
+
+@dataclasses.dataclass
+class BoardConfig:
+    """An upright board facing -x (see `whiteboard.Board`)."""
+
+    # World position of the centre of the surface, metres.
+    center: list[float] = _vec(0.46, -0.05, 1.05)
+    # Extent along the viewer's right (-y) and upwards (+z), metres.
+    width: float = 0.34
+    height: float = 0.26
+    # Instead of center/size: the four corners (bottom-left, bottom-right,
+    # top-right, top-left as seen from -x), metres.
+    corners: list[list[float]] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class BoardRange:
+    """Boards of the demonstrations, sampled uniformly."""
+
+    center: Box = dataclasses.field(default_factory=lambda: Box(
+        low=[0.44, -0.08, 1.02], high=[0.48, -0.02, 1.08]))
+    # [low, high] metres.
+    width: list[float] = _vec(0.28, 0.38)
+    height: list[float] = _vec(0.22, 0.30)
+
+
+@dataclasses.dataclass
+class WhiteboardConfig:
+    """The whiteboard-cleaning task (Fig. 8, 9): relations to 4 corners."""
+
+    demonstrated: BoardRange = dataclasses.field(default_factory=BoardRange)
+    reproduced: BoardConfig = dataclasses.field(default_factory=BoardConfig)
+    # Up-and-down pairs of the zig-zag, the same in every demonstration.
+    strokes: int = 4
+    # Round sponge on the end effector: footprint radius, metres; it touches
+    # the board when its surface is within contact_tolerance of the plane.
+    sponge_radius: float = 0.04
+    contact_tolerance: float = 0.01
+    # How far in front of the board the sponge comes before touching, m.
+    approach_distance: float = 0.08
+    # Model of the corner markers.
+    corner_file: str = "package://drake_imitation/corner_marker.sdf"
 
 
 @dataclasses.dataclass
@@ -185,12 +230,17 @@ class SuccessConfig:
     placement_tolerance: float = 0.02
     # Largest tilt of the placed object, degrees.
     upright_tolerance_deg: float = 10.0
+    # Whiteboard: smallest fraction of the board's area swept in contact
+    # (outside obstacles).
+    min_coverage: float = 0.9
 
 
 @dataclasses.dataclass
 class Scenario:
     """Demonstrate -> learn -> reproduce -> measure."""
 
+    # "pick_and_place" or "whiteboard".
+    task: str = "pick_and_place"
     # Static scene (table, ...) as Drake model directives.
     directives: list[ModelDirective] = dataclasses.field(default_factory=list)
     # The objects related to the end effector.
@@ -205,6 +255,8 @@ class Scenario:
     reproduction: ReproductionConfig = dataclasses.field(
         default_factory=ReproductionConfig)
     grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
+    whiteboard: WhiteboardConfig = dataclasses.field(
+        default_factory=WhiteboardConfig)
     success: SuccessConfig = dataclasses.field(default_factory=SuccessConfig)
     # Time step of the discrete MultibodyPlant, seconds.
     time_step: float = 0.001
@@ -359,6 +411,12 @@ def validate_scenario(scenario, where, base=None):
         arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
         _check_vector(arm.base_position, where, f"{key}.base_position")
         _check_vector(arm.base_rpy_deg, where, f"{key}.base_rpy_deg")
+    if scenario.task not in TASKS:
+        raise ScenarioError(
+            f"{where}: task: unknown task {scenario.task!r} (known: "
+            f"{', '.join(TASKS)})")
+    if scenario.task == "whiteboard":
+        _validate_whiteboard(scenario, where, base)
     names = [o.name for o in scenario.objects]
     if not names:
         raise ScenarioError(f"{where}: objects: at least one is needed")
@@ -381,7 +439,8 @@ def validate_scenario(scenario, where, base=None):
             f"{demo.capture!r} (known: 'ground_truth')"
         )
     for role in ("carried", "goal"):
-        if getattr(demo, role) not in names:
+        if scenario.task == "pick_and_place" and getattr(
+                demo, role) not in names:
             raise ScenarioError(
                 f"{where}: demonstration.{role}: no object named "
                 f"{getattr(demo, role)!r} (objects: {names})"
@@ -395,6 +454,8 @@ def validate_scenario(scenario, where, base=None):
         ("demonstration", demo.placements),
         ("reproduction", scenario.reproduction.placements),
     ):
+        if scenario.task == "whiteboard":
+            continue  # the corners' positions come from the boards
         for name in names:
             if name not in placements:
                 raise ScenarioError(
@@ -466,3 +527,46 @@ def _inside(obstacle, point, margin=0.02):
     if obstacle.shape == "sphere":
         return np.linalg.norm(offset) <= obstacle.size[0] + margin
     return bool(np.all(offset <= np.asarray(obstacle.size) / 2 + margin))
+
+
+def reproduced_board(scenario, where="scenario"):
+    """The reproduction's `whiteboard.Board` (raises ScenarioError)."""
+    from drake_imitation.whiteboard import Board
+
+    config = scenario.whiteboard.reproduced
+    try:
+        if config.corners:
+            return Board.from_corners(config.corners)
+        return Board(tuple(config.center), config.width, config.height)
+    except ImitationError as e:
+        raise ScenarioError(f"{where}: whiteboard.reproduced: {e}") from None
+
+
+def _validate_whiteboard(scenario, where, base):
+    config = scenario.whiteboard
+    if scenario.objects:
+        raise ScenarioError(
+            f"{where}: objects: must be empty for the whiteboard task (its "
+            f"objects are the four corner markers {list(CORNERS)})")
+    if scenario.demonstration.placements or scenario.reproduction.placements:
+        raise ScenarioError(
+            f"{where}: placements: not used by the whiteboard task (the "
+            f"corners come from whiteboard.demonstrated / reproduced)")
+    file = resolve_model_file(config.corner_file, where,
+                              "whiteboard.corner_file", base)
+    scenario.objects = [SceneObject(name=n, file=file) for n in CORNERS]
+    if config.strokes < 1:
+        raise ScenarioError(f"{where}: whiteboard.strokes: must be >= 1")
+    for key in ("sponge_radius", "contact_tolerance", "approach_distance"):
+        _check_positive(getattr(config, key), where, f"whiteboard.{key}")
+    span = config.demonstrated
+    _check_vector(span.center.low, where, "whiteboard.demonstrated.center.low")
+    _check_vector(span.center.high, where,
+                  "whiteboard.demonstrated.center.high")
+    for key in ("width", "height"):
+        value = getattr(span, key)
+        if len(value) != 2 or not 0 < value[0] <= value[1]:
+            raise ScenarioError(
+                f"{where}: whiteboard.demonstrated.{key}: expected [low, "
+                f"high] metres with 0 < low <= high, got {value!r}")
+    reproduced_board(scenario, where)

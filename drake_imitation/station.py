@@ -158,9 +158,42 @@ def add_obstacle(plant, config):
     return geometry
 
 
+def add_board(plant, board):
+    """Adds an upright whiteboard (welded, 1 cm thick behind its surface);
+    returns its collision GeometryId."""
+    from drake_imitation.whiteboard import NORMAL
+
+    instance = plant.AddModelInstance("whiteboard")
+    body = plant.AddRigidBody(
+        "whiteboard", instance,
+        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1))
+    center = np.asarray(board.center) - 0.005 * NORMAL
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(center))
+    shape = Box(0.01, board.width, board.height)
+    plant.RegisterVisualGeometry(body, RigidTransform(), shape, "surface",
+                                 np.array([0.97, 0.97, 0.97, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2))
+
+
+def add_sponge(plant, tool_frame, radius):
+    """A round sponge centred on the end effector; returns its GeometryId.
+
+    A sphere, so that its footprint does not depend on how the wrist turns
+    (only positions are learned)."""
+    X_BT = tool_frame.GetFixedPoseInBodyFrame()
+    body = tool_frame.body()
+    plant.RegisterVisualGeometry(body, X_BT, Sphere(radius), "sponge",
+                                 np.array([0.95, 0.8, 0.2, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
+
+
 def build_station(
     scenario, arm_config, placements, make_commander, *, field,
     record_rate, meshcat=None, obstacles=(), obstacle_constraints=True,
+    board=None,
 ):
     """Builds the world for one demonstration or one reproduction.
 
@@ -178,6 +211,8 @@ def build_station(
         obstacles: `scenario.ObstacleConfig`s in this world.
         obstacle_constraints: Whether the robot sees the obstacles (else
             they are only in the world, and measured).
+        board: A `whiteboard.Board` to add (and a sponge on the arm), or
+            None.
 
     Returns:
         A `Station`.
@@ -216,6 +251,11 @@ def build_station(
         bodies.append(body)
         graspable.append(obj.free)
     obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
+    tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    wiping = None
+    if board is not None:
+        wiping = (add_board(plant, board), add_sponge(
+            plant, tool, scenario.whiteboard.sponge_radius))
     plant.Finalize()
     m = plant.num_positions(arm)
     if plant.num_actuated_dofs(arm) != m:
@@ -225,13 +265,21 @@ def build_station(
         )
     plant.SetDefaultPositions(arm, initial_positions(arm_config, m, field))
     _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable)
+    if wiping is not None:
+        # The sponge's contact with the board is geometric (whiteboard.py):
+        # no contact forces between the board and the sponge or its body.
+        board_geometry, sponge = wiping
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet([board_geometry]), GeometrySet(
+                    [sponge, *plant.GetCollisionGeometriesForBody(
+                        tool.body())])))
     arm_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(arm)]
     _check_base_clear(plant, scene_graph, arm_config, arm_bodies[0],
                       obstacles, obstacle_geometries)
 
     kinematics = make_arm_kinematics(arm_config, field)
     names = [o.name for o in scenario.objects]
-    tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
     grasp = builder.AddNamedSystem("grasp", GraspLatch(
         tool.body().index(), tool.GetFixedPoseInBodyFrame(),
         [(b.index(), b.default_mass(), g) for b, g in zip(

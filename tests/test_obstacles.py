@@ -281,14 +281,6 @@ def test_only_within_alpha_of_a_lone_box_obstacle(scene_factory, gap, seen):
     assert len(scene.constraints(t=1.5)) == int(seen)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ObstacleConstraintSource queries every obstacle up to the LARGEST "
-    "alpha of all obstacles (self._reach = max alpha) and never filters "
-    "each pair by its own obstacle's alpha: link_a 0.08 m from the crate "
-    "(alpha 0.05) gets a constraint because the ball has alpha 0.1. Its "
-    "Gaussian is displacement 0 with variance 2.0e-3, a stay-put pull on "
-    "that point, against the documented 'signed distance below the "
-    "obstacle's alpha'"))
 def test_each_obstacle_reaches_only_its_own_alpha(scene_factory):
     scene = scene_factory()
     X_WA, *_ = link_a_near_crate_face(0.08)

@@ -1,0 +1,63 @@
+# Whiteboard cleaning with an obstacle marker on the board (the paper's
+# Fig. 9): no demonstration had it. The sponge lifts off the board around it
+# (away from the board) and wipes the rest.
+task: whiteboard
+
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+demonstrator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+imitator:
+  file: package://drake_imitation/schunk_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
+  kp: 1500.0
+  kd: 80.0
+
+demonstration:
+  num_demonstrations: 4
+  seed: 2
+  sample_rate: 5.0
+  duration: [16.0, 19.0]
+
+whiteboard:
+  demonstrated:
+    center: {low: [0.46, -0.08, 1.02], high: [0.50, -0.02, 1.08]}
+    width: [0.28, 0.38]
+    height: [0.22, 0.30]
+  reproduced:
+    center: [0.48, -0.04, 1.05]
+    width: 0.34
+    height: 0.26
+  strokes: 4
+  sponge_radius: 0.04
+
+reproduction:
+  joint_constraints: false
+  controller_rate: 200.0
+  obstacles:
+  - name: marker
+    shape: box
+    size: [0.01, 0.06, 0.06]
+    position: [0.475, -0.04, 1.05]
+    alpha: 0.06
+    beta: 1.0e-5
+    length_scale: 0.03
+
+success:
+  min_coverage: 0.8

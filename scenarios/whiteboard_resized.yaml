@@ -1,0 +1,57 @@
+# Whiteboard cleaning on a resized board (the paper's Fig. 8): the board is
+# 1.5 times as wide and as high as the largest demonstrated one, and
+# elsewhere. The zig-zag stretches with the corner markers, but its legs
+# spread further apart than the sponge is wide, so strips between them are
+# missed: the paper's own observation for boards much larger than learned.
+task: whiteboard
+
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+demonstrator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+imitator:
+  file: package://drake_imitation/schunk_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
+  kp: 1500.0
+  kd: 80.0
+
+demonstration:
+  num_demonstrations: 4
+  seed: 2
+  sample_rate: 5.0
+  duration: [16.0, 19.0]
+
+whiteboard:
+  demonstrated:
+    center: {low: [0.46, -0.08, 1.02], high: [0.50, -0.02, 1.08]}
+    width: [0.28, 0.38]
+    height: [0.22, 0.30]
+  reproduced:
+    center: [0.50, 0.0, 1.08]
+    width: 0.57
+    height: 0.45
+  strokes: 4
+  sponge_radius: 0.04
+
+reproduction:
+  joint_constraints: false
+  controller_rate: 200.0
+
+success:
+  min_coverage: 0.8
