@@ -8,11 +8,13 @@ simulated world, where the grasp latch makes the cup follow the hand. The
 recorder captures what happened at the capture rate.
 """
 
+import time
+
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_imitation.demonstrator import SimulatedDemonstrator
-from drake_imitation.errors import SimulationError
+from drake_imitation.errors import ImitationError, SimulationError
 from drake_imitation.human_motion import pick_and_place_motion, wiping_motion
 from drake_imitation.inverse_kinematics import solve_path
 from drake_imitation.scenario import CORNERS
@@ -93,11 +95,19 @@ _PLANNERS = {"pick_and_place": _plan_pick_and_place,
              "whiteboard": _plan_wiping}
 
 
-def record_demonstrations(scenario):
+def record_demonstrations(scenario, *, captures=None):
     """Runs the scenario's demonstrations.
+
+    With `demonstration.capture: markers` each demonstration's world is
+    filmed (markers, camera, tracker) and its `Demonstration` is what the
+    tracker estimated; the ground truth is logged beside it.
 
     Args:
         scenario: A `Scenario`.
+        captures: A list to append, per demonstration, a dict with
+            `accuracy` (`MarkerRecorder.accuracy()`), `truth` (the
+            ground-truth `Demonstration`), `wall_s`; only with marker
+            capture. None: not collected.
 
     Returns:
         list of (`Demonstration`, placements dict) pairs.
@@ -109,6 +119,7 @@ def record_demonstrations(scenario):
     q_home = initial_positions(arm, kinematics.num_positions, "demonstrator")
     home = kinematics.position(q_home)
     plan = _PLANNERS[scenario.task]
+    markers = config.capture == "markers"
     out = []
     for _ in range(config.num_demonstrations):
         placements, motion, board = plan(rng, scenario, home)
@@ -119,11 +130,28 @@ def record_demonstrations(scenario):
                 builder.AddNamedSystem("demonstrator", SimulatedDemonstrator(
                     motion.time, joints, motion.gripper)),
             field="demonstrator", record_rate=config.sample_rate,
-            board=board,
+            board=board, capture=scenario.capture if markers else None,
+            capture_seed_offset=len(out),
         )
         simulator = Simulator(station.diagram)
         simulator.Initialize()
+        start = time.perf_counter()
         advance(simulator, motion.time[-1] + _SETTLE,
                 f"demonstration {len(out)}")
-        out.append((station.recorder.demonstration(), placements))
+        if not markers:
+            out.append((station.recorder.demonstration(), placements))
+            continue
+        recorder = station.marker_capture.recorder
+        try:
+            demo = recorder.demonstration()
+        except ImitationError as e:
+            raise SimulationError(
+                f"demonstration {len(out)}: marker capture: {e}") from None
+        if captures is not None:
+            captures.append({
+                "accuracy": recorder.accuracy(),
+                "truth": station.recorder.demonstration(),
+                "wall_s": time.perf_counter() - start,
+            })
+        out.append((demo, placements))
     return out

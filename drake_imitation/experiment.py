@@ -183,13 +183,15 @@ def obstacle_cells(board, obstacles, u, v):
     cells = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1)
     blocked = np.zeros(cells.shape[:2], dtype=bool)
     for obstacle in obstacles:
-        cu, cv, _ = board.coordinates(np.asarray(obstacle.position, float))
+        cu, cv, out = board.coordinates(np.asarray(obstacle.position, float))
         offset = np.abs(cells - [cu, cv])
         if obstacle.shape == "box":
             half = np.asarray(obstacle.size[1:]) / 2
             blocked |= np.all(offset <= half, axis=-1)
-        else:
-            blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= obstacle.size[0]
+        else:  # where the ball meets (or overhangs) the board plane
+            radius = np.sqrt(max(obstacle.size[0] ** 2 - max(-out, 0) ** 2,
+                                 0.0))
+            blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= radius
     return blocked
 
 
@@ -323,9 +325,15 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
         The metrics dict.
     """
     with output_folder(out_dir, overwrite) as work:
-        demos = [d for d, _ in record_demonstrations(scenario)]
+        captures = [] if scenario.demonstration.capture == "markers" else (
+            None)
+        demos = [d for d, _ in record_demonstrations(
+            scenario, captures=captures)]
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
+        capture_metrics = None
+        if captures is not None:
+            capture_metrics = marker_capture_metrics(captures, demos, work)
         start = time.perf_counter()
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start
@@ -334,8 +342,52 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
                                          demos)
         metrics.update({"num_demonstrations": len(demos),
                         "learning_s": learning_s})
+        if capture_metrics is not None:
+            metrics.update(capture_metrics)
         _write_metrics(work, metrics)
     return metrics
+
+
+def marker_capture_metrics(captures, demos, work):
+    """Accuracy of the marker capture against the logged ground truth.
+
+    Means over the demonstrations of `MarkerRecorder.accuracy()`; writes
+    the ground-truth demonstrations to `demos_truth/` and `capture.png`
+    (estimated vs true end-effector path and joint angles of the first
+    demonstration).
+    """
+    from drake_imitation import plots
+
+    for i, c in enumerate(captures):
+        c["truth"].save(work / "demos_truth" / f"demo_{i:03d}.npz")
+    accuracies = [c["accuracy"] for c in captures]
+
+    def mean(key):
+        return float(np.mean([a[key] for a in accuracies]))
+
+    names = list(accuracies[0]["compound_lost_fraction"])
+    frames = sum(a["frames"] for a in accuracies)
+    out = {
+        "marker_position_rmse_m": mean("marker_position_rmse_m"),
+        "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
+        "end_effector_rmse_m": mean("end_effector_rmse_m"),
+        "object_position_rmse_m": mean("object_position_rmse_m"),
+        "compound_lost_fraction": {
+            n: float(np.mean([a["compound_lost_fraction"][n]
+                              for a in accuracies])) for n in names},
+        "capture_frames": int(frames),
+        "capture_frames_dropped_fraction": float(sum(
+            a["frames_dropped"] for a in accuracies) / max(frames, 1)),
+        "tracker_fps": mean("tracker_fps"),
+        "capture_wall_s": [float(c["wall_s"]) for c in captures],
+        "capture_per_demo": [
+            {k: a[k] for k in ("marker_position_rmse_m",
+                               "joint_angle_rmse_rad", "end_effector_rmse_m",
+                               "object_position_rmse_m")}
+            for a in accuracies],
+    }
+    plots.plot_capture(demos[0], captures[0]["truth"], work / "capture.png")
+    return out
 
 
 def reproduce_saved(scenario, model, out_dir, *, meshcat=None,

@@ -88,6 +88,9 @@ PLATE_THICKNESS = 0.002
 HISTORY_S = 0.5
 #: Reprojection error (px) by which the other IPPE pose may be worse.
 AMBIGUITY_PX = 0.5
+#: Kalman q (m^2/s^3) and initial velocity spread (m/s) of static compounds.
+STATIC_PSD = 1e-10
+STATIC_VELOCITY_STD = 1e-6
 
 
 # ------------------------------------------------------------- the markers
@@ -614,12 +617,17 @@ class MarkerTracker(LeafSystem):
         sigma_px: Corner noise (pixels) for the marker covariances.
         position_floor_m: Standard deviation (m) added to every measured
             position's covariance (unmodelled errors).
+        static_compounds: Compounds known not to move (welded objects):
+            their filters are constant-position (q and the initial velocity
+            spread near zero), so that they average every sighting and
+            hold still while hidden instead of drifting on a velocity
+            estimated from noise.
     """
 
     def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
                  dist_coeffs=None, image_size=(640, 480),
                  acceleration_psd=0.5, min_visibility=0.05, sigma_px=0.3,
-                 position_floor_m=0.002):
+                 position_floor_m=0.002, static_compounds=()):
         LeafSystem.__init__(self)
         self._set = marker_set
         self._K = np.asarray(camera_matrix, dtype=float)
@@ -637,8 +645,16 @@ class MarkerTracker(LeafSystem):
         self._input = self.DeclareAbstractInputPort(
             "color_image", AbstractValue.Make(ImageRgba8U(*image_size)))
         state = _TrackerState(self._names)
-        for f in state.filters.values():
-            f.q = self._q
+        static = set(static_compounds)
+        unknown = static - set(self._names)
+        if unknown:
+            raise ImitationError(
+                f"MarkerTracker: static compounds {sorted(unknown)} are not "
+                f"in the marker set ({self._names})")
+        for n, f in state.filters.items():
+            f.q = STATIC_PSD if n in static else self._q
+            if n in static:
+                f.initial_velocity_std = STATIC_VELOCITY_STD
         self._state = self.DeclareAbstractState(AbstractValue.Make(state))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             1.0 / self._rate, 0.0, self._Update)
@@ -979,21 +995,24 @@ class MarkerCapture:
 
 def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
                        arm_model, object_names, *, camera_config=None,
-                       record_rate=5.0, truth_kinematics=None):
+                       record_rate=5.0, truth_kinematics=None,
+                       static_compounds=()):
     """Camera + tracker + recorder, wired to each other and to the plant.
 
     `mounts` comes from `add_markers_to_plant` (called before Finalize).
     Connected here: the camera to the scene graph, the tracker to the
     camera, the recorder to the tracker and to `plant`'s body poses. Left
     to the caller: the recorder's `gripper_command` and, for ground truth,
-    `arm_positions` and `object_positions`.
+    `arm_positions` and `object_positions`. `static_compounds`: see
+    `MarkerTracker`.
 
     Returns:
         A `MarkerCapture`.
     """
     camera = add_camera(builder, scene_graph, camera_config)
     tracker = builder.AddNamedSystem(
-        "marker_tracker", MarkerTracker.from_camera(marker_set, camera))
+        "marker_tracker", MarkerTracker.from_camera(
+            marker_set, camera, static_compounds=static_compounds))
     builder.Connect(camera.image_output, tracker.GetInputPort("color_image"))
     recorder = builder.AddNamedSystem("marker_recorder", MarkerRecorder(
         arm_model, object_names, record_rate, mounts=mounts,

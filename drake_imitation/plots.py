@@ -133,6 +133,47 @@ def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
     _save(fig, path)
 
 
+def plot_capture(estimated, truth, path):
+    """Marker capture vs ground truth for one demonstration: the
+    end-effector path (top view and height over time) and every joint
+    angle over time, estimated (solid) and true (dashed)."""
+    joints = 0 if estimated.joints is None else estimated.joints.shape[1]
+    rows = 1 + (joints + 1) // 2
+    fig = plt.figure(figsize=(11, 3.2 * rows))
+    grid = fig.add_gridspec(rows, 2)
+    top, side = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    for demo, style, label in ((truth, "--", "true"),
+                               (estimated, "-", "estimated")):
+        ee = demo.end_effector
+        top.plot(ee[:, 0], ee[:, 1], style, label=label)
+        side.plot(demo.time, ee[:, 2], style, label=label)
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.axis("equal")
+    top.set_title("end-effector path (top view)")
+    side.set_xlabel("time [s]")
+    side.set_ylabel("end-effector z [m]")
+    top.legend(fontsize=8)
+    axes = [top, side]
+    for k in range(joints):
+        ax = fig.add_subplot(grid[1 + k // 2, k % 2])
+        if truth.joints is not None:
+            ax.plot(truth.time, truth.joints[:, k], "--", color="0.4",
+                    label="true")
+        ax.plot(estimated.time, estimated.joints[:, k], color="C3",
+                label="estimated")
+        ax.set_ylabel(f"q{k} [rad]")
+        ax.set_xlabel("time [s]")
+        axes.append(ax)
+    if joints:
+        axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Marker capture: estimated vs true")
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def _save(fig, path):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")

@@ -19,6 +19,7 @@ from drake_imitation.errors import ImitationError, ScenarioError
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 TASKS = ("pick_and_place", "whiteboard")
+CAPTURE_MODES = ("ground_truth", "markers")
 CORNERS = tuple(f"corner_{i}" for i in range(4))
 PACKAGE_XML = MODELS_DIR / "package.xml"
 
@@ -79,7 +80,9 @@ class DemonstrationConfig:
     seed: int = 0
     # Capture rate, Hz (the paper: 5 Hz).
     sample_rate: float = 5.0
-    # How demonstrations are captured: "ground_truth" (the simulated state).
+    # How demonstrations are captured: "ground_truth" (the simulated state)
+    # or "markers" (camera images -> marker tracker -> arm model; the
+    # camera and markers are set in the scenario's `capture` section).
     capture: str = "ground_truth"
     # Object positions (body origin, world) per demonstration, by name.
     placements: dict[str, Box] = dataclasses.field(default_factory=dict)
@@ -100,6 +103,77 @@ class DemonstrationConfig:
     # Height of the lift above the grasp and of the approach, m.
     lift_height: float = 0.12
     approach_height: float = 0.08
+
+
+@dataclasses.dataclass
+class CameraSettings:
+    """The demonstrations' camera (used by `capture: markers` only)."""
+
+    # Camera centre in the world, metres (about 1.5 m from the workspace).
+    position: list[float] = _vec(1.3, -1.0, 1.5)
+    # Point the optical axis passes through, metres.
+    target: list[float] = _vec(0.25, -0.05, 0.95)
+    # World direction that appears up in the image.
+    up: list[float] = _vec(0.0, 0.0, 1.0)
+    # Resolution, pixels.
+    width: int = 640
+    height: int = 480
+    # Vertical field of view, degrees.
+    fov_y_deg: float = 35.0
+    # Frames per second (a multiple of demonstration.sample_rate).
+    rate: float = 30.0
+    # Standard deviation of Gaussian pixel noise, grey levels (0..255).
+    noise_sigma: float = 0.0
+    # Standard deviation of a Gaussian blur, pixels (0: none).
+    blur_sigma: float = 0.0
+    # Probability that a frame is lost, in [0, 1).
+    drop_probability: float = 0.0
+    # Seed of the noise and the frame drops (the demonstration's index is
+    # added, so every demonstration has its own).
+    seed: int = 0
+
+
+@dataclasses.dataclass
+class ObjectMarkers:
+    """Markers fixed on one object, in its body frame (metres)."""
+
+    # One marker lying face up, its face top_height above the body origin;
+    # top_length is the side of its black square (0: no top marker).
+    top_height: float = 0.0
+    top_length: float = 0.06
+    # A cuff of 4 markers on 4 faces around the body's z axis, their faces
+    # cuff_half_width from the axis, centred cuff_height above the origin,
+    # black squares of side cuff_length (0: no cuff).
+    cuff_half_width: float = 0.04
+    cuff_height: float = 0.0
+    cuff_length: float = 0.0
+
+
+@dataclasses.dataclass
+class CaptureConfig:
+    """Marker-based capture of the demonstrations (Sec. IV-A).
+
+    The demonstrator wears the paper's three cuffs of 4 markers (upper
+    arm, forearm, hand: ids 0-11); each object carries the markers of
+    `objects` (ids from 12 on, in the order of the scenario's objects).
+    Only the demonstrations are filmed; the reproduction reads the objects'
+    positions from the simulated world.
+    """
+
+    # OpenCV aruco dictionary of every marker ("DICT_4X4_50",
+    # "DICT_APRILTAG_36h11", ...).
+    dictionary: str = "DICT_4X4_50"
+    camera: CameraSettings = dataclasses.field(default_factory=CameraSettings)
+    # Markers per object name (every object needs an entry).
+    objects: dict[str, ObjectMarkers] = dataclasses.field(
+        default_factory=dict)
+    # Demonstrator's hand: wrist centre to the end effector, metres.
+    hand_length: float = 0.08
+    # Frames from which the arm's segment lengths are calibrated.
+    calibration_frames: int = 10
+    # Folder for the generated marker meshes and textures ("" for a
+    # temporary folder).
+    cache_dir: str = ""
 
 
 @dataclasses.dataclass
@@ -258,6 +332,8 @@ class Scenario:
     whiteboard: WhiteboardConfig = dataclasses.field(
         default_factory=WhiteboardConfig)
     success: SuccessConfig = dataclasses.field(default_factory=SuccessConfig)
+    # Camera and markers of `demonstration.capture: markers`.
+    capture: CaptureConfig = dataclasses.field(default_factory=CaptureConfig)
     # Time step of the discrete MultibodyPlant, seconds.
     time_step: float = 0.001
     # Where the scenario was read from (set by `load_scenario`).
@@ -433,11 +509,14 @@ def validate_scenario(scenario, where, base=None):
         raise ScenarioError(
             f"{where}: demonstration.num_demonstrations: must be >= 1")
     _check_positive(demo.sample_rate, where, "demonstration.sample_rate")
-    if demo.capture != "ground_truth":
+    if demo.capture not in CAPTURE_MODES:
         raise ScenarioError(
             f"{where}: demonstration.capture: unknown mode "
-            f"{demo.capture!r} (known: 'ground_truth')"
+            f"{demo.capture!r} (known: "
+            f"{', '.join(repr(m) for m in CAPTURE_MODES)})"
         )
+    if demo.capture == "markers":
+        _validate_capture(scenario, where, names)
     for role in ("carried", "goal"):
         if scenario.task == "pick_and_place" and getattr(
                 demo, role) not in names:
@@ -484,6 +563,74 @@ def validate_scenario(scenario, where, base=None):
     if scenario.reproduction.damping < 0:
         raise ScenarioError(f"{where}: reproduction.damping: must be >= 0")
     return scenario
+
+
+def _validate_capture(scenario, where, names):
+    """Checks the `capture` section (only when capture is markers)."""
+    from drake_imitation.errors import ImitationError
+
+    config = scenario.capture
+    if scenario.task != "pick_and_place":
+        raise ScenarioError(
+            f"{where}: demonstration.capture: 'markers' is supported for "
+            f"the pick_and_place task only, not {scenario.task!r}")
+    try:
+        from drake_imitation.markers import get_dictionary
+
+        get_dictionary(config.dictionary)
+    except ImitationError as e:
+        raise ScenarioError(f"{where}: capture.dictionary: {e}") from None
+    camera = config.camera
+    for key in ("position", "target", "up"):
+        _check_vector(getattr(camera, key), where, f"capture.camera.{key}")
+    if camera.width < 16 or camera.height < 16:
+        raise ScenarioError(
+            f"{where}: capture.camera: resolution {camera.width}x"
+            f"{camera.height} is too small")
+    if not 0 < camera.fov_y_deg < 180:
+        raise ScenarioError(
+            f"{where}: capture.camera.fov_y_deg: must be in (0, 180), got "
+            f"{camera.fov_y_deg!r}")
+    _check_positive(camera.rate, where, "capture.camera.rate")
+    ratio = camera.rate / scenario.demonstration.sample_rate
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ScenarioError(
+            f"{where}: capture.camera.rate: {camera.rate} Hz must be a "
+            f"multiple of demonstration.sample_rate "
+            f"({scenario.demonstration.sample_rate} Hz), so that every "
+            f"sample has a frame")
+    if not 0 <= camera.drop_probability < 1:
+        raise ScenarioError(
+            f"{where}: capture.camera.drop_probability: must be in [0, 1), "
+            f"got {camera.drop_probability!r}")
+    for key in ("noise_sigma", "blur_sigma"):
+        if not getattr(camera, key) >= 0:
+            raise ScenarioError(
+                f"{where}: capture.camera.{key}: must be >= 0")
+    _check_positive(config.hand_length, where, "capture.hand_length")
+    if config.calibration_frames < 1:
+        raise ScenarioError(
+            f"{where}: capture.calibration_frames: must be >= 1")
+    for name in names:
+        if name not in config.objects:
+            raise ScenarioError(
+                f"{where}: capture.objects: no markers for object {name!r} "
+                f"(every object must be seen by the camera)")
+    for name, markers in config.objects.items():
+        field = f"capture.objects.{name}"
+        if name not in names:
+            raise ScenarioError(
+                f"{where}: {field}: no such object (objects: {names})")
+        if markers.top_length < 0 or markers.cuff_length < 0:
+            raise ScenarioError(
+                f"{where}: {field}: marker lengths must be >= 0")
+        if markers.top_length == 0 and markers.cuff_length == 0:
+            raise ScenarioError(
+                f"{where}: {field}: no marker (top_length and cuff_length "
+                f"are both 0)")
+        if markers.cuff_length > 0:
+            _check_positive(markers.cuff_half_width, where,
+                            f"{field}.cuff_half_width")
 
 
 def _validate_obstacles(scenario, where):

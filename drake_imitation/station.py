@@ -67,6 +67,9 @@ class Station:
         obstacle_source: The `ObstacleConstraintSource`.
         clearance: The `ClearanceMonitor`.
         visualizer: MeshcatVisualizer or None.
+        marker_capture: The `marker_capture.MarkerCapture` (camera,
+            tracker, `MarkerRecorder`) of a world filmed for marker
+            capture, or None.
     """
 
     diagram: object
@@ -82,6 +85,7 @@ class Station:
     obstacle_source: ObstacleConstraintSource
     clearance: ClearanceMonitor
     visualizer: object = None
+    marker_capture: object = None
 
 
 def make_parser(plant):
@@ -190,10 +194,77 @@ def add_sponge(plant, tool_frame, radius):
         body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
 
 
+def object_marker_compounds(capture, object_names, first_id=12):
+    """The objects' marker compounds of a `scenario.CaptureConfig`.
+
+    Each object gets ids from `first_id` on, in `object_names` order: its
+    top marker (if any), then the 4 markers of its cuff (if any), all in
+    one compound named after the object, fixed to the object's body (so
+    the tracked position is the body origin, the point the reproduction
+    reads from the plant).
+
+    Returns:
+        (mapping name -> `MarkerCompound`, next free id).
+    """
+    from drake_imitation.marker_capture import PLATE_THICKNESS
+    from drake_imitation.marker_compounds import (
+        MarkerCompound,
+        cuff_compound,
+        transform,
+    )
+
+    compounds, next_id = {}, first_id
+    for name in object_names:
+        config = capture.objects[name]
+        X_SM, lengths = {}, {}
+        if config.top_length > 0:
+            X_SM[next_id] = transform(p=[
+                0.0, 0.0, config.top_height + 0.5 * PLATE_THICKNESS])
+            lengths[next_id] = float(config.top_length)
+            next_id += 1
+        if config.cuff_length > 0:
+            cuff = cuff_compound(
+                name, range(next_id, next_id + 4),
+                half_width=config.cuff_half_width,
+                axial_offset=config.cuff_height, axis_direction=+1.0,
+                marker_length=config.cuff_length)
+            X_SM.update(cuff.X_SM)
+            lengths.update(cuff.lengths)
+            next_id += 4
+        compounds[name] = MarkerCompound(name, X_SM, lengths)
+    return compounds, next_id
+
+
+def _marker_set(plant, arm, capture, objects, bodies):
+    """The `MarkerSet` of the demonstrator (3 cuffs) and the objects."""
+    from drake_imitation.marker_capture import MarkerSet, arm_compounds
+
+    compounds, owners = arm_compounds(plant.GetModelInstanceName(arm))
+    names = [o.name for o in objects]
+    extra, _ = object_marker_compounds(capture, names)
+    for name, body in zip(names, bodies, strict=True):
+        compounds[name] = extra[name]
+        owners[name] = (plant.GetModelInstanceName(body.model_instance()),
+                        body.name())
+    return MarkerSet(capture.dictionary, compounds, owners)
+
+
+def camera_config(capture, seed_offset=0):
+    """The `marker_capture.CameraConfig` of a `scenario.CaptureConfig`."""
+    from drake_imitation.marker_capture import CameraConfig
+
+    c = capture.camera
+    return CameraConfig(
+        position=tuple(c.position), target=tuple(c.target), up=tuple(c.up),
+        width=c.width, height=c.height, fov_y=float(np.radians(c.fov_y_deg)),
+        rate=c.rate, noise_sigma=c.noise_sigma, blur_sigma=c.blur_sigma,
+        drop_probability=c.drop_probability, seed=c.seed + seed_offset)
+
+
 def build_station(
     scenario, arm_config, placements, make_commander, *, field,
     record_rate, meshcat=None, obstacles=(), obstacle_constraints=True,
-    board=None,
+    board=None, capture=None, capture_seed_offset=0,
 ):
     """Builds the world for one demonstration or one reproduction.
 
@@ -213,6 +284,12 @@ def build_station(
             they are only in the world, and measured).
         board: A `whiteboard.Board` to add (and a sponge on the arm), or
             None.
+        capture: A `scenario.CaptureConfig` to film this world with
+            (markers on the arm and the objects, a camera, the
+            `MarkerTracker` and a `MarkerRecorder` sampling at
+            `record_rate`, beside the ground-truth recorder), or None.
+        capture_seed_offset: Added to the camera's seed (one per
+            demonstration).
 
     Returns:
         A `Station`.
@@ -256,6 +333,14 @@ def build_station(
     if board is not None:
         wiping = (add_board(plant, board), add_sponge(
             plant, tool, scenario.whiteboard.sponge_radius))
+    marker_set = mounts = None
+    if capture is not None:
+        from drake_imitation.marker_capture import add_markers_to_plant
+
+        marker_set = _marker_set(plant, arm, capture, scenario.objects,
+                                 bodies)
+        mounts = add_markers_to_plant(plant, marker_set,
+                                      capture.cache_dir or None)
     plant.Finalize()
     m = plant.num_positions(arm)
     if plant.num_actuated_dofs(arm) != m:
@@ -304,6 +389,23 @@ def build_station(
     recorder = builder.AddNamedSystem(
         "recorder", DemonstrationRecorder(kinematics, names, record_rate))
 
+    filmed = None
+    if capture is not None:
+        from drake_imitation.marker_capture import (
+            add_marker_capture,
+            arm_model_for,
+        )
+
+        filmed = add_marker_capture(
+            builder, plant, scene_graph, marker_set, mounts,
+            arm_model_for(arm_config.base_position, arm_config.base_rpy_deg,
+                          hand_length=capture.hand_length,
+                          calibration_frames=capture.calibration_frames),
+            names, camera_config=camera_config(capture, capture_seed_offset),
+            record_rate=record_rate, truth_kinematics=kinematics,
+            static_compounds=[o.name for o in scenario.objects
+                              if not o.free])
+
     connect = builder.Connect
     connect(plant.get_state_output_port(arm), demux.get_input_port())
     connect(plant.get_body_poses_output_port(),
@@ -324,7 +426,10 @@ def build_station(
     }
     connect(grasp.GetOutputPort("held_objects"),
             obstacle_source.GetInputPort("held_objects"))
-    for system in (commander, recorder, grasp):
+    receivers = [commander, recorder, grasp]
+    if filmed is not None:
+        receivers.append(filmed.recorder)
+    for system in receivers:
         for name, source in sources.items():
             if system.HasInputPort(name) and not (
                     system is grasp and name != "gripper_command"):
@@ -341,7 +446,7 @@ def build_station(
         kinematics=kinematics, object_names=names, object_bodies=bodies,
         commander=commander, grasp=grasp, recorder=recorder,
         obstacle_source=obstacle_source, clearance=clearance,
-        visualizer=visualizer,
+        visualizer=visualizer, marker_capture=filmed,
     )
 
 
