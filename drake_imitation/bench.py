@@ -17,6 +17,11 @@ JSON object with these stable names:
   C DTW path on the raw series of the same demonstrations. Target <= 1.5.
 - `realtime_factor`: simulated over wall-clock time of the closed-loop
   pick-and-place reproduction with the controller at 1 kHz. Target >= 10.
+- `obstacle_source_us`: the `ObstacleConstraintSource` (SceneGraph
+  distances for every link against 3 obstacles) at a new arm state;
+  `controller_update_obstacles_us`: the controller update with 5 relations
+  and those whole-body constraints; `controller_with_obstacles_us`: both,
+  one control step's obstacle-aware cost. Target <= 150.
 """
 
 import statistics
@@ -67,6 +72,7 @@ def synthetic_demonstrations(num_demos=8, num_samples=1000, num_objects=5,
 
 def bench_controller(repeats):
     """Controller update time, 7-DoF arm, 5 relations + joint relation."""
+    from pydrake.common.value import AbstractValue
     from pydrake.systems.framework import LeafSystem
 
     from drake_imitation.relation_controller import RelationController
@@ -90,6 +96,8 @@ def bench_controller(repeats):
     controller.GetInputPort("object_positions").FixValue(
         context, rng.uniform(-0.5, 0.5, 15))
     controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
+    controller.GetInputPort("obstacle_constraints").FixValue(
+        context, AbstractValue.Make([]))
     q_port = controller.GetInputPort("arm_positions")
     calls = []
     for k in range(max(repeats, 1) * 200):
@@ -173,6 +181,80 @@ def bench_closed_loop(repeats):
     }
 
 
+def bench_obstacles(repeats):
+    """Whole-body obstacle constraints: 3 obstacles, 5 relations."""
+    from pydrake.common.value import AbstractValue
+
+    from drake_imitation.demonstrator import SimulatedDemonstrator
+    from drake_imitation.relation_controller import RelationController
+    from drake_imitation.relations import learn_task
+    from drake_imitation.reproduction import IncrementalPolicy
+    from drake_imitation.scenario import (
+        MODELS_DIR,
+        ObstacleConfig,
+        load_scenario,
+    )
+    from drake_imitation.station import build_station
+
+    scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
+    arm = scenario.imitator
+    q0 = np.array(arm.initial_positions)
+    obstacles = [
+        ObstacleConfig(name=f"ball{i}", shape="sphere", size=[0.04],
+                       position=list(p), alpha=0.15, beta=1e-4)
+        for i, p in enumerate([(0.45, -0.05, 0.95), (0.25, 0.12, 0.95),
+                               (0.15, -0.15, 0.85)])
+    ]
+    station = build_station(
+        scenario, arm, scenario.reproduction.placements,
+        lambda builder, kin, names: builder.AddNamedSystem(
+            "still", SimulatedDemonstrator([0.0, 1.0], [q0, q0], [0, 0])),
+        field="imitator", record_rate=5.0, obstacles=obstacles)
+    kinematics_probe = station.kinematics
+    context = station.diagram.CreateDefaultContext()
+    plant_context = station.plant.GetMyContextFromRoot(context)
+    source = station.obstacle_source
+    source_context = source.GetMyContextFromRoot(context)
+    port = source.GetOutputPort("obstacle_constraints")
+    samples, found = [], []
+    for k in range(100 * max(repeats, 1)):
+        station.plant.SetPositions(
+            plant_context, station.arm, q0 + 0.02 * np.sin(k + np.arange(7)))
+        start = time.perf_counter()
+        constraints = port.Eval(source_context)
+        samples.append(time.perf_counter() - start)
+        found.append(len(constraints))
+
+    model = learn_task(synthetic_demonstrations(
+        num_demos=4, num_samples=40, num_objects=5))
+    policy = IncrementalPolicy(
+        model, 7,
+        position_lower_limits=kinematics_probe.position_lower_limits,
+        position_upper_limits=kinematics_probe.position_upper_limits,
+        velocity_limits=kinematics_probe.velocity_limits)
+    controller = RelationController(policy, kinematics_probe,
+                                    update_rate=1000.0)
+    c = controller.CreateDefaultContext()
+    controller.GetInputPort("object_positions").FixValue(
+        c, np.random.default_rng(0).uniform(-0.5, 0.5, 15))
+    controller.GetInputPort("held_objects").FixValue(c, np.zeros(5))
+    controller.GetInputPort("obstacle_constraints").FixValue(
+        c, AbstractValue.Make(list(constraints)))
+    q_port = controller.GetInputPort("arm_positions")
+    for k in range(200 * max(repeats, 1)):
+        q_port.FixValue(c, q0 + 0.01 * np.sin(k + np.arange(7)))
+        c.SetTime(1e-3 * k)
+        controller.EvalUniquePeriodicDiscreteUpdate(c)
+    source_us = statistics.median(samples) * 1e6
+    update_us = float(np.median(controller.update_seconds) * 1e6)
+    return {
+        "obstacle_constraints_found": float(np.median(found)),
+        "obstacle_source_us": source_us,
+        "controller_update_obstacles_us": update_us,
+        "controller_with_obstacles_us": source_us + update_us,
+    }
+
+
 def _timed(function):
     start = time.perf_counter()
     function()
@@ -183,6 +265,7 @@ def run_benchmarks(repeats=5, log=print):
     """Runs every benchmark; returns the figures (and prints them)."""
     figures = {}
     for name, bench in (("controller", bench_controller),
+                        ("obstacles", bench_obstacles),
                         ("learning", bench_learning),
                         ("closed loop", bench_closed_loop)):
         result = bench(repeats)
