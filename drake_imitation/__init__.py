@@ -23,6 +23,7 @@ from drake_imitation.errors import (
     ScenarioError,
 )
 from drake_imitation.kinematics import PointKinematics
+from drake_imitation.markers import MarkerDetection, detect_markers
 from drake_imitation.obstacles import Obstacle, obstacle_constraint
 from drake_imitation.relations import GaussianTrack, TaskModel, learn_task
 from drake_imitation.reproduction import (
@@ -58,6 +59,7 @@ __all__ = [
     "GaussianTrack",
     "ImitationError",
     "IncrementalPolicy",
+    "MarkerDetection",
     "ModelFileError",
     "Obstacle",
     "PointKinematics",
@@ -67,6 +69,7 @@ __all__ = [
     "align",
     "ddtw",
     "derivative_estimate",
+    "detect_markers",
     "learn_task",
     "obstacle_constraint",
     "reproduce",

@@ -29,6 +29,9 @@ def test_core_imports_no_pydrake():
         "import drake_imitation.relations, drake_imitation.alignment\n"
         "import drake_imitation.inverse_kinematics\n"
         "import drake_imitation.human_motion, drake_imitation.obstacles\n"
+        "import drake_imitation.markers, drake_imitation.marker_compounds\n"
+        "import drake_imitation.kalman, drake_imitation.arm_model\n"
+        "from drake_imitation import detect_markers, MarkerDetection\n"
         "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
