@@ -100,8 +100,8 @@ SCENARIO_CASES = {
         ["objects[0].file", "unknown package", "no_such_pkg"],
     ),
     "unknown_capture_mode": (
-        [("capture: ground_truth", "capture: markers")],
-        ["demonstration.capture", "markers"],
+        [("capture: ground_truth", "capture: kinect")],
+        ["demonstration.capture", "kinect", "markers"],
     ),
     "reproduction_placement_missing": (
         [("    target: [0.29, 0.21, 0.72]\n", "")],
@@ -219,14 +219,14 @@ def test_unknown_end_effector_frame_names_the_file(bad_frame):
 
 def test_bad_scenario_through_the_console_script(tmp_path):
     path = tmp_path / "bad.yaml"
-    path.write_text(edit(BASE, ("capture: ground_truth", "capture: markers")))
+    path.write_text(edit(BASE, ("capture: ground_truth", "capture: kinect")))
     result = subprocess.run(
         [str(CONSOLE_SCRIPT), "simulate", str(path), "--out",
          str(tmp_path / "out")],
         capture_output=True, text=True, timeout=120, check=False,
     )
     message = error_line(result.returncode, result.stderr, "simulate")
-    assert "demonstration.capture" in message and "markers" in message
+    assert "demonstration.capture" in message and "kinect" in message
     assert result.stdout == ""
     assert listing(tmp_path) == ["bad.yaml"]
 

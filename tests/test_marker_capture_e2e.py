@@ -85,7 +85,7 @@ _MISSES = ("the reproduction misses the cup (grasps == 0): the learned cup "
            "relation is too wide at the grasp")
 
 
-@pytest.mark.xfail(reason=_MISSES, strict=False)
+@pytest.mark.xfail(reason=_MISSES, strict=True)
 def test_pick_and_place_from_markers_succeeds(clean):
     m, _ = clean
     assert m["success"] is True, m
@@ -98,7 +98,7 @@ def test_imperfect_camera_capture_is_measured(imperfect):
     assert 0.2 < m["capture_frames_dropped_fraction"] < 0.4, m
 
 
-@pytest.mark.xfail(reason=_MISSES, strict=False)
+@pytest.mark.xfail(reason=_MISSES, strict=True)
 def test_imperfect_camera_pick_and_place_still_succeeds(imperfect):
     m, _ = imperfect
     assert m["success"] is True, m

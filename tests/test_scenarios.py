@@ -23,6 +23,7 @@ from drake_imitation.errors import ScenarioError
 from drake_imitation.experiment import simulate
 from drake_imitation.relations import TaskModel
 from drake_imitation.scenario import (
+    CORNERS,
     MODELS_DIR,
     DemonstrationConfig,
     Scenario,
@@ -37,7 +38,7 @@ SCENARIO_FILES = sorted(SCENARIOS_DIR.glob("*.yaml"))
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 # DESIGN.md metric names every run must write.
 REQUIRED_METRICS = (
-    "success", "placement_error_m", "num_demonstrations", "learning_s",
+    "success", "num_demonstrations", "learning_s",
     "controller_update_us", "realtime_factor",
 )
 
@@ -54,8 +55,13 @@ def test_scenario_loads(path):
     assert scenario.source_path == str(path)
     names = [o.name for o in scenario.objects]
     assert names, "a scenario needs objects"
-    assert set(scenario.demonstration.placements) == set(names)
-    assert set(scenario.reproduction.placements) == set(names)
+    if scenario.task == "whiteboard":
+        # The four corner markers, placed by the boards.
+        assert names == list(CORNERS)
+        assert not scenario.demonstration.placements
+    else:
+        assert set(scenario.demonstration.placements) == set(names)
+        assert set(scenario.reproduction.placements) == set(names)
     for arm in (scenario.demonstrator, scenario.imitator):
         # Model files resolved to existing absolute paths.
         assert Path(arm.file).is_absolute() and Path(arm.file).is_file()
@@ -78,6 +84,12 @@ def test_default_scenario_without_objects_is_rejected_naming_the_field():
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
 def test_defaults_plus_shipped_objects_validate(path):
     shipped = load_scenario(path)
+    if shipped.task == "whiteboard":
+        # The task's own defaults (board ranges, corners) are valid.
+        scenario = Scenario(task="whiteboard")
+        validate_scenario(scenario, "defaults")
+        assert [o.name for o in scenario.objects] == list(CORNERS)
+        return
     scenario = Scenario(objects=[
         dataclasses.replace(o) for o in shipped.objects])
     scenario.demonstration.placements = dict(
@@ -176,14 +188,17 @@ def test_short_run_metrics_are_complete_and_finite(short_run):
     _, out, metrics = short_run
     on_disk = json.loads((out / "metrics.json").read_text())
     assert on_disk == metrics
-    for name in REQUIRED_METRICS:
+    task_metric = ("coverage" if on_disk.get("coverage") is not None
+                   else "placement_error_m")
+    for name in (*REQUIRED_METRICS, task_metric):
         assert name in on_disk, name
     assert isinstance(on_disk["success"], bool)
     assert on_disk["num_demonstrations"] == 1
     assert on_disk["learning_s"] > 0
     assert on_disk["controller_update_us"] > 0
     assert on_disk["realtime_factor"] > 0
-    assert on_disk["placement_error_m"] >= 0
+    assert on_disk.get("placement_error_m", 0.0) >= 0
+    assert 0 <= on_disk.get("coverage", 0.0) <= 1
     for name, value in on_disk.items():
         values = value if isinstance(value, list) else [value]
         for v in values:
