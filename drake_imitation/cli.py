@@ -143,6 +143,8 @@ def _spans(t, mask):
 
 def _print_metrics(metrics, out):
     keys = ("success", "placement_error_m", "tilt_deg", "grasps", "drops",
+            "coverage", "obstacle_area_contact_fraction", "min_clearance_m",
+            "marker_position_rmse_m", "joint_angle_rmse_rad",
             "num_demonstrations", "learning_s", "controller_update_us",
             "realtime_factor", "min_path_distance_to_demos_m")
     for key in keys:
