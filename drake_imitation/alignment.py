@@ -30,7 +30,11 @@ import numpy as np
 from dtaidistance import dtw, dtw_ndim
 from scipy.ndimage import gaussian_filter1d
 
-from drake_imitation.demonstration import Demonstration, check_compatible
+from drake_imitation.demonstration import (
+    Demonstration,
+    as_float_array,
+    check_compatible,
+)
 from drake_imitation.errors import DemonstrationError, ImitationError
 
 #: Weight of the gripper command in the alignment features, metres per unit
@@ -73,15 +77,8 @@ def _as_series(x, name):
     Returns:
         A float64 C-contiguous array of shape (T, d).
     """
-    try:
-        raw = np.asarray(x)
-    except (TypeError, ValueError) as e:
-        raise ImitationError(f"{name} is not a numeric array ({e})") from None
-    if raw.dtype.kind not in "biuf":
-        raise ImitationError(
-            f"{name} must hold real numbers, got dtype {raw.dtype}"
-        )
-    series = np.array(raw, dtype=np.float64, order="C")
+    series = np.ascontiguousarray(
+        as_float_array(x, name, error=ImitationError))
     if series.ndim == 1:
         series = series[:, None]
     if series.ndim != 2:

@@ -34,7 +34,7 @@ def _format_index(index):
     return "[" + ", ".join(str(int(i)) for i in index) + "]"
 
 
-def _as_float_array(value, field, error=DemonstrationError):
+def as_float_array(value, field, error=DemonstrationError):
     """Returns `value` as a new float64 array, or raises naming `field`."""
     try:
         raw = np.asarray(value)
@@ -66,7 +66,7 @@ def _check_time(time, field="time", error=DemonstrationError):
     Returns:
         The time axis as a new float64 array, shape (T,).
     """
-    time = _as_float_array(time, field, error)
+    time = as_float_array(time, field, error)
     if time.ndim != 1:
         raise error(f"{field} must have shape (T,), got {time.shape}")
     if time.shape[0] < 2:
@@ -85,7 +85,7 @@ def _check_time(time, field="time", error=DemonstrationError):
 
 def _check_samples(value, field, num_samples, width):
     """Validates a (T, width) array (width None: any width >= 1)."""
-    array = _as_float_array(value, field)
+    array = as_float_array(value, field)
     expected = f"(T, {width})" if width is not None else "(T, m)"
     if array.ndim != 2 or (width is not None and array.shape[1] != width):
         raise DemonstrationError(
@@ -154,7 +154,7 @@ class Demonstration:
                 _check_samples(joints, "joints", num_samples, None)
             )
         if gripper is not None:
-            gripper = _as_float_array(gripper, "gripper")
+            gripper = as_float_array(gripper, "gripper")
             if gripper.ndim != 1:
                 raise DemonstrationError(
                     f"gripper must have shape (T,), got {gripper.shape}"

@@ -25,6 +25,7 @@ from drake_imitation import alignment
 from drake_imitation.demonstration import (
     _read_npz,
     _write_npz,
+    as_float_array,
     check_compatible,
 )
 from drake_imitation.errors import (
@@ -47,15 +48,7 @@ _QUERY_BLOCK = 512
 
 
 def _float_array(value, name):
-    try:
-        raw = np.asarray(value)
-    except (TypeError, ValueError) as e:
-        raise ImitationError(f"{name} is not a numeric array ({e})") from None
-    if raw.dtype.kind not in "biuf":
-        raise ImitationError(
-            f"{name} must hold real numbers, got dtype {raw.dtype}"
-        )
-    return np.array(raw, dtype=np.float64)
+    return as_float_array(value, name, error=ImitationError)
 
 
 def _check_finite(array, name):
