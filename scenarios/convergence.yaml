@@ -1,0 +1,62 @@
+# The paper's Fig. 6: how many demonstrations the task needs. A person
+# picks up a cup and places it about 1 m away (the cup on the arm's right,
+# the target on its left); the 6-DoF modular arm, whose reach (0.9 m from
+# the shoulder) spans both, demonstrates it kinesthetically and imitates
+# it with joint constraints. `drake-imitation experiments` learns from
+# 1..8 of these demonstrations and reproduces on new placements inside the
+# demonstrated ranges; `reproduction.placements` is the scenario's own
+# new situation, moved beyond every demonstration.
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+objects:
+- {name: cup, file: package://drake_imitation/cup.sdf, free: true}
+- {name: target, file: package://drake_imitation/target_pad.sdf, free: false}
+
+demonstrator:
+  file: package://drake_imitation/schunk_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
+  kp: 1500.0
+  kd: 80.0
+
+imitator:
+  file: package://drake_imitation/schunk_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
+  kp: 1500.0
+  kd: 80.0
+
+demonstration:
+  num_demonstrations: 8
+  seed: 6
+  sample_rate: 5.0
+  capture: ground_truth
+  carried: cup
+  goal: target
+  place_height: 0.05
+  placements:
+    cup: {low: [0.32, -0.54, 0.77], high: [0.40, -0.46, 0.77]}
+    target: {low: [0.32, 0.46, 0.72], high: [0.40, 0.54, 0.72]}
+  duration: [7.0, 9.0]
+
+learning:
+  bandwidth: 0.2
+
+reproduction:
+  joint_constraints: false
+  placements:
+    cup: [0.44, -0.42, 0.77]
+    target: [0.28, 0.58, 0.72]
+  controller_rate: 200.0
