@@ -178,3 +178,52 @@ def _save(fig, path):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
+
+
+def plot_convergence(counts, runs, profiles, phases, path):
+    """The paper's Fig. 6: the task as demonstrations are added.
+
+    Args:
+        counts: Numbers of demonstrations, increasing.
+        runs: Dicts with `count`, `success`, `placement_error_m` (one per
+            measured reproduction).
+        profiles: count -> relation name -> (len(phases),) RMS sigma, m.
+        phases: (P,) model time / model duration.
+        path: PNG file.
+    """
+    names = sorted({n for p in profiles.values() for n in p})
+    fig, axes = plt.subplots(1, 2 + len(names),
+                             figsize=(4.2 * (2 + len(names)), 3.8))
+    rate = [np.mean([r["success"] for r in runs if r["count"] == n])
+            for n in counts]
+    axes[0].plot(counts, np.multiply(rate, 100), "o-", color="C0")
+    axes[0].set_ylim(-5, 105)
+    axes[0].set_ylabel("success [%]")
+    ax = axes[1]
+    for n in counts:
+        errors = np.array([r["placement_error_m"] for r in runs
+                           if r["count"] == n], float)
+        errors = errors[np.isfinite(errors)]
+        ax.plot(np.full(errors.size, n), errors * 1000, ".", color="0.5")
+        if errors.size:
+            ax.plot(n, np.median(errors) * 1000, "s", color="C3")
+    ax.set_yscale("log")
+    ax.set_ylabel("placement error [mm] (median: square)")
+    for ax in axes[:2]:
+        ax.set_xlabel("demonstrations")
+        ax.set_xticks(list(counts))
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(counts)))
+    for ax, name in zip(axes[2:], names, strict=True):
+        for n, colour in zip(counts, colours, strict=True):
+            if name in profiles[n]:
+                ax.plot(phases, profiles[n][name] * 100, color=colour,
+                        label=f"{n}")
+        ax.set_yscale("log")
+        ax.set_xlabel("model time / duration")
+        ax.set_ylabel(f"sigma of {name} - x_E [cm]")
+        ax.legend(title="demos", fontsize=7, ncol=2)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Convergence over demonstrations (Fig. 6)")
+    fig.tight_layout()
+    _save(fig, path)
