@@ -5,6 +5,7 @@
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
     drake-imitation inspect MODEL.npz [--plot PNG]
     drake-imitation bench [--json] [--repeats N]
+    drake-imitation experiments --out DIR [--quick] [--only NAMES]
 
 Errors in the user's input print one line naming what is wrong and where,
 and exit with status 2; nothing half-written is left behind.
@@ -87,6 +88,20 @@ def _bench(args):
     if args.json:
         print(json.dumps(figures, indent=2))
     return 0
+
+
+def _experiments(args):
+    from drake_imitation.report import plan_experiments, run_experiments
+
+    only = None if args.only is None else [
+        n.strip() for n in args.only.split(",") if n.strip()]
+    plan = plan_experiments(quick=args.quick, only=only)
+    results = run_experiments(plan, args.out, overwrite=args.overwrite,
+                              log=print)
+    print(f"report: {args.out}/report.md ({results['wall_s']:.0f} s)")
+    for name, error in results["errors"].items():
+        print(f"{name}: error: {error}")
+    return 1 if results["errors"] else 0
 
 
 def describe(model):
@@ -221,6 +236,17 @@ def make_parser():
     p.add_argument("--repeats", type=int, default=5,
                    help="runs per figure; medians are reported")
     p.set_defaults(run=_bench)
+
+    p = sub.add_parser("experiments", help="run the paper's experiments and "
+                       "write report.md with measured tables and figures")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quick", action="store_true",
+                   help="fewer seeds and demonstrations (CI, < 10 min)")
+    p.add_argument("--only", help="comma-separated scenario names and/or "
+                   "'convergence' (default: all)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty output folder")
+    p.set_defaults(run=_experiments)
     return parser
 
 
