@@ -3,6 +3,7 @@
     drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
     drake-imitation learn DEMO.npz ... -o MODEL.npz
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
+    drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
     drake-imitation inspect MODEL.npz [--plot PNG]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
@@ -52,6 +53,28 @@ def _reproduce(args):
     if meshcat is not None:
         _serve(meshcat)
     return 0 if metrics["success"] else 1
+
+
+def _sweep(args):
+    from drake_imitation.sweep import run_sweep
+
+    if args.dask is not None and args.workers is not None:
+        raise ImitationError(
+            "--workers is for local runs; a Dask cluster has its own workers")
+    try:
+        summary = run_sweep(
+            args.scenario, args.set or [], seeds=args.seeds, out_dir=args.out,
+            workers=args.workers, dask=args.dask,
+            retry_failed=args.retry_failed)
+    except KeyboardInterrupt:
+        print(f"drake-imitation sweep: interrupted; finished trials are in "
+              f"{args.out}/results.csv, run the same command to go on",
+              file=sys.stderr)
+        return 130
+    print(f"{summary.total} trials: {summary.ran} run, {summary.skipped} "
+          f"done before, {summary.failed} failed")
+    print(f"results: {summary.results}")
+    return 1 if summary.failed else 0
 
 
 def _learn(args):
@@ -215,6 +238,26 @@ def make_parser():
     p.add_argument("--meshcat", action="store_true")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(run=_reproduce)
+
+    p = sub.add_parser("sweep", help="run a grid of simulations over "
+                       "scenario settings and seeds, in parallel")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--set", action="append", metavar="KEY=V1,V2,...",
+                   help="a scenario field (dotted: learning.bandwidth) and "
+                   "its values (YAML); repeat for a grid")
+    p.add_argument("--seeds", type=int, default=1,
+                   help="seeds per combination, added to demonstration.seed "
+                   "(default 1: the scenario's own)")
+    p.add_argument("--out", required=True,
+                   help="sweep folder: results.csv, trials/<id>/")
+    p.add_argument("--workers", type=int,
+                   help="local worker processes (default: the cores)")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="run on the Dask scheduler at ADDRESS "
+                   "(tcp://host:8786) instead")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="run the trials recorded as failed again")
+    p.set_defaults(run=_sweep)
 
     p = sub.add_parser("learn", help="learn a task model from demonstrations")
     p.add_argument("demos", nargs="+", help="demonstration .npz files")
