@@ -6,6 +6,7 @@ import copy
 import json
 import os
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -22,11 +23,12 @@ from drake_imitation.demonstrate import (
     record_demonstrations,
 )
 from drake_imitation.errors import ImitationError
+from drake_imitation.plan_follower import PlanFollower
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import learn_task
 from drake_imitation.reproduction import IncrementalPolicy
 from drake_imitation.scenario import CORNERS, reproduced_board
-from drake_imitation.station import build_station
+from drake_imitation.station import build_station, make_arm_kinematics
 from drake_imitation.whiteboard import in_contact, swept_mask
 
 # Rate of the reproduction log used for the metrics and plots, Hz.
@@ -43,8 +45,22 @@ def learn_from_scenario(demos, scenario):
     )
 
 
+def make_policy(scenario, model, kinematics):
+    """The `IncrementalPolicy` of a learned task on the scenario's imitator.
+    """
+    config = scenario.reproduction
+    return IncrementalPolicy(
+        model, kinematics.num_positions, damping=config.damping,
+        joint_constraints=config.joint_constraints,
+        rest_variance=config.rest_variance,
+        position_lower_limits=kinematics.position_lower_limits,
+        position_upper_limits=kinematics.position_upper_limits,
+        velocity_limits=kinematics.velocity_limits,
+    )
+
+
 def run_reproduction(scenario, model, *, meshcat=None, duration=None,
-                     live=False):
+                     live=False, plan=None):
     """Reproduces the learned task in the scenario's new situation.
 
     Args:
@@ -54,29 +70,28 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
         duration: Simulated seconds; model duration + extra_time by default.
         live: Show the run in `meshcat` as it happens, in real time (else
             only the recording is published, at the end).
+        plan: None for the incremental `RelationController`; else
+            (times, q, gripper) of a global plan for a `PlanFollower`.
 
     Returns:
         dict with `station`, `context` (final), `log` (a `Demonstration` of
-        the reproduction at LOG_RATE), `controller`, `wall_s`, `sim_s`.
+        the reproduction at LOG_RATE), `controller` (None for a plan),
+        `wall_s`, `sim_s`.
     """
     config = scenario.reproduction
     controllers = []
 
     def make_controller(builder, kinematics, names):
-        policy = IncrementalPolicy(
-            model, kinematics.num_positions, damping=config.damping,
-            joint_constraints=config.joint_constraints,
-            rest_variance=config.rest_variance,
-            position_lower_limits=kinematics.position_lower_limits,
-            position_upper_limits=kinematics.position_upper_limits,
-            velocity_limits=kinematics.velocity_limits,
-        )
+        policy = make_policy(scenario, model, kinematics)
         if list(policy.relation_names) != list(names):
             raise ImitationError(
                 f"the task model relates the end effector to "
                 f"{list(policy.relation_names)}, the scenario has objects "
                 f"{list(names)}; list them in this order"
             )
+        if plan is not None:
+            return builder.AddNamedSystem("plan_follower",
+                                          PlanFollower(*plan))
         controllers.append(builder.AddNamedSystem(
             "relation_controller", RelationController(
                 policy, kinematics, update_rate=config.controller_rate)))
@@ -111,7 +126,8 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     return {
         "station": station, "context": context,
         "log": station.recorder.demonstration(),
-        "controller": controllers[0], "wall_s": wall_s, "sim_s": sim_s,
+        "controller": controllers[0] if controllers else None,
+        "wall_s": wall_s, "sim_s": sim_s,
     }
 
 
@@ -249,34 +265,112 @@ def output_folder(out_dir, overwrite=False):
             shutil.rmtree(work)
 
 
-def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
-    """Runs the reproduction, writes replay and plots, returns metrics."""
-    from drake_imitation import plots
-
-    live = meshcat is not None
-    meshcat = meshcat or Meshcat()
-    run = run_reproduction(scenario, model, meshcat=meshcat, live=live)
+def measure(scenario, run):
+    """The task's metrics of a run, with clearance where there are
+    obstacles: a run that touches an obstacle does not succeed."""
     metrics = task_metrics(scenario, run)
     if scenario.reproduction.obstacles:
         clearance = run["station"].clearance
         metrics["min_clearance_m"] = float(clearance.min_clearance())
         metrics["clearance_per_link_m"] = {
             k: float(v) for k, v in clearance.per_body.items()}
+        metrics["success"] = bool(
+            metrics["success"] and metrics["min_clearance_m"] > 0)
+    return metrics
+
+
+def global_plan(scenario, model, *, obstacles=None):
+    """Plans the scenario's reproduction globally (Sec. V-C).
+
+    Returns:
+        (plan as (times, q, gripper) for `run_reproduction`, the
+        `GlobalPlan`).
+    """
+    from drake_imitation.global_planner import plan_scenario
+
+    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+    policy = make_policy(scenario, model, kinematics)
+    plan, gaussians = plan_scenario(
+        scenario, policy, kinematics, obstacles=obstacles,
+        progress=sys.stderr.isatty())
+    return (plan.time, plan.q, gaussians.gripper), plan
+
+
+def _plan_metrics(plan):
+    return {
+        "planning_s": plan.planning_s,
+        "plan_cost": plan.cost,
+        "plan_eq20_cost": plan.eq20_cost,
+        "plan_expanded_nodes": plan.expanded,
+        "plan_time_steps": len(plan.time) - 1,
+        "collision_checks": plan.collision_checks,
+        "collision_checks_per_s": plan.collision_checks / plan.planning_s,
+    }
+
+
+def _compare_with_incremental(scenario, model, run, free_log, work):
+    """Global mode: the incremental method in the same situation (Fig. 10)
+    and the obstacle-free global plan against the incremental motion."""
+    from drake_imitation import plots
+
+    incremental = copy.deepcopy(scenario)
+    incremental.reproduction.mode = "incremental"
+    inc_run = run_reproduction(incremental, model)
+    inc = measure(incremental, inc_run)
+    inc_run["log"].save(work / "reproduction_incremental.npz")
+    out = {f"incremental_{k}": v for k, v in inc.items()
+           if k in ("success", "placement_error_m", "min_clearance_m",
+                    "grasps", "drops")}
+    plots.plot_end_effector_traces(
+        {"global": run["log"], "incremental": inc_run["log"]},
+        work / "global_vs_incremental.png")
+    if free_log is not None:
+        (times, q, _), _ = global_plan(scenario, model, obstacles=[])
+        q_inc = np.column_stack([
+            np.interp(times, free_log.time, free_log.joints[:, j])
+            for j in range(q.shape[1])])
+        out["global_vs_incremental_free_joint_distance_rad"] = float(
+            np.mean(np.linalg.norm(q - q_inc, axis=1)))
+    return out
+
+
+def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
+    """Runs the reproduction, writes replay and plots, returns metrics."""
+    from drake_imitation import plots
+
+    live = meshcat is not None
+    meshcat = meshcat or Meshcat()
+    plan = None
+    metrics = {}
+    if scenario.reproduction.mode == "global":
+        plan, found = global_plan(scenario, model)
+        metrics.update(_plan_metrics(found))
+    run = run_reproduction(scenario, model, meshcat=meshcat, live=live,
+                           plan=plan)
+    metrics = {**measure(scenario, run), **metrics}
+    free_log = None
+    if scenario.reproduction.obstacles:
         # Fig. 7: the same model reproduced in the obstacle-free world.
         free = copy.deepcopy(scenario)
         free.reproduction.obstacles = []
+        free.reproduction.mode = "incremental"
         free_log = run_reproduction(free, model)["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
             model, _shown_relation(scenario),
             {"with obstacle": run["log"], "without obstacle": free_log},
             work / "obstacle_relation.png")
-    updates = np.asarray(run["controller"].update_seconds)
+    if plan is not None:
+        metrics.update(_compare_with_incremental(
+            scenario, model, run, free_log, work))
+    else:
+        updates = np.asarray(run["controller"].update_seconds)
+        metrics["controller_update_us"] = float(np.median(updates) * 1e6)
     metrics.update({
-        "controller_update_us": float(np.median(updates) * 1e6),
         "realtime_factor": run["sim_s"] / run["wall_s"],
         "model_duration_s": model.duration,
         "scenario": scenario.source_path,
+        "reproduction_mode": scenario.reproduction.mode,
     })
     if demos:
         distances = path_distance_to_demos(run["log"], align(demos))

@@ -227,3 +227,21 @@ def plot_convergence(counts, runs, profiles, phases, path):
     fig.suptitle("Convergence over demonstrations (Fig. 6)")
     fig.tight_layout()
     _save(fig, path)
+
+
+def plot_end_effector_traces(logs, path):
+    """The paper's Fig. 10: end-effector position over time, one line per
+    method (x, y, z in three panels)."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, (label, log) in enumerate(logs.items()):
+        for k, ax in enumerate(axes):
+            ax.plot(log.time, log.end_effector[:, k], color=f"C{i}", lw=2,
+                    label=label if k == 0 else None)
+    for k, ax in enumerate(axes):
+        ax.set_ylabel(f"end effector {'xyz'[k]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Incremental and global reproduction (Fig. 10)")
+    fig.tight_layout()
+    _save(fig, path)

@@ -20,6 +20,7 @@ from drake_imitation.errors import ImitationError, ScenarioError
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 TASKS = ("pick_and_place", "whiteboard")
 CAPTURE_MODES = ("ground_truth", "markers")
+REPRODUCTION_MODES = ("incremental", "global")
 CORNERS = tuple(f"corner_{i}" for i in range(4))
 PACKAGE_XML = MODELS_DIR / "package.xml"
 
@@ -257,8 +258,38 @@ class ObstacleConfig:
 
 
 @dataclasses.dataclass
+class PlannerConfig:
+    """The global reproduction (Sec. V-C): a time-layered roadmap + A*.
+
+    See `global_reproduction.PlannerSettings` for the sampling fields.
+    """
+
+    # Time steps T of the plan over the model's duration.
+    time_steps: int = 100
+    narrow_samples: int = 60
+    narrow_sigma: float = 0.02
+    wide_samples: int = 400
+    wide_extent: list[float] = _vec(0.15, 0.15, 0.25)
+    connect_radius: float = 0.08
+    smoothness_sigma: float = 0.05
+    # Wall-clock seconds the search may take.
+    budget_s: float = 120.0
+    # Distance to an obstacle counted as collision while planning, metres.
+    padding: float = 0.01
+    # A carried object is checked as a sphere of this radius around its
+    # held position, metres.
+    carried_radius: float = 0.06
+    seed: int = 0
+
+
+@dataclasses.dataclass
 class ReproductionConfig:
-    """The incremental reproduction (Sec. V-A)."""
+    """The reproduction: incremental (Sec. V-A, B) or global (Sec. V-C)."""
+
+    # "incremental" (the RelationController, step by step) or "global"
+    # (the whole task planned at once, then followed).
+    mode: str = "incremental"
+    planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
 
     # Object positions (body origin, world) in the new situation, metres.
     placements: dict[str, list[float]] = dataclasses.field(
@@ -556,6 +587,7 @@ def validate_scenario(scenario, where, base=None):
     for name, p in scenario.reproduction.placements.items():
         _check_vector(p, where, f"reproduction.placements.{name}")
     _validate_obstacles(scenario, where)
+    _validate_planner(scenario.reproduction, where)
     _check_positive(scenario.learning.bandwidth, where, "learning.bandwidth")
     _check_positive(scenario.reproduction.controller_rate, where,
                     "reproduction.controller_rate")
@@ -666,6 +698,34 @@ def _validate_obstacles(scenario, where):
                 f"{where}: {field}: overlaps the target "
                 f"{scenario.demonstration.goal!r} at {list(goal)}; the task "
                 f"cannot be done there")
+
+
+def _validate_planner(reproduction, where):
+    if reproduction.mode not in REPRODUCTION_MODES:
+        raise ScenarioError(
+            f"{where}: reproduction.mode: unknown mode {reproduction.mode!r}"
+            f" (known: {', '.join(REPRODUCTION_MODES)})")
+    planner = reproduction.planner
+    for key in ("narrow_sigma", "connect_radius", "smoothness_sigma",
+                "budget_s", "carried_radius"):
+        _check_positive(getattr(planner, key), where,
+                        f"reproduction.planner.{key}")
+    if planner.time_steps < 2:
+        raise ScenarioError(
+            f"{where}: reproduction.planner.time_steps: must be >= 2, got "
+            f"{planner.time_steps}")
+    for key in ("narrow_samples", "wide_samples"):
+        if getattr(planner, key) < 0:
+            raise ScenarioError(
+                f"{where}: reproduction.planner.{key}: must be >= 0")
+    if planner.padding < 0:
+        raise ScenarioError(
+            f"{where}: reproduction.planner.padding: must be >= 0")
+    _check_vector(planner.wide_extent, where,
+                  "reproduction.planner.wide_extent")
+    if min(planner.wide_extent) < 0:
+        raise ScenarioError(
+            f"{where}: reproduction.planner.wide_extent: must be >= 0")
 
 
 def _inside(obstacle, point, margin=0.02):

@@ -1,0 +1,102 @@
+"""The global reproduction of a scenario (Sec. V-C) on its Drake arm.
+
+Puts the pieces around the core planner (`global_reproduction`) together
+for one scenario: the combined Gaussians along the task on the imitator's
+`PlantKinematics`, the collision checks of the imitator among the
+scenario's obstacles (`collision_checking.ArmCollisionChecker`, with the
+carried object as a sphere where the rollout holds it), and the search.
+"""
+
+import sys
+
+import numpy as np
+
+from drake_imitation.collision_checking import ArmCollisionChecker
+from drake_imitation.global_reproduction import (
+    PlannerSettings,
+    combined_gaussians,
+    plan_global,
+)
+from drake_imitation.station import initial_positions
+
+
+def planner_settings(config):
+    """`PlannerSettings` from a scenario's `PlannerConfig`."""
+    return PlannerSettings(
+        narrow_samples=config.narrow_samples, narrow_sigma=config.narrow_sigma,
+        wide_samples=config.wide_samples,
+        wide_extent=tuple(config.wide_extent),
+        connect_radius=config.connect_radius,
+        smoothness_sigma=config.smoothness_sigma, budget_s=config.budget_s,
+        seed=config.seed)
+
+
+def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
+                  progress=False):
+    """Plans the whole reproduction of a scenario at once.
+
+    Args:
+        scenario: A `Scenario` (imitator, placements, obstacles, planner).
+        policy: The `IncrementalPolicy` of the learned task on the imitator.
+        kinematics: The imitator's `PlantKinematics`.
+        obstacles: `ObstacleConfig`s to plan around (the scenario's by
+            default; [] for the obstacle-free plan).
+        progress: Draw a progress bar on stderr while searching.
+
+    Returns:
+        (`GlobalPlan`, `TaskGaussians`).
+
+    Raises:
+        global_reproduction.PlanningError: no plan (see `plan_global`).
+    """
+    config = scenario.reproduction
+    planner = config.planner
+    obstacles = config.obstacles if obstacles is None else obstacles
+    q0 = initial_positions(scenario.imitator, kinematics.num_positions,
+                           "imitator")
+    times = np.linspace(0.0, policy.duration, planner.time_steps + 1)
+    placements = {n: np.asarray(p, float)
+                  for n, p in config.placements.items()}
+    gaussians = combined_gaussians(policy, kinematics, q0, placements, times,
+                                   grasp_reach=scenario.grasp.reach)
+    checker = ArmCollisionChecker(
+        scenario.imitator, obstacles, carried_radius=planner.carried_radius,
+        padding=planner.padding)
+    bar = _ProgressBar() if progress else None
+    try:
+        plan = plan_global(
+            gaussians, checker, planner_settings(planner),
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+            velocity_limits=kinematics.velocity_limits,
+            obstacles=[(o.alpha, o.beta, o.length_scale) for o in obstacles],
+            on_progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    return plan, gaussians
+
+
+class _ProgressBar:
+    """`planning [#####-----]  50% of the task` on stderr."""
+
+    def __init__(self, width=30, stream=sys.stderr):
+        self._width, self._stream = width, stream
+        self._shown = -1
+
+    def __call__(self, fraction):
+        filled = int(round(fraction * self._width))
+        if filled == self._shown:
+            return
+        self._shown = filled
+        bar = "#" * filled + "-" * (self._width - filled)
+        self._stream.write(f"\rplanning [{bar}] {fraction:4.0%} of the task")
+        self._stream.flush()
+
+    def close(self):
+        if self._shown >= 0:
+            self._stream.write("\n")
+            self._stream.flush()
+
+
+__all__ = ["plan_scenario", "planner_settings"]

@@ -1,0 +1,69 @@
+# The paper's Fig. 10: a U-shaped obstacle that no demonstration had, across
+# the demonstrated carry, its pocket open towards the oncoming hand. Three
+# boxes standing on the table make the U. The incremental method (Sec. V-B)
+# follows the relations into the pocket and is held there by the obstacle
+# constraints of its walls; the global method (Sec. V-C) plans the whole
+# task at once and lifts the cup over the U.
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+objects:
+- {name: cup, file: package://drake_imitation/cup.sdf, free: true}
+- {name: target, file: package://drake_imitation/target_pad.sdf, free: false}
+
+demonstrator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+imitator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+demonstration:
+  num_demonstrations: 4
+  seed: 1
+  sample_rate: 5.0
+  capture: ground_truth
+  carried: cup
+  goal: target
+  place_height: 0.05
+  placements:
+    cup: {low: [0.30, -0.20, 0.77], high: [0.36, -0.12, 0.77]}
+    target: {low: [0.30, 0.10, 0.72], high: [0.36, 0.18, 0.72]}
+  duration: [5.5, 7.5]
+
+learning:
+  bandwidth: 0.2
+
+reproduction:
+  # The whole task planned at once (Sec. V-C); metrics.json also reports
+  # the incremental method in the same situation (incremental_*).
+  mode: global
+  planner:
+    time_steps: 100
+    budget_s: 120.0
+  joint_constraints: true
+  placements:
+    cup: [0.44, -0.16, 0.77]
+    target: [0.42, 0.20, 0.72]
+  controller_rate: 200.0
+  obstacles:
+  - {name: u_back, shape: box, size: [0.18, 0.02, 0.26],
+     position: [0.49, 0.06, 0.85], alpha: 0.05, beta: 1.0e-5}
+  - {name: u_top, shape: box, size: [0.18, 0.12, 0.02],
+     position: [0.49, 0.01, 0.97], alpha: 0.05, beta: 1.0e-5}
+  - {name: u_bottom, shape: box, size: [0.18, 0.12, 0.02],
+     position: [0.49, 0.01, 0.73], alpha: 0.05, beta: 1.0e-5}
