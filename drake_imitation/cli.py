@@ -19,6 +19,7 @@ import sys
 import numpy as np
 
 from drake_imitation.errors import ImitationError
+from drake_imitation.global_reproduction import PlanningError
 
 # Relations whose standard deviation stays below this are reported as
 # "tight" by `inspect`, metres.
@@ -297,6 +298,9 @@ def main(argv=None):
     args = make_parser().parse_args(argv)
     try:
         return args.run(args)
+    except PlanningError as e:  # the task failed: no plan was found
+        print(f"drake-imitation {args.command}: {e}", file=sys.stderr)
+        return 1
     except ImitationError as e:
         print(f"drake-imitation {args.command}: error: {e}", file=sys.stderr)
         return 2
