@@ -22,8 +22,14 @@ JSON object with these stable names:
   `controller_update_obstacles_us`: the controller update with 5 relations
   and those whole-body constraints; `controller_with_obstacles_us`: both,
   one control step's obstacle-aware cost. Target <= 150.
+- `planning_s`: global planning (Sec. V-C) of `u_obstacle.yaml` with
+  T = 100 time steps; `incremental_reproduction_s`: the simulated
+  incremental reproduction of the same scenario (wall clock);
+  `planning_over_incremental`: their ratio, target <= 20;
+  `collision_checks_per_s`: configurations checked per second of planning.
 """
 
+import copy
 import statistics
 import time
 
@@ -255,6 +261,38 @@ def bench_obstacles(repeats):
     }
 
 
+def bench_global_planning(repeats):
+    """Global planning on the U-shaped obstacle against the incremental
+    reproduction of the same scenario, measured in turn, medians."""
+    from drake_imitation.demonstrate import record_demonstrations
+    from drake_imitation.experiment import (
+        global_plan,
+        learn_from_scenario,
+        run_reproduction,
+    )
+    from drake_imitation.scenario import MODELS_DIR, load_scenario
+
+    scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
+                             "u_obstacle.yaml")
+    model = learn_from_scenario(
+        [d for d, _ in record_demonstrations(scenario)], scenario)
+    incremental = copy.deepcopy(scenario)
+    incremental.reproduction.mode = "incremental"
+    plans, runs, rates = [], [], []
+    for _ in range(max(1, repeats // 2)):
+        _, plan = global_plan(scenario, model)
+        plans.append(plan.planning_s)
+        rates.append(plan.collision_checks / plan.planning_s)
+        runs.append(run_reproduction(incremental, model)["wall_s"])
+    planning, reproduction = statistics.median(plans), statistics.median(runs)
+    return {
+        "planning_s": planning,
+        "incremental_reproduction_s": reproduction,
+        "planning_over_incremental": planning / reproduction,
+        "collision_checks_per_s": statistics.median(rates),
+    }
+
+
 def _timed(function):
     start = time.perf_counter()
     function()
@@ -267,7 +305,8 @@ def run_benchmarks(repeats=5, log=print):
     for name, bench in (("controller", bench_controller),
                         ("obstacles", bench_obstacles),
                         ("learning", bench_learning),
-                        ("closed loop", bench_closed_loop)):
+                        ("closed loop", bench_closed_loop),
+                        ("global planning", bench_global_planning)):
         result = bench(repeats)
         figures.update(result)
         if log is not None:

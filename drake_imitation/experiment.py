@@ -321,6 +321,9 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
     out = {f"incremental_{k}": v for k, v in inc.items()
            if k in ("success", "placement_error_m", "min_clearance_m",
                     "grasps", "drops")}
+    out["controller_update_us"] = float(np.median(
+        inc_run["controller"].update_seconds) * 1e6)
+    out["incremental_wall_s"] = inc_run["wall_s"]
     plots.plot_end_effector_traces(
         {"global": run["log"], "incremental": inc_run["log"]},
         work / "global_vs_incremental.png")

@@ -41,9 +41,9 @@ class PlanFollower(LeafSystem):
         self._q = PiecewisePolynomial.CubicShapePreserving(
             times, q.T, zero_end_point_derivatives=True)
         self._v = self._q.derivative(1)
-        closed = np.nan_to_num(np.asarray(gripper, dtype=float)) > 0.5
-        self._gripper = PiecewisePolynomial.ZeroOrderHold(
-            times, closed.astype(float)[None, :])
+        self._times = times
+        self._closed = (np.nan_to_num(np.asarray(gripper, dtype=float))
+                        > 0.5).astype(float)
         self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * m), self._CalcState)
         self.DeclareVectorOutputPort(
@@ -56,8 +56,9 @@ class PlanFollower(LeafSystem):
         output.SetFromVector(np.concatenate([self._q.value(t).ravel(), v]))
 
     def _CalcGripper(self, context, output):
-        t = min(context.get_time(), self._end)
-        output.SetAtIndex(0, float(self._gripper.value(t)[0, 0]))
+        # Each planned command holds until the next time step.
+        i = np.searchsorted(self._times, context.get_time(), side="right")
+        output.SetAtIndex(0, self._closed[max(i - 1, 0)])
 
 
 __all__ = ["PlanFollower"]
