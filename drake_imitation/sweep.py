@@ -884,7 +884,7 @@ def _run_dask(client, specs, trial_function, record):
     futures = {client.submit(trial_function, spec, key=f"trial-{tid}",
                              pure=False): tid for tid, spec in specs.items()}
     try:
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             tid = futures[future]
             try:
                 result = future.result()
