@@ -103,6 +103,52 @@ def task_information(
     return J.T @ (NP @ N) @ J, J.T @ w
 
 
+def point_information(point_constraints, damping,
+                      singular_value_floor=1e-3):
+    """The summed joint-space information of Gaussians on several robot
+    points, each through its own Jacobian (the whole-body obstacle
+    constraints), computed for all points at once.
+
+    Equal to summing `task_information(J_i, 1 / variance_i,
+    displacement_i / variance_i, damping, singular_value_floor)` over the
+    points, with one batched eigen-decomposition of the k 3x3 J_i J_i^T and
+    one product B^T W B for the information matrix (B = the stacked A^+_i).
+
+    Args:
+        point_constraints: sequence of (jacobian (3, m), displacement (3,),
+            variance) triples; variance a float or (3,) diagonal, m^2.
+        damping: lambda of the damped least squares.
+        singular_value_floor: see `task_information`.
+
+    Returns:
+        (Lambda (m, m), eta (m,)); None if there are no points.
+    """
+    if not len(point_constraints):
+        return None
+    J = np.array([c[0] for c in point_constraints], dtype=float)  # (k, 3, m)
+    variances = [c[2] for c in point_constraints]
+    try:
+        variance = np.array(variances, dtype=float)
+    except ValueError:  # floats and (3,) diagonals mixed
+        variance = np.array([np.broadcast_to(v, 3) for v in variances],
+                            dtype=float)
+    precision = np.broadcast_to(
+        1.0 / (variance[:, None] if variance.ndim == 1 else variance),
+        (len(J), 3))
+    weighted = precision * np.array([c[1] for c in point_constraints],
+                                    dtype=float)
+    JT = J.transpose(0, 2, 1)
+    eigenvalues, U = np.linalg.eigh(J @ JT)
+    scale = 1.0 + damping**2 / np.maximum(eigenvalues,
+                                         singular_value_floor**2)
+    # B_i = N_i J_i = A^+_i, N_i = U_i diag(scale_i) U_i^T.
+    B = ((U * scale[:, None, :]) @ (U.transpose(0, 2, 1) @ J)).reshape(
+        -1, J.shape[2])
+    BT = B.T
+    return (BT @ (precision.reshape(-1, 1) * B),
+            BT @ weighted.reshape(-1))
+
+
 def fuse(information_terms, rest_variance=np.inf):
     """The product of joint-space Gaussians in information form (Eq. 15-16).
 

@@ -65,6 +65,8 @@ class ObstacleConstraintSource(LeafSystem):
             gid: i for i, body in enumerate(held_bodies)
             for gid in plant.GetCollisionGeometriesForBody(body)
         }
+        self._X_BG = {}  # robot geometry -> (R, p) of its pose in its body
+        self._names = {}  # obstacle geometry -> its SceneGraph name
 
     def _Calc(self, context, output):
         t = context.get_time()
@@ -74,44 +76,73 @@ class ObstacleConstraintSource(LeafSystem):
             output.set_value([])
             return
         query = self._query.Eval(context)
-        held = self._held.Eval(context) > 0.5
-        closest = {}
-        pairs = query.ComputeSignedDistancePairwiseClosestPoints(self._reach)
-        for pair in pairs:
-            for robot_id, obstacle_id, p_GC, sign in (
-                    (pair.id_A, pair.id_B, pair.p_ACa, 1.0),
-                    (pair.id_B, pair.id_A, pair.p_BCb, -1.0)):
-                if obstacle_id not in active or (
-                        pair.distance > active[obstacle_id].alpha):
+        held = None  # evaluated only if a held geometry comes near
+        closest = {}  # (body name, obstacle id) -> (d, pair, robot is A)
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(
+                self._reach):
+            id_A, id_B = pair.id_A, pair.id_B
+            config = active.get(id_B)
+            if config is not None:
+                robot_id, obstacle_id, robot_is_A = id_A, id_B, True
+            else:
+                config = active.get(id_A)
+                if config is None:
+                    continue  # neither geometry is a seen obstacle
+                robot_id, obstacle_id, robot_is_A = id_B, id_A, False
+            body = self._robot.get(robot_id)
+            if body is None:
+                index = self._held_geometry.get(robot_id)
+                if index is None:
+                    continue  # not the robot (another obstacle, the table)
+                if held is None:
+                    held = self._held.Eval(context) > 0.5
+                if not held[index]:
                     continue
-                owner = self._owner(robot_id, held)
-                if owner is None:
-                    continue
-                key = (owner[0], obstacle_id)
-                if key in closest and closest[key][0] <= pair.distance:
-                    continue
-                closest[key] = (pair.distance, robot_id, owner, p_GC,
-                                sign * pair.nhat_BA_W)
-        inspector = query.inspector()
+                body = self._hand
+            d = pair.distance
+            if d > config.alpha:
+                continue
+            key = (body[0], obstacle_id)
+            best = closest.get(key)
+            if best is None or d < best[0]:
+                closest[key] = (d, pair, robot_is_A, robot_id)
         constraints = []
-        for (body, obstacle_id), (d, robot_id, owner, p_GC, n) in sorted(
+        for (body, obstacle_id), (d, pair, robot_is_A, robot_id) in sorted(
                 closest.items(), key=lambda item: (item[0][0], item[1][0])):
-            X_WG = query.GetPoseInWorld(robot_id)
-            X_WB = query.GetPoseInWorld(owner[1])
+            if robot_is_A:
+                p_GC, n = pair.p_ACa, pair.nhat_BA_W
+            else:
+                p_GC, n = pair.p_BCb, -pair.nhat_BA_W
             config = active[obstacle_id]
             constraints.append(ClearanceConstraint(
-                body=body, point_in_body=X_WB.inverse() @ (X_WG @ p_GC),
-                distance=float(d), normal=n.copy(),
-                obstacle=inspector.GetName(obstacle_id),
+                body=body, point_in_body=self._in_body(query, robot_id, p_GC),
+                distance=float(d), normal=n,
+                obstacle=self._name(query, obstacle_id),
                 alpha=config.alpha, beta=config.beta,
                 length_scale=config.length_scale,
             ))
         output.set_value(constraints)
 
-    def _owner(self, geometry, held):
-        if geometry in self._robot:
-            return self._robot[geometry]
-        index = self._held_geometry.get(geometry)
-        if index is not None and held[index]:
-            return self._hand
-        return None
+    def _in_body(self, query, geometry, p_GC):
+        """A point of a robot geometry (in its frame G) in the frame of the
+        body it counts for: the geometry's fixed pose in its own body
+        (cached), or, for a held object's geometry, through the world poses
+        of the geometry and the hand."""
+        X_BG = self._X_BG.get(geometry)
+        if X_BG is None and geometry in self._robot:
+            X = query.inspector().GetPoseInFrame(geometry)
+            X_BG = self._X_BG[geometry] = (X.rotation().matrix(),
+                                           X.translation())
+        if X_BG is not None:
+            return X_BG[0] @ p_GC + X_BG[1]
+        X_WG = query.GetPoseInWorld(geometry)
+        X_WH = query.GetPoseInWorld(self._hand[1])
+        R_WH = X_WH.rotation().matrix()
+        p_WC = X_WG.rotation().matrix() @ p_GC + X_WG.translation()
+        return R_WH.T @ (p_WC - X_WH.translation())
+
+    def _name(self, query, obstacle):
+        name = self._names.get(obstacle)
+        if name is None:
+            name = self._names[obstacle] = query.inspector().GetName(obstacle)
+        return name

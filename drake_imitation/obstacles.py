@@ -75,6 +75,28 @@ def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
     return max(alpha - distance, 0.0) * n, beta * np.exp(exponent)
 
 
+def clearance_constraints(distances, normals, alphas, betas,
+                          length_scales):
+    """`clearance_constraint` for k points at once (vectorised).
+
+    Args:
+        distances: (k,) signed distances d, metres.
+        normals: (k, 3) unit normals from the obstacles to the points.
+        alphas, betas, length_scales: (k,) each obstacle's Eq. 17-18
+            parameters.
+
+    Returns:
+        (displacements (k, 3), variances (k,)), row i equal to
+        `clearance_constraint` of point i.
+    """
+    d = np.asarray(distances, dtype=float)
+    exponent = np.minimum((d / np.asarray(length_scales, dtype=float)) ** 2,
+                          700.0)
+    push = np.maximum(np.asarray(alphas, dtype=float) - d, 0.0)
+    return (push[:, None] * np.asarray(normals, dtype=float),
+            np.asarray(betas, dtype=float) * np.exp(exponent))
+
+
 def obstacle_constraint(point, obstacle):
     """Eq. 17-18 for a point obstacle (the paper's marker) at the end
     effector: d = |x_E - x_O|, n = (x_E - x_O) / d (+z when they coincide,

@@ -6,6 +6,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_imitation.obstacles import clearance_constraints
+
 
 class RelationController(LeafSystem):
     """Drives an arm by the learned relations (Eq. 10-16), periodically.
@@ -86,10 +88,8 @@ class RelationController(LeafSystem):
         held = self._held.Eval(context) > 0.5
         kinematics = self._kinematics
         x_E, J = kinematics.position_and_jacobian(q)
-        points = [
-            (kinematics.point_jacobian(c.body, c.point_in_body), *c.gaussian())
-            for c in self._clearances.Eval(context)
-        ]
+        points = _point_constraints(
+            kinematics, self._clearances.Eval(context))
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period, q, x_E, J, objects,
             self._obstacles, dt=self._period, attached=held,
@@ -100,3 +100,27 @@ class RelationController(LeafSystem):
         x[:m] = q_next
         x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
         self.update_seconds.append(time.perf_counter() - start)
+
+
+def _point_constraints(kinematics, clearances):
+    """(jacobian (3, m), displacement (3,), variance) of every clearance
+    constraint (Eq. 17-18), computed together: one Jacobian call per body
+    for all its points, the Gaussians vectorised. In input order."""
+    if not clearances:
+        return ()
+    scalars = np.array([(c.distance, c.alpha, c.beta, c.length_scale)
+                        for c in clearances])
+    displacements, variances = clearance_constraints(
+        scalars[:, 0], np.array([c.normal for c in clearances]),
+        scalars[:, 1], scalars[:, 2], scalars[:, 3])
+    rows = {}  # body -> indices of its constraints
+    for i, c in enumerate(clearances):
+        rows.setdefault(c.body, []).append(i)
+    jacobians = [None] * len(clearances)
+    for body, indices in rows.items():
+        stacked = kinematics.point_jacobian(body, np.array(
+            [clearances[i].point_in_body for i in indices]).T)
+        for k, i in enumerate(indices):
+            jacobians[i] = stacked[3 * k: 3 * k + 3]
+    return [(jacobians[i], displacements[i], variances[i])
+            for i in range(len(clearances))]

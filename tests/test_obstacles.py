@@ -10,6 +10,7 @@
 """
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 
@@ -31,8 +32,14 @@ from drake_imitation.clearance import ClearanceMonitor
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiment import run_reproduction, simulate
+from drake_imitation.fusion import point_information, task_information
 from drake_imitation.obstacle_source import ObstacleConstraintSource
-from drake_imitation.obstacles import ClearanceConstraint, Obstacle
+from drake_imitation.obstacles import (
+    ClearanceConstraint,
+    Obstacle,
+    clearance_constraint,
+    clearance_constraints,
+)
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import GaussianTrack, TaskModel
 from drake_imitation.reproduction import IncrementalPolicy
@@ -477,6 +484,83 @@ def test_controller_fuses_a_clearance_constraint(kinematics):
     np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=1e-12)
     np.testing.assert_allclose(pushed[7:], (q_next - Q0) / PERIOD,
                                rtol=0, atol=1e-9)
+
+
+def test_controller_batches_many_constraints_like_one_at_a_time(
+        kinematics):
+    # Several bodies, several points on one body: the controller's batched
+    # Jacobians (one call per body) and vectorised Gaussians give the same
+    # step as each constraint mapped on its own.
+    rng = np.random.default_rng(3)
+    constraints = [
+        hand_constraint(d, alpha=a, beta=b, body=body,
+                        normal=unit(rng.normal(size=3)))
+        for d, a, b, body in ((0.045, 0.05, 1e-5, "hand"),
+                              (0.01, 0.05, 2e-5, "forearm"),
+                              (-0.02, 0.08, 1e-5, "hand"),
+                              (0.03, 0.05, 3e-5, "upper_arm"),
+                              (0.07, 0.05, 1e-5, "forearm"))]
+    constraints = [dataclasses.replace(
+        c, point_in_body=POINT_IN_HAND + rng.normal(scale=0.02, size=3))
+        for c in constraints]
+    pushed = controller_step(kinematics, constraints)
+    x_E, J = kinematics.position_and_jacobian(Q0)
+    points = [(kinematics.point_jacobian(c.body, c.point_in_body),
+               *c.gaussian()) for c in constraints]
+    q_next, _, _ = controller_policy(kinematics).step(
+        0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
+        attached=[False], covariance=False, point_constraints=points)
+    np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=1e-12)
+
+
+def test_clearance_constraints_vectorised_equal_one_at_a_time():
+    rng = np.random.default_rng(4)
+    k = 7
+    d = np.array([-1.0, -0.02, 0.0, 0.01, 0.05, 0.2, 40.0])
+    n = rng.normal(size=(k, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    alpha = rng.uniform(0.02, 0.1, k)
+    beta = rng.uniform(1e-6, 1e-3, k)
+    scale = rng.uniform(0.03, 1.0, k)
+    displacements, variances = clearance_constraints(d, n, alpha, beta,
+                                                     scale)
+    for i in range(k):
+        displacement, variance = clearance_constraint(
+            d[i], n[i], alpha[i], beta[i], scale[i])
+        np.testing.assert_array_equal(displacements[i], displacement)
+        assert variances[i] == variance
+    assert np.all(np.isfinite(variances))  # exp capped far away
+
+
+def test_point_information_equals_the_sum_of_single_points(kinematics):
+    # fusion.point_information: all points' joint-space information at once
+    # equals summing task_information point by point, also for singular
+    # point Jacobians (a point on the base, on the first link).
+    rng = np.random.default_rng(5)
+    kinematics.position(Q0 + 0.1)
+    points = []
+    for body in ("base", "shoulder_link1", "upper_arm", "forearm", "hand",
+                 "hand"):
+        J = kinematics.point_jacobian(body, rng.normal(scale=0.05, size=3))
+        variance = (float(rng.uniform(1e-5, 1e-3)) if body != "forearm"
+                    else rng.uniform(1e-5, 1e-3, 3))
+        points.append((J, rng.normal(scale=0.03, size=3), variance))
+    Lambda, eta = point_information(points, 0.1)
+    Lambda_sum, eta_sum = np.zeros((7, 7)), np.zeros(7)
+    for J, displacement, variance in points:
+        L, e = task_information(J, np.full(3, 1.0) / variance,
+                                displacement / variance, 0.1)
+        Lambda_sum += L
+        eta_sum += e
+    # To rounding, amplified where the singular-value floor lifts a
+    # direction (the 1e4 of lambda^2 / floor^2).
+    scale = np.abs(Lambda_sum).max()
+    np.testing.assert_allclose(Lambda, Lambda_sum, rtol=0,
+                               atol=1e-9 * scale)
+    np.testing.assert_allclose(eta, eta_sum, rtol=0,
+                               atol=1e-9 * np.abs(eta_sum).max())
+    np.testing.assert_allclose(Lambda, Lambda.T, rtol=0, atol=1e-12 * scale)
+    assert point_information([], 0.1) is None
 
 
 def test_constrained_point_moves_along_the_normal(kinematics):
