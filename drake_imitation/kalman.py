@@ -28,6 +28,12 @@ the estimate converges over a few frames instead; a measurement whose
 Mahalanobis distance exceeds `gate` (if given) is rejected as an outlier,
 unless `max_rejections` came in a row (then the filter re-initialises on
 it: the world really moved).
+
+Offline (a whole recorded demonstration), `rts_smooth` runs the filter
+forward and the Rauch-Tung-Striebel smoother backward: every estimate then
+uses the measurements after it as well as before it, so a few poor frames
+(a marker seen edge-on while the hand covers the others) are outweighed by
+the good frames on both sides, and no estimate lags the motion.
 """
 
 import numpy as np
@@ -72,6 +78,7 @@ class PositionKalmanFilter:
         self.P = np.eye(6)
         self.initialized = False
         self.rejections = 0
+        self.restarts = 0
         self.time_since_update = np.inf
 
     @property
@@ -147,6 +154,7 @@ class PositionKalmanFilter:
                 self.rejections += 1
                 if self.rejections >= self.max_rejections:
                     self.reset(z, R)
+                    self.restarts += 1
                     return True
                 return False
         K = np.linalg.solve(S, self.P[:, :3].T).T  # (6, 3)
@@ -161,6 +169,97 @@ class PositionKalmanFilter:
         self.rejections = 0
         self.time_since_update = 0.0
         return True
+
+
+def transition(dt):
+    """(6, 6) F and Q of the constant-velocity model over dt seconds (Q for
+    a unit q)."""
+    F = np.eye(6)
+    F[:3, 3:] = dt * np.eye(3)
+    I3 = np.eye(3)
+    Q = np.block([[dt**3 / 3 * I3, dt**2 / 2 * I3], [dt**2 / 2 * I3,
+                                                      dt * I3]])
+    return F, Q
+
+
+def rts_smooth(times, measurements, covariances, *, acceleration_psd=0.5,
+               initial_velocity_std=0.5, gate=None, max_rejections=3):
+    """Rauch-Tung-Striebel smoothing of one 3-D track (offline).
+
+    The forward pass is `PositionKalmanFilter` without its gain limit (the
+    smoother needs the optimal filter; the limit only matters to an online
+    user), with the same gate; the backward pass is
+
+        C_k = P_k|k F^T P_k+1|k^-1
+        x_k|n = x_k|k + C_k (x_k+1|n - x_k+1|k)
+        P_k|n = P_k|k + C_k (P_k+1|n - P_k+1|k) C_k^T.
+
+    Args:
+        times: (n,) strictly increasing times (s).
+        measurements: (n, 3) measured positions (m); rows of NaN where
+            nothing was measured (dropped frame, compound hidden).
+        covariances: (n, 3, 3) their covariances (m^2) (ignored in NaN
+            rows).
+        acceleration_psd, initial_velocity_std, gate, max_rejections: As
+            for `PositionKalmanFilter`.
+
+    Returns:
+        (positions (n, 3), position covariances (n, 3, 3)). Rows before the
+        first measurement hold the first smoothed estimate; with no
+        measurement at all, NaN.
+
+    Raises:
+        ImitationError: Shapes disagree or times do not increase.
+    """
+    t = np.asarray(times, dtype=float).reshape(-1)
+    z = np.asarray(measurements, dtype=float)
+    Rs = np.asarray(covariances, dtype=float)
+    n = len(t)
+    if z.shape != (n, 3) or Rs.shape != (n, 3, 3):
+        raise ImitationError(
+            f"rts_smooth: {n} times need (n, 3) measurements and (n, 3, 3) "
+            f"covariances, got {z.shape} and {Rs.shape}")
+    if n > 1 and not (np.diff(t) > 0).all():
+        raise ImitationError("rts_smooth: times must increase strictly")
+    seen = np.isfinite(z).all(axis=1)
+    positions = np.full((n, 3), np.nan)
+    position_covariances = np.full((n, 3, 3), np.nan)
+    if not seen.any():
+        return positions, position_covariances
+    first = int(np.argmax(seen))
+    f = PositionKalmanFilter(
+        acceleration_psd, initial_velocity_std=initial_velocity_std,
+        max_gain=1.0, max_position_variance=np.inf, gate=gate,
+        max_rejections=max_rejections)
+    m = n - first
+    x_prior, P_prior = np.empty((m, 6)), np.empty((m, 6, 6))
+    x_post, P_post = np.empty((m, 6)), np.empty((m, 6, 6))
+    Fs = np.empty((m, 6, 6))
+    cut = np.zeros(m, dtype=bool)  # the gate restarted the track there
+    for j, k in enumerate(range(first, n)):
+        dt = 0.0 if j == 0 else t[k] - t[k - 1]
+        f.predict(dt)
+        Fs[j] = transition(dt)[0]
+        x_prior[j], P_prior[j] = f.x, f.P
+        if seen[k]:
+            restarts = f.restarts
+            f.update(z[k], Rs[k])
+            cut[j] = f.restarts > restarts
+        x_post[j], P_post[j] = f.x, f.P
+    xs, Ps = x_post.copy(), P_post.copy()
+    for j in range(m - 2, -1, -1):
+        if cut[j + 1]:
+            continue  # no smoothing across a restart
+        P_next = 0.5 * (P_prior[j + 1] + P_prior[j + 1].T)
+        C = np.linalg.solve(P_next, Fs[j + 1] @ P_post[j]).T
+        xs[j] = x_post[j] + C @ (xs[j + 1] - x_prior[j + 1])
+        P = P_post[j] + C @ (Ps[j + 1] - P_next) @ C.T
+        Ps[j] = 0.5 * (P + P.T)
+    positions[first:] = xs[:, :3]
+    position_covariances[first:] = Ps[:, :3, :3]
+    positions[:first] = xs[0, :3]
+    position_covariances[:first] = Ps[0, :3, :3]
+    return positions, position_covariances
 
 
 def _check_measurement(z, R):

@@ -57,16 +57,18 @@ from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
 from drake_imitation.arm_model import ArmModel
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.errors import ImitationError, ScenarioError
-from drake_imitation.kalman import PositionKalmanFilter
+from drake_imitation.kalman import PositionKalmanFilter, rts_smooth
 from drake_imitation.marker_compounds import (
     MarkerCompound,
     MarkerObservation,
     assign_observations,
     cuff_compound,
+    fit_compound_pose,
     fuse_compound,
     invert,
     marker_owners,
     rotation_angle,
+    slerp,
     transform,
 )
 from drake_imitation.markers import (
@@ -88,6 +90,15 @@ PLATE_THICKNESS = 0.002
 HISTORY_S = 0.5
 #: Reprojection error (px) by which the other IPPE pose may be worse.
 AMBIGUITY_PX = 0.5
+#: RMS reprojection error (px) of a compound fit above which one of its
+#: markers is taken for an outlier (well-seen fits: 0.05-0.3 px).
+OUTLIER_PX = 0.8
+#: Rotation (rad) of a body between frames that counts as one standard
+#: deviation when a fit is chosen by its continuity with the track.
+TURN_PER_FRAME = 0.1
+#: RMS reprojection error (px) of the best fit above which a compound's
+#: markers are not used at all in that frame.
+REJECT_PX = 2.0
 #: Kalman q (m^2/s^3) and initial velocity spread (m/s) of static compounds.
 STATIC_PSD = 1e-10
 STATIC_VELOCITY_STD = 1e-6
@@ -514,6 +525,8 @@ class MarkerEstimate:
     X_WM: np.ndarray
     visibility: float
     covariance: np.ndarray
+    X_WM_single: np.ndarray = None
+    used: bool = True
 
 
 @dataclasses.dataclass
@@ -722,7 +735,7 @@ class MarkerTracker(LeafSystem):
             f.predict(dt)
         pixels = np.asarray(image.data) if isinstance(
             image, ImageRgba8U) else np.asarray(image)
-        observations = []
+        observations, detections = [], []
         if pixels.size == 0:
             state.stats["frames_dropped"] += 1
         else:
@@ -730,21 +743,19 @@ class MarkerTracker(LeafSystem):
                 pixels, self._K, self._D, self._lengths,
                 return_unknown=True)
             state.stats["unknown_markers"] += len(unknown)
-            R_WC = self._X_WC[:3, :3]
-            A = np.zeros((6, 6))
-            A[:3, :3] = A[3:, 3:] = R_WC
             for d in detections:
                 observations.append(MarkerObservation(
                     id=d.id, X_WM=self._choose_pose(state, d, t),
                     visibility=d.visibility,
-                    covariance=A @ d.covariance @ A.T))
-        state.markers = {o.id: MarkerEstimate(o.X_WM, o.visibility,
-                                              o.covariance)
-                         for o in observations}
+                    covariance=self._to_world(d.covariance)))
+        by_id = {d.id: d for d in detections}
+        single = {o.id: o for o in observations}
+        state.markers = {}
         by_compound, _ = assign_observations(observations, self._owners)
         for n in self._names:
+            compound = self._set.compounds[n]
             estimate = fuse_compound(
-                by_compound.get(n, []), self._set.compounds[n],
+                by_compound.get(n, []), compound,
                 min_visibility=self._min_visibility)
             last = state.compounds.get(n)
             if estimate is None:
@@ -753,14 +764,113 @@ class MarkerTracker(LeafSystem):
                     state.compounds[n] = dict(last, seen=False,
                                               visibility=0.0, marker_ids=())
                 continue
-            R = estimate.covariance[3:, 3:] + self._floor
-            state.filters[n].update(estimate.X_WS[:3, 3], R)
+            X_WS, covariance = estimate.X_WS, estimate.covariance
+            rms = max(by_id[i].reprojection_error_px
+                      for i in estimate.marker_ids)
+            fit = self._fit(state, n, estimate,
+                            [by_id[i] for i in estimate.marker_ids], t)
+            if fit is not None and fit.rms_px > REJECT_PX:
+                # Corners no pose explains (a marker half hidden): no
+                # measurement this frame rather than a wrong one.
+                state.stats["rejected_" + n] = state.stats.get(
+                    "rejected_" + n, 0) + 1
+                state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
+                if last is not None:
+                    state.compounds[n] = dict(last, seen=False,
+                                              visibility=0.0, marker_ids=())
+                continue
+            if fit is not None:
+                X_WS = self._X_WC @ fit.X_CS
+                covariance = self._to_world(fit.covariance)
+                rms = fit.rms_px
+            for i in estimate.marker_ids:
+                o = single[i]
+                state.markers[i] = MarkerEstimate(
+                    X_WS @ compound.X_SM[i], o.visibility, o.covariance,
+                    X_WM_single=o.X_WM)
+            R = covariance[3:, 3:] + self._floor
+            state.filters[n].update(X_WS[:3, 3], R)
             state.compounds[n] = dict(
-                X_WS=estimate.X_WS, visibility=estimate.visibility,
-                covariance=estimate.covariance, seen=True,
-                marker_ids=estimate.marker_ids, time=t)
+                X_WS=X_WS, visibility=estimate.visibility,
+                covariance=covariance, seen=True,
+                marker_ids=estimate.marker_ids, time=t, rms_px=rms)
+        for i, o in single.items():
+            if i not in state.markers:  # too poorly seen to be used
+                state.markers[i] = MarkerEstimate(
+                    o.X_WM, o.visibility, o.covariance, X_WM_single=o.X_WM,
+                    used=False)
+        state.markers = dict(sorted(state.markers.items()))
         state.stats["processing_s"] += time.perf_counter() - start
         return state
+
+    def _to_world(self, covariance):
+        """A (6, 6) camera-frame pose covariance in the world frame."""
+        A = np.zeros((6, 6))
+        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3]
+        return A @ covariance @ A.T
+
+    def _fit(self, state, name, estimate, detections, t):
+        """The compound's pose fitted to all its seen markers' corners
+        (`fit_compound_pose`), or None if no start converged.
+
+        Starts: the interpolated pose and, per marker, both IPPE poses
+        carried to the body. If the best fit of several markers leaves more
+        than `OUTLIER_PX`, each marker is left out in turn (a marker whose
+        corners disagree with the others': half hidden or edge-on). If the
+        compound was seen within `HISTORY_S`, the fit (of those within
+        `REJECT_PX`) that continues its track best is taken: the smallest
+        Mahalanobis distance of the position from the Kalman prediction
+        plus the squared turn from the last rotation in units of
+        `TURN_PER_FRAME` per frame (this resolves a single marker's
+        two-fold IPPE ambiguity, whose mirrored pose can fit its corners
+        better when they are slightly off); otherwise the best fit.
+        """
+        compound = self._set.compounds[name]
+        X_CW = invert(self._X_WC)
+        starts = [X_CW @ estimate.X_WS]
+        for d in detections:
+            X_MS = invert(compound.X_SM[d.id])
+            starts.append(d.X_CM @ X_MS)
+            if d.X_CM_alternative is not None:
+                starts.append(d.X_CM_alternative @ X_MS)
+        corners = {d.id: d.corners for d in detections}
+        fits = fit_compound_pose(compound, corners, self._K, self._D, starts,
+                                 sigma_px=self._detector.sigma_px)
+        if not fits:
+            return None
+        if len(corners) > 1 and fits[0].rms_px > OUTLIER_PX:
+            # A marker that disagrees with the others (its corners are
+            # wrong: half hidden, or too oblique): leave each out in turn.
+            for d in detections:
+                rest = {i: c for i, c in corners.items() if i != d.id}
+                fits += fit_compound_pose(
+                    compound, rest, self._K, self._D, starts,
+                    sigma_px=self._detector.sigma_px)
+            fits.sort(key=lambda f: (f.rms_px > OUTLIER_PX, -len(
+                f.marker_ids), f.rms_px))
+            fits = [f for f in fits if f.marker_ids == fits[0].marker_ids]
+        last = state.compounds.get(name)
+        track = state.filters[name]
+        if len(fits) == 1 or last is None or not track.initialized or \
+                t - last.get("time", -np.inf) > HISTORY_S:
+            return fits[0]
+        # Recently seen: the fit that continues the motion best (a body
+        # cannot turn over in one frame, nor jump), among those that explain
+        # the corners.
+        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        R_last = X_CW[:3, :3] @ last["X_WS"][:3, :3]
+        p_pred = X_CW[:3, :3] @ track.position + X_CW[:3, 3]
+        P_pred = X_CW[:3, :3] @ track.position_covariance @ X_CW[:3, :3].T
+        frames = max(1.0, (t - last["time"]) * self._rate)
+
+        def surprise(f):
+            d = f.X_CS[:3, 3] - p_pred
+            S = P_pred + f.covariance[3:, 3:] + self._floor
+            turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
+                TURN_PER_FRAME * frames)
+            return float(d @ np.linalg.solve(S, d)) + turn**2
+
+        return min(plausible, key=surprise)
 
     def _choose_pose(self, state, detection, t):
         """X_WM of a detection, resolving IPPE's two-fold ambiguity.
@@ -802,9 +912,21 @@ class MarkerRecorder(LeafSystem):
 
     Samples at `rate` (like `DemonstrationRecorder`), once every arm
     compound and object has been seen: joint angles from the arm model
-    (filtered joint centres, the compounds' rotations), the end effector,
-    the objects' filtered positions, the gripper command; and the truth
-    from the plant (joint positions, object positions, marker poses).
+    (joint centres, the compounds' rotations), the end effector, the
+    objects' positions, the gripper command; and the truth from the plant
+    (joint positions, object positions, marker poses).
+
+    Offline smoothing (`smooth`, the default): besides the samples, every
+    camera frame's compound measurements are logged (`frame_rate`), and
+    `demonstration()` replaces the tracker's causal Kalman estimates by
+    Rauch-Tung-Striebel smoothed ones over the whole recording
+    (`kalman.rts_smooth`, same motion model and measurement covariances as
+    the tracker); a rotation not measured at a sample (compound hidden) is
+    interpolated (slerp) between the frames that saw it before and after.
+    The joint angles are then computed from the smoothed joint centres by
+    a fresh copy of the arm model. A demonstration is recorded as a whole
+    before it is learned from, so using the frames after each sample is
+    fair; the online estimates stay available (`smooth=False`).
 
     .. pydrake_system::
 
@@ -840,13 +962,26 @@ class MarkerRecorder(LeafSystem):
             lets each sample see the camera frame of the same instant
             instead of the one before (sample times that are multiples of
             the camera period; the lag of the truth is then 0.1 ms).
+        frame_rate: The camera's frame rate, for the frame log (None: no
+            log, no smoothing).
+        smooth: Whether `demonstration()` and `accuracy()` smooth by
+            default.
+        acceleration_psd: q (m^2/s^3) of the smoother's motion model.
+        static_compounds: Compounds that do not move (smoothed with the
+            tracker's near-constant-position model).
+        position_floor_m: Standard deviation (m) added to every measured
+            position's covariance (the tracker's `position_floor_m`).
     """
 
     def __init__(self, arm_model, object_names, rate, *, mounts=None,
                  arm_compounds=("upper_arm", "forearm", "hand"),
-                 num_joints=7, truth_kinematics=None, offset=1e-4):
+                 num_joints=7, truth_kinematics=None, offset=1e-4,
+                 frame_rate=None, smooth=True, acceleration_psd=0.5,
+                 static_compounds=(), position_floor_m=0.002):
         LeafSystem.__init__(self)
+        import copy
         self._arm = arm_model
+        self._arm_pristine = copy.deepcopy(arm_model)
         self._names = list(object_names)
         self._segments = tuple(arm_compounds)
         self._mounts = mounts
@@ -866,10 +1001,39 @@ class MarkerRecorder(LeafSystem):
         self._offset = float(offset)
         self.DeclarePeriodicPublishEvent(1.0 / rate, self._offset,
                                          self._Sample)
+        self._smooth = bool(smooth) and frame_rate is not None
+        self._q = float(acceleration_psd)
+        self._static = set(static_compounds)
+        self._floor = float(position_floor_m) ** 2 * np.eye(3)
+        if frame_rate is not None:
+            self.DeclarePeriodicPublishEvent(1.0 / frame_rate, self._offset,
+                                             self._Frame)
         self._samples = []
+        self._sample_rotations = []
+        self._frames = []
         self._truth = []
         self._marker_errors = []
+        self._single_marker_errors = []
         self._last_stats = {}
+
+    def _fresh_frame(self, context, stats):
+        t = context.get_time()
+        return stats.get("frame_time") is not None and abs(
+            stats["frame_time"] - t) <= self._offset + 1e-9
+
+    def _Frame(self, context):
+        stats = self._stats.Eval(context)
+        if not self._fresh_frame(context, stats):
+            return
+        t = float(stats["frame_time"])
+        if self._frames and self._frames[-1][0] >= t:
+            return
+        entry = {}
+        for n, c in self._compounds.Eval(context).items():
+            if c.seen and c.covariance is not None:
+                entry[n] = (c.X_WS[:3, 3].copy(), c.X_WS[:3, :3].copy(),
+                            c.covariance[3:, 3:] + self._floor)
+        self._frames.append((t, entry))
 
     def _Sample(self, context):
         compounds = self._compounds.Eval(context)
@@ -893,6 +1057,9 @@ class MarkerRecorder(LeafSystem):
             context) else 0.0
         t = context.get_time()
         self._samples.append((t, q, ee, objects, grip))
+        self._sample_rotations.append(
+            (stats.get("frame_time"), upper.X_WS[:3, :3].copy(),
+             hand.X_WS[:3, :3].copy()))
         if self._q_true.HasValue(context):
             q_true = self._q_true.Eval(context).copy()
             ee_true = (self._truth_kinematics.position(q_true).copy()
@@ -902,48 +1069,124 @@ class MarkerRecorder(LeafSystem):
                     context) else None
             self._truth.append((t, q_true, ee_true, objects_true))
         if self._mounts is not None and self._body_poses.HasValue(context) \
-                and stats.get("frame_time") is not None \
-                and abs(stats["frame_time"] - t) <= self._offset + 1e-9:
+                and self._fresh_frame(context, stats):
             truth = true_marker_poses(
                 self._body_poses.Eval(context), self._mounts)
             for i, m in self._markers.Eval(context).items():
-                if i in truth:
+                if i in truth and getattr(m, "used", True):
                     self._marker_errors.append(np.linalg.norm(
                         m.X_WM[:3, 3] - truth[i][:3, 3]))
+                    single = m.X_WM if m.X_WM_single is None else \
+                        m.X_WM_single
+                    self._single_marker_errors.append(np.linalg.norm(
+                        single[:3, 3] - truth[i][:3, 3]))
 
     @property
     def num_samples(self):
         """Samples taken so far."""
         return len(self._samples)
 
-    def demonstration(self):
-        """The estimated samples as a `Demonstration` (time from 0)."""
+    def _smoothed_samples(self):
+        """The samples with smoothed positions (class docstring)."""
+        import copy
+
+        times = np.array([f[0] for f in self._frames])
+        index = {round(t * 1e6): k for k, t in enumerate(times)}
+        smoothed = {}
+        for n in list(self._segments) + self._names:
+            z = np.full((len(times), 3), np.nan)
+            R = np.tile(np.eye(3), (len(times), 1, 1))
+            for k, (_, entry) in enumerate(self._frames):
+                if n in entry:
+                    z[k], R[k] = entry[n][0], entry[n][2]
+            static = n in self._static
+            smoothed[n], _ = rts_smooth(
+                times, z, R,
+                acceleration_psd=STATIC_PSD if static else self._q,
+                initial_velocity_std=STATIC_VELOCITY_STD if static else 0.5)
+        upper_name, fore_name, hand_name = self._segments
+        arm = copy.deepcopy(self._arm_pristine)
+        out = []
+        for (t, q, ee, objects, grip), (frame_t, R_up, R_hand) in zip(
+                self._samples, self._sample_rotations, strict=True):
+            k = None if frame_t is None else index.get(round(frame_t * 1e6))
+            if k is None or not all(np.isfinite(smoothed[n][k]).all()
+                                    for n in smoothed):
+                out.append((t, q, ee, objects, grip))
+                continue
+            R_up = self._rotation_at(upper_name, k, R_up)
+            R_hand = self._rotation_at(hand_name, k, R_hand)
+            wrist = smoothed[hand_name][k]
+            q = arm.joint_angles(smoothed[fore_name][k], wrist, R_hand, R_up)
+            ee = arm.end_effector(wrist, R_hand)
+            objects = np.array([smoothed[n][k] for n in self._names])
+            out.append((t, q, ee, objects, grip))
+        return out
+
+    def _rotation_at(self, name, k, fallback):
+        """The compound's rotation at frame k: measured there, else slerped
+        between the nearest frames before and after that saw it."""
+        entry = self._frames[k][1]
+        if name in entry:
+            return entry[name][1]
+        before = next((j for j in range(k - 1, -1, -1)
+                       if name in self._frames[j][1]), None)
+        after = next((j for j in range(k + 1, len(self._frames))
+                      if name in self._frames[j][1]), None)
+        if before is None or after is None:
+            return fallback
+        t0, t1, t = (self._frames[j][0] for j in (before, after, k))
+        return slerp(self._frames[before][1][name][1],
+                     self._frames[after][1][name][1], (t - t0) / (t1 - t0))
+
+    def _estimates(self, smooth):
+        smooth = self._smooth if smooth is None else bool(smooth)
+        if smooth and self._frames:
+            return self._smoothed_samples()
+        return self._samples
+
+    def demonstration(self, smooth=None):
+        """The estimated samples as a `Demonstration` (time from 0).
+
+        Args:
+            smooth: Smoothed (True) or the tracker's causal estimates
+                (False); None: the recorder's `smooth` setting.
+        """
         if len(self._samples) < 2:
             raise ImitationError(
                 f"MarkerRecorder: {len(self._samples)} samples; the arm "
                 "compounds or an object were never seen together")
-        t, q, ee, objects, grip = zip(*self._samples, strict=True)
+        t, q, ee, objects, grip = zip(*self._estimates(smooth), strict=True)
         objects = np.array(objects)
         return Demonstration(
             time=np.asarray(t) - t[0], end_effector=np.array(ee),
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
             joints=np.array(q), gripper=np.clip(grip, 0.0, 1.0))
 
-    def accuracy(self):
+    def accuracy(self, smooth=None):
         """Estimate vs ground truth so far.
 
+        Args:
+            smooth: As for `demonstration`.
+
         Returns:
-            dict: marker_position_rmse_m (markers seen in frames that
-            coincided with a sample), joint_angle_rmse_rad,
-            end_effector_rmse_m, object_position_rmse_m (each NaN without
-            truth), compound_lost_fraction (name -> fraction of processed
-            frames in which it was not seen, dropped frames included),
-            frames, frames_dropped, unknown_markers, tracker_fps.
+            dict: marker_position_rmse_m (the tracker's estimate of every
+            marker it used, X_WS X_SM of its compound's fit, in frames that
+            coincided with a sample), single_marker_position_rmse_m (the
+            same markers, each from its own corners alone),
+            joint_angle_rmse_rad, end_effector_rmse_m,
+            object_position_rmse_m (of the demonstration's samples; each
+            NaN without truth), compound_lost_fraction (name -> fraction of
+            processed frames in which it was not seen, dropped frames
+            included), frames, frames_dropped, unknown_markers,
+            tracker_fps, smoothed.
         """
-        out = {"marker_position_rmse_m": _rmse(self._marker_errors)}
+        out = {"marker_position_rmse_m": _rmse(self._marker_errors),
+               "single_marker_position_rmse_m": _rmse(
+                   self._single_marker_errors)}
         truth = {s[0]: s for s in self._truth}
         dq, de, do = [], [], []
-        for t, q, ee, objects, _ in self._samples:
+        for t, q, ee, objects, _ in self._estimates(smooth):
             if t not in truth:
                 continue
             _, q_true, ee_true, objects_true = truth[t]
@@ -967,6 +1210,8 @@ class MarkerRecorder(LeafSystem):
         busy = s.get("processing_s", 0.0)
         out["tracker_fps"] = s.get("frames", 0) / busy if busy else float(
             "nan")
+        out["smoothed"] = bool(
+            (self._smooth if smooth is None else smooth) and self._frames)
         return out
 
 
@@ -1016,7 +1261,8 @@ def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
     builder.Connect(camera.image_output, tracker.GetInputPort("color_image"))
     recorder = builder.AddNamedSystem("marker_recorder", MarkerRecorder(
         arm_model, object_names, record_rate, mounts=mounts,
-        truth_kinematics=truth_kinematics))
+        truth_kinematics=truth_kinematics, frame_rate=camera.config.rate,
+        static_compounds=static_compounds))
     for name in ("marker_poses", "compound_poses", "tracking_stats"):
         builder.Connect(tracker.GetOutputPort(name),
                         recorder.GetInputPort(name))

@@ -15,11 +15,22 @@ the accumulated weight).
 
 Pose covariances are 6x6 over (rotation, translation) perturbations in the
 world frame, X' = (exp([w]) R, p + dp), radians and metres.
+
+The interpolation is the pose-level fusion; `fit_compound_pose` is the
+pixel-level one: a single PnP over the corners of every seen marker of the
+compound at once (their geometry in S is known), started from the
+interpolated pose. One marker's distance is only as good as its apparent
+size (a 0.1 px error of the corners of a 25 px marker at 1.5 m moves it by
+about 1 cm along the ray); two markers on orthogonal faces of a cuff span
+depth and width, and fix the distance several times better (measured on
+the pick-and-place images: forearm seen through two markers 8.7 cm RMS
+interpolated, 0.75 cm fitted).
 """
 
 import dataclasses
 from collections.abc import Mapping
 
+import cv2
 import numpy as np
 
 from drake_imitation.errors import ImitationError
@@ -322,3 +333,101 @@ def assign_observations(observations, owners):
         else:
             out[name].append(obs)
     return out, ignored
+
+
+@dataclasses.dataclass
+class CompoundFit:
+    """A compound's pose fitted to the corners of its seen markers.
+
+    Attributes:
+        X_CS: (4, 4) body pose in the camera frame.
+        rms_px: RMS reprojection error of all corners (pixels).
+        covariance: (6, 6) covariance of (rotation, translation) of X_CS in
+            the camera frame (rad^2, m^2), from an isotropic corner noise
+            max(sigma_px, rms_px).
+        marker_ids: The markers whose corners were fitted.
+    """
+
+    X_CS: np.ndarray
+    rms_px: float
+    covariance: np.ndarray
+    marker_ids: tuple
+
+
+def compound_corner_points(compound, marker_ids):
+    """(4 n, 3) corners (OpenCV's order) of the markers in the body frame."""
+    from drake_imitation.markers import marker_object_points
+
+    out = []
+    for i in marker_ids:
+        X = np.asarray(compound.X_SM[i], dtype=float)
+        P = marker_object_points(compound.lengths[i])
+        out.append(P @ X[:3, :3].T + X[:3, 3])
+    return np.concatenate(out)
+
+
+def fit_compound_pose(compound, corners, camera_matrix, dist_coeffs,
+                      initial_poses, *, sigma_px=0.3, max_distance=50.0):
+    """Joint PnP of one compound over all corners of its seen markers.
+
+    Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
+    pose; distinct converged poses are returned, best first. A single
+    marker has two nearly equal minima (IPPE's mirrored tilts): pass both
+    as initial poses and let the caller choose (history).
+
+    Args:
+        compound: The `MarkerCompound`.
+        corners: mapping marker id -> (4, 2) pixel corners (OpenCV's order).
+        camera_matrix: (3, 3) K. dist_coeffs: distortion or None.
+        initial_poses: iterable of (4, 4) X_CS guesses.
+        sigma_px: Corner noise (pixels) for the covariance.
+        max_distance: Fits farther than this (m) or behind the camera are
+            discarded (diverged).
+
+    Returns:
+        list of `CompoundFit`, lowest `rms_px` first (empty if none
+        converged).
+
+    Raises:
+        ImitationError: A marker id of `corners` is not in the compound.
+    """
+    from drake_imitation.markers import projection_jacobian
+
+    ids = sorted(int(i) for i in corners)
+    for i in ids:
+        if i not in compound.X_SM:
+            raise ImitationError(
+                f"marker {i} does not belong to compound {compound.name!r} "
+                f"(ids {compound.ids})")
+    if not ids:
+        return []
+    obj = compound_corner_points(compound, ids)
+    img = np.concatenate([np.asarray(corners[i], dtype=float).reshape(4, 2)
+                          for i in ids])
+    K = np.asarray(camera_matrix, dtype=float)
+    D = np.zeros(5) if dist_coeffs is None else np.asarray(
+        dist_coeffs, dtype=float).ravel()
+    fits = []
+    for X0 in initial_poses:
+        X0 = np.asarray(X0, dtype=float)
+        rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
+        tvec = X0[:3, 3].reshape(3, 1).copy()
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
+        R = cv2.Rodrigues(rvec)[0]
+        t = tvec.ravel()
+        if not (np.isfinite(R).all() and np.isfinite(t).all()) or t[2] <= 0 \
+                or np.linalg.norm(t) > max_distance:
+            continue
+        if any(rotation_angle(R.T @ f.X_CS[:3, :3]) < 1e-3
+               and np.linalg.norm(t - f.X_CS[:3, 3]) < 1e-4 for f in fits):
+            continue
+        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+        rms = float(np.sqrt(np.mean(np.sum(
+            (proj.reshape(-1, 2) - img) ** 2, axis=1))))
+        J = projection_jacobian(K, R, t, obj)
+        info = J.T @ J + 1e-12 * np.eye(6)
+        cov = max(float(sigma_px), rms) ** 2 * np.linalg.inv(info)
+        fits.append(CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T),
+                                tuple(ids)))
+    fits.sort(key=lambda f: f.rms_px)
+    return fits

@@ -227,9 +227,14 @@ def marker_object_points(marker_length):
         [[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
-def _projection_jacobian(K, R, t, object_points):
-    """(8, 6) d(corner pixels) / d(w, dp) at the pose (R, t)."""
-    J = np.empty((8, 6))
+def projection_jacobian(K, R, t, object_points):
+    """(2n, 6) d(pixels) / d(w, dp) of n points at the pose (R, t).
+
+    `object_points` (n, 3) are in the frame whose pose in the camera is
+    (R, t); the perturbation is (exp([w]) R, t + dp), camera frame.
+    """
+    object_points = np.asarray(object_points, dtype=float)
+    J = np.empty((2 * len(object_points), 6))
     for i, c in enumerate(object_points):
         r = R @ c
         x, y, z = r + t
@@ -472,7 +477,7 @@ class MarkerDetector:
         cos_view = float(np.dot(R[:, 2], to_camera))
         area = _quad_area(quad)
         visibility = min(1.0, area / self.full_area_px) * max(0.0, cos_view)
-        J = _projection_jacobian(K, R, tvec, marker_object_points(L))
+        J = projection_jacobian(K, R, tvec, marker_object_points(L))
         sigma = max(self.sigma_px, rms)
         info = J.T @ J + 1e-12 * np.eye(6)
         cov = sigma**2 * np.linalg.inv(info)

@@ -60,11 +60,18 @@ reproduction:
 capture:
   dictionary: DICT_4X4_50
   camera:
+    # 1.52 m from the workspace, framed to it as one would set up a real
+    # rig: a 22 deg lens (29 deg across, e.g. 6 mm on a 1/4" sensor) aimed
+    # at the middle of what the markers cover in every demonstration (they
+    # span 15.4 deg of it, measured). With the default 35 deg lens the
+    # markers had 1.6 times fewer pixels per side and the tracker's depth
+    # errors were ~3 times larger (marker_position_rmse 6.8 mm vs 2.4 mm,
+    # the cup-to-hand offset at the grasp up to 1.5 cm off vs 0.5 cm).
     position: [1.3, -1.0, 1.5]
-    target: [0.25, -0.05, 0.95]
+    target: [0.29, -0.05, 0.87]
     width: 640
     height: 480
-    fov_y_deg: 35.0
+    fov_y_deg: 22.0
     rate: 30.0
     noise_sigma: 0.0
     blur_sigma: 0.0
