@@ -84,6 +84,9 @@ def pick_and_place_motion(
     shares = shares * rng.uniform(0.8, 1.25, size=len(shares))
     ends = np.concatenate([[0.0], np.cumsum(shares)])
     ends *= duration / ends[-1]
+    # Exactly: by rounding, ends[-1] can fall short of duration, and the
+    # last sample would belong to no segment.
+    ends[-1] = duration
     time = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
     hand = np.empty((len(time), 3))
     gripper = np.zeros(len(time))
