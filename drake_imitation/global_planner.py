@@ -27,7 +27,8 @@ def planner_settings(config):
         wide_samples=config.wide_samples,
         wide_extent=tuple(config.wide_extent),
         connect_radius=config.connect_radius,
-        smoothness_sigma=config.smoothness_sigma, budget_s=config.budget_s,
+        smoothness_sigma=config.smoothness_sigma,
+        pin_radius=config.pin_radius, budget_s=config.budget_s,
         seed=config.seed)
 
 

@@ -179,6 +179,11 @@ class PlannerSettings:
         smoothness_sigma: rad; a step deviating from the step of q_hat by
             this much costs 1 (the smoothness term).
         damping: lambda of the map P(t) from offsets to joints (Eq. 12).
+        pin_radius: At the time steps where the gripper closes or opens,
+            only offsets this small are allowed, metres: the plan grasps
+            and releases where the task does (there the learned relation
+            to the object is what matters, and a detour must not move the
+            grasp).
         budget_s: Seconds the search may take.
         seed: Seed of the offset samples.
     """
@@ -190,12 +195,13 @@ class PlannerSettings:
     connect_radius: float = 0.08
     smoothness_sigma: float = 0.05
     damping: float = 0.1
+    pin_radius: float = 0.01
     budget_s: float = 60.0
     seed: int = 0
 
     def __post_init__(self):
         for name in ("narrow_sigma", "connect_radius", "smoothness_sigma",
-                     "budget_s"):
+                     "budget_s", "pin_radius"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ImitationError(
@@ -348,12 +354,20 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
             cost += float(displacement @ displacement) / variance
         return cost
 
+    # Where the gripper closes or opens, only the samples near q_hat.
+    closed = np.nan_to_num(gaussians.gripper) > 0.5
+    pinned = np.zeros(T + 1, dtype=bool)
+    pinned[1:] = closed[1:] != closed[:-1]
+    near = np.linalg.norm(roadmap.offsets, axis=1) <= settings.pin_radius
+
     # The heuristic: the least Eq. 20 cost of a collision-free node of each
     # layer, summed over the layers ahead.
     least = np.zeros(T + 1)
     for t in range(1, T + 1):
         q, cost = roadmap.layer(t)
         for k in np.argsort(cost, kind="stable"):
+            if pinned[t] and not near[k]:
+                continue
             if checker.config_free(q[k], bool(carrying[t])):
                 least[t] = cost[k]
                 break
@@ -382,6 +396,8 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
         q_here = roadmap.layer(t)[0][k]
         q_next, _ = roadmap.layer(t + 1)
         candidates = roadmap.neighbours[k]
+        if pinned[t + 1]:
+            candidates = candidates[near[candidates]]
         steps = q_next[candidates] - q_here
         ok = np.all(np.abs(steps) <= roadmap.step_reach(t) + 1e-12, axis=1)
         deviation = np.sum((steps - step_q[t]) ** 2, axis=1) / smooth_var

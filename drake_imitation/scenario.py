@@ -272,6 +272,7 @@ class PlannerConfig:
     wide_extent: list[float] = _vec(0.15, 0.15, 0.25)
     connect_radius: float = 0.08
     smoothness_sigma: float = 0.05
+    pin_radius: float = 0.01
     # Wall-clock seconds the search may take.
     budget_s: float = 120.0
     # Distance to an obstacle counted as collision while planning, metres.
@@ -707,7 +708,7 @@ def _validate_planner(reproduction, where):
             f" (known: {', '.join(REPRODUCTION_MODES)})")
     planner = reproduction.planner
     for key in ("narrow_sigma", "connect_radius", "smoothness_sigma",
-                "budget_s", "carried_radius"):
+                "pin_radius", "budget_s", "carried_radius"):
         _check_positive(getattr(planner, key), where,
                         f"reproduction.planner.{key}")
     if planner.time_steps < 2:

@@ -2,6 +2,7 @@
 Gaussians and the layered-roadmap planner, on closed forms and on a point
 robot among box obstacles (pure numpy, no Drake)."""
 
+import dataclasses
 import time
 
 import numpy as np
@@ -61,9 +62,10 @@ def test_astar_matches_dijkstra_on_a_random_grid():
                 yield (a, b), float(weights[a, b])
 
     goal = (n - 1, n - 1)
-    # Manhattan distance times the least weight: admissible.
-    h = (lambda node: weights.min() * (abs(goal[0] - node[0])
-                                        + abs(goal[1] - node[1])))
+    def h(node):  # Manhattan distance times the least weight: admissible
+        return weights.min() * (abs(goal[0] - node[0])
+                                + abs(goal[1] - node[1]))
+
     with_h = astar((0, 0), successors, h, lambda node: node == goal)
     plain = astar((0, 0), successors, lambda node: 0.0,
                   lambda node: node == goal)
@@ -284,3 +286,37 @@ def test_the_budget_is_honoured():
 def test_bad_planner_settings_are_named(field, value):
     with pytest.raises(ImitationError, match=field):
         PlannerSettings(**{field: value})
+
+
+def test_the_plan_grasps_where_the_task_does():
+    # The gripper closes at t = 1.15 s, when the line is at x = 0.23,
+    # just behind a wall that the plan climbs over: the cheapest plan comes
+    # down there on a sample off q_hat, but at the closing step the plan is
+    # pinned to q_hat (within pin_radius).
+    line = line_model(np.zeros(3), np.array([0.4, 0.0, 0.0]))
+    t = np.linspace(0.0, 2.0, 41)
+    model = dataclasses.replace(line, gripper=GaussianTrack(
+        t, (t >= 1.15).astype(float)[:, None], np.full((len(t), 1), 0.01)))
+    policy = IncrementalPolicy(model, 3, joint_constraints=False)
+    gaussians = combined_gaussians(
+        policy, PointKinematics(), np.zeros(3), {"origin": np.zeros(3)},
+        np.linspace(0.0, 2.0, 41))
+    closing = int(np.flatnonzero(gaussians.gripper > 0.5)[0])
+    wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
+
+    def plan(pin_radius):
+        settings = PlannerSettings(
+            narrow_samples=10, wide_samples=300, wide_extent=(0.1, 0.2, 0.2),
+            connect_radius=0.06, pin_radius=pin_radius, budget_s=60.0)
+        return plan_global(
+            gaussians, BoxWorld([wall]), settings,
+            position_lower_limits=np.full(3, -5.0),
+            position_upper_limits=np.full(3, 5.0),
+            velocity_limits=np.full(3, 2.0)), settings.offsets()
+
+    pinned, offsets = plan(0.01)
+    assert np.linalg.norm(offsets[pinned.offsets[closing]]) <= 0.01
+    free, offsets = plan(10.0)
+    # Unpinned, the cheapest plan is already off q_hat there.
+    assert np.linalg.norm(offsets[free.offsets[closing]]) > 0.01
+    assert pinned.cost >= free.cost
