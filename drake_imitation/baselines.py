@@ -12,7 +12,8 @@ normalisation is what they do), as a 4-D trajectory (x, y, z, gripper):
   demonstrations closed the gripper and at the new goal where they opened
   it (each as the new object position plus the mean demonstrated offset
   of the hand from that object at that phase). That is the same
-  information the relations of our model carry at those instants.
+  information the relations of our model carry at those instants. Its
+  gripper command is the unconditioned ProMP's.
 - **GMR** (`gmr.GMM`, Calinon-style): a Gaussian mixture over (s, x, y, z,
   gripper), and Gaussian mixture regression of the rest given s. It is
   told nothing about the new situation: it reproduces the demonstrated
@@ -37,7 +38,7 @@ BASELINES = ("promp", "gmr")
 
 # Standard deviation of a ProMP conditioning point, metres (small: the
 # ProMP is asked to pass through it, not to trade it off).
-VIA_POINT_SIGMA = 0.002
+VIA_POINT_SIGMA = 0.0005
 
 
 @dataclasses.dataclass
@@ -171,9 +172,12 @@ class ProMPBaseline:
                 np.append(x, 0.0), y_cov=cov, t=phase, t_max=1.0)
         s = _phase_grid(self.duration, rate)
         y = conditioned.mean_trajectory(s)
+        # The gripper command of the unconditioned ProMP: conditioning the
+        # positions would shift it through the learned correlations.
+        grip = self.promp.mean_trajectory(s)[:, 3]
         return PlannedPath(
             time=s * self.duration, end_effector=y[:, :3],
-            gripper=np.clip(y[:, 3], 0.0, 1.0),
+            gripper=np.clip(grip, 0.0, 1.0),
             given=(f"start; hand at the new {carried} at phase "
                    f"{s_close:.2f} and at the new {goal} at phase "
                    f"{s_open:.2f}"))
@@ -198,8 +202,11 @@ class GMRBaseline:
         self.gmm.from_samples(data, init_params="kmeans++",
                               oracle_approximating_shrinkage=True)
 
-    def plan(self, *, rate=50.0):
-        """The regressed mean path (nothing about the new situation)."""
+    def plan(self, start=None, objects=None, *, carried="cup",
+             goal="target", rate=50.0):
+        """The regressed mean path. It is told nothing about the new
+        situation: `start`, `objects`, `carried` and `goal` are ignored
+        (they are accepted so that every baseline plans alike)."""
         s = _phase_grid(self.duration, rate)
         y = self.gmm.predict(np.array([0]), s[:, None])
         return PlannedPath(
@@ -212,16 +219,26 @@ def _phase_grid(duration, rate):
     return np.linspace(0.0, 1.0, max(int(round(duration * rate)), 1) + 1)
 
 
-def plan_baseline(name, demos, start, objects, *, carried="cup",
-                  goal="target", seed=0):
-    """Fits baseline `name` ("promp" or "gmr") and plans the new path."""
+def fit_baseline(name, demos, *, seed=0):
+    """Fits baseline `name` ("promp" or "gmr") to the demonstrations.
+
+    Returns:
+        A `ProMPBaseline` or `GMRBaseline`; its `plan(start, objects, *,
+        carried, goal)` gives the `PlannedPath` for a new situation.
+    """
     if name == "promp":
-        return ProMPBaseline(demos).plan(start, objects, carried=carried,
-                                         goal=goal)
+        return ProMPBaseline(demos)
     if name == "gmr":
-        return GMRBaseline(demos, seed=seed).plan()
+        return GMRBaseline(demos, seed=seed)
     raise ImitationError(
         f"unknown baseline {name!r}; choose one of {list(BASELINES)}")
+
+
+def plan_baseline(name, demos, start, objects, *, carried="cup",
+                  goal="target", seed=0):
+    """Fits baseline `name` and plans the path of a new situation."""
+    return fit_baseline(name, demos, seed=seed).plan(
+        start, objects, carried=carried, goal=goal)
 
 
 def execute_path(scenario, path, *, extra_time=None):
@@ -267,8 +284,10 @@ def execute_path(scenario, path, *, extra_time=None):
     try:
         joints = solve_path(kinematics, path.end_effector, q0, posture=q0)
     except ImitationError as e:
-        raise ImitationError(f"the imitator cannot follow the path: {e}"
-                             ) from None
+        reason = str(e).replace("demonstrator cannot reach ", "")
+        raise ImitationError(
+            f"the imitator cannot reach the planned path: {reason}"
+        ) from None
     gripper = (np.asarray(path.gripper) >= 0.5).astype(float)
     config = scenario.reproduction
     station = build_station(

@@ -28,8 +28,8 @@ import numpy as np
 from drake_imitation.baselines import (
     BASELINES,
     execute_path,
+    fit_baseline,
     imitator_start,
-    plan_baseline,
 )
 from drake_imitation.demonstrate import record_demonstrations
 from drake_imitation.errors import ImitationError
@@ -280,11 +280,14 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
             "ours", seed, BEYOND, row,
             f"the new object positions, seen all along ({n} demos)"))
         for method in baselines:
+            t0 = time.perf_counter()
+            fitted = fit_baseline(method, demos, seed=seed)
+            timing["baselines"] += time.perf_counter() - t0
             for placement_set, world in ((INSIDE, inside), (BEYOND, beyond)):
                 t0 = time.perf_counter()
                 planned = []
-                row = _measure(world, _plan_and_execute, method, demos,
-                               start_position, world, seed, planned)
+                row = _measure(world, _plan_and_execute, fitted,
+                               start_position, world, planned)
                 given = planned[0].given if planned else ""
                 timing["baselines"] += time.perf_counter() - t0
                 baseline_runs.append(_baseline_row(
@@ -305,12 +308,12 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
         timing_s=timing)
 
 
-def _plan_and_execute(method, demos, start, world, seed, planned):
-    """Fits and plans a baseline for `world`, then runs it on the arm; the
+def _plan_and_execute(fitted, start, world, planned):
+    """Plans a fitted baseline for `world`, then runs it on the arm; the
     plan is appended to `planned`."""
     demo = world.demonstration
-    path = plan_baseline(method, demos, start, world.reproduction.placements,
-                         carried=demo.carried, goal=demo.goal, seed=seed)
+    path = fitted.plan(start, world.reproduction.placements,
+                       carried=demo.carried, goal=demo.goal)
     planned.append(path)
     return execute_path(world, path)
 

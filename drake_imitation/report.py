@@ -220,6 +220,7 @@ def _run_study(study, work, log):
                               if b not in methods],
         "summary": result.summary(),
         "runs": result.runs,
+        "baseline_runs": result.baseline_runs,
         "baseline_summary": result.baseline_summary(),
         "converged_count": result.converged_count(),
         "timing_s": result.timing_s,
@@ -521,10 +522,17 @@ def _study_sections(study):
     rows = [[r["method"], r["given"] or "not planned (the fit failed)",
              r["placement_set"], r["runs"],
              f"{r['success_rate']:.0%}", _mm(r["mean_error_m"]),
-             _mm(r["median_error_m"]), _mm(r["max_error_m"])]
+             _mm(r["median_error_m"]), _mm(r["max_error_m"]),
+             r["failed_runs"]]
             for r in study["baseline_summary"]]
     if rows:
         parts += [_table(["method", "given", "placements", "runs", "success",
                           "mean error [mm]", "median error [mm]",
-                          "max error [mm]"], rows), ""]
+                          "max error [mm]", "not executable"], rows), ""]
+        reasons = sorted({f"{r['method']}: {r['error']}"
+                          for r in study["baseline_runs"] if r["error"]})
+        if reasons:
+            parts += ["Runs not executable (the arm cannot reach the "
+                      "planned path, or the run raised), errors not in the "
+                      "means:", "", *[f"- {x}" for x in reasons], ""]
     return parts

@@ -1,11 +1,13 @@
-# The paper's Fig. 6: how many demonstrations the task needs. A person
-# picks up a cup and places it about 1 m away (the cup on the arm's right,
-# the target on its left); the 6-DoF modular arm, whose reach (0.9 m from
-# the shoulder) spans both, demonstrates it kinesthetically and imitates
-# it with joint constraints. `drake-imitation experiments` learns from
-# 1..8 of these demonstrations and reproduces on new placements inside the
-# demonstrated ranges; `reproduction.placements` is the scenario's own
-# new situation, moved beyond every demonstration.
+# The paper's Fig. 6: how many demonstrations the task needs. The cup is
+# picked up and placed about 1 m away (cup on the arm's right, target on
+# its left, 1.0 m apart). The human-like arm reaches 0.65 m from a fixed
+# shoulder, too little for 1 m, so the demonstrations are given on the
+# 6-DoF modular arm (0.9 m reach from its shoulder), as by kinesthetic
+# teaching, with the person's hand motion; the same arm imitates, with
+# joint and task constraints (the same body). `drake-imitation
+# experiments` learns from 1..8 of these demonstrations and reproduces on
+# new placements inside the demonstrated ranges; `reproduction.placements`
+# is the scenario's own new situation, beyond every demonstration.
 directives:
 - add_model:
     name: table
@@ -55,7 +57,7 @@ learning:
   bandwidth: 0.2
 
 reproduction:
-  joint_constraints: false
+  joint_constraints: true
   placements:
     cup: [0.44, -0.42, 0.77]
     target: [0.28, 0.58, 0.72]

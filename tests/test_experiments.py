@@ -1,0 +1,312 @@
+"""The experiments: convergence study, ProMP/GMR baselines, the report.
+
+One small measured run (`experiments` fixture: a 2-demonstration
+pick-and-place and whiteboard, the convergence study on 1..2
+demonstrations x 1 seed with both baselines) feeds the tests of the study's
+rows and of the report; the baselines are also checked on synthetic
+demonstrations without Drake.
+"""
+
+import copy
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_imitation.demonstration import Demonstration
+from drake_imitation.errors import ImitationError
+from drake_imitation.human_motion import pick_and_place_motion
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / "scenarios"
+
+
+def synthetic_demos(count=4, seed=0):
+    """Pick-and-place hand paths at 5 Hz, cup and target jittered."""
+    rng = np.random.default_rng(seed)
+    home = np.array([0.3, 0.0, 1.0])
+    demos = []
+    for _ in range(count):
+        cup = np.array([0.35, -0.5, 0.77]) + rng.uniform(-0.04, 0.04, 3) * [
+            1, 1, 0]
+        target = np.array([0.35, 0.5, 0.72]) + rng.uniform(-0.04, 0.04, 3) * [
+            1, 1, 0]
+        motion = pick_and_place_motion(
+            rng, home=home, grasp=cup, place=target + [0, 0, 0.05],
+            duration=rng.uniform(7.0, 9.0))
+        step = 20  # 100 Hz -> 5 Hz
+        t = motion.time[::step]
+        demos.append(Demonstration(
+            t, motion.hand[::step],
+            {"cup": np.tile(cup, (len(t), 1)),
+             "target": np.tile(target, (len(t), 1))},
+            gripper=motion.gripper[::step]))
+    return demos
+
+
+# --- baselines on synthetic demonstrations (no Drake) -------------------
+
+def test_promp_starts_at_the_demo_start_and_passes_the_new_via_points():
+    pytest.importorskip("movement_primitives")
+    from drake_imitation.baselines import ProMPBaseline, grasp_phases
+
+    demos = synthetic_demos()
+    # Every demonstration starts at home (the same arm starts the
+    # reproduction there): the ProMP's prior has no variance to move its
+    # start, so it is conditioned on the demonstrations' own start.
+    start = demos[0].end_effector[0]
+    objects = {"cup": [0.45, -0.4, 0.77], "target": [0.25, 0.6, 0.72]}
+    path = ProMPBaseline(demos).plan(start, objects)
+    assert path.end_effector.shape == (len(path.time), 3)
+    assert path.gripper.shape == path.time.shape
+    assert np.all(np.isfinite(path.end_effector))
+    assert np.all(np.isfinite(path.gripper))
+    assert np.all(np.diff(path.time) > 0) and path.time[0] == 0.0
+    np.testing.assert_allclose(path.end_effector[0], start, atol=0.003)
+    s_close, s_open = grasp_phases(demos)
+    s = path.time / path.time[-1]
+    at_close = [np.interp(s_close, s, path.end_effector[:, k])
+                for k in range(3)]
+    # The demonstrations grasp 0-1 mm from the cup: the hand is at the new
+    # cup where the demonstrations closed, though it is 14 cm from theirs.
+    assert np.linalg.norm(np.subtract(at_close, objects["cup"])) < 0.006
+    at_open = [np.interp(s_open, s, path.end_effector[:, k])
+               for k in range(3)]
+    np.testing.assert_allclose(at_open, np.add(objects["target"],
+                                               [0, 0, 0.05]), atol=0.006)
+    closed = s[path.gripper >= 0.5]
+    assert closed.min() < s_close + 0.05 and closed.max() > s_open - 0.05
+    assert "start" in path.given and "cup" in path.given
+
+
+def test_gmr_reproduces_the_demonstrated_mean_from_the_demo_start():
+    pytest.importorskip("gmr")
+    from drake_imitation.baselines import GMRBaseline
+
+    demos = synthetic_demos()
+    path = GMRBaseline(demos, seed=0).plan()
+    assert np.all(np.isfinite(path.end_effector))
+    # Mixture regression blends the components near s = 0 (the rest at
+    # home with the start of the reach): 1.4 cm off, measured.
+    np.testing.assert_allclose(path.end_effector[0],
+                               demos[0].end_effector[0], atol=0.02)
+    assert abs(path.time[-1] - np.mean([d.duration for d in demos])) < 1e-9
+    assert path.gripper.max() >= 0.5 > path.gripper[0]
+    assert "nothing" in path.given
+
+
+def test_baseline_bad_input():
+    from drake_imitation.baselines import grasp_phases, plan_baseline
+
+    demos = synthetic_demos(2)
+    with pytest.raises(ImitationError, match="unknown baseline 'dmp'"):
+        plan_baseline("dmp", demos, np.zeros(3), {})
+    never = Demonstration(demos[0].time, demos[0].end_effector,
+                          demos[0].objects,
+                          gripper=np.zeros(demos[0].num_samples))
+    with pytest.raises(ImitationError, match="demonstration 1: the gripper "
+                       "never closes"):
+        grasp_phases([demos[0], never])
+    with pytest.raises(ImitationError, match="at least one"):
+        grasp_phases([])
+
+
+def test_baselines_module_imports_no_pydrake():
+    code = ("import sys, drake_imitation.baselines\n"
+            "assert 'pydrake' not in sys.modules\n")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+# --- the measured run -------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def experiments(tmp_path_factory):
+    from drake_imitation.report import (
+        Plan,
+        available_baselines,
+        run_experiments,
+    )
+    from drake_imitation.scenario import load_scenario
+
+    def small(name):
+        scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+        scenario.demonstration.num_demonstrations = 2
+        return scenario
+
+    plan = Plan(
+        scenarios=[
+            ("pick_and_place", "Fig. 4", "the pick-and-place, 2 demos",
+             small("pick_and_place")),
+            ("not_shipped", "Fig. 99", "a scenario that is not there", None),
+            ("whiteboard", "Fig. 8", "wiping, 2 demos", small("whiteboard")),
+        ],
+        study=(load_scenario(SCENARIOS / "convergence.yaml"), (1, 2), (0,),
+               available_baselines()),
+        quick=True,
+    )
+    out = tmp_path_factory.mktemp("experiments") / "report"
+    log = []
+    results = run_experiments(plan, out, log=log.append)
+    return results, out, log
+
+
+def test_convergence_rows_are_measured(experiments):
+    results, _, _ = experiments
+    study = results["study"]
+    assert [r["count"] for r in study["summary"]] == [1, 2]
+    assert len(study["runs"]) == 2
+    for run in study["runs"]:
+        assert run["error"] == ""
+        assert isinstance(run["success"], bool)
+        assert np.isfinite(run["placement_error_m"])
+        assert run["placement_error_m"] >= 0
+        assert set(run["sigma_m"]) == {"cup", "target"}
+        assert all(0 < v < 0.5 for v in run["sigma_m"].values())
+    # The seed's new placement is the same for every count, and no
+    # demonstration's: it differs from the scenario's fixed one.
+    a, b = (r["placements"] for r in study["runs"])
+    assert a == b
+    for row in study["summary"]:
+        assert 0.0 <= row["success_rate"] <= 1.0
+        assert row["runs"] == 1
+        assert np.isfinite(row["median_error_m"])
+    timing = study["timing_s"]
+    assert timing["total"] >= timing["demonstrations"] > 0
+
+
+def test_baselines_and_ours_on_the_same_placements(experiments):
+    pytest.importorskip("movement_primitives")
+    pytest.importorskip("gmr")
+    study = experiments[0]["study"]
+    rows = study["baseline_summary"]
+    methods = {(r["method"], r["placement_set"]) for r in rows}
+    from drake_imitation.convergence import BEYOND, INSIDE
+
+    assert methods == {(m, p) for m in ("ours", "promp", "gmr")
+                       for p in (INSIDE, BEYOND)}
+    for row in rows:
+        assert row["runs"] == 1 and row["given"]
+    for run in study["runs"] + experiments[0]["study"]["runs"]:
+        assert np.isfinite(run["placement_error_m"]) or run["error"]
+    for row in rows:
+        if row["method"] == "ours":
+            assert row["failed_runs"] == 0 and np.isfinite(
+                row["mean_error_m"])
+    ours = study["runs"][-1]
+    inside = [r for r in rows if r["method"] == "ours"
+              and r["placement_set"] == INSIDE][0]
+    assert inside["mean_error_m"] == ours["placement_error_m"]
+
+
+def test_report_fills_every_table(experiments):
+    results, out, log = experiments
+    text = (out / "report.md").read_text()
+    rows = [line for line in text.splitlines() if line.startswith("|")]
+    assert len(rows) > 10
+    for line in rows:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert all(cells), line
+        for bad in ("nan", "None", "inf"):
+            assert bad not in cells, line
+    for section in ("Pick-and-place scenarios", "Whiteboard scenarios",
+                    "Convergence over demonstrations (Fig. 6)",
+                    "Baselines on the same demonstrations", "## Figures"):
+        assert section in text
+    assert "not available (no scenario file shipped)" in text
+    assert results["errors"] == {}
+    for name in ("convergence_runs.csv", "baseline_runs.csv",
+                 "results.json", "figures/fig06_convergence.png",
+                 "figures/fig04_paths.png", "figures/fig08_whiteboard.png",
+                 "scenarios/pick_and_place/metrics.json",
+                 "scenarios/whiteboard/metrics.json"):
+        assert (out / name).stat().st_size > 0, name
+    csv_rows = (out / "convergence_runs.csv").read_text().splitlines()
+    assert len(csv_rows) == 1 + 2
+    for path, _, _ in results["figures"]:
+        if path is not None:
+            assert f"]({path})" in text and (out / path).exists()
+    assert any("seed 0, 2 demonstrations" in line for line in log)
+    assert not list(out.parent.glob(".report.*")), "temporary folder left"
+
+
+def test_report_refuses_to_overwrite(experiments, tmp_path):
+    from drake_imitation.report import Plan, run_experiments
+
+    _, out, _ = experiments
+    before = (out / "report.md").read_text()
+    with pytest.raises(ImitationError, match="exists and is not empty"):
+        run_experiments(Plan(scenarios=[]), out)
+    assert (out / "report.md").read_text() == before
+
+
+# --- bad input --------------------------------------------------------------
+
+def run_cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "drake_imitation.cli", *args],
+        capture_output=True, text=True, cwd=ROOT, timeout=300)
+
+
+def test_cli_unknown_experiment(tmp_path):
+    result = run_cli("experiments", "--out", str(tmp_path / "r"),
+                     "--only", "pick_and_place,bogus")
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1
+    assert "unknown experiment 'bogus'" in result.stderr
+    assert not (tmp_path / "r").exists()
+
+
+def test_cli_quick_bad_out_dir(tmp_path):
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "keep.txt").write_text("mine")
+    result = run_cli("experiments", "--quick", "--out", str(full))
+    assert result.returncode == 2, result.stderr
+    assert "exists and is not empty" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert (full / "keep.txt").read_text() == "mine"
+    assert [p.name for p in full.iterdir()] == ["keep.txt"]
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    result = run_cli("experiments", "--quick", "--out", str(a_file / "r"))
+    assert result.returncode == 2, result.stderr
+    assert str(a_file) in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_study_bad_settings():
+    from drake_imitation.convergence import check_study
+    from drake_imitation.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS / "convergence.yaml")
+    with pytest.raises(ImitationError, match="counts"):
+        check_study(scenario, (2, 1), (0,), ())
+    with pytest.raises(ImitationError, match="counts"):
+        check_study(scenario, (0, 1), (0,), ())
+    with pytest.raises(ImitationError, match="seeds"):
+        check_study(scenario, (1,), (0, 0), ())
+    with pytest.raises(ImitationError, match="unknown 'dmp'"):
+        check_study(scenario, (1,), (0,), ("dmp",))
+    board = load_scenario(SCENARIOS / "whiteboard.yaml")
+    with pytest.raises(ImitationError, match="pick_and_place scenario"):
+        check_study(board, (1,), (0,), ())
+    missing = copy.deepcopy(scenario)
+    del missing.reproduction.placements["target"]
+    with pytest.raises(ImitationError, match="reproduction.placements has "
+                       "no 'target'"):
+        check_study(missing, (1,), (0,), ())
+
+
+def test_convergence_scenario_is_a_1_m_carry_within_reach():
+    from drake_imitation.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS / "convergence.yaml")
+    boxes = scenario.demonstration.placements
+    centre = {k: (np.add(b.low, b.high) / 2) for k, b in boxes.items()}
+    assert 0.9 <= np.linalg.norm(centre["cup"][:2] - centre["target"][:2]
+                                 ) <= 1.1
+    new = scenario.reproduction.placements
+    assert 0.9 <= np.linalg.norm(np.subtract(new["cup"], new["target"])[:2]
+                                 ) <= 1.2
