@@ -86,16 +86,22 @@ DEFAULT_DICTIONARY = "DICT_4X4_50"
 TEXTURE_PIXELS_PER_CELL = 16
 #: Thickness (m) of a marker plate.
 PLATE_THICKNESS = 0.002
-#: How long (s) a compound's last rotation decides IPPE's ambiguity.
-HISTORY_S = 0.5
+#: How long (s) a compound's last pose helps to resolve IPPE's ambiguity.
+HISTORY_S = 1.0
 #: Reprojection error (px) by which the other IPPE pose may be worse.
 AMBIGUITY_PX = 0.5
 #: RMS reprojection error (px) of a compound fit above which one of its
 #: markers is taken for an outlier (well-seen fits: 0.05-0.3 px).
 OUTLIER_PX = 0.8
 #: Rotation (rad) of a body between frames that counts as one standard
-#: deviation when a fit is chosen by its continuity with the track.
-TURN_PER_FRAME = 0.1
+#: deviation when a fit is chosen by its continuity with the track (over
+#: k frames: sqrt(k) times it, a random walk of the angular velocity).
+TURN_PER_FRAME = 0.3
+#: Frames of a joint point kept (`MarkerTracker` joints), and needed before
+#: it is used; its play (m, standard deviation).
+JOINT_SAMPLES = 60
+JOINT_MIN_SAMPLES = 10
+JOINT_PLAY_M = 0.01
 #: RMS reprojection error (px) of the best fit above which a compound's
 #: markers are not used at all in that frame.
 REJECT_PX = 2.0
@@ -570,6 +576,7 @@ class _TrackerState:
         self.compounds = {}
         self.markers = {}
         self.last_time = None
+        self.joints = {}  # child compound -> recent joint points in parent
         self.stats = dict(frames=0, frames_dropped=0, unknown_markers=0,
                           frame_time=None, processing_s=0.0)
 
@@ -583,6 +590,7 @@ class _TrackerState:
         new.markers = dict(self.markers)
         new.last_time = self.last_time
         new.stats = dict(self.stats)
+        new.joints = {n: list(v) for n, v in self.joints.items()}
         return new
 
 
@@ -635,14 +643,30 @@ class MarkerTracker(LeafSystem):
             spread near zero), so that they average every sighting and
             hold still while hidden instead of drifting on a velocity
             estimated from noise.
+        joints: mapping child compound -> parent compound whose body
+            origins are joint centres of a chain (the arm: forearm ->
+            upper_arm, hand -> forearm): the child's origin is a fixed
+            point of the parent's body. The tracker learns that point (the
+            median over the last `JOINT_SAMPLES` frames that saw both) and
+            uses it as a prior when it chooses between a single marker's
+            two poses (`_fit`): the mirrored pose of a hand marker puts the
+            wrist 10 cm off the forearm's end.
     """
 
     def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
                  dist_coeffs=None, image_size=(640, 480),
                  acceleration_psd=0.5, min_visibility=0.05, sigma_px=0.3,
-                 position_floor_m=0.002, static_compounds=()):
+                 position_floor_m=0.002, static_compounds=(), joints=None):
         LeafSystem.__init__(self)
         self._set = marker_set
+        self._joints = dict(joints or {})
+        for child, parent in self._joints.items():
+            if child not in marker_set.compounds or \
+                    parent not in marker_set.compounds:
+                raise ImitationError(
+                    f"MarkerTracker: joint {child!r} -> {parent!r} names a "
+                    f"compound not in the marker set "
+                    f"({sorted(marker_set.compounds)})")
         self._K = np.asarray(camera_matrix, dtype=float)
         self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
         self._X_WC = np.asarray(X_WC, dtype=float)
@@ -788,6 +812,15 @@ class MarkerTracker(LeafSystem):
                 state.markers[i] = MarkerEstimate(
                     X_WS @ compound.X_SM[i], o.visibility, o.covariance,
                     X_WM_single=o.X_WM)
+            parent = self._joints.get(n)
+            if parent is not None:
+                seen = state.compounds.get(parent)
+                if seen is not None and seen.get("time") == t and \
+                        seen.get("seen"):
+                    point = invert(seen["X_WS"]) @ np.append(X_WS[:3, 3], 1)
+                    samples = state.joints.setdefault(n, [])
+                    samples.append(point[:3])
+                    del samples[:-JOINT_SAMPLES]
             R = covariance[3:, 3:] + self._floor
             state.filters[n].update(X_WS[:3, 3], R)
             state.compounds[n] = dict(
@@ -802,6 +835,35 @@ class MarkerTracker(LeafSystem):
         state.markers = dict(sorted(state.markers.items()))
         state.stats["processing_s"] += time.perf_counter() - start
         return state
+
+    def _joint_prior(self, state, name, t):
+        """(position (3,), covariance (3, 3)) in the camera frame of the
+        compound's origin as its parent's joint point, or None (no parent,
+        parent not measured in this frame, too few samples)."""
+        parent = self._joints.get(name)
+        samples = state.joints.get(name, [])
+        if parent is None or len(samples) < JOINT_MIN_SAMPLES:
+            return None
+        seen = state.compounds.get(parent)
+        if seen is None or seen.get("time") != t or not seen.get("seen"):
+            return None
+        point = np.median(np.array(samples), axis=0)
+        X_CP = invert(self._X_WC) @ seen["X_WS"]
+        p = X_CP[:3, :3] @ point + X_CP[:3, 3]
+        # The parent's pose uncertainty carried to the point, plus the
+        # joint's own play.
+        r = X_CP[:3, :3] @ point
+        A = np.hstack([-np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]],
+                                  [-r[1], r[0], 0]]), np.eye(3)])
+        cov_parent = self._to_camera(seen["covariance"])
+        P = A @ cov_parent @ A.T + JOINT_PLAY_M**2 * np.eye(3)
+        return p, P
+
+    def _to_camera(self, covariance):
+        """A (6, 6) world-frame pose covariance in the camera frame."""
+        A = np.zeros((6, 6))
+        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3].T
+        return A @ covariance @ A.T
 
     def _to_world(self, covariance):
         """A (6, 6) camera-frame pose covariance in the world frame."""
@@ -818,12 +880,14 @@ class MarkerTracker(LeafSystem):
         than `OUTLIER_PX`, each marker is left out in turn (a marker whose
         corners disagree with the others': half hidden or edge-on). If the
         compound was seen within `HISTORY_S`, the fit (of those within
-        `REJECT_PX`) that continues its track best is taken: the smallest
-        Mahalanobis distance of the position from the Kalman prediction
-        plus the squared turn from the last rotation in units of
-        `TURN_PER_FRAME` per frame (this resolves a single marker's
-        two-fold IPPE ambiguity, whose mirrored pose can fit its corners
-        better when they are slightly off); otherwise the best fit.
+        `REJECT_PX`) of least surprise is taken: its excess squared
+        reprojection error over the best fit's (in units of the corner
+        noise) plus the squared Mahalanobis distance of its position from
+        the Kalman prediction plus its squared turn from the last rotation
+        (in units of `TURN_PER_FRAME` per frame), i.e. -2 log of its
+        posterior up to a constant. This resolves a single marker's
+        two-fold IPPE ambiguity, whose mirrored pose can fit slightly-off
+        corners better. Otherwise the best fit.
         """
         compound = self._set.compounds[name]
         X_CW = invert(self._X_WC)
@@ -851,25 +915,44 @@ class MarkerTracker(LeafSystem):
             fits = [f for f in fits if f.marker_ids == fits[0].marker_ids]
         last = state.compounds.get(name)
         track = state.filters[name]
+        joint = self._joint_prior(state, name, t)
+        if len(fits) > 1 and joint is not None and (
+                last is None or t - last.get("time", -np.inf) > HISTORY_S):
+            p_joint, P_joint = joint
+            plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+
+            def off_joint(f):
+                d = f.X_CS[:3, 3] - p_joint
+                return float(d @ np.linalg.solve(
+                    P_joint + f.covariance[3:, 3:], d))
+
+            return min(plausible, key=off_joint)
         if len(fits) == 1 or last is None or not track.initialized or \
                 t - last.get("time", -np.inf) > HISTORY_S:
             return fits[0]
-        # Recently seen: the fit that continues the motion best (a body
-        # cannot turn over in one frame, nor jump), among those that explain
-        # the corners.
-        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        # Seen before: the fit that explains the corners and continues the
+        # track best (a body cannot turn over in one frame, nor jump).
         R_last = X_CW[:3, :3] @ last["X_WS"][:3, :3]
         p_pred = X_CW[:3, :3] @ track.position + X_CW[:3, 3]
         P_pred = X_CW[:3, :3] @ track.position_covariance @ X_CW[:3, :3].T
         frames = max(1.0, (t - last["time"]) * self._rate)
+        sigma = max(self._detector.sigma_px, fits[0].rms_px)
 
         def surprise(f):
+            corners = 2 * 4 * len(f.marker_ids)
+            misfit = corners * (f.rms_px**2 - fits[0].rms_px**2) / sigma**2
             d = f.X_CS[:3, 3] - p_pred
             S = P_pred + f.covariance[3:, 3:] + self._floor
             turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
-                TURN_PER_FRAME * frames)
-            return float(d @ np.linalg.solve(S, d)) + turn**2
+                TURN_PER_FRAME * np.sqrt(frames))
+            score = misfit + float(d @ np.linalg.solve(S, d)) + turn**2
+            if joint is not None:
+                dj = f.X_CS[:3, 3] - joint[0]
+                score += float(dj @ np.linalg.solve(
+                    joint[1] + f.covariance[3:, 3:], dj))
+            return score
 
+        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
         return min(plausible, key=surprise)
 
     def _choose_pose(self, state, detection, t):
@@ -1249,15 +1332,20 @@ def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
     camera, the recorder to the tracker and to `plant`'s body poses. Left
     to the caller: the recorder's `gripper_command` and, for ground truth,
     `arm_positions` and `object_positions`. `static_compounds`: see
-    `MarkerTracker`.
+    `MarkerTracker`; the arm's compounds (`arm_compounds`' names), where
+    present, are its `joints` chain.
 
     Returns:
         A `MarkerCapture`.
     """
     camera = add_camera(builder, scene_graph, camera_config)
+    chain = {"forearm": "upper_arm", "hand": "forearm"}
+    joints = {c: p for c, p in chain.items()
+              if c in marker_set.compounds and p in marker_set.compounds}
     tracker = builder.AddNamedSystem(
         "marker_tracker", MarkerTracker.from_camera(
-            marker_set, camera, static_compounds=static_compounds))
+            marker_set, camera, static_compounds=static_compounds,
+            joints=joints))
     builder.Connect(camera.image_output, tracker.GetInputPort("color_image"))
     recorder = builder.AddNamedSystem("marker_recorder", MarkerRecorder(
         arm_model, object_names, record_rate, mounts=mounts,
