@@ -115,8 +115,13 @@ def _bench(args):
 
 
 def _experiments(args):
-    from drake_imitation.report import plan_experiments, run_experiments
+    from drake_imitation.report import (
+        check_output,
+        plan_experiments,
+        run_experiments,
+    )
 
+    check_output(args.out, args.overwrite)
     only = None if args.only is None else [
         n.strip() for n in args.only.split(",") if n.strip()]
     plan = plan_experiments(quick=args.quick, only=only)
