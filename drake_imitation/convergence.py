@@ -281,13 +281,16 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
             f"the new object positions, seen all along ({n} demos)"))
         for method in baselines:
             t0 = time.perf_counter()
-            fitted = fit_baseline(method, demos, seed=seed)
+            try:
+                fitted, fit_error = fit_baseline(method, demos, seed=seed), ""
+            except ImitationError as e:
+                fitted, fit_error = None, f"fit: {e}"
             timing["baselines"] += time.perf_counter() - t0
             for placement_set, world in ((INSIDE, inside), (BEYOND, beyond)):
                 t0 = time.perf_counter()
                 planned = []
                 row = _measure(world, _plan_and_execute, fitted,
-                               start_position, world, planned)
+                               start_position, world, planned, fit_error)
                 given = planned[0].given if planned else ""
                 timing["baselines"] += time.perf_counter() - t0
                 baseline_runs.append(_baseline_row(
@@ -308,9 +311,11 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
         timing_s=timing)
 
 
-def _plan_and_execute(fitted, start, world, planned):
+def _plan_and_execute(fitted, start, world, planned, fit_error=""):
     """Plans a fitted baseline for `world`, then runs it on the arm; the
     plan is appended to `planned`."""
+    if fitted is None:
+        raise ImitationError(fit_error)
     demo = world.demonstration
     path = fitted.plan(start, world.reproduction.placements,
                        carried=demo.carried, goal=demo.goal)
