@@ -794,14 +794,14 @@ def _run_local(specs, trial_function, workers, record):
             while (queue or suspects or running) and not broken:
                 if suspects and not running:  # a suspect runs alone
                     tid = suspects.popleft()
-                    running[pool.submit(trial_function, specs[tid])] = tid
+                    running[_submit(pool, trial_function, specs[tid])] = tid
                     solo = True
                 elif not running:
                     solo = False
                 while (queue and not suspects and not solo
                        and len(running) < workers):
                     tid = queue.popleft()
-                    running[pool.submit(trial_function, specs[tid])] = tid
+                    running[_submit(pool, trial_function, specs[tid])] = tid
                 done, _ = concurrent.futures.wait(
                     running, return_when=concurrent.futures.FIRST_COMPLETED)
                 lost = []
@@ -831,6 +831,16 @@ def _run_local(specs, trial_function, workers, record):
                     _requeue_lost(lost, suspects, deaths, record)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _submit(pool, function, spec):
+    """`pool.submit`, or a lost future if the pool broke meanwhile."""
+    try:
+        return pool.submit(function, spec)
+    except concurrent.futures.process.BrokenProcessPool as e:
+        future = concurrent.futures.Future()
+        future.set_exception(e)
+        return future
 
 
 def _requeue_lost(lost, suspects, deaths, record):
