@@ -301,6 +301,7 @@ def _plan_metrics(plan):
         "planning_s": plan.planning_s,
         "plan_cost": plan.cost,
         "plan_eq20_cost": plan.eq20_cost,
+        "plan_refined": plan.refined,
         "plan_expanded_nodes": plan.expanded,
         "plan_time_steps": len(plan.time) - 1,
         "collision_checks": plan.collision_checks,

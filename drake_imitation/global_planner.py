@@ -4,7 +4,8 @@ Puts the pieces around the core planner (`global_reproduction`) together
 for one scenario: the combined Gaussians along the task on the imitator's
 `PlantKinematics`, the collision checks of the imitator among the
 scenario's obstacles (`collision_checking.ArmCollisionChecker`, with the
-carried object as a sphere where the rollout holds it), and the search.
+carried object as a sphere where the rollout holds it), the search, and
+the QP refinement of the found plan (`plan_refinement`).
 """
 
 import sys
@@ -17,6 +18,7 @@ from drake_imitation.global_reproduction import (
     combined_gaussians,
     plan_global,
 )
+from drake_imitation.plan_refinement import refine_plan
 from drake_imitation.station import initial_positions
 
 
@@ -75,6 +77,14 @@ def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
     finally:
         if bar is not None:
             bar.close()
+    if planner.refine:
+        plan = refine_plan(
+            plan, gaussians, checker,
+            smoothness_sigma=planner.smoothness_sigma,
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+            velocity_limits=kinematics.velocity_limits,
+            trust_radius=planner.trust_radius)
     return plan, gaussians
 
 

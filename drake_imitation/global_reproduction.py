@@ -240,6 +240,8 @@ class GlobalPlan:
         planning_s: Wall-clock seconds of the search and its checks.
         collision_checks: Configurations checked for collision.
         edge_checks: Edges checked for collision.
+        refined: Whether `q` was refined after the search (see
+            `plan_refinement`); False: the A* sequence itself.
     """
 
     time: np.ndarray
@@ -251,6 +253,7 @@ class GlobalPlan:
     planning_s: float
     collision_checks: int
     edge_checks: int
+    refined: bool = False
 
 
 class LayeredRoadmap:

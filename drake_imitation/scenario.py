@@ -273,6 +273,10 @@ class PlannerConfig:
     connect_radius: float = 0.08
     smoothness_sigma: float = 0.05
     pin_radius: float = 0.01
+    # Refine the A* plan by a QP within a trust region of this many rad
+    # around it (plan_refinement.py); false: follow the A* plan itself.
+    refine: bool = True
+    trust_radius: float = 0.1
     # Wall-clock seconds the search may take.
     budget_s: float = 120.0
     # Distance to an obstacle counted as collision while planning, metres.
@@ -708,7 +712,7 @@ def _validate_planner(reproduction, where):
             f" (known: {', '.join(REPRODUCTION_MODES)})")
     planner = reproduction.planner
     for key in ("narrow_sigma", "connect_radius", "smoothness_sigma",
-                "pin_radius", "budget_s", "carried_radius"):
+                "pin_radius", "trust_radius", "budget_s", "carried_radius"):
         _check_positive(getattr(planner, key), where,
                         f"reproduction.planner.{key}")
     if planner.time_steps < 2:

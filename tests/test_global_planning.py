@@ -197,3 +197,50 @@ def test_a_budget_too_small_gives_a_clear_error(tmp_path):
     with pytest.raises(PlanningError, match="budget"):
         simulate(scenario, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------ refinement
+
+
+def test_refinement_lowers_the_cost_and_stays_collision_free():
+    from test_global_reproduction import BoxWorld, plan_line
+
+    from drake_imitation.plan_refinement import refine_plan
+
+    wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
+    plan, gaussians, world = plan_line([wall])
+    refined = refine_plan(
+        plan, gaussians, world, smoothness_sigma=0.05,
+        position_lower_limits=np.full(3, -5.0),
+        position_upper_limits=np.full(3, 5.0),
+        velocity_limits=np.full(3, 2.0), trust_radius=0.05)
+    assert refined.refined
+    assert refined.eq20_cost < plan.eq20_cost
+    np.testing.assert_allclose(refined.q[0], plan.q[0], atol=1e-9)
+    check = BoxWorld([wall])
+    assert all(check.edge_free(a, b) for a, b in zip(
+        refined.q[:-1], refined.q[1:], strict=True))
+    # Within the trust region of the A* plan and the velocity limits.
+    assert np.abs(refined.q - plan.q).max() <= 0.05 + 1e-6
+    assert np.abs(np.diff(refined.q, axis=0)).max() <= 2.0 * 0.05 + 1e-6
+
+
+def test_refinement_that_would_collide_falls_back_to_the_search():
+    from test_global_reproduction import plan_line
+
+    from drake_imitation.plan_refinement import refine_plan
+
+    wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
+    plan, gaussians, world = plan_line([wall])
+
+    class Everywhere:  # every motion but the plan's own collides
+        def edge_free(self, a, b, carrying=False):
+            return False
+
+    same = refine_plan(
+        plan, gaussians, Everywhere(), smoothness_sigma=0.05,
+        position_lower_limits=np.full(3, -5.0),
+        position_upper_limits=np.full(3, 5.0),
+        velocity_limits=np.full(3, 2.0))
+    assert not same.refined
+    np.testing.assert_array_equal(same.q, plan.q)
