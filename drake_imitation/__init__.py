@@ -8,10 +8,10 @@ time-indexed Gaussian relations between the end effector and each object
 reproduced by fusing those Gaussians in joint space, in new situations and
 on other arms.
 
-The core (demonstrations, alignment, relations, fusion, reproduction) is
-pure numpy; the Drake parts (PlantKinematics, systems, scenarios,
-simulation) load pydrake on first use, so `import drake_imitation` stays
-light.
+The core (demonstrations, alignment, relations, fusion, incremental and
+global reproduction) is pure numpy; the Drake parts (PlantKinematics,
+systems, scenarios, simulation) load pydrake on first use, so
+`import drake_imitation` stays light.
 """
 
 from drake_imitation.alignment import align, ddtw, derivative_estimate
@@ -21,6 +21,15 @@ from drake_imitation.errors import (
     ImitationError,
     ModelFileError,
     ScenarioError,
+)
+from drake_imitation.global_reproduction import (
+    GlobalPlan,
+    PlannerSettings,
+    PlanningError,
+    TaskGaussians,
+    combined_gaussians,
+    mahalanobis_cost,
+    plan_global,
 )
 from drake_imitation.kinematics import PointKinematics
 from drake_imitation.markers import MarkerDetection, detect_markers
@@ -42,6 +51,9 @@ _LAZY = {
     "load_scenario": "drake_imitation.scenario",
     "simulate": "drake_imitation.experiment",
     "build_station": "drake_imitation.station",
+    "PlanFollower": "drake_imitation.plan_follower",
+    "ArmCollisionChecker": "drake_imitation.collision_checking",
+    "refine_plan": "drake_imitation.plan_refinement",
 }
 
 
@@ -57,21 +69,28 @@ __all__ = [
     "Demonstration",
     "DemonstrationError",
     "GaussianTrack",
+    "GlobalPlan",
     "ImitationError",
     "IncrementalPolicy",
     "MarkerDetection",
     "ModelFileError",
     "Obstacle",
+    "PlannerSettings",
+    "PlanningError",
     "PointKinematics",
     "Reproduction",
     "ScenarioError",
+    "TaskGaussians",
     "TaskModel",
     "align",
+    "combined_gaussians",
     "ddtw",
     "derivative_estimate",
     "detect_markers",
     "learn_task",
+    "mahalanobis_cost",
     "obstacle_constraint",
+    "plan_global",
     "reproduce",
     *_LAZY,
 ]
