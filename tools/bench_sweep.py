@@ -14,6 +14,7 @@ workers slowed each other (shared cores, memory bandwidth).
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -31,6 +32,7 @@ TARGET_SPEEDUP = 1.8
 
 def measure(workers, trials, settings):
     """Sweeps `trials` seeds on `workers` processes; returns figures."""
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench_sweep.") as tmp:
         start = time.perf_counter()
         summary = run_sweep(SCENARIO, settings, seeds=trials,
@@ -49,6 +51,9 @@ def measure(workers, trials, settings):
         "trials_per_minute": 60.0 * trials / wall,
         "median_trial_s": statistics.median(
             float(r["wall_s"]) for r in rows),
+        # The machine's 1-minute load average before and after: how many
+        # runnable processes the workers shared the cores with.
+        "load_average": [load_before, os.getloadavg()[0]],
     }
 
 
@@ -78,7 +83,9 @@ def main(argv=None):
     for r in (one, two):
         print(f"  {r['workers']} worker(s): {r['trials_per_minute']:.2f} "
               f"trials/min ({r['wall_s']:.1f} s; median trial "
-              f"{r['median_trial_s']:.1f} s)")
+              f"{r['median_trial_s']:.1f} s; load average "
+              f"{r['load_average'][0]:.1f} -> {r['load_average'][1]:.1f} "
+              f"on {os.cpu_count()} cores)")
     print(f"  speed-up: {figures['speedup']:.2f}x (target >= "
           f"{TARGET_SPEEDUP}x)")
     return 0
