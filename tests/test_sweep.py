@@ -14,6 +14,7 @@ import io
 import json
 import os
 import socket
+import sys
 import time
 from pathlib import Path
 
@@ -498,3 +499,38 @@ def test_killed_dask_worker_loses_no_finished_trial(tmp_path, dask_cluster):
                               dask=dask_cluster.scheduler_address,
                               progress=False, trial_function=killing_trial)
     _check_killed_sweep(summary, out, "KilledWorker")
+
+
+# ---------------------------------------------------------- table, bar
+
+
+def test_results_table_rows_survive_a_reload(tmp_path):
+    path = tmp_path / "results.csv"
+    table = sweep.ResultsTable(path)
+    table.add({"trial_id": "b", "learning.bandwidth": 0.1, "seed": 1,
+               "status": "ok", "error": "", "success": True,
+               "placement_error_m": 0.004, "wall_s": 3.5, "worker": "h:1"})
+    table.add({"trial_id": "a", "learning.bandwidth": 0.2, "seed": 1,
+               "status": "failed", "error": "SimulationError: at t = 1 s"},
+              order=["a", "b"])
+    rows = sweep.read_results(path)
+    assert [r["trial_id"] for r in rows] == ["a", "b"]  # grid order
+    assert list(rows[0]) == [
+        "trial_id", "learning.bandwidth", "seed", "status", "error",
+        "success", "placement_error_m", "wall_s", "worker"]
+    assert rows[1]["success"] == "true"
+    assert rows[1]["placement_error_m"] == "0.004"
+    assert rows[0]["placement_error_m"] == ""
+    assert rows[0]["error"] == "SimulationError: at t = 1 s"
+    assert [p.name for p in tmp_path.iterdir()] == ["results.csv"]
+
+
+def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    bar = sweep._Progress(3)
+    for failed in (False, True, False):
+        bar.update(failed)
+    bar.close()
+    err = capsys.readouterr().err
+    assert err.endswith("\rsweep: 3/3 trials, 1 failed\n")
+    assert "\n" not in err[:-1]
