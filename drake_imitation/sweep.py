@@ -78,8 +78,11 @@ _METRIC_ORDER = (
 MAX_WORKER_DEATHS = 2
 # Local worker processes are replaced after this many trials: every
 # `simulate` keeps a Meshcat server (and its port) open until its process
-# ends, and Meshcat has 100 ports to choose from.
+# ends, and Meshcat has 100 ports to choose from. Python >= 3.11 replaces
+# each process on its own (max_tasks_per_child); before, the whole pool is
+# replaced after TRIALS_PER_WORKER trials per worker.
 TRIALS_PER_WORKER = 10
+_PER_CHILD_LIMIT = sys.version_info >= (3, 11)
 # Seconds to wait for a Dask scheduler, and for it to have a worker.
 DASK_CONNECT_TIMEOUT_S = 5.0
 DASK_WORKER_TIMEOUT_S = 30.0
@@ -785,23 +788,32 @@ def _run_local(specs, trial_function, workers, record):
     deaths = collections.Counter()
     context = multiprocessing.get_context("spawn")
     while queue or suspects:
-        pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=context,
-            max_tasks_per_child=TRIALS_PER_WORKER)
+        if _PER_CHILD_LIMIT:
+            pool = concurrent.futures.ProcessPoolExecutor(
+                max_workers=workers, mp_context=context,
+                max_tasks_per_child=TRIALS_PER_WORKER)
+            budget = len(queue) + len(suspects)
+        else:
+            pool = concurrent.futures.ProcessPoolExecutor(
+                max_workers=workers, mp_context=context)
+            budget = TRIALS_PER_WORKER * workers
         running = {}
         try:
             broken, solo = False, False
-            while (queue or suspects or running) and not broken:
-                if suspects and not running:  # a suspect runs alone
+            while not broken:
+                if suspects and not running and budget:  # alone
                     tid = suspects.popleft()
                     running[_submit(pool, trial_function, specs[tid])] = tid
-                    solo = True
+                    solo, budget = True, budget - 1
                 elif not running:
                     solo = False
-                while (queue and not suspects and not solo
+                while (queue and not suspects and not solo and budget
                        and len(running) < workers):
                     tid = queue.popleft()
                     running[_submit(pool, trial_function, specs[tid])] = tid
+                    budget -= 1
+                if not running:  # all done, or this pool's budget spent
+                    break
                 done, _ = concurrent.futures.wait(
                     running, return_when=concurrent.futures.FIRST_COMPLETED)
                 lost = []

@@ -8,6 +8,7 @@ The killed-worker tests use a stand-in trial function (below) that kills
 its own process, to exercise the executor loops without simulation.
 """
 
+import collections
 import contextlib
 import csv
 import io
@@ -534,3 +535,26 @@ def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert err.endswith("\rsweep: 3/3 trials, 1 failed\n")
     assert "\n" not in err[:-1]
+
+
+def pid_trial(spec):
+    return {"status": "ok", "error": "", "worker": str(os.getpid())}
+
+
+@pytest.mark.parametrize("per_child", [True, False],
+                         ids=["max_tasks_per_child", "pool_budget"])
+def test_local_workers_are_replaced_every_few_trials(tmp_path, monkeypatch,
+                                                     per_child):
+    if per_child and sys.version_info < (3, 11):
+        pytest.skip("max_tasks_per_child needs Python >= 3.11")
+    monkeypatch.setattr(sweep, "_PER_CHILD_LIMIT", per_child)
+    monkeypatch.setattr(sweep, "TRIALS_PER_WORKER", 2)
+    out = tmp_path / "sweep"
+    summary = sweep.run_sweep(SCENARIO, seeds=5, out_dir=out, workers=2,
+                              progress=False, trial_function=pid_trial)
+    assert (summary.ran, summary.failed) == (5, 0)
+    per_pid = collections.Counter(r["worker"] for r in read(out))
+    assert sum(per_pid.values()) == 5
+    # Each process ran at most its share (the pool's, without the limit).
+    assert max(per_pid.values()) <= (2 if per_child else 4)
+    assert len(per_pid) >= 3
