@@ -4,10 +4,15 @@ scenarios/pick_and_place_markers.yaml: the 4 demonstrations are filmed
 (640x480, 30 Hz, about 1.5 m), the tracker's estimates are what is learned
 from, and the reproduction must place the cup within 2 cm of the target,
 as the ground-truth scenario does. Then the same with 30 % of the frames
-dropped and pixel noise of sigma 2.
+dropped and pixel noise of sigma 2. The capture must meet the issue's
+accuracy targets (marker positions under 1 cm, joint angles under
+0.05 rad) in both.
 
-Cost: rendering and tracking, about 11 s per demonstration on one core
-(measured), so about 1 min per run.
+Measured (4 demonstrations): clean 2.2 mm / 0.0057 rad, cup 4.5 mm from
+the target; imperfect camera 2.3 mm / 0.0063 rad, cup 4.2 mm.
+
+Cost: rendering and tracking, about 11-25 s per demonstration on one
+core (measured, the machine shared), so 1-2 min per run.
 """
 
 import copy
@@ -54,8 +59,10 @@ def imperfect(tmp_path_factory):
 def _check_capture_metrics(m):
     for key in ("marker_position_rmse_m", "joint_angle_rmse_rad"):
         assert math.isfinite(m[key]), (key, m[key])
-    assert m["marker_position_rmse_m"] < 0.02, m
+    assert m["marker_position_rmse_m"] < 0.01, m
     assert m["joint_angle_rmse_rad"] < 0.05, m
+    assert m["end_effector_rmse_m"] < 0.01, m
+    assert m["object_position_rmse_m"] < 0.01, m
     lost = m["compound_lost_fraction"]
     assert set(lost) == {"upper_arm", "forearm", "hand", "cup", "target"}
     assert all(0.0 <= v <= 1.0 for v in lost.values())
@@ -75,20 +82,10 @@ def test_capture_is_measured_and_written(clean):
     assert (abs(d.end_effector[:n] - t.end_effector[:n]) > 0).any()
 
 
-# Known failure (measured): the reproduction comes within 3.3 cm of the cup
-# (grasp reach 3 cm) and closes the gripper at 3.9 cm, so it never grasps;
-# one of the 4 estimated demos has the cup 3.6 cm from the hand at the
-# grasp (depth error along the camera ray), which widens the learned cup
-# relation (sd 1.1-1.3 cm vs 3-5 mm from ground truth) so that the joint
-# relation wins.
-_MISSES = ("the reproduction misses the cup (grasps == 0): the learned cup "
-           "relation is too wide at the grasp")
-
-
-@pytest.mark.xfail(reason=_MISSES, strict=True)
 def test_pick_and_place_from_markers_succeeds(clean):
     m, _ = clean
     assert m["success"] is True, m
+    assert m["grasps"] == 1 and m["drops"] == 0, m
     assert m["placement_error_m"] < 0.02, m
 
 
@@ -98,7 +95,6 @@ def test_imperfect_camera_capture_is_measured(imperfect):
     assert 0.2 < m["capture_frames_dropped_fraction"] < 0.4, m
 
 
-@pytest.mark.xfail(reason=_MISSES, strict=True)
 def test_imperfect_camera_pick_and_place_still_succeeds(imperfect):
     m, _ = imperfect
     assert m["success"] is True, m
