@@ -892,10 +892,14 @@ class MarkerTracker(LeafSystem):
         compound = self._set.compounds[name]
         X_CW = invert(self._X_WC)
         starts = [X_CW @ estimate.X_WS]
-        for d in detections:
+        # Several markers: their joint fit has one clear minimum, found
+        # from the interpolated pose or the most visible marker's; one
+        # marker: both of its IPPE poses.
+        best = max(detections, key=lambda d: d.visibility)
+        for d in detections if len(detections) == 1 else [best]:
             X_MS = invert(compound.X_SM[d.id])
             starts.append(d.X_CM @ X_MS)
-            if d.X_CM_alternative is not None:
+            if d.X_CM_alternative is not None and len(detections) == 1:
                 starts.append(d.X_CM_alternative @ X_MS)
         corners = {d.id: d.corners for d in detections}
         fits = fit_compound_pose(compound, corners, self._K, self._D, starts,
