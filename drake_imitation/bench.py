@@ -27,6 +27,9 @@ JSON object with these stable names:
   incremental reproduction of the same scenario (wall clock);
   `planning_over_incremental`: their ratio, target <= 20;
   `collision_checks_per_s`: configurations checked per second of planning.
+- `tracker_fps`: `MarkerTracker` frames per second (detection, compound
+  fits, Kalman filters) on one Drake-rendered 640x480 frame showing
+  `tracker_markers` markers (16: four compounds of 4). Target >= 60.
 """
 
 import copy
@@ -293,6 +296,56 @@ def bench_global_planning(repeats):
     }
 
 
+def bench_tracker(repeats):
+    """The marker tracker on a rendered 640x480 frame with 16 markers."""
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_imitation.marker_capture import (
+        MarkerSet,
+        MarkerTracker,
+        _TrackerState,
+        add_camera,
+        add_markers_to_plant,
+        look_at,
+    )
+    from drake_imitation.marker_compounds import MarkerCompound, transform
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    camera_position, centre = np.array([1.3, -1.0, 1.5]), np.array(
+        [0.25, -0.05, 0.95])
+    # A board facing the camera: 4 compounds of 2 x 2 markers (5 cm).
+    X_WB = look_at(centre, camera_position)  # its z towards the camera
+    compounds, bodies = {}, {}
+    for k in range(4):
+        corner = np.array([(k % 2 - 0.5) * 0.2, (k // 2 - 0.5) * 0.2, 0.0])
+        X_SM = {4 * k + j: X_WB @ transform(p=corner + [
+            (j % 2 - 0.5) * 0.08, (j // 2 - 0.5) * 0.08, 0.0])
+            for j in range(4)}
+        compounds[f"c{k}"] = MarkerCompound(
+            f"c{k}", X_SM, {i: 0.05 for i in X_SM})
+        bodies[f"c{k}"] = (None, "world")
+    marker_set = MarkerSet("DICT_4X4_50", compounds, bodies)
+    add_markers_to_plant(plant, marker_set)
+    plant.Finalize()
+    camera = add_camera(builder, scene_graph)
+    tracker = MarkerTracker.from_camera(marker_set, camera)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    image = camera.image_output.Eval(
+        camera.imperfections.GetMyContextFromRoot(context))
+    state = _TrackerState(list(compounds))
+    tracker.process(state, image, 0.0)
+    frames = 30 * repeats
+    start = time.perf_counter()
+    for k in range(1, frames + 1):
+        tracker.process(state, image, k / 30.0)
+    elapsed = time.perf_counter() - start
+    return {"tracker_fps": frames / elapsed,
+            "tracker_markers": float(len(state.markers))}
+
+
 def _timed(function):
     start = time.perf_counter()
     function()
@@ -306,7 +359,8 @@ def run_benchmarks(repeats=5, log=print):
                         ("obstacles", bench_obstacles),
                         ("learning", bench_learning),
                         ("closed loop", bench_closed_loop),
-                        ("global planning", bench_global_planning)):
+                        ("global planning", bench_global_planning),
+                        ("marker tracker", bench_tracker)):
         result = bench(repeats)
         figures.update(result)
         if log is not None:
