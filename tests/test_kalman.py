@@ -1,11 +1,12 @@
 """The position Kalman filter through dropouts: covariance grows, no NaN,
-re-acquisition without a jump."""
+re-acquisition without a jump; the Rauch-Tung-Striebel smoother of a
+recorded track."""
 
 import numpy as np
 import pytest
 
 from drake_imitation.errors import ImitationError
-from drake_imitation.kalman import PositionKalmanFilter
+from drake_imitation.kalman import PositionKalmanFilter, rts_smooth
 
 DT = 1.0 / 30.0
 R = (0.003**2) * np.eye(3)
@@ -100,3 +101,64 @@ def test_bad_input_raises():
         f.predict(-1.0)
     with pytest.raises(ImitationError, match="max_gain"):
         PositionKalmanFilter(max_gain=0.0)
+
+
+def _recorded_track(rng, n=240, hidden=slice(100, 130), outliers=()):
+    times = np.arange(n) * DT
+    truth = np.column_stack([0.3 * np.sin(times), 0.2 * np.cos(2 * times),
+                             1.0 + 0.1 * times])
+    z = truth + rng.normal(0, 0.003, truth.shape)
+    z[hidden] = np.nan
+    for k in outliers:
+        z[k] += [0.2, 0.0, 0.0]
+    covariances = np.tile(R, (n, 1, 1))
+    return times, truth, z, covariances
+
+
+def test_smoother_beats_the_filter_and_bridges_a_dropout():
+    rng = np.random.default_rng(3)
+    times, truth, z, covariances = _recorded_track(rng)
+    smoothed, P = rts_smooth(times, z, covariances)
+    f = PositionKalmanFilter(max_gain=1.0)
+    filtered = []
+    for k in range(len(times)):
+        f.predict(DT if k else 0.0)
+        if np.isfinite(z[k]).all():
+            f.update(z[k], R)
+        filtered.append(f.position)
+    filtered = np.array(filtered)
+    assert np.isfinite(smoothed).all() and np.isfinite(P).all()
+
+    def rmse(a, rows=slice(10, None)):
+        return np.sqrt(np.mean(np.sum((a[rows] - truth[rows]) ** 2, axis=1)))
+
+    # Everywhere, and most of all in the 1 s dropout, where the filter can
+    # only extrapolate and the smoother interpolates.
+    assert rmse(smoothed) < 0.7 * rmse(filtered)
+    gap = slice(100, 130)
+    assert rmse(smoothed, gap) < 0.5 * rmse(filtered, gap)
+    # Its covariance is smallest where measured and grows into the gap.
+    trace = np.trace(P, axis1=1, axis2=2)
+    assert trace[115] > 10 * trace[60]
+    assert trace[115] >= trace[101] and trace[115] >= trace[128]
+
+
+def test_smoother_gate_and_edge_cases():
+    rng = np.random.default_rng(4)
+    times, truth, z, covariances = _recorded_track(
+        rng, hidden=slice(0, 5), outliers=(60,))
+    gated, _ = rts_smooth(times, z, covariances, gate=5.0)
+    plain, _ = rts_smooth(times, z, covariances)
+    # A 20 cm outlier: rejected by the gate, smoothed over without it.
+    assert np.linalg.norm(gated[60] - truth[60]) < 0.01
+    assert np.linalg.norm(plain[60] - truth[60]) > 0.05
+    # Rows before the first measurement hold the first estimate.
+    np.testing.assert_allclose(gated[:5], np.tile(gated[5], (5, 1)))
+    # Nothing measured: NaN, no error.
+    none, P = rts_smooth(times[:3], np.full((3, 3), np.nan),
+                         np.tile(R, (3, 1, 1)))
+    assert np.isnan(none).all() and np.isnan(P).all()
+    with pytest.raises(ImitationError, match="increase"):
+        rts_smooth([0.0, 0.0], np.zeros((2, 3)), np.tile(R, (2, 1, 1)))
+    with pytest.raises(ImitationError, match="covariances"):
+        rts_smooth([0.0, 1.0], np.zeros((2, 3)), np.tile(R, (3, 1, 1)))

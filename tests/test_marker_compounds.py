@@ -9,7 +9,9 @@ from drake_imitation.errors import ImitationError
 from drake_imitation.marker_compounds import (
     MarkerObservation,
     assign_observations,
+    compound_corner_points,
     cuff_compound,
+    fit_compound_pose,
     fuse_compound,
     invert,
     marker_owners,
@@ -107,3 +109,68 @@ def test_covariance_is_carried_to_the_body_origin():
     lever = np.linalg.norm(invert(CUFF.X_SM[6])[:3, 3])
     assert est.covariance[3:, 3:].trace() == pytest.approx(
         1e-6 * (3 + 2 * lever**2), rel=1e-9)
+
+
+def _projected_corners(compound, ids, X_CS, K, rng, sigma):
+    points = compound_corner_points(compound, ids)
+    p = points @ X_CS[:3, :3].T + X_CS[:3, 3]
+    uv = p @ K.T
+    uv = uv[:, :2] / uv[:, 2:]
+    uv += rng.normal(0.0, sigma, uv.shape)
+    return {i: uv[4 * k:4 * k + 4] for k, i in enumerate(ids)}
+
+
+def test_joint_fit_of_two_markers_fixes_the_distance():
+    """Two cuff markers on orthogonal faces, both seen at 45 deg from 1.5 m:
+    one PnP over all 8 corners is more accurate along the ray (measured: 1.6
+    vs 3.9 mm) than each marker's own IPPE pose carried to the body."""
+    from drake_imitation.markers import MarkerDetector
+
+    K = np.array([[760.0, 0, 320], [0, 760.0, 240], [0, 0, 1]])
+    # Camera looks along +z; the cuff's axis (z_S) points up the image
+    # (-y_C), faces +x and +y of S at 45 deg to the ray.
+    R_CS = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]) @ rotation_about(
+        [0, 0, 1], np.radians(-135))
+    X_CS = transform(R_CS, [0.05, 0.02, 1.5])
+    ids = [4, 5]
+    for i in ids:  # both face the camera, at about 45 deg
+        normal = (X_CS[:3, :3] @ CUFF.X_SM[i][:3, :3])[:, 2]
+        assert -normal[2] == pytest.approx(np.cos(np.pi / 4), abs=0.05)
+    detector = MarkerDetector("DICT_4X4_50")
+    rng = np.random.default_rng(0)
+    joint, single = [], []
+    for _ in range(40):
+        corners = _projected_corners(CUFF, ids, X_CS, K, rng, 0.15)
+        fits = fit_compound_pose(CUFF, corners, K, None, [X_CS @ transform(
+            rotation_about([1, 0, 0], 0.05), [0.01, 0.0, 0.03])])
+        assert len(fits) == 1 and fits[0].marker_ids == (4, 5)
+        assert fits[0].rms_px < 0.3
+        joint.append(fits[0].X_CS[:3, 3] - X_CS[:3, 3])
+        for i in ids:
+            _, _, X_CM, _, _ = detector.estimate_pose(
+                corners[i], CUFF.lengths[i], K, np.zeros(5))
+            single.append((X_CM @ invert(CUFF.X_SM[i]))[:3, 3] - X_CS[:3, 3])
+    joint, single = np.array(joint), np.array(single)
+    print("body origin rmse: joint", np.sqrt(np.mean(joint**2)),
+          "single", np.sqrt(np.mean(single**2)))
+    assert np.sqrt(np.mean(joint**2)) < 0.6 * np.sqrt(np.mean(single**2))
+    # Its covariance is consistent with the scatter (within a factor 3).
+    predicted = np.sqrt(np.trace(fits[0].covariance[3:, 3:]))
+    actual = np.sqrt(np.mean(np.sum(joint**2, axis=1)))
+    assert actual / 3 < predicted * 0.15 / 0.3 < 3 * actual
+
+
+def test_one_marker_fit_has_two_minima_and_bad_ids_raise():
+    K = np.array([[760.0, 0, 320], [0, 760.0, 240], [0, 0, 1]])
+    X_CS = transform(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
+                     @ rotation_about([0, 0, 1], np.radians(-100)),
+                     [0.0, 0.0, 1.5])
+    rng = np.random.default_rng(1)
+    corners = _projected_corners(CUFF, [5], X_CS, K, rng, 0.0)
+    flipped = X_CS @ transform(rotation_about([1, 0, 0], 0.6))
+    fits = fit_compound_pose(CUFF, corners, K, None, [X_CS, flipped])
+    assert fits and fits[0].rms_px < 1e-3
+    np.testing.assert_allclose(fits[0].X_CS, X_CS, atol=1e-5)
+    assert fit_compound_pose(CUFF, {}, K, None, [X_CS]) == []
+    with pytest.raises(ImitationError, match="does not belong"):
+        fit_compound_pose(CUFF, {12: corners[5]}, K, None, [X_CS])

@@ -180,15 +180,17 @@ def test_capture_of_a_moving_arm(tmp_path):
         )
         print(label, results[label])
     clean = results["clean"]
-    # Measured 0.0106: the grazing table-top markers (cup, target) err by
-    # 9-13 mm at 1.5 m; the arm markers by 0.1-5 mm.
-    assert clean["marker_rmse"] < 0.012
+    # Measured with the default 35 deg camera: markers 7.0 mm clean, 7.1 mm
+    # noisy (each marker's position from its compound's joint fit; 10.6 mm
+    # from each marker alone): the grazing table-top markers (cup, target)
+    # err most; joints 0.012 and 0.015 rad.
+    assert clean["marker_rmse"] < 0.01
     assert clean["joint_rmse"] < 0.05
     assert clean["ee_rmse"] < 0.02
     noisy = results["noisy"]
     assert noisy["dropped"] > 5
-    assert noisy["marker_rmse"] < 0.02
-    assert noisy["joint_rmse"] < 0.1
+    assert noisy["marker_rmse"] < 0.01
+    assert noisy["joint_rmse"] < 0.05
     assert isinstance(ArmModel, type)
 
 
@@ -246,3 +248,11 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     assert accuracy["object_position_rmse_m"] < 0.015
     assert accuracy["frames"] == 25  # 0, 1/30, ..., 0.8
     assert all(v == 0 for v in accuracy["compound_lost_fraction"].values())
+    # Smoothed over all frames by default; the causal estimates stay.
+    assert accuracy["smoothed"] is True
+    causal = recorder.accuracy(smooth=False)
+    assert causal["smoothed"] is False
+    assert causal["joint_angle_rmse_rad"] < 0.05
+    online = recorder.demonstration(smooth=False)
+    np.testing.assert_allclose(online.time, demo.time)
+    assert np.abs(online.end_effector - demo.end_effector).max() < 0.01
