@@ -104,23 +104,32 @@ class RelationController(LeafSystem):
 
 def _point_constraints(kinematics, clearances):
     """(jacobian (3, m), displacement (3,), variance) of every clearance
-    constraint (Eq. 17-18), computed together: one Jacobian call per body
-    for all its points, the Gaussians vectorised. In input order."""
+    constraint (Eq. 17-18), in input order, for `IncrementalPolicy.step`.
+
+    A constraint acts on its point's distance to the obstacle only, as a
+    potential field does: its Jacobian is projected onto the normal,
+    n n^T J, so that it asks for (alpha - d) along n and leaves the motion
+    across n to the task (the closest point is not a point of the task; an
+    isotropic Gaussian on it would also hold it still across n, and on a
+    round sponge turn the wrist for nothing).
+
+    Computed together: one Jacobian call per body for all its points, the
+    Gaussians and the projections vectorised.
+    """
     if not clearances:
         return ()
     scalars = np.array([(c.distance, c.alpha, c.beta, c.length_scale)
                         for c in clearances])
+    normals = np.array([c.normal for c in clearances])
     displacements, variances = clearance_constraints(
-        scalars[:, 0], np.array([c.normal for c in clearances]),
-        scalars[:, 1], scalars[:, 2], scalars[:, 3])
+        scalars[:, 0], normals, scalars[:, 1], scalars[:, 2], scalars[:, 3])
     rows = {}  # body -> indices of its constraints
     for i, c in enumerate(clearances):
         rows.setdefault(c.body, []).append(i)
-    jacobians = [None] * len(clearances)
+    jacobians = np.empty((len(clearances), 3, kinematics.num_positions))
     for body, indices in rows.items():
-        stacked = kinematics.point_jacobian(body, np.array(
-            [clearances[i].point_in_body for i in indices]).T)
-        for k, i in enumerate(indices):
-            jacobians[i] = stacked[3 * k: 3 * k + 3]
-    return [(jacobians[i], displacements[i], variances[i])
-            for i in range(len(clearances))]
+        jacobians[indices] = kinematics.point_jacobian(body, np.array(
+            [clearances[i].point_in_body for i in indices]).T).reshape(
+                len(indices), 3, -1)
+    along = normals[:, :, None] * (normals[:, None, :] @ jacobians)
+    return list(zip(along, displacements, variances, strict=True))

@@ -56,7 +56,11 @@ reproduction:
     size: [0.01, 0.06, 0.06]
     position: [0.475, -0.04, 1.05]
     alpha: 0.06
-    beta: 1.0e-5
+    # The constraint's variance at contact, m^2: against 4 corner relations
+    # of ~1e-5 m^2 each. Measured (beta 1e-6 .. 2e-6, the marker moved by
+    # 5-10 mm): clearance 14-20 mm, no wiping in its area, coverage
+    # 0.84-0.88 of the rest; 5e-6 still clears it but wipes its edge.
+    beta: 2.0e-6
     length_scale: 0.03
 
 success:

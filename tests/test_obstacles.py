@@ -470,20 +470,25 @@ def test_controller_fuses_a_clearance_constraint(kinematics):
     pushed = controller_step(kinematics, [constraint])
     assert np.linalg.norm(pushed[:7] - free[:7]) > 1e-4
 
-    # The same step outside the system, with the point's own Jacobian.
+    # The same step outside the system, with the point's own Jacobian
+    # projected on the normal (the constraint acts on the distance only).
     kin = make_arm_kinematics(
         ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
         "imitator")
     x_E, J = kin.position_and_jacobian(Q0)
     J_point = kin.point_jacobian("hand", POINT_IN_HAND)
+    n = constraint.normal
     q_next, _, _ = controller_policy(kin).step(
         0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
         attached=[False], covariance=False,
-        point_constraints=[(J_point, *constraint.gaussian())],
+        point_constraints=[(np.outer(n, n @ J_point), *constraint.gaussian())],
     )
-    np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=1e-12)
+    # Equal to rounding, which the projected Jacobian's two null directions
+    # amplify by the damping's 1e4 (lambda^2 / floor^2): ~5e-7 rad here,
+    # against the constraint's own effect of > 1e-4.
+    np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=2e-6)
     np.testing.assert_allclose(pushed[7:], (q_next - Q0) / PERIOD,
-                               rtol=0, atol=1e-9)
+                               rtol=0, atol=2e-6 / PERIOD)
 
 
 def test_controller_batches_many_constraints_like_one_at_a_time(
@@ -505,12 +510,14 @@ def test_controller_batches_many_constraints_like_one_at_a_time(
         for c in constraints]
     pushed = controller_step(kinematics, constraints)
     x_E, J = kinematics.position_and_jacobian(Q0)
-    points = [(kinematics.point_jacobian(c.body, c.point_in_body),
-               *c.gaussian()) for c in constraints]
+    points = [(np.outer(c.normal, c.normal @ kinematics.point_jacobian(
+        c.body, c.point_in_body)), *c.gaussian()) for c in constraints]
     q_next, _, _ = controller_policy(kinematics).step(
         0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
         attached=[False], covariance=False, point_constraints=points)
-    np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=2e-6)
+    assert np.linalg.norm(pushed[:7] - controller_step(kinematics, [])[:7]
+                          ) > 1e-3
 
 
 def test_clearance_constraints_vectorised_equal_one_at_a_time():
@@ -578,9 +585,10 @@ def test_constrained_point_moves_along_the_normal(kinematics):
     wanted = constraint.alpha - constraint.distance
     moved = J_point @ (pushed[:7] - Q0)
     along = moved @ PUSH
-    # Observed: 0.96 (alpha - d) along n, 10 % of that across.
+    # Observed: 0.91 (alpha - d) along n. Across n the constraint asks
+    # nothing (it acts on the distance only): the point moves there as the
+    # tool's relation and the rest prior let it (observed 0.48 of along).
     assert 0.85 * wanted < along < 1.02 * wanted, (moved, wanted)
-    assert np.linalg.norm(moved - along * PUSH) < 0.2 * along, moved
     # The first-order motion is the motion of that point of the hand.
     actual = (point_in_world(kinematics, pushed[:7], "hand", POINT_IN_HAND)
               - point_in_world(kinematics, Q0, "hand", POINT_IN_HAND))
@@ -590,9 +598,11 @@ def test_constrained_point_moves_along_the_normal(kinematics):
 @pytest.mark.parametrize("normal", [PUSH, [0, 0, 1], [1, 0, 0], [0, -1, 0]])
 def test_constrained_point_alone_follows_damped_least_squares(
         kinematics, normal):
-    # A relation so loose (variance 1 m^2) that the constraint alone acts:
-    # with J_point = U S V^T the point moves by U diag(s^2 / (s^2 +
-    # lambda^2)) U^T (alpha - d) n (Eq. 12-13's damping, lambda = 0.1).
+    # A relation so loose (variance 1 m^2) that the constraint alone acts,
+    # on the distance only: with g = J_point^T n (the distance's gradient
+    # in q) the damped least squares of Eq. 12-13 (lambda = 0.1) moves the
+    # point by (alpha - d) s^2 / (s^2 + lambda^2) along n, s = |g|, with
+    # the smallest joint motion dq = t g, so the point by t J_point g.
     n = unit(normal)
     cup = kinematics.position(Q0) + CUP_MEAN
     constraint = hand_constraint(0.045, normal=n)
@@ -602,11 +612,14 @@ def test_constrained_point_alone_follows_damped_least_squares(
     assert np.max(np.abs(dq)) < 0.9 * 3.0 * PERIOD  # not velocity-clipped
     kinematics.position(Q0)
     J_point = kinematics.point_jacobian("hand", POINT_IN_HAND)
-    U, s, _ = np.linalg.svd(J_point, full_matrices=False)
-    expected = U @ np.diag(s**2 / (s**2 + 0.1**2)) @ U.T @ (
-        (constraint.alpha - constraint.distance) * n)
-    np.testing.assert_allclose(J_point @ dq, expected, atol=2e-2 * 0.005)
-    assert J_point @ dq @ n > 0
+    g = J_point.T @ n
+    wanted = constraint.alpha - constraint.distance
+    along = (J_point @ dq) @ n
+    assert along == pytest.approx(wanted * (g @ g) / (g @ g + 0.1**2),
+                                  rel=1e-3)
+    expected = wanted * J_point @ g / (g @ g + 0.1**2)
+    np.testing.assert_allclose(J_point @ dq, expected,
+                               atol=0.03 * np.linalg.norm(expected))
 
 
 @pytest.mark.parametrize("distance", [0.0, -0.02, -1.0])

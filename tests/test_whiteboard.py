@@ -122,10 +122,9 @@ def test_obstacle_area_is_not_wiped(runs):
     assert (folder / "obstacle_relation.png").exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the sponge grazes the obstacle marker: min_clearance_m is -0.3 mm "
-    "(the constraint's normals at the marker's edges lie in the board "
-    "plane, so the sponge is pushed along the board before it lifts)"))
 def test_obstacle_is_never_touched(runs):
+    # Measured 17.8 mm (14-20 mm with the marker moved by 5-10 mm, 13-14 mm
+    # with other demonstrations): the sponge lifts off, with a margin.
     metrics, _ = runs["whiteboard_obstacle"]
-    assert metrics["min_clearance_m"] > 0
+    assert metrics["min_clearance_m"] > 0.005
+    assert metrics["success"]
