@@ -41,8 +41,8 @@ demonstration:
   goal: target
   place_height: 0.05
   placements:
-    cup: {low: [0.30, -0.20, 0.77], high: [0.36, -0.12, 0.77]}
-    target: {low: [0.30, 0.10, 0.72], high: [0.36, 0.18, 0.72]}
+    cup: {low: [0.38, -0.20, 0.77], high: [0.46, -0.12, 0.77]}
+    target: {low: [0.36, 0.14, 0.72], high: [0.44, 0.22, 0.72]}
   duration: [5.5, 7.5]
 
 learning:
