@@ -1,9 +1,12 @@
 # The paper's Fig. 10: a U-shaped obstacle that no demonstration had, across
-# the demonstrated carry, its pocket open towards the oncoming hand. Three
-# boxes standing on the table make the U. The incremental method (Sec. V-B)
-# follows the relations into the pocket and is held there by the obstacle
-# constraints of its walls; the global method (Sec. V-C) plans the whole
-# task at once and lifts the cup over the U.
+# the demonstrated carry. Three plates make the U, lying on its side: a floor
+# on the table, a back wall across the carry and a roof over the pocket,
+# which opens towards the oncoming hand (-y). The incremental method
+# (Sec. V-B) follows the relations into the pocket and is held there against
+# the back wall by its obstacle constraints; the global method (Sec. V-C)
+# plans the whole task at once and carries the cup round the U. The pocket's
+# side towards the arm (-x) is open: walls there would cut through the
+# human-like arm's forearm, which comes in low from the shoulder.
 directives:
 - add_model:
     name: table
