@@ -103,50 +103,40 @@ def task_information(
     return J.T @ (NP @ N) @ J, J.T @ w
 
 
-def point_information(point_constraints, damping,
-                      singular_value_floor=1e-3):
-    """The summed joint-space information of Gaussians on several robot
-    points, each through its own Jacobian (the whole-body obstacle
-    constraints), computed for all points at once.
+def distance_information(gradients, displacements, variances, damping,
+                         singular_value_floor=1e-3):
+    """The summed joint-space information of Gaussians on distances (the
+    whole-body obstacle constraints, Eq. 17-18, which act on a point's
+    distance to an obstacle only), all at once.
 
-    Equal to summing `task_information(J_i, 1 / variance_i,
-    displacement_i / variance_i, damping, singular_value_floor)` over the
-    points, with one batched eigen-decomposition of the k 3x3 J_i J_i^T and
-    one product B^T W B for the information matrix (B = the stacked A^+_i).
+    Constraint i asks its distance to change by `displacements[i]`, with
+    variance `variances[i]`; `gradients[i]` = J_i^T n_i is the distance's
+    gradient in q. Damped least squares in one dimension (Eq. 12-13) gives
+    A^+ = c g^T with c = 1 + lambda^2 / max(|g|^2, floor^2), so
+
+        Lambda = sum_i c_i^2 g_i g_i^T / var_i,
+        eta = sum_i c_i displacement_i g_i / var_i,
+
+    equal to `task_information` of the normal-projected Jacobian n n^T J
+    with precision 1 / var_i (a test checks it), without its two null
+    directions.
 
     Args:
-        point_constraints: sequence of (jacobian (3, m), displacement (3,),
-            variance) triples; variance a float or (3,) diagonal, m^2.
-        damping: lambda of the damped least squares.
+        gradients: (k, m) g_i.
+        displacements: (k,) wanted change of each distance, metres.
+        variances: (k,) m^2.
+        damping: lambda.
         singular_value_floor: see `task_information`.
 
     Returns:
-        (Lambda (m, m), eta (m,)); None if there are no points.
+        (Lambda (m, m), eta (m,)).
     """
-    if not len(point_constraints):
-        return None
-    J = np.array([c[0] for c in point_constraints], dtype=float)  # (k, 3, m)
-    variances = [c[2] for c in point_constraints]
-    try:
-        variance = np.array(variances, dtype=float)
-    except ValueError:  # floats and (3,) diagonals mixed
-        variance = np.array([np.broadcast_to(v, 3) for v in variances],
-                            dtype=float)
-    precision = np.broadcast_to(
-        1.0 / (variance[:, None] if variance.ndim == 1 else variance),
-        (len(J), 3))
-    weighted = precision * np.array([c[1] for c in point_constraints],
-                                    dtype=float)
-    JT = J.transpose(0, 2, 1)
-    eigenvalues, U = np.linalg.eigh(J @ JT)
-    scale = 1.0 + damping**2 / np.maximum(eigenvalues,
-                                         singular_value_floor**2)
-    # B_i = N_i J_i = A^+_i, N_i = U_i diag(scale_i) U_i^T.
-    B = ((U * scale[:, None, :]) @ (U.transpose(0, 2, 1) @ J)).reshape(
-        -1, J.shape[2])
-    BT = B.T
-    return (BT @ (precision.reshape(-1, 1) * B),
-            BT @ weighted.reshape(-1))
+    g = np.asarray(gradients, dtype=float)
+    squared = np.einsum("km,km->k", g, g)
+    c = 1.0 + damping**2 / np.maximum(squared, singular_value_floor**2)
+    weight = c / np.asarray(variances, dtype=float)
+    scaled = (weight * c)[:, None] * g
+    return g.T @ scaled, g.T @ (weight * np.asarray(displacements, float))
 
 
 def fuse(information_terms, rest_variance=np.inf):

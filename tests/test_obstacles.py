@@ -32,7 +32,7 @@ from drake_imitation.clearance import ClearanceMonitor
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiment import run_reproduction, simulate
-from drake_imitation.fusion import point_information, task_information
+from drake_imitation.fusion import distance_information, task_information
 from drake_imitation.obstacle_source import ObstacleConstraintSource
 from drake_imitation.obstacles import (
     ClearanceConstraint,
@@ -539,35 +539,38 @@ def test_clearance_constraints_vectorised_equal_one_at_a_time():
     assert np.all(np.isfinite(variances))  # exp capped far away
 
 
-def test_point_information_equals_the_sum_of_single_points(kinematics):
-    # fusion.point_information: all points' joint-space information at once
-    # equals summing task_information point by point, also for singular
-    # point Jacobians (a point on the base, on the first link).
+def test_distance_information_equals_projected_task_information(
+        kinematics):
+    # fusion.distance_information (all distance constraints at once, in
+    # closed form) equals task_information of each point's Jacobian
+    # projected on its normal, summed; also for singular Jacobians (a point
+    # on the base: g = 0, on the first link: rank 1).
     rng = np.random.default_rng(5)
     kinematics.position(Q0 + 0.1)
-    points = []
+    gradients, wanted, variances = [], [], []
+    Lambda_sum, eta_sum = np.zeros((7, 7)), np.zeros(7)
     for body in ("base", "shoulder_link1", "upper_arm", "forearm", "hand",
                  "hand"):
         J = kinematics.point_jacobian(body, rng.normal(scale=0.05, size=3))
-        variance = (float(rng.uniform(1e-5, 1e-3)) if body != "forearm"
-                    else rng.uniform(1e-5, 1e-3, 3))
-        points.append((J, rng.normal(scale=0.03, size=3), variance))
-    Lambda, eta = point_information(points, 0.1)
-    Lambda_sum, eta_sum = np.zeros((7, 7)), np.zeros(7)
-    for J, displacement, variance in points:
-        L, e = task_information(J, np.full(3, 1.0) / variance,
-                                displacement / variance, 0.1)
+        n = unit(rng.normal(size=3))
+        push, variance = rng.uniform(0.0, 0.05), rng.uniform(1e-6, 1e-3)
+        L, e = task_information(np.outer(n, n @ J), np.full(3, 1 / variance),
+                                push * n / variance, 0.1)
         Lambda_sum += L
         eta_sum += e
-    # To rounding, amplified where the singular-value floor lifts a
-    # direction (the 1e4 of lambda^2 / floor^2).
+        gradients.append(J.T @ n)
+        wanted.append(push)
+        variances.append(variance)
+    Lambda, eta = distance_information(gradients, wanted, variances, 0.1)
+    # To rounding, which the projected Jacobian's null directions amplify
+    # in task_information by the damping's 1e4 (lambda^2 / floor^2).
     scale = np.abs(Lambda_sum).max()
     np.testing.assert_allclose(Lambda, Lambda_sum, rtol=0,
                                atol=1e-9 * scale)
     np.testing.assert_allclose(eta, eta_sum, rtol=0,
                                atol=1e-9 * np.abs(eta_sum).max())
     np.testing.assert_allclose(Lambda, Lambda.T, rtol=0, atol=1e-12 * scale)
-    assert point_information([], 0.1) is None
+    assert np.all(np.linalg.eigvalsh(Lambda) > -1e-9 * scale)
 
 
 def test_constrained_point_moves_along_the_normal(kinematics):
