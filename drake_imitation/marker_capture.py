@@ -99,9 +99,9 @@ OUTLIER_PX = 0.8
 TURN_PER_FRAME = 0.3
 #: Frames of a joint point kept (`MarkerTracker` joints), and needed before
 #: it is used; its play (m, standard deviation).
-JOINT_SAMPLES = 60
+JOINT_SAMPLES = 300
 JOINT_MIN_SAMPLES = 10
-JOINT_PLAY_M = 0.01
+JOINT_PLAY_M = 0.004
 #: RMS reprojection error (px) of the best fit above which a compound's
 #: markers are not used at all in that frame.
 REJECT_PX = 2.0
@@ -550,6 +550,11 @@ class TrackedCompound:
         frames: Frames processed (dropped ones included).
         frames_lost: Frames in which it was not seen.
         marker_ids: Markers used in the last frame.
+        measurement: (time s, position (3,) m, covariance (3, 3) m^2) of
+            the position measurement the Kalman filter took in the last
+            frame that had one: the markers' fit (fused with the joint
+            prediction where the compound is a `joints` child) or, while
+            hidden, the joint prediction alone; or None.
     """
 
     X_WS: np.ndarray
@@ -561,6 +566,7 @@ class TrackedCompound:
     frames: int
     frames_lost: int
     marker_ids: tuple
+    measurement: tuple = None
 
     @property
     def initialized(self):
@@ -739,6 +745,8 @@ class MarkerTracker(LeafSystem):
                 frames=s.stats["frames"],
                 frames_lost=s.stats.get("lost_" + n, 0),
                 marker_ids=() if last is None else last["marker_ids"],
+                measurement=None if last is None else last.get(
+                    "measurement"),
             )
         output.set_value(out)
 
@@ -777,56 +785,8 @@ class MarkerTracker(LeafSystem):
         state.markers = {}
         by_compound, _ = assign_observations(observations, self._owners)
         for n in self._names:
-            compound = self._set.compounds[n]
-            estimate = fuse_compound(
-                by_compound.get(n, []), compound,
-                min_visibility=self._min_visibility)
-            last = state.compounds.get(n)
-            if estimate is None:
-                state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
-                if last is not None:
-                    state.compounds[n] = dict(last, seen=False,
-                                              visibility=0.0, marker_ids=())
-                continue
-            X_WS, covariance = estimate.X_WS, estimate.covariance
-            rms = max(by_id[i].reprojection_error_px
-                      for i in estimate.marker_ids)
-            fit = self._fit(state, n, estimate,
-                            [by_id[i] for i in estimate.marker_ids], t)
-            if fit is not None and fit.rms_px > REJECT_PX:
-                # Corners no pose explains (a marker half hidden): no
-                # measurement this frame rather than a wrong one.
-                state.stats["rejected_" + n] = state.stats.get(
-                    "rejected_" + n, 0) + 1
-                state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
-                if last is not None:
-                    state.compounds[n] = dict(last, seen=False,
-                                              visibility=0.0, marker_ids=())
-                continue
-            if fit is not None:
-                X_WS = self._X_WC @ fit.X_CS
-                covariance = self._to_world(fit.covariance)
-                rms = fit.rms_px
-            for i in estimate.marker_ids:
-                o = single[i]
-                state.markers[i] = MarkerEstimate(
-                    X_WS @ compound.X_SM[i], o.visibility, o.covariance,
-                    X_WM_single=o.X_WM)
-            parent = self._joints.get(n)
-            if parent is not None:
-                seen = state.compounds.get(parent)
-                if seen is not None and seen.get("time") == t and \
-                        seen.get("seen"):
-                    point = invert(seen["X_WS"]) @ np.append(X_WS[:3, 3], 1)
-                    samples = state.joints.setdefault(n, [])
-                    samples.append(point[:3])
-                    del samples[:-JOINT_SAMPLES]
-            R = covariance[3:, 3:] + self._floor
-            state.filters[n].update(X_WS[:3, 3], R)
-            state.compounds[n] = dict(
-                X_WS=X_WS, visibility=estimate.visibility,
-                covariance=covariance, seen=True,
-                marker_ids=estimate.marker_ids, time=t, rms_px=rms)
+            self._track_compound(state, n, t, by_compound.get(n, []), by_id,
+                                 single)
         for i, o in single.items():
             if i not in state.markers:  # too poorly seen to be used
                 state.markers[i] = MarkerEstimate(
@@ -836,34 +796,108 @@ class MarkerTracker(LeafSystem):
         state.stats["processing_s"] += time.perf_counter() - start
         return state
 
-    def _joint_prior(self, state, name, t):
-        """(position (3,), covariance (3, 3)) in the camera frame of the
+    def _track_compound(self, state, n, t, observations, by_id, single):
+        """One compound in one frame: fuse, fit, chain, filter."""
+        compound = self._set.compounds[n]
+        estimate = fuse_compound(observations, compound,
+                                 min_visibility=self._min_visibility)
+        last = state.compounds.get(n)
+        fit = None
+        if estimate is not None:
+            fit = self._fit(state, n, estimate,
+                            [by_id[i] for i in estimate.marker_ids], t)
+            if fit is not None and fit.rms_px > REJECT_PX:
+                # Corners no pose explains (a marker half hidden): no
+                # measurement this frame rather than a wrong one.
+                state.stats["rejected_" + n] = state.stats.get(
+                    "rejected_" + n, 0) + 1
+                estimate = None
+        joint = self._joint_prior_world(state, n, t)
+        if estimate is None:
+            state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
+            if last is None:
+                return
+            measurement = None
+            if joint is not None:
+                # Hidden, but its parent was seen: its origin is where the
+                # joint is.
+                measurement = (t, joint[0], joint[1])
+                state.filters[n].update(joint[0], joint[1])
+            state.compounds[n] = dict(last, seen=False, visibility=0.0,
+                                      marker_ids=(), measurement=measurement)
+            return
+        X_WS, covariance = estimate.X_WS, estimate.covariance
+        rms = max(by_id[i].reprojection_error_px
+                  for i in estimate.marker_ids)
+        if fit is not None:
+            X_WS = self._X_WC @ fit.X_CS
+            covariance = self._to_world(fit.covariance)
+            rms = fit.rms_px
+        parent = self._joints.get(n)
+        if parent is not None and self._parent_seen(state, parent, t):
+            point = invert(state.compounds[parent]["X_WS"]) @ np.append(
+                X_WS[:3, 3], 1)
+            samples = state.joints.setdefault(n, [])
+            samples.append(point[:3])
+            del samples[:-JOINT_SAMPLES]
+        z, R = X_WS[:3, 3], covariance[3:, 3:] + self._floor
+        if joint is not None:
+            # The joint's prediction and the markers' measurement, fused in
+            # information form: a lone marker's distance along the ray is
+            # its weak direction, the parent's pose fixes it.
+            info_z, info_j = np.linalg.inv(R), np.linalg.inv(joint[1])
+            R = np.linalg.inv(info_z + info_j)
+            R = 0.5 * (R + R.T)
+            z = R @ (info_z @ z + info_j @ joint[0])
+            X_WS = X_WS.copy()
+            X_WS[:3, 3] = z
+        for i in estimate.marker_ids:
+            o = single[i]
+            state.markers[i] = MarkerEstimate(
+                X_WS @ compound.X_SM[i], o.visibility, o.covariance,
+                X_WM_single=o.X_WM)
+        state.filters[n].update(z, R)
+        state.compounds[n] = dict(
+            X_WS=X_WS, visibility=estimate.visibility,
+            covariance=covariance, seen=True,
+            marker_ids=estimate.marker_ids, time=t, rms_px=rms,
+            measurement=(t, z, R))
+
+    @staticmethod
+    def _parent_seen(state, parent, t):
+        seen = state.compounds.get(parent)
+        return seen is not None and seen.get("time") == t and bool(
+            seen.get("seen"))
+
+    def _joint_prior_world(self, state, name, t):
+        """(position (3,), covariance (3, 3)) in the world of the
         compound's origin as its parent's joint point, or None (no parent,
-        parent not measured in this frame, too few samples)."""
+        parent not seen in this frame, too few samples)."""
         parent = self._joints.get(name)
         samples = state.joints.get(name, [])
-        if parent is None or len(samples) < JOINT_MIN_SAMPLES:
+        if parent is None or len(samples) < JOINT_MIN_SAMPLES or \
+                not self._parent_seen(state, parent, t):
             return None
-        seen = state.compounds.get(parent)
-        if seen is None or seen.get("time") != t or not seen.get("seen"):
-            return None
+        seen = state.compounds[parent]
         point = np.median(np.array(samples), axis=0)
-        X_CP = invert(self._X_WC) @ seen["X_WS"]
-        p = X_CP[:3, :3] @ point + X_CP[:3, 3]
+        X_WP = seen["X_WS"]
+        r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
-        # joint's own play.
-        r = X_CP[:3, :3] @ point
+        # joint's own play (and the error of the learned point).
         A = np.hstack([-np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]],
                                   [-r[1], r[0], 0]]), np.eye(3)])
-        cov_parent = self._to_camera(seen["covariance"])
-        P = A @ cov_parent @ A.T + JOINT_PLAY_M**2 * np.eye(3)
-        return p, P
+        P = A @ seen["covariance"] @ A.T + (
+            JOINT_PLAY_M**2 * np.eye(3) + self._floor)
+        return r + X_WP[:3, 3], 0.5 * (P + P.T)
 
-    def _to_camera(self, covariance):
-        """A (6, 6) world-frame pose covariance in the camera frame."""
-        A = np.zeros((6, 6))
-        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3].T
-        return A @ covariance @ A.T
+    def _joint_prior(self, state, name, t):
+        """`_joint_prior_world` in the camera frame, or None."""
+        joint = self._joint_prior_world(state, name, t)
+        if joint is None:
+            return None
+        R_CW = self._X_WC[:3, :3].T
+        return (R_CW @ (joint[0] - self._X_WC[:3, 3]),
+                R_CW @ joint[1] @ R_CW.T)
 
     def _to_world(self, covariance):
         """A (6, 6) camera-frame pose covariance in the world frame."""
@@ -1007,8 +1041,9 @@ class MarkerRecorder(LeafSystem):
     camera frame's compound measurements are logged (`frame_rate`), and
     `demonstration()` replaces the tracker's causal Kalman estimates by
     Rauch-Tung-Striebel smoothed ones over the whole recording
-    (`kalman.rts_smooth`, same motion model and measurement covariances as
-    the tracker); a rotation not measured at a sample (compound hidden) is
+    (`kalman.rts_smooth`, same motion model and measurements as the
+    tracker's filters: `TrackedCompound.measurement`); a rotation not
+    measured at a sample (compound hidden) is
     interpolated (slerp) between the frames that saw it before and after.
     The joint angles are then computed from the smoothed joint centres by
     a fresh copy of the arm model. A demonstration is recorded as a whole
@@ -1056,15 +1091,13 @@ class MarkerRecorder(LeafSystem):
         acceleration_psd: q (m^2/s^3) of the smoother's motion model.
         static_compounds: Compounds that do not move (smoothed with the
             tracker's near-constant-position model).
-        position_floor_m: Standard deviation (m) added to every measured
-            position's covariance (the tracker's `position_floor_m`).
     """
 
     def __init__(self, arm_model, object_names, rate, *, mounts=None,
                  arm_compounds=("upper_arm", "forearm", "hand"),
                  num_joints=7, truth_kinematics=None, offset=1e-4,
                  frame_rate=None, smooth=True, acceleration_psd=0.5,
-                 static_compounds=(), position_floor_m=0.002):
+                 static_compounds=()):
         LeafSystem.__init__(self)
         import copy
         self._arm = arm_model
@@ -1091,7 +1124,6 @@ class MarkerRecorder(LeafSystem):
         self._smooth = bool(smooth) and frame_rate is not None
         self._q = float(acceleration_psd)
         self._static = set(static_compounds)
-        self._floor = float(position_floor_m) ** 2 * np.eye(3)
         if frame_rate is not None:
             self.DeclarePeriodicPublishEvent(1.0 / frame_rate, self._offset,
                                              self._Frame)
@@ -1117,9 +1149,10 @@ class MarkerRecorder(LeafSystem):
             return
         entry = {}
         for n, c in self._compounds.Eval(context).items():
-            if c.seen and c.covariance is not None:
-                entry[n] = (c.X_WS[:3, 3].copy(), c.X_WS[:3, :3].copy(),
-                            c.covariance[3:, 3:] + self._floor)
+            m = c.measurement
+            if m is not None and abs(m[0] - t) <= 1e-9:
+                entry[n] = (np.array(m[1]), c.X_WS[:3, :3].copy()
+                            if c.seen else None, np.array(m[2]))
         self._frames.append((t, entry))
 
     def _Sample(self, context):
@@ -1213,13 +1246,15 @@ class MarkerRecorder(LeafSystem):
     def _rotation_at(self, name, k, fallback):
         """The compound's rotation at frame k: measured there, else slerped
         between the nearest frames before and after that saw it."""
-        entry = self._frames[k][1]
-        if name in entry:
-            return entry[name][1]
-        before = next((j for j in range(k - 1, -1, -1)
-                       if name in self._frames[j][1]), None)
+        def measured(j):
+            entry = self._frames[j][1]
+            return name in entry and entry[name][1] is not None
+
+        if measured(k):
+            return self._frames[k][1][name][1]
+        before = next((j for j in range(k - 1, -1, -1) if measured(j)), None)
         after = next((j for j in range(k + 1, len(self._frames))
-                      if name in self._frames[j][1]), None)
+                      if measured(j)), None)
         if before is None or after is None:
             return fallback
         t0, t1, t = (self._frames[j][0] for j in (before, after, k))
