@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_imitation.arm_model import ArmLengths, ArmModel, forward_kinematics
+from drake_imitation.errors import ImitationError
 from drake_imitation.marker_capture import (
     CameraConfig,
     MarkerTracker,
@@ -256,3 +257,42 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     online = recorder.demonstration(smooth=False)
     np.testing.assert_allclose(online.time, demo.time)
     assert np.abs(online.end_effector - demo.end_effector).max() < 0.01
+
+
+def test_joint_chain_learns_the_forearm_and_steadies_the_hand(tmp_path):
+    """With the arm's chain (`joints`), the tracker learns where the wrist
+    sits on the forearm (0.27 m down its axis in models/human_arm.sdf) and
+    the hand's tracked origin gets no worse, usually better, than from its
+    markers alone (measured: the point to 0.3 mm; hand 2.3 mm RMS with the
+    chain, 4.0 mm alone, default 35 deg camera)."""
+    scene = Scene(tmp_path)
+    chain = {"forearm": "upper_arm", "hand": "forearm"}
+    trackers = {}
+    for label, joints in (("alone", None), ("chain", chain)):
+        tracker = MarkerTracker.from_camera(scene.marker_set, scene.camera,
+                                            joints=joints)
+        trackers[label] = (tracker, tracker.CreateDefaultContext())
+    errors = {label: [] for label in trackers}
+    body = scene.plant.GetBodyByName("hand")
+    for k in range(40):
+        t = k / 30
+        image = scene.render(moving_arm(t), t)
+        p_true = scene.plant.EvalBodyPoseInWorld(
+            scene.plant_context, body).translation()
+        for label, (tracker, context) in trackers.items():
+            step(tracker, context, image, t)
+            c = tracker.GetOutputPort("compound_poses").Eval(context)
+            if c["hand"].seen:
+                errors[label].append(
+                    np.linalg.norm(c["hand"].X_WS[:3, 3] - p_true))
+    tracker, context = trackers["chain"]
+    state = context.get_abstract_state(0).get_value()
+    point = np.median(np.array(state.joints["hand"]), axis=0)
+    print("learned wrist point in the forearm frame:", point)
+    np.testing.assert_allclose(point, [0.0, 0.0, -0.27], atol=0.005)
+    rmse = {k: np.sqrt(np.mean(np.square(v))) for k, v in errors.items()}
+    print("hand origin rmse:", rmse)
+    assert rmse["chain"] <= rmse["alone"] + 1e-4
+    with pytest.raises(ImitationError, match="not in the marker set"):
+        MarkerTracker.from_camera(scene.marker_set, scene.camera,
+                                  joints={"hand": "elbow"})
