@@ -13,25 +13,9 @@ import sys
 import numpy as np
 
 from drake_imitation.collision_checking import ArmCollisionChecker
-from drake_imitation.global_reproduction import (
-    PlannerSettings,
-    combined_gaussians,
-    plan_global,
-)
+from drake_imitation.global_reproduction import combined_gaussians, plan_global
 from drake_imitation.plan_refinement import refine_plan
 from drake_imitation.station import initial_positions
-
-
-def planner_settings(config):
-    """`PlannerSettings` from a scenario's `PlannerConfig`."""
-    return PlannerSettings(
-        narrow_samples=config.narrow_samples, narrow_sigma=config.narrow_sigma,
-        wide_samples=config.wide_samples,
-        wide_extent=tuple(config.wide_extent),
-        connect_radius=config.connect_radius,
-        smoothness_sigma=config.smoothness_sigma,
-        pin_radius=config.pin_radius, budget_s=config.budget_s,
-        seed=config.seed)
 
 
 def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
@@ -68,7 +52,7 @@ def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
     bar = _ProgressBar() if progress else None
     try:
         plan = plan_global(
-            gaussians, checker, planner_settings(planner),
+            gaussians, checker, planner,
             position_lower_limits=kinematics.position_lower_limits,
             position_upper_limits=kinematics.position_upper_limits,
             velocity_limits=kinematics.velocity_limits,
@@ -110,4 +94,4 @@ class _ProgressBar:
             self._stream.flush()
 
 
-__all__ = ["plan_scenario", "planner_settings"]
+__all__ = ["plan_scenario"]

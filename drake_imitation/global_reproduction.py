@@ -200,6 +200,10 @@ class PlannerSettings:
     seed: int = 0
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self):
+        """Raises ImitationError naming the first setting out of range."""
         for name in ("narrow_sigma", "connect_radius", "smoothness_sigma",
                      "budget_s", "pin_radius"):
             value = getattr(self, name)

@@ -16,6 +16,7 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.parsing import ModelDirective, PackageMap
 
 from drake_imitation.errors import ImitationError, ScenarioError
+from drake_imitation.global_reproduction import PlannerSettings
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 TASKS = ("pick_and_place", "whiteboard")
@@ -258,33 +259,28 @@ class ObstacleConfig:
 
 
 @dataclasses.dataclass
-class PlannerConfig:
+class PlannerConfig(PlannerSettings):
     """The global reproduction (Sec. V-C): a time-layered roadmap + A*.
 
-    See `global_reproduction.PlannerSettings` for the sampling fields.
+    The sampling and search fields (offsets, connect_radius,
+    smoothness_sigma, pin_radius, budget_s, seed) are those of
+    `global_reproduction.PlannerSettings`, documented there.
     """
 
+    wide_extent: list[float] = _vec(0.15, 0.15, 0.25)
+    # Wall-clock seconds the search may take.
+    budget_s: float = 120.0
     # Time steps T of the plan over the model's duration.
     time_steps: int = 100
-    narrow_samples: int = 60
-    narrow_sigma: float = 0.02
-    wide_samples: int = 400
-    wide_extent: list[float] = _vec(0.15, 0.15, 0.25)
-    connect_radius: float = 0.08
-    smoothness_sigma: float = 0.05
-    pin_radius: float = 0.01
     # Refine the A* plan by a QP within a trust region of this many rad
     # around it (plan_refinement.py); false: follow the A* plan itself.
     refine: bool = True
     trust_radius: float = 0.1
-    # Wall-clock seconds the search may take.
-    budget_s: float = 120.0
     # Distance to an obstacle counted as collision while planning, metres.
     padding: float = 0.01
     # A carried object is checked as a sphere of this radius around its
     # held position, metres.
     carried_radius: float = 0.06
-    seed: int = 0
 
 
 @dataclasses.dataclass
@@ -711,26 +707,20 @@ def _validate_planner(reproduction, where):
             f"{where}: reproduction.mode: unknown mode {reproduction.mode!r}"
             f" (known: {', '.join(REPRODUCTION_MODES)})")
     planner = reproduction.planner
-    for key in ("narrow_sigma", "connect_radius", "smoothness_sigma",
-                "pin_radius", "trust_radius", "budget_s", "carried_radius"):
+    try:
+        planner.validate()
+    except ImitationError as e:
+        raise ScenarioError(f"{where}: reproduction.planner: {e}") from None
+    for key in ("trust_radius", "carried_radius"):
         _check_positive(getattr(planner, key), where,
                         f"reproduction.planner.{key}")
     if planner.time_steps < 2:
         raise ScenarioError(
             f"{where}: reproduction.planner.time_steps: must be >= 2, got "
             f"{planner.time_steps}")
-    for key in ("narrow_samples", "wide_samples"):
-        if getattr(planner, key) < 0:
-            raise ScenarioError(
-                f"{where}: reproduction.planner.{key}: must be >= 0")
     if planner.padding < 0:
         raise ScenarioError(
             f"{where}: reproduction.planner.padding: must be >= 0")
-    _check_vector(planner.wide_extent, where,
-                  "reproduction.planner.wide_extent")
-    if min(planner.wide_extent) < 0:
-        raise ScenarioError(
-            f"{where}: reproduction.planner.wide_extent: must be >= 0")
 
 
 def _inside(obstacle, point, margin=0.02):

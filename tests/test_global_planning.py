@@ -137,7 +137,7 @@ def test_planner_settings_are_validated(field, value):
         "    budget_s: 120.0\n", "").replace(
         "    time_steps: 100\n", f"    {field}: {value}\n")
     with pytest.raises(ScenarioError,
-                       match=rf"reproduction.planner.{field}"):
+                       match=rf"reproduction\.planner\W.*{field}"):
         load_scenario(data=text)
 
 
