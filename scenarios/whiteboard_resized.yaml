@@ -1,8 +1,15 @@
 # Whiteboard cleaning on a resized board (the paper's Fig. 8): the board is
 # 1.5 times as wide and as high as the largest demonstrated one, and
-# elsewhere. The zig-zag stretches with the corner markers, but its legs
-# spread further apart than the sponge is wide, so strips between them are
-# missed: the paper's own observation for boards much larger than learned.
+# elsewhere. The zig-zag stretches with the corner markers: at a turnaround
+# the relations to the near corners are tight and those to the far ones
+# wide, so the fused target keeps the near corners' distance. Two settings
+# make that hold on a board this much larger: demonstrations over a wider
+# range of sizes (the far corners' relations widen with it; the largest
+# demonstrated board stays the same), and a Parzen window of 0.1 s, so the
+# brief turnarounds are not averaged with the legs (with 0.2 s the ups and
+# downs stop short of the edges: coverage 0.66, or 0.75 with the wider
+# sizes). The legs spread 7 cm apart with an 8 cm sponge: on a still larger
+# board strips between them would be missed, as the paper observes.
 task: whiteboard
 
 directives:
@@ -40,14 +47,17 @@ demonstration:
 whiteboard:
   demonstrated:
     center: {low: [0.46, -0.08, 1.02], high: [0.50, -0.02, 1.08]}
-    width: [0.28, 0.38]
-    height: [0.22, 0.30]
+    width: [0.18, 0.38]
+    height: [0.14, 0.30]
   reproduced:
     center: [0.50, 0.0, 1.08]
     width: 0.57
     height: 0.45
   strokes: 4
   sponge_radius: 0.04
+
+learning:
+  bandwidth: 0.1
 
 reproduction:
   joint_constraints: false

@@ -106,11 +106,15 @@ def test_resized_board_is_wiped_but_less_well(runs):
     assert 0.5 < metrics["coverage"] < small["coverage"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the issue's target is coverage >= 0.8 on a board 1.5 times the largest "
-    "demonstrated; we measure 0.66: the zig-zag's ups and downs do not "
-    "stretch to the top and bottom edges of the larger board"))
 def test_resized_board_coverage_target(runs):
+    # A board 1.5 times the largest demonstrated (demonstrations over a
+    # wider range of smaller sizes, Parzen window 0.1 s): measured 0.89;
+    # 0.84-0.92 with other demonstrations (seeds 3, 5, 7).
+    board = load_scenario(SCENARIOS / "whiteboard_resized.yaml").whiteboard
+    assert board.reproduced.width == pytest.approx(
+        1.5 * max(board.demonstrated.width))
+    assert board.reproduced.height == pytest.approx(
+        1.5 * max(board.demonstrated.height))
     metrics, _ = runs["whiteboard_resized"]
     assert metrics["coverage"] >= 0.8
 
