@@ -523,9 +523,15 @@ class MarkerEstimate:
     """One marker in one frame (`marker_poses` output).
 
     Attributes:
-        X_WM: (4, 4) marker pose in the world (m).
+        X_WM: (4, 4) marker pose in the world (m): X_WS X_SM of its
+            compound's tracked pose (its corners fitted together with the
+            compound's other seen markers), or its own if not used.
         visibility: Degree of visibility in [0, 1].
-        covariance: (6, 6) of (rotation, translation) in the world frame.
+        covariance: (6, 6) of (rotation, translation) in the world frame,
+            of the marker's own pose estimate.
+        X_WM_single: (4, 4) the pose from this marker's corners alone.
+        used: Whether the compound fusion used it (visibility above the
+            tracker's `min_visibility`).
     """
 
     X_WM: np.ndarray
@@ -606,10 +612,13 @@ class MarkerTracker(LeafSystem):
     Every 1 / rate seconds: detect the markers (`MarkerDetector`), put each
     seen marker into the world (X_WM = X_WC X_CM, covariances rotated
     alike), fuse each compound's markers by visibility
-    (`fuse_compound`), and run each compound's constant-velocity Kalman
-    filter (prediction every frame, update when seen). A frame with no
-    pixels (a dropped frame) is a prediction only. A marker id of no
-    compound is ignored and counted (`tracking_stats`).
+    (`fuse_compound`), fit the compound's pose to the corners of all its
+    used markers from there (`fit_compound_pose`, `_fit`: outlier markers,
+    IPPE's ambiguity), fuse a `joints` child's position with the joint
+    point its parent predicts, and run each compound's constant-velocity
+    Kalman filter (prediction every frame, update when measured). A frame
+    with no pixels (a dropped frame) is a prediction only. A marker id of
+    no compound is ignored and counted (`tracking_stats`).
 
     .. pydrake_system::
 
@@ -623,7 +632,9 @@ class MarkerTracker(LeafSystem):
         - tracking_stats
 
     - color_image: ImageRgba8U.
-    - marker_poses: dict id -> `MarkerEstimate` of the last frame.
+    - marker_poses: dict id -> `MarkerEstimate` of the last frame (X_WM
+      from its compound's fit; X_WM_single from its own corners; `used`
+      False for markers too poorly seen to be fused).
     - compound_poses: dict name -> `TrackedCompound`.
     - filtered_positions: dict name -> ((3,) position m, (3, 3) covariance
       m^2) of the Kalman filters (zeros and a unit covariance before the
