@@ -494,7 +494,8 @@ def _study_sections(study):
     parts = [
         "## Convergence over demonstrations (Fig. 6)", "",
         f"The cup is picked up and placed about 1 m away "
-        f"(`{study['scenario']}`). For each of {len(seeds)} seeds the "
+        f"(`scenarios/{Path(study['scenario']).name}`). For each of "
+        f"{len(seeds)} seeds the "
         f"person demonstrates {max(counts)} times; the task is learned from "
         f"the first 1 .. {max(counts)} of them and reproduced on a new "
         f"placement of cup and target drawn inside the demonstrated ranges "
