@@ -398,6 +398,12 @@ def render_report(results):
         if captures:
             parts += ["Marker capture (Sec. IV-A), against the ground truth:",
                       "", _capture_table(captures), ""]
+        globals_ = [s for s in picks
+                    if "incremental_success" in s.get("metrics", {})]
+        if globals_:
+            parts += ["Global reproduction (Sec. V-C) against the "
+                      "incremental one (Sec. V-A, B), same model and world:",
+                      "", _global_table(globals_), ""]
     if boards:
         parts += ["## Whiteboard scenarios (Fig. 8, 9)", "",
                   _board_table(boards), ""]
@@ -453,6 +459,25 @@ def _capture_table(entries):
             for s in entries]
     return _table(["scenario", "marker position RMSE [mm]",
                    "joint angle RMSE [rad]", "end-effector RMSE [mm]"], rows)
+
+
+def _global_table(entries):
+    rows = []
+    for s in entries:
+        m = s["metrics"]
+        rows.append([s["name"], "global", _outcome(s),
+                     _mm(m.get("placement_error_m", float("nan"))),
+                     _mm(m.get("min_clearance_m", float("nan"))),
+                     _fmt(m.get("planning_s", float("nan")), 3)])
+        rows.append([s["name"], "incremental",
+                     "success" if m["incremental_success"] else "failure",
+                     _mm(m.get("incremental_placement_error_m",
+                               float("nan"))),
+                     _mm(m.get("incremental_min_clearance_m", float("nan"))),
+                     "no planning"])
+    return _table(["scenario", "reproduction", "result",
+                   "placement error [mm]", "min clearance [mm]",
+                   "planning [s]"], rows)
 
 
 def _board_table(entries):
