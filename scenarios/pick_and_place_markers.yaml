@@ -64,9 +64,11 @@ capture:
     # rig: a 22 deg lens (29 deg across, e.g. 6 mm on a 1/4" sensor) aimed
     # at the middle of what the markers cover in every demonstration (they
     # span 15.4 deg of it, measured). With the default 35 deg lens the
-    # markers had 1.6 times fewer pixels per side and the tracker's depth
-    # errors were ~3 times larger (marker_position_rmse 6.8 mm vs 2.4 mm,
-    # the cup-to-hand offset at the grasp up to 1.5 cm off vs 0.5 cm).
+    # markers have 1.6 times fewer pixels per side and the tracker's depth
+    # errors are larger (marker_position_rmse 5.2 mm vs 1.8 mm, the
+    # learned cup-to-hand offset at the grasp up to 2.4 cm off vs 0.8 cm;
+    # it still succeeded, 3.1 mm, but with little margin: the grasp reach
+    # is 3 cm).
     position: [1.3, -1.0, 1.5]
     target: [0.29, -0.05, 0.87]
     width: 640

@@ -8,8 +8,10 @@ dropped and pixel noise of sigma 2. The capture must meet the issue's
 accuracy targets (marker positions under 1 cm, joint angles under
 0.05 rad) in both.
 
-Measured (4 demonstrations): clean 2.2 mm / 0.0057 rad, cup 4.5 mm from
-the target; imperfect camera 2.3 mm / 0.0063 rad, cup 4.2 mm.
+Measured (4 demonstrations): clean markers 1.8 mm, joints 0.0052 rad, cup
+4.4 mm from the target; imperfect camera 1.8 mm, 0.0056 rad, cup 4.2 mm.
+Demonstration seeds 2, 4, 5 (clean) and 3 (imperfect, camera seed 7)
+succeed as well (1.9-5.7 mm; not run here, each costs a minute or two).
 
 Cost: rendering and tracking, about 11-25 s per demonstration on one
 core (measured, the machine shared), so 1-2 min per run.
