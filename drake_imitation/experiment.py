@@ -343,7 +343,7 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
     from drake_imitation import plots
 
     live = meshcat is not None
-    meshcat = meshcat or Meshcat()
+    meshcat = meshcat or _replay_meshcat()
     plan = None
     metrics = {}
     if scenario.reproduction.mode == "global":
@@ -388,6 +388,24 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
     plots.plot_relations(model, work / "relations.png")
     run["log"].save(work / "reproduction.npz")
     return metrics
+
+
+_REPLAY_MESHCAT = []
+
+
+def _replay_meshcat():
+    """The process's one private Meshcat for replays, emptied.
+
+    Each Meshcat holds a server port until the process ends (Drake picks
+    from about 100), so a process running many simulations (a sweep
+    worker) reuses one instead of opening a port per run.
+    """
+    if not _REPLAY_MESHCAT:
+        _REPLAY_MESHCAT.append(Meshcat())
+    meshcat = _REPLAY_MESHCAT[0]
+    meshcat.Delete()
+    meshcat.DeleteAddedControls()
+    return meshcat
 
 
 def _shown_relation(scenario):
@@ -467,6 +485,8 @@ def marker_capture_metrics(captures, demos, work):
     frames = sum(a["frames"] for a in accuracies)
     out = {
         "marker_position_rmse_m": mean("marker_position_rmse_m"),
+        "single_marker_position_rmse_m": mean(
+            "single_marker_position_rmse_m"),
         "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
         "end_effector_rmse_m": mean("end_effector_rmse_m"),
         "object_position_rmse_m": mean("object_position_rmse_m"),
