@@ -54,6 +54,7 @@ _LAZY = {
     "PlanFollower": "drake_imitation.plan_follower",
     "ArmCollisionChecker": "drake_imitation.collision_checking",
     "refine_plan": "drake_imitation.plan_refinement",
+    "run_sweep": "drake_imitation.sweep",
 }
 
 
