@@ -88,12 +88,12 @@ class RelationController(LeafSystem):
         held = self._held.Eval(context) > 0.5
         kinematics = self._kinematics
         x_E, J = kinematics.position_and_jacobian(q)
-        points = _point_constraints(
+        distances = _distance_constraints(
             kinematics, self._clearances.Eval(context))
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period, q, x_E, J, objects,
             self._obstacles, dt=self._period, attached=held,
-            covariance=False, point_constraints=points,
+            covariance=False, distance_constraints=distances,
         )
         x = discrete_state.get_mutable_value(self._state)
         x[m: 2 * m] = (q_next - x[:m]) / self._period
@@ -102,22 +102,23 @@ class RelationController(LeafSystem):
         self.update_seconds.append(time.perf_counter() - start)
 
 
-def _point_constraints(kinematics, clearances):
-    """(jacobian (3, m), displacement (3,), variance) of every clearance
-    constraint (Eq. 17-18), in input order, for `IncrementalPolicy.step`.
+def _distance_constraints(kinematics, clearances):
+    """(gradients (k, m), wanted distance changes (k,), variances (k,)) of
+    the clearance constraints (Eq. 17-18), in input order, for
+    `IncrementalPolicy.step`, or None without constraints.
 
     A constraint acts on its point's distance to the obstacle only, as a
-    potential field does: its Jacobian is projected onto the normal,
-    n n^T J, so that it asks for (alpha - d) along n and leaves the motion
-    across n to the task (the closest point is not a point of the task; an
-    isotropic Gaussian on it would also hold it still across n, and on a
-    round sponge turn the wrist for nothing).
+    potential field does: the distance's gradient is n^T J, and it asks for
+    a change of (alpha - d) along n, leaving the motion across n to the task
+    (the closest point is not a point of the task; an isotropic Gaussian on
+    it would also hold it still across n, and on a round sponge turn the
+    wrist for nothing).
 
     Computed together: one Jacobian call per body for all its points, the
-    Gaussians and the projections vectorised.
+    Gaussians and the gradients vectorised.
     """
     if not clearances:
-        return ()
+        return None
     scalars = np.array([(c.distance, c.alpha, c.beta, c.length_scale)
                         for c in clearances])
     normals = np.array([c.normal for c in clearances])
@@ -131,5 +132,6 @@ def _point_constraints(kinematics, clearances):
         jacobians[indices] = kinematics.point_jacobian(body, np.array(
             [clearances[i].point_in_body for i in indices]).T).reshape(
                 len(indices), 3, -1)
-    along = normals[:, :, None] * (normals[:, None, :] @ jacobians)
-    return list(zip(along, displacements, variances, strict=True))
+    gradients = (normals[:, None, :] @ jacobians)[:, 0, :]
+    pushes = np.einsum("ki,ki->k", displacements, normals)
+    return gradients, pushes, variances

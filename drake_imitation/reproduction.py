@@ -17,7 +17,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from drake_imitation.errors import ImitationError
-from drake_imitation.fusion import solve_information, task_information
+from drake_imitation.fusion import (
+    distance_information,
+    solve_information,
+    task_information,
+)
 from drake_imitation.obstacles import obstacle_constraint
 
 
@@ -141,7 +145,7 @@ class IncrementalPolicy:
 
     def step(self, t_next, q, end_effector, jacobian, objects,
              obstacles=(), dt=None, attached=None, covariance=True,
-             point_constraints=()):
+             point_constraints=(), distance_constraints=None):
         """One incremental step towards model time t_next.
 
         Args:
@@ -162,7 +166,11 @@ class IncrementalPolicy:
                 needs only the mean).
             point_constraints: Gaussians on the displacement of other robot
                 points, as (jacobian (3, m), displacement (3,), variance)
-                triples (the whole-body obstacle constraints).
+                triples.
+            distance_constraints: Gaussians on distances (the whole-body
+                obstacle constraints, which act along the normal only), as
+                (gradients (k, m), wanted distance changes (k,), variances
+                (k,)); see `fusion.distance_information`.
 
         Returns:
             (q_next (m,), covariance Sigma_hat (m, m) or None, gripper
@@ -195,6 +203,12 @@ class IncrementalPolicy:
             L, e = task_information(
                 point_jacobian, np.full(3, 1.0 / variance),
                 displacement / variance, self.damping,
+                self.singular_value_floor)
+            information = information + L
+            eta = eta + e
+        if distance_constraints is not None and len(distance_constraints[0]):
+            L, e = distance_information(
+                *distance_constraints, self.damping,
                 self.singular_value_floor)
             information = information + L
             eta = eta + e
