@@ -30,6 +30,9 @@ JSON object with these stable names:
 - `tracker_fps`: `MarkerTracker` frames per second (detection, compound
   fits, Kalman filters) on one Drake-rendered 640x480 frame showing
   `tracker_markers` markers (16: four compounds of 4). Target >= 60.
+- `capture_over_duration`: wall-clock time of one marker-captured
+  pick-and-place demonstration (simulate the person, render 640x480 at
+  30 Hz, track, smooth, fit the arm model) over its duration.
 """
 
 import copy
@@ -346,6 +349,20 @@ def bench_tracker(repeats):
             "tracker_markers": float(len(state.markers))}
 
 
+def bench_capture(repeats):
+    """One marker-captured demonstration of pick_and_place_markers.yaml."""
+    from drake_imitation.demonstrate import record_demonstrations
+    from drake_imitation.scenario import MODELS_DIR, load_scenario
+
+    scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
+                             "pick_and_place_markers.yaml")
+    scenario.demonstration.num_demonstrations = 1
+    captures = []
+    ((demo, _),) = record_demonstrations(scenario, captures=captures)
+    return {"capture_over_duration": captures[0]["wall_s"] / demo.duration,
+            "capture_demo_duration_s": demo.duration}
+
+
 def _timed(function):
     start = time.perf_counter()
     function()
@@ -360,7 +377,8 @@ def run_benchmarks(repeats=5, log=print):
                         ("learning", bench_learning),
                         ("closed loop", bench_closed_loop),
                         ("global planning", bench_global_planning),
-                        ("marker tracker", bench_tracker)):
+                        ("marker tracker", bench_tracker),
+                        ("marker capture", bench_capture)):
         result = bench(repeats)
         figures.update(result)
         if log is not None:

@@ -338,8 +338,13 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
     return out
 
 
-def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
-    """Runs the reproduction, writes replay and plots, returns metrics."""
+def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
+                           truths=None):
+    """Runs the reproduction, writes replay and plots, returns metrics.
+
+    With `truths` (the ground truth of marker-captured `demos`), the replay
+    also shows every demonstration's captured hand path beside the true one.
+    """
     from drake_imitation import plots
 
     live = meshcat is not None
@@ -381,6 +386,8 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None):
         metrics["path_distance_to_demos_m"] = distances
         metrics["min_path_distance_to_demos_m"] = min(distances)
         plots.plot_reproduction(demos, run["log"], work / "paths.png")
+    if truths:
+        draw_capture(meshcat, demos, truths)
     write_text_atomic(work / "replay.html", meshcat.StaticHtml())
     if "coverage" in run:
         plots.plot_board(*run["coverage"], run["log"].end_effector,
@@ -454,14 +461,27 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start
         model.save(work / "task_model.npz")
-        metrics = _reproduce_and_measure(scenario, model, work, meshcat,
-                                         demos)
+        metrics = _reproduce_and_measure(
+            scenario, model, work, meshcat, demos,
+            truths=[c["truth"] for c in captures] if captures else None)
         metrics.update({"num_demonstrations": len(demos),
                         "learning_s": learning_s})
         if capture_metrics is not None:
             metrics.update(capture_metrics)
         _write_metrics(work, metrics)
     return metrics
+
+
+def draw_capture(meshcat, demos, truths):
+    """Hand paths as the camera saw them (red) and as they were (green),
+    one pair per demonstration, under `capture/` in the Meshcat scene."""
+    from pydrake.geometry import Rgba
+
+    for i, (seen, truth) in enumerate(zip(demos, truths, strict=True)):
+        for name, demo, colour in (("estimated", seen, Rgba(0.9, 0.2, 0.2)),
+                                   ("true", truth, Rgba(0.2, 0.7, 0.2))):
+            meshcat.SetLine(f"capture/demo_{i}/{name}_hand",
+                            demo.end_effector.T, 2.0, colour)
 
 
 def marker_capture_metrics(captures, demos, work):
@@ -498,6 +518,11 @@ def marker_capture_metrics(captures, demos, work):
             a["frames_dropped"] for a in accuracies) / max(frames, 1)),
         "tracker_fps": mean("tracker_fps"),
         "capture_wall_s": [float(c["wall_s"]) for c in captures],
+        # Wall-clock time of capture (render, track, record) over the
+        # demonstration's own duration.
+        "capture_over_duration": float(np.median([
+            c["wall_s"] / d.duration for c, d in zip(
+                captures, demos, strict=True)])),
         "capture_per_demo": [
             {k: a[k] for k in ("marker_position_rmse_m",
                                "joint_angle_rmse_rad", "end_effector_rmse_m",

@@ -22,6 +22,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from drake_imitation.demonstration import Demonstration
@@ -74,6 +75,7 @@ def test_capture_is_measured_and_written(clean):
     m, out = clean
     _check_capture_metrics(m)
     assert m["capture_frames_dropped_fraction"] == 0.0
+    assert m["capture_over_duration"] > 0
     assert (out / "capture.png").stat().st_size > 0
     demos = sorted((out / "demos").glob("*.npz"))
     truth = sorted((out / "demos_truth").glob("*.npz"))
@@ -101,3 +103,19 @@ def test_imperfect_camera_pick_and_place_still_succeeds(imperfect):
     m, _ = imperfect
     assert m["success"] is True, m
     assert m["placement_error_m"] < 0.02, m
+
+
+def test_replay_shows_captured_beside_true_hand_paths():
+    from pydrake.geometry import Meshcat
+
+    from drake_imitation.experiment import draw_capture
+
+    t = np.linspace(0.0, 1.0, 6)
+    path = np.column_stack([t, 0 * t, 1 + 0 * t])
+    seen = Demonstration(t, path + 0.01, {"cup": path})
+    truth = Demonstration(t, path, {"cup": path})
+    meshcat = Meshcat()
+    draw_capture(meshcat, [seen, seen], [truth, truth])
+    for i in range(2):
+        for name in ("estimated", "true"):
+            assert meshcat.HasPath(f"capture/demo_{i}/{name}_hand")
