@@ -32,6 +32,7 @@ def test_core_imports_no_pydrake():
         "import drake_imitation.markers, drake_imitation.marker_compounds\n"
         "import drake_imitation.kalman, drake_imitation.arm_model\n"
         "import drake_imitation.astar, drake_imitation.global_reproduction\n"
+        "import drake_imitation.baselines\n"
         "from drake_imitation import detect_markers, MarkerDetection\n"
         "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n"
     )
