@@ -45,6 +45,15 @@ def learn_from_scenario(demos, scenario):
     )
 
 
+def reproduction_placements(scenario):
+    """(board or None, object placements) of the new situation: the
+    scenario's placements, or the reproduced board's corners."""
+    if scenario.task == "whiteboard":
+        board = reproduced_board(scenario)
+        return board, corner_placements(board)
+    return None, scenario.reproduction.placements
+
+
 def make_policy(scenario, model, kinematics):
     """The `IncrementalPolicy` of a learned task on the scenario's imitator.
     """
@@ -97,10 +106,7 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
                 policy, kinematics, update_rate=config.controller_rate)))
         return controllers[0]
 
-    board, placements = None, config.placements
-    if scenario.task == "whiteboard":
-        board = reproduced_board(scenario)
-        placements = corner_placements(board)
+    board, placements = reproduction_placements(scenario)
     station = build_station(
         scenario, scenario.imitator, placements, make_controller,
         field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
@@ -291,8 +297,8 @@ def global_plan(scenario, model, *, obstacles=None):
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     policy = make_policy(scenario, model, kinematics)
     plan, gaussians = plan_scenario(
-        scenario, policy, kinematics, obstacles=obstacles,
-        progress=sys.stderr.isatty())
+        scenario, policy, kinematics, reproduction_placements(scenario)[1],
+        obstacles=obstacles, progress=sys.stderr.isatty())
     return (plan.time, plan.q, gaussians.gripper), plan
 
 

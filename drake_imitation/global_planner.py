@@ -18,14 +18,16 @@ from drake_imitation.plan_refinement import refine_plan
 from drake_imitation.station import initial_positions
 
 
-def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
-                  progress=False):
+def plan_scenario(scenario, policy, kinematics, placements, *,
+                  obstacles=None, progress=False):
     """Plans the whole reproduction of a scenario at once.
 
     Args:
         scenario: A `Scenario` (imitator, placements, obstacles, planner).
         policy: The `IncrementalPolicy` of the learned task on the imitator.
         kinematics: The imitator's `PlantKinematics`.
+        placements: mapping object name -> (3,) position in the new
+            situation.
         obstacles: `ObstacleConfig`s to plan around (the scenario's by
             default; [] for the obstacle-free plan).
         progress: Draw a progress bar on stderr while searching.
@@ -42,8 +44,7 @@ def plan_scenario(scenario, policy, kinematics, *, obstacles=None,
     q0 = initial_positions(scenario.imitator, kinematics.num_positions,
                            "imitator")
     times = np.linspace(0.0, policy.duration, planner.time_steps + 1)
-    placements = {n: np.asarray(p, float)
-                  for n, p in config.placements.items()}
+    placements = {n: np.asarray(p, float) for n, p in placements.items()}
     gaussians = combined_gaussians(policy, kinematics, q0, placements, times,
                                    grasp_reach=scenario.grasp.reach)
     checker = ArmCollisionChecker(
