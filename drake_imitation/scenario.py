@@ -372,6 +372,23 @@ class Scenario:
     source_path: str = ""
 
 
+def read_scenario_text(path=None, *, data=None):
+    """(parsed YAML, text) of a scenario file, or of YAML text `data`.
+
+    Raises:
+        ScenarioError: the file cannot be read or is not YAML (naming it).
+    """
+    where = str(path) if path is not None else "<scenario text>"
+    try:
+        text = Path(path).read_text() if path is not None else data
+    except OSError as e:
+        raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
+    try:
+        return yaml.safe_load(text), text
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: not valid YAML: {e}") from None
+
+
 def load_scenario(path=None, *, data=None):
     """Loads and validates a scenario.
 
@@ -386,17 +403,7 @@ def load_scenario(path=None, *, data=None):
         ScenarioError: naming the file and the field.
     """
     where = str(path) if path is not None else "<scenario text>"
-    try:
-        if path is not None:
-            text = Path(path).read_text()
-        else:
-            text = data
-    except OSError as e:
-        raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{where}: not valid YAML: {e}") from None
+    raw, text = read_scenario_text(path, data=data)
     problem = find_schema_problem(Scenario, {} if raw is None else raw)
     if problem:
         raise ScenarioError(f"{where}: {problem}")

@@ -53,6 +53,7 @@ from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.scenario import (
     Scenario,
     find_schema_problem,
+    read_scenario_text,
     validate_scenario,
 )
 
@@ -360,14 +361,7 @@ def _set_raw(raw, key, value):
 
 def read_scenario_yaml(path):
     """The YAML data of a scenario file (raises ScenarioError)."""
-    try:
-        text = Path(path).read_text()
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    raw, text = read_scenario_text(path)
     raw = {} if raw is None else raw
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: expected a mapping of scenario fields")

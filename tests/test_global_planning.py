@@ -61,8 +61,7 @@ def test_checker_finds_a_box_between_two_free_configurations(arm):
     a, b = kinematics.position(q0), kinematics.position(q1)
     midway = kinematics.position(0.5 * (q0 + q1))
     checker = ArmCollisionChecker(config, [box_at(midway, 0.03)])
-    if not (checker.config_free(q0) and checker.config_free(q1)):
-        pytest.skip("the ends touch the box; the geometry changed")
+    assert checker.config_free(q0) and checker.config_free(q1)
     assert np.linalg.norm(a - b) > 0.1
     assert not checker.edge_free(q0, q1)
     assert checker.edge_checks == 1 and checker.config_checks > 3
