@@ -87,6 +87,7 @@ def bench_controller(repeats):
     from pydrake.common.value import AbstractValue
     from pydrake.systems.framework import LeafSystem
 
+    from drake_imitation.obstacles import ClearanceConstraints
     from drake_imitation.relation_controller import RelationController
     from drake_imitation.relations import learn_task
     from drake_imitation.reproduction import IncrementalPolicy
@@ -109,7 +110,7 @@ def bench_controller(repeats):
         context, rng.uniform(-0.5, 0.5, 15))
     controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
     controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make([]))
+        context, AbstractValue.Make(ClearanceConstraints()))
     q_port = controller.GetInputPort("arm_positions")
     calls = []
     for k in range(max(repeats, 1) * 200):
@@ -251,7 +252,7 @@ def bench_obstacles(repeats):
         c, np.random.default_rng(0).uniform(-0.5, 0.5, 15))
     controller.GetInputPort("held_objects").FixValue(c, np.zeros(5))
     controller.GetInputPort("obstacle_constraints").FixValue(
-        c, AbstractValue.Make(list(constraints)))
+        c, AbstractValue.Make(constraints))
     q_port = controller.GetInputPort("arm_positions")
     for k in range(200 * max(repeats, 1)):
         q_port.FixValue(c, q0 + 0.01 * np.sin(k + np.arange(7)))

@@ -1,10 +1,11 @@
 """Whole-body obstacle constraints (Eq. 17-18) from SceneGraph distances."""
 
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.systems.framework import LeafSystem
 
-from drake_imitation.obstacles import ClearanceConstraint
+from drake_imitation.obstacles import ClearanceConstraints
 
 
 class ObstacleConstraintSource(LeafSystem):
@@ -26,10 +27,17 @@ class ObstacleConstraintSource(LeafSystem):
     as part of the body that holds it. An obstacle is seen only from its
     `appear_time` on: it never was in a demonstration.
 
-    `obstacle_constraints` is a list of `obstacles.ClearanceConstraint`
-    (robot body name, point in that body, signed distance, normal, the
-    obstacle's alpha and beta), which the `RelationController` fuses with the
-    learned relations.
+    `obstacle_constraints` is an `obstacles.ClearanceConstraints` (per
+    constraint: robot body name, closest point in world, signed distance,
+    normal, the obstacle's name, alpha and beta), sorted by body, then
+    distance, which the `RelationController` fuses with the learned
+    relations.
+
+    The distances are asked pair by pair, robot geometry against obstacle:
+    SceneGraph's all-pairs query would also return everything else near
+    the robot (a cup's rim on the table, a dozen pairs), and reading those
+    in Python costs more than the pairs we need. Bodies welded to the world
+    are left out: no joint can move them off an obstacle.
 
     Args:
         plant: The world's MultibodyPlant (finalized).
@@ -48,101 +56,99 @@ class ObstacleConstraintSource(LeafSystem):
         self._held = self.DeclareVectorInputPort(
             "held_objects", len(held_bodies))
         self.DeclareAbstractOutputPort(
-            "obstacle_constraints", lambda: AbstractValue.Make([]),
-            self._Calc)
-        self._obstacles = {gid: config for gid, config in obstacles}
-        self._reach = max(
-            (c.alpha for c in self._obstacles.values()), default=0.0)
-        frame = plant.GetBodyFrameIdOrThrow
-        # Robot geometry -> (body name, frame id of that body).
-        self._robot = {}
-        for body in robot_bodies:
-            for gid in plant.GetCollisionGeometriesForBody(body):
-                self._robot[gid] = (body.name(), frame(body.index()))
-        self._hand = (hand_body.name(), frame(hand_body.index()))
-        # Held-object geometry -> index into held_objects.
-        self._held_geometry = {
-            gid: i for i, body in enumerate(held_bodies)
-            for gid in plant.GetCollisionGeometriesForBody(body)
-        }
-        self._X_BG = {}  # robot geometry -> (R, p) of its pose in its body
-        self._names = {}  # obstacle geometry -> its SceneGraph name
+            "obstacle_constraints",
+            lambda: AbstractValue.Make(ClearanceConstraints()), self._Calc)
+        self._obstacles = list(obstacles)
+        # (geometry, body name it counts for) of the arm's moving bodies
+        # and, by index into held_objects, of the objects it may hold.
+        self._robot = [(gid, body.name()) for body in robot_bodies
+                       if not plant.IsAnchored(body)
+                       for gid in plant.GetCollisionGeometriesForBody(body)]
+        self._held_geometry = [
+            (gid, i) for i, body in enumerate(held_bodies)
+            for gid in plant.GetCollisionGeometriesForBody(body)]
+        self._hand = hand_body.name()
+        self._plant = plant
+        self._pairs = None  # per obstacle what to measure (read once)
 
     def _Calc(self, context, output):
         t = context.get_time()
-        active = {gid: c for gid, c in self._obstacles.items()
-                  if t >= c.appear_time}
-        if not active:
-            output.set_value([])
+        if not any(t >= c.appear_time for _, c in self._obstacles):
+            output.set_value(ClearanceConstraints())
             return
         query = self._query.Eval(context)
-        held = None  # evaluated only if a held geometry comes near
-        closest = {}  # (body name, obstacle id) -> (d, pair, robot is A)
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints(
-                self._reach):
-            id_A, id_B = pair.id_A, pair.id_B
-            config = active.get(id_B)
-            if config is not None:
-                robot_id, obstacle_id, robot_is_A = id_A, id_B, True
-            else:
-                config = active.get(id_A)
-                if config is None:
-                    continue  # neither geometry is a seen obstacle
-                robot_id, obstacle_id, robot_is_A = id_B, id_A, False
-            body = self._robot.get(robot_id)
-            if body is None:
-                index = self._held_geometry.get(robot_id)
-                if index is None:
-                    continue  # not the robot (another obstacle, the table)
-                if held is None:
-                    held = self._held.Eval(context) > 0.5
-                if not held[index]:
-                    continue
-                body = self._hand
-            d = pair.distance
-            if d > config.alpha:
+        if self._pairs is None:
+            self._read_scene(query)
+        held = self._held.Eval(context) if self._held_geometry else ()
+        distance = query.ComputeSignedDistancePairClosestPoints
+        found = []  # (body, d, pair, robot is A, config, R_WO, p_WO)
+        for obstacle, config, robot, held_geometry, pose in self._pairs:
+            if t < config.appear_time:
                 continue
-            key = (body[0], obstacle_id)
-            best = closest.get(key)
-            if best is None or d < best[0]:
-                closest[key] = (d, pair, robot_is_A, robot_id)
-        constraints = []
-        for (body, obstacle_id), (d, pair, robot_is_A, robot_id) in sorted(
-                closest.items(), key=lambda item: (item[0][0], item[1][0])):
-            if robot_is_A:
-                p_GC, n = pair.p_ACa, pair.nhat_BA_W
-            else:
-                p_GC, n = pair.p_BCb, -pair.nhat_BA_W
-            config = active[obstacle_id]
-            constraints.append(ClearanceConstraint(
-                body=body, point_in_body=self._in_body(query, robot_id, p_GC),
-                distance=float(d), normal=n,
-                obstacle=self._name(query, obstacle_id),
-                alpha=config.alpha, beta=config.beta,
-                length_scale=config.length_scale,
-            ))
-        output.set_value(constraints)
+            closest = {}  # body -> (d, pair, robot is A)
+            for geometry, body, robot_is_A in robot + [
+                    (gid, self._hand, robot_is_A)
+                    for gid, i, robot_is_A in held_geometry if held[i] > 0.5]:
+                pair = distance(geometry, obstacle)
+                d = pair.distance
+                if d <= config.alpha:
+                    best = closest.get(body)
+                    if best is None or d < best[0]:
+                        closest[body] = (d, pair, robot_is_A)
+            if closest:
+                R_WO, p_WO = pose or _pose_in_world(query, obstacle)
+                found.extend((body, *best, config, R_WO, p_WO)
+                             for body, best in closest.items())
+        if not found:
+            output.set_value(ClearanceConstraints())
+            return
+        found.sort(key=lambda item: (item[0], item[1]))
+        distances = np.array([f[1] for f in found])
+        normals = np.array([f[2].nhat_BA_W if f[3] else -f[2].nhat_BA_W
+                            for f in found])
+        # The robot's witness point: the obstacle's, in world, plus d along
+        # the normal (SceneGraph's p_WCa - p_WCb = d nhat_BA_W).
+        on_obstacle = np.array([f[2].p_BCb if f[3] else f[2].p_ACa
+                                for f in found])
+        points = (np.einsum("kij,kj->ki", np.array([f[5] for f in found]),
+                            on_obstacle)
+                  + np.array([f[6] for f in found])
+                  + distances[:, None] * normals)
+        output.set_value(ClearanceConstraints(
+            bodies=tuple(f[0] for f in found), points=points,
+            distances=distances, normals=normals,
+            obstacles=tuple(f[4].name for f in found),
+            alphas=np.array([f[4].alpha for f in found]),
+            betas=np.array([f[4].beta for f in found]),
+            length_scales=np.array([f[4].length_scale for f in found]),
+        ))
 
-    def _in_body(self, query, geometry, p_GC):
-        """A point of a robot geometry (in its frame G) in the frame of the
-        body it counts for: the geometry's fixed pose in its own body
-        (cached), or, for a held object's geometry, through the world poses
-        of the geometry and the hand."""
-        X_BG = self._X_BG.get(geometry)
-        if X_BG is None and geometry in self._robot:
-            X = query.inspector().GetPoseInFrame(geometry)
-            X_BG = self._X_BG[geometry] = (X.rotation().matrix(),
-                                           X.translation())
-        if X_BG is not None:
-            return X_BG[0] @ p_GC + X_BG[1]
-        X_WG = query.GetPoseInWorld(geometry)
-        X_WH = query.GetPoseInWorld(self._hand[1])
-        R_WH = X_WH.rotation().matrix()
-        p_WC = X_WG.rotation().matrix() @ p_GC + X_WG.translation()
-        return R_WH.T @ (p_WC - X_WH.translation())
+    def _read_scene(self, query):
+        """What does not change during a simulation: per obstacle, the
+        robot and held geometries SceneGraph measures against it (it will
+        not measure a filtered pair), which of the two SceneGraph reports
+        as geometry A (it orders a pair by id, not by the order asked), and
+        the pose of an obstacle welded to the world."""
+        inspector = query.inspector()
 
-    def _name(self, query, obstacle):
-        name = self._names.get(obstacle)
-        if name is None:
-            name = self._names[obstacle] = query.inspector().GetName(obstacle)
-        return name
+        def measured(geometries, obstacle):
+            return [(g, tag, query.ComputeSignedDistancePairClosestPoints(
+                        g, obstacle).id_A == g)
+                    for g, tag in geometries
+                    if not inspector.CollisionFiltered(g, obstacle)]
+
+        self._pairs = []
+        for obstacle, config in self._obstacles:
+            body = self._plant.GetBodyFromFrameId(
+                inspector.GetFrameId(obstacle))
+            welded = body is not None and self._plant.IsAnchored(body)
+            self._pairs.append((
+                obstacle, config, measured(self._robot, obstacle),
+                measured(self._held_geometry, obstacle),
+                _pose_in_world(query, obstacle) if welded else None))
+
+
+def _pose_in_world(query, geometry):
+    """(R_WG, p_WG) of a geometry."""
+    X = query.GetPoseInWorld(geometry)
+    return X.rotation().matrix(), X.translation()

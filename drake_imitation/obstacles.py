@@ -75,25 +75,22 @@ def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
     return max(alpha - distance, 0.0) * n, beta * np.exp(exponent)
 
 
-def clearance_constraints(distances, normals, alphas, betas,
-                          length_scales):
-    """`clearance_constraint` for k points at once (vectorised).
+def distance_gaussians(distances, alphas, betas, length_scales):
+    """Eq. 17-18 on the distances alone (what the whole-body constraints
+    ask, along each normal): the wanted change max(alpha - d, 0) of every
+    distance and its variance beta exp(d^2 / length_scale^2).
 
     Args:
         distances: (k,) signed distances d, metres.
-        normals: (k, 3) unit normals from the obstacles to the points.
-        alphas, betas, length_scales: (k,) each obstacle's Eq. 17-18
-            parameters.
+        alphas, betas, length_scales: (k,) the obstacles' parameters.
 
     Returns:
-        (displacements (k, 3), variances (k,)), row i equal to
-        `clearance_constraint` of point i.
+        (pushes (k,), variances (k,)).
     """
     d = np.asarray(distances, dtype=float)
     exponent = np.minimum((d / np.asarray(length_scales, dtype=float)) ** 2,
                           700.0)
-    push = np.maximum(np.asarray(alphas, dtype=float) - d, 0.0)
-    return (push[:, None] * np.asarray(normals, dtype=float),
+    return (np.maximum(np.asarray(alphas, dtype=float) - d, 0.0),
             np.asarray(betas, dtype=float) * np.exp(exponent))
 
 
@@ -123,7 +120,8 @@ class ClearanceConstraint:
 
     Attributes:
         body: Name of the robot body the point is fixed to.
-        point_in_body: (3,) the point in that body's frame, metres.
+        point: (3,) the point in world, metres, at the instant of the
+            distance query.
         distance: Signed distance to the obstacle, metres.
         normal: (3,) unit vector from the obstacle to the point, world.
         obstacle: Name of the obstacle.
@@ -131,7 +129,7 @@ class ClearanceConstraint:
     """
 
     body: str
-    point_in_body: np.ndarray
+    point: np.ndarray
     distance: float
     normal: np.ndarray
     obstacle: str
@@ -143,3 +141,71 @@ class ClearanceConstraint:
         """(displacement (3,), variance) of Eq. 17-18 for this point."""
         return clearance_constraint(self.distance, self.normal, self.alpha,
                                     self.beta, self.length_scale)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ClearanceConstraints:
+    """The clearance constraints of one instant, as arrays: what
+    `ObstacleConstraintSource` outputs and `RelationController` fuses.
+    A sequence of `ClearanceConstraint`s (len, index, iterate).
+
+    Attributes:
+        bodies: k robot body names.
+        points: (k, 3) closest points on the robot, world, metres.
+        distances: (k,) signed distances, metres.
+        normals: (k, 3) unit vectors from the obstacles to the points.
+        obstacles: k obstacle names.
+        alphas, betas, length_scales: (k,) the obstacles' Eq. 17-18
+            parameters.
+    """
+
+    bodies: tuple = ()
+    points: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, 3)))
+    distances: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0))
+    normals: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, 3)))
+    obstacles: tuple = ()
+    alphas: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0))
+    betas: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0))
+    length_scales: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0))
+
+    @classmethod
+    def of(cls, constraints):
+        """The batch of an iterable of `ClearanceConstraint`s, in order."""
+        constraints = list(constraints)
+        if not constraints:
+            return cls()
+        return cls(
+            bodies=tuple(c.body for c in constraints),
+            points=np.array([c.point for c in constraints], dtype=float),
+            distances=np.array([c.distance for c in constraints], float),
+            normals=np.array([c.normal for c in constraints], dtype=float),
+            obstacles=tuple(c.obstacle for c in constraints),
+            alphas=np.array([c.alpha for c in constraints], dtype=float),
+            betas=np.array([c.beta for c in constraints], dtype=float),
+            length_scales=np.array([c.length_scale for c in constraints],
+                                   dtype=float),
+        )
+
+    def __len__(self):
+        return len(self.bodies)
+
+    def __getitem__(self, i):
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"constraint {i} of {len(self)}")
+        return ClearanceConstraint(
+            body=self.bodies[i], point=self.points[i],
+            distance=float(self.distances[i]), normal=self.normals[i],
+            obstacle=self.obstacles[i], alpha=float(self.alphas[i]),
+            beta=float(self.betas[i]),
+            length_scale=float(self.length_scales[i]))
+
+    def distance_gaussians(self):
+        """(pushes (k,), variances (k,)): `distance_gaussians` of all."""
+        return distance_gaussians(self.distances, self.alphas, self.betas,
+                                  self.length_scales)

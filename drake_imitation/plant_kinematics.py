@@ -1,7 +1,14 @@
 """Kinematics of a frame on a Drake MultibodyPlant (the robot arm)."""
 
 import numpy as np
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
+
+# r x n = [r n^T - n r^T] read off at (1, 2), (2, 0), (0, 1): row 3i + j of
+# the flattened r n^T enters component k of r x n with +1, row 3j + i with
+# -1, for (i, j, k) cyclic.
+_CROSS = np.zeros((9, 3))
+for _i, _j, _k in ((1, 2, 0), (2, 0, 1), (0, 1, 2)):
+    _CROSS[3 * _i + _j, _k], _CROSS[3 * _j + _i, _k] = 1.0, -1.0
 
 
 class PlantKinematics:
@@ -26,6 +33,15 @@ class PlantKinematics:
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
         self._body_frames = {}
+        # Body name -> its joint mask (1.0 where a position moves it), for
+        # the bodies on the end effector's chain; the others by name.
+        moved_by = _joints_moving_each_body(plant)
+        on_chain = moved_by[frame.body().name()]
+        self._masks = {name: mask for name, mask in moved_by.items()
+                       if np.all(mask <= on_chain)}
+        self._branches = set(moved_by) - set(self._masks)
+        self._mask_rows = ((), np.zeros((0, plant.num_positions())))
+        self._end_effector = None  # (p_WE, J_v, J_w) at the last q
 
     @property
     def num_positions(self):
@@ -33,6 +49,7 @@ class PlantKinematics:
 
     def _set(self, q):
         self.plant.SetPositions(self._context, q)
+        self._end_effector = None
 
     def position(self, q):
         """World position (3,) of the frame's origin at configuration q."""
@@ -45,10 +62,64 @@ class PlantKinematics:
         return self._jacobian()
 
     def position_and_jacobian(self, q):
-        """Both at once, setting q once (what a controller update needs)."""
+        """Both at once, setting q once (what a controller update needs).
+        Also keeps the frame's angular Jacobian for `distance_gradients`."""
         self._set(q)
-        return (self.frame.CalcPoseInWorld(self._context).translation(),
-                self._jacobian())
+        spatial = self.plant.CalcJacobianSpatialVelocity(
+            self._context, JacobianWrtVariable.kQDot, self.frame,
+            self._origin, self._world, self._world)
+        p_WE = self.frame.CalcPoseInWorld(self._context).translation()
+        self._end_effector = (p_WE, spatial[3:], spatial[:3])
+        return p_WE, spatial[3:]
+
+    def distance_gradients(self, bodies, points, normals):
+        """(k, m) gradients n_i^T J_i(q) of k points' distances along their
+        normals, at the q of the last `position_and_jacobian` call.
+
+        Point i is fixed to body `bodies[i]` and at `points[i]` in world at
+        that q. All k come from the end-effector frame's spatial Jacobian,
+        without a Jacobian call per body: joint j moves every body after it
+        by one twist, so its column for point P is the end effector's
+        v_j + w_j x (p_P - p_E), in the columns of the joints that move P's
+        body, and zero in the others. That needs a serial chain: every joint
+        that moves a body also moves the end effector.
+
+        Args:
+            bodies: k names of bodies of the arm.
+            points: (k, 3) world positions, metres.
+            normals: (k, 3) unit directions in world.
+
+        Raises:
+            RuntimeError: before any `position_and_jacobian` call.
+            ValueError: for a body that a joint moves which does not move
+                the end effector (a branch off the chain).
+        """
+        if self._end_effector is None:
+            raise RuntimeError(
+                "distance_gradients needs position_and_jacobian(q) first")
+        p_WE, J_v, J_w = self._end_effector
+        bodies = tuple(bodies)
+        if bodies != self._mask_rows[0]:  # else the last call's masks
+            self._mask_rows = (bodies, np.array(
+                [self._joint_mask(body) for body in bodies]))
+        masks = self._mask_rows[1]
+        n = np.asarray(normals, dtype=float)
+        r = np.asarray(points, dtype=float) - p_WE
+        # (r x n) . w_j as the outer product r n^T against the signed
+        # selection _CROSS of w_j: half the numpy calls of a cross product.
+        outer = (r[:, :, None] * n[:, None, :]).reshape(len(n), 9)
+        return (n @ J_v + outer @ (_CROSS @ J_w)) * masks
+
+    def _joint_mask(self, body):
+        mask = self._masks.get(body)
+        if mask is not None:
+            return mask
+        if body in self._branches:
+            raise ValueError(
+                f"{body!r} is moved by joints that do not move the end "
+                f"effector {self.frame.name()!r}: distance_gradients needs "
+                "a serial chain")
+        raise ValueError(f"{body!r} is not a body of the arm")
 
     def point_jacobian(self, body, point_in_body):
         """(3, m) translational Jacobian of a point fixed to a body, at the
@@ -72,3 +143,23 @@ class PlantKinematics:
             self._context, JacobianWrtVariable.kQDot, self.frame,
             self._origin, self._world, self._world,
         )
+
+
+def _joints_moving_each_body(plant):
+    """Body name -> (num_positions,) 1.0 where a position moves that body
+    (its joint or a joint between it and the world), else 0.0."""
+    parent_joint = {}
+    for i in range(plant.num_joints()):
+        joint = plant.get_joint(JointIndex(i))
+        parent_joint[joint.child_body().index()] = joint
+    masks = {}
+    for index in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(index))
+        mask = np.zeros(plant.num_positions())
+        joint = parent_joint.get(body.index())
+        while joint is not None:
+            start = joint.position_start()
+            mask[start: start + joint.num_positions()] = 1.0
+            joint = parent_joint.get(joint.parent_body().index())
+        masks[body.name()] = mask
+    return masks

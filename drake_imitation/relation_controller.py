@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_imitation.obstacles import clearance_constraints
+from drake_imitation.obstacles import ClearanceConstraints
 
 
 class RelationController(LeafSystem):
@@ -56,7 +56,8 @@ class RelationController(LeafSystem):
         self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
         self._held = self.DeclareVectorInputPort("held_objects", n)
         self._clearances = self.DeclareAbstractInputPort(
-            "obstacle_constraints", AbstractValue.Make([]))
+            "obstacle_constraints",
+            AbstractValue.Make(ClearanceConstraints()))
         self._state = self.DeclareDiscreteState(2 * m + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -112,26 +113,15 @@ def _distance_constraints(kinematics, clearances):
     a change of (alpha - d) along n, leaving the motion across n to the task
     (the closest point is not a point of the task; an isotropic Gaussian on
     it would also hold it still across n, and on a round sponge turn the
-    wrist for nothing).
-
-    Computed together: one Jacobian call per body for all its points, the
-    Gaussians and the gradients vectorised.
+    wrist for nothing). All at once: the gradients from the end effector's
+    Jacobian (`PlantKinematics.distance_gradients`), the Gaussians
+    vectorised.
     """
-    if not clearances:
+    if not len(clearances):
         return None
-    scalars = np.array([(c.distance, c.alpha, c.beta, c.length_scale)
-                        for c in clearances])
-    normals = np.array([c.normal for c in clearances])
-    displacements, variances = clearance_constraints(
-        scalars[:, 0], normals, scalars[:, 1], scalars[:, 2], scalars[:, 3])
-    rows = {}  # body -> indices of its constraints
-    for i, c in enumerate(clearances):
-        rows.setdefault(c.body, []).append(i)
-    jacobians = np.empty((len(clearances), 3, kinematics.num_positions))
-    for body, indices in rows.items():
-        jacobians[indices] = kinematics.point_jacobian(body, np.array(
-            [clearances[i].point_in_body for i in indices]).T).reshape(
-                len(indices), 3, -1)
-    gradients = (normals[:, None, :] @ jacobians)[:, 0, :]
-    pushes = np.einsum("ki,ki->k", displacements, normals)
+    if not isinstance(clearances, ClearanceConstraints):
+        clearances = ClearanceConstraints.of(clearances)
+    pushes, variances = clearances.distance_gaussians()
+    gradients = kinematics.distance_gradients(
+        clearances.bodies, clearances.points, clearances.normals)
     return gradients, pushes, variances

@@ -10,7 +10,6 @@
 """
 
 import copy
-import dataclasses
 import json
 from pathlib import Path
 
@@ -36,9 +35,10 @@ from drake_imitation.fusion import distance_information, task_information
 from drake_imitation.obstacle_source import ObstacleConstraintSource
 from drake_imitation.obstacles import (
     ClearanceConstraint,
+    ClearanceConstraints,
     Obstacle,
     clearance_constraint,
-    clearance_constraints,
+    distance_gaussians,
 )
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import GaussianTrack, TaskModel
@@ -143,9 +143,6 @@ class Scene:
         return self.source.GetOutputPort("obstacle_constraints").Eval(
             self.source.GetMyContextFromRoot(self.context))
 
-    def in_body(self, name, p_W):
-        """A world point in body `name`'s frame."""
-        return self.poses[name].inverse() @ np.asarray(p_W, dtype=float)
 
 
 # Closed-form placements. Each returns (body pose, distance, normal from
@@ -208,8 +205,7 @@ def check_constraint(scene, c, body, obstacle, distance, normal, witness_W):
     assert c.distance == pytest.approx(distance, abs=ATOL)
     assert np.linalg.norm(c.normal) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(c.normal, normal, atol=ATOL)
-    np.testing.assert_allclose(
-        c.point_in_body, scene.in_body(body, witness_W), atol=ATOL)
+    np.testing.assert_allclose(c.point, witness_W, atol=ATOL)
 
 
 @pytest.fixture(scope="module")
@@ -223,8 +219,8 @@ def scene_factory():
 
 def test_far_robot_gets_no_constraints(scene_factory):
     scene = scene_factory()
-    assert scene.constraints(t=0.0) == []
-    assert scene.constraints(t=2.0) == []
+    assert len(scene.constraints(t=0.0)) == 0
+    assert len(scene.constraints(t=2.0)) == 0
 
 
 @pytest.mark.parametrize("gap", [0.06, 0.0999])
@@ -234,9 +230,10 @@ def test_sphere_sphere_closest_point(scene_factory, gap):
     scene.place("link_a", X_WA)
     (c,) = scene.constraints()
     check_constraint(scene, c, "link_a", BALL, d, n, witness)
-    # The witness in the body frame is not the geometry's offset alone: the
-    # body is turned and the sphere sits off its origin.
-    assert np.linalg.norm(c.point_in_body - P_AG) == pytest.approx(R_A)
+    # The witness is on link_a's sphere, which sits off the turned body's
+    # origin.
+    centre = X_WA.multiply(P_AG)
+    assert np.linalg.norm(c.point - centre) == pytest.approx(R_A)
 
 
 def test_sphere_box_face_closest_point(scene_factory):
@@ -292,7 +289,7 @@ def test_each_obstacle_reaches_only_its_own_alpha(scene_factory):
     scene = scene_factory()
     X_WA, *_ = link_a_near_crate_face(0.08)
     scene.place("link_a", X_WA)
-    assert scene.constraints(t=1.5) == []
+    assert len(scene.constraints(t=1.5)) == 0
 
 
 def test_obstacle_is_ignored_before_its_appear_time(scene_factory):
@@ -300,7 +297,7 @@ def test_obstacle_is_ignored_before_its_appear_time(scene_factory):
     X_WA, d, n, witness = link_a_near_crate_face(0.02)
     scene.place("link_a", X_WA)
     for t in (0.0, 0.5, 0.999):
-        assert scene.constraints(t) == [], t
+        assert len(scene.constraints(t)) == 0, t
     for t in (1.0, 1.001, 7.0):
         (c,) = scene.constraints(t)
         check_constraint(scene, c, "link_a", CRATE, d, n, witness)
@@ -312,14 +309,15 @@ def test_held_object_counts_for_the_hand(scene_factory):
     scene.place("cup", X_WC)
     # link_b (the hand) sits far away; only the cup it holds is near.
     scene.hold(0.0)
-    assert scene.constraints(t=2.0) == []
+    assert len(scene.constraints(t=2.0)) == 0
     scene.hold(1.0)
     (c,) = scene.constraints(t=2.0)
     check_constraint(scene, c, "link_b", CRATE, d, n, witness)
-    # The point is in link_b's frame, 10 m from where the cup is.
-    assert np.linalg.norm(c.point_in_body) > 5.0
+    # The point is on the cup, 10 m from link_b, and counts for link_b.
+    assert np.linalg.norm(
+        c.point - scene.poses["link_b"].translation()) > 5.0
     # Held, but before the crate appears: nothing.
-    assert scene.constraints(t=0.5) == []
+    assert len(scene.constraints(t=0.5)) == 0
 
 
 def test_hand_takes_the_closer_of_its_own_and_its_held_geometry(
@@ -439,7 +437,7 @@ def controller_step(kin, constraints, q=Q0, cup=(0.4, -0.1, 0.8), t=0.7,
     controller.GetInputPort("object_positions").FixValue(context, cup)
     controller.GetInputPort("held_objects").FixValue(context, [0.0])
     controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make(list(constraints)))
+        context, AbstractValue.Make(constraints))
     Simulator(controller, context).Initialize()
     context.SetTime(t)
     values = controller.EvalUniquePeriodicDiscreteUpdate(context)
@@ -448,11 +446,16 @@ def controller_step(kin, constraints, q=Q0, cup=(0.4, -0.1, 0.8), t=0.7,
 
 
 def hand_constraint(distance, alpha=0.05, beta=1e-5, body="hand",
-                    normal=PUSH):
+                    normal=PUSH, point_in_body=POINT_IN_HAND):
+    """A constraint on a point fixed to `body`, in world at Q0 (where the
+    controller steps from)."""
+    kin = make_arm_kinematics(
+        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
+        "imitator")
     return ClearanceConstraint(
-        body=body, point_in_body=POINT_IN_HAND, distance=distance,
-        normal=np.asarray(normal, dtype=float), obstacle="ball",
-        alpha=alpha, beta=beta)
+        body=body, point=point_in_world(kin, Q0, body, point_in_body),
+        distance=distance, normal=np.asarray(normal, dtype=float),
+        obstacle="ball", alpha=alpha, beta=beta)
 
 
 def point_in_world(kin, q, body, p_B):
@@ -497,21 +500,26 @@ def test_controller_batches_many_constraints_like_one_at_a_time(
     # Jacobians (one call per body) and vectorised Gaussians give the same
     # step as each constraint mapped on its own.
     rng = np.random.default_rng(3)
+    in_body = [POINT_IN_HAND + rng.normal(scale=0.02, size=3)
+               for _ in range(5)]
     constraints = [
         hand_constraint(d, alpha=a, beta=b, body=body,
-                        normal=unit(rng.normal(size=3)))
-        for d, a, b, body in ((0.045, 0.05, 1e-5, "hand"),
-                              (0.01, 0.05, 2e-5, "forearm"),
-                              (-0.02, 0.08, 1e-5, "hand"),
-                              (0.03, 0.05, 3e-5, "upper_arm"),
-                              (0.07, 0.05, 1e-5, "forearm"))]
-    constraints = [dataclasses.replace(
-        c, point_in_body=POINT_IN_HAND + rng.normal(scale=0.02, size=3))
-        for c in constraints]
+                        normal=unit(rng.normal(size=3)), point_in_body=p_B)
+        for (d, a, b, body), p_B in zip(((0.045, 0.05, 1e-5, "hand"),
+                                         (0.01, 0.05, 2e-5, "forearm"),
+                                         (-0.02, 0.08, 1e-5, "hand"),
+                                         (0.03, 0.05, 3e-5, "upper_arm"),
+                                         (0.07, 0.05, 1e-5, "forearm")),
+                                        in_body, strict=True)]
     pushed = controller_step(kinematics, constraints)
+    # The batch the source outputs gives the same step as the list.
+    np.testing.assert_array_equal(
+        controller_step(kinematics, ClearanceConstraints.of(constraints)),
+        pushed)
     x_E, J = kinematics.position_and_jacobian(Q0)
     points = [(np.outer(c.normal, c.normal @ kinematics.point_jacobian(
-        c.body, c.point_in_body)), *c.gaussian()) for c in constraints]
+        c.body, p_B)), *c.gaussian())
+        for c, p_B in zip(constraints, in_body, strict=True)]
     q_next, _, _ = controller_policy(kinematics).step(
         0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
         attached=[False], covariance=False, point_constraints=points)
@@ -520,7 +528,10 @@ def test_controller_batches_many_constraints_like_one_at_a_time(
                           ) > 1e-3
 
 
-def test_clearance_constraints_vectorised_equal_one_at_a_time():
+def test_distance_gaussians_vectorised_equal_one_at_a_time():
+    # What the controller fuses (the wanted change of each distance and its
+    # variance) is clearance_constraint's Gaussian along n, point by point;
+    # also through the batch the source outputs.
     rng = np.random.default_rng(4)
     k = 7
     d = np.array([-1.0, -0.02, 0.0, 0.01, 0.05, 0.2, 40.0])
@@ -529,14 +540,25 @@ def test_clearance_constraints_vectorised_equal_one_at_a_time():
     alpha = rng.uniform(0.02, 0.1, k)
     beta = rng.uniform(1e-6, 1e-3, k)
     scale = rng.uniform(0.03, 1.0, k)
-    displacements, variances = clearance_constraints(d, n, alpha, beta,
-                                                     scale)
+    pushes, variances = distance_gaussians(d, alpha, beta, scale)
+    batch = ClearanceConstraints.of(
+        ClearanceConstraint(body="hand", point=np.zeros(3), distance=d[i],
+                            normal=n[i], obstacle="ball", alpha=alpha[i],
+                            beta=beta[i], length_scale=scale[i])
+        for i in range(k))
+    assert len(batch) == k
+    for got in (batch.distance_gaussians(), (pushes, variances)):
+        np.testing.assert_array_equal(got[0], pushes)
+        np.testing.assert_array_equal(got[1], variances)
     for i in range(k):
         displacement, variance = clearance_constraint(
             d[i], n[i], alpha[i], beta[i], scale[i])
-        np.testing.assert_array_equal(displacements[i], displacement)
+        np.testing.assert_allclose(pushes[i] * n[i], displacement,
+                                   rtol=0, atol=1e-15)
         assert variances[i] == variance
+        assert batch[i].gaussian()[1] == variance
     assert np.all(np.isfinite(variances))  # exp capped far away
+    assert np.all(pushes >= 0) and pushes[-1] == 0  # pushes, never pulls
 
 
 def test_distance_information_equals_projected_task_information(
@@ -846,7 +868,7 @@ def test_station_obstacle_on_the_end_effector_gives_no_nan(kinematics):
     assert any(c.body == "hand" for c in constraints), constraints
     for c in constraints:
         assert np.isfinite(c.distance)
-        assert np.all(np.isfinite(c.point_in_body))
+        assert np.all(np.isfinite(c.point))
         assert np.linalg.norm(c.normal) == pytest.approx(1.0)
         displacement, variance = c.gaussian()
         assert np.all(np.isfinite(displacement)) and np.isfinite(variance)

@@ -8,14 +8,15 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-from pydrake.multibody.tree import BodyIndex
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_imitation.body_positions import add_object_positions
 from drake_imitation.demonstrator import SimulatedDemonstrator
 from drake_imitation.grasp import GraspLatch
+from drake_imitation.plant_kinematics import PlantKinematics
 from drake_imitation.recorder import DemonstrationRecorder
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import GaussianTrack, TaskModel
@@ -81,6 +82,86 @@ def test_plant_kinematics_limits_and_base(kinematics):
     p = kinematics.position(np.zeros(7))
     np.testing.assert_allclose(p[:2], [0.0, 0.0], atol=1e-12)
     assert p[2] < 1.12 - 0.5
+
+
+def body_point_in_world(kinematics, q, body, p_B):
+    plant = kinematics.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return plant.CalcPointsPositions(
+        context, plant.GetBodyByName(body).body_frame(), p_B,
+        plant.world_frame()).ravel()
+
+
+@pytest.mark.parametrize("arm", ["human_arm.sdf", "schunk_arm.sdf"])
+def test_distance_gradients_are_point_jacobians_along_normals(arm):
+    # One spatial Jacobian of the end effector gives every body's points:
+    # equal to Drake's Jacobian of each point and to finite differences of
+    # n . p_W(q), zero for a body no joint moves.
+    kinematics = make_arm_kinematics(ArmConfig(file=str(MODELS_DIR / arm)),
+                                     "imitator")
+    plant = kinematics.plant
+    rng = np.random.default_rng(1)
+    m = kinematics.num_positions
+    bodies = [plant.get_body(BodyIndex(i)).name()
+              for i in range(1, plant.num_bodies())]
+    q = rng.uniform(kinematics.position_lower_limits + 0.1,
+                    kinematics.position_upper_limits - 0.1)
+    in_body = rng.normal(scale=0.05, size=(len(bodies), 3))
+    normals = rng.normal(size=(len(bodies), 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    points = np.array([body_point_in_world(kinematics, q, b, p)
+                       for b, p in zip(bodies, in_body, strict=True)])
+    _, J = kinematics.position_and_jacobian(q)
+    np.testing.assert_array_equal(J, kinematics.jacobian(q))
+    kinematics.position_and_jacobian(q)
+    gradients = kinematics.distance_gradients(bodies, points, normals)
+    assert gradients.shape == (len(bodies), m)
+    h = 1e-6
+    for i, (body, p_B, n) in enumerate(
+            zip(bodies, in_body, normals, strict=True)):
+        np.testing.assert_allclose(
+            gradients[i], n @ kinematics.point_jacobian(body, p_B),
+            rtol=0, atol=1e-12)
+        numeric = [(n @ body_point_in_world(kinematics, q + h * e, body, p_B)
+                    - n @ body_point_in_world(kinematics, q - h * e, body,
+                                              p_B)) / (2 * h)
+                   for e in np.eye(m)]
+        np.testing.assert_allclose(gradients[i], numeric, rtol=0, atol=1e-8)
+    assert np.all(gradients[bodies.index("base")] == 0.0)
+    assert np.abs(gradients).max() > 0.01
+
+
+def test_distance_gradients_need_a_configuration_and_a_known_body(
+        kinematics):
+    kinematics.position(Q0)  # sets q without the end effector's Jacobian
+    with pytest.raises(RuntimeError, match="position_and_jacobian"):
+        kinematics.distance_gradients(["hand"], [[0, 0, 1]], [[1, 0, 0]])
+    kinematics.position_and_jacobian(Q0)
+    with pytest.raises(ValueError, match="'elbow' is not a body"):
+        kinematics.distance_gradients(["elbow"], [[0, 0, 1]], [[1, 0, 0]])
+
+
+def test_distance_gradients_refuse_a_branch_off_the_chain():
+    # Two links on one base, the end effector on the first: the second
+    # moves by a joint the end effector does not feel.
+    plant = MultibodyPlant(0.0)
+    base = plant.AddRigidBody("base", SpatialInertia.SolidSphereWithMass(
+        1.0, 0.1))
+    plant.WeldFrames(plant.world_frame(), base.body_frame())
+    for name in ("link", "branch"):
+        body = plant.AddRigidBody(name, SpatialInertia.SolidSphereWithMass(
+            1.0, 0.1))
+        plant.AddJoint(RevoluteJoint(f"{name}_joint", base.body_frame(),
+                                     body.body_frame(), [0.0, 0.0, 1.0]))
+    plant.Finalize()
+    kinematics = PlantKinematics(plant, plant.GetFrameByName("link"))
+    kinematics.position_and_jacobian(np.zeros(2))
+    assert kinematics.distance_gradients(
+        ["link"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]).shape == (1, 2)
+    with pytest.raises(ValueError, match="'branch'.*serial chain"):
+        kinematics.distance_gradients(
+            ["branch"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
 
 
 # ---------------------------------------------------- RelationController
