@@ -22,6 +22,8 @@ JSON object with these stable names:
   `controller_update_obstacles_us`: the controller update with 5 relations
   and those whole-body constraints; `controller_with_obstacles_us`: both,
   one control step's obstacle-aware cost. Target <= 150.
+  `obstacle_source_holding_us`: the source with the cup held (its
+  geometries are measured as the hand's too).
 - `planning_s`: global planning (Sec. V-C) of `u_obstacle.yaml` with
   T = 100 time steps; `incremental_reproduction_s`: the simulated
   incremental reproduction of the same scenario (wall clock);
@@ -229,14 +231,27 @@ def bench_obstacles(repeats):
     source = station.obstacle_source
     source_context = source.GetMyContextFromRoot(context)
     port = source.GetOutputPort("obstacle_constraints")
-    samples, found = [], []
-    for k in range(100 * max(repeats, 1)):
-        station.plant.SetPositions(
-            plant_context, station.arm, q0 + 0.02 * np.sin(k + np.arange(7)))
-        start = time.perf_counter()
-        constraints = port.Eval(source_context)
-        samples.append(time.perf_counter() - start)
-        found.append(len(constraints))
+
+    def time_source():
+        samples, found = [], []
+        for k in range(100 * max(repeats, 1)):
+            station.plant.SetPositions(
+                plant_context, station.arm,
+                q0 + 0.02 * np.sin(k + np.arange(7)))
+            start = time.perf_counter()
+            constraints = port.Eval(source_context)
+            samples.append(time.perf_counter() - start)
+            found.append(len(constraints))
+        return statistics.median(samples) * 1e6, found, constraints
+
+    # Mid-carry the held cup's geometries are measured too.
+    cup = next(i for i, o in enumerate(scenario.objects) if o.free)
+    station.grasp.set_held(station.grasp.GetMyMutableContextFromRoot(
+        context), cup)
+    holding_us, _, _ = time_source()
+    station.grasp.set_held(station.grasp.GetMyMutableContextFromRoot(
+        context), -1)
+    source_us, found, constraints = time_source()
 
     model = learn_task(synthetic_demonstrations(
         num_demos=4, num_samples=40, num_objects=5))
@@ -258,11 +273,11 @@ def bench_obstacles(repeats):
         q_port.FixValue(c, q0 + 0.01 * np.sin(k + np.arange(7)))
         c.SetTime(1e-3 * k)
         controller.EvalUniquePeriodicDiscreteUpdate(c)
-    source_us = statistics.median(samples) * 1e6
     update_us = float(np.median(controller.update_seconds) * 1e6)
     return {
         "obstacle_constraints_found": float(np.median(found)),
         "obstacle_source_us": source_us,
+        "obstacle_source_holding_us": holding_us,
         "controller_update_obstacles_us": update_us,
         "controller_with_obstacles_us": source_us + update_us,
     }

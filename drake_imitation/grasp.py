@@ -160,6 +160,20 @@ class GraspLatch(LeafSystem):
         on_hand.F_Bq_W = SpatialForce(-torque, -force)
         output.set_value([on_object, on_hand])
 
+    def set_held(self, context, index):
+        """Makes object `index` the held one in `context` (-1: none), as
+        if it had been grasped there: to start a run, a test or a benchmark
+        mid-carry. Counts no grasp.
+
+        Raises:
+            IndexError: for an index that is not an object's or -1.
+        """
+        if not -1 <= index < len(self._objects):
+            raise IndexError(
+                f"object {index} of {len(self._objects)} (or -1 for none)")
+        state = context.get_mutable_discrete_state(self._state)
+        state.SetAtIndex(_HELD, float(index))
+
     def grasps(self, context):
         """Number of grasps so far in this system's `context`."""
         return int(context.get_discrete_state(self._state).get_value()[

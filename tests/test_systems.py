@@ -361,6 +361,18 @@ def test_latch_starts_open():
     assert latch.GetOutputPort("spatial_forces").Eval(context) == []
 
 
+def test_latch_set_held_starts_mid_carry():
+    latch, context = make_latch()
+    set_world(latch, context, cup=TOOL)
+    latch.set_held(context, 1)
+    np.testing.assert_array_equal(held(latch, context), [0, 1, 0])
+    assert latch.grasps(context) == 0
+    latch.set_held(context, -1)
+    np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    with pytest.raises(IndexError, match="object 3 of 3"):
+        latch.set_held(context, 3)
+
+
 def test_closing_within_reach_grasps():
     latch, context = make_latch()
     set_world(latch, context, cup=offset(0.025), command=0.0)
