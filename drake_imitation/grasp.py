@@ -61,6 +61,7 @@ class GraspLatch(LeafSystem):
         self._objects = list(objects)
         self._config = config
         self._gravity = np.asarray(gravity, dtype=float)
+        self._grasped = (None, None)  # (state quaternion, its R_WC)
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()]))
         self._velocities = self.DeclareAbstractInputPort(
@@ -138,14 +139,13 @@ class GraspLatch(LeafSystem):
         X_WC = poses[int(body)]
         V_WH, V_WC = velocities[int(self._hand)], velocities[int(body)]
         p_WT, p_WC = X_WT.translation(), X_WC.translation()
-        w_H = V_WH.rotational()
-        v_WT = V_WH.translational() + np.cross(w_H, p_WT - X_WH.translation())
+        # The tool point's velocity: the hand's, shifted to it (this runs at
+        # every plant step while holding; np.cross costs ~30 us here).
+        v_WT = V_WH.Shift(p_WT - X_WH.translation()).translational()
         force = (c.stiffness * (p_WT - p_WC)
                  + c.damping * (v_WT - V_WC.translational())
                  - mass * self._gravity)
-        R_grasped = RotationMatrix(Quaternion(x[_QUAT] / np.linalg.norm(
-            x[_QUAT])))
-        error = R_grasped @ X_WC.rotation().inverse()
+        error = self._grasped_rotation(x[_QUAT]) @ X_WC.rotation().inverse()
         angle_axis = error.ToAngleAxis()
         torque = (c.rotational_stiffness * angle_axis.angle()
                   * angle_axis.axis()
@@ -159,6 +159,15 @@ class GraspLatch(LeafSystem):
         on_hand.p_BoBq_B = X_WH.inverse() @ p_WC
         on_hand.F_Bq_W = SpatialForce(-torque, -force)
         output.set_value([on_object, on_hand])
+
+    def _grasped_rotation(self, wxyz):
+        """R_WC the object had when grasped, from the state's quaternion
+        (kept for the last one: it changes only at a grasp)."""
+        key = tuple(wxyz)
+        if self._grasped[0] != key:
+            self._grasped = (key, RotationMatrix(Quaternion(
+                wxyz / np.linalg.norm(wxyz))))
+        return self._grasped[1]
 
     def set_held(self, context, index):
         """Makes object `index` the held one in `context` (-1: none), as

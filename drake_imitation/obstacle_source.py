@@ -8,6 +8,9 @@ from pydrake.systems.framework import LeafSystem
 from drake_imitation.obstacles import ClearanceConstraints
 
 
+_NONE = ClearanceConstraints()  # immutable: one for every empty output
+
+
 class ObstacleConstraintSource(LeafSystem):
     """Finds, for every robot body, its closest point to every obstacle.
 
@@ -74,7 +77,7 @@ class ObstacleConstraintSource(LeafSystem):
     def _Calc(self, context, output):
         t = context.get_time()
         if not any(t >= c.appear_time for _, c in self._obstacles):
-            output.set_value(ClearanceConstraints())
+            output.set_value(_NONE)
             return
         query = self._query.Eval(context)
         if self._pairs is None:
@@ -100,7 +103,7 @@ class ObstacleConstraintSource(LeafSystem):
                 found.extend((body, *best, config, R_WO, p_WO)
                              for body, best in closest.items())
         if not found:
-            output.set_value(ClearanceConstraints())
+            output.set_value(_NONE)
             return
         found.sort(key=lambda item: (item[0], item[1]))
         distances = np.array([f[1] for f in found])
