@@ -7,7 +7,6 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.obstacles import ClearanceConstraints
 
-
 _NONE = ClearanceConstraints()  # immutable: one for every empty output
 
 
@@ -106,24 +105,24 @@ class ObstacleConstraintSource(LeafSystem):
             output.set_value(_NONE)
             return
         found.sort(key=lambda item: (item[0], item[1]))
-        distances = np.array([f[1] for f in found])
-        normals = np.array([f[2].nhat_BA_W if f[3] else -f[2].nhat_BA_W
-                            for f in found])
+        bodies, distances, pairs, robot_is_A, configs, R_WO, p_WO = zip(
+            *found, strict=True)
+        distances = np.array(distances)
+        sides = list(zip(pairs, robot_is_A, strict=True))
+        normals = np.array([pair.nhat_BA_W if a else -pair.nhat_BA_W
+                            for pair, a in sides])
         # The robot's witness point: the obstacle's, in world, plus d along
         # the normal (SceneGraph's p_WCa - p_WCb = d nhat_BA_W).
-        on_obstacle = np.array([f[2].p_BCb if f[3] else f[2].p_ACa
-                                for f in found])
-        points = (np.einsum("kij,kj->ki", np.array([f[5] for f in found]),
-                            on_obstacle)
-                  + np.array([f[6] for f in found])
-                  + distances[:, None] * normals)
+        on_obstacle = np.array([pair.p_BCb if a else pair.p_ACa
+                                for pair, a in sides])
+        points = (np.einsum("kij,kj->ki", np.array(R_WO), on_obstacle)
+                  + np.array(p_WO) + distances[:, None] * normals)
         output.set_value(ClearanceConstraints(
-            bodies=tuple(f[0] for f in found), points=points,
-            distances=distances, normals=normals,
-            obstacles=tuple(f[4].name for f in found),
-            alphas=np.array([f[4].alpha for f in found]),
-            betas=np.array([f[4].beta for f in found]),
-            length_scales=np.array([f[4].length_scale for f in found]),
+            bodies=bodies, points=points, distances=distances,
+            normals=normals, obstacles=tuple(c.name for c in configs),
+            alphas=np.array([c.alpha for c in configs]),
+            betas=np.array([c.beta for c in configs]),
+            length_scales=np.array([c.length_scale for c in configs]),
         ))
 
     def _read_scene(self, query):
