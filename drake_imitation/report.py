@@ -426,30 +426,35 @@ def _outcome(entry):
     return "success" if entry["metrics"]["success"] else "failure"
 
 
-def _pick_table(entries):
+def _scenario_table(entries, columns, cells):
+    """One row per scenario run: its name, paper figure, what it shows and
+    outcome, then `cells(metrics)` under `columns` ("not measured" for a
+    run that wrote no metrics), then its wall time."""
     rows = []
     for s in entries:
         m = s.get("metrics")
-        if m is None:
-            rows.append([s["name"], s["figure"], s["what"], _outcome(s),
-                         *["not measured"] * 5,
-                         _fmt(s.get("wall_s", float("nan")), 3)])
-            continue
+        measured = (["not measured"] * len(columns) if m is None
+                    else cells(m))
+        rows.append([s["name"], s["figure"], s["what"], _outcome(s),
+                     *measured, _fmt(s.get("wall_s", float("nan")), 3)])
+    return _table(["scenario", "paper", "what", "result", *columns,
+                   "wall [s]"], rows)
+
+
+def _pick_table(entries):
+    def cells(m):
         clearance = m.get("min_clearance_m")
-        rows.append([
-            s["name"], s["figure"], s["what"], _outcome(s),
+        return [
             _mm(m.get("placement_error_m", float("nan"))),
             _fmt(m.get("tilt_deg", float("nan")), 2),
             f"{m.get('grasps', 0)} / {m.get('drops', 0)}",
             "no obstacle" if clearance is None else _mm(clearance),
             _fmt(m["min_path_distance_to_demos_m"] * 100, 3)
             if "min_path_distance_to_demos_m" in m else "not measured",
-            _fmt(s["wall_s"], 3),
-        ])
-    return _table(["scenario", "paper", "what", "result",
-                   "placement error [mm]", "tilt [deg]", "grasps / drops",
-                   "min clearance [mm]", "path to nearest demo [cm]",
-                   "wall [s]"], rows)
+        ]
+    return _scenario_table(
+        entries, ["placement error [mm]", "tilt [deg]", "grasps / drops",
+                  "min clearance [mm]", "path to nearest demo [cm]"], cells)
 
 
 def _capture_table(entries):
@@ -481,26 +486,17 @@ def _global_table(entries):
 
 
 def _board_table(entries):
-    rows = []
-    for s in entries:
-        m = s.get("metrics")
-        if m is None:
-            rows.append([s["name"], s["figure"], s["what"], _outcome(s),
-                         *["not measured"] * 4,
-                         _fmt(s.get("wall_s", float("nan")), 3)])
-            continue
+    def cells(m):
         clearance = m.get("min_clearance_m")
         inside = m.get("obstacle_area_contact_fraction")
-        rows.append([
-            s["name"], s["figure"], s["what"], _outcome(s),
+        return [
             _fmt(m["coverage"], 3), _fmt(m["contact_fraction"], 3),
             "no obstacle" if inside is None else _fmt(inside, 3),
             "no obstacle" if clearance is None else _mm(clearance),
-            _fmt(s["wall_s"], 3),
-        ])
-    return _table(["scenario", "paper", "what", "result", "coverage",
-                   "contact fraction", "wiped inside obstacle",
-                   "min clearance [mm]", "wall [s]"], rows)
+        ]
+    return _scenario_table(
+        entries, ["coverage", "contact fraction", "wiped inside obstacle",
+                  "min clearance [mm]"], cells)
 
 
 def _study_sections(study):

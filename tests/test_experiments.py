@@ -210,6 +210,18 @@ def test_report_fills_every_table(experiments):
         assert all(cells), line
         for bad in ("nan", "None", "inf"):
             assert bad not in cells, line
+    # Every table's rows have its header's columns ("not measured" rows
+    # too).
+    tables, previous = [], False
+    for line in text.splitlines():
+        is_row = line.startswith("|")
+        if is_row and not previous:
+            tables.append([])
+        if is_row:
+            tables[-1].append(line.strip("|").count("|"))
+        previous = is_row
+    for widths in tables:
+        assert len(set(widths)) == 1, widths
     for section in ("Pick-and-place scenarios", "Whiteboard scenarios",
                     "Convergence over demonstrations (Fig. 6)",
                     "Baselines on the same demonstrations", "## Figures"):
