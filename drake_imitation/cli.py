@@ -1,10 +1,10 @@
 """The `drake-imitation` command line: a thin layer over the library.
 
     drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
-    drake-imitation learn DEMO.npz ... -o MODEL.npz
+    drake-imitation learn DEMO.npz ... -o MODEL.npz [--overwrite]
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
-    drake-imitation inspect MODEL.npz [--plot PNG]
+    drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
 
@@ -18,6 +18,10 @@ import sys
 
 import numpy as np
 
+from drake_imitation.atomic_files import (
+    check_output_file,
+    check_output_folder,
+)
 from drake_imitation.errors import ImitationError
 from drake_imitation.global_reproduction import PlanningError
 
@@ -30,6 +34,7 @@ def _simulate(args):
     from drake_imitation.experiment import simulate
     from drake_imitation.scenario import load_scenario
 
+    check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = simulate(scenario, args.out, meshcat=meshcat,
@@ -41,12 +46,16 @@ def _simulate(args):
 
 
 def _reproduce(args):
-    from drake_imitation.experiment import reproduce_saved
+    from drake_imitation.experiment import check_model_fits, reproduce_saved
     from drake_imitation.relations import TaskModel
     from drake_imitation.scenario import load_scenario
 
+    check_output_folder(args.out, args.overwrite,
+                        inputs=[args.scenario, args.model])
     scenario = load_scenario(args.scenario)
     model = TaskModel.load(args.model)
+    check_model_fits(scenario, model, f"--model {args.model}",
+                     args.scenario)
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = reproduce_saved(scenario, model, args.out, meshcat=meshcat,
                               overwrite=args.overwrite)
@@ -82,6 +91,7 @@ def _learn(args):
     from drake_imitation.demonstration import Demonstration
     from drake_imitation.relations import learn_task
 
+    check_output_file(args.output, args.overwrite)
     demos = [Demonstration.load(p) for p in args.demos]
     model = learn_task(demos, bandwidth=args.bandwidth,
                        align=not args.no_align)
@@ -94,6 +104,11 @@ def _learn(args):
 def _inspect(args):
     from drake_imitation.relations import TaskModel
 
+    if args.plot:
+        if not args.plot.lower().endswith(".png"):
+            raise ImitationError(f"--plot {args.plot}: the plot is a PNG; "
+                                 f"name it .png")
+        check_output_file(args.plot, args.overwrite)
     model = TaskModel.load(args.model)
     print(describe(model))
     if args.plot:
@@ -115,13 +130,9 @@ def _bench(args):
 
 
 def _experiments(args):
-    from drake_imitation.report import (
-        check_output,
-        plan_experiments,
-        run_experiments,
-    )
+    from drake_imitation.report import plan_experiments, run_experiments
 
-    check_output(args.out, args.overwrite)
+    check_output_folder(args.out, args.overwrite)
     only = None if args.only is None else [
         n.strip() for n in args.only.split(",") if n.strip()]
     plan = plan_experiments(quick=args.quick, only=only)
@@ -275,11 +286,15 @@ def make_parser():
                    help="Parzen window h, seconds (default 0.2)")
     p.add_argument("--no-align", action="store_true",
                    help="skip the DDTW alignment")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing model file")
     p.set_defaults(run=_learn)
 
     p = sub.add_parser("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")
     p.add_argument("--plot", help="write mean +- sigma plots to this PNG")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing plot file")
     p.set_defaults(run=_inspect)
 
     p = sub.add_parser("bench", help="print performance figures")

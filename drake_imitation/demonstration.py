@@ -438,16 +438,19 @@ def _read_npz(path, kind, version):
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"{path}: no such file")
+    # An .npz is a zip archive; anything else (a .npy array, text, a
+    # pickle) is refused here, before numpy guesses at it.
+    if not zipfile.is_zipfile(path):
+        raise ModelFileError(
+            f"{path}: not an .npz archive (expected a {kind!r} file "
+            f"written by drake-imitation)"
+        )
     try:
         data = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise ModelFileError(
             f"{path}: not a readable .npz archive ({type(e).__name__}: {e})"
         ) from None
-    if not isinstance(data, np.lib.npyio.NpzFile):
-        raise ModelFileError(
-            f"{path}: holds a single .npy array, not an .npz archive"
-        )
     with data:
         try:
             arrays = {key: data[key] for key in data.files}

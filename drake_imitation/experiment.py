@@ -1,22 +1,17 @@
 """One run of the whole pipeline: demonstrate -> learn -> reproduce ->
 measure, with every output written atomically into one folder."""
 
-import contextlib
 import copy
 import json
-import os
-import shutil
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from drake_imitation.alignment import align
-from drake_imitation.atomic_files import current_umask, write_text_atomic
+from drake_imitation.atomic_files import output_folder, write_text_atomic
 from drake_imitation.demonstrate import (
     advance,
     corner_placements,
@@ -90,14 +85,10 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     config = scenario.reproduction
     controllers = []
 
+    check_model_fits(scenario, model)
+
     def make_controller(builder, kinematics, names):
         policy = make_policy(scenario, model, kinematics)
-        if list(policy.relation_names) != list(names):
-            raise ImitationError(
-                f"the task model relates the end effector to "
-                f"{list(policy.relation_names)}, the scenario has objects "
-                f"{list(names)}; list them in this order"
-            )
         if plan is not None:
             return builder.AddNamedSystem("plan_follower",
                                           PlanFollower(*plan))
@@ -240,35 +231,17 @@ def path_distance_to_demos(log, aligned_demos):
     return out
 
 
-@contextlib.contextmanager
-def output_folder(out_dir, overwrite=False):
-    """A temporary folder that becomes `out_dir` only if the block succeeds.
-
-    Raises:
-        ImitationError: if `out_dir` exists, is not empty, and not
-            `overwrite` (results are never replaced by accident).
-    """
-    out_dir = Path(out_dir)
-    if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())
-                             ) and not overwrite:
+def check_model_fits(scenario, model, model_name="the task model",
+                     scenario_name="the scenario"):
+    """Raises ImitationError unless the model's relations are to the
+    scenario's objects, in the same order (naming both as given)."""
+    objects = [o.name for o in scenario.objects]
+    if list(model.relation_names) != objects:
         raise ImitationError(
-            f"output folder {out_dir} exists and is not empty; choose "
-            f"another --out or pass --overwrite"
-        )
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.",
-                                 dir=out_dir.parent))
-    os.chmod(work, 0o777 & ~current_umask())  # mkdtemp makes it 0700
-    try:
-        yield work
-        if out_dir.is_dir():
-            shutil.rmtree(out_dir)
-        elif out_dir.exists():
-            out_dir.unlink()
-        work.rename(out_dir)
-    finally:
-        if work.exists():
-            shutil.rmtree(work)
+            f"{model_name} relates the end effector to "
+            f"{list(model.relation_names)}, {scenario_name} has objects "
+            f"{objects}; a model fits a scenario with the same objects, in "
+            f"the same order")
 
 
 def measure(scenario, run):

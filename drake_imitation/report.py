@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_imitation.atomic_files import write_text_atomic
+from drake_imitation.atomic_files import output_folder, write_text_atomic
 from drake_imitation.errors import ImitationError
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
@@ -124,29 +124,6 @@ def plan_experiments(*, quick=False, only=None, scenarios_dir=SCENARIOS_DIR,
     return Plan(scenarios=entries, study=study, quick=quick)
 
 
-def check_output(out_dir, overwrite=False):
-    """Refuses an output folder before anything is loaded or run: one that
-    exists and is not empty (unless `overwrite`), or one that cannot be a
-    folder because a file stands in its path (the same rule as
-    `experiment.output_folder`, which checks again when writing).
-
-    Raises:
-        ImitationError: naming the folder.
-    """
-    out_dir = Path(out_dir)
-    if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())
-                             ) and not overwrite:
-        raise ImitationError(
-            f"output folder {out_dir} exists and is not empty; choose "
-            f"another --out or pass --overwrite")
-    for parent in out_dir.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ImitationError(
-                    f"output folder {out_dir}: {parent} is a file")
-            break
-
-
 def available_baselines():
     """The baselines whose packages are installed."""
     import importlib.util
@@ -173,7 +150,7 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
         ImitationError: if `out_dir` exists and is not empty, unless
             `overwrite` (checked before anything runs).
     """
-    from drake_imitation.experiment import output_folder, simulate
+    from drake_imitation.experiment import simulate
 
     log = log or (lambda text: None)
     start = time.perf_counter()

@@ -386,7 +386,18 @@ def read_scenario_text(path=None, *, data=None):
     try:
         return yaml.safe_load(text), text
     except yaml.YAMLError as e:
-        raise ScenarioError(f"{where}: not valid YAML: {e}") from None
+        raise ScenarioError(f"{where}: {yaml_problem(e)}") from None
+
+
+def yaml_problem(error):
+    """A PyYAML error in one line: where it is and what is wrong."""
+    mark = getattr(error, "context_mark", None) or getattr(
+        error, "problem_mark", None)
+    what = ", ".join(p for p in (getattr(error, "context", None),
+                                 getattr(error, "problem", None)) if p)
+    where = (f"line {mark.line + 1}, column {mark.column + 1}: "
+             if mark is not None else "")
+    return f"{where}not valid YAML: {what or error}"
 
 
 def load_scenario(path=None, *, data=None):

@@ -55,6 +55,7 @@ from drake_imitation.scenario import (
     find_schema_problem,
     read_scenario_text,
     validate_scenario,
+    yaml_problem,
 )
 
 RESULTS_FILE = "results.csv"
@@ -324,7 +325,7 @@ def resolve_setting(key, texts, raw):
                 value = yaml.safe_load(text)
             except yaml.YAMLError as e:
                 raise ScenarioError(
-                    f"--set {key}={text}: not valid YAML: {e}") from None
+                    f"--set {key}={text}: {yaml_problem(e)}") from None
         try:
             values.append(coerce_value(schema, value, key))
         except ScenarioError as e:

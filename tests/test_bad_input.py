@@ -22,7 +22,7 @@ import drake_imitation.plots as plots
 from drake_imitation.cli import main
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.experiment import simulate
-from drake_imitation.relations import learn_task
+from drake_imitation.relations import TaskModel, learn_task
 from drake_imitation.scenario import load_scenario
 from drake_imitation.station import make_arm_kinematics
 
@@ -411,6 +411,97 @@ def test_reproduce_refuses_non_empty_out(capsys, occupied, tmp_path_factory):
     message = error_line(rc, err, "reproduce")
     assert str(occupied) in message and "--overwrite" in message
     assert_untouched(occupied)
+
+
+@pytest.mark.parametrize("overwrite", [False, True])
+def test_out_of_the_current_folder_is_refused(capsys, tmp_path,
+                                              monkeypatch, overwrite):
+    # --out . (or a folder holding the current one) would be replaced
+    # wholesale: refused before anything runs, with or without --overwrite.
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "keep.txt").write_text("precious\n")
+    model = work / "model.npz"
+    learn_task([synthetic_demo(i) for i in range(3)]).save(model)
+    monkeypatch.chdir(work)
+    flag = ["--overwrite"] if overwrite else []
+    for out in (".", "..", work):
+        rc, _, err = run_main(capsys, ["reproduce", BASE_PATH, "--model",
+                                       model, "--out", out, *flag])
+        message = error_line(rc, err, "reproduce")
+        assert "current folder" in message or "not empty" in message
+    assert listing(work) == ["keep.txt", "model.npz"]
+
+
+def test_reproduce_refuses_an_out_that_holds_its_model(capsys, occupied):
+    model = occupied / "model.npz"
+    learn_task([synthetic_demo(i) for i in range(3)]).save(model)
+    rc, _, err = run_main(capsys, ["reproduce", BASE_PATH, "--model", model,
+                                   "--out", occupied, "--overwrite"])
+    message = error_line(rc, err, "reproduce")
+    assert "holds the input" in message and str(model) in message
+    assert model.is_file() and (occupied / "keep.txt").is_file()
+
+
+def test_out_that_is_a_file(capsys, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    rc, _, err = run_main(capsys, ["simulate", BASE_PATH, "--out", afile])
+    message = error_line(rc, err, "simulate")
+    assert f"{afile} exists and is a file" in message
+    assert afile.read_text() == ""
+
+
+def test_out_that_cannot_be_created_names_it(capsys, tmp_path):
+    # /proc refuses new folders: the message names --out, not a temporary.
+    out = Path("/proc/drake_imitation_out")
+    rc, _, err = run_main(capsys, ["simulate", BASE_PATH, "--out", out])
+    message = error_line(rc, err, "simulate")
+    assert message.startswith(f"cannot create output folder {out}: ")
+    assert "/proc/." not in message
+
+
+def test_learn_refuses_to_replace_a_model(capsys, tmp_path, demo_files):
+    model = tmp_path / "model.npz"
+    model.write_bytes(b"an older model")
+    rc, _, err = run_main(capsys, ["learn", *demo_files, "-o", model])
+    message = error_line(rc, err, "learn")
+    assert f"{model} exists" in message and "--overwrite" in message
+    assert model.read_bytes() == b"an older model"
+    rc, _, _ = run_main(capsys, ["learn", *demo_files, "-o", model,
+                                 "--overwrite"])
+    assert rc == 0
+    assert TaskModel.load(model).num_demonstrations == 3
+
+
+def test_inspect_plot_must_be_a_new_png(capsys, tmp_path):
+    model = tmp_path / "model.npz"
+    learn_task([synthetic_demo(i) for i in range(3)]).save(model)
+    text = tmp_path / "rel.txt"
+    rc, _, err = run_main(capsys, ["inspect", model, "--plot", text])
+    assert ".png" in error_line(rc, err, "inspect")
+    assert not text.exists()
+    png = tmp_path / "rel.png"
+    png.write_bytes(b"old plot")
+    rc, _, err = run_main(capsys, ["inspect", model, "--plot", png])
+    assert "--overwrite" in error_line(rc, err, "inspect")
+    assert png.read_bytes() == b"old plot"
+    rc, _, _ = run_main(capsys, ["inspect", model, "--plot", png,
+                                 "--overwrite"])
+    assert rc == 0 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_reproduce_a_model_of_other_objects_names_both_files(
+        capsys, tmp_path):
+    model = tmp_path / "model.npz"
+    learn_task([synthetic_demo(i) for i in range(3)]).save(model)
+    whiteboard = BASE_PATH.parent / "whiteboard.yaml"
+    rc, _, err = run_main(capsys, ["reproduce", whiteboard, "--model", model,
+                                   "--out", tmp_path / "out"])
+    message = error_line(rc, err, "reproduce")
+    assert f"--model {model}" in message and str(whiteboard) in message
+    assert "corner_0" in message
+    assert not (tmp_path / "out").exists()
 
 
 # ------------------------------------------------------ target out of reach

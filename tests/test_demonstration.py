@@ -237,6 +237,19 @@ def test_npy_file(tmp_path):
         Demonstration.load(path)
 
 
+@pytest.mark.parametrize("content", [b"cup, target\n0.1, 0.2\n",
+                                     b"\x80\x04K\x01."])
+def test_text_or_pickle_is_not_an_npz(tmp_path, content):
+    # Not "contains pickled data ... load it unsafely": a plain refusal.
+    path = tmp_path / "demo.npz"
+    path.write_bytes(content)
+    with pytest.raises(ModelFileError) as info:
+        Demonstration.load(path)
+    message = str(info.value)
+    assert "demo.npz: not an .npz archive" in message
+    assert "unsafely" not in message and "allow_pickle" not in message
+
+
 def test_invalid_content_names_file(tmp_path):
     path = tmp_path / "demo.npz"
     make_demo().save(path)
