@@ -23,17 +23,22 @@ class ObstacleConstraintSource(LeafSystem):
         - obstacle_constraints
 
     The paper applies Eq. 17-18 at the end effector; here every link of the
-    arm gets one constraint per obstacle within reach (signed distance below
-    the obstacle's alpha), at its closest point, so that the elbow does not
+    arm gets one constraint per obstacle within reach (signed distance at
+    most the obstacle's alpha), at its closest point, so that the elbow does not
     sweep through what the hand avoids. An object the gripper holds counts
     as part of the body that holds it. An obstacle is seen only from its
     `appear_time` on: it never was in a demonstration.
 
     `obstacle_constraints` is an `obstacles.ClearanceConstraints` (per
     constraint: robot body name, closest point in world, signed distance,
-    normal, the obstacle's name, alpha and beta), sorted by body, then
-    distance, which the `RelationController` fuses with the learned
-    relations.
+    normal, the obstacle's name, alpha, beta and length scale), sorted by
+    body, then distance, which the `RelationController` fuses with the
+    learned relations. While an object is held, its geometry and the
+    hand's count as one body: the closer of the two is constrained.
+
+    What does not change during a simulation is read from the first
+    context that needs it and kept: which robot-obstacle pairs SceneGraph
+    filters, and the poses of obstacles welded to the world.
 
     The distances are asked pair by pair, robot geometry against obstacle:
     SceneGraph's all-pairs query would also return everything else near

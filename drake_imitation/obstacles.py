@@ -1,9 +1,13 @@
 """Obstacle constraints added online during reproduction (Eq. 17-18).
 
 An obstacle that no demonstration had becomes one more Gaussian on the next
-displacement of a point of the robot (the end effector in the paper; the
-closest point of every link here): it asks the point to stand `alpha` away
-from the obstacle, with a variance that grows with the distance (Eq. 18).
+displacement of a point of the robot: it asks the point to stand `alpha`
+away from the obstacle, with a variance that grows with the distance
+(Eq. 18). The paper applies it at the end effector, in full 3-D
+(`Obstacle`, `obstacle_constraint`). The whole-body constraints at the
+closest point of every link (`ClearanceConstraint(s)`) act on that point's
+distance alone: `distance_gaussians` gives the wanted change of each
+distance and its variance, which the controller fuses along the normal.
 Pure numpy; no pydrake.
 """
 
@@ -68,17 +72,21 @@ def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
 
     Returns:
         (displacement (3,), variance): Delta = max(alpha - d, 0) n and
-        Sigma_O = beta * exp(d^2 / length_scale^2) (times I).
+        Sigma_O = beta * exp(max(d, 0)^2 / length_scale^2) (times I). The
+        paper's d is a distance, never negative; inside the obstacle the
+        variance stays beta, the contact value, so that the push out grows
+        as the point sinks in instead of fading with exp(d^2).
     """
     n = np.asarray(normal, dtype=float)
-    exponent = min((distance / length_scale) ** 2, 700.0)
+    exponent = min((max(distance, 0.0) / length_scale) ** 2, 700.0)
     return max(alpha - distance, 0.0) * n, beta * np.exp(exponent)
 
 
 def distance_gaussians(distances, alphas, betas, length_scales):
     """Eq. 17-18 on the distances alone (what the whole-body constraints
     ask, along each normal): the wanted change max(alpha - d, 0) of every
-    distance and its variance beta exp(d^2 / length_scale^2).
+    distance and its variance beta exp(max(d, 0)^2 / length_scale^2), as
+    `clearance_constraint`.
 
     Args:
         distances: (k,) signed distances d, metres.
@@ -88,8 +96,9 @@ def distance_gaussians(distances, alphas, betas, length_scales):
         (pushes (k,), variances (k,)).
     """
     d = np.asarray(distances, dtype=float)
-    exponent = np.minimum((d / np.asarray(length_scales, dtype=float)) ** 2,
-                          700.0)
+    exponent = np.minimum(
+        (np.maximum(d, 0.0) / np.asarray(length_scales, dtype=float)) ** 2,
+        700.0)
     return (np.maximum(np.asarray(alphas, dtype=float) - d, 0.0),
             np.asarray(betas, dtype=float) * np.exp(exponent))
 
@@ -138,7 +147,9 @@ class ClearanceConstraint:
     length_scale: float = 1.0
 
     def gaussian(self):
-        """(displacement (3,), variance) of Eq. 17-18 for this point."""
+        """(displacement (3,), variance) of Eq. 17-18 for this point, in
+        3-D; the controller uses only its part along `normal`
+        (`distance_gaussians`)."""
         return clearance_constraint(self.distance, self.normal, self.alpha,
                                     self.beta, self.length_scale)
 

@@ -27,10 +27,12 @@ class RelationController(LeafSystem):
     `arm_positions` (m) are the measured joint positions q_t;
     `object_positions` (3n) the objects' positions x_i(t) stacked in
     `policy.relation_names` order; `held_objects` (n) 1.0 for an object the
-    gripper holds; `obstacle_constraints` a list of
-    `obstacles.ClearanceConstraint` (whole-body closest points, from the
-    `ObstacleConstraintSource`), each fused as the Gaussian of Eq. 17-18 on
-    its point's displacement with that point's Jacobian.
+    gripper holds; `obstacle_constraints` an `obstacles.ClearanceConstraints`
+    (whole-body closest points, from the `ObstacleConstraintSource`; a list
+    of `obstacles.ClearanceConstraint` also does), each fused as the
+    Gaussian of Eq. 17-18 on its point's distance to the obstacle only,
+    through the distance's gradient n^T J at the measured q (the points are
+    where the arm is at the update).
 
     At every update (rate `update_rate`) the controller takes one
     `IncrementalPolicy` step towards the learned Gaussians at t + period

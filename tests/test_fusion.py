@@ -329,7 +329,22 @@ def test_clearance_constraint_pushes_to_alpha_inside_only():
                     (0.2, 0.0)]:
         displacement, variance = clearance_constraint(d, n, 0.05, 1e-3, 0.5)
         np.testing.assert_allclose(displacement, push * n, atol=1e-15)
-        np.testing.assert_allclose(variance, 1e-3 * np.exp((d / 0.5) ** 2))
+        # Inside (d < 0) the variance stays at its contact value beta.
+        np.testing.assert_allclose(
+            variance, 1e-3 * np.exp((max(d, 0.0) / 0.5) ** 2))
+
+
+def test_clearance_push_does_not_fade_deeper_inside():
+    # The information pushing a point out, (alpha - d) / variance, grows as
+    # the point sinks deeper: with exp(d^2 / l^2) for d < 0 it would fall
+    # (at l = 3 cm, to a ninth by 5 cm deep).
+    n = np.array([0.0, 0.0, 1.0])
+    information = []
+    for d in [0.02, 0.0, -0.01, -0.03, -0.05, -0.2]:
+        displacement, variance = clearance_constraint(d, n, 0.06, 1e-6, 0.03)
+        information.append(displacement[2] / variance)
+    assert all(b > a for a, b in zip(information, information[1:],
+                                     strict=False))
 
 
 @pytest.mark.parametrize(
