@@ -267,7 +267,7 @@ def make_parser():
                    "its values (YAML); repeat for a grid")
     p.add_argument("--seeds", type=int, default=1,
                    help="seeds per combination, added to demonstration.seed "
-                   "(default 1: the scenario's own)")
+                   "and capture.camera.seed (default 1: the scenario's own)")
     p.add_argument("--out", required=True,
                    help="sweep folder: results.csv, trials/<id>/")
     p.add_argument("--workers", type=int,

@@ -3,6 +3,7 @@ measure, with every output written atomically into one folder."""
 
 import copy
 import json
+import logging
 import sys
 import time
 
@@ -387,7 +388,15 @@ def _replay_meshcat():
     worker) reuses one instead of opening a port per run.
     """
     if not _REPLAY_MESHCAT:
-        _REPLAY_MESHCAT.append(Meshcat())
+        # Nobody connects to it: Drake's "listening at" line would only
+        # mislead (the README's URL is --meshcat's live one).
+        log = logging.getLogger("drake")
+        level = log.level
+        log.setLevel(logging.WARNING)
+        try:
+            _REPLAY_MESHCAT.append(Meshcat())
+        finally:
+            log.setLevel(level)
     meshcat = _REPLAY_MESHCAT[0]
     meshcat.Delete()
     meshcat.DeleteAddedControls()
