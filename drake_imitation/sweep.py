@@ -836,8 +836,23 @@ def _run_local(specs, trial_function, workers, record):
                                 "status": "failed", "error": error_text(e)})
                     running.clear()
                     _requeue_lost(lost, suspects, deaths, record)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:
+            # Ctrl+C (or a crash here): stop now. Waiting for the trials in
+            # flight could take minutes, and an interrupted pool can hang
+            # in its shutdown; they were not recorded, so the next run of
+            # the same command runs them again.
+            _stop_workers(pool)
+            raise
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool):
+    """Terminates a process pool's workers, then shuts it down (Python 3.11
+    has no public call for this; 3.14's is `terminate_workers`)."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+    # With its workers gone the pool's manager thread ends at once.
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _submit(pool, function, spec):

@@ -13,9 +13,12 @@ import contextlib
 import csv
 import io
 import json
+import multiprocessing
 import os
+import signal
 import socket
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -251,6 +254,32 @@ def killing_trial(spec):
         os._exit(3)
     return {"status": "ok", "error": "", "attempts": attempts,
             "worker": f"pid {os.getpid()}"}
+
+
+def sleeping_trial(spec):
+    """Offset 0 finishes at once; the others would take two minutes."""
+    if spec["seed_offset"]:
+        time.sleep(120.0)
+    return quick_ok(spec)
+
+
+def test_interrupted_local_sweep_stops_at_once(tmp_path):
+    # Ctrl+C: the workers are stopped, the finished trial is kept, and no
+    # one waits for the trials in flight (an interrupted pool used to hang
+    # in its shutdown).
+    out = tmp_path / "sweep"
+    timer = threading.Timer(8.0, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sweep.run_sweep(SCENARIO, seeds=3, out_dir=out, workers=2,
+                            progress=False, trial_function=sleeping_trial)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - start < 40
+    assert [r["status"] for r in read(out)] == ["ok"]
+    assert multiprocessing.active_children() == []
 
 
 def test_invalid_combination_stops_the_sweep_before_any_trial(tmp_path):
