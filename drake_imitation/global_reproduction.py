@@ -210,7 +210,7 @@ class PlannerSettings:
             if not (np.isfinite(value) and value > 0):
                 raise ImitationError(
                     f"planner setting {name} must be > 0, got {value!r}")
-        for name in ("narrow_samples", "wide_samples"):
+        for name in ("narrow_samples", "wide_samples", "seed"):
             if int(getattr(self, name)) < 0:
                 raise ImitationError(
                     f"planner setting {name} must be >= 0")

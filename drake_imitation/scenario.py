@@ -558,6 +558,9 @@ def validate_scenario(scenario, where, base=None):
     if demo.num_demonstrations < 1:
         raise ScenarioError(
             f"{where}: demonstration.num_demonstrations: must be >= 1")
+    if demo.seed < 0:
+        raise ScenarioError(
+            f"{where}: demonstration.seed: must be >= 0, got {demo.seed}")
     _check_positive(demo.sample_rate, where, "demonstration.sample_rate")
     if demo.capture not in CAPTURE_MODES:
         raise ScenarioError(
@@ -634,6 +637,19 @@ def _validate_capture(scenario, where, names):
     camera = config.camera
     for key in ("position", "target", "up"):
         _check_vector(getattr(camera, key), where, f"capture.camera.{key}")
+    axis = np.subtract(camera.target, camera.position)
+    if np.linalg.norm(axis) < 1e-9:
+        raise ScenarioError(
+            f"{where}: capture.camera.target: equals capture.camera.position"
+            f" (the camera must look somewhere)")
+    if np.linalg.norm(np.cross(axis, camera.up)) < 1e-9 * np.linalg.norm(
+            axis):
+        raise ScenarioError(
+            f"{where}: capture.camera.up: {list(camera.up)} is parallel to "
+            f"the optical axis (target - position) or zero")
+    if camera.seed < 0:
+        raise ScenarioError(
+            f"{where}: capture.camera.seed: must be >= 0, got {camera.seed}")
     if camera.width < 16 or camera.height < 16:
         raise ScenarioError(
             f"{where}: capture.camera: resolution {camera.width}x"

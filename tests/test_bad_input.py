@@ -138,6 +138,53 @@ def test_bad_scenario(case, tmp_path, capsys):
     assert listing(tmp_path) == ["bad.yaml"]
 
 
+MARKERS_PATH = SCENARIOS_DIR / "pick_and_place_markers.yaml"
+CAMERA_CASES = {
+    "demonstration_seed_negative": (
+        [("  seed: 1\n", "  seed: -3\n")], ["demonstration.seed", ">= 0"]),
+    "camera_seed_negative": (
+        [("    seed: 0\n", "    seed: -5\n")],
+        ["capture.camera.seed", ">= 0"]),
+    "camera_target_at_its_position": (
+        [("target: [0.29, -0.05, 0.87]", "target: [1.3, -1.0, 1.5]")],
+        ["capture.camera.target", "position"]),
+    "camera_up_along_the_axis": (
+        [("    fov_y_deg: 22.0\n",
+          "    fov_y_deg: 22.0\n    up: [1.01, -0.95, 0.63]\n")],
+        ["capture.camera.up", "parallel"]),
+    "camera_up_zero": (
+        [("    fov_y_deg: 22.0\n", "    fov_y_deg: 22.0\n    up: [0, 0, 0]\n")],
+        ["capture.camera.up"]),
+    "resolution_zero": (
+        [("    width: 640\n", "    width: 0\n")], ["capture.camera"]),
+    "fov_180": (
+        [("fov_y_deg: 22.0", "fov_y_deg: 180.0")],
+        ["capture.camera.fov_y_deg"]),
+    "drop_everything": (
+        [("drop_probability: 0.0", "drop_probability: 1.0")],
+        ["capture.camera.drop_probability"]),
+    "unknown_dictionary": (
+        [("dictionary: DICT_4X4_50", "dictionary: DICT_4X4_5O")],
+        ["capture.dictionary", "DICT_4X4_5O"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CAMERA_CASES))
+def test_bad_capture_settings_name_the_field(case, tmp_path, capsys):
+    # Checked when the scenario loads (so a sweep refuses them before any
+    # trial), not when the camera is built.
+    replacements, needles = CAMERA_CASES[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text(edit(MARKERS_PATH.read_text(), *replacements))
+    rc, _, err = run_main(
+        capsys, ["simulate", path, "--out", tmp_path / "out"])
+    message = error_line(rc, err, "simulate")
+    assert message.startswith(f"{path}: "), message
+    for needle in needles:
+        assert needle in message, (needle, message)
+    assert listing(tmp_path) == ["bad.yaml"]
+
+
 def test_nonexistent_scenario_path(tmp_path, capsys):
     path = tmp_path / "nowhere" / "scenario.yaml"
     rc, _, err = run_main(
