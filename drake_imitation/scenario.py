@@ -426,11 +426,9 @@ def load_scenario(path=None, *, data=None):
     scenario.source_path = where
     validate_scenario(scenario, where, base)
     try:
-        # The arms' frames, before any simulation is spent.
-        from drake_imitation.station import make_arm_kinematics
+        from drake_imitation.station import check_arms
 
-        for key in ("demonstrator", "imitator"):
-            make_arm_kinematics(getattr(scenario, key), key)
+        check_arms(scenario)
     except ScenarioError as e:
         raise ScenarioError(f"{where}: {e}") from None
     return scenario

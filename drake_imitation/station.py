@@ -132,6 +132,19 @@ def make_arm_kinematics(arm_config, field):
         plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
 
 
+def check_arms(scenario):
+    """Checks both arms on their models before any simulation is spent:
+    their frames, and initial positions of the right length.
+
+    Raises:
+        ScenarioError: naming the arm's field.
+    """
+    for field in ("demonstrator", "imitator"):
+        config = getattr(scenario, field)
+        initial_positions(config, make_arm_kinematics(
+            config, field).num_positions, field)
+
+
 def initial_positions(arm_config, num_positions, field):
     q0 = np.asarray(arm_config.initial_positions, dtype=float)
     if q0.size == 0:

@@ -380,12 +380,12 @@ def build_scenario(raw, path, overrides=()):
     What `load_scenario(path)` does, on the data with each (key, value) of
     `overrides` written in: schema check, Drake's typed loading, the
     scenario's validation (relative model paths against the file's
-    folder) and the arms' frames.
+    folder) and the arms' frames and initial positions.
 
     Raises:
         ScenarioError: naming the file, the overrides and the field.
     """
-    from drake_imitation.station import make_arm_kinematics
+    from drake_imitation.station import check_arms
 
     data = copy.deepcopy(raw)
     for key, value in overrides:
@@ -405,8 +405,7 @@ def build_scenario(raw, path, overrides=()):
     scenario.source_path = str(path)
     validate_scenario(scenario, where, Path(path).resolve().parent)
     try:
-        for key in ("demonstrator", "imitator"):
-            make_arm_kinematics(getattr(scenario, key), key)
+        check_arms(scenario)
     except ScenarioError as e:
         raise ScenarioError(f"{where}: {e}") from None
     return scenario

@@ -175,6 +175,15 @@ def test_invalid_combination_is_an_error_naming_it(raw):
         sweep.build_scenario(raw, SCENARIO, [("learning.bandwidth", -1.0)])
 
 
+def test_combination_wrong_for_the_arm_model_is_an_error(raw):
+    # Checked on the arm's model before any trial (it was a failed row
+    # after the trial's demonstrations).
+    with pytest.raises(ScenarioError, match=r"imitator.initial_positions: "
+                       r"the arm has 7 joints, got 3 values"):
+        sweep.build_scenario(raw, SCENARIO, [
+            ("imitator.initial_positions", [0.0, 0.0, 0.0])])
+
+
 # ---------------------------------------------------------------- grid
 
 
