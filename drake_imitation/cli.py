@@ -197,8 +197,9 @@ def _spans(t, mask):
 
 
 def _print_metrics(metrics, out):
-    keys = ("success", "placement_error_m", "tilt_deg", "grasps", "drops",
-            "coverage", "obstacle_area_contact_fraction", "min_clearance_m",
+    keys = ("success", "planning_failure", "placement_error_m", "tilt_deg",
+            "grasps", "drops", "coverage", "obstacle_area_contact_fraction",
+            "min_clearance_m",
             "marker_position_rmse_m", "joint_angle_rmse_rad",
             "planning_s", "plan_refined", "collision_checks_per_s",
             "incremental_success", "incremental_placement_error_m",

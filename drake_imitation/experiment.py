@@ -19,6 +19,7 @@ from drake_imitation.demonstrate import (
     record_demonstrations,
 )
 from drake_imitation.errors import ImitationError
+from drake_imitation.global_reproduction import PlanningError
 from drake_imitation.plan_follower import PlanFollower
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import learn_task
@@ -332,7 +333,15 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
     plan = None
     metrics = {}
     if scenario.reproduction.mode == "global":
-        plan, found = global_plan(scenario, model)
+        try:
+            plan, found = global_plan(scenario, model)
+        except PlanningError as e:
+            # The task failed before any motion: the metrics say why.
+            plots.plot_relations(model, work / "relations.png")
+            return {"success": False, "planning_failure": str(e),
+                    "model_duration_s": model.duration,
+                    "scenario": scenario.source_path,
+                    "reproduction_mode": "global"}
         metrics.update(_plan_metrics(found))
     run = run_reproduction(scenario, model, meshcat=meshcat, live=live,
                            plan=plan)

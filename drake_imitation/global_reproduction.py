@@ -429,7 +429,8 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
     if remaining <= 0:
         raise PlanningError(
             f"the planning budget of {settings.budget_s:g} s ran out while "
-            f"sampling the roadmap")
+            f"sampling the roadmap; raise budget_s "
+            f"(reproduction.planner.budget_s in a scenario)")
     try:
         result = astar(
             (0, 0), successors, lambda node: ahead[node[0]],
@@ -438,7 +439,8 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
     except BudgetExceededError as e:
         raise PlanningError(
             f"global planning: {e}; reached layer {reached[0]} of {T}; raise "
-            f"the budget or widen the samples") from None
+            f"budget_s (reproduction.planner.budget_s in a scenario) or "
+            f"widen the samples") from None
     except NoPathError as e:
         raise PlanningError(
             f"global planning: {e}; reached layer {reached[0]} of {T} "

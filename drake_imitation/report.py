@@ -420,6 +420,9 @@ def _scenario_table(entries, columns, cells):
 
 def _pick_table(entries):
     def cells(m):
+        if "planning_failure" in m:  # a global run that found no plan
+            return ["no plan: " + m["planning_failure"]] + [
+                "not measured"] * 4
         clearance = m.get("min_clearance_m")
         return [
             _mm(m.get("placement_error_m", float("nan"))),

@@ -2,7 +2,6 @@
 PlanFollower system in isolation, and the paper's U-shaped obstacle
 (Fig. 10) end to end, where only the global method succeeds."""
 
-import copy
 import json
 from pathlib import Path
 
@@ -186,16 +185,23 @@ def test_without_obstacles_the_global_plan_stays_near_the_incremental(u_run):
     assert metrics["global_vs_incremental_free_joint_distance_rad"] < 0.05
 
 
-def test_a_budget_too_small_gives_a_clear_error(tmp_path):
-    from drake_imitation.global_reproduction import PlanningError
+def test_a_budget_too_small_is_a_failed_run_that_says_why(tmp_path):
+    # No plan, no motion: the task failed (exit 1), and the run's outputs
+    # are kept, with the planner's message in the metrics.
+    from drake_imitation.cli import main
 
-    scenario = load_scenario(U_OBSTACLE)
-    scenario = copy.deepcopy(scenario)
-    scenario.demonstration.num_demonstrations = 2
-    scenario.reproduction.planner.budget_s = 1e-3
-    with pytest.raises(PlanningError, match="budget"):
-        simulate(scenario, tmp_path / "out")
-    assert not (tmp_path / "out").exists()
+    scenario_file = tmp_path / "u_budget.yaml"
+    scenario_file.write_text(U_OBSTACLE.read_text().replace(
+        "    budget_s: 120.0\n", "    budget_s: 0.001\n").replace(
+        "  num_demonstrations: 4\n", "  num_demonstrations: 2\n"))
+    out = tmp_path / "out"
+    assert main(["simulate", str(scenario_file), "--out", str(out)]) == 1
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["success"] is False
+    assert "reproduction.planner.budget_s" in metrics["planning_failure"]
+    assert metrics["num_demonstrations"] == 2
+    assert (out / "task_model.npz").is_file()
+    assert len(list((out / "demos").glob("demo_*.npz"))) == 2
 
 
 # ------------------------------------------------------------ refinement
