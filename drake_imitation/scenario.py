@@ -723,10 +723,8 @@ def _validate_obstacles(scenario, where):
                 f"{where}: {field}.appear_time: must be >= 0")
         goal = scenario.reproduction.placements.get(
             scenario.demonstration.goal)
-        placed = None if goal is None else np.asarray(goal, float) + [
-            0.0, 0.0, scenario.demonstration.place_height]
-        if goal is not None and (_inside(obstacle, goal)
-                                 or _inside(obstacle, placed)):
+        if goal is not None and _overlaps_placed(
+                obstacle, goal, scenario.demonstration.place_height):
             raise ScenarioError(
                 f"{where}: {field}: overlaps the target "
                 f"{scenario.demonstration.goal!r} at {list(goal)}; the task "
@@ -755,12 +753,24 @@ def _validate_planner(reproduction, where):
             f"{where}: reproduction.planner.padding: must be >= 0")
 
 
-def _inside(obstacle, point, margin=0.02):
-    """Whether `point` lies within `margin` of the obstacle's volume."""
-    offset = np.abs(np.asarray(point, float) - obstacle.position)
+# How far an obstacle must stay from the placed object's vertical axis:
+# the shipped cup's radius (3.5 cm) and 5 mm.
+PLACED_CLEARANCE = 0.04
+
+
+def _overlaps_placed(obstacle, goal, place_height):
+    """Whether the obstacle comes within PLACED_CLEARANCE of the placed
+    object's axis, from the goal up to twice the height its origin is
+    placed at (the cup stands on the goal, its origin at mid-height)."""
+    axis = np.asarray(goal, float) + np.outer(
+        np.linspace(0.0, 2.0 * place_height, 11), [0.0, 0.0, 1.0])
+    offset = np.abs(axis - obstacle.position)
     if obstacle.shape == "sphere":
-        return np.linalg.norm(offset) <= obstacle.size[0] + margin
-    return bool(np.all(offset <= np.asarray(obstacle.size) / 2 + margin))
+        gap = np.linalg.norm(offset, axis=1) - obstacle.size[0]
+    else:
+        gap = np.linalg.norm(np.maximum(
+            offset - np.asarray(obstacle.size) / 2, 0.0), axis=1)
+    return bool(gap.min() <= PLACED_CLEARANCE)
 
 
 def reproduced_board(scenario, where="scenario"):

@@ -765,6 +765,15 @@ BAD_OBSTACLES = {
          ("size: [0.06]", "size: [0.03]")],
         ["reproduction.obstacles[0]", "'target'"],
     ),
+    "touches_the_placed_cups_side": (
+        # A 4 cm box 5 cm beside the placed cup's axis: 3 cm from it, inside
+        # the cup's 3.5 cm radius, though neither the target nor the cup's
+        # centre is in the box.
+        [("shape: sphere", "shape: box"),
+         ("position: [0.33, 0.02, 0.815]", "position: [0.34, 0.21, 0.77]"),
+         ("size: [0.06]", "size: [0.04, 0.04, 0.04]")],
+        ["reproduction.obstacles[0]", "overlaps the target"],
+    ),
     "alpha_zero": (
         [("alpha: 0.05", "alpha: 0.0")],
         ["reproduction.obstacles[0].alpha", "> 0"],
@@ -820,6 +829,14 @@ def test_bad_obstacle_is_a_scenario_error(case):
 
 def test_shipped_obstacle_scenario_loads():
     assert load_scenario(data=OBSTACLE_TEXT).reproduction.obstacles
+
+
+def test_obstacle_just_clear_of_the_placed_cup_is_fine():
+    # The same box 2 cm further out: 5 cm from the cup's axis.
+    load_scenario(data=edit(
+        OBSTACLE_TEXT, ("shape: sphere", "shape: box"),
+        ("position: [0.33, 0.02, 0.815]", "position: [0.36, 0.21, 0.77]"),
+        ("size: [0.06]", "size: [0.04, 0.04, 0.04]")))
 
 
 def tiny_model():
