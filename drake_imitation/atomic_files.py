@@ -101,19 +101,18 @@ def check_output_folder(out_dir, overwrite=False, inputs=()):
 
 
 @contextlib.contextmanager
-def output_folder(out_dir, overwrite=False, inputs=()):
+def output_folder(out_dir, overwrite=False):
     """A temporary folder that becomes `out_dir` only if the block succeeds.
 
     Args:
         out_dir: The final folder.
         overwrite: Replace an existing non-empty `out_dir`.
-        inputs: Files the run reads, which must not be inside `out_dir`.
 
     Raises:
         ImitationError: as `check_output_folder`, or if the folder cannot
             be created (naming it, not the temporary one).
     """
-    check_output_folder(out_dir, overwrite, inputs)
+    check_output_folder(out_dir, overwrite)
     out_dir = Path(out_dir).absolute()
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)

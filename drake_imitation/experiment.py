@@ -332,16 +332,16 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
     meshcat = meshcat or _replay_meshcat()
     plan = None
     metrics = {}
+    about = {"model_duration_s": model.duration,
+             "scenario": scenario.source_path,
+             "reproduction_mode": scenario.reproduction.mode}
     if scenario.reproduction.mode == "global":
         try:
             plan, found = global_plan(scenario, model)
         except PlanningError as e:
             # The task failed before any motion: the metrics say why.
             plots.plot_relations(model, work / "relations.png")
-            return {"success": False, "planning_failure": str(e),
-                    "model_duration_s": model.duration,
-                    "scenario": scenario.source_path,
-                    "reproduction_mode": "global"}
+            return {"success": False, "planning_failure": str(e), **about}
         metrics.update(_plan_metrics(found))
     run = run_reproduction(scenario, model, meshcat=meshcat, live=live,
                            plan=plan)
@@ -364,12 +364,7 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
     else:
         updates = np.asarray(run["controller"].update_seconds)
         metrics["controller_update_us"] = float(np.median(updates) * 1e6)
-    metrics.update({
-        "realtime_factor": run["sim_s"] / run["wall_s"],
-        "model_duration_s": model.duration,
-        "scenario": scenario.source_path,
-        "reproduction_mode": scenario.reproduction.mode,
-    })
+    metrics.update(realtime_factor=run["sim_s"] / run["wall_s"], **about)
     if demos:
         distances = path_distance_to_demos(run["log"], align(demos))
         metrics["path_distance_to_demos_m"] = distances

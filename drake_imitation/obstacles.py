@@ -77,9 +77,9 @@ def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
         variance stays beta, the contact value, so that the push out grows
         as the point sinks in instead of fading with exp(d^2).
     """
-    n = np.asarray(normal, dtype=float)
-    exponent = min((max(distance, 0.0) / length_scale) ** 2, 700.0)
-    return max(alpha - distance, 0.0) * n, beta * np.exp(exponent)
+    (push,), (variance,) = distance_gaussians(
+        [distance], [alpha], [beta], [length_scale])
+    return push * np.asarray(normal, dtype=float), variance
 
 
 def distance_gaussians(distances, alphas, betas, length_scales):

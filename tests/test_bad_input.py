@@ -126,10 +126,16 @@ SCENARIO_CASES = {
 
 @pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
 def test_bad_scenario(case, tmp_path, capsys):
-    replacements, needles = SCENARIO_CASES[case]
+    simulate_refuses(edit(BASE, *SCENARIO_CASES[case][0]),
+                     SCENARIO_CASES[case][1], tmp_path, capsys)
+
+
+def simulate_refuses(text, needles, tmp_path, capsys):
+    """`simulate` of scenario `text` exits 2 with one line naming the file
+    and holding every needle, and writes nothing."""
     path = tmp_path / "bad.yaml"
-    path.write_text(edit(BASE, *replacements))
-    rc, out, err = run_main(
+    path.write_text(text)
+    rc, _, err = run_main(
         capsys, ["simulate", path, "--out", tmp_path / "out"])
     message = error_line(rc, err, "simulate")
     assert message.startswith(f"{path}: "), message
@@ -174,15 +180,8 @@ def test_bad_capture_settings_name_the_field(case, tmp_path, capsys):
     # Checked when the scenario loads (so a sweep refuses them before any
     # trial), not when the camera is built.
     replacements, needles = CAMERA_CASES[case]
-    path = tmp_path / "bad.yaml"
-    path.write_text(edit(MARKERS_PATH.read_text(), *replacements))
-    rc, _, err = run_main(
-        capsys, ["simulate", path, "--out", tmp_path / "out"])
-    message = error_line(rc, err, "simulate")
-    assert message.startswith(f"{path}: "), message
-    for needle in needles:
-        assert needle in message, (needle, message)
-    assert listing(tmp_path) == ["bad.yaml"]
+    simulate_refuses(edit(MARKERS_PATH.read_text(), *replacements), needles,
+                     tmp_path, capsys)
 
 
 def test_nonexistent_scenario_path(tmp_path, capsys):

@@ -26,6 +26,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from test_systems import body_point_in_world as point_in_world
 
 from drake_imitation.clearance import ClearanceMonitor
 from drake_imitation.demonstration import Demonstration
@@ -456,15 +457,6 @@ def hand_constraint(distance, alpha=0.05, beta=1e-5, body="hand",
         body=body, point=point_in_world(kin, Q0, body, point_in_body),
         distance=distance, normal=np.asarray(normal, dtype=float),
         obstacle="ball", alpha=alpha, beta=beta)
-
-
-def point_in_world(kin, q, body, p_B):
-    plant = kin.plant
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q)
-    return plant.CalcPointsPositions(
-        context, plant.GetBodyByName(body).body_frame(),
-        np.asarray(p_B, float), plant.world_frame()).ravel()
 
 
 def test_controller_fuses_a_clearance_constraint(kinematics):

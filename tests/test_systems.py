@@ -89,8 +89,8 @@ def body_point_in_world(kinematics, q, body, p_B):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     return plant.CalcPointsPositions(
-        context, plant.GetBodyByName(body).body_frame(), p_B,
-        plant.world_frame()).ravel()
+        context, plant.GetBodyByName(body).body_frame(),
+        np.asarray(p_B, float), plant.world_frame()).ravel()
 
 
 @pytest.mark.parametrize("arm", ["human_arm.sdf", "schunk_arm.sdf"])
