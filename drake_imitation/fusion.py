@@ -22,11 +22,15 @@ same Gaussian restricted to the directions the relation constrains. A weak
 fused information invertible when the relations leave joint directions free
 (the null space of a redundant arm with joint constraints switched off).
 
-Pure numpy; no pydrake.
+Pure numpy, no pydrake. The formulas the controller runs at every update
+are numba-compiled functions on arrays (`mapped_information`,
+`distance_information_arrays`, `cholesky_solve`): one definition, which
+the functions taking any array-like call and `reproduction`'s compiled
+step calls directly.
 """
 
 import numpy as np
-from scipy.linalg import lapack
+from numba import njit
 
 
 def damped_least_squares(jacobian, damping):
@@ -86,21 +90,27 @@ def task_information(
         (Lambda (m, m), eta (m,)): information matrix and vector in joint
         space, Lambda = A^+T Sigma^-1 A^+ and eta = A^+T Sigma^-1 Delta.
     """
-    J = np.asarray(jacobian, dtype=float)
+    J = np.ascontiguousarray(jacobian, dtype=float)
+    P = np.asarray(precision, dtype=float)
+    return mapped_information(
+        J, np.diag(P) if P.ndim == 1 else np.ascontiguousarray(P),
+        np.asarray(weighted_displacement, dtype=float), float(damping),
+        float(singular_value_floor))
+
+
+@njit(cache=True)
+def mapped_information(J, P, w, damping, singular_value_floor):
+    """`task_information` on arrays: J (k, m), P (k, k), w (k,) (compiled;
+    the controller's step calls it)."""
     # A^+ = U diag((s^2 + lambda^2)/s) V^T = N J with N = U diag(1 +
-    # lambda^2 / s^2) U^T, and (s^2, U) the eigen-decomposition of the 3x3
-    # J J^T: cheaper than an SVD of J (this runs at 1 kHz). Squared singular
-    # values below floor^2 are raised to it, so a singular J stays finite.
-    eigenvalues, U, info = lapack.dsyev(J @ J.T)  # numpy's eigh: 4x slower
-    if info != 0:
-        raise np.linalg.LinAlgError(f"eigen-decomposition failed ({info})")
+    # lambda^2 / s^2) U^T, and (s^2, U) the eigen-decomposition of the small
+    # J J^T: cheaper than an SVD of J. Squared singular values below floor^2
+    # are raised to it, so a singular J stays finite.
+    eigenvalues, U = np.linalg.eigh(J @ J.T)
     scale = 1.0 + damping**2 / np.maximum(eigenvalues,
                                          singular_value_floor**2)
-    N = (U * scale) @ U.T
-    P = np.asarray(precision, dtype=float)
-    NP = N * P if P.ndim == 1 else N @ P
-    w = N @ np.asarray(weighted_displacement, dtype=float)
-    return J.T @ (NP @ N) @ J, J.T @ w
+    NJ = ((U * scale) @ U.T) @ J  # A^+
+    return NJ.T @ (P @ NJ), NJ.T @ w
 
 
 def distance_information(gradients, displacements, variances, damping,
@@ -131,12 +141,22 @@ def distance_information(gradients, displacements, variances, damping,
     Returns:
         (Lambda (m, m), eta (m,)).
     """
-    g = np.asarray(gradients, dtype=float)
-    squared = np.einsum("km,km->k", g, g)
+    return distance_information_arrays(
+        np.ascontiguousarray(gradients, dtype=float),
+        np.asarray(displacements, dtype=float),
+        np.asarray(variances, dtype=float), float(damping),
+        float(singular_value_floor))
+
+
+@njit(cache=True)
+def distance_information_arrays(g, displacements, variances, damping,
+                                singular_value_floor):
+    """`distance_information` on arrays (compiled; the controller's step
+    calls it)."""
+    squared = (g * g).sum(axis=1)
     c = 1.0 + damping**2 / np.maximum(squared, singular_value_floor**2)
-    weight = c / np.asarray(variances, dtype=float)
-    scaled = (weight * c)[:, None] * g
-    return g.T @ scaled, g.T @ (weight * np.asarray(displacements, float))
+    weight = c / variances
+    return g.T @ ((weight * c)[:, None] * g), g.T @ (weight * displacements)
 
 
 def fuse(information_terms, rest_variance=np.inf):
@@ -177,17 +197,36 @@ def solve_information(information, eta, covariance=True):
     Raises:
         np.linalg.LinAlgError: if Lambda is not positive definite.
     """
-    factor, info = lapack.dpotrf(information)
-    pivots = factor.diagonal()  # positive where the factorisation worked
+    mean, inverse, ok = cholesky_solve(
+        np.ascontiguousarray(information, dtype=float),
+        np.asarray(eta, dtype=float), bool(covariance))
+    if not ok:
+        raise np.linalg.LinAlgError(SINGULAR)
+    return mean, inverse if covariance else None
+
+
+SINGULAR = ("the fused information is singular or not positive definite: "
+            "some joint directions are unconstrained (add a rest prior)")
+
+
+@njit(cache=True)
+def cholesky_solve(information, eta, covariance):
+    """`solve_information` on arrays (compiled; the controller's step calls
+    it): (mean, Lambda^-1 or a (0, 0) array, False if Lambda is not
+    positive definite)."""
+    m = len(eta)
+    try:
+        L = np.linalg.cholesky(information)
+    except Exception:  # not positive definite
+        return np.zeros(m), np.zeros((0, 0)), False
     # A Cholesky factor of a numerically singular matrix can succeed with a
     # pivot at rounding level: reject a pivot ratio below 1e-7 (condition
     # number above 1e14), where the solution would be rounding noise.
-    if info != 0 or pivots.min() <= 1e-7 * pivots.max():
-        raise np.linalg.LinAlgError(
-            "the fused information is singular or not positive definite: "
-            "some joint directions are unconstrained (add a rest prior)")
-    mean, _ = lapack.dpotrs(factor, eta)
+    pivots = np.diag(L)
+    if pivots.min() <= 1e-7 * pivots.max():
+        return np.zeros(m), np.zeros((0, 0)), False
+    mean = np.linalg.solve(L.T, np.linalg.solve(L, eta))
     if not covariance:
-        return mean, None
-    upper, _ = lapack.dpotri(factor)
-    return mean, np.triu(upper) + np.triu(upper, 1).T
+        return mean, np.zeros((0, 0)), True
+    inverse_factor = np.linalg.inv(L)
+    return mean, inverse_factor.T @ inverse_factor, True

@@ -1,6 +1,9 @@
 """Whole-body obstacle constraints (Eq. 17-18) from SceneGraph distances."""
 
+import dataclasses
+
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.systems.framework import LeafSystem
@@ -31,10 +34,11 @@ class ObstacleConstraintSource(LeafSystem):
 
     `obstacle_constraints` is an `obstacles.ClearanceConstraints` (per
     constraint: robot body name, closest point in world, signed distance,
-    normal, the obstacle's name, alpha, beta and length scale), sorted by
-    body, then distance, which the `RelationController` fuses with the
-    learned relations. While an object is held, its geometry and the
-    hand's count as one body: the closer of the two is constrained.
+    normal, the obstacle's name, alpha, beta and length scale), in the
+    order of `robot_bodies`, then of `obstacles`, which the
+    `RelationController` fuses with the learned relations. While an object
+    is held, its geometry and the hand's count as one body: the closer of
+    the two is constrained.
 
     What does not change during a simulation is read from the first
     context that needs it and kept: which robot-obstacle pairs SceneGraph
@@ -66,96 +70,191 @@ class ObstacleConstraintSource(LeafSystem):
             "obstacle_constraints",
             lambda: AbstractValue.Make(ClearanceConstraints()), self._Calc)
         self._obstacles = list(obstacles)
-        # (geometry, body name it counts for) of the arm's moving bodies
-        # and, by index into held_objects, of the objects it may hold.
-        self._robot = [(gid, body.name()) for body in robot_bodies
-                       if not plant.IsAnchored(body)
-                       for gid in plant.GetCollisionGeometriesForBody(body)]
-        self._held_geometry = [
-            (gid, i) for i, body in enumerate(held_bodies)
+        self._first_appearance = min(
+            (c.appear_time for _, c in self._obstacles), default=np.inf)
+        self._last_appearance = max(
+            (c.appear_time for _, c in self._obstacles), default=np.inf)
+        self._names = [c.name for _, c in self._obstacles]
+        self._parameters = np.array(  # alpha, beta, l; a column each
+            [[c.alpha, c.beta, c.length_scale] for _, c in self._obstacles],
+            dtype=float).reshape(-1, 3).T.copy()
+        # (geometry, body name it counts for, index into held_objects or
+        # -1) of the arm's moving bodies and of the objects it may hold.
+        self._geometries = [
+            (gid, body.name(), -1) for body in robot_bodies
+            if not plant.IsAnchored(body)
+            for gid in plant.GetCollisionGeometriesForBody(body)] + [
+            (gid, hand_body.name(), i) for i, body in enumerate(held_bodies)
             for gid in plant.GetCollisionGeometriesForBody(body)]
-        self._hand = hand_body.name()
+        self._num_held = len(held_bodies)
         self._plant = plant
-        self._pairs = None  # per obstacle what to measure (read once)
+        self._candidates = None  # what to measure (read once)
+        self._welded = None  # poses of the obstacles welded to the world
+        self._plans = {}  # (obstacles seen, objects held) -> _Plan
 
     def _Calc(self, context, output):
         t = context.get_time()
-        if not any(t >= c.appear_time for _, c in self._obstacles):
+        if t < self._first_appearance:
             output.set_value(_NONE)
             return
         query = self._query.Eval(context)
-        if self._pairs is None:
+        if self._candidates is None:
             self._read_scene(query)
-        held = self._held.Eval(context) if self._held_geometry else ()
+        plan = self._plan(t, self._held.Eval(context) if self._num_held
+                          else ())
         distance = query.ComputeSignedDistancePairClosestPoints
-        found = []  # (body, d, pair, robot is A, config, R_WO, p_WO)
-        for obstacle, config, robot, held_geometry, pose in self._pairs:
-            if t < config.appear_time:
-                continue
-            closest = {}  # body -> (d, pair, robot is A)
-            for geometry, body, robot_is_A in robot + [
-                    (gid, self._hand, robot_is_A)
-                    for gid, i, robot_is_A in held_geometry if held[i] > 0.5]:
-                pair = distance(geometry, obstacle)
-                d = pair.distance
-                if d <= config.alpha:
-                    best = closest.get(body)
-                    if best is None or d < best[0]:
-                        closest[body] = (d, pair, robot_is_A)
-            if closest:
-                R_WO, p_WO = pose or _pose_in_world(query, obstacle)
-                found.extend((body, *best, config, R_WO, p_WO)
-                             for body, best in closest.items())
-        if not found:
+        pairs = [distance(geometry, obstacle)
+                 for geometry, obstacle in plan.asked]
+        distances = np.array([pair.distance for pair in pairs])
+        chosen = _closest_in_reach(distances, plan.slots, plan.alphas)
+        if not len(chosen):
             output.set_value(_NONE)
             return
-        found.sort(key=lambda item: (item[0], item[1]))
-        bodies, distances, pairs, robot_is_A, configs, R_WO, p_WO = zip(
-            *found, strict=True)
-        distances = np.array(distances)
-        sides = list(zip(pairs, robot_is_A, strict=True))
-        normals = np.array([pair.nhat_BA_W if a else -pair.nhat_BA_W
-                            for pair, a in sides])
-        # The robot's witness point: the obstacle's, in world, plus d along
-        # the normal (SceneGraph's p_WCa - p_WCb = d nhat_BA_W).
-        on_obstacle = np.array([pair.p_BCb if a else pair.p_ACa
-                                for pair, a in sides])
-        points = (np.einsum("kij,kj->ki", np.array(R_WO), on_obstacle)
-                  + np.array(p_WO) + distances[:, None] * normals)
+        pairs = [pairs[i] for i in chosen]
+        robot_is_A = plan.robot_is_A[chosen]
+        R_WO, p_WO = self._welded or _poses_in_world(
+            query, [obstacle for obstacle, _ in self._obstacles])
+        points, normals, distances, alphas, betas, length_scales = (
+            _constraint_arrays(
+                chosen, distances, robot_is_A,
+                np.array([pair.nhat_BA_W for pair in pairs]),
+                np.array([pair.p_BCb if a else pair.p_ACa
+                          for pair, a in zip(pairs, robot_is_A, strict=True)]),
+                plan.obstacles, R_WO, p_WO, self._parameters))
         output.set_value(ClearanceConstraints(
-            bodies=bodies, points=points, distances=distances,
-            normals=normals, obstacles=tuple(c.name for c in configs),
-            alphas=np.array([c.alpha for c in configs]),
-            betas=np.array([c.beta for c in configs]),
-            length_scales=np.array([c.length_scale for c in configs]),
-        ))
+            bodies=tuple(plan.bodies[i] for i in chosen), points=points,
+            distances=distances, normals=normals,
+            obstacles=tuple(plan.names[i] for i in chosen),
+            alphas=alphas, betas=betas, length_scales=length_scales))
+
+    def _plan(self, t, held):
+        """The pairs to ask at time t with these objects held (kept: there
+        are few combinations)."""
+        key = (t >= self._last_appearance or tuple(
+            t >= c.appear_time for _, c in self._obstacles),
+            (np.asarray(held) > 0.5).tobytes())
+        plan = self._plans.get(key)
+        if plan is None:
+            seen = [t >= c.appear_time for _, c in self._obstacles]
+            holding = np.asarray(held) > 0.5
+            plan = self._plans[key] = _Plan.of([
+                c for c in self._candidates
+                if seen[c.obstacle] and (c.held < 0 or holding[c.held])],
+                self._names)
+        return plan
 
     def _read_scene(self, query):
-        """What does not change during a simulation: per obstacle, the
-        robot and held geometries SceneGraph measures against it (it will
-        not measure a filtered pair), which of the two SceneGraph reports
-        as geometry A (it orders a pair by id, not by the order asked), and
-        the pose of an obstacle welded to the world."""
+        """What does not change during a simulation: the robot and held
+        geometries SceneGraph measures against each obstacle (it will not
+        measure a filtered pair), and which of the two it reports as
+        geometry A (it orders a pair by id, not by the order asked); the
+        poses of the obstacles if all are welded to the world."""
         inspector = query.inspector()
+        order = list(dict.fromkeys(body for _, body, _ in self._geometries))
+        self._candidates = [
+            _Candidate(geometry, obstacle, body, k, i, config.alpha,
+                       query.ComputeSignedDistancePairClosestPoints(
+                           geometry, obstacle).id_A == geometry,
+                       slot=order.index(body) * len(self._obstacles) + k)
+            for k, (obstacle, config) in enumerate(self._obstacles)
+            for geometry, body, i in self._geometries
+            if not inspector.CollisionFiltered(geometry, obstacle)]
+        obstacles = [obstacle for obstacle, _ in self._obstacles]
+        if all(self._is_welded(inspector, o) for o in obstacles):
+            self._welded = _poses_in_world(query, obstacles)
 
-        def measured(geometries, obstacle):
-            return [(g, tag, query.ComputeSignedDistancePairClosestPoints(
-                        g, obstacle).id_A == g)
-                    for g, tag in geometries
-                    if not inspector.CollisionFiltered(g, obstacle)]
-
-        self._pairs = []
-        for obstacle, config in self._obstacles:
-            body = self._plant.GetBodyFromFrameId(
-                inspector.GetFrameId(obstacle))
-            welded = body is not None and self._plant.IsAnchored(body)
-            self._pairs.append((
-                obstacle, config, measured(self._robot, obstacle),
-                measured(self._held_geometry, obstacle),
-                _pose_in_world(query, obstacle) if welded else None))
+    def _is_welded(self, inspector, geometry):
+        body = self._plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+        return body is not None and self._plant.IsAnchored(body)
 
 
-def _pose_in_world(query, geometry):
-    """(R_WG, p_WG) of a geometry."""
-    X = query.GetPoseInWorld(geometry)
-    return X.rotation().matrix(), X.translation()
+@dataclasses.dataclass(frozen=True)
+class _Candidate:
+    """A robot or held geometry to measure against an obstacle; `slot`
+    orders the (body, obstacle) constraint it may give."""
+
+    geometry: object
+    obstacle_geometry: object
+    body: str
+    obstacle: int
+    held: int  # index into held_objects, -1 for the robot's own
+    alpha: float
+    robot_is_A: bool
+    slot: int
+
+
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    """Candidates as arrays, sorted by slot: what one `_Calc` asks."""
+
+    asked: list
+    bodies: list
+    names: list  # of the obstacles
+    slots: np.ndarray
+    obstacles: np.ndarray
+    alphas: np.ndarray
+    robot_is_A: np.ndarray
+
+    @classmethod
+    def of(cls, candidates, names):
+        candidates = sorted(candidates, key=lambda c: c.slot)
+        return cls(
+            asked=[(c.geometry, c.obstacle_geometry) for c in candidates],
+            bodies=[c.body for c in candidates],
+            names=[names[c.obstacle] for c in candidates],
+            slots=np.array([c.slot for c in candidates], dtype=np.int64),
+            obstacles=np.array([c.obstacle for c in candidates],
+                               dtype=np.int64),
+            alphas=np.array([c.alpha for c in candidates], dtype=float),
+            robot_is_A=np.array([c.robot_is_A for c in candidates],
+                                dtype=bool))
+
+
+@njit(cache=True)
+def _closest_in_reach(distances, slots, alphas):
+    """Indices of the closest candidate of each slot (the candidates sorted
+    by slot) among those within their alpha, in slot order."""
+    chosen = []
+    i = 0
+    while i < len(slots):
+        best = -1
+        j = i
+        while j < len(slots) and slots[j] == slots[i]:
+            if distances[j] <= alphas[j] and (
+                    best < 0 or distances[j] < distances[best]):
+                best = j
+            j += 1
+        if best >= 0:
+            chosen.append(best)
+        i = j
+    return np.array(chosen, dtype=np.int64)
+
+
+@njit(cache=True)
+def _constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
+                       obstacles, R_WO, p_WO, parameters):
+    """The output's arrays for the chosen candidates: (points, normals,
+    distances, alphas, betas, length scales).
+
+    The normal from the obstacle to the robot is SceneGraph's nhat_BA_W or
+    its opposite, by which side the robot is; the robot's point is the
+    obstacle's witness (`on_obstacle`, in the obstacle's frame, whose pose
+    is R_WO, p_WO) plus d along it (SceneGraph's p_WCa - p_WCb = d
+    nhat_BA_W)."""
+    k = len(chosen)
+    points, normals = np.empty((k, 3)), np.empty((k, 3))
+    for i in range(k):
+        o = obstacles[chosen[i]]
+        d = distances[chosen[i]]
+        normals[i] = nhat_BA_W[i] if robot_is_A[i] else -nhat_BA_W[i]
+        points[i] = R_WO[o] @ on_obstacle[i] + p_WO[o] + d * normals[i]
+    ks = obstacles[chosen]
+    return (points, normals, distances[chosen], parameters[0][ks],
+            parameters[1][ks], parameters[2][ks])
+
+
+def _poses_in_world(query, geometries):
+    """(R_WG (k, 3, 3), p_WG (k, 3)) of geometries."""
+    poses = [query.GetPoseInWorld(g) for g in geometries]
+    return (np.array([X.rotation().matrix() for X in poses]).reshape(-1, 3, 3),
+            np.array([X.translation() for X in poses]).reshape(-1, 3))

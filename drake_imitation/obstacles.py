@@ -14,6 +14,7 @@ Pure numpy; no pydrake.
 import dataclasses
 
 import numpy as np
+from numba import njit
 
 from drake_imitation.errors import ImitationError
 
@@ -95,12 +96,17 @@ def distance_gaussians(distances, alphas, betas, length_scales):
     Returns:
         (pushes (k,), variances (k,)).
     """
-    d = np.asarray(distances, dtype=float)
-    exponent = np.minimum(
-        (np.maximum(d, 0.0) / np.asarray(length_scales, dtype=float)) ** 2,
-        700.0)
-    return (np.maximum(np.asarray(alphas, dtype=float) - d, 0.0),
-            np.asarray(betas, dtype=float) * np.exp(exponent))
+    return distance_gaussian_arrays(
+        *(np.asarray(a, dtype=float)
+          for a in (distances, alphas, betas, length_scales)))
+
+
+@njit(cache=True)
+def distance_gaussian_arrays(d, alphas, betas, length_scales):
+    """`distance_gaussians` on (k,) arrays (compiled: the controller calls
+    it at every update)."""
+    exponent = np.minimum((np.maximum(d, 0.0) / length_scales) ** 2, 700.0)
+    return np.maximum(alphas - d, 0.0), betas * np.exp(exponent)
 
 
 def obstacle_constraint(point, obstacle):
@@ -218,5 +224,5 @@ class ClearanceConstraints:
 
     def distance_gaussians(self):
         """(pushes (k,), variances (k,)): `distance_gaussians` of all."""
-        return distance_gaussians(self.distances, self.alphas, self.betas,
-                                  self.length_scales)
+        return distance_gaussian_arrays(self.distances, self.alphas,
+                                        self.betas, self.length_scales)

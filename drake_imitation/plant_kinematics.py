@@ -1,14 +1,8 @@
 """Kinematics of a frame on a Drake MultibodyPlant (the robot arm)."""
 
 import numpy as np
+from numba import njit
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
-
-# r x n = [r n^T - n r^T] read off at (1, 2), (2, 0), (0, 1): row 3i + j of
-# the flattened r n^T enters component k of r x n with +1, row 3j + i with
-# -1, for (i, j, k) cyclic.
-_CROSS = np.zeros((9, 3))
-for _i, _j, _k in ((1, 2, 0), (2, 0, 1), (0, 1, 2)):
-    _CROSS[3 * _i + _j, _k], _CROSS[3 * _j + _i, _k] = 1.0, -1.0
 
 
 class PlantKinematics:
@@ -102,13 +96,9 @@ class PlantKinematics:
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (bodies, np.array(
                 [self._joint_mask(body) for body in bodies]))
-        masks = self._mask_rows[1]
-        n = np.asarray(normals, dtype=float)
-        r = np.asarray(points, dtype=float) - p_WE
-        # (r x n) . w_j as the outer product r n^T against the signed
-        # selection _CROSS of w_j: half the numpy calls of a cross product.
-        outer = (r[:, :, None] * n[:, None, :]).reshape(len(n), 9)
-        return (n @ J_v + outer @ (_CROSS @ J_w)) * masks
+        return _gradients_along_normals(
+            p_WE, J_v, J_w, np.ascontiguousarray(points, dtype=float),
+            np.ascontiguousarray(normals, dtype=float), self._mask_rows[1])
 
     def _joint_mask(self, body):
         mask = self._masks.get(body)
@@ -163,3 +153,24 @@ def _joints_moving_each_body(plant):
             joint = parent_joint.get(joint.parent_body().index())
         masks[body.name()] = mask
     return masks
+
+
+@njit(cache=True)
+def _gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
+    """n_i^T (v_j + w_j x (p_i - p_E)) = n_i^T v_j + ((p_i - p_E) x n_i)
+    . w_j for every point i and joint j, times the joint masks (compiled:
+    the controller calls it at every update)."""
+    k, m = masks.shape
+    out = np.empty((k, m))
+    for i in range(k):
+        n = normals[i]
+        r = points[i] - p_WE
+        r_x_n = np.array([r[1] * n[2] - r[2] * n[1],
+                          r[2] * n[0] - r[0] * n[2],
+                          r[0] * n[1] - r[1] * n[0]])
+        for j in range(m):
+            out[i, j] = masks[i, j] * (
+                n[0] * J_v[0, j] + n[1] * J_v[1, j] + n[2] * J_v[2, j]
+                + r_x_n[0] * J_w[0, j] + r_x_n[1] * J_w[1, j]
+                + r_x_n[2] * J_w[2, j])
+    return out

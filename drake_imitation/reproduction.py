@@ -7,19 +7,23 @@ product of the N + 1 Gaussians (N relations, the joint relation, and any
 obstacle constraints). `reproduce` runs it over a kinematic model alone; the
 Drake `RelationController` runs the same policy inside a simulation.
 
-Pure numpy; no pydrake.
+Pure numpy, no pydrake; the step's arithmetic is compiled by numba
+(`incremental_step`), because the controller runs it at 1 kHz and numpy's
+per-call overhead on these 3 x 7 arrays was most of the update's time.
 """
 
-import bisect
 import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
+from numba import njit
 
 from drake_imitation.errors import ImitationError
 from drake_imitation.fusion import (
-    distance_information,
-    solve_information,
+    SINGULAR,
+    cholesky_solve,
+    distance_information_arrays,
+    mapped_information,
     task_information,
 )
 from drake_imitation.obstacles import obstacle_constraint
@@ -103,7 +107,6 @@ class IncrementalPolicy:
         for track in extra:
             columns += [track.mean(grid), track.variance(grid)]
         self._grid = np.asarray(grid, dtype=float)
-        self._grid_list = self._grid.tolist()  # bisect beats searchsorted
         self._table = np.hstack(columns)
         self._has_gripper = model.gripper is not None
         # Column of the gripper mean (the last two columns are its mean and
@@ -112,13 +115,12 @@ class IncrementalPolicy:
         self._rest_precision = (
             1.0 / self.rest_variance if np.isfinite(self.rest_variance)
             else 0.0)
+        self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
+        self._unlimited = np.full(m, np.inf)
 
     def _lookup(self, t):
         """The table row at time t, linearly interpolated (t clamped)."""
-        g = self._grid_list
-        i = min(max(bisect.bisect_left(g, t), 1), len(g) - 1)
-        w = min(max((t - g[i - 1]) / (g[i] - g[i - 1]), 0.0), 1.0)
-        return (1.0 - w) * self._table[i - 1] + w * self._table[i]
+        return interpolate_row(self._grid, self._table, float(t))
 
     def targets(self, t):
         """Learned means and variances at model time t.
@@ -178,27 +180,18 @@ class IncrementalPolicy:
             velocity limits.
         """
         row = self._lookup(t_next)
-        n3, m = 3 * len(self.relation_names), self.num_positions
-        x_E = np.asarray(end_effector, dtype=float)
-        # Eq. 11: the end-effector displacement each relation asks for.
-        delta = (np.asarray(objects, dtype=float) - x_E).ravel() - row[:n3]
-        precision = 1.0 / row[n3: 2 * n3]
-        if attached is not None:
-            attached = np.asarray(attached, dtype=bool)
-            if attached.any():
-                precision = precision * np.repeat(~attached, 3)
-        task_precision = precision.reshape(-1, 3).sum(axis=0)
-        task_weighted = (precision * delta).reshape(-1, 3).sum(axis=0)
+        m, n = self.num_positions, len(self.relation_names)
+        x_E = np.array(end_effector, dtype=float)  # writable: one signature
+        free = (np.ones(n, dtype=bool) if attached is None
+                else ~np.asarray(attached, dtype=bool))
+        # The paper's obstacles at the end effector join the relations in
+        # task space; other robot points' Gaussians enter in joint space.
+        task_precision, task_weighted = np.zeros(3), np.zeros(3)
         for obstacle in obstacles:
             displacement, variance = obstacle_constraint(x_E, obstacle)
             task_precision = task_precision + 1.0 / variance
             task_weighted = task_weighted + displacement / variance
-        if n3 or len(obstacles):
-            information, eta = task_information(
-                jacobian, task_precision, task_weighted, self.damping,
-                self.singular_value_floor)
-        else:
-            information, eta = np.zeros((m, m)), np.zeros(m)
+        information, eta = np.zeros((m, m)), np.zeros(m)
         for point_jacobian, displacement, variance in point_constraints:
             L, e = task_information(
                 point_jacobian, np.full(3, 1.0 / variance),
@@ -206,27 +199,87 @@ class IncrementalPolicy:
                 self.singular_value_floor)
             information = information + L
             eta = eta + e
-        if distance_constraints is not None and len(distance_constraints[0]):
-            L, e = distance_information(
-                *distance_constraints, self.damping,
-                self.singular_value_floor)
-            information = information + L
-            eta = eta + e
-        diagonal = information.reshape(-1)[:: m + 1]  # a view
-        diagonal += self._rest_precision
-        if self.joint_constraints:
-            # Eq. 14: the joint relation, already in joint space.
-            joint_precision = 1.0 / row[2 * n3 + m: 2 * n3 + 2 * m]
-            diagonal += joint_precision
-            eta = eta + joint_precision * (row[2 * n3: 2 * n3 + m] - q)
-        step, sigma = solve_information(  # Eq. 15-16
-            information, eta, covariance)
-        if dt is not None:
-            reach = self._velocity * dt
-            step = np.minimum(np.maximum(step, -reach), reach)
-        q_next = np.minimum(np.maximum(q + step, self._lower), self._upper)
-        return q_next, sigma, (
+        if distance_constraints is None:
+            distance_constraints = self._no_distances
+        gradients, pushes, variances = distance_constraints
+        q = np.asarray(q, dtype=float)
+        reach = self._unlimited if dt is None else self._velocity * dt
+        q_next, sigma, ok = incremental_step(
+            row, q, x_E, np.ascontiguousarray(jacobian, dtype=float),
+            np.asarray(objects, dtype=float).reshape(n, 3), free,
+            task_precision, task_weighted, information, eta,
+            np.ascontiguousarray(gradients, dtype=float),
+            np.asarray(pushes, dtype=float),
+            np.asarray(variances, dtype=float), self.damping,
+            self.singular_value_floor, self._rest_precision,
+            self.joint_constraints, reach, self._lower, self._upper,
+            bool(covariance))
+        if not ok:
+            raise np.linalg.LinAlgError(SINGULAR)
+        return q_next, sigma if covariance else None, (
             float(row[self._gripper_column]) if self._has_gripper else None)
+
+
+@njit(cache=True)
+def interpolate_row(grid, table, t):
+    """The row of `table` (one per time of `grid`) at time t, linearly
+    interpolated, t clamped to the grid."""
+    i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
+    w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
+    return (1.0 - w) * table[i - 1] + w * table[i]
+
+
+@njit(cache=True)
+def incremental_step(row, q, x_E, J, objects, free, task_precision,
+                     task_weighted, information, eta, gradients, pushes,
+                     variances, damping, singular_value_floor,
+                     rest_precision, joint_constraints, reach, lower, upper,
+                     covariance):
+    """`IncrementalPolicy.step` on arrays (compiled: it runs at 1 kHz in
+    the controller): (q_next, Sigma_hat or a (0, 0) array, False if the
+    fused information is singular).
+
+    `row` is the learned table at t + 1 (relation means, variances, joint
+    means, variances); `task_precision`, `task_weighted` (3,) and
+    `information`, `eta` are Gaussians already summed in task and joint
+    space, which the relations, the distance constraints, the rest prior
+    and the joint relation join.
+    """
+    n, m = len(objects), len(q)
+    n3 = 3 * n
+    # Eq. 11: the end-effector displacement each relation asks for, summed
+    # in task space with its precision (a held object's relation asks
+    # nothing: it moves with the end effector).
+    task_precision = task_precision.copy()
+    task_weighted = task_weighted.copy()
+    for i in range(n):
+        if free[i]:
+            for a in range(3):
+                precision = 1.0 / row[n3 + 3 * i + a]
+                task_precision[a] += precision
+                task_weighted[a] += precision * (
+                    objects[i, a] - x_E[a] - row[3 * i + a])
+    if n or task_precision.any():  # Eq. 12-13
+        L, e = mapped_information(J, np.diag(task_precision), task_weighted,
+                                  damping, singular_value_floor)
+        information = information + L
+        eta = eta + e
+    if len(gradients):  # the whole-body obstacle constraints
+        L, e = distance_information_arrays(
+            gradients, pushes, variances, damping, singular_value_floor)
+        information = information + L
+        eta = eta + e
+    for j in range(m):
+        information[j, j] += rest_precision
+    if joint_constraints:  # Eq. 14: the joint relation, in joint space
+        for j in range(m):
+            precision = 1.0 / row[2 * n3 + m + j]
+            information[j, j] += precision
+            eta[j] += precision * (row[2 * n3 + j] - q[j])
+    step, sigma, ok = cholesky_solve(information, eta, covariance)  # Eq. 15-16
+    q_next = np.minimum(np.maximum(q + np.minimum(np.maximum(
+        step, -reach), reach), lower), upper)
+    return q_next, sigma, ok
 
 
 def _limits(values, m, default):

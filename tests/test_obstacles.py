@@ -348,11 +348,12 @@ def test_every_body_and_obstacle_at_once(scene_factory):
     scene.place("link_b", X_WB)
     scene.place("cup", X_WC)
     scene.hold(1.0)
-    a, b_crate, b_ball = scene.constraints(t=1.0)
-    # One per (body, obstacle), sorted by body then distance.
+    a, b_ball, b_crate = scene.constraints(t=1.0)
+    # One per (body, obstacle), in the order of the robot bodies, then of
+    # the obstacles.
     check_constraint(scene, a, "link_a", BALL, d_a, n_a, w_a)
-    check_constraint(scene, b_crate, "link_b", CRATE, d_c, n_c, w_c)
     check_constraint(scene, b_ball, "link_b", BALL, d_b, n_b, w_b)
+    check_constraint(scene, b_crate, "link_b", CRATE, d_c, n_c, w_c)
 
 
 # ------------------------------------------------------- ClearanceMonitor
