@@ -42,7 +42,9 @@ class ObstacleConstraintSource(LeafSystem):
 
     What does not change during a simulation is read from the first
     context that needs it and kept: which robot-obstacle pairs SceneGraph
-    filters, and the poses of obstacles welded to the world.
+    filters, and the poses of obstacles welded to the world; so is the list
+    of pairs to ask for each combination of seen obstacles and held
+    objects.
 
     The distances are asked pair by pair, robot geometry against obstacle:
     SceneGraph's all-pairs query would also return everything else near

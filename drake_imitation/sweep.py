@@ -530,8 +530,9 @@ class ResultsTable:
     back from the file hold strings.
     """
 
-    def __init__(self, path):
+    def __init__(self, path, params=()):
         self.path = Path(path)
+        self.params = list(params)  # the --set keys, columns from the start
         self.rows = {}
         if self.path.exists():
             try:
@@ -561,7 +562,7 @@ class ResultsTable:
         rank = {t: i for i, t in enumerate(order)}
         rows = sorted(self.rows.values(), key=lambda r: rank.get(
             r["trial_id"], len(rank)))
-        columns = _columns(rows)
+        columns = _columns(rows, self.params)
         with atomic_path(self.path) as tmp:
             with tmp.open("w", newline="") as f:
                 writer = csv.DictWriter(f, fieldnames=columns,
@@ -571,9 +572,10 @@ class ResultsTable:
                     writer.writerow({k: _cell(row.get(k)) for k in columns})
 
 
-def _columns(rows):
+def _columns(rows, params=()):
     seen = list(dict.fromkeys(k for r in rows for k in r))
-    params = [k for k in seen if "." in k]
+    params = list(dict.fromkeys(
+        [*params, *(k for k in seen if "." in k)]))
     metrics = [k for k in seen if k not in params and k not in (
         "trial_id", "seed", "status", "error", "wall_s", "worker")]
     metrics.sort(key=lambda k: (_METRIC_ORDER.index(k) if k in _METRIC_ORDER
@@ -645,7 +647,7 @@ def run_sweep(scenario_path, settings=(), *, seeds=1, out_dir, workers=None,
                              f"{workers!r}")
     out = Path(out_dir)
     _check_manifest(out, path, text)
-    table = ResultsTable(out / RESULTS_FILE)
+    table = ResultsTable(out / RESULTS_FILE, [s.key for s in resolved])
     order = [t.trial_id for t in trials]
     pending = []
     for trial in trials:

@@ -322,3 +322,24 @@ def test_convergence_scenario_is_a_1_m_carry_within_reach():
     new = scenario.reproduction.placements
     assert 0.9 <= np.linalg.norm(np.subtract(new["cup"], new["target"])[:2]
                                  ) <= 1.2
+
+
+def test_report_row_of_a_global_run_without_a_plan():
+    from drake_imitation.report import render_report
+
+    failure = "no plan within reproduction.planner.budget_s = 0.5 s"
+    results = {"quick": True, "wall_s": 60.0, "study": None, "figures": [],
+               "scenarios": [{
+                   "name": "u_obstacle", "figure": "Fig. 10",
+                   "what": "a U-shaped obstacle", "wall_s": 12.0,
+                   "metrics": {"success": False,
+                               "planning_failure": failure}}]}
+    text = render_report(results)
+    header, _, row = [line for line in text.splitlines()
+                      if line.startswith("|")]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:4] == ["u_obstacle", "Fig. 10", "a U-shaped obstacle",
+                         "failure"]
+    assert cells[4] == "no plan: " + failure
+    assert cells[5:9] == ["not measured"] * 4
+    assert row.count("|") == header.count("|")

@@ -564,6 +564,15 @@ def test_results_table_rows_survive_a_reload(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["results.csv"]
 
 
+def test_results_table_without_rows_has_the_set_columns(tmp_path):
+    path = tmp_path / "results.csv"
+    sweep.ResultsTable(path, ["learning.bandwidth", "demonstration.seed"]
+                       ).write()
+    assert path.read_text().splitlines() == [
+        "trial_id,learning.bandwidth,demonstration.seed,seed,status,error,"
+        "wall_s,worker"]
+
+
 def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "tqdm", None)
     bar = sweep._Progress(3)
