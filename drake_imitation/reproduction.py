@@ -203,10 +203,18 @@ class IncrementalPolicy:
             distance_constraints = self._no_distances
         gradients, pushes, variances = distance_constraints
         q = np.asarray(q, dtype=float)
+        jacobian = np.ascontiguousarray(jacobian, dtype=float)
+        objects = np.asarray(objects, dtype=float)
+        for name, value, shape in (
+                ("q", q, (m,)), ("end_effector", x_E, (3,)),
+                ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
+                ("attached", free, (n,))):
+            if value.shape != shape:
+                raise ImitationError(f"IncrementalPolicy.step: {name} must "
+                                     f"have shape {shape}, got {value.shape}")
         reach = self._unlimited if dt is None else self._velocity * dt
         q_next, sigma, ok = incremental_step(
-            row, q, x_E, np.ascontiguousarray(jacobian, dtype=float),
-            np.asarray(objects, dtype=float).reshape(n, 3), free,
+            row, q, x_E, jacobian, objects, free,
             task_precision, task_weighted, information, eta,
             np.ascontiguousarray(gradients, dtype=float),
             np.asarray(pushes, dtype=float),

@@ -61,6 +61,25 @@ def test_one_step_is_closed_form():
     assert grip is None
 
 
+@pytest.mark.parametrize("argument, call", [
+    ("q", lambda p: p.step(0.01, np.zeros(2), np.zeros(3), np.eye(3),
+                           [np.zeros(3)])),
+    ("end_effector", lambda p: p.step(0.01, np.zeros(3), np.zeros(2),
+                                      np.eye(3), [np.zeros(3)])),
+    ("jacobian", lambda p: p.step(0.01, np.zeros(3), np.zeros(3),
+                                  np.eye(3)[:, :2], [np.zeros(3)])),
+    ("objects", lambda p: p.step(0.01, np.zeros(3), np.zeros(3), np.eye(3),
+                                 [np.zeros(3)] * 2)),
+    ("attached", lambda p: p.step(0.01, np.zeros(3), np.zeros(3), np.eye(3),
+                                  [np.zeros(3)], attached=[True, False])),
+])
+def test_step_names_an_argument_of_the_wrong_shape(argument, call):
+    policy = IncrementalPolicy(model_of(cup=constant_track(0.0, 1e-3)), 3,
+                               joint_constraints=False)
+    with pytest.raises(ImitationError, match=f"step: {argument} must have"):
+        call(policy)
+
+
 def test_one_constant_relation_converges_to_object_minus_mean():
     c = np.array([0.05, -0.02, 0.1])
     x_o = np.array([0.4, 0.1, 0.9])
