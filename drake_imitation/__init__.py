@@ -9,7 +9,8 @@ reproduced by fusing those Gaussians in joint space, in new situations and
 on other arms.
 
 The core (demonstrations, alignment, relations, fusion, incremental and
-global reproduction) is pure numpy; the Drake parts (PlantKinematics,
+global reproduction) is numpy (the controller's per-update formulas
+compiled with numba); the Drake parts (PlantKinematics,
 systems, scenarios, simulation) load pydrake on first use, so
 `import drake_imitation` stays light.
 """

@@ -91,7 +91,8 @@ class ObstacleConstraintSource(LeafSystem):
         self._num_held = len(held_bodies)
         self._plant = plant
         self._candidates = None  # what to measure (read once)
-        self._welded = None  # poses of the obstacles welded to the world
+        self._welded = None  # poses of the obstacles when first read
+        self._free = None  # indices of the obstacles not welded
         self._plans = {}  # (obstacles seen, objects held) -> _Plan
 
     def _Calc(self, context, output):
@@ -108,14 +109,14 @@ class ObstacleConstraintSource(LeafSystem):
         pairs = [distance(geometry, obstacle)
                  for geometry, obstacle in plan.asked]
         distances = np.array([pair.distance for pair in pairs])
-        chosen = _closest_in_reach(distances, plan.slots, plan.alphas)
+        chosen = _closest_in_reach(distances, plan.slots,
+                                   self._parameters[0][plan.obstacles])
         if not len(chosen):
             output.set_value(_NONE)
             return
         pairs = [pairs[i] for i in chosen]
         robot_is_A = plan.robot_is_A[chosen]
-        R_WO, p_WO = self._welded or _poses_in_world(
-            query, [obstacle for obstacle, _ in self._obstacles])
+        R_WO, p_WO = self._obstacle_poses(query)
         points, normals, distances, alphas, betas, length_scales = (
             _constraint_arrays(
                 chosen, distances, robot_is_A,
@@ -132,17 +133,16 @@ class ObstacleConstraintSource(LeafSystem):
     def _plan(self, t, held):
         """The pairs to ask at time t with these objects held (kept: there
         are few combinations)."""
-        key = (t >= self._last_appearance or tuple(
-            t >= c.appear_time for _, c in self._obstacles),
-            (np.asarray(held) > 0.5).tobytes())
+        seen = t >= self._last_appearance or tuple(
+            t >= c.appear_time for _, c in self._obstacles)
+        holding = np.asarray(held) > 0.5
+        key = (seen, holding.tobytes())
         plan = self._plans.get(key)
         if plan is None:
-            seen = [t >= c.appear_time for _, c in self._obstacles]
-            holding = np.asarray(held) > 0.5
             plan = self._plans[key] = _Plan.of([
                 c for c in self._candidates
-                if seen[c.obstacle] and (c.held < 0 or holding[c.held])],
-                self._names)
+                if (seen is True or seen[c.obstacle])
+                and (c.held < 0 or holding[c.held])], self._names)
         return plan
 
     def _read_scene(self, query):
@@ -150,24 +150,36 @@ class ObstacleConstraintSource(LeafSystem):
         geometries SceneGraph measures against each obstacle (it will not
         measure a filtered pair), and which of the two it reports as
         geometry A (it orders a pair by id, not by the order asked); the
-        poses of the obstacles if all are welded to the world."""
+        obstacles' poses as first read, and which obstacles are not welded
+        to the world (their poses are read again at every update)."""
         inspector = query.inspector()
         order = list(dict.fromkeys(body for _, body, _ in self._geometries))
         self._candidates = [
-            _Candidate(geometry, obstacle, body, k, i, config.alpha,
+            _Candidate(geometry, obstacle, body, k, i,
                        query.ComputeSignedDistancePairClosestPoints(
                            geometry, obstacle).id_A == geometry,
                        slot=order.index(body) * len(self._obstacles) + k)
             for k, (obstacle, config) in enumerate(self._obstacles)
             for geometry, body, i in self._geometries
             if not inspector.CollisionFiltered(geometry, obstacle)]
-        obstacles = [obstacle for obstacle, _ in self._obstacles]
-        if all(self._is_welded(inspector, o) for o in obstacles):
-            self._welded = _poses_in_world(query, obstacles)
+        self._welded = _poses_in_world(
+            query, [obstacle for obstacle, _ in self._obstacles])
+        self._free = [k for k, (obstacle, _) in enumerate(self._obstacles)
+                      if not self._is_welded(inspector, obstacle)]
 
     def _is_welded(self, inspector, geometry):
         body = self._plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
         return body is not None and self._plant.IsAnchored(body)
+
+    def _obstacle_poses(self, query):
+        """(R_WO (k, 3, 3), p_WO (k, 3)) of the obstacles: those welded to
+        the world as read once, the others now."""
+        if not self._free:
+            return self._welded
+        R_WO, p_WO = (a.copy() for a in self._welded)
+        R_WO[self._free], p_WO[self._free] = _poses_in_world(
+            query, [self._obstacles[k][0] for k in self._free])
+        return R_WO, p_WO
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,7 +192,6 @@ class _Candidate:
     body: str
     obstacle: int
     held: int  # index into held_objects, -1 for the robot's own
-    alpha: float
     robot_is_A: bool
     slot: int
 
@@ -194,7 +205,6 @@ class _Plan:
     names: list  # of the obstacles
     slots: np.ndarray
     obstacles: np.ndarray
-    alphas: np.ndarray
     robot_is_A: np.ndarray
 
     @classmethod
@@ -207,12 +217,11 @@ class _Plan:
             slots=np.array([c.slot for c in candidates], dtype=np.int64),
             obstacles=np.array([c.obstacle for c in candidates],
                                dtype=np.int64),
-            alphas=np.array([c.alpha for c in candidates], dtype=float),
             robot_is_A=np.array([c.robot_is_A for c in candidates],
                                 dtype=bool))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _closest_in_reach(distances, slots, alphas):
     """Indices of the closest candidate of each slot (the candidates sorted
     by slot) among those within their alpha, in slot order."""
@@ -232,7 +241,7 @@ def _closest_in_reach(distances, slots, alphas):
     return np.array(chosen, dtype=np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
                        obstacles, R_WO, p_WO, parameters):
     """The output's arrays for the chosen candidates: (points, normals,
@@ -253,6 +262,14 @@ def _constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
     ks = obstacles[chosen]
     return (points, normals, distances[chosen], parameters[0][ks],
             parameters[1][ks], parameters[2][ks])
+
+
+# Compiled when imported (see `fusion`).
+_closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
+_constraint_arrays(np.zeros(1, dtype=np.int64), np.ones(1),
+                   np.ones(1, dtype=bool), np.ones((1, 3)), np.ones((1, 3)),
+                   np.zeros(1, dtype=np.int64), np.ones((1, 3, 3)),
+                   np.ones((1, 3)), np.ones((3, 1)))
 
 
 def _poses_in_world(query, geometries):

@@ -8,7 +8,8 @@ away from the obstacle, with a variance that grows with the distance
 closest point of every link (`ClearanceConstraint(s)`) act on that point's
 distance alone: `distance_gaussians` gives the wanted change of each
 distance and its variance, which the controller fuses along the normal.
-Pure numpy; no pydrake.
+Pure numpy, no pydrake; `distance_gaussian_arrays` is numba-compiled (the
+controller calls it at every update).
 """
 
 import dataclasses
@@ -101,12 +102,16 @@ def distance_gaussians(distances, alphas, betas, length_scales):
           for a in (distances, alphas, betas, length_scales)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def distance_gaussian_arrays(d, alphas, betas, length_scales):
     """`distance_gaussians` on (k,) arrays (compiled: the controller calls
-    it at every update)."""
+    it at every update; compiled when this module is imported, see
+    `fusion`)."""
     exponent = np.minimum((np.maximum(d, 0.0) / length_scales) ** 2, 700.0)
     return np.maximum(alphas - d, 0.0), betas * np.exp(exponent)
+
+
+distance_gaussian_arrays(*np.ones((4, 1)))
 
 
 def obstacle_constraint(point, obstacle):
@@ -224,5 +229,5 @@ class ClearanceConstraints:
 
     def distance_gaussians(self):
         """(pushes (k,), variances (k,)): `distance_gaussians` of all."""
-        return distance_gaussian_arrays(self.distances, self.alphas,
-                                        self.betas, self.length_scales)
+        return distance_gaussians(self.distances, self.alphas, self.betas,
+                                  self.length_scales)

@@ -62,9 +62,13 @@ class PlantKinematics:
         spatial = self.plant.CalcJacobianSpatialVelocity(
             self._context, JacobianWrtVariable.kQDot, self.frame,
             self._origin, self._world, self._world)
-        p_WE = self.frame.CalcPoseInWorld(self._context).translation()
-        self._end_effector = (p_WE, spatial[3:], spatial[:3])
-        return p_WE, spatial[3:]
+        # Writable C-ordered copies (Drake's are read-only, column-major):
+        # the compiled `_gradients_along_normals` has one signature.
+        p_WE = self.frame.CalcPoseInWorld(self._context).translation().copy()
+        J_v, J_w = np.ascontiguousarray(spatial[3:]), np.ascontiguousarray(
+            spatial[:3])
+        self._end_effector = (p_WE, J_v, J_w)
+        return p_WE, J_v
 
     def distance_gradients(self, bodies, points, normals):
         """(k, m) gradients n_i^T J_i(q) of k points' distances along their
@@ -96,9 +100,15 @@ class PlantKinematics:
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (bodies, np.array(
                 [self._joint_mask(body) for body in bodies]))
+        points = np.array(points, dtype=float, order="C")
+        normals = np.array(normals, dtype=float, order="C")
+        if points.shape != (len(bodies), 3) or normals.shape != points.shape:
+            raise ValueError(
+                f"distance_gradients: {len(bodies)} bodies need points and "
+                f"normals of shape ({len(bodies)}, 3), got {points.shape} "
+                f"and {normals.shape}")
         return _gradients_along_normals(
-            p_WE, J_v, J_w, np.ascontiguousarray(points, dtype=float),
-            np.ascontiguousarray(normals, dtype=float), self._mask_rows[1])
+            p_WE, J_v, J_w, points, normals, self._mask_rows[1])
 
     def _joint_mask(self, body):
         mask = self._masks.get(body)
@@ -155,7 +165,7 @@ def _joints_moving_each_body(plant):
     return masks
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
     """n_i^T (v_j + w_j x (p_i - p_E)) = n_i^T v_j + ((p_i - p_E) x n_i)
     . w_j for every point i and joint j, times the joint masks (compiled:
@@ -174,3 +184,8 @@ def _gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
                 + r_x_n[0] * J_w[0, j] + r_x_n[1] * J_w[1, j]
                 + r_x_n[2] * J_w[2, j])
     return out
+
+
+_gradients_along_normals(  # compiled when imported (see `fusion`)
+    np.zeros(3), np.ones((3, 2)), np.ones((3, 2)), np.ones((1, 3)),
+    np.ones((1, 3)), np.ones((1, 2)))

@@ -8,8 +8,9 @@ obstacle constraints). `reproduce` runs it over a kinematic model alone; the
 Drake `RelationController` runs the same policy inside a simulation.
 
 Pure numpy, no pydrake; the step's arithmetic is compiled by numba
-(`incremental_step`), because the controller runs it at 1 kHz and numpy's
-per-call overhead on these 3 x 7 arrays was most of the update's time.
+(`fusion.incremental_step`), because the controller runs it at 1 kHz and
+numpy's per-call overhead on these 3 x 7 arrays was most of the update's
+time.
 """
 
 import dataclasses
@@ -20,10 +21,8 @@ from numba import njit
 
 from drake_imitation.errors import ImitationError
 from drake_imitation.fusion import (
-    SINGULAR,
-    cholesky_solve,
-    distance_information_arrays,
-    mapped_information,
+    check_status,
+    incremental_step,
     task_information,
 )
 from drake_imitation.obstacles import obstacle_constraint
@@ -181,7 +180,7 @@ class IncrementalPolicy:
         """
         row = self._lookup(t_next)
         m, n = self.num_positions, len(self.relation_names)
-        x_E = np.array(end_effector, dtype=float)  # writable: one signature
+        x_E = np.array(end_effector, dtype=float)
         free = (np.ones(n, dtype=bool) if attached is None
                 else ~np.asarray(attached, dtype=bool))
         # The paper's obstacles at the end effector join the relations in
@@ -201,93 +200,44 @@ class IncrementalPolicy:
             eta = eta + e
         if distance_constraints is None:
             distance_constraints = self._no_distances
-        gradients, pushes, variances = distance_constraints
-        q = np.asarray(q, dtype=float)
-        jacobian = np.ascontiguousarray(jacobian, dtype=float)
-        objects = np.asarray(objects, dtype=float)
+        # Writable C arrays: the compiled step has one signature for them.
+        q = np.array(q, dtype=float)
+        jacobian = np.array(jacobian, dtype=float, order="C")
+        objects = np.array(objects, dtype=float)
+        gradients, pushes, variances = (
+            np.array(a, dtype=float, order="C") for a in distance_constraints)
+        k = len(pushes)
         for name, value, shape in (
                 ("q", q, (m,)), ("end_effector", x_E, (3,)),
                 ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
-                ("attached", free, (n,))):
+                ("attached", free, (n,)),
+                ("distance_constraints gradients", gradients, (k, m)),
+                ("distance_constraints variances", variances, (k,))):
             if value.shape != shape:
                 raise ImitationError(f"IncrementalPolicy.step: {name} must "
                                      f"have shape {shape}, got {value.shape}")
         reach = self._unlimited if dt is None else self._velocity * dt
-        q_next, sigma, ok = incremental_step(
+        q_next, sigma, status = incremental_step(
             row, q, x_E, jacobian, objects, free,
-            task_precision, task_weighted, information, eta,
-            np.ascontiguousarray(gradients, dtype=float),
-            np.asarray(pushes, dtype=float),
-            np.asarray(variances, dtype=float), self.damping,
+            task_precision, task_weighted, information, eta, gradients,
+            pushes, variances, self.damping,
             self.singular_value_floor, self._rest_precision,
             self.joint_constraints, reach, self._lower, self._upper,
             bool(covariance))
-        if not ok:
-            raise np.linalg.LinAlgError(SINGULAR)
+        check_status(status, "IncrementalPolicy.step: q, end_effector, "
+                     "jacobian, objects, the constraints or the precision "
+                     "of a learned variance of 0")
         return q_next, sigma if covariance else None, (
             float(row[self._gripper_column]) if self._has_gripper else None)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def interpolate_row(grid, table, t):
     """The row of `table` (one per time of `grid`) at time t, linearly
     interpolated, t clamped to the grid."""
     i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
     w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
     return (1.0 - w) * table[i - 1] + w * table[i]
-
-
-@njit(cache=True)
-def incremental_step(row, q, x_E, J, objects, free, task_precision,
-                     task_weighted, information, eta, gradients, pushes,
-                     variances, damping, singular_value_floor,
-                     rest_precision, joint_constraints, reach, lower, upper,
-                     covariance):
-    """`IncrementalPolicy.step` on arrays (compiled: it runs at 1 kHz in
-    the controller): (q_next, Sigma_hat or a (0, 0) array, False if the
-    fused information is singular).
-
-    `row` is the learned table at t + 1 (relation means, variances, joint
-    means, variances); `task_precision`, `task_weighted` (3,) and
-    `information`, `eta` are Gaussians already summed in task and joint
-    space, which the relations, the distance constraints, the rest prior
-    and the joint relation join.
-    """
-    n, m = len(objects), len(q)
-    n3 = 3 * n
-    # Eq. 11: the end-effector displacement each relation asks for, summed
-    # in task space with its precision (a held object's relation asks
-    # nothing: it moves with the end effector).
-    task_precision = task_precision.copy()
-    task_weighted = task_weighted.copy()
-    for i in range(n):
-        if free[i]:
-            for a in range(3):
-                precision = 1.0 / row[n3 + 3 * i + a]
-                task_precision[a] += precision
-                task_weighted[a] += precision * (
-                    objects[i, a] - x_E[a] - row[3 * i + a])
-    if n or task_precision.any():  # Eq. 12-13
-        L, e = mapped_information(J, np.diag(task_precision), task_weighted,
-                                  damping, singular_value_floor)
-        information = information + L
-        eta = eta + e
-    if len(gradients):  # the whole-body obstacle constraints
-        L, e = distance_information_arrays(
-            gradients, pushes, variances, damping, singular_value_floor)
-        information = information + L
-        eta = eta + e
-    for j in range(m):
-        information[j, j] += rest_precision
-    if joint_constraints:  # Eq. 14: the joint relation, in joint space
-        for j in range(m):
-            precision = 1.0 / row[2 * n3 + m + j]
-            information[j, j] += precision
-            eta[j] += precision * (row[2 * n3 + j] - q[j])
-    step, sigma, ok = cholesky_solve(information, eta, covariance)  # Eq. 15-16
-    q_next = np.minimum(np.maximum(q + np.minimum(np.maximum(
-        step, -reach), reach), lower), upper)
-    return q_next, sigma, ok
 
 
 def _limits(values, m, default):
@@ -403,3 +353,6 @@ def _object_array(objects, names, t):
 
 
 __all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]
+
+
+interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)  # compiled now

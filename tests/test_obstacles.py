@@ -10,6 +10,7 @@
 """
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 
@@ -354,6 +355,47 @@ def test_every_body_and_obstacle_at_once(scene_factory):
     check_constraint(scene, a, "link_a", BALL, d_a, n_a, w_a)
     check_constraint(scene, b_ball, "link_b", BALL, d_b, n_b, w_b)
     check_constraint(scene, b_crate, "link_b", CRATE, d_c, n_c, w_c)
+
+
+def test_an_obstacle_not_welded_is_followed_where_it_moves():
+    # A ball on a free body (say, one a person moves): the source reads its
+    # pose at every update, not once as for the welded ones.
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.0), builder)
+    inertia = SpatialInertia.SolidSphereWithMass(0.1, 0.05)
+    bodies = {}
+    for name, radius in (("link_a", R_A), ("drifter", BALL.size[0])):
+        bodies[name] = plant.AddRigidBody(name, inertia)
+        gid = plant.RegisterCollisionGeometry(
+            bodies[name], RigidTransform(), Sphere(radius),
+            f"{name}_collision", CoulombFriction(0.5, 0.5))
+    welded_ball = add_obstacle(plant, BALL)  # and one welded, far away
+    plant.Finalize()
+    drifter = dataclasses.replace(BALL, name="drifter", position=[0, 0, 0])
+    source = builder.AddSystem(ObstacleConstraintSource(
+        plant, [bodies["link_a"]], bodies["link_a"], [],
+        [(welded_ball, BALL), (gid, drifter)]))
+    builder.Connect(scene_graph.get_query_output_port(),
+                    source.GetInputPort("geometry_query"))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetFreeBodyPose(plant_context, bodies["link_a"],
+                          RigidTransform([0.0, 0.0, 3.0]))
+    for p_drifter in ([0.0, 0.0, 2.8], [0.03, 0.0, 2.78]):
+        plant.SetFreeBodyPose(plant_context, bodies["drifter"],
+                              RigidTransform(p_drifter))
+        (c,) = source.GetOutputPort("obstacle_constraints").Eval(
+            source.GetMyContextFromRoot(context))
+        offset = np.array([0.0, 0.0, 3.0]) - p_drifter
+        d = np.linalg.norm(offset)
+        n = offset / d
+        assert c.obstacle == "drifter"
+        assert c.distance == pytest.approx(d - R_A - BALL.size[0], abs=ATOL)
+        np.testing.assert_allclose(c.normal, n, atol=ATOL)
+        np.testing.assert_allclose(c.point, [0.0, 0.0, 3.0] - R_A * n,
+                                   atol=ATOL)
 
 
 # ------------------------------------------------------- ClearanceMonitor

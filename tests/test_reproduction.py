@@ -72,12 +72,37 @@ def test_one_step_is_closed_form():
                                  [np.zeros(3)] * 2)),
     ("attached", lambda p: p.step(0.01, np.zeros(3), np.zeros(3), np.eye(3),
                                   [np.zeros(3)], attached=[True, False])),
+    ("distance_constraints gradients", lambda p: p.step(
+        0.01, np.zeros(3), np.zeros(3), np.eye(3), [np.zeros(3)],
+        distance_constraints=(np.ones((1, 4)), [0.1], [1e-3]))),
+    ("distance_constraints variances", lambda p: p.step(
+        0.01, np.zeros(3), np.zeros(3), np.eye(3), [np.zeros(3)],
+        distance_constraints=(np.ones((1, 3)), [0.1], [1e-3, 1e-3]))),
 ])
 def test_step_names_an_argument_of_the_wrong_shape(argument, call):
     policy = IncrementalPolicy(model_of(cup=constant_track(0.0, 1e-3)), 3,
                                joint_constraints=False)
     with pytest.raises(ImitationError, match=f"step: {argument} must have"):
         call(policy)
+
+
+@pytest.mark.parametrize("where", ["q", "objects", "jacobian", "distance"])
+def test_step_refuses_a_nan_by_name(where):
+    policy = IncrementalPolicy(model_of(cup=constant_track(0.0, 1e-3)), 3,
+                               joint_constraints=False)
+    q, objects, jacobian = np.zeros(3), [np.zeros(3)], np.eye(3)
+    distances = (np.ones((1, 3)), [0.1], [1e-3])
+    if where == "q":
+        q = np.array([0.0, np.nan, 0.0])
+    elif where == "objects":
+        objects = [np.array([np.inf, 0.0, 0.0])]
+    elif where == "jacobian":
+        jacobian = np.full((3, 3), np.nan)
+    else:
+        distances = (np.ones((1, 3)), [np.nan], [1e-3])
+    with pytest.raises(ImitationError, match="not finite"):
+        policy.step(0.01, q, np.zeros(3), jacobian, objects,
+                    distance_constraints=distances)
 
 
 def test_one_constant_relation_converges_to_object_minus_mean():

@@ -140,6 +140,10 @@ def test_distance_gradients_need_a_configuration_and_a_known_body(
     kinematics.position_and_jacobian(Q0)
     with pytest.raises(ValueError, match="'elbow' is not a body"):
         kinematics.distance_gradients(["elbow"], [[0, 0, 1]], [[1, 0, 0]])
+    # A point or normal per body, or the compiled loop would read past them.
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        kinematics.distance_gradients(["hand", "forearm"], [[0, 0, 1]],
+                                      [[1, 0, 0], [0, 1, 0]])
 
 
 def test_distance_gradients_refuse_a_branch_off_the_chain():

@@ -1,0 +1,84 @@
+"""The numba-compiled functions: compiled once, when their module is
+imported, and never against a stale copy of another module."""
+
+import importlib
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+from numba.core.registry import CPUDispatcher
+
+import drake_imitation
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def compiled_functions():
+    """(module, name, dispatcher) of every compiled function defined in
+    the package."""
+    out = []
+    for info in pkgutil.iter_modules(drake_imitation.__path__):
+        module = importlib.import_module(f"drake_imitation.{info.name}")
+        for name, value in vars(module).items():
+            if (isinstance(value, CPUDispatcher)
+                    and value.py_func.__module__ == module.__name__):
+                out.append((module, name, value))
+    return out
+
+
+def test_compiled_functions_call_only_their_own_module():
+    # numba checks a cached function against its own file only: one that
+    # called another module's compiled function would keep running that
+    # function's old code after an edit of the other module.
+    found = compiled_functions()
+    assert len(found) >= 9, [name for _, name, _ in found]
+    for module, name, dispatcher in found:
+        for called in dispatcher.py_func.__code__.co_names:
+            value = vars(module).get(called)
+            if isinstance(value, CPUDispatcher):
+                assert value.py_func.__module__ == module.__name__, (
+                    f"{module.__name__}.{name} calls the compiled "
+                    f"{value.py_func.__module__}.{called}")
+
+
+def test_a_run_compiles_nothing_more_than_the_imports():
+    # A short reproduction with the whole-body constraints acting from the
+    # start (a ball on the hand) and the cup held, in a fresh process: every
+    # compiled function keeps the one signature its module's import
+    # compiled, so no timed run pays for the compiler.
+    code = """
+import numpy as np
+from numba.core.registry import CPUDispatcher
+import drake_imitation.experiment, drake_imitation.station
+import drake_imitation.obstacle_source, drake_imitation.plant_kinematics
+from drake_imitation.experiment import run_reproduction
+from drake_imitation.relations import GaussianTrack, TaskModel
+from drake_imitation.scenario import load_scenario
+from drake_imitation.station import make_arm_kinematics
+import sys
+mods = [m for n, m in sys.modules.items() if n.startswith("drake_imitation")]
+def signatures():
+    return {f"{m.__name__}.{k}": len(v.signatures) for m in mods
+            for k, v in vars(m).items() if isinstance(v, CPUDispatcher)
+            and v.py_func.__module__ == m.__name__}
+before = signatures()
+scenario = load_scenario("scenarios/pick_and_place_obstacle.yaml")
+scenario.reproduction.joint_constraints = False
+(ball,) = scenario.reproduction.obstacles
+kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+ball.position = list(kinematics.position(
+    np.array(scenario.imitator.initial_positions)))
+times = [0.0, 1.0]
+track = GaussianTrack(times, np.zeros((2, 3)), np.full((2, 3), 1e-3))
+model = TaskModel(duration=1.0, relations={"cup": track, "target": track})
+run = run_reproduction(scenario, model, duration=0.1)
+assert run["controller"].update_seconds, "the controller never ran"
+after = signatures()
+assert after == before and set(after.values()) == {1}, (before, after)
+print(len(after), "compiled functions, one signature each")
+"""
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "one signature each" in result.stdout
