@@ -276,11 +276,15 @@ def incremental_step(row, q, x_E, J, objects, free, task_precision,
     """
     n, m = len(objects), len(q)
     n3 = 3 * n
-    for values in (row, q, x_E, J.ravel(), objects.ravel(), task_precision,
-                   task_weighted, information.ravel(), eta, gradients.ravel(),
-                   pushes, variances):
-        if not np.all(np.isfinite(values)):
-            return q.copy(), np.zeros((0, 0)), NOT_FINITE
+    if not (np.isfinite(row).all() and np.isfinite(q).all()
+            and np.isfinite(x_E).all() and np.isfinite(J).all()
+            and np.isfinite(objects).all()
+            and np.isfinite(task_precision).all()
+            and np.isfinite(task_weighted).all()
+            and np.isfinite(information).all() and np.isfinite(eta).all()
+            and np.isfinite(gradients).all() and np.isfinite(pushes).all()
+            and np.isfinite(variances).all()):
+        return q.copy(), np.zeros((0, 0)), NOT_FINITE
     information, eta = information.copy(), eta.copy()
     # Eq. 11: the end-effector displacement each relation asks for, summed
     # in task space with its precision (a held object's relation asks

@@ -100,8 +100,8 @@ class PlantKinematics:
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (bodies, np.array(
                 [self._joint_mask(body) for body in bodies]))
-        points = np.array(points, dtype=float, order="C")
-        normals = np.array(normals, dtype=float, order="C")
+        points = np.ascontiguousarray(points, dtype=float)
+        normals = np.ascontiguousarray(normals, dtype=float)
         if points.shape != (len(bodies), 3) or normals.shape != points.shape:
             raise ValueError(
                 f"distance_gradients: {len(bodies)} bodies need points and "

@@ -180,7 +180,7 @@ class IncrementalPolicy:
         """
         row = self._lookup(t_next)
         m, n = self.num_positions, len(self.relation_names)
-        x_E = np.array(end_effector, dtype=float)
+        x_E = np.array(end_effector, dtype=float)  # Drake's is read-only
         free = (np.ones(n, dtype=bool) if attached is None
                 else ~np.asarray(attached, dtype=bool))
         # The paper's obstacles at the end effector join the relations in
@@ -200,22 +200,19 @@ class IncrementalPolicy:
             eta = eta + e
         if distance_constraints is None:
             distance_constraints = self._no_distances
-        # Writable C arrays: the compiled step has one signature for them.
-        q = np.array(q, dtype=float)
-        jacobian = np.array(jacobian, dtype=float, order="C")
-        objects = np.array(objects, dtype=float)
+        # C-ordered float arrays (writable ones, as the package passes,
+        # share one compiled signature).
+        q = np.asarray(q, dtype=float)
+        jacobian = np.ascontiguousarray(jacobian, dtype=float)
+        objects = np.ascontiguousarray(objects, dtype=float)
         gradients, pushes, variances = (
-            np.array(a, dtype=float, order="C") for a in distance_constraints)
+            np.ascontiguousarray(a, dtype=float) for a in distance_constraints)
         k = len(pushes)
-        for name, value, shape in (
-                ("q", q, (m,)), ("end_effector", x_E, (3,)),
-                ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
-                ("attached", free, (n,)),
-                ("distance_constraints gradients", gradients, (k, m)),
-                ("distance_constraints variances", variances, (k,))):
-            if value.shape != shape:
-                raise ImitationError(f"IncrementalPolicy.step: {name} must "
-                                     f"have shape {shape}, got {value.shape}")
+        if (q.shape != (m,) or x_E.shape != (3,) or jacobian.shape != (3, m)
+                or objects.shape != (n, 3) or free.shape != (n,)
+                or gradients.shape != (k, m) or variances.shape != (k,)):
+            self._shape_error(q, x_E, jacobian, objects, free, gradients,
+                              variances, k)
         reach = self._unlimited if dt is None else self._velocity * dt
         q_next, sigma, status = incremental_step(
             row, q, x_E, jacobian, objects, free,
@@ -229,6 +226,22 @@ class IncrementalPolicy:
                      "of a learned variance of 0")
         return q_next, sigma if covariance else None, (
             float(row[self._gripper_column]) if self._has_gripper else None)
+
+
+    def _shape_error(self, q, x_E, jacobian, objects, free, gradients,
+                     variances, k):
+        """Raises naming the first argument of a wrong shape (k: the
+        number of distance constraints, from their pushes)."""
+        m, n = self.num_positions, len(self.relation_names)
+        for name, value, shape in (
+                ("q", q, (m,)), ("end_effector", x_E, (3,)),
+                ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
+                ("attached", free, (n,)),
+                ("distance_constraints gradients", gradients, (k, m)),
+                ("distance_constraints variances", variances, (k,))):
+            if value.shape != shape:
+                raise ImitationError(f"IncrementalPolicy.step: {name} must "
+                                     f"have shape {shape}, got {value.shape}")
 
 
 @njit(cache=True, error_model="numpy")
