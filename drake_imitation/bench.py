@@ -23,7 +23,13 @@ JSON object with these stable names:
   and those whole-body constraints; `controller_with_obstacles_us`: both,
   one control step's obstacle-aware cost. Target <= 150.
   `obstacle_source_holding_us`: the source with the cup held (its
-  geometries are measured as the hand's too).
+  geometries are measured as the hand's too). The floors under them:
+  `policy_step_obstacles_us`, the compiled `IncrementalPolicy.step` alone
+  with those constraints (the rest of the controller update is ports and
+  kinematics); `scenegraph_pose_update_us` and `scenegraph_pair_query_us`,
+  SceneGraph's geometry pose update at a new arm state and one
+  robot-obstacle distance query, of the `scenegraph_pairs_asked` the
+  source asks.
 - `planning_s`: global planning (Sec. V-C) of `u_obstacle.yaml` with
   T = 100 time steps; `incremental_reproduction_s`: the simulated
   incremental reproduction of the same scenario (wall clock);
@@ -199,6 +205,7 @@ def bench_closed_loop(repeats):
 def bench_obstacles(repeats):
     """Whole-body obstacle constraints: 3 obstacles, 5 relations."""
     from pydrake.common.value import AbstractValue
+    from pydrake.geometry import Role
 
     from drake_imitation.demonstrator import SimulatedDemonstrator
     from drake_imitation.relation_controller import RelationController
@@ -274,7 +281,46 @@ def bench_obstacles(repeats):
         c.SetTime(1e-3 * k)
         controller.EvalUniquePeriodicDiscreteUpdate(c)
     update_us = float(np.median(controller.update_seconds) * 1e6)
+
+    # The floors under those figures: the compiled policy step alone, with
+    # the same constraints, and SceneGraph's pose update and pair query.
+    x_E, J = kinematics_probe.position_and_jacobian(q0)
+    pushes, variances = constraints.distance_gaussians()
+    distances = (kinematics_probe.distance_gradients(
+        constraints.bodies, constraints.points, constraints.normals),
+        pushes, variances)
+    objects = np.random.default_rng(0).uniform(-0.5, 0.5, (5, 3))
+    step_us = _median_us(lambda: policy.step(
+        0.5, q0, x_E, J, objects, dt=1e-3, attached=np.zeros(5, bool),
+        covariance=False, distance_constraints=distances),
+        200 * max(repeats, 1))
+    query_port = source.GetInputPort("geometry_query")
+    inspector = query_port.Eval(source_context).inspector()
+    balls = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
+             if inspector.GetName(g).endswith(tuple(
+                 f"{o.name}_collision" for o in obstacles))]
+    pairs = [(g, ball) for body in station.plant.GetBodyIndices(station.arm)
+             if not station.plant.IsAnchored(station.plant.get_body(body))
+             for g in station.plant.GetCollisionGeometriesForBody(
+                 station.plant.get_body(body)) for ball in balls]
+    first, each = [], []
+    for k in range(100 * max(repeats, 1)):
+        station.plant.SetPositions(plant_context, station.arm,
+                                   q0 + 0.02 * np.sin(k + np.arange(7)))
+        query = query_port.Eval(source_context)
+        start = time.perf_counter()
+        query.ComputeSignedDistancePairClosestPoints(*pairs[0])
+        first.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        for pair in pairs:
+            query.ComputeSignedDistancePairClosestPoints(*pair)
+        each.append((time.perf_counter() - start) / len(pairs))
+    pair_us = statistics.median(each) * 1e6
     return {
+        "policy_step_obstacles_us": step_us,
+        "scenegraph_pose_update_us": statistics.median(first) * 1e6 - pair_us,
+        "scenegraph_pair_query_us": pair_us,
+        "scenegraph_pairs_asked": float(len(pairs)),
         "obstacle_constraints_found": float(np.median(found)),
         "obstacle_source_us": source_us,
         "obstacle_source_holding_us": holding_us,

@@ -109,8 +109,7 @@ class ObstacleConstraintSource(LeafSystem):
         pairs = [distance(geometry, obstacle)
                  for geometry, obstacle in plan.asked]
         distances = np.array([pair.distance for pair in pairs])
-        chosen = _closest_in_reach(distances, plan.slots,
-                                   self._parameters[0][plan.obstacles])
+        chosen = _closest_in_reach(distances, plan.slots, plan.alphas)
         if not len(chosen):
             output.set_value(_NONE)
             return
@@ -142,7 +141,8 @@ class ObstacleConstraintSource(LeafSystem):
             plan = self._plans[key] = _Plan.of([
                 c for c in self._candidates
                 if (seen is True or seen[c.obstacle])
-                and (c.held < 0 or holding[c.held])], self._names)
+                and (c.held < 0 or holding[c.held])], self._names,
+                self._parameters[0])
         return plan
 
     def _read_scene(self, query):
@@ -205,10 +205,11 @@ class _Plan:
     names: list  # of the obstacles
     slots: np.ndarray
     obstacles: np.ndarray
+    alphas: np.ndarray  # of the obstacles
     robot_is_A: np.ndarray
 
     @classmethod
-    def of(cls, candidates, names):
+    def of(cls, candidates, names, alphas):
         candidates = sorted(candidates, key=lambda c: c.slot)
         return cls(
             asked=[(c.geometry, c.obstacle_geometry) for c in candidates],
@@ -217,6 +218,7 @@ class _Plan:
             slots=np.array([c.slot for c in candidates], dtype=np.int64),
             obstacles=np.array([c.obstacle for c in candidates],
                                dtype=np.int64),
+            alphas=alphas[[c.obstacle for c in candidates]],
             robot_is_A=np.array([c.robot_is_A for c in candidates],
                                 dtype=bool))
 

@@ -35,7 +35,7 @@ class PlantKinematics:
                        if np.all(mask <= on_chain)}
         self._branches = set(moved_by) - set(self._masks)
         self._mask_rows = ((), np.zeros((0, plant.num_positions())))
-        self._end_effector = None  # (p_WE, J_v, J_w) at the last q
+        self._end_effector = None  # (p_WE, J_v, spatial J) at the last q
 
     @property
     def num_positions(self):
@@ -63,11 +63,11 @@ class PlantKinematics:
             self._context, JacobianWrtVariable.kQDot, self.frame,
             self._origin, self._world, self._world)
         # Writable C-ordered copies (Drake's are read-only, column-major):
-        # the compiled `_gradients_along_normals` has one signature.
+        # the compiled functions have one signature. The angular part is
+        # copied only when `distance_gradients` needs it.
         p_WE = self.frame.CalcPoseInWorld(self._context).translation().copy()
-        J_v, J_w = np.ascontiguousarray(spatial[3:]), np.ascontiguousarray(
-            spatial[:3])
-        self._end_effector = (p_WE, J_v, J_w)
+        J_v = np.ascontiguousarray(spatial[3:])
+        self._end_effector = (p_WE, J_v, spatial)
         return p_WE, J_v
 
     def distance_gradients(self, bodies, points, normals):
@@ -95,7 +95,7 @@ class PlantKinematics:
         if self._end_effector is None:
             raise RuntimeError(
                 "distance_gradients needs position_and_jacobian(q) first")
-        p_WE, J_v, J_w = self._end_effector
+        p_WE, J_v, spatial = self._end_effector
         bodies = tuple(bodies)
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (bodies, np.array(
@@ -108,7 +108,8 @@ class PlantKinematics:
                 f"normals of shape ({len(bodies)}, 3), got {points.shape} "
                 f"and {normals.shape}")
         return _gradients_along_normals(
-            p_WE, J_v, J_w, points, normals, self._mask_rows[1])
+            p_WE, J_v, np.ascontiguousarray(spatial[:3]), points, normals,
+            self._mask_rows[1])
 
     def _joint_mask(self, body):
         mask = self._masks.get(body)

@@ -115,6 +115,8 @@ class IncrementalPolicy:
             1.0 / self.rest_variance if np.isfinite(self.rest_variance)
             else 0.0)
         self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
+        self._no_task_gaussian = (np.zeros(3), np.zeros(3))
+        self._no_joint_gaussian = (np.zeros((m, m)), np.zeros(m))
         self._unlimited = np.full(m, np.inf)
 
     def _lookup(self, t):
@@ -185,12 +187,13 @@ class IncrementalPolicy:
                 else ~np.asarray(attached, dtype=bool))
         # The paper's obstacles at the end effector join the relations in
         # task space; other robot points' Gaussians enter in joint space.
-        task_precision, task_weighted = np.zeros(3), np.zeros(3)
+        # (The compiled step copies what it adds to: shared zeros will do.)
+        task_precision, task_weighted = self._no_task_gaussian
         for obstacle in obstacles:
             displacement, variance = obstacle_constraint(x_E, obstacle)
             task_precision = task_precision + 1.0 / variance
             task_weighted = task_weighted + displacement / variance
-        information, eta = np.zeros((m, m)), np.zeros(m)
+        information, eta = self._no_joint_gaussian
         for point_jacobian, displacement, variance in point_constraints:
             L, e = task_information(
                 point_jacobian, np.full(3, 1.0 / variance),
