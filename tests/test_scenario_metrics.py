@@ -1,0 +1,44 @@
+"""Every shipped scenario, run in full, against the committed baseline.
+
+tests/data/scenario_metrics.json holds each scenario's success, placement
+error, coverage and clearance (and a global run's incremental twins). A
+change that moves them on purpose regenerates the file with
+`python tools/scenario_metrics.py --write` in the same commit and says
+which moved and why; any other move fails here. Marked slow: the nine
+full runs take about 5 minutes.
+"""
+
+import pytest
+from scenario_baseline import (
+    BASELINE_PATH,
+    SCENARIO_FILES,
+    compare,
+    load_baseline,
+    run_scenario,
+)
+
+
+def test_every_shipped_scenario_has_a_baseline():
+    assert sorted(load_baseline()) == sorted(p.stem for p in SCENARIO_FILES)
+
+
+def test_a_moved_metric_is_named():
+    expected = {"success": True, "placement_error_m": 0.004, "coverage": 0.9}
+    assert compare("s", dict(expected), expected) == []
+    within = {"success": True, "placement_error_m": 0.0049, "coverage": 0.909}
+    assert compare("s", within, expected) == []
+    moved = {"success": False, "placement_error_m": 0.0051, "coverage": None}
+    assert compare("s", moved, expected) == [
+        "s.coverage: 0.9 in the baseline, now None",
+        "s.placement_error_m: 0.004 in the baseline, now 0.0051",
+        "s.success: True in the baseline, now False",
+    ]
+    assert compare("s", expected, None) == [
+        f"s: not in {BASELINE_PATH.name}"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_scenario_matches_the_baseline(path, tmp_path):
+    got = run_scenario(path, tmp_path / "out")
+    assert compare(path.stem, got, load_baseline().get(path.stem)) == []
