@@ -14,7 +14,9 @@ and exit with status 2; nothing half-written is left behind.
 
 import argparse
 import json
+import signal
 import sys
+import traceback
 
 import numpy as np
 
@@ -22,7 +24,7 @@ from drake_imitation.atomic_files import (
     check_output_file,
     check_output_folder,
 )
-from drake_imitation.errors import ImitationError
+from drake_imitation.errors import ImitationError, Terminated
 from drake_imitation.global_reproduction import PlanningError
 
 # Relations whose standard deviation stays below this are reported as
@@ -32,10 +34,12 @@ TIGHT_SIGMA = 0.01
 
 def _simulate(args):
     from drake_imitation.experiment import simulate
-    from drake_imitation.scenario import load_scenario
+    from drake_imitation.scenario import load_scenario, scenario_inputs
 
     check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
+    check_output_folder(args.out, args.overwrite,
+                        inputs=scenario_inputs(scenario))
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = simulate(scenario, args.out, meshcat=meshcat,
                        overwrite=args.overwrite)
@@ -48,17 +52,19 @@ def _simulate(args):
 def _reproduce(args):
     from drake_imitation.experiment import check_model_fits, reproduce_saved
     from drake_imitation.relations import TaskModel
-    from drake_imitation.scenario import load_scenario
+    from drake_imitation.scenario import load_scenario, scenario_inputs
 
     check_output_folder(args.out, args.overwrite,
                         inputs=[args.scenario, args.model])
     scenario = load_scenario(args.scenario)
+    inputs = [*scenario_inputs(scenario), args.model]
+    check_output_folder(args.out, args.overwrite, inputs=inputs)
     model = TaskModel.load(args.model)
     check_model_fits(scenario, model, f"--model {args.model}",
                      args.scenario)
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = reproduce_saved(scenario, model, args.out, meshcat=meshcat,
-                              overwrite=args.overwrite)
+                              overwrite=args.overwrite, inputs=inputs)
     _print_metrics(metrics, args.out)
     if meshcat is not None:
         _serve(meshcat)
@@ -76,11 +82,12 @@ def _sweep(args):
             args.scenario, args.set or [], seeds=args.seeds, out_dir=args.out,
             workers=args.workers, dask=args.dask,
             retry_failed=args.retry_failed)
-    except KeyboardInterrupt:
-        print(f"drake-imitation sweep: interrupted; finished trials are in "
+    except KeyboardInterrupt as e:
+        what = "terminated" if isinstance(e, Terminated) else "interrupted"
+        print(f"drake-imitation sweep: {what}; finished trials are in "
               f"{args.out}/results.csv, run the same command to go on",
               file=sys.stderr)
-        return 130
+        return 143 if isinstance(e, Terminated) else 130
     print(f"{summary.total} trials: {summary.ran} run, {summary.skipped} "
           f"done before, {summary.failed} failed")
     print(f"results: {summary.results}")
@@ -91,7 +98,7 @@ def _learn(args):
     from drake_imitation.demonstration import Demonstration
     from drake_imitation.relations import learn_task
 
-    check_output_file(args.output, args.overwrite)
+    check_output_file(args.output, args.overwrite, inputs=args.demos)
     demos = [Demonstration.load(p) for p in args.demos]
     model = learn_task(demos, bandwidth=args.bandwidth,
                        align=not args.no_align)
@@ -108,7 +115,7 @@ def _inspect(args):
         if not args.plot.lower().endswith(".png"):
             raise ImitationError(f"--plot {args.plot}: the plot is a PNG; "
                                  f"name it .png")
-        check_output_file(args.plot, args.overwrite)
+        check_output_file(args.plot, args.overwrite, inputs=[args.model])
     model = TaskModel.load(args.model)
     print(describe(model))
     if args.plot:
@@ -233,45 +240,76 @@ def _serve(meshcat):
         pass
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors in the CLI's one-line form."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (--help for usage)\n")
+
+
+def _count(text, low=1, high=10_000):
+    """An argparse type: an integer in [low, high]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer, got {text!r}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(
+            f"must be in [{low}, {high}], got {value}")
+    return value
+
+
 def make_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="drake-imitation",
         description="Imitation learning with generalized task descriptions "
         "(Eppner et al., ICRA 2009) on Drake.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    debug = dict(action="store_true", help="on an error, also print the "
+                 "traceback (for developers)")
+    parser.add_argument("--debug", **debug)
+    common = _Parser(add_help=False)
+    common.add_argument("--debug", default=argparse.SUPPRESS, **debug)
+    commands = parser.add_subparsers(dest="command", required=True,
+                                     parser_class=_Parser)
 
-    p = sub.add_parser("simulate", help="demonstrate, learn, reproduce and "
+    def add_command(name, **kwargs):
+        return commands.add_parser(name, parents=[common], **kwargs)
+
+    p = add_command("simulate", help="demonstrate, learn, reproduce and "
                        "measure a scenario")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--meshcat", action="store_true",
                    help="show the reproduction live in Meshcat")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace a non-empty output folder")
+                   help="replace an output folder an earlier run wrote")
     p.set_defaults(run=_simulate)
 
-    p = sub.add_parser("reproduce", help="reproduce a saved task model in a "
+    p = add_command("reproduce", help="reproduce a saved task model in a "
                        "scenario's situation")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--model", required=True, help="task model .npz")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--meshcat", action="store_true")
-    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--meshcat", action="store_true",
+                   help="show the reproduction live in Meshcat")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an output folder an earlier run wrote")
     p.set_defaults(run=_reproduce)
 
-    p = sub.add_parser("sweep", help="run a grid of simulations over "
+    p = add_command("sweep", help="run a grid of simulations over "
                        "scenario settings and seeds, in parallel")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--set", action="append", metavar="KEY=V1,V2,...",
                    help="a scenario field (dotted: learning.bandwidth) and "
                    "its values (YAML); repeat for a grid")
-    p.add_argument("--seeds", type=int, default=1,
+    p.add_argument("--seeds", type=_count, default=1,
                    help="seeds per combination, added to demonstration.seed "
                    "and capture.camera.seed (default 1: the scenario's own)")
     p.add_argument("--out", required=True,
                    help="sweep folder: results.csv, trials/<id>/")
-    p.add_argument("--workers", type=int,
+    p.add_argument("--workers", type=_count,
                    help="local worker processes (default: the cores)")
     p.add_argument("--dask", metavar="ADDRESS",
                    help="run on the Dask scheduler at ADDRESS "
@@ -280,7 +318,7 @@ def make_parser():
                    help="run the trials recorded as failed again")
     p.set_defaults(run=_sweep)
 
-    p = sub.add_parser("learn", help="learn a task model from demonstrations")
+    p = add_command("learn", help="learn a task model from demonstrations")
     p.add_argument("demos", nargs="+", help="demonstration .npz files")
     p.add_argument("-o", "--output", required=True, help="task model .npz")
     p.add_argument("--bandwidth", type=float, default=0.2,
@@ -291,21 +329,21 @@ def make_parser():
                    help="replace an existing model file")
     p.set_defaults(run=_learn)
 
-    p = sub.add_parser("inspect", help="summarise a task model")
+    p = add_command("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")
     p.add_argument("--plot", help="write mean +- sigma plots to this PNG")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing plot file")
     p.set_defaults(run=_inspect)
 
-    p = sub.add_parser("bench", help="print performance figures")
+    p = add_command("bench", help="print performance figures")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object instead of text")
-    p.add_argument("--repeats", type=int, default=5,
+    p.add_argument("--repeats", type=_count, default=5,
                    help="runs per figure; medians are reported")
     p.set_defaults(run=_bench)
 
-    p = sub.add_parser("experiments", help="run the paper's experiments and "
+    p = add_command("experiments", help="run the paper's experiments and "
                        "write report.md with measured tables and figures")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true",
@@ -313,26 +351,58 @@ def make_parser():
     p.add_argument("--only", help="comma-separated scenario names and/or "
                    "'convergence' (default: all)")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace a non-empty output folder")
+                   help="replace an output folder an earlier run wrote")
     p.set_defaults(run=_experiments)
     return parser
 
 
+def _exit_status(error):
+    """(status, one-line message) of an exception that ended a command."""
+    if isinstance(error, Terminated):
+        return 143, "terminated (SIGTERM); nothing of the run was kept"
+    if isinstance(error, KeyboardInterrupt):
+        return 130, "interrupted; nothing of the run was kept"
+    if isinstance(error, PlanningError):  # the task failed: no plan found
+        return 1, str(error)
+    if isinstance(error, ImitationError):
+        return 2, f"error: {error}"
+    if isinstance(error, OSError):
+        where = f"{error.filename}: " if error.filename else ""
+        return 2, f"error: {where}{error.strerror or error}"
+    if isinstance(error, MemoryError):
+        return 2, ("error: out of memory (an input asks for more than this "
+                   "machine has)")
+    text = " ".join(str(error).split())
+    return 1, (f"internal error: {type(error).__name__}: {text} (a bug; "
+               f"--debug shows the traceback)")
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None):
+    """Runs one command; returns the exit status (see the module doc).
+
+    Every exception ends in one line on stderr: 2 for bad input, 1 for a
+    run that ran and failed (or a bug), 130 for SIGINT and 143 for SIGTERM,
+    which goes through the same clean-up as Ctrl+C. `--debug` also prints
+    the traceback.
+    """
     args = make_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         return args.run(args)
-    except PlanningError as e:  # the task failed: no plan was found
-        print(f"drake-imitation {args.command}: {e}", file=sys.stderr)
-        return 1
-    except ImitationError as e:
-        print(f"drake-imitation {args.command}: error: {e}", file=sys.stderr)
-        return 2
-    except OSError as e:
-        name = e.filename or ""
-        print(f"drake-imitation {args.command}: error: {name}: "
-              f"{e.strerror or e}", file=sys.stderr)
-        return 2
+    except BaseException as e:  # noqa: BLE001 - the CLI's error boundary
+        if isinstance(e, SystemExit):
+            raise
+        status, message = _exit_status(e)
+        if args.debug:
+            traceback.print_exc()
+        print(f"drake-imitation {args.command}: {message}", file=sys.stderr)
+        return status
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

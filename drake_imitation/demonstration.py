@@ -5,22 +5,16 @@ the position of every object of the scene, and optionally the demonstrator's
 joint angles and gripper command. Everything is validated on construction,
 so code further down the pipeline can rely on finite, consistent arrays.
 
-The `.npz` helpers `_write_npz` and `_read_npz` are shared with the task
-model file (`relations.TaskModel`): both formats carry a `kind` tag and a
-`format_version`, and every problem with a file is a `ModelFileError` that
-names the file.
+The file is a versioned `.npz` (`npz_files`), like the task model's.
 """
 
 import types
-import zipfile
-import zlib
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
-from drake_imitation.atomic_files import atomic_path
 from drake_imitation.errors import DemonstrationError, ModelFileError
+from drake_imitation.npz_files import read_npz, write_npz
 
 #: Version of the demonstration `.npz` layout written by `Demonstration.save`.
 FORMAT_VERSION = 1
@@ -28,6 +22,9 @@ FORMAT_VERSION = 1
 KIND = "drake_imitation.Demonstration"
 
 _OBJECT_PREFIX = "object/"
+#: The longest demonstration accepted, seconds (the learned model's grid
+#: and the reproduction scale with it).
+MAX_DURATION_S = 3600.0
 
 
 def _format_index(index):
@@ -72,6 +69,10 @@ def _check_time(time, field="time", error=DemonstrationError):
     if time.shape[0] < 2:
         raise error(f"{field} needs at least 2 samples, got {time.shape[0]}")
     _check_finite(time, field, error)
+    if time[-1] - time[0] > MAX_DURATION_S:
+        raise error(
+            f"{field} spans {time[-1] - time[0]:.6g} s; a demonstration "
+            f"lasts at most {MAX_DURATION_S:.0f} s")
     steps = np.diff(time)
     if (steps <= 0).any():
         k = int(np.flatnonzero(steps <= 0)[0]) + 1
@@ -295,7 +296,7 @@ class Demonstration:
             arrays["joints"] = self._joints
         if self._gripper is not None:
             arrays["gripper"] = self._gripper
-        _write_npz(path, KIND, FORMAT_VERSION, arrays)
+        write_npz(path, KIND, FORMAT_VERSION, arrays)
 
     @classmethod
     def load(cls, path):
@@ -314,7 +315,7 @@ class Demonstration:
             DemonstrationError: The arrays are read but invalid (NaN, shape,
                 order); the message starts with the file name.
         """
-        arrays = _read_npz(path, KIND, FORMAT_VERSION)
+        arrays = read_npz(path, KIND, FORMAT_VERSION)
         for key in ("time", "end_effector"):
             if key not in arrays:
                 raise ModelFileError(f"{path}: missing key {key!r}")
@@ -406,86 +407,3 @@ def check_compatible(demos):
                 f"but demonstration 0 {_has_gripper(first)} gripper command"
             )
     return demos
-
-
-def _write_npz(path, kind, version, arrays):
-    """Writes `arrays` plus `kind` and `format_version` to `path`
-    atomically (uncompressed `.npz`, no pickled objects)."""
-    content = {
-        "kind": np.array(kind),
-        "format_version": np.array(version, dtype=np.int64),
-    }
-    content.update(arrays)
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        # A file object, so numpy never appends a suffix to the name.
-        np.savez(f, **content)
-
-
-def _read_npz(path, kind, version):
-    """Reads every array of a versioned `.npz` file.
-
-    Args:
-        path: The file.
-        kind: The expected `kind` tag.
-        version: The only `format_version` accepted.
-
-    Returns:
-        A dict key -> array of all keys except `kind` and `format_version`.
-
-    Raises:
-        ModelFileError: Naming the file and the problem.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(f"{path}: no such file")
-    # An .npz is a zip archive; anything else (a .npy array, text, a
-    # pickle) is refused here, before numpy guesses at it.
-    if not zipfile.is_zipfile(path):
-        raise ModelFileError(
-            f"{path}: not an .npz archive (expected a {kind!r} file "
-            f"written by drake-imitation)"
-        )
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
-        raise ModelFileError(
-            f"{path}: not a readable .npz archive ({type(e).__name__}: {e})"
-        ) from None
-    with data:
-        try:
-            arrays = {key: data[key] for key in data.files}
-        except (
-            OSError,
-            ValueError,
-            EOFError,
-            KeyError,
-            NotImplementedError,
-            zipfile.BadZipFile,
-            zlib.error,
-        ) as e:
-            raise ModelFileError(
-                f"{path}: corrupt .npz archive ({type(e).__name__}: {e})"
-            ) from None
-    if "kind" not in arrays:
-        raise ModelFileError(
-            f"{path}: missing key 'kind' (not a drake_imitation file; "
-            f"expected a {kind!r})"
-        )
-    found_kind = arrays.pop("kind")
-    if found_kind.shape != () or found_kind.dtype.kind != "U":
-        raise ModelFileError(f"{path}: key 'kind' is not a string")
-    if str(found_kind) != kind:
-        raise ModelFileError(
-            f"{path}: holds a {str(found_kind)!r}, expected a {kind!r}"
-        )
-    if "format_version" not in arrays:
-        raise ModelFileError(f"{path}: missing key 'format_version'")
-    found_version = arrays.pop("format_version")
-    if found_version.shape != () or found_version.dtype.kind not in "iu":
-        raise ModelFileError(f"{path}: key 'format_version' is not an integer")
-    if int(found_version) != version:
-        raise ModelFileError(
-            f"{path}: format_version {int(found_version)} is not supported "
-            f"(this version of drake_imitation reads {version})"
-        )
-    return arrays

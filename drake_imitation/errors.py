@@ -27,3 +27,12 @@ class SimulationError(ImitationError):
     """The simulation itself failed (for instance the contact solver did not
     converge); the message says when and why. Usually a scenario asks for
     something physically extreme (very stiff constraints, deep contact)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """The process was asked to stop (SIGTERM).
+
+    A `KeyboardInterrupt`, so every clean-up that runs for Ctrl+C (removing
+    a temporary output folder, stopping a sweep's workers) runs for it too;
+    the CLI exits with 143 instead of 130.
+    """

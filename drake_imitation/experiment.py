@@ -2,7 +2,6 @@
 measure, with every output written atomically into one folder."""
 
 import copy
-import json
 import logging
 import sys
 import time
@@ -11,6 +10,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
+from drake_imitation import strict_json
 from drake_imitation.alignment import align
 from drake_imitation.atomic_files import output_folder, write_text_atomic
 from drake_imitation.demonstrate import (
@@ -24,7 +24,11 @@ from drake_imitation.plan_follower import PlanFollower
 from drake_imitation.relation_controller import RelationController
 from drake_imitation.relations import learn_task
 from drake_imitation.reproduction import IncrementalPolicy
-from drake_imitation.scenario import CORNERS, reproduced_board
+from drake_imitation.scenario import (
+    CORNERS,
+    reproduced_board,
+    scenario_inputs,
+)
 from drake_imitation.station import build_station, make_arm_kinematics
 from drake_imitation.whiteboard import in_contact, swept_mask
 
@@ -415,11 +419,16 @@ def _shown_relation(scenario):
 
 
 def _write_metrics(work, metrics):
+    """Writes metrics.json (strict JSON: a non-finite value is null, and
+    `non_finite` names it); returns the metrics as written."""
+    metrics = strict_json.with_non_finite_noted(metrics)
     write_text_atomic(work / "metrics.json",
-                      json.dumps(metrics, indent=2) + "\n")
+                      strict_json.dumps(metrics, indent=2) + "\n")
+    return metrics
 
 
-def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
+def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
+             inputs=()):
     """Runs demonstrate -> learn -> reproduce -> measure.
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
@@ -434,12 +443,16 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
             `overwrite`.
         meshcat: A live Meshcat to show the run in; a private one (for the
             replay only) by default.
-        overwrite: Replace an existing non-empty `out_dir`.
+        overwrite: Replace an existing non-empty `out_dir` that an earlier
+            run wrote.
+        inputs: Files the run reads besides the scenario's own
+            (`scenario_inputs`); `out_dir` must hold none of them.
 
     Returns:
         The metrics dict.
     """
-    with output_folder(out_dir, overwrite) as work:
+    inputs = [*scenario_inputs(scenario), *inputs]
+    with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (
             None)
         demos = [d for d, _ in record_demonstrations(
@@ -460,7 +473,7 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False):
                         "learning_s": learning_s})
         if capture_metrics is not None:
             metrics.update(capture_metrics)
-        _write_metrics(work, metrics)
+        metrics = _write_metrics(work, metrics)
     return metrics
 
 
@@ -526,14 +539,16 @@ def marker_capture_metrics(captures, demos, work):
 
 
 def reproduce_saved(scenario, model, out_dir, *, meshcat=None,
-                    overwrite=False):
+                    overwrite=False, inputs=()):
     """Reproduces a saved `TaskModel` in the scenario's new situation.
 
     Writes `metrics.json`, `reproduction.npz`, `replay.html` and plots into
-    `out_dir` (atomically, as `simulate`). Returns the metrics.
+    `out_dir` (atomically and safely, as `simulate`: `inputs` names the
+    model's file). Returns the metrics.
     """
-    with output_folder(out_dir, overwrite) as work:
+    inputs = [*scenario_inputs(scenario), *inputs]
+    with output_folder(out_dir, overwrite, inputs) as work:
         metrics = _reproduce_and_measure(scenario, model, work, meshcat)
         metrics["num_demonstrations"] = model.num_demonstrations
-        _write_metrics(work, metrics)
+        metrics = _write_metrics(work, metrics)
     return metrics

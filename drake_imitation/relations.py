@@ -23,8 +23,6 @@ import numpy as np
 
 from drake_imitation import alignment
 from drake_imitation.demonstration import (
-    _read_npz,
-    _write_npz,
     as_float_array,
     check_compatible,
 )
@@ -33,6 +31,7 @@ from drake_imitation.errors import (
     ImitationError,
     ModelFileError,
 )
+from drake_imitation.npz_files import read_npz, write_npz
 
 #: Version of the task model `.npz` layout written by `TaskModel.save`.
 FORMAT_VERSION = 1
@@ -452,7 +451,7 @@ class TaskModel:
                 arrays[f"{prefix}/times"] = track.times
                 arrays[f"{prefix}/means"] = track.means
                 arrays[f"{prefix}/variances"] = track.variances
-        _write_npz(path, KIND, FORMAT_VERSION, arrays)
+        write_npz(path, KIND, FORMAT_VERSION, arrays)
 
     @classmethod
     def load(cls, path):
@@ -470,7 +469,7 @@ class TaskModel:
                 unexpected one, or holds invalid values; the message names
                 the file and the problem.
         """
-        arrays = _read_npz(path, KIND, FORMAT_VERSION)
+        arrays = read_npz(path, KIND, FORMAT_VERSION)
         scalars = {}
         for key in ("duration", "bandwidth", "num_demonstrations"):
             if key not in arrays:
@@ -501,6 +500,10 @@ class TaskModel:
                     raise ModelFileError(
                         f"{path}: missing key '{prefix}/{field}'"
                     )
+            if np.size(parts["times"]) > MAX_GRID_POINTS:
+                raise ModelFileError(
+                    f"{path}: {prefix}: {np.size(parts['times'])} times; a "
+                    f"learned track has at most {MAX_GRID_POINTS}")
             try:
                 tracks[prefix] = GaussianTrack(
                     parts["times"], parts["means"], parts["variances"]
@@ -535,6 +538,29 @@ def _check_floor(value, name):
     if not (math.isfinite(value) and value >= 0.0):
         raise ImitationError(f"{name} must be >= 0, got {value}")
     return value
+
+
+# The learned tracks' grid: at most this many times, and this many Parzen
+# weights (grid times x samples, one float each) in the kernel matrix.
+MAX_GRID_POINTS = 100_000
+MAX_KERNEL_ELEMENTS = 50_000_000
+
+
+def _check_bandwidth_fits(bandwidth, times):
+    """The Parzen window must be narrower than the task and wide enough to
+    reach a sample from every time between two of them."""
+    duration = float(times[-1] - times[0])
+    if bandwidth > duration / 2:
+        raise ImitationError(
+            f"bandwidth {bandwidth:.6g} s is more than half the reference "
+            f"demonstration ({duration:.6g} s): the window would average "
+            f"the whole task into one mean")
+    spacing = float(np.max(np.diff(times)))
+    if bandwidth < spacing / 20:
+        raise ImitationError(
+            f"bandwidth {bandwidth:.6g} s is under a twentieth of the "
+            f"largest sample spacing ({spacing:.6g} s): between samples the"
+            f" Parzen window would hold no weight")
 
 
 def learn_task(
@@ -585,7 +611,10 @@ def learn_task(
         DemonstrationError: The demonstrations are incompatible (the message
             names the demonstration index), or with `align=False` their time
             axes differ.
-        ImitationError: bandwidth, grid_step or a floor is invalid.
+        ImitationError: bandwidth, grid_step or a floor is invalid; the
+            bandwidth is wider than half the task or too narrow for the
+            sample spacing; the grid would exceed `MAX_GRID_POINTS` or
+            `MAX_KERNEL_ELEMENTS`.
     """
     bandwidth = _check_positive(bandwidth, "bandwidth", " s")
     floors = {
@@ -606,9 +635,18 @@ def learn_task(
     reference = demos[0]
     times = reference.time - reference.time[0]
     duration = float(times[-1])
+    _check_bandwidth_fits(bandwidth, times)
     if grid_step is None:
         grid_step = min(bandwidth / 4.0, duration / (len(times) - 1))
     num_steps = max(1, math.ceil(duration / grid_step - 1e-9))
+    if num_steps + 1 > MAX_GRID_POINTS or (
+            (num_steps + 1) * len(times) > MAX_KERNEL_ELEMENTS):
+        raise ImitationError(
+            f"the learned grid would have {num_steps + 1} times (duration "
+            f"{duration:.6g} s in steps of {grid_step:.3g} s) against "
+            f"{len(times)} samples; at most {MAX_GRID_POINTS} times and "
+            f"{MAX_KERNEL_ELEMENTS} kernel weights: raise the bandwidth or "
+            f"grid_step, or resample the demonstrations")
     grid = np.linspace(0.0, duration, num_steps + 1)
 
     names = reference.object_names

@@ -18,13 +18,13 @@ end, like `simulate`):
 import csv
 import dataclasses
 import io
-import json
 import shutil
 import time
 from pathlib import Path
 
 import numpy as np
 
+from drake_imitation import strict_json
 from drake_imitation.atomic_files import output_folder, write_text_atomic
 from drake_imitation.errors import ImitationError
 
@@ -189,8 +189,8 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
                        if "error" in s and s.get("available", True)},
             "wall_s": time.perf_counter() - start,
         }
-        write_text_atomic(work / "results.json", json.dumps(
-            _jsonable(results), indent=2) + "\n")
+        write_text_atomic(work / "results.json", strict_json.dumps(
+            results, indent=2) + "\n")
         write_text_atomic(work / "report.md", render_report(results))
     return results
 
@@ -229,7 +229,7 @@ def _run_study(study, work, log):
 
 def _cell(value):
     if isinstance(value, dict):
-        return json.dumps(_jsonable(value))
+        return strict_json.dumps(value)
     return value
 
 
@@ -301,20 +301,6 @@ def _collect_figures(work, scenarios, study):
             out.append((None, "Fig. 10", "U-shaped obstacle end-effector "
                         "traces: not available"))
     return out
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 # --- report.md --------------------------------------------------------

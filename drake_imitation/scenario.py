@@ -7,16 +7,22 @@ Every field says its meaning and unit.
 """
 
 import dataclasses
+import re
 import typing
 from pathlib import Path
 
 import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.multibody.parsing import ModelDirective, PackageMap
+from pydrake.multibody.parsing import (
+    LoadModelDirectives,
+    ModelDirective,
+    PackageMap,
+)
 
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.global_reproduction import PlannerSettings
+from drake_imitation.scenario_limits import check_numbers
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 TASKS = ("pick_and_place", "whiteboard")
@@ -372,19 +378,73 @@ class Scenario:
     source_path: str = ""
 
 
+class ScenarioYamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, read the way Drake's `yaml_load_typed` reads:
+
+    - floats as YAML 1.2 has them (`1e-5` is a float; PyYAML's YAML 1.1
+      rules made it a string),
+    - a key given twice in one mapping is an error (Drake keeps the last
+      one silently).
+    """
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first on line "
+                    f"{seen[key] + 1})", key_node.start_mark)
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+ScenarioYamlLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers
+            if tag != "tag:yaml.org,2002:float"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+ScenarioYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+                    |[-+]?[0-9]+[eE][-+]?[0-9]+
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
+    list("-+0123456789."))
+# The YAML 1.2 float patterns above overlap the int pattern only where an
+# exponent or a point is present, so the int resolver (kept, after the
+# float one) still reads plain integers.
+
+
 def read_scenario_text(path=None, *, data=None):
     """(parsed YAML, text) of a scenario file, or of YAML text `data`.
 
     Raises:
-        ScenarioError: the file cannot be read or is not YAML (naming it).
+        ScenarioError: the file cannot be read, is not UTF-8 text or not
+            YAML, or repeats a key (naming the file and the line).
     """
     where = str(path) if path is not None else "<scenario text>"
+    if path is not None:
+        try:
+            raw = Path(path).read_bytes()
+        except OSError as e:
+            raise ScenarioError(
+                f"{where}: cannot read: {e.strerror}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise ScenarioError(
+                f"{where}: not UTF-8 text (byte {e.start}: "
+                f"{raw[e.start:e.start + 1]!r}); a scenario is a YAML file"
+            ) from None
+    else:
+        text = data
+    if "\0" in text:
+        raise ScenarioError(
+            f"{where}: holds a NUL character at offset {text.index(chr(0))};"
+            f" a scenario is a YAML text file")
     try:
-        text = Path(path).read_text() if path is not None else data
-    except OSError as e:
-        raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
-    try:
-        return yaml.safe_load(text), text
+        return yaml.load(text, Loader=ScenarioYamlLoader), text
     except yaml.YAMLError as e:
         raise ScenarioError(f"{where}: {yaml_problem(e)}") from None
 
@@ -501,8 +561,7 @@ def resolve_model_file(file, where, field, base=None):
                 f"package://drake_models at run time, which does not work "
                 f"offline; use a model under models/ "
                 f"(package://drake_imitation/...)")
-        package_map = PackageMap.MakeEmpty()
-        package_map.AddPackageXml(str(PACKAGE_XML))
+        package_map = _package_map()
         if not package_map.Contains(package):
             raise ScenarioError(
                 f"{where}: {field}: unknown package '{package}' in {file!r}"
@@ -513,6 +572,79 @@ def resolve_model_file(file, where, field, base=None):
     if not resolved.is_file():
         raise ScenarioError(f"{where}: {field}: model file {file!r} not found")
     return str(resolved)
+
+
+# How deep `add_directives` may nest.
+MAX_DIRECTIVE_DEPTH = 16
+
+
+def _package_map():
+    package_map = PackageMap.MakeEmpty()
+    package_map.AddPackageXml(str(PACKAGE_XML))
+    return package_map
+
+
+def directive_files(directives, where, field="directives", _stack=()):
+    """Every file the model directives read, included directives first.
+
+    Walks `add_directives` files recursively, the way Drake will, before
+    Drake does: a file that includes itself (directly or through others)
+    would make Drake recurse until it crashes.
+
+    Returns:
+        The resolved paths of every `add_model` and `add_directives` file.
+
+    Raises:
+        ScenarioError: a file that cannot be resolved or read, or an
+            inclusion cycle, naming the directive and the files.
+    """
+    files = []
+    package_map = _package_map()
+    for i, directive in enumerate(directives):
+        name = f"{field}[{i}]"
+        for kind in ("add_model", "add_directives"):
+            item = getattr(directive, kind)
+            if item is None:
+                continue
+            try:
+                path = str(Path(package_map.ResolveUrl(item.file)).resolve())
+            except RuntimeError as e:
+                raise ScenarioError(
+                    f"{where}: {name}.{kind}.file: {item.file!r}: "
+                    f"{str(e).removeprefix('error: ')}") from None
+            if not Path(path).is_file():
+                raise ScenarioError(
+                    f"{where}: {name}.{kind}.file: {item.file!r} not found")
+            files.append(path)
+            if kind == "add_model":
+                continue
+            if path in _stack or len(_stack) >= MAX_DIRECTIVE_DEPTH:
+                chain = " -> ".join((*_stack, path))
+                raise ScenarioError(
+                    f"{where}: {name}.add_directives.file: {item.file!r} "
+                    f"includes itself ({chain})" if path in _stack else
+                    f"{where}: {name}.add_directives: nested more than "
+                    f"{MAX_DIRECTIVE_DEPTH} deep ({chain})")
+            try:
+                included = LoadModelDirectives(path).directives
+            except RuntimeError as e:
+                raise ScenarioError(
+                    f"{where}: {name}.add_directives.file: {path}: cannot "
+                    f"load: {e}") from None
+            files += directive_files(included, where, path, (*_stack, path))
+    return files
+
+
+def scenario_inputs(scenario):
+    """Every file a run of a loaded `scenario` reads: the scenario file
+    itself, the arms' and objects' models (the whiteboard's corner markers
+    among them) and the directives' files (an output folder must not hold
+    any of them)."""
+    files = [scenario.source_path] if Path(
+        scenario.source_path).is_file() else []
+    files += [scenario.demonstrator.file, scenario.imitator.file]
+    files += [o.file for o in scenario.objects]
+    return files + directive_files(scenario.directives, scenario.source_path)
 
 
 def _check_vector(value, where, field, size=3):
@@ -529,7 +661,13 @@ def _check_positive(value, where, field):
 
 
 def validate_scenario(scenario, where, base=None):
-    """Checks what the YAML schema cannot; raises ScenarioError."""
+    """Checks what the YAML schema cannot; raises ScenarioError.
+
+    Every number first (finite, and inside its range of
+    `scenario_limits.LIMITS`), then how the fields fit together.
+    """
+    check_numbers(scenario, where)
+    directive_files(scenario.directives, where)
     for key in ("demonstrator", "imitator"):
         arm = getattr(scenario, key)
         arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
@@ -553,13 +691,6 @@ def validate_scenario(scenario, where, base=None):
         obj.file = resolve_model_file(
             obj.file, where, f"objects[{i}].file", base)
     demo = scenario.demonstration
-    if demo.num_demonstrations < 1:
-        raise ScenarioError(
-            f"{where}: demonstration.num_demonstrations: must be >= 1")
-    if demo.seed < 0:
-        raise ScenarioError(
-            f"{where}: demonstration.seed: must be >= 0, got {demo.seed}")
-    _check_positive(demo.sample_rate, where, "demonstration.sample_rate")
     if demo.capture not in CAPTURE_MODES:
         raise ScenarioError(
             f"{where}: demonstration.capture: unknown mode "
@@ -575,6 +706,11 @@ def validate_scenario(scenario, where, base=None):
                 f"{where}: demonstration.{role}: no object named "
                 f"{getattr(demo, role)!r} (objects: {names})"
             )
+    if scenario.task == "pick_and_place" and demo.carried == demo.goal:
+        raise ScenarioError(
+            f"{where}: demonstration.goal: {demo.goal!r} is also the carried"
+            f" object (demonstration.carried); the goal is where it is "
+            f"placed")
     if len(demo.duration) != 2 or not 0 < demo.duration[0] <= demo.duration[1]:
         raise ScenarioError(
             f"{where}: demonstration.duration: expected [low, high] seconds "
@@ -608,12 +744,11 @@ def validate_scenario(scenario, where, base=None):
         _check_vector(p, where, f"reproduction.placements.{name}")
     _validate_obstacles(scenario, where)
     _validate_planner(scenario.reproduction, where)
-    _check_positive(scenario.learning.bandwidth, where, "learning.bandwidth")
-    _check_positive(scenario.reproduction.controller_rate, where,
-                    "reproduction.controller_rate")
-    _check_positive(scenario.time_step, where, "time_step")
-    if scenario.reproduction.damping < 0:
-        raise ScenarioError(f"{where}: reproduction.damping: must be >= 0")
+    if scenario.grasp.break_distance <= scenario.grasp.reach:
+        raise ScenarioError(
+            f"{where}: grasp.break_distance: {scenario.grasp.break_distance}"
+            f" must exceed grasp.reach ({scenario.grasp.reach}), or every "
+            f"grasp breaks at once")
     return scenario
 
 
@@ -645,18 +780,6 @@ def _validate_capture(scenario, where, names):
         raise ScenarioError(
             f"{where}: capture.camera.up: {list(camera.up)} is parallel to "
             f"the optical axis (target - position) or zero")
-    if camera.seed < 0:
-        raise ScenarioError(
-            f"{where}: capture.camera.seed: must be >= 0, got {camera.seed}")
-    if camera.width < 16 or camera.height < 16:
-        raise ScenarioError(
-            f"{where}: capture.camera: resolution {camera.width}x"
-            f"{camera.height} is too small")
-    if not 0 < camera.fov_y_deg < 180:
-        raise ScenarioError(
-            f"{where}: capture.camera.fov_y_deg: must be in (0, 180), got "
-            f"{camera.fov_y_deg!r}")
-    _check_positive(camera.rate, where, "capture.camera.rate")
     ratio = camera.rate / scenario.demonstration.sample_rate
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise ScenarioError(
@@ -664,18 +787,6 @@ def _validate_capture(scenario, where, names):
             f"multiple of demonstration.sample_rate "
             f"({scenario.demonstration.sample_rate} Hz), so that every "
             f"sample has a frame")
-    if not 0 <= camera.drop_probability < 1:
-        raise ScenarioError(
-            f"{where}: capture.camera.drop_probability: must be in [0, 1), "
-            f"got {camera.drop_probability!r}")
-    for key in ("noise_sigma", "blur_sigma"):
-        if not getattr(camera, key) >= 0:
-            raise ScenarioError(
-                f"{where}: capture.camera.{key}: must be >= 0")
-    _check_positive(config.hand_length, where, "capture.hand_length")
-    if config.calibration_frames < 1:
-        raise ScenarioError(
-            f"{where}: capture.calibration_frames: must be >= 1")
     for name in names:
         if name not in config.objects:
             raise ScenarioError(
@@ -686,9 +797,6 @@ def _validate_capture(scenario, where, names):
         if name not in names:
             raise ScenarioError(
                 f"{where}: {field}: no such object (objects: {names})")
-        if markers.top_length < 0 or markers.cuff_length < 0:
-            raise ScenarioError(
-                f"{where}: {field}: marker lengths must be >= 0")
         if markers.top_length == 0 and markers.cuff_length == 0:
             raise ScenarioError(
                 f"{where}: {field}: no marker (top_length and cuff_length "
@@ -713,22 +821,22 @@ def _validate_obstacles(scenario, where):
                 f"(known: 'box', 'sphere')")
         _check_vector(obstacle.size, where, f"{field}.size",
                       sizes[obstacle.shape])
-        if min(obstacle.size) <= 0:
-            raise ScenarioError(f"{where}: {field}.size: must be > 0")
         _check_vector(obstacle.position, where, f"{field}.position")
-        for key in ("alpha", "beta", "length_scale"):
-            _check_positive(getattr(obstacle, key), where, f"{field}.{key}")
-        if obstacle.appear_time < 0:
-            raise ScenarioError(
-                f"{where}: {field}.appear_time: must be >= 0")
-        goal = scenario.reproduction.placements.get(
-            scenario.demonstration.goal)
-        if goal is not None and _overlaps_placed(
-                obstacle, goal, scenario.demonstration.place_height):
-            raise ScenarioError(
-                f"{where}: {field}: overlaps the target "
-                f"{scenario.demonstration.goal!r} at {list(goal)}; the task "
-                f"cannot be done there")
+        if scenario.task != "pick_and_place":
+            continue  # the board's obstacles lie on the board by design
+        demo = scenario.demonstration
+        for name, at in scenario.reproduction.placements.items():
+            if name == demo.goal:
+                # The carried object stands on the goal when placed.
+                bottom = np.asarray(at, float)
+            else:
+                # An object's origin is at its mid-height.
+                bottom = np.asarray(at, float) - [0.0, 0.0, demo.place_height]
+            if _overlaps_placed(obstacle, bottom, demo.place_height):
+                what = ("the target" if name == demo.goal else "the object")
+                raise ScenarioError(
+                    f"{where}: {field}: overlaps {what} {name!r} at "
+                    f"{list(at)}; the task cannot be done there")
 
 
 def _validate_planner(reproduction, where):
@@ -741,28 +849,18 @@ def _validate_planner(reproduction, where):
         planner.validate()
     except ImitationError as e:
         raise ScenarioError(f"{where}: reproduction.planner: {e}") from None
-    for key in ("trust_radius", "carried_radius"):
-        _check_positive(getattr(planner, key), where,
-                        f"reproduction.planner.{key}")
-    if planner.time_steps < 2:
-        raise ScenarioError(
-            f"{where}: reproduction.planner.time_steps: must be >= 2, got "
-            f"{planner.time_steps}")
-    if planner.padding < 0:
-        raise ScenarioError(
-            f"{where}: reproduction.planner.padding: must be >= 0")
 
 
-# How far an obstacle must stay from the placed object's vertical axis:
-# the shipped cup's radius (3.5 cm) and 5 mm.
+# How far an obstacle must stay from an object's vertical axis: the
+# shipped cup's radius (3.5 cm) and 5 mm.
 PLACED_CLEARANCE = 0.04
 
 
-def _overlaps_placed(obstacle, goal, place_height):
-    """Whether the obstacle comes within PLACED_CLEARANCE of the placed
-    object's axis, from the goal up to twice the height its origin is
-    placed at (the cup stands on the goal, its origin at mid-height)."""
-    axis = np.asarray(goal, float) + np.outer(
+def _overlaps_placed(obstacle, bottom, place_height):
+    """Whether the obstacle comes within PLACED_CLEARANCE of an object's
+    vertical axis, from `bottom` up to twice the height a placed object's
+    origin is held at (the cup's origin is at its mid-height)."""
+    axis = np.asarray(bottom, float) + np.outer(
         np.linspace(0.0, 2.0 * place_height, 11), [0.0, 0.0, 1.0])
     offset = np.abs(axis - obstacle.position)
     if obstacle.shape == "sphere":
@@ -799,10 +897,6 @@ def _validate_whiteboard(scenario, where, base):
     file = resolve_model_file(config.corner_file, where,
                               "whiteboard.corner_file", base)
     scenario.objects = [SceneObject(name=n, file=file) for n in CORNERS]
-    if config.strokes < 1:
-        raise ScenarioError(f"{where}: whiteboard.strokes: must be >= 1")
-    for key in ("sponge_radius", "contact_tolerance", "approach_distance"):
-        _check_positive(getattr(config, key), where, f"whiteboard.{key}")
     span = config.demonstrated
     _check_vector(span.center.low, where, "whiteboard.demonstrated.center.low")
     _check_vector(span.center.high, where,

@@ -96,6 +96,17 @@ def make_parser(plant):
     return parser
 
 
+def add_directives(plant, directives):
+    """Adds the static scene of model directives; returns the parser."""
+    parser = make_parser(plant)
+    try:
+        ProcessModelDirectives(
+            ModelDirectives(directives=directives), plant, parser)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"directives: cannot load: {e}") from None
+    return parser
+
+
 def arm_base_pose(arm_config):
     return RigidTransform(
         RollPitchYaw(np.radians(arm_config.base_rpy_deg)),
@@ -133,16 +144,31 @@ def make_arm_kinematics(arm_config, field):
 
 
 def check_arms(scenario):
-    """Checks both arms on their models before any simulation is spent:
-    their frames, and initial positions of the right length.
+    """Checks every model of the scenario before any simulation is spent:
+    the directives and the objects parse (each object a single body), the
+    arms' frames exist, and their initial positions have the right length
+    and lie within the joint limits.
 
     Raises:
-        ScenarioError: naming the arm's field.
+        ScenarioError: naming the field.
     """
+    plant = MultibodyPlant(0.0)
+    parser = add_directives(plant, scenario.directives)
+    for i, obj in enumerate(scenario.objects):
+        field = f"objects[{i}].file"
+        _single_body(plant, _add_object_model(parser, obj.file, field), field)
     for field in ("demonstrator", "imitator"):
         config = getattr(scenario, field)
-        initial_positions(config, make_arm_kinematics(
-            config, field).num_positions, field)
+        kinematics = make_arm_kinematics(config, field)
+        q0 = initial_positions(config, kinematics.num_positions, field)
+        low, high = (kinematics.position_lower_limits,
+                     kinematics.position_upper_limits)
+        outside = np.flatnonzero((q0 < low) | (q0 > high))
+        if outside.size:
+            j = int(outside[0])
+            raise ScenarioError(
+                f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
+                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]")
 
 
 def initial_positions(arm_config, num_positions, field):
@@ -155,6 +181,17 @@ def initial_positions(arm_config, num_positions, field):
             f"got {q0.size} values"
         )
     return q0
+
+
+def _add_object_model(parser, file, field):
+    try:
+        models = parser.AddModels(file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
+    if len(models) != 1:
+        raise ScenarioError(
+            f"{field}: {file} holds {len(models)} models; an object is one")
+    return models[0]
 
 
 def add_obstacle(plant, config):
@@ -315,12 +352,7 @@ def build_station(
         ),
         builder,
     )
-    parser = make_parser(plant)
-    try:
-        ProcessModelDirectives(
-            ModelDirectives(directives=scenario.directives), plant, parser)
-    except (RuntimeError, ValueError) as e:
-        raise ScenarioError(f"directives: {e}") from None
+    parser = add_directives(plant, scenario.directives)
     arm = add_arm(plant, arm_config, field)
     plant.set_gravity_enabled(arm, False)  # ideal gravity compensation
     for i in range(plant.num_actuators()):
@@ -330,8 +362,9 @@ def build_station(
                 PdControllerGains(p=arm_config.kp, d=arm_config.kd))
     bodies, graspable = [], []
     for i, obj in enumerate(scenario.objects):
-        (instance,) = parser.AddModels(obj.file)
-        (body_index,) = _single_body(plant, instance, f"objects[{i}].file")
+        field = f"objects[{i}].file"
+        (body_index,) = _single_body(
+            plant, _add_object_model(parser, obj.file, field), field)
         body = plant.get_body(body_index)
         X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
         if obj.free:

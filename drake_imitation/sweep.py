@@ -32,13 +32,11 @@ import concurrent.futures
 import copy
 import csv
 import dataclasses
-import glob
 import hashlib
 import json
 import multiprocessing
 import os
 import re
-import shutil
 import socket
 import sys
 import time
@@ -48,7 +46,11 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_imitation.atomic_files import atomic_path, write_text_atomic
+from drake_imitation.atomic_files import (
+    atomic_path,
+    check_real_folder,
+    write_text_atomic,
+)
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.scenario import (
     Scenario,
@@ -487,10 +489,7 @@ def run_trial(spec):
     from drake_imitation.experiment import simulate
 
     start = time.perf_counter()
-    out = Path(spec["out_dir"])
-    # Leftovers of an attempt whose process was killed.
-    for stale in glob.glob(str(out.parent / f".{out.name}.*")):
-        shutil.rmtree(stale, ignore_errors=True)
+    out = Path(spec["out_dir"])  # an attempt killed before: see simulate
     result = {"worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         scenario = build_scenario(spec["raw"], spec["scenario_path"],
@@ -705,6 +704,7 @@ def _recover(out, trial):
 
 
 def _check_manifest(out, path, text):
+    check_real_folder(out, "--out")
     manifest = out / MANIFEST_FILE
     if not manifest.exists():
         if out.exists() and (not out.is_dir() or any(out.iterdir())):

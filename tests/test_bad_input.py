@@ -16,9 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_contract import edit, error_line, listing, run_main
+from synthetic_demos import synthetic_demo
 
 import drake_imitation.experiment as experiment
 import drake_imitation.plots as plots
+from drake_imitation.atomic_files import MARKER
 from drake_imitation.cli import main
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.experiment import simulate
@@ -30,41 +33,6 @@ SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 BASE_PATH = SCENARIOS_DIR / "pick_and_place.yaml"
 BASE = BASE_PATH.read_text()
 CONSOLE_SCRIPT = Path(sys.executable).parent / "drake-imitation"
-
-
-def edit(text, *replacements):
-    """`text` with each (old, new) replaced; old must occur exactly once."""
-    for old, new in replacements:
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    return text
-
-
-def listing(folder):
-    """Every name in `folder`, hidden ones included, recursively."""
-    return sorted(str(p.relative_to(folder)) for p in Path(folder).rglob("*"))
-
-
-def error_line(rc, err, command):
-    """Checks the CLI's error contract; returns the message line."""
-    assert rc == 2, f"exit status {rc}, stderr: {err!r}"
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    errors = [line for line in lines if line.startswith("drake-imitation")]
-    assert len(errors) == 1, lines
-    # Nothing else but Drake's own log lines (Meshcat's "listening").
-    others = [line for line in lines
-              if line not in errors and not line.startswith("INFO:drake:")]
-    assert others == [], others
-    prefix = f"drake-imitation {command}: error: "
-    assert errors[0].startswith(prefix), errors[0]
-    return errors[0][len(prefix):]
-
-
-def run_main(capsys, args):
-    rc = main([str(a) for a in args])
-    captured = capsys.readouterr()
-    return rc, captured.out, captured.err
 
 
 # ----------------------------------------------------------- bad scenarios
@@ -147,10 +115,11 @@ def simulate_refuses(text, needles, tmp_path, capsys):
 MARKERS_PATH = SCENARIOS_DIR / "pick_and_place_markers.yaml"
 CAMERA_CASES = {
     "demonstration_seed_negative": (
-        [("  seed: 1\n", "  seed: -3\n")], ["demonstration.seed", ">= 0"]),
+        [("  seed: 1\n", "  seed: -3\n")],
+        ["demonstration.seed", "-3", "outside its range [0, "]),
     "camera_seed_negative": (
         [("    seed: 0\n", "    seed: -5\n")],
-        ["capture.camera.seed", ">= 0"]),
+        ["capture.camera.seed", "-5", "outside its range [0, "]),
     "camera_target_at_its_position": (
         [("target: [0.29, -0.05, 0.87]", "target: [1.3, -1.0, 1.5]")],
         ["capture.camera.target", "position"]),
@@ -278,23 +247,6 @@ def test_bad_scenario_through_the_console_script(tmp_path):
 
 
 # ------------------------------------------------------ bad demonstrations
-
-
-def synthetic_demo(seed=0, num_samples=30):
-    """A plausible pick-and-place demonstration (no simulation)."""
-    rng = np.random.default_rng(seed)
-    time = np.arange(num_samples) * 0.2
-    phase = time / time[-1]
-    cup = np.array([0.33, -0.15, 0.77]) + rng.normal(0, 0.01, 3)
-    target = np.array([0.33, 0.15, 0.72]) + rng.normal(0, 0.01, 3)
-    ee = np.outer(1 - phase, cup) + np.outer(phase, target)
-    joints = np.outer(phase, np.linspace(0.1, 0.7, 7))
-    gripper = ((phase > 0.3) & (phase < 0.7)).astype(float)
-    return Demonstration(
-        time, ee,
-        {"cup": np.tile(cup, (num_samples, 1)),
-         "target": np.tile(target, (num_samples, 1))},
-        joints=joints, gripper=gripper)
 
 
 def edited_npz(source, path, **changes):
@@ -427,19 +379,23 @@ def test_inspect_a_demonstration_instead_of_a_model(capsys, tmp_path,
 
 @pytest.fixture
 def occupied(tmp_path):
+    """An earlier run's output folder (it has the project's marker), which
+    only --overwrite may replace."""
     out = tmp_path / "out"
     (out / "sub").mkdir(parents=True)
+    (out / MARKER).write_text("{}\n")
     (out / "keep.txt").write_text("precious results\n")
     (out / "sub" / "more.txt").write_text("more\n")
     return out
 
 
 def assert_untouched(out):
-    assert listing(out) == ["keep.txt", "sub", "sub/more.txt"]
+    assert listing(out) == [MARKER, "keep.txt", "sub", "sub/more.txt"]
     assert (out / "keep.txt").read_text() == "precious results\n"
     assert (out / "sub" / "more.txt").read_text() == "more\n"
     assert listing(out.parent) == [
-        "out", "out/keep.txt", "out/sub", "out/sub/more.txt"]
+        "out", f"out/{MARKER}", "out/keep.txt", "out/sub",
+        "out/sub/more.txt"]
 
 
 def test_simulate_refuses_non_empty_out(capsys, occupied):

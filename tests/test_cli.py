@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_imitation.atomic_files import MARKER
 from drake_imitation.cli import main
 from drake_imitation.relations import TaskModel
 
@@ -141,6 +142,7 @@ def test_reproduce_saved_model_same_situation_with_overwrite(simulated,
     the run `simulate` measured; --overwrite replaces an old folder."""
     out = tmp_path / "again"
     out.mkdir()
+    (out / MARKER).write_text("{}\n")  # an earlier run's output
     (out / "stale.txt").write_text("old run\n")
     model = simulated[0] / "task_model.npz"
     rc, stdout, stderr = call(["reproduce", HUMAN, "--model", model,
@@ -171,7 +173,8 @@ def test_reproduce_saved_model_on_the_robot(simulated, tmp_path):
     assert metrics["placement_error_m"] < 0.02
     assert (out / "replay.html").stat().st_size > 100_000
     assert sorted(p.name for p in out.iterdir()) == [
-        "metrics.json", "relations.png", "replay.html", "reproduction.npz"]
+        MARKER, "metrics.json", "relations.png", "replay.html",
+        "reproduction.npz"]
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)
@@ -204,4 +207,6 @@ def test_missing_subcommand_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main([])
     assert exit_info.value.code == 2
-    assert "usage: drake-imitation" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("drake-imitation: error: ") and "command" in err
+    assert len(err.splitlines()) == 1

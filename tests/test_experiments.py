@@ -284,7 +284,7 @@ def test_cli_quick_bad_out_dir(tmp_path):
     a_file.write_text("")
     result = run_cli("experiments", "--quick", "--out", str(a_file / "r"))
     assert result.returncode == 2, result.stderr
-    assert f"{a_file} is a file" in result.stderr
+    assert f"{a_file} is not a folder" in result.stderr
     assert "Traceback" not in result.stderr
 
 

@@ -811,11 +811,11 @@ BAD_OBSTACLES = {
     ),
     "alpha_zero": (
         [("alpha: 0.05", "alpha: 0.0")],
-        ["reproduction.obstacles[0].alpha", "> 0"],
+        ["reproduction.obstacles[0].alpha", "outside its range (0, 1]"],
     ),
     "alpha_negative": (
         [("alpha: 0.05", "alpha: -0.05")],
-        ["reproduction.obstacles[0].alpha", "> 0"],
+        ["reproduction.obstacles[0].alpha", "outside its range (0, 1]"],
     ),
     "alpha_nan": (
         [("alpha: 0.05", "alpha: .nan")],
@@ -823,11 +823,11 @@ BAD_OBSTACLES = {
     ),
     "beta_zero": (
         [("beta: 1.0e-5", "beta: 0.0")],
-        ["reproduction.obstacles[0].beta", "> 0"],
+        ["reproduction.obstacles[0].beta", "outside its range (0, 1]"],
     ),
     "beta_negative": (
         [("beta: 1.0e-5", "beta: -1.0e-5")],
-        ["reproduction.obstacles[0].beta", "> 0"],
+        ["reproduction.obstacles[0].beta", "outside its range (0, 1]"],
     ),
     "unknown_shape": (
         [("shape: sphere", "shape: cylinder")],
@@ -843,7 +843,7 @@ BAD_OBSTACLES = {
     ),
     "size_not_positive": (
         [("size: [0.06]", "size: [0.0]")],
-        ["reproduction.obstacles[0].size", "> 0"],
+        ["reproduction.obstacles[0].size[0]", "outside its range (0, 5]"],
     ),
     "alpha_not_a_number": (
         [("alpha: 0.05", "alpha: near")],

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_imitation.atomic_files import MARKER
 from drake_imitation.demonstration import Demonstration
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiment import simulate
@@ -180,7 +181,8 @@ def test_short_run_writes_every_output(short_run):
     html = (out / "replay.html").read_text()
     assert len(html) > 100_000
     assert "meshcat" in html
-    leftovers = [p.name for p in out.rglob(".*")]
+    assert (out / MARKER).is_file()  # what --overwrite may replace
+    leftovers = [p.name for p in out.rglob(".*") if p.name != MARKER]
     assert leftovers == [], f"temporary files left: {leftovers}"
 
 

@@ -36,9 +36,10 @@ SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
 # The shortest pick-and-place that still runs every stage.
 SHORT = ("demonstration.num_demonstrations=1",
          "demonstration.duration=[2, 2]", "reproduction.extra_time=0.1")
-# 2000 N/m is the scenario's grasp spring; 1e12 makes the demonstration's
-# contact solver fail (SimulationError) within a second of simulation.
-GRID = (*SHORT, "grasp.stiffness=2000,1e12")
+# 1 ms is the scenario's time step; at 10 ms (inside its range) the grasp
+# spring makes the demonstration's simulation fail (SimulationError, a
+# non-finite pose) about a second in.
+GRID = (*SHORT, "time_step=0.001,0.01")
 SEEDS = 2
 
 
@@ -171,7 +172,7 @@ def test_build_scenario_applies_overrides(raw):
 def test_invalid_combination_is_an_error_naming_it(raw):
     with pytest.raises(ScenarioError,
                        match=r"with learning.bandwidth=-1.0: "
-                       r"learning.bandwidth: must be > 0"):
+                       r"learning.bandwidth: -1.0 is outside its range"):
         sweep.build_scenario(raw, SCENARIO, [("learning.bandwidth", -1.0)])
 
 
@@ -293,7 +294,8 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
 
 def test_invalid_combination_stops_the_sweep_before_any_trial(tmp_path):
     out = tmp_path / "sweep"
-    with pytest.raises(ScenarioError, match="learning.bandwidth: must be"):
+    with pytest.raises(ScenarioError,
+                       match="learning.bandwidth: -1.0 is outside its range"):
         sweep.run_sweep(SCENARIO, ["learning.bandwidth=0.2,-1"], out_dir=out,
                         workers=1, progress=False,
                         trial_function=must_not_run)
@@ -374,7 +376,7 @@ def test_local_sweep_runs_every_trial_into_its_folder(local_sweep):
     rows = _table(summary)
     assert len(rows) == 4
     ok = [r for r in rows.values() if r["status"] == "ok"]
-    assert [r["grasp.stiffness"] for r in ok] == ["2000.0", "2000.0"]
+    assert [r["time_step"] for r in ok] == ["0.001", "0.001"]
     assert sorted(r["seed"] for r in ok) == ["1", "2"]
     for row in ok:
         folder = summary.out_dir / sweep.TRIALS_DIR / row["trial_id"]
@@ -398,7 +400,7 @@ def test_failed_trial_is_a_row_with_its_error(local_sweep):
     assert len(failed) == 2
     for row in failed:
         assert row["status"] == "failed"
-        assert row["grasp.stiffness"] == "1000000000000.0"
+        assert row["time_step"] == "0.01"
         assert row["error"].startswith("SimulationError: demonstration 0: "
                                        "the simulation failed at t = ")
         assert row["placement_error_m"] == ""
