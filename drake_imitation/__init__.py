@@ -15,15 +15,12 @@ systems, scenarios, simulation) load pydrake on first use, so
 `import drake_imitation` stays light.
 """
 
-from drake_imitation.alignment import align, ddtw, derivative_estimate
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.errors import (
-    DemonstrationError,
-    ImitationError,
-    ModelFileError,
-    ScenarioError,
-)
-from drake_imitation.global_reproduction import (
+from drake_imitation.core.alignment import align, ddtw, derivative_estimate
+from drake_imitation.core.capture.markers import MarkerDetection, detect_markers
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.kinematics import PointKinematics
+from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
+from drake_imitation.core.planning.roadmap import (
     GlobalPlan,
     PlannerSettings,
     PlanningError,
@@ -32,30 +29,33 @@ from drake_imitation.global_reproduction import (
     mahalanobis_cost,
     plan_global,
 )
-from drake_imitation.kinematics import PointKinematics
-from drake_imitation.markers import MarkerDetection, detect_markers
-from drake_imitation.obstacles import Obstacle, obstacle_constraint
-from drake_imitation.relations import GaussianTrack, TaskModel, learn_task
-from drake_imitation.reproduction import (
+from drake_imitation.core.relations import GaussianTrack, TaskModel, learn_task
+from drake_imitation.core.reproduction import (
     IncrementalPolicy,
     Reproduction,
     reproduce,
 )
+from drake_imitation.errors import (
+    DemonstrationError,
+    ImitationError,
+    ModelFileError,
+    ScenarioError,
+)
 
 _LAZY = {
-    "PlantKinematics": "drake_imitation.plant_kinematics",
-    "RelationController": "drake_imitation.relation_controller",
-    "GraspLatch": "drake_imitation.grasp",
-    "SimulatedDemonstrator": "drake_imitation.demonstrator",
-    "DemonstrationRecorder": "drake_imitation.recorder",
-    "Scenario": "drake_imitation.scenario",
-    "load_scenario": "drake_imitation.scenario",
-    "simulate": "drake_imitation.experiment",
-    "build_station": "drake_imitation.station",
-    "PlanFollower": "drake_imitation.plan_follower",
-    "ArmCollisionChecker": "drake_imitation.collision_checking",
-    "refine_plan": "drake_imitation.plan_refinement",
-    "run_sweep": "drake_imitation.sweep",
+    "PlantKinematics": "drake_imitation.systems.plant_kinematics",
+    "RelationController": "drake_imitation.systems.relation_controller",
+    "GraspLatch": "drake_imitation.systems.grasp",
+    "SimulatedDemonstrator": "drake_imitation.systems.person",
+    "DemonstrationRecorder": "drake_imitation.systems.recorder",
+    "Scenario": "drake_imitation.station.scenario",
+    "load_scenario": "drake_imitation.station.scenario",
+    "simulate": "drake_imitation.experiments.experiment",
+    "build_station": "drake_imitation.station.station",
+    "PlanFollower": "drake_imitation.systems.plan_follower",
+    "ArmCollisionChecker": "drake_imitation.systems.collision_checking",
+    "refine_plan": "drake_imitation.systems.plan_refinement",
+    "run_sweep": "drake_imitation.experiments.sweep",
 }
 
 

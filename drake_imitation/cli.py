@@ -20,12 +20,12 @@ import traceback
 
 import numpy as np
 
-from drake_imitation.atomic_files import (
+from drake_imitation.core.io.atomic_files import (
     check_output_file,
     check_output_folder,
 )
+from drake_imitation.core.planning.roadmap import PlanningError
 from drake_imitation.errors import ImitationError, Terminated
-from drake_imitation.global_reproduction import PlanningError
 
 # Relations whose standard deviation stays below this are reported as
 # "tight" by `inspect`, metres.
@@ -33,8 +33,8 @@ TIGHT_SIGMA = 0.01
 
 
 def _simulate(args):
-    from drake_imitation.experiment import simulate
-    from drake_imitation.scenario import load_scenario, scenario_inputs
+    from drake_imitation.experiments.experiment import simulate
+    from drake_imitation.station.scenario import load_scenario, scenario_inputs
 
     check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
@@ -50,9 +50,12 @@ def _simulate(args):
 
 
 def _reproduce(args):
-    from drake_imitation.experiment import check_model_fits, reproduce_saved
-    from drake_imitation.relations import TaskModel
-    from drake_imitation.scenario import load_scenario, scenario_inputs
+    from drake_imitation.core.relations import TaskModel
+    from drake_imitation.experiments.experiment import (
+        check_model_fits,
+        reproduce_saved,
+    )
+    from drake_imitation.station.scenario import load_scenario, scenario_inputs
 
     check_output_folder(args.out, args.overwrite,
                         inputs=[args.scenario, args.model])
@@ -72,7 +75,7 @@ def _reproduce(args):
 
 
 def _sweep(args):
-    from drake_imitation.sweep import run_sweep
+    from drake_imitation.experiments.sweep import run_sweep
 
     if args.dask is not None and args.workers is not None:
         raise ImitationError(
@@ -95,8 +98,8 @@ def _sweep(args):
 
 
 def _learn(args):
-    from drake_imitation.demonstration import Demonstration
-    from drake_imitation.relations import learn_task
+    from drake_imitation.core.demonstration import Demonstration
+    from drake_imitation.core.relations import learn_task
 
     check_output_file(args.output, args.overwrite, inputs=args.demos)
     demos = [Demonstration.load(p) for p in args.demos]
@@ -109,7 +112,7 @@ def _learn(args):
 
 
 def _inspect(args):
-    from drake_imitation.relations import TaskModel
+    from drake_imitation.core.relations import TaskModel
 
     if args.plot:
         if not args.plot.lower().endswith(".png"):
@@ -119,7 +122,7 @@ def _inspect(args):
     model = TaskModel.load(args.model)
     print(describe(model))
     if args.plot:
-        from drake_imitation.plots import plot_relations
+        from drake_imitation.experiments.plots import plot_relations
 
         plot_relations(model, args.plot)
         print(f"plot: {args.plot}")
@@ -127,7 +130,7 @@ def _inspect(args):
 
 
 def _bench(args):
-    from drake_imitation.bench import run_benchmarks
+    from drake_imitation.experiments.bench import run_benchmarks
 
     figures = run_benchmarks(repeats=args.repeats,
                              log=None if args.json else print)
@@ -137,7 +140,10 @@ def _bench(args):
 
 
 def _experiments(args):
-    from drake_imitation.report import plan_experiments, run_experiments
+    from drake_imitation.experiments.report import (
+        plan_experiments,
+        run_experiments,
+    )
 
     check_output_folder(args.out, args.overwrite)
     only = None if args.only is None else [

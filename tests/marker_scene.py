@@ -11,7 +11,8 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.marker_capture import (
+from drake_imitation.station.station import make_parser
+from drake_imitation.systems.marker_capture import (
     MarkerSet,
     MarkerTracker,
     add_camera,
@@ -19,7 +20,6 @@ from drake_imitation.marker_capture import (
     arm_compounds,
     top_marker_compound,
 )
-from drake_imitation.station import make_parser
 
 SHOULDER = np.array([0.0, 0.0, 1.12])
 Q0 = np.array([0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0])
@@ -94,14 +94,14 @@ class Scene:
 
     def true_marker_poses(self):
         """mapping id -> (4, 4) X_WM at the current configuration."""
-        from drake_imitation.marker_capture import true_marker_poses
+        from drake_imitation.systems.marker_capture import true_marker_poses
         return true_marker_poses(
             self.plant.get_body_poses_output_port().Eval(self.plant_context),
             self.mounts)
 
     def projected_corners(self, marker_id):
         """(4, 2) true pixel corners of a marker (OpenCV's order)."""
-        from drake_imitation.markers import marker_object_points
+        from drake_imitation.core.capture.markers import marker_object_points
         X_CM = np.linalg.inv(self.camera.X_WC) @ self.true_marker_poses()[
             marker_id]
         L = self.marker_set.lengths[marker_id]

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from drake_imitation.demonstration import Demonstration
+from drake_imitation.core.demonstration import Demonstration
 
 
 def synthetic_demo(seed=0, num_samples=30):

@@ -1,10 +1,10 @@
-"""Tests of drake_imitation.alignment (DDTW, Sec. IV-B)."""
+"""Tests of drake_imitation.core.alignment (DDTW, Sec. IV-B)."""
 
 import numpy as np
 import pytest
 from dtaidistance import dtw
 
-from drake_imitation.alignment import (
+from drake_imitation.core.alignment import (
     align,
     alignment_features,
     ddtw,
@@ -14,7 +14,7 @@ from drake_imitation.alignment import (
     shape_features,
     speed_normalized,
 )
-from drake_imitation.demonstration import Demonstration
+from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.errors import DemonstrationError, ImitationError
 
 

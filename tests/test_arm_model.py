@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.arm_model import (
+from drake_imitation.core.capture.arm_model import (
     JOINT_NAMES,
     ArmLengths,
     ArmModel,

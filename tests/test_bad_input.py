@@ -19,15 +19,15 @@ import pytest
 from cli_contract import edit, error_line, listing, run_main
 from synthetic_demos import synthetic_demo
 
-import drake_imitation.experiment as experiment
-import drake_imitation.plots as plots
-from drake_imitation.atomic_files import MARKER
+import drake_imitation.experiments.experiment as experiment
+import drake_imitation.experiments.plots as plots
 from drake_imitation.cli import main
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.experiment import simulate
-from drake_imitation.relations import TaskModel, learn_task
-from drake_imitation.scenario import load_scenario
-from drake_imitation.station import make_arm_kinematics
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.io.atomic_files import MARKER
+from drake_imitation.core.relations import TaskModel, learn_task
+from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.station import make_arm_kinematics
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 BASE_PATH = SCENARIOS_DIR / "pick_and_place.yaml"

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.atomic_files import MARKER
 from drake_imitation.cli import main
-from drake_imitation.relations import TaskModel
+from drake_imitation.core.io.atomic_files import MARKER
+from drake_imitation.core.relations import TaskModel
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"

@@ -25,13 +25,17 @@ import pytest
 from cli_contract import edit, error_line, listing, run_main
 from synthetic_demos import synthetic_demo as demo
 
-from drake_imitation import strict_json
-from drake_imitation.atomic_files import MARKER, TEMPORARY, output_folder
+from drake_imitation.core.io import strict_json
+from drake_imitation.core.io.atomic_files import (
+    MARKER,
+    TEMPORARY,
+    output_folder,
+)
+from drake_imitation.core.io.npz_files import MAX_ARRAY_BYTES, write_npz
+from drake_imitation.core.relations import learn_task
 from drake_imitation.errors import ImitationError, ScenarioError
-from drake_imitation.experiment import _write_metrics
-from drake_imitation.npz_files import MAX_ARRAY_BYTES, write_npz
-from drake_imitation.relations import learn_task
-from drake_imitation.scenario import load_scenario
+from drake_imitation.experiments.experiment import _write_metrics
+from drake_imitation.station.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -420,8 +424,8 @@ def test_floats_are_read_as_yaml_1_2_like_drake_does():
 
 
 def test_the_limits_are_documented_for_every_number():
-    from drake_imitation.scenario import Scenario
-    from drake_imitation.scenario_limits import LIMITS, numbers
+    from drake_imitation.station.limits import LIMITS, numbers
+    from drake_imitation.station.scenario import Scenario
 
     patterns = {p for _, p, _ in numbers(Scenario())}
     assert patterns - set(LIMITS) == set()
@@ -586,7 +590,7 @@ def test_experiments_with_an_unknown_name_is_one_line(tmp_path, capsys):
 
 def test_a_bug_is_one_line_and_debug_shows_the_traceback(
         tmp_path, capsys, monkeypatch):
-    import drake_imitation.relations as relations
+    import drake_imitation.core.relations as relations
 
     def bug(*args, **kwargs):
         raise TypeError("an unexpected\nproblem")

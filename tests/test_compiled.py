@@ -18,8 +18,9 @@ def compiled_functions():
     """(module, name, dispatcher) of every compiled function defined in
     the package."""
     out = []
-    for info in pkgutil.iter_modules(drake_imitation.__path__):
-        module = importlib.import_module(f"drake_imitation.{info.name}")
+    for info in pkgutil.walk_packages(drake_imitation.__path__,
+                                      "drake_imitation."):
+        module = importlib.import_module(info.name)
         for name, value in vars(module).items():
             if (isinstance(value, CPUDispatcher)
                     and value.py_func.__module__ == module.__name__):
@@ -50,12 +51,14 @@ def test_a_run_compiles_nothing_more_than_the_imports():
     code = """
 import numpy as np
 from numba.core.registry import CPUDispatcher
-import drake_imitation.experiment, drake_imitation.station
-import drake_imitation.obstacle_source, drake_imitation.plant_kinematics
-from drake_imitation.experiment import run_reproduction
-from drake_imitation.relations import GaussianTrack, TaskModel
-from drake_imitation.scenario import load_scenario
-from drake_imitation.station import make_arm_kinematics
+import drake_imitation.experiments.experiment
+import drake_imitation.station.station
+import drake_imitation.systems.obstacle_source
+import drake_imitation.systems.plant_kinematics
+from drake_imitation.experiments.experiment import run_reproduction
+from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.station import make_arm_kinematics
 import sys
 mods = [m for n, m in sys.modules.items() if n.startswith("drake_imitation")]
 def signatures():

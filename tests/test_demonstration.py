@@ -1,11 +1,11 @@
-"""Tests of drake_imitation.demonstration."""
+"""Tests of drake_imitation.core.demonstration."""
 
 import zipfile
 
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration, check_compatible
+from drake_imitation.core.demonstration import Demonstration, check_compatible
 from drake_imitation.errors import DemonstrationError, ModelFileError
 
 

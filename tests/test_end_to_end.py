@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.experiment import run_reproduction, simulate
-from drake_imitation.relations import GaussianTrack, TaskModel
-from drake_imitation.scenario import load_scenario
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.experiments.experiment import run_reproduction, simulate
+from drake_imitation.station.scenario import load_scenario
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"

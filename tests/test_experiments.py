@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.tasks.human_motion import pick_and_place_motion
 from drake_imitation.errors import ImitationError
-from drake_imitation.human_motion import pick_and_place_motion
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -50,7 +50,10 @@ def synthetic_demos(count=4, seed=0):
 
 def test_promp_starts_at_the_demo_start_and_passes_the_new_via_points():
     pytest.importorskip("movement_primitives")
-    from drake_imitation.baselines import ProMPBaseline, grasp_phases
+    from drake_imitation.experiments.baselines import (
+        ProMPBaseline,
+        grasp_phases,
+    )
 
     demos = synthetic_demos()
     # Every demonstration starts at home (the same arm starts the
@@ -83,7 +86,7 @@ def test_promp_starts_at_the_demo_start_and_passes_the_new_via_points():
 
 def test_gmr_reproduces_the_demonstrated_mean_from_the_demo_start():
     pytest.importorskip("gmr")
-    from drake_imitation.baselines import GMRBaseline
+    from drake_imitation.experiments.baselines import GMRBaseline
 
     demos = synthetic_demos()
     path = GMRBaseline(demos, seed=0).plan()
@@ -98,7 +101,10 @@ def test_gmr_reproduces_the_demonstrated_mean_from_the_demo_start():
 
 
 def test_baseline_bad_input():
-    from drake_imitation.baselines import grasp_phases, plan_baseline
+    from drake_imitation.experiments.baselines import (
+        grasp_phases,
+        plan_baseline,
+    )
 
     demos = synthetic_demos(2)
     with pytest.raises(ImitationError, match="unknown baseline 'dmp'"):
@@ -114,7 +120,7 @@ def test_baseline_bad_input():
 
 
 def test_baselines_module_imports_no_pydrake():
-    code = ("import sys, drake_imitation.baselines\n"
+    code = ("import sys, drake_imitation.experiments.baselines\n"
             "assert 'pydrake' not in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
@@ -123,12 +129,12 @@ def test_baselines_module_imports_no_pydrake():
 
 @pytest.fixture(scope="module")
 def experiments(tmp_path_factory):
-    from drake_imitation.report import (
+    from drake_imitation.experiments.report import (
         Plan,
         available_baselines,
         run_experiments,
     )
-    from drake_imitation.scenario import load_scenario
+    from drake_imitation.station.scenario import load_scenario
 
     def small(name):
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -182,7 +188,7 @@ def test_baselines_and_ours_on_the_same_placements(experiments):
     study = experiments[0]["study"]
     rows = study["baseline_summary"]
     methods = {(r["method"], r["placement_set"]) for r in rows}
-    from drake_imitation.convergence import BEYOND, INSIDE
+    from drake_imitation.experiments.convergence import BEYOND, INSIDE
 
     assert methods == {(m, p) for m in ("ours", "promp", "gmr")
                        for p in (INSIDE, BEYOND)}
@@ -244,7 +250,7 @@ def test_report_fills_every_table(experiments):
 
 
 def test_report_refuses_to_overwrite(experiments, tmp_path):
-    from drake_imitation.report import Plan, run_experiments
+    from drake_imitation.experiments.report import Plan, run_experiments
 
     _, out, _ = experiments
     before = (out / "report.md").read_text()
@@ -289,8 +295,8 @@ def test_cli_quick_bad_out_dir(tmp_path):
 
 
 def test_study_bad_settings():
-    from drake_imitation.convergence import check_study
-    from drake_imitation.scenario import load_scenario
+    from drake_imitation.experiments.convergence import check_study
+    from drake_imitation.station.scenario import load_scenario
 
     scenario = load_scenario(SCENARIOS / "convergence.yaml")
     with pytest.raises(ImitationError, match="counts"):
@@ -312,7 +318,7 @@ def test_study_bad_settings():
 
 
 def test_convergence_scenario_is_a_1_m_carry_within_reach():
-    from drake_imitation.scenario import load_scenario
+    from drake_imitation.station.scenario import load_scenario
 
     scenario = load_scenario(SCENARIOS / "convergence.yaml")
     boxes = scenario.demonstration.placements
@@ -325,7 +331,7 @@ def test_convergence_scenario_is_a_1_m_carry_within_reach():
 
 
 def test_report_row_of_a_global_run_without_a_plan():
-    from drake_imitation.report import render_report
+    from drake_imitation.experiments.report import render_report
 
     failure = "no plan within reproduction.planner.budget_s = 0.5 s"
     results = {"quick": True, "wall_s": 60.0, "study": None, "figures": [],

@@ -5,18 +5,18 @@ obstacle constraint (Eq. 17-18), checked against closed forms."""
 import numpy as np
 import pytest
 
-from drake_imitation.errors import ImitationError
-from drake_imitation.fusion import (
+from drake_imitation.core.fusion import (
     damped_least_squares,
     fuse,
     joint_gaussian,
     task_information,
 )
-from drake_imitation.obstacles import (
+from drake_imitation.core.obstacles import (
     Obstacle,
     clearance_constraint,
     obstacle_constraint,
 )
+from drake_imitation.errors import ImitationError
 
 
 def _well_conditioned(rng, k, m, low=0.5, high=2.0):

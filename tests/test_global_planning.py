@@ -9,12 +9,15 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.collision_checking import ArmCollisionChecker
 from drake_imitation.errors import ScenarioError
-from drake_imitation.experiment import simulate
-from drake_imitation.plan_follower import PlanFollower
-from drake_imitation.scenario import ObstacleConfig, load_scenario
-from drake_imitation.station import initial_positions, make_arm_kinematics
+from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.scenario import ObstacleConfig, load_scenario
+from drake_imitation.station.station import (
+    arm_collision_checker,
+    initial_positions,
+    make_arm_kinematics,
+)
+from drake_imitation.systems.plan_follower import PlanFollower
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 U_OBSTACLE = SCENARIOS / "u_obstacle.yaml"
@@ -40,8 +43,8 @@ def box_at(point, size=0.04, name="box"):
 def test_checker_sees_a_box_at_the_hand_and_not_far_away(arm):
     config, kinematics, q0 = arm
     hand = kinematics.position(q0)
-    at_hand = ArmCollisionChecker(config, [box_at(hand)])
-    far = ArmCollisionChecker(config, [box_at(hand + [0.0, 0.0, 0.5])])
+    at_hand = arm_collision_checker(config, [box_at(hand)])
+    far = arm_collision_checker(config, [box_at(hand + [0.0, 0.0, 0.5])])
     assert not at_hand.config_free(q0)
     assert far.config_free(q0)
     # The far box's distance is the hand's gap to it, within the hand's
@@ -59,7 +62,7 @@ def test_checker_finds_a_box_between_two_free_configurations(arm):
     q1[0] += 0.6  # swing the shoulder
     a, b = kinematics.position(q0), kinematics.position(q1)
     midway = kinematics.position(0.5 * (q0 + q1))
-    checker = ArmCollisionChecker(config, [box_at(midway, 0.03)])
+    checker = arm_collision_checker(config, [box_at(midway, 0.03)])
     assert checker.config_free(q0) and checker.config_free(q1)
     assert np.linalg.norm(a - b) > 0.1
     assert not checker.edge_free(q0, q1)
@@ -69,7 +72,7 @@ def test_checker_finds_a_box_between_two_free_configurations(arm):
 def test_a_carried_load_collides_where_the_bare_hand_does_not(arm):
     config, kinematics, q0 = arm
     below = kinematics.position(q0) - [0.0, 0.0, 0.09]
-    checker = ArmCollisionChecker(config, [box_at(below, 0.04)],
+    checker = arm_collision_checker(config, [box_at(below, 0.04)],
                                   carried_radius=0.07, padding=0.0)
     assert checker.config_free(q0, carrying=False)
     assert not checker.config_free(q0, carrying=True)
@@ -210,7 +213,7 @@ def test_a_budget_too_small_is_a_failed_run_that_says_why(tmp_path):
 def test_refinement_lowers_the_cost_and_stays_collision_free():
     from test_global_reproduction import BoxWorld, plan_line
 
-    from drake_imitation.plan_refinement import refine_plan
+    from drake_imitation.systems.plan_refinement import refine_plan
 
     wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
     plan, gaussians, world = plan_line([wall])
@@ -233,7 +236,7 @@ def test_refinement_lowers_the_cost_and_stays_collision_free():
 def test_refinement_that_would_collide_falls_back_to_the_search():
     from test_global_reproduction import plan_line
 
-    from drake_imitation.plan_refinement import refine_plan
+    from drake_imitation.systems.plan_refinement import refine_plan
 
     wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
     plan, gaussians, world = plan_line([wall])

@@ -8,18 +8,22 @@ import time
 import numpy as np
 import pytest
 
-from drake_imitation.astar import BudgetExceededError, NoPathError, astar
-from drake_imitation.errors import ImitationError
-from drake_imitation.global_reproduction import (
+from drake_imitation.core.kinematics import PointKinematics
+from drake_imitation.core.planning.astar import (
+    BudgetExceededError,
+    NoPathError,
+    astar,
+)
+from drake_imitation.core.planning.roadmap import (
     PlannerSettings,
     PlanningError,
     combined_gaussians,
     mahalanobis_cost,
     plan_global,
 )
-from drake_imitation.kinematics import PointKinematics
-from drake_imitation.relations import GaussianTrack, TaskModel
-from drake_imitation.reproduction import IncrementalPolicy
+from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.core.reproduction import IncrementalPolicy
+from drake_imitation.errors import ImitationError
 
 # ------------------------------------------------------------------- A*
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from drake_imitation.human_motion import pick_and_place_motion
+from drake_imitation.core.tasks.human_motion import pick_and_place_motion
 
 HOME = np.array([0.36, -0.03, 1.0])
 GRASP = np.array([0.33, -0.16, 0.77])

@@ -5,8 +5,8 @@ recorded track."""
 import numpy as np
 import pytest
 
+from drake_imitation.core.capture.kalman import PositionKalmanFilter, rts_smooth
 from drake_imitation.errors import ImitationError
-from drake_imitation.kalman import PositionKalmanFilter, rts_smooth
 
 DT = 1.0 / 30.0
 R = (0.003**2) * np.eye(3)

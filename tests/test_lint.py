@@ -1,5 +1,13 @@
-"""The code passes ruff (the configuration is in pyproject.toml)."""
+"""The house rules: ruff, the import-linter layers contract, and a core
+that works without Drake.
 
+The configuration of both tools is in pyproject.toml: ruff's lint rules
+and format style, and import-linter's contracts (each layer imports only
+the layers below it, function-level imports included; the core imports no
+pydrake).
+"""
+
+import pkgutil
 import shutil
 import subprocess
 import sys
@@ -8,32 +16,50 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+SOURCES = ["drake_imitation", "tests", "tools"]
 
 
-def test_ruff_passes():
-    ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
-    if not Path(ruff).exists():
-        pytest.fail("ruff is not installed: pip install -e '.[test]'")
-    result = subprocess.run(
-        [ruff, "check", "drake_imitation", "tests", "tools"],
-        cwd=ROOT, capture_output=True, text=True,
-    )
+def tool(name):
+    path = shutil.which(name) or str(Path(sys.executable).parent / name)
+    if not Path(path).exists():
+        pytest.fail(f"{name} is not installed: pip install -e '.[test]'")
+    return path
+
+
+def run(*args):
+    return subprocess.run(args, cwd=ROOT, capture_output=True, text=True)
+
+
+def test_ruff_check_passes():
+    result = run(tool("ruff"), "check", *SOURCES)
     assert result.returncode == 0, result.stdout + result.stderr
 
 
-def test_core_imports_no_pydrake():
-    """The core math is usable without Drake (the house rule)."""
+def test_ruff_format_is_the_one_style():
+    result = run(tool("ruff"), "format", "--check", *SOURCES)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_import_linter_contracts_are_kept():
+    result = run(tool("lint-imports"))
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "BROKEN" not in result.stdout and result.stdout.count("KEPT") >= 2
+
+
+def test_every_core_module_imports_without_pydrake():
+    """Imported in a process where pydrake cannot be imported at all."""
+    import drake_imitation.core as core
+
+    names = [m.name for m in pkgutil.walk_packages(core.__path__,
+                                                   "drake_imitation.core.")]
+    assert len(names) > 20
     code = (
-        "import sys, drake_imitation as d\n"
-        "import drake_imitation.fusion, drake_imitation.reproduction\n"
-        "import drake_imitation.relations, drake_imitation.alignment\n"
-        "import drake_imitation.inverse_kinematics\n"
-        "import drake_imitation.human_motion, drake_imitation.obstacles\n"
-        "import drake_imitation.markers, drake_imitation.marker_compounds\n"
-        "import drake_imitation.kalman, drake_imitation.arm_model\n"
-        "import drake_imitation.astar, drake_imitation.global_reproduction\n"
-        "import drake_imitation.baselines\n"
-        "from drake_imitation import detect_markers, MarkerDetection\n"
-        "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n"
+        "import sys\n"
+        "sys.modules['pydrake'] = None  # any import of it fails\n"
+        "import importlib, drake_imitation as d\n"
+        f"for name in {names!r}:\n"
+        "    importlib.import_module(name)\n"
+        "d.Demonstration, d.learn_task, d.reproduce, d.detect_markers\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+    result = run(sys.executable, "-c", code)
+    assert result.returncode == 0, result.stderr

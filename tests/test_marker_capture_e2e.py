@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.experiment import simulate
-from drake_imitation.scenario import load_scenario
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.scenario import load_scenario
 
 SCENARIO = (Path(__file__).resolve().parent.parent / "scenarios"
             / "pick_and_place_markers.yaml")
@@ -108,7 +108,7 @@ def test_imperfect_camera_pick_and_place_still_succeeds(imperfect):
 def test_replay_shows_captured_beside_true_hand_paths():
     from pydrake.geometry import Meshcat
 
-    from drake_imitation.experiment import draw_capture
+    from drake_imitation.experiments.experiment import draw_capture
 
     t = np.linspace(0.0, 1.0, 6)
     path = np.column_stack([t, 0 * t, 1 + 0 * t])

@@ -5,8 +5,7 @@ slerp); ids of no compound are errors or counted, as appropriate."""
 import numpy as np
 import pytest
 
-from drake_imitation.errors import ImitationError
-from drake_imitation.marker_compounds import (
+from drake_imitation.core.capture.compounds import (
     MarkerObservation,
     assign_observations,
     compound_corner_points,
@@ -20,6 +19,7 @@ from drake_imitation.marker_compounds import (
     slerp,
     transform,
 )
+from drake_imitation.errors import ImitationError
 
 CUFF = cuff_compound("forearm", [4, 5, 6, 7], half_width=0.05,
                      axial_offset=0.17, marker_length=0.07)
@@ -124,7 +124,7 @@ def test_joint_fit_of_two_markers_fixes_the_distance():
     """Two cuff markers on orthogonal faces, both seen at 45 deg from 1.5 m:
     one PnP over all 8 corners is more accurate along the ray (measured: 1.6
     vs 3.9 mm) than each marker's own IPPE pose carried to the body."""
-    from drake_imitation.markers import MarkerDetector
+    from drake_imitation.core.capture.markers import MarkerDetector
 
     K = np.array([[760.0, 0, 320], [0, 760.0, 240], [0, 0, 1]])
     # Camera looks along +z; the cuff's axis (z_S) points up the image

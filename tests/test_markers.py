@@ -8,26 +8,26 @@ import pytest
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.errors import ImitationError
-from drake_imitation.marker_capture import (
-    CameraConfig,
-    MarkerSet,
-    add_camera,
-    add_markers_to_plant,
-    true_marker_poses,
-)
-from drake_imitation.marker_compounds import (
+from drake_imitation.core.capture.compounds import (
     MarkerCompound,
     rotation_about,
     transform,
 )
-from drake_imitation.markers import (
+from drake_imitation.core.capture.markers import (
     detect_markers,
     dictionary_names,
     marker_object_points,
     marker_texture,
     texture_cells,
     to_grey_uint8,
+)
+from drake_imitation.errors import ImitationError
+from drake_imitation.systems.marker_capture import (
+    CameraConfig,
+    MarkerSet,
+    add_camera,
+    add_markers_to_plant,
+    true_marker_poses,
 )
 
 LENGTH = 0.08

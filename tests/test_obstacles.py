@@ -29,24 +29,28 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from test_systems import body_point_in_world as point_in_world
 
-from drake_imitation.clearance import ClearanceMonitor
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.errors import ScenarioError
-from drake_imitation.experiment import run_reproduction, simulate
-from drake_imitation.fusion import distance_information, task_information
-from drake_imitation.obstacle_source import ObstacleConstraintSource
-from drake_imitation.obstacles import (
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.fusion import distance_information, task_information
+from drake_imitation.core.obstacles import (
     ClearanceConstraint,
     ClearanceConstraints,
     Obstacle,
     clearance_constraint,
     distance_gaussians,
 )
-from drake_imitation.relation_controller import RelationController
-from drake_imitation.relations import GaussianTrack, TaskModel
-from drake_imitation.reproduction import IncrementalPolicy
-from drake_imitation.scenario import ArmConfig, ObstacleConfig, load_scenario
-from drake_imitation.station import add_obstacle, make_arm_kinematics
+from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.core.reproduction import IncrementalPolicy
+from drake_imitation.errors import ScenarioError
+from drake_imitation.experiments.experiment import run_reproduction, simulate
+from drake_imitation.station.scenario import (
+    ArmConfig,
+    ObstacleConfig,
+    load_scenario,
+)
+from drake_imitation.station.station import add_obstacle, make_arm_kinematics
+from drake_imitation.systems.clearance import ClearanceMonitor
+from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
+from drake_imitation.systems.relation_controller import RelationController
 
 ROOT = Path(__file__).resolve().parent.parent
 OBSTACLE_PATH = ROOT / "scenarios" / "pick_and_place_obstacle.yaml"

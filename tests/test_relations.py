@@ -1,19 +1,19 @@
-"""Tests of drake_imitation.relations (Sec. IV-C, Eq. 7-9)."""
+"""Tests of drake_imitation.core.relations (Sec. IV-C, Eq. 7-9)."""
 
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration
-from drake_imitation.errors import (
-    DemonstrationError,
-    ImitationError,
-    ModelFileError,
-)
-from drake_imitation.relations import (
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.relations import (
     GaussianTrack,
     TaskModel,
     learn_task,
     parzen_mean_variance,
+)
+from drake_imitation.errors import (
+    DemonstrationError,
+    ImitationError,
+    ModelFileError,
 )
 
 

@@ -4,12 +4,12 @@
 import numpy as np
 import pytest
 
-from drake_imitation.demonstration import Demonstration
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.kinematics import PointKinematics
+from drake_imitation.core.obstacles import Obstacle
+from drake_imitation.core.relations import GaussianTrack, TaskModel, learn_task
+from drake_imitation.core.reproduction import IncrementalPolicy, reproduce
 from drake_imitation.errors import ImitationError
-from drake_imitation.kinematics import PointKinematics
-from drake_imitation.obstacles import Obstacle
-from drake_imitation.relations import GaussianTrack, TaskModel, learn_task
-from drake_imitation.reproduction import IncrementalPolicy, reproduce
 
 DAMPING = 0.1
 RATE = 100.0

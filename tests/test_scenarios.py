@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_imitation.atomic_files import MARKER
-from drake_imitation.demonstration import Demonstration
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.io.atomic_files import MARKER
+from drake_imitation.core.relations import TaskModel
 from drake_imitation.errors import ScenarioError
-from drake_imitation.experiment import simulate
-from drake_imitation.relations import TaskModel
-from drake_imitation.scenario import (
+from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.scenario import (
     CORNERS,
     MODELS_DIR,
     DemonstrationConfig,
@@ -32,7 +32,7 @@ from drake_imitation.scenario import (
     resolve_model_file,
     validate_scenario,
 )
-from drake_imitation.station import make_arm_kinematics
+from drake_imitation.station.station import make_arm_kinematics
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 SCENARIO_FILES = sorted(SCENARIOS_DIR.glob("*.yaml"))

@@ -25,10 +25,10 @@ from pathlib import Path
 import pytest
 from pydrake.common.yaml import yaml_dump_typed
 
-from drake_imitation import sweep
 from drake_imitation.cli import main
 from drake_imitation.errors import ImitationError, ScenarioError
-from drake_imitation.scenario import load_scenario
+from drake_imitation.experiments import sweep
+from drake_imitation.station.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "pick_and_place.yaml"

@@ -13,16 +13,16 @@ from pydrake.multibody.tree import BodyIndex, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.body_positions import add_object_positions
-from drake_imitation.demonstrator import SimulatedDemonstrator
-from drake_imitation.grasp import GraspLatch
-from drake_imitation.plant_kinematics import PlantKinematics
-from drake_imitation.recorder import DemonstrationRecorder
-from drake_imitation.relation_controller import RelationController
-from drake_imitation.relations import GaussianTrack, TaskModel
-from drake_imitation.reproduction import IncrementalPolicy
-from drake_imitation.scenario import ArmConfig, GraspConfig
-from drake_imitation.station import make_arm_kinematics, make_parser
+from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.core.reproduction import IncrementalPolicy
+from drake_imitation.station.scenario import ArmConfig, GraspConfig
+from drake_imitation.station.station import make_arm_kinematics, make_parser
+from drake_imitation.systems.body_positions import add_object_positions
+from drake_imitation.systems.grasp import GraspLatch
+from drake_imitation.systems.person import SimulatedDemonstrator
+from drake_imitation.systems.plant_kinematics import PlantKinematics
+from drake_imitation.systems.recorder import DemonstrationRecorder
+from drake_imitation.systems.relation_controller import RelationController
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 HUMAN_ARM = str(MODELS_DIR / "human_arm.sdf")

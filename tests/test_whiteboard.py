@@ -7,11 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_imitation.core.tasks.human_motion import wiping_motion
+from drake_imitation.core.tasks.whiteboard import (
+    NORMAL,
+    Board,
+    in_contact,
+    swept_mask,
+)
 from drake_imitation.errors import ImitationError
-from drake_imitation.experiment import simulate
-from drake_imitation.human_motion import wiping_motion
-from drake_imitation.scenario import load_scenario
-from drake_imitation.whiteboard import NORMAL, Board, in_contact, swept_mask
+from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from drake_imitation.sweep import read_results, run_sweep
+from drake_imitation.experiments.sweep import read_results, run_sweep
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / (
     "pick_and_place.yaml")

@@ -1,0 +1,433 @@
+"""Marker compounds and their fusion (Sec. IV-A), pure numpy.
+
+A compound is a rigid set of markers with known poses X_SM in the frame S
+of the body they are fixed to. On the demonstrator's upper arm, forearm and
+hand it is the paper's cuff of 4 markers on 4 mutually orthogonal faces
+around the segment's long axis, so that from any side one marker (rarely
+two) is seen; on an object it is one or more markers.
+
+Each seen marker m gives the body's pose X_WS = X_WM X_SM^-1. With several
+seen, the estimates are interpolated by the markers' degrees of visibility
+(`core.capture.markers`): with normalised weights w_i, positions are
+averaged linearly and rotations by slerp (for two markers exactly
+slerp(R_1, R_2, w_2); more are folded in one by one, each with its share of
+the accumulated weight).
+
+Pose covariances are 6x6 over (rotation, translation) perturbations in the
+world frame, X' = (exp([w]) R, p + dp), radians and metres.
+
+The interpolation is the pose-level fusion; `fit_compound_pose` is the
+pixel-level one: a single PnP over the corners of every seen marker of the
+compound at once (their geometry in S is known), started from the
+interpolated pose. One marker's distance is only as good as its apparent
+size (a 0.1 px error of the corners of a 25 px marker at 1.5 m moves it by
+about 1 cm along the ray); two markers on orthogonal faces of a cuff span
+depth and width, and fix the distance several times better (measured on
+the pick-and-place images: forearm seen through two markers 8.7 cm RMS
+interpolated, 0.75 cm fitted).
+"""
+
+import dataclasses
+from collections.abc import Mapping
+
+import cv2
+import numpy as np
+
+from drake_imitation.errors import ImitationError
+
+
+def rotation_about(axis, angle):
+    """(3, 3) rotation by `angle` (rad) about the unit vector `axis`."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def transform(R=None, p=None):
+    """(4, 4) homogeneous transform from a rotation and a translation."""
+    X = np.eye(4)
+    if R is not None:
+        X[:3, :3] = R
+    if p is not None:
+        X[:3, 3] = p
+    return X
+
+
+def invert(X):
+    """Inverse of a (4, 4) rigid transform."""
+    out = np.eye(4)
+    R = X[:3, :3]
+    out[:3, :3] = R.T
+    out[:3, 3] = -R.T @ X[:3, 3]
+    return out
+
+
+def quaternion_from_rotation(R):
+    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation."""
+    m = np.asarray(R, dtype=float)
+    tr = np.trace(m)
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s,
+             (m[1, 0] - m[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
+        q = np.empty(4)
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q = np.asarray(q, dtype=float)
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
+def rotation_from_quaternion(q):
+    """(3, 3) rotation of a quaternion (w, x, y, z) (normalised here)."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def slerp(R0, R1, s):
+    """Rotation a fraction `s` in [0, 1] of the way from R0 to R1 (3x3)."""
+    q0, q1 = quaternion_from_rotation(R0), quaternion_from_rotation(R1)
+    dot = float(np.dot(q0, q1))
+    if dot < 0:
+        q1, dot = -q1, -dot
+    dot = min(dot, 1.0)
+    theta = np.arccos(dot)
+    if theta < 1e-9:
+        return rotation_from_quaternion((1 - s) * q0 + s * q1)
+    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(
+        theta)
+    return rotation_from_quaternion(q)
+
+
+def rotation_angle(R):
+    """Angle (rad) of a rotation matrix."""
+    return float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+
+
+@dataclasses.dataclass(frozen=True)
+class MarkerCompound:
+    """A rigid set of markers on one body.
+
+    Attributes:
+        name: Name of the compound (the segment or object it tracks).
+        X_SM: mapping marker id -> (4, 4) pose of the marker in the body
+            frame S (metres).
+        lengths: mapping marker id -> side of its black square (metres).
+    """
+
+    name: str
+    X_SM: Mapping
+    lengths: Mapping
+
+    def __post_init__(self):
+        if not self.X_SM:
+            raise ImitationError(f"compound {self.name!r} has no marker")
+        if set(self.X_SM) != set(self.lengths):
+            raise ImitationError(
+                f"compound {self.name!r}: marker ids of poses "
+                f"{sorted(self.X_SM)} and of lengths {sorted(self.lengths)} "
+                "differ")
+        for i, X in self.X_SM.items():
+            X = np.asarray(X, dtype=float)
+            R = X[:3, :3] if X.shape == (4, 4) else None
+            if R is None or not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
+                raise ImitationError(
+                    f"compound {self.name!r}: marker {i}: X_SM must be a 4x4 "
+                    "rigid transform")
+            if not self.lengths[i] > 0:
+                raise ImitationError(
+                    f"compound {self.name!r}: marker {i}: length must be "
+                    f"positive, got {self.lengths[i]}")
+
+    @property
+    def ids(self):
+        """The compound's marker ids, sorted."""
+        return sorted(self.X_SM)
+
+
+def cuff_compound(name, ids, *, half_width, axial_offset, marker_length,
+                  axis_direction=-1.0):
+    """The paper's compound: 4 markers on 4 orthogonal faces of a segment.
+
+    The segment's long axis is the body's z axis (the human arm's links
+    point along -z); the markers sit at z = `axis_direction` *
+    `axial_offset` on the faces +x, +y, -x, -y of a square of half-width
+    `half_width` around that axis, each facing outwards, its printed "up"
+    (+y of M) along +z of S.
+
+    Args:
+        name: Compound name.
+        ids: 4 marker ids, for the faces +x, +y, -x, -y.
+        half_width: Distance (m) from the axis to each marker's face.
+        axial_offset: Distance (m) along the axis from the body origin.
+        marker_length: Side of each black square (m).
+        axis_direction: +1 or -1, which way along z the segment extends.
+
+    Returns:
+        A `MarkerCompound`.
+    """
+    ids = [int(i) for i in ids]
+    if len(ids) != 4 or len(set(ids)) != 4:
+        raise ImitationError(
+            f"compound {name!r}: a cuff needs 4 distinct ids, got {ids}")
+    z = np.array([0.0, 0.0, 1.0])
+    X_SM = {}
+    for k, marker_id in enumerate(ids):
+        phi = 0.5 * np.pi * k
+        normal = np.array([np.cos(phi), np.sin(phi), 0.0])
+        # M: x = z_S x normal ... so that (x, y=z_S, z=normal) is right-handed.
+        x = np.cross(z, normal)
+        R = np.column_stack([x, z, normal])
+        p = half_width * normal + axis_direction * axial_offset * z
+        X_SM[marker_id] = transform(R, p)
+    return MarkerCompound(name, X_SM, {i: float(marker_length) for i in ids})
+
+
+@dataclasses.dataclass
+class MarkerObservation:
+    """One marker's pose in the world, as the tracker measured it.
+
+    Attributes:
+        id: Marker id.
+        X_WM: (4, 4) marker pose in the world (metres).
+        visibility: Degree of visibility in [0, 1].
+        covariance: (6, 6) covariance of (rotation, translation) in the
+            world frame (rad^2, m^2), or None.
+    """
+
+    id: int
+    X_WM: np.ndarray
+    visibility: float
+    covariance: np.ndarray = None
+
+
+@dataclasses.dataclass
+class CompoundEstimate:
+    """A compound's (body's) pose from one image.
+
+    Attributes:
+        X_WS: (4, 4) body pose in the world.
+        visibility: Sum of the used markers' visibilities (>= 0).
+        covariance: (6, 6) covariance of (rotation, translation) in the
+            world frame, or None if the markers carried none.
+        marker_ids: The markers used.
+    """
+
+    X_WS: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+    marker_ids: tuple
+
+
+def _adjoint_marker_to_body(X_WM, X_SM):
+    """(6, 6) map of a marker-pose perturbation to the body's (world)."""
+    r = X_WM[:3, :3] @ invert(X_SM)[:3, 3]  # from the marker to S, in W
+    A = np.eye(6)
+    A[3:, :3] = -np.array(
+        [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    return A
+
+
+def fuse_compound(observations, compound, *, min_visibility=0.0):
+    """The body's pose from the seen markers of one compound.
+
+    Args:
+        observations: iterable of `MarkerObservation` of this compound's
+            markers (ids of other compounds are the caller's business: see
+            `assign_observations`).
+        compound: The `MarkerCompound`.
+        min_visibility: Markers with a lower visibility are not used.
+
+    Returns:
+        (X_WS (4, 4), visibility) as part of a `CompoundEstimate`, or None if
+        no usable marker was seen.
+
+    Raises:
+        ImitationError: An observation's id is not in the compound (a
+            configuration error: the caller mapped it here).
+    """
+    used = []
+    for obs in observations:
+        if obs.id not in compound.X_SM:
+            raise ImitationError(
+                f"marker {obs.id} does not belong to compound "
+                f"{compound.name!r} (ids {compound.ids})")
+        if obs.visibility > min_visibility and np.isfinite(obs.X_WM).all():
+            used.append(obs)
+    if not used:
+        return None
+    used.sort(key=lambda o: -o.visibility)
+    total = 0.0
+    R = p = None
+    cov = np.zeros((6, 6))
+    has_cov = all(o.covariance is not None for o in used)
+    weights = np.array([max(o.visibility, 1e-12) for o in used])
+    weights /= weights.sum()
+    for obs, w in zip(used, weights, strict=True):
+        X_WS = obs.X_WM @ invert(compound.X_SM[obs.id])
+        if R is None:
+            R, p = X_WS[:3, :3], X_WS[:3, 3].copy()
+        else:
+            share = w / (total + w)
+            R = slerp(R, X_WS[:3, :3], share)
+            p = (1 - share) * p + share * X_WS[:3, 3]
+        total += w
+        if has_cov:
+            A = _adjoint_marker_to_body(obs.X_WM, compound.X_SM[obs.id])
+            cov += w**2 * (A @ obs.covariance @ A.T)
+    return CompoundEstimate(
+        X_WS=transform(R, p),
+        visibility=float(sum(o.visibility for o in used)),
+        covariance=cov if has_cov else None,
+        marker_ids=tuple(o.id for o in used),
+    )
+
+
+def marker_owners(compounds):
+    """mapping marker id -> compound name.
+
+    Raises:
+        ImitationError: One id is in two compounds.
+    """
+    owner = {}
+    for c in compounds:
+        for i in c.ids:
+            if i in owner:
+                raise ImitationError(
+                    f"marker {i} is in both compounds {owner[i]!r} and "
+                    f"{c.name!r}")
+            owner[i] = c.name
+    return owner
+
+
+def assign_observations(observations, owners):
+    """Sorts observations by compound; ids of no compound are counted.
+
+    A marker in the image that belongs to nothing is the world's business
+    (a stray marker in the scene), not an error.
+
+    Args:
+        observations: iterable of `MarkerObservation`.
+        owners: mapping marker id -> compound name (`marker_owners`).
+
+    Returns:
+        (mapping compound name -> list of observations, number ignored).
+    """
+    out = {name: [] for name in set(owners.values())}
+    ignored = 0
+    for obs in observations:
+        name = owners.get(obs.id)
+        if name is None:
+            ignored += 1
+        else:
+            out[name].append(obs)
+    return out, ignored
+
+
+@dataclasses.dataclass
+class CompoundFit:
+    """A compound's pose fitted to the corners of its seen markers.
+
+    Attributes:
+        X_CS: (4, 4) body pose in the camera frame.
+        rms_px: RMS reprojection error of all corners (pixels).
+        covariance: (6, 6) covariance of (rotation, translation) of X_CS in
+            the camera frame (rad^2, m^2), from an isotropic corner noise
+            max(sigma_px, rms_px).
+        marker_ids: The markers whose corners were fitted.
+    """
+
+    X_CS: np.ndarray
+    rms_px: float
+    covariance: np.ndarray
+    marker_ids: tuple
+
+
+def compound_corner_points(compound, marker_ids):
+    """(4 n, 3) corners (OpenCV's order) of the markers in the body frame."""
+    from drake_imitation.core.capture.markers import marker_object_points
+
+    out = []
+    for i in marker_ids:
+        X = np.asarray(compound.X_SM[i], dtype=float)
+        P = marker_object_points(compound.lengths[i])
+        out.append(P @ X[:3, :3].T + X[:3, 3])
+    return np.concatenate(out)
+
+
+def fit_compound_pose(compound, corners, camera_matrix, dist_coeffs,
+                      initial_poses, *, sigma_px=0.3, max_distance=50.0):
+    """Joint PnP of one compound over all corners of its seen markers.
+
+    Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
+    pose; distinct converged poses are returned, best first. A single
+    marker has two nearly equal minima (IPPE's mirrored tilts): pass both
+    as initial poses and let the caller choose (history).
+
+    Args:
+        compound: The `MarkerCompound`.
+        corners: mapping marker id -> (4, 2) pixel corners (OpenCV's order).
+        camera_matrix: (3, 3) K. dist_coeffs: distortion or None.
+        initial_poses: iterable of (4, 4) X_CS guesses.
+        sigma_px: Corner noise (pixels) for the covariance.
+        max_distance: Fits farther than this (m) or behind the camera are
+            discarded (diverged).
+
+    Returns:
+        list of `CompoundFit`, lowest `rms_px` first (empty if none
+        converged).
+
+    Raises:
+        ImitationError: A marker id of `corners` is not in the compound.
+    """
+    from drake_imitation.core.capture.markers import projection_jacobian
+
+    ids = sorted(int(i) for i in corners)
+    for i in ids:
+        if i not in compound.X_SM:
+            raise ImitationError(
+                f"marker {i} does not belong to compound {compound.name!r} "
+                f"(ids {compound.ids})")
+    if not ids:
+        return []
+    obj = compound_corner_points(compound, ids)
+    img = np.concatenate([np.asarray(corners[i], dtype=float).reshape(4, 2)
+                          for i in ids])
+    K = np.asarray(camera_matrix, dtype=float)
+    D = np.zeros(5) if dist_coeffs is None else np.asarray(
+        dist_coeffs, dtype=float).ravel()
+    fits = []
+    for X0 in initial_poses:
+        X0 = np.asarray(X0, dtype=float)
+        rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
+        tvec = X0[:3, 3].reshape(3, 1).copy()
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
+        R = cv2.Rodrigues(rvec)[0]
+        t = tvec.ravel()
+        if not (np.isfinite(R).all() and np.isfinite(t).all()) or t[2] <= 0 \
+                or np.linalg.norm(t) > max_distance:
+            continue
+        if any(rotation_angle(R.T @ f.X_CS[:3, :3]) < 1e-3
+               and np.linalg.norm(t - f.X_CS[:3, 3]) < 1e-4 for f in fits):
+            continue
+        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+        rms = float(np.sqrt(np.mean(np.sum(
+            (proj.reshape(-1, 2) - img) ** 2, axis=1))))
+        J = projection_jacobian(K, R, t, obj)
+        info = J.T @ J + 1e-12 * np.eye(6)
+        cov = max(float(sigma_px), rms) ** 2 * np.linalg.inv(info)
+        fits.append(CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T),
+                                tuple(ids)))
+    fits.sort(key=lambda f: f.rms_px)
+    return fits

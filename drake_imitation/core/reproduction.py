@@ -1,0 +1,374 @@
+"""Incremental reproduction of a learned task (Sec. V-A, Eq. 10-16).
+
+`IncrementalPolicy` is one step of the paper's incremental optimisation:
+given the time, the configuration, the end effector's position and Jacobian
+and the objects' positions, it returns the mean and covariance of the
+product of the N + 1 Gaussians (N relations, the joint relation, and any
+obstacle constraints). `reproduce` runs it over a kinematic model alone; the
+Drake `RelationController` runs the same policy inside a simulation.
+
+Pure numpy, no pydrake; the step's arithmetic is compiled by numba
+(`fusion.incremental_step`), because the controller runs it at 1 kHz and
+numpy's per-call overhead on these 3 x 7 arrays was most of the update's
+time.
+"""
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+from numba import njit
+
+from drake_imitation.core.fusion import (
+    check_status,
+    incremental_step,
+    task_information,
+)
+from drake_imitation.core.obstacles import obstacle_constraint
+from drake_imitation.errors import ImitationError
+
+
+class IncrementalPolicy:
+    """The incremental maximum-likelihood step of Eq. 10-16.
+
+    All learned tracks are stacked on one time grid at construction, so a
+    step costs one table lookup, one SVD of J and one small solve.
+
+    Args:
+        model: A learned `TaskModel`.
+        num_positions: Joints m of the imitator.
+        damping: lambda of the damped least squares (Eq. 12-13).
+        joint_constraints: Use the learned joint relation (Eq. 14). Only
+            meaningful when the imitator's body matches the demonstrator's.
+        rest_variance: rad^2, variance of a zero-displacement prior on each
+            joint per step; keeps the fusion invertible when the relations
+            leave joint directions free. np.inf disables it.
+        singular_value_floor: see `fusion.task_information`.
+        position_lower_limits, position_upper_limits: (m,) joint limits the
+            step is clipped to (None: unlimited).
+        velocity_limits: (m,) rad/s; a step of length dt moves each joint at
+            most velocity_limit * dt (None: unlimited).
+    """
+
+    def __init__(
+        self, model, num_positions, *, damping=0.1, joint_constraints=True,
+        rest_variance=1.0, singular_value_floor=1e-3,
+        position_lower_limits=None, position_upper_limits=None,
+        velocity_limits=None,
+    ):
+        m = int(num_positions)
+        if damping < 0 or not np.isfinite(damping):
+            raise ImitationError(f"damping must be >= 0, got {damping!r}")
+        if not rest_variance > 0:
+            raise ImitationError(
+                f"rest_variance must be > 0, got {rest_variance!r}"
+            )
+        self.relation_names = tuple(sorted(model.relations))
+        self.joint_constraints = bool(joint_constraints)
+        if self.joint_constraints:
+            if model.joints is None:
+                raise ImitationError(
+                    "joint constraints are on but the task model learned no "
+                    "joint relation (the demonstrations had no joints)"
+                )
+            if model.joints.dim != m:
+                raise ImitationError(
+                    f"joint constraints need an imitator with "
+                    f"{model.joints.dim} joints like the demonstrator, got "
+                    f"{m}; switch joint constraints off for another body"
+                )
+        self.num_positions = m
+        self.damping = float(damping)
+        self.rest_variance = float(rest_variance)
+        self.singular_value_floor = float(singular_value_floor)
+        self.duration = float(model.duration)
+        self._lower = _limits(position_lower_limits, m, -np.inf)
+        self._upper = _limits(position_upper_limits, m, np.inf)
+        self._velocity = _limits(velocity_limits, m, np.inf)
+
+        # One table of every learned track on one grid, columns: relation
+        # means (3n), relation variances (3n), joint means and variances
+        # (m each, if used), gripper mean (1, if learned).
+        relations = [model.relations[n] for n in self.relation_names]
+        extra = []
+        if self.joint_constraints:
+            extra.append(model.joints)
+        if model.gripper is not None:
+            extra.append(model.gripper)
+        tracks = relations + extra
+        grid = (np.unique(np.concatenate([t.times for t in tracks]))
+                if tracks else np.array([0.0, self.duration]))
+        if len(grid) < 2:
+            grid = np.array([grid[0], grid[0] + 1.0])
+        columns = [np.zeros((len(grid), 0))]
+        columns += [r.mean(grid) for r in relations]
+        columns += [r.variance(grid) for r in relations]
+        for track in extra:
+            columns += [track.mean(grid), track.variance(grid)]
+        self._grid = np.asarray(grid, dtype=float)
+        self._table = np.hstack(columns)
+        self._has_gripper = model.gripper is not None
+        # Column of the gripper mean (the last two columns are its mean and
+        # variance).
+        self._gripper_column = self._table.shape[1] - 2
+        self._rest_precision = (
+            1.0 / self.rest_variance if np.isfinite(self.rest_variance)
+            else 0.0)
+        self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
+        self._no_task_gaussian = (np.zeros(3), np.zeros(3))
+        self._no_joint_gaussian = (np.zeros((m, m)), np.zeros(m))
+        self._unlimited = np.full(m, np.inf)
+
+    def _lookup(self, t):
+        """The table row at time t, linearly interpolated (t clamped)."""
+        return interpolate_row(self._grid, self._table, float(t))
+
+    def targets(self, t):
+        """Learned means and variances at model time t.
+
+        Returns:
+            dict with `relation_mean`, `relation_variance` (n, 3),
+            `joint_mean`, `joint_variance` (m,) or None, `gripper` float or
+            None (the mean gripper command).
+        """
+        row = self._lookup(t)
+        n3, m = 3 * len(self.relation_names), self.num_positions
+        out = {
+            "relation_mean": row[:n3].reshape(-1, 3),
+            "relation_variance": row[n3: 2 * n3].reshape(-1, 3),
+            "joint_mean": None,
+            "joint_variance": None,
+            "gripper": (float(row[self._gripper_column])
+                        if self._has_gripper else None),
+        }
+        if self.joint_constraints:
+            out["joint_mean"] = row[2 * n3: 2 * n3 + m]
+            out["joint_variance"] = row[2 * n3 + m: 2 * n3 + 2 * m]
+        return out
+
+    def step(self, t_next, q, end_effector, jacobian, objects,
+             obstacles=(), dt=None, attached=None, covariance=True,
+             point_constraints=(), distance_constraints=None):
+        """One incremental step towards model time t_next.
+
+        Args:
+            t_next: Model time t + 1 whose learned Gaussians are targeted.
+            q: (m,) current configuration q_t.
+            end_effector: (3,) x_E(t).
+            jacobian: (3, m) J at q_t.
+            objects: (n, 3) object positions x_i(t), in `relation_names`
+                order.
+            obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+            dt: Step length in seconds for the velocity limit (None: none).
+            attached: (n,) bools, True for objects the robot holds. A held
+                object moves with the end effector, so its relation does not
+                change with q (its Jacobian is zero) and it constrains
+                nothing; without this, any grasp offset would be chased
+                forever.
+            covariance: Compute Sigma_hat (False saves time in a loop that
+                needs only the mean).
+            point_constraints: Gaussians on the displacement of other robot
+                points, as (jacobian (3, m), displacement (3,), variance)
+                triples.
+            distance_constraints: Gaussians on distances (the whole-body
+                obstacle constraints, which act along the normal only), as
+                (gradients (k, m), wanted distance changes (k,), variances
+                (k,)); see `fusion.distance_information`.
+
+        Returns:
+            (q_next (m,), covariance Sigma_hat (m, m) or None, gripper
+            command or None). q_next is Eq. 15 clipped to the joint and
+            velocity limits.
+        """
+        row = self._lookup(t_next)
+        m, n = self.num_positions, len(self.relation_names)
+        x_E = np.array(end_effector, dtype=float)  # Drake's is read-only
+        free = (np.ones(n, dtype=bool) if attached is None
+                else ~np.asarray(attached, dtype=bool))
+        # The paper's obstacles at the end effector join the relations in
+        # task space; other robot points' Gaussians enter in joint space.
+        # (The compiled step copies what it adds to: shared zeros will do.)
+        task_precision, task_weighted = self._no_task_gaussian
+        for obstacle in obstacles:
+            displacement, variance = obstacle_constraint(x_E, obstacle)
+            task_precision = task_precision + 1.0 / variance
+            task_weighted = task_weighted + displacement / variance
+        information, eta = self._no_joint_gaussian
+        for point_jacobian, displacement, variance in point_constraints:
+            L, e = task_information(
+                point_jacobian, np.full(3, 1.0 / variance),
+                displacement / variance, self.damping,
+                self.singular_value_floor)
+            information = information + L
+            eta = eta + e
+        if distance_constraints is None:
+            distance_constraints = self._no_distances
+        # C-ordered float arrays (writable ones, as the package passes,
+        # share one compiled signature).
+        q = np.asarray(q, dtype=float)
+        jacobian = np.ascontiguousarray(jacobian, dtype=float)
+        objects = np.ascontiguousarray(objects, dtype=float)
+        gradients, pushes, variances = (
+            np.ascontiguousarray(a, dtype=float) for a in distance_constraints)
+        k = len(pushes)
+        if (q.shape != (m,) or x_E.shape != (3,) or jacobian.shape != (3, m)
+                or objects.shape != (n, 3) or free.shape != (n,)
+                or gradients.shape != (k, m) or variances.shape != (k,)):
+            self._shape_error(q, x_E, jacobian, objects, free, gradients,
+                              variances, k)
+        reach = self._unlimited if dt is None else self._velocity * dt
+        q_next, sigma, status = incremental_step(
+            row, q, x_E, jacobian, objects, free,
+            task_precision, task_weighted, information, eta, gradients,
+            pushes, variances, self.damping,
+            self.singular_value_floor, self._rest_precision,
+            self.joint_constraints, reach, self._lower, self._upper,
+            bool(covariance))
+        check_status(status, "IncrementalPolicy.step: q, end_effector, "
+                     "jacobian, objects, the constraints or the precision "
+                     "of a learned variance of 0")
+        return q_next, sigma if covariance else None, (
+            float(row[self._gripper_column]) if self._has_gripper else None)
+
+
+    def _shape_error(self, q, x_E, jacobian, objects, free, gradients,
+                     variances, k):
+        """Raises naming the first argument of a wrong shape (k: the
+        number of distance constraints, from their pushes)."""
+        m, n = self.num_positions, len(self.relation_names)
+        for name, value, shape in (
+                ("q", q, (m,)), ("end_effector", x_E, (3,)),
+                ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
+                ("attached", free, (n,)),
+                ("distance_constraints gradients", gradients, (k, m)),
+                ("distance_constraints variances", variances, (k,))):
+            if value.shape != shape:
+                raise ImitationError(f"IncrementalPolicy.step: {name} must "
+                                     f"have shape {shape}, got {value.shape}")
+
+
+@njit(cache=True, error_model="numpy")
+def interpolate_row(grid, table, t):
+    """The row of `table` (one per time of `grid`) at time t, linearly
+    interpolated, t clamped to the grid."""
+    i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
+    w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
+    return (1.0 - w) * table[i - 1] + w * table[i]
+
+
+def _limits(values, m, default):
+    if values is None:
+        return np.full(m, default)
+    values = np.asarray(values, dtype=float)
+    if values.shape != (m,):
+        raise ImitationError(f"limits must have shape ({m},), got "
+                             f"{values.shape}")
+    return values
+
+
+@dataclasses.dataclass
+class Reproduction:
+    """A reproduced motion.
+
+    Attributes:
+        time: (N,) seconds, model time.
+        q: (N, m) configurations.
+        end_effector: (N, 3) end-effector positions.
+        gripper: (N,) gripper commands (NaN if the model has none).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    end_effector: np.ndarray
+    gripper: np.ndarray
+
+
+def reproduce(
+    model, kinematics, q0, objects, *, obstacles=(), joint_constraints=True,
+    damping=0.1, rate=100.0, duration=None, rest_variance=1.0,
+):
+    """Reproduces a learned task on a kinematic imitator (Sec. V-A).
+
+    Args:
+        model: A `TaskModel`.
+        kinematics: `PointKinematics`, `PlantKinematics` or anything with
+            `num_positions`, `position(q)`, `jacobian(q)` (and optionally
+            `position_lower_limits`, `position_upper_limits`,
+            `velocity_limits`).
+        q0: (m,) initial configuration.
+        objects: mapping name -> (3,) position, or a callable of time that
+            returns such a mapping (objects that move).
+        obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+        joint_constraints: Use the learned joint relation.
+        damping: lambda.
+        rate: Steps per second.
+        duration: Seconds to run; the model's duration by default.
+        rest_variance: see `IncrementalPolicy`.
+
+    Returns:
+        A `Reproduction`.
+    """
+    if not rate > 0:
+        raise ImitationError(f"rate must be > 0, got {rate!r}")
+    policy = IncrementalPolicy(
+        model, kinematics.num_positions, damping=damping,
+        joint_constraints=joint_constraints, rest_variance=rest_variance,
+        position_lower_limits=getattr(
+            kinematics, "position_lower_limits", None),
+        position_upper_limits=getattr(
+            kinematics, "position_upper_limits", None),
+        velocity_limits=getattr(kinematics, "velocity_limits", None),
+    )
+    object_at = objects if callable(objects) else (lambda t: objects)
+    duration = model.duration if duration is None else float(duration)
+    dt = 1.0 / rate
+    times = np.arange(int(np.ceil(duration * rate)) + 1) * dt
+    q = np.array(q0, dtype=float)
+    if q.shape != (kinematics.num_positions,):
+        raise ImitationError(
+            f"q0 must have shape ({kinematics.num_positions},), got "
+            f"{q.shape}"
+        )
+    qs, ees, grips = [], [], []
+    for t in times:
+        x_E = kinematics.position(q)
+        positions = _object_array(object_at(t), policy.relation_names, t)
+        qs.append(q)
+        ees.append(x_E)
+        grip = policy.targets(t)["gripper"]
+        grips.append(np.nan if grip is None else grip)
+        q, _, _ = policy.step(
+            t + dt, q, x_E, kinematics.jacobian(q), positions, obstacles,
+            dt=dt,
+        )
+    return Reproduction(
+        time=times, q=np.array(qs), end_effector=np.array(ees),
+        gripper=np.array(grips),
+    )
+
+
+def _object_array(objects, names, t):
+    if not isinstance(objects, Mapping):
+        raise ImitationError(
+            f"objects at t={t:.3f} must be a mapping name -> position"
+        )
+    missing = [n for n in names if n not in objects]
+    if missing:
+        raise ImitationError(
+            f"objects at t={t:.3f} lack {missing}; the task model relates "
+            f"the end effector to {list(names)}"
+        )
+    if not names:
+        return np.zeros((0, 3))
+    out = np.array([np.asarray(objects[n], dtype=float) for n in names])
+    if out.shape != (len(names), 3) or not np.all(np.isfinite(out)):
+        raise ImitationError(
+            f"objects at t={t:.3f} must be finite 3-vectors"
+        )
+    return out
+
+
+__all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]
+
+
+interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)  # compiled now

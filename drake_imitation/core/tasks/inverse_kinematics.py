@@ -1,0 +1,67 @@
+"""Inverse kinematics of a path for the simulated demonstrator.
+
+A person moving the hand along a path keeps a comfortable posture; here
+that is the same Gaussian fusion the reproduction uses: a tight task-space
+Gaussian on the hand position and a loose joint-space Gaussian towards a
+natural posture. Pure numpy over any kinematics (`PlantKinematics`).
+"""
+
+import numpy as np
+
+from drake_imitation.core.fusion import fuse, task_information
+from drake_imitation.errors import ImitationError
+
+
+def solve_path(
+    kinematics, positions, q_start, *, posture=None, position_tolerance=1e-3,
+    posture_variance=0.5, damping=0.05, iterations=20,
+):
+    """Joint configurations that put the end effector on `positions`.
+
+    Args:
+        kinematics: `num_positions`, `position(q)`, `jacobian(q)` and joint
+            limits (`position_lower_limits`, `position_upper_limits`).
+        positions: (N, 3) end-effector positions, metres.
+        q_start: (m,) configuration to start the first solve from.
+        posture: (m,) comfortable posture; `q_start` by default.
+        position_tolerance: Standard deviation of the hand-position
+            Gaussian, metres; also the largest error accepted.
+        posture_variance: rad^2 of the posture Gaussian.
+        damping: lambda of the damped least squares.
+        iterations: Gauss-Newton iterations per sample at most.
+
+    Returns:
+        (N, m) configurations, each warm-started from the previous one.
+
+    Raises:
+        ImitationError: if a position cannot be reached within 5 times the
+            tolerance (naming the sample index and the error).
+    """
+    positions = np.asarray(positions, dtype=float)
+    q = np.array(q_start, dtype=float)
+    posture = q.copy() if posture is None else np.asarray(posture, float)
+    lower = getattr(kinematics, "position_lower_limits", -np.inf)
+    upper = getattr(kinematics, "position_upper_limits", np.inf)
+    precision = np.full(3, 1.0 / position_tolerance**2)
+    joint_precision = np.full(len(q), 1.0 / posture_variance)
+    out = np.empty((len(positions), len(q)))
+    for k, target in enumerate(positions):
+        for _ in range(iterations):
+            error = target - kinematics.position(q)
+            if np.linalg.norm(error) < 0.1 * position_tolerance:
+                break
+            terms = [
+                task_information(kinematics.jacobian(q), precision,
+                                 precision * error, damping),
+                (np.diag(joint_precision), joint_precision * (posture - q)),
+            ]
+            step, _ = fuse(terms)
+            q = np.clip(q + step, lower, upper)
+        miss = np.linalg.norm(target - kinematics.position(q))
+        if miss > 5 * position_tolerance:
+            raise ImitationError(
+                f"demonstrator cannot reach path sample {k} at "
+                f"{np.round(target, 3).tolist()}: {miss:.3f} m away"
+            )
+        out[k] = q
+    return out

@@ -1,0 +1,557 @@
+"""One run of the whole pipeline: demonstrate -> learn -> reproduce ->
+measure, with every output written atomically into one folder."""
+
+import copy
+import logging
+import sys
+import time
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from drake_imitation.core.alignment import align
+from drake_imitation.core.io import strict_json
+from drake_imitation.core.io.atomic_files import (
+    output_folder,
+    write_text_atomic,
+)
+from drake_imitation.core.planning.roadmap import PlanningError
+from drake_imitation.core.relations import learn_task
+from drake_imitation.core.reproduction import IncrementalPolicy
+from drake_imitation.core.tasks.whiteboard import in_contact, swept_mask
+from drake_imitation.errors import ImitationError
+from drake_imitation.experiments.recording import (
+    advance,
+    corner_placements,
+    record_demonstrations,
+)
+from drake_imitation.station.scenario import (
+    CORNERS,
+    reproduced_board,
+    scenario_inputs,
+)
+from drake_imitation.station.station import build_station, make_arm_kinematics
+from drake_imitation.systems.plan_follower import PlanFollower
+from drake_imitation.systems.relation_controller import RelationController
+
+# Rate of the reproduction log used for the metrics and plots, Hz.
+LOG_RATE = 50.0
+
+
+def learn_from_scenario(demos, scenario):
+    """`learn_task` with the scenario's learning settings."""
+    config = scenario.learning
+    return learn_task(
+        demos, bandwidth=config.bandwidth, align=config.align,
+        relation_variance_floor=config.relation_variance_floor,
+        joint_variance_floor=config.joint_variance_floor,
+    )
+
+
+def reproduction_placements(scenario):
+    """(board or None, object placements) of the new situation: the
+    scenario's placements, or the reproduced board's corners."""
+    if scenario.task == "whiteboard":
+        board = reproduced_board(scenario)
+        return board, corner_placements(board)
+    return None, scenario.reproduction.placements
+
+
+def make_policy(scenario, model, kinematics):
+    """The `IncrementalPolicy` of a learned task on the scenario's imitator.
+    """
+    config = scenario.reproduction
+    return IncrementalPolicy(
+        model, kinematics.num_positions, damping=config.damping,
+        joint_constraints=config.joint_constraints,
+        rest_variance=config.rest_variance,
+        position_lower_limits=kinematics.position_lower_limits,
+        position_upper_limits=kinematics.position_upper_limits,
+        velocity_limits=kinematics.velocity_limits,
+    )
+
+
+def run_reproduction(scenario, model, *, meshcat=None, duration=None,
+                     live=False, plan=None):
+    """Reproduces the learned task in the scenario's new situation.
+
+    Args:
+        scenario: A `Scenario`.
+        model: The learned `TaskModel`.
+        meshcat: Meshcat to record the run in, or None.
+        duration: Simulated seconds; model duration + extra_time by default.
+        live: Show the run in `meshcat` as it happens, in real time (else
+            only the recording is published, at the end).
+        plan: None for the incremental `RelationController`; else
+            (times, q, gripper) of a global plan for a `PlanFollower`.
+
+    Returns:
+        dict with `station`, `context` (final), `log` (a `Demonstration` of
+        the reproduction at LOG_RATE), `controller` (None for a plan),
+        `wall_s`, `sim_s`.
+    """
+    config = scenario.reproduction
+    controllers = []
+
+    check_model_fits(scenario, model)
+
+    def make_controller(builder, kinematics, names):
+        policy = make_policy(scenario, model, kinematics)
+        if plan is not None:
+            return builder.AddNamedSystem("plan_follower",
+                                          PlanFollower(*plan))
+        controllers.append(builder.AddNamedSystem(
+            "relation_controller", RelationController(
+                policy, kinematics, update_rate=config.controller_rate)))
+        return controllers[0]
+
+    board, placements = reproduction_placements(scenario)
+    station = build_station(
+        scenario, scenario.imitator, placements, make_controller,
+        field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
+        obstacles=config.obstacles,
+        obstacle_constraints=config.obstacle_constraints, board=board,
+    )
+    simulator = Simulator(station.diagram)
+    context = simulator.get_mutable_context()
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(
+            set_transforms_while_recording=live)
+    if live:
+        simulator.set_target_realtime_rate(1.0)
+    simulator.Initialize()
+    sim_s = model.duration + config.extra_time if duration is None else (
+        duration)
+    start = time.perf_counter()
+    advance(simulator, sim_s, "reproduction")
+    wall_s = time.perf_counter() - start
+    if station.visualizer is not None:
+        station.visualizer.StopRecording()
+        station.visualizer.PublishRecording()
+    return {
+        "station": station, "context": context,
+        "log": station.recorder.demonstration(),
+        "controller": controllers[0] if controllers else None,
+        "wall_s": wall_s, "sim_s": sim_s,
+    }
+
+
+def placement_metrics(scenario, run):
+    """Success of a pick-and-place, measured on the simulated plant."""
+    station, context = run["station"], run["context"]
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    demo = scenario.demonstration
+    names = station.object_names
+    carried = station.object_bodies[names.index(demo.carried)]
+    X_WC = plant.EvalBodyPoseInWorld(plant_context, carried)
+    goal = np.asarray(scenario.reproduction.placements[demo.goal])
+    cup = X_WC.translation()
+    error = float(np.linalg.norm(cup[:2] - goal[:2]))
+    height_error = float(abs(cup[2] - goal[2] - demo.place_height))
+    tilt = float(np.degrees(np.arccos(np.clip(
+        X_WC.rotation().matrix()[2, 2], -1.0, 1.0))))
+    grasp_context = station.grasp.GetMyContextFromRoot(context)
+    grasps = station.grasp.grasps(grasp_context)
+    drops = station.grasp.drops(grasp_context)
+    held_now = bool(station.grasp.GetOutputPort("held_objects").Eval(
+        grasp_context).max() > 0.5)
+    success = bool(
+        grasps >= 1 and drops == 0 and not held_now
+        and error <= scenario.success.placement_tolerance
+        and height_error <= 0.01
+        and tilt <= scenario.success.upright_tolerance_deg
+        and np.all(np.isfinite(cup))
+    )
+    return {
+        "success": success,
+        "placement_error_m": error,
+        "placement_height_error_m": height_error,
+        "tilt_deg": tilt,
+        "grasps": grasps,
+        "drops": drops,
+        "released": not held_now,
+    }
+
+
+def coverage_metrics(scenario, run):
+    """How much of the board the sponge wiped, and where it did not."""
+    board = reproduced_board(scenario)
+    task = scenario.whiteboard
+    path = run["log"].end_effector
+    contact = in_contact(board, path, task.sponge_radius,
+                         task.contact_tolerance)
+    mask, u, v = swept_mask(board, path, contact, task.sponge_radius)
+    blocked = obstacle_cells(board, scenario.reproduction.obstacles, u, v)
+    coverage = float(mask[~blocked].mean())
+    metrics = {
+        "coverage": coverage,
+        "contact_fraction": float(contact.mean()),
+        "board_width_m": board.width,
+        "board_height_m": board.height,
+    }
+    success = coverage >= scenario.success.min_coverage
+    if blocked.any():
+        metrics["obstacle_area_contact_fraction"] = float(mask[blocked].mean())
+        success = success and not mask[blocked].any()
+    metrics["success"] = bool(success)
+    run["coverage"] = (board, mask, u, v, contact, blocked)
+    return metrics
+
+
+def obstacle_cells(board, obstacles, u, v):
+    """Board cells covered by the obstacles' outlines (seen from -x)."""
+    cells = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1)
+    blocked = np.zeros(cells.shape[:2], dtype=bool)
+    for obstacle in obstacles:
+        cu, cv, out = board.coordinates(np.asarray(obstacle.position, float))
+        offset = np.abs(cells - [cu, cv])
+        if obstacle.shape == "box":
+            half = np.asarray(obstacle.size[1:]) / 2
+            blocked |= np.all(offset <= half, axis=-1)
+        else:  # where the ball meets (or overhangs) the board plane
+            radius = np.sqrt(max(obstacle.size[0] ** 2 - max(-out, 0) ** 2,
+                                 0.0))
+            blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= radius
+    return blocked
+
+
+def task_metrics(scenario, run):
+    """The task's own success measures (placement or coverage)."""
+    if scenario.task == "whiteboard":
+        return coverage_metrics(scenario, run)
+    return placement_metrics(scenario, run)
+
+
+def path_distance_to_demos(log, aligned_demos):
+    """RMS distance of the reproduced end-effector path to each demo's.
+
+    Each aligned demonstration is on model time; the reproduction's log is
+    sampled at the same times. Returns one distance per demonstration, m.
+    """
+    out = []
+    for demo in aligned_demos:
+        t = np.clip(demo.time, log.time[0], log.time[-1])
+        path = np.column_stack([
+            np.interp(t, log.time, log.end_effector[:, k]) for k in range(3)])
+        out.append(float(np.sqrt(np.mean(np.sum(
+            (path - demo.end_effector) ** 2, axis=1)))))
+    return out
+
+
+def check_model_fits(scenario, model, model_name="the task model",
+                     scenario_name="the scenario"):
+    """Raises ImitationError unless the model's relations are to the
+    scenario's objects, in the same order (naming both as given)."""
+    objects = [o.name for o in scenario.objects]
+    if list(model.relation_names) != objects:
+        raise ImitationError(
+            f"{model_name} relates the end effector to "
+            f"{list(model.relation_names)}, {scenario_name} has objects "
+            f"{objects}; a model fits a scenario with the same objects, in "
+            f"the same order")
+
+
+def measure(scenario, run):
+    """The task's metrics of a run, with clearance where there are
+    obstacles: a run that touches an obstacle does not succeed."""
+    metrics = task_metrics(scenario, run)
+    if scenario.reproduction.obstacles:
+        clearance = run["station"].clearance
+        metrics["min_clearance_m"] = float(clearance.min_clearance())
+        metrics["clearance_per_link_m"] = {
+            k: float(v) for k, v in clearance.per_body.items()}
+        metrics["success"] = bool(
+            metrics["success"] and metrics["min_clearance_m"] > 0)
+    return metrics
+
+
+def global_plan(scenario, model, *, obstacles=None):
+    """Plans the scenario's reproduction globally (Sec. V-C).
+
+    Returns:
+        (plan as (times, q, gripper) for `run_reproduction`, the
+        `GlobalPlan`).
+    """
+    from drake_imitation.experiments.planning import plan_scenario
+
+    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+    policy = make_policy(scenario, model, kinematics)
+    plan, gaussians = plan_scenario(
+        scenario, policy, kinematics, reproduction_placements(scenario)[1],
+        obstacles=obstacles, progress=sys.stderr.isatty())
+    return (plan.time, plan.q, gaussians.gripper), plan
+
+
+def _plan_metrics(plan):
+    return {
+        "planning_s": plan.planning_s,
+        "plan_cost": plan.cost,
+        "plan_eq20_cost": plan.eq20_cost,
+        "plan_refined": plan.refined,
+        "plan_expanded_nodes": plan.expanded,
+        "plan_time_steps": len(plan.time) - 1,
+        "collision_checks": plan.collision_checks,
+        "collision_checks_per_s": plan.collision_checks / plan.planning_s,
+    }
+
+
+def _compare_with_incremental(scenario, model, run, free_log, work):
+    """Global mode: the incremental method in the same situation (Fig. 10)
+    and the obstacle-free global plan against the incremental motion."""
+    from drake_imitation.experiments import plots
+
+    incremental = copy.deepcopy(scenario)
+    incremental.reproduction.mode = "incremental"
+    inc_run = run_reproduction(incremental, model)
+    inc = measure(incremental, inc_run)
+    inc_run["log"].save(work / "reproduction_incremental.npz")
+    out = {f"incremental_{k}": v for k, v in inc.items()
+           if k in ("success", "placement_error_m", "min_clearance_m",
+                    "grasps", "drops")}
+    out["controller_update_us"] = float(np.median(
+        inc_run["controller"].update_seconds) * 1e6)
+    out["incremental_wall_s"] = inc_run["wall_s"]
+    plots.plot_end_effector_traces(
+        {"global": run["log"], "incremental": inc_run["log"]},
+        work / "global_vs_incremental.png")
+    if free_log is not None:
+        (times, q, _), _ = global_plan(scenario, model, obstacles=[])
+        q_inc = np.column_stack([
+            np.interp(times, free_log.time, free_log.joints[:, j])
+            for j in range(q.shape[1])])
+        out["global_vs_incremental_free_joint_distance_rad"] = float(
+            np.mean(np.linalg.norm(q - q_inc, axis=1)))
+    return out
+
+
+def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
+                           truths=None):
+    """Runs the reproduction, writes replay and plots, returns metrics.
+
+    With `truths` (the ground truth of marker-captured `demos`), the replay
+    also shows every demonstration's captured hand path beside the true one.
+    """
+    from drake_imitation.experiments import plots
+
+    live = meshcat is not None
+    meshcat = meshcat or _replay_meshcat()
+    plan = None
+    metrics = {}
+    about = {"model_duration_s": model.duration,
+             "scenario": scenario.source_path,
+             "reproduction_mode": scenario.reproduction.mode}
+    if scenario.reproduction.mode == "global":
+        try:
+            plan, found = global_plan(scenario, model)
+        except PlanningError as e:
+            # The task failed before any motion: the metrics say why.
+            plots.plot_relations(model, work / "relations.png")
+            return {"success": False, "planning_failure": str(e), **about}
+        metrics.update(_plan_metrics(found))
+    run = run_reproduction(scenario, model, meshcat=meshcat, live=live,
+                           plan=plan)
+    metrics = {**measure(scenario, run), **metrics}
+    free_log = None
+    if scenario.reproduction.obstacles:
+        # Fig. 7: the same model reproduced in the obstacle-free world.
+        free = copy.deepcopy(scenario)
+        free.reproduction.obstacles = []
+        free.reproduction.mode = "incremental"
+        free_log = run_reproduction(free, model)["log"]
+        free_log.save(work / "reproduction_without_obstacles.npz")
+        plots.plot_relation_with_obstacle(
+            model, _shown_relation(scenario),
+            {"with obstacle": run["log"], "without obstacle": free_log},
+            work / "obstacle_relation.png")
+    if plan is not None:
+        metrics.update(_compare_with_incremental(
+            scenario, model, run, free_log, work))
+    else:
+        updates = np.asarray(run["controller"].update_seconds)
+        metrics["controller_update_us"] = float(np.median(updates) * 1e6)
+    metrics.update(realtime_factor=run["sim_s"] / run["wall_s"], **about)
+    if demos:
+        distances = path_distance_to_demos(run["log"], align(demos))
+        metrics["path_distance_to_demos_m"] = distances
+        metrics["min_path_distance_to_demos_m"] = min(distances)
+        plots.plot_reproduction(demos, run["log"], work / "paths.png")
+    if truths:
+        draw_capture(meshcat, demos, truths)
+    write_text_atomic(work / "replay.html", meshcat.StaticHtml())
+    if "coverage" in run:
+        plots.plot_board(*run["coverage"], run["log"].end_effector,
+                         work / "board.png")
+    plots.plot_relations(model, work / "relations.png")
+    run["log"].save(work / "reproduction.npz")
+    return metrics
+
+
+_REPLAY_MESHCAT = []
+
+
+def _replay_meshcat():
+    """The process's one private Meshcat for replays, emptied.
+
+    Each Meshcat holds a server port until the process ends (Drake picks
+    from about 100), so a process running many simulations (a sweep
+    worker) reuses one instead of opening a port per run.
+    """
+    if not _REPLAY_MESHCAT:
+        # Nobody connects to it: Drake's "listening at" line would only
+        # mislead (the README's URL is --meshcat's live one).
+        log = logging.getLogger("drake")
+        level = log.level
+        log.setLevel(logging.WARNING)
+        try:
+            _REPLAY_MESHCAT.append(Meshcat())
+        finally:
+            log.setLevel(level)
+    meshcat = _REPLAY_MESHCAT[0]
+    meshcat.Delete()
+    meshcat.DeleteAddedControls()
+    return meshcat
+
+
+def _shown_relation(scenario):
+    """The relation Fig. 7 shows: the goal, or the first board corner."""
+    if scenario.task == "whiteboard":
+        return CORNERS[0]
+    return scenario.demonstration.goal
+
+
+def _write_metrics(work, metrics):
+    """Writes metrics.json (strict JSON: a non-finite value is null, and
+    `non_finite` names it); returns the metrics as written."""
+    metrics = strict_json.with_non_finite_noted(metrics)
+    write_text_atomic(work / "metrics.json",
+                      strict_json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
+             inputs=()):
+    """Runs demonstrate -> learn -> reproduce -> measure.
+
+    Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
+    `reproduction.npz` (the reproduced motion), `metrics.json`,
+    `replay.html` (a self-contained Meshcat recording) and PNG plots.
+    Everything is written into a temporary folder first and moved into
+    place at the end, so a failed run leaves nothing behind.
+
+    Args:
+        scenario: A `Scenario`.
+        out_dir: Output folder; it must not exist or be empty unless
+            `overwrite`.
+        meshcat: A live Meshcat to show the run in; a private one (for the
+            replay only) by default.
+        overwrite: Replace an existing non-empty `out_dir` that an earlier
+            run wrote.
+        inputs: Files the run reads besides the scenario's own
+            (`scenario_inputs`); `out_dir` must hold none of them.
+
+    Returns:
+        The metrics dict.
+    """
+    inputs = [*scenario_inputs(scenario), *inputs]
+    with output_folder(out_dir, overwrite, inputs) as work:
+        captures = [] if scenario.demonstration.capture == "markers" else (
+            None)
+        demos = [d for d, _ in record_demonstrations(
+            scenario, captures=captures)]
+        for i, demo in enumerate(demos):
+            demo.save(work / "demos" / f"demo_{i:03d}.npz")
+        capture_metrics = None
+        if captures is not None:
+            capture_metrics = marker_capture_metrics(captures, demos, work)
+        start = time.perf_counter()
+        model = learn_from_scenario(demos, scenario)
+        learning_s = time.perf_counter() - start
+        model.save(work / "task_model.npz")
+        metrics = _reproduce_and_measure(
+            scenario, model, work, meshcat, demos,
+            truths=[c["truth"] for c in captures] if captures else None)
+        metrics.update({"num_demonstrations": len(demos),
+                        "learning_s": learning_s})
+        if capture_metrics is not None:
+            metrics.update(capture_metrics)
+        metrics = _write_metrics(work, metrics)
+    return metrics
+
+
+def draw_capture(meshcat, demos, truths):
+    """Hand paths as the camera saw them (red) and as they were (green),
+    one pair per demonstration, under `capture/` in the Meshcat scene."""
+    from pydrake.geometry import Rgba
+
+    for i, (seen, truth) in enumerate(zip(demos, truths, strict=True)):
+        for name, demo, colour in (("estimated", seen, Rgba(0.9, 0.2, 0.2)),
+                                   ("true", truth, Rgba(0.2, 0.7, 0.2))):
+            meshcat.SetLine(f"capture/demo_{i}/{name}_hand",
+                            demo.end_effector.T, 2.0, colour)
+
+
+def marker_capture_metrics(captures, demos, work):
+    """Accuracy of the marker capture against the logged ground truth.
+
+    Means over the demonstrations of `MarkerRecorder.accuracy()`; writes
+    the ground-truth demonstrations to `demos_truth/` and `capture.png`
+    (estimated vs true end-effector path and joint angles of the first
+    demonstration).
+    """
+    from drake_imitation.experiments import plots
+
+    for i, c in enumerate(captures):
+        c["truth"].save(work / "demos_truth" / f"demo_{i:03d}.npz")
+    accuracies = [c["accuracy"] for c in captures]
+
+    def mean(key):
+        return float(np.mean([a[key] for a in accuracies]))
+
+    names = list(accuracies[0]["compound_lost_fraction"])
+    frames = sum(a["frames"] for a in accuracies)
+    out = {
+        "marker_position_rmse_m": mean("marker_position_rmse_m"),
+        "single_marker_position_rmse_m": mean(
+            "single_marker_position_rmse_m"),
+        "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
+        "end_effector_rmse_m": mean("end_effector_rmse_m"),
+        "object_position_rmse_m": mean("object_position_rmse_m"),
+        "compound_lost_fraction": {
+            n: float(np.mean([a["compound_lost_fraction"][n]
+                              for a in accuracies])) for n in names},
+        "capture_frames": int(frames),
+        "capture_frames_dropped_fraction": float(sum(
+            a["frames_dropped"] for a in accuracies) / max(frames, 1)),
+        "tracker_fps": mean("tracker_fps"),
+        "capture_wall_s": [float(c["wall_s"]) for c in captures],
+        # Wall-clock time of capture (render, track, record) over the
+        # demonstration's own duration.
+        "capture_over_duration": float(np.median([
+            c["wall_s"] / d.duration for c, d in zip(
+                captures, demos, strict=True)])),
+        "capture_per_demo": [
+            {k: a[k] for k in ("marker_position_rmse_m",
+                               "joint_angle_rmse_rad", "end_effector_rmse_m",
+                               "object_position_rmse_m")}
+            for a in accuracies],
+    }
+    plots.plot_capture(demos[0], captures[0]["truth"], work / "capture.png")
+    return out
+
+
+def reproduce_saved(scenario, model, out_dir, *, meshcat=None,
+                    overwrite=False, inputs=()):
+    """Reproduces a saved `TaskModel` in the scenario's new situation.
+
+    Writes `metrics.json`, `reproduction.npz`, `replay.html` and plots into
+    `out_dir` (atomically and safely, as `simulate`: `inputs` names the
+    model's file). Returns the metrics.
+    """
+    inputs = [*scenario_inputs(scenario), *inputs]
+    with output_folder(out_dir, overwrite, inputs) as work:
+        metrics = _reproduce_and_measure(scenario, model, work, meshcat)
+        metrics["num_demonstrations"] = model.num_demonstrations
+        metrics = _write_metrics(work, metrics)
+    return metrics

@@ -1,0 +1,160 @@
+"""Recording demonstrations: the simulated person does the task.
+
+For each demonstration the objects (or the board) are placed at random
+within the scenario's ranges, the person plans a hand motion (`human_motion`:
+a pick-and-place or a zig-zag wipe), finds
+joint angles for it (`inverse_kinematics`), and performs it in the
+simulated world, where the grasp latch makes the cup follow the hand. The
+recorder captures what happened at the capture rate.
+"""
+
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_imitation.core.tasks.human_motion import (
+    pick_and_place_motion,
+    wiping_motion,
+)
+from drake_imitation.core.tasks.inverse_kinematics import solve_path
+from drake_imitation.core.tasks.whiteboard import Board
+from drake_imitation.errors import ImitationError, SimulationError
+from drake_imitation.station.scenario import CORNERS
+from drake_imitation.station.station import (
+    build_station,
+    initial_positions,
+    make_arm_kinematics,
+)
+from drake_imitation.systems.person import SimulatedDemonstrator
+
+# Extra time recorded after the motion ends, seconds.
+_SETTLE = 0.4
+
+
+def sample_placements(rng, placements):
+    """One position per object, uniform in its box."""
+    return {
+        name: rng.uniform(box.low, box.high)
+        for name, box in sorted(placements.items())
+    }
+
+
+def advance(simulator, t, what):
+    """`simulator.AdvanceTo(t)`, a solver failure made a SimulationError."""
+    try:
+        simulator.AdvanceTo(t)
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        raise SimulationError(
+            f"{what}: the simulation failed at t = "
+            f"{simulator.get_context().get_time():.3f} s: {first}") from None
+
+
+def sample_board(rng, span):
+    """A board of the demonstrations (`scenario.BoardRange`), uniform."""
+    return Board(tuple(rng.uniform(span.center.low, span.center.high)),
+                 float(rng.uniform(*span.width)),
+                 float(rng.uniform(*span.height)))
+
+
+def corner_placements(board):
+    """The corner markers' positions, as object placements."""
+    return dict(zip(CORNERS, board.corners(), strict=True))
+
+
+def _plan_pick_and_place(rng, scenario, home):
+    config = scenario.demonstration
+    placements = sample_placements(rng, config.placements)
+    noise = rng.normal(0.0, config.placement_noise, size=(2, 3))
+    noise[:, 2] = 0.0
+    goal = placements[config.goal] + [0.0, 0.0, config.place_height]
+    motion = pick_and_place_motion(
+        rng, home=home, grasp=placements[config.carried] + noise[0],
+        place=goal + noise[1], duration=rng.uniform(*config.duration),
+        speed_variation=config.speed_variation,
+        path_deviation=config.path_deviation,
+        lift_height=config.lift_height,
+        approach_height=config.approach_height,
+    )
+    return placements, motion, None
+
+
+def _plan_wiping(rng, scenario, home):
+    config, task = scenario.demonstration, scenario.whiteboard
+    board = sample_board(rng, task.demonstrated)
+    motion = wiping_motion(
+        rng, home=home, board=board, strokes=task.strokes,
+        duration=rng.uniform(*config.duration),
+        sponge_radius=task.sponge_radius,
+        approach_distance=task.approach_distance,
+        speed_variation=config.speed_variation,
+        path_deviation=config.path_deviation,
+    )
+    return corner_placements(board), motion, board
+
+
+_PLANNERS = {"pick_and_place": _plan_pick_and_place,
+             "whiteboard": _plan_wiping}
+
+
+def record_demonstrations(scenario, *, captures=None):
+    """Runs the scenario's demonstrations.
+
+    With `demonstration.capture: markers` each demonstration's world is
+    filmed (markers, camera, tracker) and its `Demonstration` is what the
+    tracker estimated; the ground truth is logged beside it.
+
+    Args:
+        scenario: A `Scenario`.
+        captures: A list to append, per demonstration, a dict with
+            `accuracy` (`MarkerRecorder.accuracy()`), `truth` (the
+            ground-truth `Demonstration`), `wall_s`; only with marker
+            capture. None: not collected.
+
+    Returns:
+        list of (`Demonstration`, placements dict) pairs.
+    """
+    config = scenario.demonstration
+    arm = scenario.demonstrator
+    rng = np.random.default_rng(config.seed)
+    kinematics = make_arm_kinematics(arm, "demonstrator")
+    q_home = initial_positions(arm, kinematics.num_positions, "demonstrator")
+    home = kinematics.position(q_home)
+    plan = _PLANNERS[scenario.task]
+    markers = config.capture == "markers"
+    out = []
+    for _ in range(config.num_demonstrations):
+        placements, motion, board = plan(rng, scenario, home)
+        joints = solve_path(kinematics, motion.hand, q_home, posture=q_home)
+        station = build_station(
+            scenario, arm, placements,
+            lambda builder, kin, names, joints=joints, motion=motion:
+                builder.AddNamedSystem("demonstrator", SimulatedDemonstrator(
+                    motion.time, joints, motion.gripper)),
+            field="demonstrator", record_rate=config.sample_rate,
+            board=board, capture=scenario.capture if markers else None,
+            capture_seed_offset=len(out),
+        )
+        simulator = Simulator(station.diagram)
+        simulator.Initialize()
+        start = time.perf_counter()
+        advance(simulator, motion.time[-1] + _SETTLE,
+                f"demonstration {len(out)}")
+        if not markers:
+            out.append((station.recorder.demonstration(), placements))
+            continue
+        recorder = station.marker_capture.recorder
+        try:
+            demo = recorder.demonstration()
+        except ImitationError as e:
+            raise SimulationError(
+                f"demonstration {len(out)}: marker capture: {e}") from None
+        if captures is not None:
+            captures.append({
+                "accuracy": recorder.accuracy(),
+                "truth": station.recorder.demonstration(),
+                "wall_s": time.perf_counter() - start,
+            })
+        out.append((demo, placements))
+    return out

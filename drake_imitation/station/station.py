@@ -1,0 +1,571 @@
+"""The simulated world as one Drake Diagram, built from a scenario.
+
+Plant (discrete, with contact) + SceneGraph + the static scene from model
+directives + one arm under joint-level position control + the related
+objects + the grasp latch + a commander (the simulated person or the
+relation controller, supplied as a callback) + a recorder, and Meshcat when
+asked. The arm's kinematics come from a separate controller plant holding
+only the arm, the usual Drake pattern.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import (
+    ModelDirectives,
+    Parser,
+    ProcessModelDirectives,
+)
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import (
+    JointActuatorIndex,
+    PdControllerGains,
+    SpatialInertia,
+)
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer
+
+from drake_imitation.errors import ScenarioError
+from drake_imitation.station.scenario import PACKAGE_XML
+from drake_imitation.systems.body_positions import add_object_positions
+from drake_imitation.systems.clearance import ClearanceMonitor
+from drake_imitation.systems.collision_checking import ArmCollisionChecker
+from drake_imitation.systems.grasp import GraspLatch
+from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
+from drake_imitation.systems.plant_kinematics import PlantKinematics
+from drake_imitation.systems.recorder import DemonstrationRecorder
+
+
+@dataclasses.dataclass
+class Station:
+    """A built world and the handles a run needs.
+
+    Attributes:
+        diagram: The Diagram.
+        plant: Its MultibodyPlant.
+        scene_graph: Its SceneGraph.
+        arm: The arm's model instance.
+        kinematics: `PlantKinematics` of the arm's end effector.
+        object_names: Relation names, in `object_positions` order.
+        object_bodies: Body of each object, same order.
+        commander: The system that commands the arm.
+        grasp: The `GraspLatch`.
+        recorder: The `DemonstrationRecorder`.
+        obstacle_source: The `ObstacleConstraintSource`.
+        clearance: The `ClearanceMonitor`.
+        visualizer: MeshcatVisualizer or None.
+        marker_capture: The `marker_capture.MarkerCapture` (camera,
+            tracker, `MarkerRecorder`) of a world filmed for marker
+            capture, or None.
+    """
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    arm: object
+    kinematics: PlantKinematics
+    object_names: list
+    object_bodies: list
+    commander: object
+    grasp: GraspLatch
+    recorder: DemonstrationRecorder
+    obstacle_source: ObstacleConstraintSource
+    clearance: ClearanceMonitor
+    visualizer: object = None
+    marker_capture: object = None
+
+
+def make_parser(plant):
+    """A Parser that knows `package://drake_imitation`."""
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    parser.SetAutoRenaming(True)
+    return parser
+
+
+def add_directives(plant, directives):
+    """Adds the static scene of model directives; returns the parser."""
+    parser = make_parser(plant)
+    try:
+        ProcessModelDirectives(
+            ModelDirectives(directives=directives), plant, parser)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"directives: cannot load: {e}") from None
+    return parser
+
+
+def arm_base_pose(arm_config):
+    return RigidTransform(
+        RollPitchYaw(np.radians(arm_config.base_rpy_deg)),
+        np.asarray(arm_config.base_position, dtype=float),
+    )
+
+
+def add_arm(plant, arm_config, field):
+    """Adds and welds an arm; checks its frames. Returns the instance."""
+    parser = make_parser(plant)
+    try:
+        (arm,) = parser.AddModels(arm_config.file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}.file: cannot load: {e}") from None
+    for key in ("base_frame", "end_effector_frame"):
+        name = getattr(arm_config, key)
+        if not plant.HasFrameNamed(name, arm):
+            raise ScenarioError(
+                f"{field}.{key}: no frame {name!r} in model "
+                f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
+            )
+    plant.WeldFrames(
+        plant.world_frame(), plant.GetFrameByName(arm_config.base_frame, arm),
+        arm_base_pose(arm_config))
+    return arm
+
+
+def make_arm_kinematics(arm_config, field):
+    """`PlantKinematics` of an arm alone (a controller plant)."""
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    return PlantKinematics(
+        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
+
+
+def check_arms(scenario):
+    """Checks every model of the scenario before any simulation is spent:
+    the directives and the objects parse (each object a single body), the
+    arms' frames exist, and their initial positions have the right length
+    and lie within the joint limits.
+
+    Raises:
+        ScenarioError: naming the field.
+    """
+    plant = MultibodyPlant(0.0)
+    parser = add_directives(plant, scenario.directives)
+    for i, obj in enumerate(scenario.objects):
+        field = f"objects[{i}].file"
+        _single_body(plant, _add_object_model(parser, obj.file, field), field)
+    for field in ("demonstrator", "imitator"):
+        config = getattr(scenario, field)
+        kinematics = make_arm_kinematics(config, field)
+        q0 = initial_positions(config, kinematics.num_positions, field)
+        low, high = (kinematics.position_lower_limits,
+                     kinematics.position_upper_limits)
+        outside = np.flatnonzero((q0 < low) | (q0 > high))
+        if outside.size:
+            j = int(outside[0])
+            raise ScenarioError(
+                f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
+                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]")
+
+
+def initial_positions(arm_config, num_positions, field):
+    q0 = np.asarray(arm_config.initial_positions, dtype=float)
+    if q0.size == 0:
+        return np.zeros(num_positions)
+    if q0.shape != (num_positions,):
+        raise ScenarioError(
+            f"{field}.initial_positions: the arm has {num_positions} joints, "
+            f"got {q0.size} values"
+        )
+    return q0
+
+
+def _add_object_model(parser, file, field):
+    try:
+        models = parser.AddModels(file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
+    if len(models) != 1:
+        raise ScenarioError(
+            f"{field}: {file} holds {len(models)} models; an object is one")
+    return models[0]
+
+
+def add_obstacle(plant, config):
+    """Adds a welded box or sphere obstacle; returns its GeometryId."""
+    instance = plant.AddModelInstance(f"obstacle_{config.name}")
+    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
+    body = plant.AddRigidBody(config.name, instance, inertia)
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(np.asarray(config.position, float)))
+    shape = (Box(*config.size) if config.shape == "box"
+             else Sphere(config.size[0]))
+    geometry = plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, f"{config.name}_collision",
+        CoulombFriction(0.5, 0.5))
+    plant.RegisterVisualGeometry(
+        body, RigidTransform(), shape, f"{config.name}_visual",
+        np.array([0.85, 0.2, 0.1, 0.7]))
+    return geometry
+
+
+def arm_collision_checker(arm_config, obstacles, field="imitator",
+                          **settings):
+    """An `ArmCollisionChecker` of a scenario's arm among `obstacles`
+    (`ObstacleConfig`s); `settings` are the checker's keywords."""
+
+    def arm_and_tool(plant):
+        arm = add_arm(plant, arm_config, field)
+        return arm, plant.GetFrameByName(arm_config.end_effector_frame, arm)
+
+    def obstacle_bodies(plant):
+        for config in obstacles:
+            add_obstacle(plant, config)
+        return [plant.GetBodyByName(o.name) for o in obstacles]
+
+    return ArmCollisionChecker(arm_and_tool, obstacle_bodies, **settings)
+
+
+def add_board(plant, board):
+    """Adds an upright whiteboard (welded, 1 cm thick behind its surface);
+    returns its collision GeometryId."""
+    from drake_imitation.core.tasks.whiteboard import NORMAL
+
+    instance = plant.AddModelInstance("whiteboard")
+    body = plant.AddRigidBody(
+        "whiteboard", instance,
+        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1))
+    center = np.asarray(board.center) - 0.005 * NORMAL
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(center))
+    shape = Box(0.01, board.width, board.height)
+    plant.RegisterVisualGeometry(body, RigidTransform(), shape, "surface",
+                                 np.array([0.97, 0.97, 0.97, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2))
+
+
+def add_sponge(plant, tool_frame, radius):
+    """A round sponge centred on the end effector; returns its GeometryId.
+
+    A sphere, so that its footprint does not depend on how the wrist turns
+    (only positions are learned)."""
+    X_BT = tool_frame.GetFixedPoseInBodyFrame()
+    body = tool_frame.body()
+    plant.RegisterVisualGeometry(body, X_BT, Sphere(radius), "sponge",
+                                 np.array([0.95, 0.8, 0.2, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
+
+
+def object_marker_compounds(capture, object_names, first_id=12):
+    """The objects' marker compounds of a `scenario.CaptureConfig`.
+
+    Each object gets ids from `first_id` on, in `object_names` order: its
+    top marker (if any), then the 4 markers of its cuff (if any), all in
+    one compound named after the object, fixed to the object's body (so
+    the tracked position is the body origin, the point the reproduction
+    reads from the plant).
+
+    Returns:
+        (mapping name -> `MarkerCompound`, next free id).
+    """
+    from drake_imitation.core.capture.compounds import (
+        MarkerCompound,
+        cuff_compound,
+        transform,
+    )
+    from drake_imitation.systems.marker_capture import PLATE_THICKNESS
+
+    compounds, next_id = {}, first_id
+    for name in object_names:
+        config = capture.objects[name]
+        X_SM, lengths = {}, {}
+        if config.top_length > 0:
+            X_SM[next_id] = transform(p=[
+                0.0, 0.0, config.top_height + 0.5 * PLATE_THICKNESS])
+            lengths[next_id] = float(config.top_length)
+            next_id += 1
+        if config.cuff_length > 0:
+            cuff = cuff_compound(
+                name, range(next_id, next_id + 4),
+                half_width=config.cuff_half_width,
+                axial_offset=config.cuff_height, axis_direction=+1.0,
+                marker_length=config.cuff_length)
+            X_SM.update(cuff.X_SM)
+            lengths.update(cuff.lengths)
+            next_id += 4
+        compounds[name] = MarkerCompound(name, X_SM, lengths)
+    return compounds, next_id
+
+
+def _marker_set(plant, arm, capture, objects, bodies):
+    """The `MarkerSet` of the demonstrator (3 cuffs) and the objects."""
+    from drake_imitation.systems.marker_capture import MarkerSet, arm_compounds
+
+    compounds, owners = arm_compounds(plant.GetModelInstanceName(arm))
+    names = [o.name for o in objects]
+    extra, _ = object_marker_compounds(capture, names)
+    for name, body in zip(names, bodies, strict=True):
+        compounds[name] = extra[name]
+        owners[name] = (plant.GetModelInstanceName(body.model_instance()),
+                        body.name())
+    return MarkerSet(capture.dictionary, compounds, owners)
+
+
+def camera_config(capture, seed_offset=0):
+    """The `marker_capture.CameraConfig` of a `scenario.CaptureConfig`."""
+    from drake_imitation.systems.marker_capture import CameraConfig
+
+    c = capture.camera
+    return CameraConfig(
+        position=tuple(c.position), target=tuple(c.target), up=tuple(c.up),
+        width=c.width, height=c.height, fov_y=float(np.radians(c.fov_y_deg)),
+        rate=c.rate, noise_sigma=c.noise_sigma, blur_sigma=c.blur_sigma,
+        drop_probability=c.drop_probability, seed=c.seed + seed_offset)
+
+
+def build_station(
+    scenario, arm_config, placements, make_commander, *, field,
+    record_rate, meshcat=None, obstacles=(), obstacle_constraints=True,
+    board=None, capture=None, capture_seed_offset=0,
+):
+    """Builds the world for one demonstration or one reproduction.
+
+    Args:
+        scenario: The `Scenario` (static scene, objects, grasp, time step).
+        arm_config: The `ArmConfig` of the arm acting in this world.
+        placements: mapping object name -> (3,) position of its body origin.
+        make_commander: callback(builder, kinematics, object_names) ->
+            a system with output ports `desired_state` and
+            `gripper_command`, and optionally input ports `arm_positions`,
+            `object_positions`, `held_objects` (connected if present).
+        field: Scenario field of the arm, for error messages.
+        record_rate: Hz of the `DemonstrationRecorder`.
+        meshcat: A Meshcat to visualise in, or None.
+        obstacles: `scenario.ObstacleConfig`s in this world.
+        obstacle_constraints: Whether the robot sees the obstacles (else
+            they are only in the world, and measured).
+        board: A `whiteboard.Board` to add (and a sponge on the arm), or
+            None.
+        capture: A `scenario.CaptureConfig` to film this world with
+            (markers on the arm and the objects, a camera, the
+            `MarkerTracker` and a `MarkerRecorder` sampling at
+            `record_rate`, beside the ground-truth recorder), or None.
+        capture_seed_offset: Added to the camera's seed (one per
+            demonstration).
+
+    Returns:
+        A `Station`.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=scenario.time_step,
+            discrete_contact_approximation="sap",
+        ),
+        builder,
+    )
+    parser = add_directives(plant, scenario.directives)
+    arm = add_arm(plant, arm_config, field)
+    plant.set_gravity_enabled(arm, False)  # ideal gravity compensation
+    for i in range(plant.num_actuators()):
+        actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(i))
+        if actuator.model_instance() == arm:
+            actuator.set_controller_gains(
+                PdControllerGains(p=arm_config.kp, d=arm_config.kd))
+    bodies, graspable = [], []
+    for i, obj in enumerate(scenario.objects):
+        field = f"objects[{i}].file"
+        (body_index,) = _single_body(
+            plant, _add_object_model(parser, obj.file, field), field)
+        body = plant.get_body(body_index)
+        X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
+        if obj.free:
+            plant.SetDefaultFloatingBaseBodyPose(body, X)
+        else:
+            plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
+        bodies.append(body)
+        graspable.append(obj.free)
+    obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
+    tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    wiping = None
+    if board is not None:
+        wiping = (add_board(plant, board), add_sponge(
+            plant, tool, scenario.whiteboard.sponge_radius))
+    marker_set = mounts = None
+    if capture is not None:
+        from drake_imitation.systems.marker_capture import add_markers_to_plant
+
+        marker_set = _marker_set(plant, arm, capture, scenario.objects,
+                                 bodies)
+        mounts = add_markers_to_plant(plant, marker_set,
+                                      capture.cache_dir or None)
+    plant.Finalize()
+    m = plant.num_positions(arm)
+    if plant.num_actuated_dofs(arm) != m:
+        raise ScenarioError(
+            f"{field}.file: every joint of the arm needs an actuator "
+            f"(an effort limit); {m - plant.num_actuated_dofs(arm)} have none"
+        )
+    plant.SetDefaultPositions(arm, initial_positions(arm_config, m, field))
+    _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable)
+    if wiping is not None:
+        # The sponge's contact with the board is geometric (whiteboard.py):
+        # no contact forces between the board and the sponge or its body.
+        board_geometry, sponge = wiping
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet([board_geometry]), GeometrySet(
+                    [sponge, *plant.GetCollisionGeometriesForBody(
+                        tool.body())])))
+    arm_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(arm)]
+    _check_base_clear(plant, scene_graph, arm_config, arm_bodies[0],
+                      obstacles, obstacle_geometries)
+
+    kinematics = make_arm_kinematics(arm_config, field)
+    names = [o.name for o in scenario.objects]
+    grasp = builder.AddNamedSystem("grasp", GraspLatch(
+        tool.body().index(), tool.GetFixedPoseInBodyFrame(),
+        [(b.index(), b.default_mass(), g) for b, g in zip(
+            bodies, graspable, strict=True)],
+        scenario.grasp, plant.gravity_field().gravity_vector(),
+    ))
+    object_positions = add_object_positions(
+        builder, plant, bodies, [placements[n] for n in names])
+    demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
+    obstacle_source = builder.AddNamedSystem(
+        "obstacle_constraints", ObstacleConstraintSource(
+            plant, arm_bodies, tool.body(), bodies,
+            list(zip(obstacle_geometries, obstacles, strict=True))
+            if obstacle_constraints else []))
+    carried = [b for b, free in zip(bodies, graspable, strict=True) if free]
+    clearance = builder.AddNamedSystem("clearance", ClearanceMonitor(
+        plant, arm_bodies + carried, obstacle_geometries, rate=record_rate))
+    for system in (obstacle_source, clearance):
+        builder.Connect(scene_graph.get_query_output_port(),
+                        system.GetInputPort("geometry_query"))
+    commander = make_commander(builder, kinematics, names)
+    recorder = builder.AddNamedSystem(
+        "recorder", DemonstrationRecorder(kinematics, names, record_rate))
+
+    filmed = None
+    if capture is not None:
+        from drake_imitation.systems.marker_capture import (
+            add_marker_capture,
+            arm_model_for,
+        )
+
+        filmed = add_marker_capture(
+            builder, plant, scene_graph, marker_set, mounts,
+            arm_model_for(arm_config.base_position, arm_config.base_rpy_deg,
+                          hand_length=capture.hand_length,
+                          calibration_frames=capture.calibration_frames),
+            names, camera_config=camera_config(capture, capture_seed_offset),
+            record_rate=record_rate, truth_kinematics=kinematics,
+            static_compounds=[o.name for o in scenario.objects
+                              if not o.free])
+
+    connect = builder.Connect
+    connect(plant.get_state_output_port(arm), demux.get_input_port())
+    connect(plant.get_body_poses_output_port(),
+            grasp.GetInputPort("body_poses"))
+    connect(plant.get_body_spatial_velocities_output_port(),
+            grasp.GetInputPort("body_spatial_velocities"))
+    connect(grasp.GetOutputPort("spatial_forces"),
+            plant.get_applied_spatial_force_input_port())
+    connect(commander.GetOutputPort("desired_state"),
+            plant.get_desired_state_input_port(arm))
+    sources = {
+        "arm_positions": demux.get_output_port(0),
+        "object_positions": object_positions,
+        "held_objects": grasp.GetOutputPort("held_objects"),
+        "gripper_command": commander.GetOutputPort("gripper_command"),
+        "obstacle_constraints": obstacle_source.GetOutputPort(
+            "obstacle_constraints"),
+    }
+    connect(grasp.GetOutputPort("held_objects"),
+            obstacle_source.GetInputPort("held_objects"))
+    receivers = [commander, recorder, grasp]
+    if filmed is not None:
+        receivers.append(filmed.recorder)
+    for system in receivers:
+        for name, source in sources.items():
+            if system.HasInputPort(name) and not (
+                    system is grasp and name != "gripper_command"):
+                connect(source, system.GetInputPort(name))
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams())
+    diagram = builder.Build()
+    diagram.set_name("drake_imitation_station")
+    return Station(
+        diagram=diagram, plant=plant, scene_graph=scene_graph, arm=arm,
+        kinematics=kinematics, object_names=names, object_bodies=bodies,
+        commander=commander, grasp=grasp, recorder=recorder,
+        obstacle_source=obstacle_source, clearance=clearance,
+        visualizer=visualizer, marker_capture=filmed,
+    )
+
+
+def _check_base_clear(plant, scene_graph, arm_config, base, obstacles,
+                      geometries):
+    """An obstacle inside the robot's base is a scenario error."""
+    base_geometries = plant.GetCollisionGeometriesForBody(base)
+    if not geometries or not base_geometries:
+        return
+    context = scene_graph.CreateDefaultContext()
+    plant_context = plant.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(
+        _geometry_context(plant, scene_graph, plant_context, context))
+    for config, gid in zip(obstacles, geometries, strict=True):
+        for base_gid in base_geometries:
+            d = query.ComputeSignedDistancePairClosestPoints(
+                gid, base_gid).distance
+            if d <= 0:
+                raise ScenarioError(
+                    f"reproduction.obstacles: {config.name!r} at "
+                    f"{list(config.position)} is inside the base of the "
+                    f"robot ({arm_config.file})")
+
+
+def _geometry_context(plant, scene_graph, plant_context, context):
+    """Poses of the plant's default configuration written into a SceneGraph
+    context (the base and the obstacles are welded: any q will do)."""
+    poses = plant.get_geometry_pose_output_port().Eval(plant_context)
+    scene_graph.get_source_pose_port(plant.get_source_id()).FixValue(
+        context, poses)
+    return context
+
+
+def _single_body(plant, instance, field):
+    bodies = plant.GetBodyIndices(instance)
+    if len(bodies) != 1:
+        raise ScenarioError(
+            f"{field}: an object model must have exactly one body, "
+            f"{plant.GetModelInstanceName(instance)!r} has {len(bodies)}"
+        )
+    return bodies
+
+
+def _exclude_arm_object_collisions(plant, scene_graph, arm, bodies,
+                                   graspable):
+    """The gripper overlaps what it holds: no contact arm <-> graspable."""
+    arm_geometries = [
+        g for b in plant.GetBodyIndices(arm)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    ]
+    held_geometries = [
+        g for b, free in zip(bodies, graspable, strict=True) if free
+        for g in plant.GetCollisionGeometriesForBody(b)
+    ]
+    if arm_geometries and held_geometries:
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet(arm_geometries), GeometrySet(held_geometries)))

@@ -1,0 +1,58 @@
+"""Capture of demonstrations from the simulated world (ground truth)."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_imitation.core.demonstration import Demonstration
+
+
+class DemonstrationRecorder(LeafSystem):
+    """Samples the arm, its end effector, the objects and the gripper.
+
+    The capture part of the pipeline, ground truth here: what the simulated
+    plant knows, sampled at `rate` (the paper: 5 Hz). A marker-based capture
+    replaces it by estimates from camera images.
+
+    .. pydrake_system::
+
+        name: DemonstrationRecorder
+        input_ports:
+        - arm_positions
+        - object_positions
+        - gripper_command
+
+    Args:
+        kinematics: The arm's `PlantKinematics` (end-effector position).
+        object_names: names of the objects, in `object_positions` order.
+        rate: samples per second.
+    """
+
+    def __init__(self, kinematics, object_names, rate):
+        LeafSystem.__init__(self)
+        self._kinematics = kinematics
+        self._names = list(object_names)
+        m = kinematics.num_positions
+        self._q = self.DeclareVectorInputPort("arm_positions", m)
+        self._objects = self.DeclareVectorInputPort(
+            "object_positions", 3 * len(self._names))
+        self._grip = self.DeclareVectorInputPort("gripper_command", 1)
+        self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
+        self._samples = []
+
+    def _Sample(self, context):
+        q = self._q.Eval(context).copy()
+        self._samples.append((
+            context.get_time(), q, self._kinematics.position(q).copy(),
+            self._objects.Eval(context).reshape(-1, 3).copy(),
+            float(self._grip.Eval(context)[0]),
+        ))
+
+    def demonstration(self):
+        """The samples so far as a `Demonstration` (time from 0)."""
+        t, q, ee, objects, grip = zip(*self._samples, strict=True)
+        objects = np.array(objects)
+        return Demonstration(
+            time=np.asarray(t) - t[0], end_effector=np.array(ee),
+            objects={n: objects[:, i] for i, n in enumerate(self._names)},
+            joints=np.array(q), gripper=np.clip(grip, 0.0, 1.0),
+        )

@@ -1,0 +1,129 @@
+"""The relation-model controller: the incremental reproduction as a system."""
+
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_imitation.core.obstacles import ClearanceConstraints
+
+
+class RelationController(LeafSystem):
+    """Drives an arm by the learned relations (Eq. 10-16), periodically.
+
+    .. pydrake_system::
+
+        name: RelationController
+        input_ports:
+        - arm_positions
+        - object_positions
+        - held_objects
+        - obstacle_constraints
+        output_ports:
+        - desired_state
+        - gripper_command
+
+    `arm_positions` (m) are the measured joint positions q_t;
+    `object_positions` (3n) the objects' positions x_i(t) stacked in
+    `policy.relation_names` order; `held_objects` (n) 1.0 for an object the
+    gripper holds; `obstacle_constraints` an `obstacles.ClearanceConstraints`
+    (whole-body closest points, from the `ObstacleConstraintSource`; a list
+    of `obstacles.ClearanceConstraint` also does), each fused as the
+    Gaussian of Eq. 17-18 on its point's distance to the obstacle only,
+    through the distance's gradient n^T J at the measured q (the points are
+    where the arm is at the update).
+
+    At every update (rate `update_rate`) the controller takes one
+    `IncrementalPolicy` step towards the learned Gaussians at t + period
+    and holds the result: `desired_state` = [q_hat, (q_hat - q_prev) /
+    period] for joint-level position control, `gripper_command` 1.0 where
+    the learned mean gripper command passes 0.5 (closed), else 0.0.
+
+    Args:
+        policy: An `IncrementalPolicy`.
+        kinematics: The arm's `PlantKinematics` (a controller plant).
+        update_rate: Hz.
+        obstacles: `Obstacle`s acting on the end effector (Eq. 17-18).
+    """
+
+    def __init__(self, policy, kinematics, *, update_rate, obstacles=()):
+        LeafSystem.__init__(self)
+        m, n = policy.num_positions, len(policy.relation_names)
+        self._policy = policy
+        self._kinematics = kinematics
+        self._period = 1.0 / update_rate
+        self._obstacles = tuple(obstacles)
+        self._q = self.DeclareVectorInputPort("arm_positions", m)
+        self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
+        self._held = self.DeclareVectorInputPort("held_objects", n)
+        self._clearances = self.DeclareAbstractInputPort(
+            "obstacle_constraints",
+            AbstractValue.Make(ClearanceConstraints()))
+        self._state = self.DeclareDiscreteState(2 * m + 1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            self._period, 0.0, self._Update)
+        ticket = {self.discrete_state_ticket(self._state)}
+        self.DeclareVectorOutputPort(
+            "desired_state", BasicVector(2 * m),
+            lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]), ticket)
+        self.DeclareVectorOutputPort(
+            "gripper_command", BasicVector(1),
+            lambda c, o: o.SetFromVector(self._x(c)[2 * m:]), ticket)
+        self.update_seconds = []
+        """Wall-clock duration of every update (instrumentation)."""
+
+    def _x(self, context):
+        return context.get_discrete_state(self._state).get_value()
+
+    def _Initialize(self, context, discrete_state):
+        m = self._policy.num_positions
+        x = np.zeros(2 * m + 1)
+        x[:m] = self._q.Eval(context)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+
+    def _Update(self, context, discrete_state):
+        start = time.perf_counter()
+        m = self._policy.num_positions
+        q = self._q.Eval(context)
+        objects = self._objects.Eval(context).reshape(-1, 3)
+        held = self._held.Eval(context) > 0.5
+        kinematics = self._kinematics
+        x_E, J = kinematics.position_and_jacobian(q)
+        distances = _distance_constraints(
+            kinematics, self._clearances.Eval(context))
+        q_next, _, grip = self._policy.step(
+            context.get_time() + self._period, q, x_E, J, objects,
+            self._obstacles, dt=self._period, attached=held,
+            covariance=False, distance_constraints=distances,
+        )
+        x = discrete_state.get_mutable_value(self._state)
+        x[m: 2 * m] = (q_next - x[:m]) / self._period
+        x[:m] = q_next
+        x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
+        self.update_seconds.append(time.perf_counter() - start)
+
+
+def _distance_constraints(kinematics, clearances):
+    """(gradients (k, m), wanted distance changes (k,), variances (k,)) of
+    the clearance constraints (Eq. 17-18), in input order, for
+    `IncrementalPolicy.step`, or None without constraints.
+
+    A constraint acts on its point's distance to the obstacle only, as a
+    potential field does: the distance's gradient is n^T J, and it asks for
+    a change of (alpha - d) along n, leaving the motion across n to the task
+    (the closest point is not a point of the task; an isotropic Gaussian on
+    it would also hold it still across n, and on a round sponge turn the
+    wrist for nothing). All at once: the gradients from the end effector's
+    Jacobian (`PlantKinematics.distance_gradients`), the Gaussians
+    vectorised.
+    """
+    if not len(clearances):
+        return None
+    if not isinstance(clearances, ClearanceConstraints):
+        clearances = ClearanceConstraints.of(clearances)
+    pushes, variances = clearances.distance_gaussians()
+    gradients = kinematics.distance_gradients(
+        clearances.bodies, clearances.points, clearances.normals)
+    return gradients, pushes, variances
