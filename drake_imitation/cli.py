@@ -34,7 +34,8 @@ TIGHT_SIGMA = 0.01
 
 def _simulate(args):
     from drake_imitation.experiments.experiment import simulate
-    from drake_imitation.station.scenario import load_scenario, scenario_inputs
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import scenario_inputs
 
     check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
@@ -55,7 +56,8 @@ def _reproduce(args):
         check_model_fits,
         reproduce_saved,
     )
-    from drake_imitation.station.scenario import load_scenario, scenario_inputs
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import scenario_inputs
 
     check_output_folder(args.out, args.overwrite,
                         inputs=[args.scenario, args.model])

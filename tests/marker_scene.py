@@ -11,7 +11,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.station.station import make_parser
+from drake_imitation.station.models import make_parser
 from drake_imitation.systems.marker_capture import (
     MarkerSet,
     MarkerTracker,

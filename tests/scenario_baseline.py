@@ -31,7 +31,7 @@ TOLERANCES = {
 def run_scenario(path, out):
     """Runs one shipped scenario in full; returns its baseline metrics."""
     from drake_imitation.experiments.experiment import simulate
-    from drake_imitation.station.scenario import load_scenario
+    from drake_imitation.station.loading import load_scenario
 
     metrics = simulate(load_scenario(path), out)
     return {k: metrics[k] for k in TOLERANCES if k in metrics}

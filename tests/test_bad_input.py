@@ -26,8 +26,8 @@ from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.io.atomic_files import MARKER
 from drake_imitation.core.relations import TaskModel, learn_task
 from drake_imitation.experiments.experiment import simulate
-from drake_imitation.station.scenario import load_scenario
-from drake_imitation.station.station import make_arm_kinematics
+from drake_imitation.station.loading import load_scenario
+from drake_imitation.station.models import make_arm_kinematics
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 BASE_PATH = SCENARIOS_DIR / "pick_and_place.yaml"

@@ -35,7 +35,7 @@ from drake_imitation.core.io.npz_files import MAX_ARRAY_BYTES, write_npz
 from drake_imitation.core.relations import learn_task
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments.experiment import _write_metrics
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"

@@ -57,8 +57,8 @@ import drake_imitation.systems.obstacle_source
 import drake_imitation.systems.plant_kinematics
 from drake_imitation.experiments.experiment import run_reproduction
 from drake_imitation.core.relations import GaussianTrack, TaskModel
-from drake_imitation.station.scenario import load_scenario
-from drake_imitation.station.station import make_arm_kinematics
+from drake_imitation.station.loading import load_scenario
+from drake_imitation.station.models import make_arm_kinematics
 import sys
 mods = [m for n, m in sys.modules.items() if n.startswith("drake_imitation")]
 def signatures():

@@ -22,7 +22,7 @@ import pytest
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.experiments.experiment import run_reproduction, simulate
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"

@@ -134,7 +134,7 @@ def experiments(tmp_path_factory):
         available_baselines,
         run_experiments,
     )
-    from drake_imitation.station.scenario import load_scenario
+    from drake_imitation.station.loading import load_scenario
 
     def small(name):
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -296,7 +296,7 @@ def test_cli_quick_bad_out_dir(tmp_path):
 
 def test_study_bad_settings():
     from drake_imitation.experiments.convergence import check_study
-    from drake_imitation.station.scenario import load_scenario
+    from drake_imitation.station.loading import load_scenario
 
     scenario = load_scenario(SCENARIOS / "convergence.yaml")
     with pytest.raises(ImitationError, match="counts"):
@@ -318,7 +318,7 @@ def test_study_bad_settings():
 
 
 def test_convergence_scenario_is_a_1_m_carry_within_reach():
-    from drake_imitation.station.scenario import load_scenario
+    from drake_imitation.station.loading import load_scenario
 
     scenario = load_scenario(SCENARIOS / "convergence.yaml")
     boxes = scenario.demonstration.placements

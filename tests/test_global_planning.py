@@ -11,12 +11,13 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiments.experiment import simulate
-from drake_imitation.station.scenario import ObstacleConfig, load_scenario
-from drake_imitation.station.station import (
+from drake_imitation.station.loading import load_scenario
+from drake_imitation.station.models import (
     arm_collision_checker,
     initial_positions,
     make_arm_kinematics,
 )
+from drake_imitation.station.scenario import ObstacleConfig
 from drake_imitation.systems.plan_follower import PlanFollower
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"

@@ -27,7 +27,7 @@ import pytest
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario
 
 SCENARIO = (Path(__file__).resolve().parent.parent / "scenarios"
             / "pick_and_place_markers.yaml")

@@ -208,7 +208,7 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from drake_imitation.station.station import make_parser
+    from drake_imitation.station.models import make_parser
     from drake_imitation.systems.marker_capture import (
         add_marker_capture,
         add_markers_to_plant,

@@ -42,12 +42,9 @@ from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiments.experiment import run_reproduction, simulate
-from drake_imitation.station.scenario import (
-    ArmConfig,
-    ObstacleConfig,
-    load_scenario,
-)
-from drake_imitation.station.station import add_obstacle, make_arm_kinematics
+from drake_imitation.station.loading import load_scenario
+from drake_imitation.station.models import add_obstacle, make_arm_kinematics
+from drake_imitation.station.scenario import ArmConfig, ObstacleConfig
 from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.relation_controller import RelationController

@@ -9,6 +9,7 @@ controller cannot tell which relation matters; success is the business of
 tests/test_end_to_end.py with the unchanged scenarios.
 """
 
+import copy
 import dataclasses
 import json
 import math
@@ -23,16 +24,18 @@ from drake_imitation.core.io.atomic_files import MARKER
 from drake_imitation.core.relations import TaskModel
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiments.experiment import simulate
+from drake_imitation.station.loading import complete_scenario, load_scenario
+from drake_imitation.station.models import (
+    MODELS_DIR,
+    make_arm_kinematics,
+    resolve_model_file,
+)
 from drake_imitation.station.scenario import (
     CORNERS,
-    MODELS_DIR,
     DemonstrationConfig,
     Scenario,
-    load_scenario,
-    resolve_model_file,
-    validate_scenario,
 )
-from drake_imitation.station.station import make_arm_kinematics
+from drake_imitation.station.validation import validate_scenario
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 SCENARIO_FILES = sorted(SCENARIOS_DIR.glob("*.yaml"))
@@ -79,7 +82,8 @@ def test_scenario_loads(path):
 
 def test_default_scenario_without_objects_is_rejected_naming_the_field():
     with pytest.raises(ScenarioError, match=r"defaults: objects: "):
-        validate_scenario(Scenario(), "defaults")
+        validate_scenario(complete_scenario(Scenario(), "defaults"),
+                          "defaults")
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
@@ -87,7 +91,7 @@ def test_defaults_plus_shipped_objects_validate(path):
     shipped = load_scenario(path)
     if shipped.task == "whiteboard":
         # The task's own defaults (board ranges, corners) are valid.
-        scenario = Scenario(task="whiteboard")
+        scenario = complete_scenario(Scenario(task="whiteboard"), "defaults")
         validate_scenario(scenario, "defaults")
         assert [o.name for o in scenario.objects] == list(CORNERS)
         return
@@ -96,8 +100,11 @@ def test_defaults_plus_shipped_objects_validate(path):
     scenario.demonstration.placements = dict(
         shipped.demonstration.placements)
     scenario.reproduction.placements = dict(shipped.reproduction.placements)
+    complete_scenario(scenario, "defaults")
+    before = copy.deepcopy(scenario)
     validate_scenario(scenario, "defaults")
-    # Defaults kept (validation resolves files, changes nothing else).
+    assert scenario == before  # validation reads, never changes
+    # Defaults kept (loading resolves files, changes nothing else).
     assert scenario.demonstration.num_demonstrations == (
         DemonstrationConfig().num_demonstrations)
     assert Path(scenario.imitator.file) == MODELS_DIR / "human_arm.sdf"

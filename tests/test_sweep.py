@@ -28,7 +28,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from drake_imitation.cli import main
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments import sweep
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario, scenario_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "pick_and_place.yaml"
@@ -151,12 +151,12 @@ def test_a_value_given_twice_is_an_error(raw):
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_build_scenario_without_overrides_is_load_scenario(path):
     data, _ = sweep.read_scenario_yaml(path)
-    built = sweep.build_scenario(data, path)
+    built = scenario_from_data(data, path)
     assert yaml_dump_typed(built) == yaml_dump_typed(load_scenario(path))
 
 
 def test_build_scenario_applies_overrides(raw):
-    scenario = sweep.build_scenario(raw, SCENARIO, [
+    scenario = scenario_from_data(raw, SCENARIO, [
         ("learning.bandwidth", 0.1),
         ("reproduction.placements.cup", [0.37, -0.15, 0.77]),
         ("demonstration.duration", [3.0, 3.0]),
@@ -173,7 +173,7 @@ def test_invalid_combination_is_an_error_naming_it(raw):
     with pytest.raises(ScenarioError,
                        match=r"with learning.bandwidth=-1.0: "
                        r"learning.bandwidth: -1.0 is outside its range"):
-        sweep.build_scenario(raw, SCENARIO, [("learning.bandwidth", -1.0)])
+        scenario_from_data(raw, SCENARIO, [("learning.bandwidth", -1.0)])
 
 
 def test_combination_wrong_for_the_arm_model_is_an_error(raw):
@@ -181,7 +181,7 @@ def test_combination_wrong_for_the_arm_model_is_an_error(raw):
     # after the trial's demonstrations).
     with pytest.raises(ScenarioError, match=r"imitator.initial_positions: "
                        r"the arm has 7 joints, got 3 values"):
-        sweep.build_scenario(raw, SCENARIO, [
+        scenario_from_data(raw, SCENARIO, [
             ("imitator.initial_positions", [0.0, 0.0, 0.0])])
 
 
@@ -577,7 +577,7 @@ def test_results_table_without_rows_has_the_set_columns(tmp_path):
 
 def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "tqdm", None)
-    bar = sweep._Progress(3)
+    bar = sweep.run._Progress(3)
     for failed in (False, True, False):
         bar.update(failed)
     bar.close()
@@ -596,8 +596,8 @@ def test_local_workers_are_replaced_every_few_trials(tmp_path, monkeypatch,
                                                      per_child):
     if per_child and sys.version_info < (3, 11):
         pytest.skip("max_tasks_per_child needs Python >= 3.11")
-    monkeypatch.setattr(sweep, "_PER_CHILD_LIMIT", per_child)
-    monkeypatch.setattr(sweep, "TRIALS_PER_WORKER", 2)
+    monkeypatch.setattr(sweep.local, "_PER_CHILD_LIMIT", per_child)
+    monkeypatch.setattr(sweep.local, "TRIALS_PER_WORKER", 2)
     out = tmp_path / "sweep"
     summary = sweep.run_sweep(SCENARIO, seeds=5, out_dir=out, workers=2,
                               progress=False, trial_function=pid_trial)

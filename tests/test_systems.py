@@ -15,8 +15,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import IncrementalPolicy
+from drake_imitation.station.models import make_arm_kinematics, make_parser
 from drake_imitation.station.scenario import ArmConfig, GraspConfig
-from drake_imitation.station.station import make_arm_kinematics, make_parser
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.grasp import GraspLatch
 from drake_imitation.systems.person import SimulatedDemonstrator

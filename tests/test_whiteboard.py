@@ -16,7 +16,7 @@ from drake_imitation.core.tasks.whiteboard import (
 )
 from drake_imitation.errors import ImitationError
 from drake_imitation.experiments.experiment import simulate
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

@@ -271,11 +271,11 @@ def execute_path(scenario, path, *, extra_time=None):
     from drake_imitation.core.tasks.inverse_kinematics import solve_path
     from drake_imitation.experiments.experiment import LOG_RATE
     from drake_imitation.experiments.recording import advance
-    from drake_imitation.station.station import (
-        build_station,
+    from drake_imitation.station.models import (
         initial_positions,
         make_arm_kinematics,
     )
+    from drake_imitation.station.station import build_station
     from drake_imitation.systems.person import SimulatedDemonstrator
 
     arm = scenario.imitator
@@ -312,7 +312,7 @@ def execute_path(scenario, path, *, extra_time=None):
 
 def imitator_start(scenario):
     """The imitator's end-effector position at its initial positions."""
-    from drake_imitation.station.station import (
+    from drake_imitation.station.models import (
         initial_positions,
         make_arm_kinematics,
     )

@@ -98,8 +98,8 @@ def bench_controller(repeats):
     from drake_imitation.core.obstacles import ClearanceConstraints
     from drake_imitation.core.relations import learn_task
     from drake_imitation.core.reproduction import IncrementalPolicy
-    from drake_imitation.station.scenario import MODELS_DIR, load_scenario
-    from drake_imitation.station.station import make_arm_kinematics
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR, make_arm_kinematics
     from drake_imitation.systems.relation_controller import RelationController
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
@@ -188,7 +188,8 @@ def bench_closed_loop(repeats):
         run_reproduction,
     )
     from drake_imitation.experiments.recording import record_demonstrations
-    from drake_imitation.station.scenario import MODELS_DIR, load_scenario
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
     scenario.reproduction.controller_rate = 1000.0
@@ -212,11 +213,9 @@ def bench_obstacles(repeats):
 
     from drake_imitation.core.relations import learn_task
     from drake_imitation.core.reproduction import IncrementalPolicy
-    from drake_imitation.station.scenario import (
-        MODELS_DIR,
-        ObstacleConfig,
-        load_scenario,
-    )
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR
+    from drake_imitation.station.scenario import ObstacleConfig
     from drake_imitation.station.station import build_station
     from drake_imitation.systems.person import SimulatedDemonstrator
     from drake_imitation.systems.relation_controller import RelationController
@@ -341,7 +340,8 @@ def bench_global_planning(repeats):
         run_reproduction,
     )
     from drake_imitation.experiments.recording import record_demonstrations
-    from drake_imitation.station.scenario import MODELS_DIR, load_scenario
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
                              "u_obstacle.yaml")
@@ -417,7 +417,8 @@ def bench_tracker(repeats):
 def bench_capture(repeats):
     """One marker-captured demonstration of pick_and_place_markers.yaml."""
     from drake_imitation.experiments.recording import record_demonstrations
-    from drake_imitation.station.scenario import MODELS_DIR, load_scenario
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
                              "pick_and_place_markers.yaml")

@@ -26,12 +26,10 @@ from drake_imitation.experiments.recording import (
     corner_placements,
     record_demonstrations,
 )
-from drake_imitation.station.scenario import (
-    CORNERS,
-    reproduced_board,
-    scenario_inputs,
-)
-from drake_imitation.station.station import build_station, make_arm_kinematics
+from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
+from drake_imitation.station.scenario import CORNERS
+from drake_imitation.station.station import build_station
+from drake_imitation.station.validation import reproduced_board
 from drake_imitation.systems.plan_follower import PlanFollower
 from drake_imitation.systems.relation_controller import RelationController
 

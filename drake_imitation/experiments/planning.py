@@ -16,7 +16,7 @@ from drake_imitation.core.planning.roadmap import (
     combined_gaussians,
     plan_global,
 )
-from drake_imitation.station.station import (
+from drake_imitation.station.models import (
     arm_collision_checker,
     initial_positions,
 )

@@ -20,12 +20,12 @@ from drake_imitation.core.tasks.human_motion import (
 from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
-from drake_imitation.station.scenario import CORNERS
-from drake_imitation.station.station import (
-    build_station,
+from drake_imitation.station.models import (
     initial_positions,
     make_arm_kinematics,
 )
+from drake_imitation.station.scenario import CORNERS
+from drake_imitation.station.station import build_station
 from drake_imitation.systems.person import SimulatedDemonstrator
 
 # Extra time recorded after the motion ends, seconds.

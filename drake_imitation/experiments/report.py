@@ -93,7 +93,7 @@ def plan_experiments(*, quick=False, only=None, scenarios_dir=SCENARIOS_DIR,
         ImitationError: an unknown name in `only`, an asked-for scenario
             that is not shipped, or a scenario file that does not load.
     """
-    from drake_imitation.station.scenario import load_scenario
+    from drake_imitation.station.loading import load_scenario
 
     names = [n for n, _, _ in PAPER_SCENARIOS]
     wanted = set(names) | {STUDY} if only is None else set(only)

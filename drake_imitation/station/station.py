@@ -12,38 +12,37 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import (
-    Box,
     CollisionFilterDeclaration,
     GeometrySet,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
-    Sphere,
 )
-from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.parsing import (
-    ModelDirectives,
-    Parser,
-    ProcessModelDirectives,
-)
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
-    CoulombFriction,
-    MultibodyPlant,
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import (
     JointActuatorIndex,
     PdControllerGains,
-    SpatialInertia,
 )
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
 from drake_imitation.errors import ScenarioError
-from drake_imitation.station.scenario import PACKAGE_XML
+from drake_imitation.station.models import (
+    add_arm,
+    add_board,
+    add_directives,
+    add_object_model,
+    add_obstacle,
+    add_sponge,
+    initial_positions,
+    make_arm_kinematics,
+    single_body,
+)
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.clearance import ClearanceMonitor
-from drake_imitation.systems.collision_checking import ArmCollisionChecker
 from drake_imitation.systems.grasp import GraspLatch
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.plant_kinematics import PlantKinematics
@@ -87,179 +86,6 @@ class Station:
     clearance: ClearanceMonitor
     visualizer: object = None
     marker_capture: object = None
-
-
-def make_parser(plant):
-    """A Parser that knows `package://drake_imitation`."""
-    parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(PACKAGE_XML))
-    parser.SetAutoRenaming(True)
-    return parser
-
-
-def add_directives(plant, directives):
-    """Adds the static scene of model directives; returns the parser."""
-    parser = make_parser(plant)
-    try:
-        ProcessModelDirectives(
-            ModelDirectives(directives=directives), plant, parser)
-    except (RuntimeError, ValueError) as e:
-        raise ScenarioError(f"directives: cannot load: {e}") from None
-    return parser
-
-
-def arm_base_pose(arm_config):
-    return RigidTransform(
-        RollPitchYaw(np.radians(arm_config.base_rpy_deg)),
-        np.asarray(arm_config.base_position, dtype=float),
-    )
-
-
-def add_arm(plant, arm_config, field):
-    """Adds and welds an arm; checks its frames. Returns the instance."""
-    parser = make_parser(plant)
-    try:
-        (arm,) = parser.AddModels(arm_config.file)
-    except (RuntimeError, ValueError) as e:
-        raise ScenarioError(f"{field}.file: cannot load: {e}") from None
-    for key in ("base_frame", "end_effector_frame"):
-        name = getattr(arm_config, key)
-        if not plant.HasFrameNamed(name, arm):
-            raise ScenarioError(
-                f"{field}.{key}: no frame {name!r} in model "
-                f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
-            )
-    plant.WeldFrames(
-        plant.world_frame(), plant.GetFrameByName(arm_config.base_frame, arm),
-        arm_base_pose(arm_config))
-    return arm
-
-
-def make_arm_kinematics(arm_config, field):
-    """`PlantKinematics` of an arm alone (a controller plant)."""
-    plant = MultibodyPlant(0.0)
-    arm = add_arm(plant, arm_config, field)
-    plant.Finalize()
-    return PlantKinematics(
-        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
-
-
-def check_arms(scenario):
-    """Checks every model of the scenario before any simulation is spent:
-    the directives and the objects parse (each object a single body), the
-    arms' frames exist, and their initial positions have the right length
-    and lie within the joint limits.
-
-    Raises:
-        ScenarioError: naming the field.
-    """
-    plant = MultibodyPlant(0.0)
-    parser = add_directives(plant, scenario.directives)
-    for i, obj in enumerate(scenario.objects):
-        field = f"objects[{i}].file"
-        _single_body(plant, _add_object_model(parser, obj.file, field), field)
-    for field in ("demonstrator", "imitator"):
-        config = getattr(scenario, field)
-        kinematics = make_arm_kinematics(config, field)
-        q0 = initial_positions(config, kinematics.num_positions, field)
-        low, high = (kinematics.position_lower_limits,
-                     kinematics.position_upper_limits)
-        outside = np.flatnonzero((q0 < low) | (q0 > high))
-        if outside.size:
-            j = int(outside[0])
-            raise ScenarioError(
-                f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
-                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]")
-
-
-def initial_positions(arm_config, num_positions, field):
-    q0 = np.asarray(arm_config.initial_positions, dtype=float)
-    if q0.size == 0:
-        return np.zeros(num_positions)
-    if q0.shape != (num_positions,):
-        raise ScenarioError(
-            f"{field}.initial_positions: the arm has {num_positions} joints, "
-            f"got {q0.size} values"
-        )
-    return q0
-
-
-def _add_object_model(parser, file, field):
-    try:
-        models = parser.AddModels(file)
-    except (RuntimeError, ValueError) as e:
-        raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
-    if len(models) != 1:
-        raise ScenarioError(
-            f"{field}: {file} holds {len(models)} models; an object is one")
-    return models[0]
-
-
-def add_obstacle(plant, config):
-    """Adds a welded box or sphere obstacle; returns its GeometryId."""
-    instance = plant.AddModelInstance(f"obstacle_{config.name}")
-    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
-    body = plant.AddRigidBody(config.name, instance, inertia)
-    plant.WeldFrames(plant.world_frame(), body.body_frame(),
-                     RigidTransform(np.asarray(config.position, float)))
-    shape = (Box(*config.size) if config.shape == "box"
-             else Sphere(config.size[0]))
-    geometry = plant.RegisterCollisionGeometry(
-        body, RigidTransform(), shape, f"{config.name}_collision",
-        CoulombFriction(0.5, 0.5))
-    plant.RegisterVisualGeometry(
-        body, RigidTransform(), shape, f"{config.name}_visual",
-        np.array([0.85, 0.2, 0.1, 0.7]))
-    return geometry
-
-
-def arm_collision_checker(arm_config, obstacles, field="imitator",
-                          **settings):
-    """An `ArmCollisionChecker` of a scenario's arm among `obstacles`
-    (`ObstacleConfig`s); `settings` are the checker's keywords."""
-
-    def arm_and_tool(plant):
-        arm = add_arm(plant, arm_config, field)
-        return arm, plant.GetFrameByName(arm_config.end_effector_frame, arm)
-
-    def obstacle_bodies(plant):
-        for config in obstacles:
-            add_obstacle(plant, config)
-        return [plant.GetBodyByName(o.name) for o in obstacles]
-
-    return ArmCollisionChecker(arm_and_tool, obstacle_bodies, **settings)
-
-
-def add_board(plant, board):
-    """Adds an upright whiteboard (welded, 1 cm thick behind its surface);
-    returns its collision GeometryId."""
-    from drake_imitation.core.tasks.whiteboard import NORMAL
-
-    instance = plant.AddModelInstance("whiteboard")
-    body = plant.AddRigidBody(
-        "whiteboard", instance,
-        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1))
-    center = np.asarray(board.center) - 0.005 * NORMAL
-    plant.WeldFrames(plant.world_frame(), body.body_frame(),
-                     RigidTransform(center))
-    shape = Box(0.01, board.width, board.height)
-    plant.RegisterVisualGeometry(body, RigidTransform(), shape, "surface",
-                                 np.array([0.97, 0.97, 0.97, 1.0]))
-    return plant.RegisterCollisionGeometry(
-        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2))
-
-
-def add_sponge(plant, tool_frame, radius):
-    """A round sponge centred on the end effector; returns its GeometryId.
-
-    A sphere, so that its footprint does not depend on how the wrist turns
-    (only positions are learned)."""
-    X_BT = tool_frame.GetFixedPoseInBodyFrame()
-    body = tool_frame.body()
-    plant.RegisterVisualGeometry(body, X_BT, Sphere(radius), "sponge",
-                                 np.array([0.95, 0.8, 0.2, 1.0]))
-    return plant.RegisterCollisionGeometry(
-        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
 
 
 def object_marker_compounds(capture, object_names, first_id=12):
@@ -381,8 +207,8 @@ def build_station(
     bodies, graspable = [], []
     for i, obj in enumerate(scenario.objects):
         field = f"objects[{i}].file"
-        (body_index,) = _single_body(
-            plant, _add_object_model(parser, obj.file, field), field)
+        (body_index,) = single_body(
+            plant, add_object_model(parser, obj.file, field), field)
         body = plant.get_body(body_index)
         X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
         if obj.free:
@@ -542,16 +368,6 @@ def _geometry_context(plant, scene_graph, plant_context, context):
     scene_graph.get_source_pose_port(plant.get_source_id()).FixValue(
         context, poses)
     return context
-
-
-def _single_body(plant, instance, field):
-    bodies = plant.GetBodyIndices(instance)
-    if len(bodies) != 1:
-        raise ScenarioError(
-            f"{field}: an object model must have exactly one body, "
-            f"{plant.GetModelInstanceName(instance)!r} has {len(bodies)}"
-        )
-    return bodies
 
 
 def _exclude_arm_object_collisions(plant, scene_graph, arm, bodies,

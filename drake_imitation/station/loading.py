@@ -1,0 +1,308 @@
+"""Loading a scenario: the YAML file, Drake's typed loading, then the
+checks.
+
+`load_scenario` reads the file (UTF-8, a key given twice refused, floats as
+YAML 1.2 has them), checks it against the dataclass schema naming the
+field, loads it with Drake's `yaml_load_typed`, makes its model paths
+absolute, then validates it (`validation`) and checks its models
+(`models.check_arms`). Only this module changes a scenario after Drake
+built it; validation reads.
+"""
+
+import copy
+import dataclasses
+import json
+import re
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from drake_imitation.errors import ScenarioError
+from drake_imitation.station.models import check_arms, resolve_model_file
+from drake_imitation.station.scenario import CORNERS, Scenario, SceneObject
+from drake_imitation.station.validation import validate_scenario
+
+
+class ScenarioYamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, read the way Drake's `yaml_load_typed` reads:
+
+    - floats as YAML 1.2 has them (`1e-5` is a float; PyYAML's YAML 1.1
+      rules made it a string),
+    - a key given twice in one mapping is an error (Drake keeps the last
+      one silently).
+    """
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first on line "
+                    f"{seen[key] + 1})", key_node.start_mark)
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+ScenarioYamlLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers
+            if tag != "tag:yaml.org,2002:float"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+ScenarioYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+                    |[-+]?[0-9]+[eE][-+]?[0-9]+
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
+    list("-+0123456789."))
+# The YAML 1.2 float patterns above overlap the int pattern only where an
+# exponent or a point is present, so the int resolver (kept, after the
+# float one) still reads plain integers.
+
+
+def read_scenario_text(path=None, *, data=None):
+    """(parsed YAML, text) of a scenario file, or of YAML text `data`.
+
+    Raises:
+        ScenarioError: the file cannot be read, is not UTF-8 text or not
+            YAML, or repeats a key (naming the file and the line).
+    """
+    where = str(path) if path is not None else "<scenario text>"
+    if path is not None:
+        try:
+            raw = Path(path).read_bytes()
+        except OSError as e:
+            raise ScenarioError(
+                f"{where}: cannot read: {e.strerror}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise ScenarioError(
+                f"{where}: not UTF-8 text (byte {e.start}: "
+                f"{raw[e.start:e.start + 1]!r}); a scenario is a YAML file"
+            ) from None
+    else:
+        text = data
+    if "\0" in text:
+        raise ScenarioError(
+            f"{where}: holds a NUL character at offset {text.index(chr(0))};"
+            f" a scenario is a YAML text file")
+    try:
+        return yaml.load(text, Loader=ScenarioYamlLoader), text
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: {yaml_problem(e)}") from None
+
+
+def yaml_problem(error):
+    """A PyYAML error in one line: where it is and what is wrong."""
+    mark = getattr(error, "context_mark", None) or getattr(
+        error, "problem_mark", None)
+    what = ", ".join(p for p in (getattr(error, "context", None),
+                                 getattr(error, "problem", None)) if p)
+    where = (f"line {mark.line + 1}, column {mark.column + 1}: "
+             if mark is not None else "")
+    return f"{where}not valid YAML: {what or error}"
+
+
+def load_scenario(path=None, *, data=None, overrides=()):
+    """Loads and validates a scenario.
+
+    Args:
+        path: A YAML file.
+        data: YAML text instead of a file (for tests).
+        overrides: (dotted key, value) pairs written over the file's data
+            before it is loaded, as a sweep's `--set` does:
+            `("learning.bandwidth", 0.1)`, `("reproduction.obstacles[0]
+            .alpha", 0.06)`; values are plain YAML data.
+
+    Returns:
+        A validated `Scenario`; model paths are absolute.
+
+    Raises:
+        ScenarioError: naming the file (and the overrides) and the field.
+    """
+    raw, text = read_scenario_text(path, data=data)
+    return scenario_from_data(raw, path, overrides, text=text)
+
+
+def scenario_from_data(raw, path=None, overrides=(), *, text=None):
+    """The scenario of parsed YAML data `raw`, read from `path` (relative
+    model paths are relative to its folder), with `overrides` written over
+    it: the schema check naming the field, Drake's `yaml_load_typed`, the
+    model paths made absolute and the whiteboard's corner objects added
+    (`complete_scenario`), then `validate_scenario` and the models'
+    checks.
+
+    Args:
+        raw: The file's data (`read_scenario_text`), not changed.
+        path: The file, or None for text.
+        overrides: As `load_scenario`.
+        text: The YAML text of `raw`, if at hand and without overrides.
+
+    Raises:
+        ScenarioError: naming the file, the overrides and the field.
+    """
+    where = str(path) if path is not None else "<scenario text>"
+    data = {} if raw is None else raw
+    if overrides:
+        data = copy.deepcopy(data)
+        for key, value in overrides:
+            set_key(data, key, value)
+        where += " with " + " ".join(
+            f"{k}={json.dumps(v, sort_keys=True, default=str)}"
+            for k, v in overrides)
+        text = None
+    problem = find_schema_problem(Scenario, data)
+    if problem:
+        raise ScenarioError(f"{where}: {problem}")
+    if text is None:
+        text = yaml.dump(data, Dumper=_NoAliases)
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=text)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ScenarioError(f"{where}: {e}") from None
+    scenario.source_path = str(path) if path is not None else where
+    base = Path(path).resolve().parent if path is not None else Path.cwd()
+    complete_scenario(scenario, where, base)
+    validate_scenario(scenario, where)
+    try:
+        check_arms(scenario)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+    return scenario
+
+
+def complete_scenario(scenario, where, base=None):
+    """What loading adds to a scenario Drake built: absolute model paths
+    (relative ones against `base`, the scenario file's folder), and for the
+    whiteboard task its four corner markers as the objects.
+
+    Raises:
+        ScenarioError: a model file that does not exist, or objects or
+            placements given for the whiteboard task.
+    """
+    for key in ("demonstrator", "imitator"):
+        arm = getattr(scenario, key)
+        arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
+    if scenario.task == "whiteboard":
+        if scenario.objects:
+            raise ScenarioError(
+                f"{where}: objects: must be empty for the whiteboard task "
+                f"(its objects are the four corner markers {list(CORNERS)})")
+        if (scenario.demonstration.placements
+                or scenario.reproduction.placements):
+            raise ScenarioError(
+                f"{where}: placements: not used by the whiteboard task (the "
+                f"corners come from whiteboard.demonstrated / reproduced)")
+        file = resolve_model_file(scenario.whiteboard.corner_file, where,
+                                  "whiteboard.corner_file", base)
+        scenario.objects = [SceneObject(name=n, file=file) for n in CORNERS]
+    for i, obj in enumerate(scenario.objects):
+        obj.file = resolve_model_file(
+            obj.file, where, f"objects[{i}].file", base)
+    return scenario
+
+
+_KEY_TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
+
+
+def key_tokens(key):
+    """The parts of a dotted key: "a.b[0].c" -> ["a", "b", 0, "c"].
+
+    Raises:
+        ScenarioError: a key that is not of that form.
+    """
+    tokens, pos = [], 0
+    while pos < len(key):
+        if tokens and key[pos] == ".":
+            pos += 1
+        match = _KEY_TOKEN.match(key, pos)
+        if not match:
+            raise ScenarioError(f"--set {key}: not a dotted field name")
+        name, index = match.groups()
+        tokens.append(name if name is not None else int(index))
+        pos = match.end()
+    if not tokens or not isinstance(tokens[0], str):
+        raise ScenarioError(f"--set {key}: not a dotted field name")
+    return tokens
+
+
+def set_key(data, key, value):
+    """Writes `value` at the dotted `key` into YAML data (in place)."""
+    tokens = key_tokens(key)
+    node = data
+    for token, following in zip(tokens[:-1], tokens[1:], strict=True):
+        if isinstance(token, int):
+            node = node[token]
+            continue
+        child = node.get(token)
+        if not isinstance(child, (dict, list)):
+            child = node[token] = [] if isinstance(following, int) else {}
+        node = child
+    node[tokens[-1]] = copy.deepcopy(value)
+
+
+class _NoAliases(yaml.SafeDumper):
+    def ignore_aliases(self, data):
+        return True
+
+
+def find_schema_problem(schema, data, path=""):
+    """The first place where YAML data does not fit a dataclass schema.
+
+    Drake's `yaml_load_typed` rejects the same data, but its messages do not
+    always say where; this walks the data and names the field.
+
+    Returns:
+        A message naming the field ("reproduction.bogus: unknown field
+        ..."), or None if the data fits (as far as plain types go; Drake's
+        own config types, such as model directives, are left to Drake).
+    """
+    where = path or "the scenario"
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping, got {_kind(data)}"
+        hints = typing.get_type_hints(schema)
+        for key, value in data.items():
+            field = f"{path}.{key}" if path else str(key)
+            if key not in hints:
+                return (f"{field}: unknown field (known: "
+                        f"{', '.join(hints)})")
+            problem = find_schema_problem(hints[key], value, field)
+            if problem:
+                return problem
+        return None
+    origin, args = typing.get_origin(schema), typing.get_args(schema)
+    if origin is list:
+        if not isinstance(data, list):
+            return f"{where}: expected a list, got {_kind(data)}"
+        for i, item in enumerate(data):
+            problem = find_schema_problem(args[0], item, f"{path}[{i}]")
+            if problem:
+                return problem
+        return None
+    if origin is dict:
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping, got {_kind(data)}"
+        for key, value in data.items():
+            problem = find_schema_problem(args[1], value, f"{path}.{key}")
+            if problem:
+                return problem
+        return None
+    expected = {float: (int, float), int: (int,), bool: (bool,), str: (str,)}
+    if schema in expected:
+        wrong_bool = isinstance(data, bool) and schema is not bool
+        if wrong_bool or not isinstance(data, expected[schema]):
+            return (f"{where}: expected {schema.__name__}, got "
+                    f"{_kind(data)} {data!r}")
+    return None
+
+
+def _kind(data):
+    return {dict: "a mapping", list: "a list"}.get(
+        type(data), type(data).__name__)
+
+

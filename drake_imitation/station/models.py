@@ -1,0 +1,326 @@
+"""The station's model helpers: where models live, and what adds them to a
+plant.
+
+Each function takes plain arguments (a plant, a scenario's config) and
+knows nothing of the station's wiring: the arms (welded, their frames
+checked, their actuators gained), the objects, the obstacles, the
+whiteboard and the sponge, the static scene of model directives, and the
+checks a scenario's models get when it loads (`check_arms`). Model files
+resolve offline through `package://drake_imitation` (models/package.xml);
+Drake's `package://drake_models` downloads at run time and is refused.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import (
+    LoadModelDirectives,
+    ModelDirectives,
+    PackageMap,
+    Parser,
+    ProcessModelDirectives,
+)
+from pydrake.multibody.plant import (
+    CoulombFriction,
+    MultibodyPlant,
+)
+from pydrake.multibody.tree import (
+    SpatialInertia,
+)
+
+from drake_imitation.errors import ScenarioError
+from drake_imitation.systems.collision_checking import ArmCollisionChecker
+from drake_imitation.systems.plant_kinematics import PlantKinematics
+
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+
+PACKAGE_XML = MODELS_DIR / "package.xml"
+
+
+
+def make_parser(plant):
+    """A Parser that knows `package://drake_imitation`."""
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    parser.SetAutoRenaming(True)
+    return parser
+
+
+def add_directives(plant, directives):
+    """Adds the static scene of model directives; returns the parser."""
+    parser = make_parser(plant)
+    try:
+        ProcessModelDirectives(
+            ModelDirectives(directives=directives), plant, parser)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"directives: cannot load: {e}") from None
+    return parser
+
+
+def arm_base_pose(arm_config):
+    return RigidTransform(
+        RollPitchYaw(np.radians(arm_config.base_rpy_deg)),
+        np.asarray(arm_config.base_position, dtype=float),
+    )
+
+
+def add_arm(plant, arm_config, field):
+    """Adds and welds an arm; checks its frames. Returns the instance."""
+    parser = make_parser(plant)
+    try:
+        (arm,) = parser.AddModels(arm_config.file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}.file: cannot load: {e}") from None
+    for key in ("base_frame", "end_effector_frame"):
+        name = getattr(arm_config, key)
+        if not plant.HasFrameNamed(name, arm):
+            raise ScenarioError(
+                f"{field}.{key}: no frame {name!r} in model "
+                f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
+            )
+    plant.WeldFrames(
+        plant.world_frame(), plant.GetFrameByName(arm_config.base_frame, arm),
+        arm_base_pose(arm_config))
+    return arm
+
+
+def make_arm_kinematics(arm_config, field):
+    """`PlantKinematics` of an arm alone (a controller plant)."""
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    return PlantKinematics(
+        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
+
+
+def check_arms(scenario):
+    """Checks every model of the scenario before any simulation is spent:
+    the directives and the objects parse (each object a single body), the
+    arms' frames exist, and their initial positions have the right length
+    and lie within the joint limits.
+
+    Raises:
+        ScenarioError: naming the field.
+    """
+    plant = MultibodyPlant(0.0)
+    parser = add_directives(plant, scenario.directives)
+    for i, obj in enumerate(scenario.objects):
+        field = f"objects[{i}].file"
+        single_body(plant, add_object_model(parser, obj.file, field), field)
+    for field in ("demonstrator", "imitator"):
+        config = getattr(scenario, field)
+        kinematics = make_arm_kinematics(config, field)
+        q0 = initial_positions(config, kinematics.num_positions, field)
+        low, high = (kinematics.position_lower_limits,
+                     kinematics.position_upper_limits)
+        outside = np.flatnonzero((q0 < low) | (q0 > high))
+        if outside.size:
+            j = int(outside[0])
+            raise ScenarioError(
+                f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
+                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]")
+
+
+def initial_positions(arm_config, num_positions, field):
+    q0 = np.asarray(arm_config.initial_positions, dtype=float)
+    if q0.size == 0:
+        return np.zeros(num_positions)
+    if q0.shape != (num_positions,):
+        raise ScenarioError(
+            f"{field}.initial_positions: the arm has {num_positions} joints, "
+            f"got {q0.size} values"
+        )
+    return q0
+
+
+def add_object_model(parser, file, field):
+    try:
+        models = parser.AddModels(file)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
+    if len(models) != 1:
+        raise ScenarioError(
+            f"{field}: {file} holds {len(models)} models; an object is one")
+    return models[0]
+
+
+def add_obstacle(plant, config):
+    """Adds a welded box or sphere obstacle; returns its GeometryId."""
+    instance = plant.AddModelInstance(f"obstacle_{config.name}")
+    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
+    body = plant.AddRigidBody(config.name, instance, inertia)
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(np.asarray(config.position, float)))
+    shape = (Box(*config.size) if config.shape == "box"
+             else Sphere(config.size[0]))
+    geometry = plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, f"{config.name}_collision",
+        CoulombFriction(0.5, 0.5))
+    plant.RegisterVisualGeometry(
+        body, RigidTransform(), shape, f"{config.name}_visual",
+        np.array([0.85, 0.2, 0.1, 0.7]))
+    return geometry
+
+
+def arm_collision_checker(arm_config, obstacles, field="imitator",
+                          **settings):
+    """An `ArmCollisionChecker` of a scenario's arm among `obstacles`
+    (`ObstacleConfig`s); `settings` are the checker's keywords."""
+
+    def arm_and_tool(plant):
+        arm = add_arm(plant, arm_config, field)
+        return arm, plant.GetFrameByName(arm_config.end_effector_frame, arm)
+
+    def obstacle_bodies(plant):
+        for config in obstacles:
+            add_obstacle(plant, config)
+        return [plant.GetBodyByName(o.name) for o in obstacles]
+
+    return ArmCollisionChecker(arm_and_tool, obstacle_bodies, **settings)
+
+
+def add_board(plant, board):
+    """Adds an upright whiteboard (welded, 1 cm thick behind its surface);
+    returns its collision GeometryId."""
+    from drake_imitation.core.tasks.whiteboard import NORMAL
+
+    instance = plant.AddModelInstance("whiteboard")
+    body = plant.AddRigidBody(
+        "whiteboard", instance,
+        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1))
+    center = np.asarray(board.center) - 0.005 * NORMAL
+    plant.WeldFrames(plant.world_frame(), body.body_frame(),
+                     RigidTransform(center))
+    shape = Box(0.01, board.width, board.height)
+    plant.RegisterVisualGeometry(body, RigidTransform(), shape, "surface",
+                                 np.array([0.97, 0.97, 0.97, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2))
+
+
+def add_sponge(plant, tool_frame, radius):
+    """A round sponge centred on the end effector; returns its GeometryId.
+
+    A sphere, so that its footprint does not depend on how the wrist turns
+    (only positions are learned)."""
+    X_BT = tool_frame.GetFixedPoseInBodyFrame()
+    body = tool_frame.body()
+    plant.RegisterVisualGeometry(body, X_BT, Sphere(radius), "sponge",
+                                 np.array([0.95, 0.8, 0.2, 1.0]))
+    return plant.RegisterCollisionGeometry(
+        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
+
+
+def single_body(plant, instance, field):
+    bodies = plant.GetBodyIndices(instance)
+    if len(bodies) != 1:
+        raise ScenarioError(
+            f"{field}: an object model must have exactly one body, "
+            f"{plant.GetModelInstanceName(instance)!r} has {len(bodies)}"
+        )
+    return bodies
+
+
+# How deep `add_directives` may nest.
+MAX_DIRECTIVE_DEPTH = 16
+
+
+def _package_map():
+    package_map = PackageMap.MakeEmpty()
+    package_map.AddPackageXml(str(PACKAGE_XML))
+    return package_map
+
+
+def resolve_model_file(file, where, field, base=None):
+    """Returns an absolute path for a model file named in a scenario."""
+    base = Path.cwd() if base is None else Path(base)
+    if file.startswith("package://"):
+        package, _, rest = file[len("package://"):].partition("/")
+        if package == "drake_models":
+            raise ScenarioError(
+                f"{where}: {field}: {file!r}: Drake downloads "
+                f"package://drake_models at run time, which does not work "
+                f"offline; use a model under models/ "
+                f"(package://drake_imitation/...)")
+        package_map = _package_map()
+        if not package_map.Contains(package):
+            raise ScenarioError(
+                f"{where}: {field}: unknown package '{package}' in {file!r}"
+            )
+        resolved = Path(package_map.GetPath(package)) / rest
+    else:
+        resolved = (base / file).resolve()
+    if not resolved.is_file():
+        raise ScenarioError(f"{where}: {field}: model file {file!r} not found")
+    return str(resolved)
+
+
+def directive_files(directives, where, field="directives", _stack=()):
+    """Every file the model directives read, included directives first.
+
+    Walks `add_directives` files recursively, the way Drake will, before
+    Drake does: a file that includes itself (directly or through others)
+    would make Drake recurse until it crashes.
+
+    Returns:
+        The resolved paths of every `add_model` and `add_directives` file.
+
+    Raises:
+        ScenarioError: a file that cannot be resolved or read, or an
+            inclusion cycle, naming the directive and the files.
+    """
+    files = []
+    package_map = _package_map()
+    for i, directive in enumerate(directives):
+        name = f"{field}[{i}]"
+        for kind in ("add_model", "add_directives"):
+            item = getattr(directive, kind)
+            if item is None:
+                continue
+            try:
+                path = str(Path(package_map.ResolveUrl(item.file)).resolve())
+            except RuntimeError as e:
+                raise ScenarioError(
+                    f"{where}: {name}.{kind}.file: {item.file!r}: "
+                    f"{str(e).removeprefix('error: ')}") from None
+            if not Path(path).is_file():
+                raise ScenarioError(
+                    f"{where}: {name}.{kind}.file: {item.file!r} not found")
+            files.append(path)
+            if kind == "add_model":
+                continue
+            if path in _stack or len(_stack) >= MAX_DIRECTIVE_DEPTH:
+                chain = " -> ".join((*_stack, path))
+                raise ScenarioError(
+                    f"{where}: {name}.add_directives.file: {item.file!r} "
+                    f"includes itself ({chain})" if path in _stack else
+                    f"{where}: {name}.add_directives: nested more than "
+                    f"{MAX_DIRECTIVE_DEPTH} deep ({chain})")
+            try:
+                included = LoadModelDirectives(path).directives
+            except RuntimeError as e:
+                raise ScenarioError(
+                    f"{where}: {name}.add_directives.file: {path}: cannot "
+                    f"load: {e}") from None
+            files += directive_files(included, where, path, (*_stack, path))
+    return files
+
+
+def scenario_inputs(scenario):
+    """Every file a run of a loaded `scenario` reads: the scenario file
+    itself, the arms' and objects' models (the whiteboard's corner markers
+    among them) and the directives' files (an output folder must not hold
+    any of them)."""
+    files = [scenario.source_path] if Path(
+        scenario.source_path).is_file() else []
+    files += [scenario.demonstrator.file, scenario.imitator.file]
+    files += [o.file for o in scenario.objects]
+    return files + directive_files(scenario.directives, scenario.source_path)
+
+
