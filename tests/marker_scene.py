@@ -11,15 +11,14 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_imitation.station.models import make_parser
-from drake_imitation.systems.marker_capture import (
+from drake_imitation.core.capture.rig import (
     MarkerSet,
-    MarkerTracker,
-    add_camera,
-    add_markers_to_plant,
     arm_compounds,
     top_marker_compound,
 )
+from drake_imitation.station.models import make_parser
+from drake_imitation.systems.camera import add_camera, add_markers_to_plant
+from drake_imitation.systems.marker_tracker import MarkerTracker
 
 SHOULDER = np.array([0.0, 0.0, 1.12])
 Q0 = np.array([0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0])
@@ -94,7 +93,7 @@ class Scene:
 
     def true_marker_poses(self):
         """mapping id -> (4, 4) X_WM at the current configuration."""
-        from drake_imitation.systems.marker_capture import true_marker_poses
+        from drake_imitation.systems.camera import true_marker_poses
         return true_marker_poses(
             self.plant.get_body_poses_output_port().Eval(self.plant_context),
             self.mounts)

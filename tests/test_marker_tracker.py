@@ -17,11 +17,9 @@ from drake_imitation.core.capture.arm_model import (
 )
 from drake_imitation.core.capture.compounds import rotation_angle
 from drake_imitation.errors import ImitationError
-from drake_imitation.systems.marker_capture import (
-    CameraConfig,
-    MarkerTracker,
-    arm_model_for,
-)
+from drake_imitation.station.marker_capture import arm_model_for
+from drake_imitation.systems.camera import CameraConfig
+from drake_imitation.systems.marker_tracker import MarkerTracker
 
 ARM = ("upper_arm", "forearm", "hand")
 
@@ -105,7 +103,7 @@ def test_dropped_frame_and_hidden_compound_degrade_gracefully(scene):
 def test_stray_marker_is_counted(tmp_path):
     # A tracker that knows only the objects: the arm's markers are strays.
     scene = Scene(tmp_path)
-    from drake_imitation.systems.marker_capture import MarkerSet
+    from drake_imitation.core.capture.rig import MarkerSet
     objects_only = MarkerSet(
         scene.marker_set.dictionary,
         {n: c for n, c in scene.marker_set.compounds.items()
@@ -208,11 +206,9 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
+    from drake_imitation.station.marker_capture import add_marker_capture
     from drake_imitation.station.models import make_parser
-    from drake_imitation.systems.marker_capture import (
-        add_marker_capture,
-        add_markers_to_plant,
-    )
+    from drake_imitation.systems.camera import add_markers_to_plant
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)

@@ -21,10 +21,10 @@ from drake_imitation.core.capture.markers import (
     texture_cells,
     to_grey_uint8,
 )
+from drake_imitation.core.capture.rig import MarkerSet
 from drake_imitation.errors import ImitationError
-from drake_imitation.systems.marker_capture import (
+from drake_imitation.systems.camera import (
     CameraConfig,
-    MarkerSet,
     add_camera,
     add_markers_to_plant,
     true_marker_poses,

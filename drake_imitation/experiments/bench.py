@@ -370,14 +370,13 @@ def bench_tracker(repeats):
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_imitation.core.capture.compounds import MarkerCompound, transform
-    from drake_imitation.systems.marker_capture import (
-        MarkerSet,
-        MarkerTracker,
-        _TrackerState,
+    from drake_imitation.core.capture.rig import MarkerSet
+    from drake_imitation.systems.camera import (
         add_camera,
         add_markers_to_plant,
         look_at,
     )
+    from drake_imitation.systems.marker_tracker import MarkerTracker
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -403,12 +402,14 @@ def bench_tracker(repeats):
     context = diagram.CreateDefaultContext()
     image = camera.image_output.Eval(
         camera.imperfections.GetMyContextFromRoot(context))
-    state = _TrackerState(list(compounds))
-    tracker.process(state, image, 0.0)
+    tracking = tracker.tracking
+    pixels = np.asarray(image.data)
+    state = tracking.initial_state()
+    tracking.process(state, pixels, 0.0)
     frames = 30 * repeats
     start = time.perf_counter()
     for k in range(1, frames + 1):
-        tracker.process(state, image, k / 30.0)
+        tracking.process(state, pixels, k / 30.0)
     elapsed = time.perf_counter() - start
     return {"tracker_fps": frames / elapsed,
             "tracker_markers": float(len(state.markers))}

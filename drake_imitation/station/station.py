@@ -105,7 +105,7 @@ def object_marker_compounds(capture, object_names, first_id=12):
         cuff_compound,
         transform,
     )
-    from drake_imitation.systems.marker_capture import PLATE_THICKNESS
+    from drake_imitation.core.capture.rig import PLATE_THICKNESS
 
     compounds, next_id = {}, first_id
     for name in object_names:
@@ -131,7 +131,7 @@ def object_marker_compounds(capture, object_names, first_id=12):
 
 def _marker_set(plant, arm, capture, objects, bodies):
     """The `MarkerSet` of the demonstrator (3 cuffs) and the objects."""
-    from drake_imitation.systems.marker_capture import MarkerSet, arm_compounds
+    from drake_imitation.core.capture.rig import MarkerSet, arm_compounds
 
     compounds, owners = arm_compounds(plant.GetModelInstanceName(arm))
     names = [o.name for o in objects]
@@ -145,7 +145,7 @@ def _marker_set(plant, arm, capture, objects, bodies):
 
 def camera_config(capture, seed_offset=0):
     """The `marker_capture.CameraConfig` of a `scenario.CaptureConfig`."""
-    from drake_imitation.systems.marker_capture import CameraConfig
+    from drake_imitation.systems.camera import CameraConfig
 
     c = capture.camera
     return CameraConfig(
@@ -225,7 +225,7 @@ def build_station(
             plant, tool, scenario.whiteboard.sponge_radius))
     marker_set = mounts = None
     if capture is not None:
-        from drake_imitation.systems.marker_capture import add_markers_to_plant
+        from drake_imitation.systems.camera import add_markers_to_plant
 
         marker_set = _marker_set(plant, arm, capture, scenario.objects,
                                  bodies)
@@ -281,7 +281,7 @@ def build_station(
 
     filmed = None
     if capture is not None:
-        from drake_imitation.systems.marker_capture import (
+        from drake_imitation.station.marker_capture import (
             add_marker_capture,
             arm_model_for,
         )

@@ -1,0 +1,545 @@
+"""The marker tracker's math (Sec. IV-A): from images to marker, compound
+and Kalman-filtered poses, with no Drake in it.
+
+`CompoundTracker` holds the fixed settings (the marker rig, the camera's
+intrinsics and pose, the filters' noise); a `TrackerState` holds all that
+changes from frame to frame. The Drake system that feeds it a camera's
+images is `systems.marker_tracker.MarkerTracker`.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+
+from drake_imitation.core.capture.compounds import (
+    MarkerObservation,
+    assign_observations,
+    fit_compound_pose,
+    fuse_compound,
+    invert,
+    rotation_angle,
+)
+from drake_imitation.core.capture.kalman import PositionKalmanFilter
+from drake_imitation.core.capture.markers import (
+    MarkerDetector,
+)
+from drake_imitation.errors import ImitationError
+
+#: How long (s) a compound's last pose helps to resolve IPPE's ambiguity.
+HISTORY_S = 1.0
+
+
+#: Reprojection error (px) by which the other IPPE pose may be worse.
+AMBIGUITY_PX = 0.5
+
+
+#: RMS reprojection error (px) of a compound fit above which one of its
+#: markers is taken for an outlier (well-seen fits: 0.05-0.3 px).
+OUTLIER_PX = 0.8
+
+
+#: Rotation (rad) of a body between frames that counts as one standard
+#: deviation when a fit is chosen by its continuity with the track (over
+#: k frames: sqrt(k) times it, a random walk of the angular velocity).
+TURN_PER_FRAME = 0.3
+
+
+#: Frames of a joint point kept (`MarkerTracker` joints), and needed before
+#: it is used; its play (m, standard deviation).
+JOINT_SAMPLES = 300
+
+
+JOINT_MIN_SAMPLES = 10
+
+
+JOINT_PLAY_M = 0.004
+
+
+#: RMS reprojection error (px) of the best fit above which a compound's
+#: markers are not used at all in that frame.
+REJECT_PX = 2.0
+
+
+#: Kalman q (m^2/s^3) and initial velocity spread (m/s) of static compounds.
+STATIC_PSD = 1e-10
+
+
+STATIC_VELOCITY_STD = 1e-6
+
+
+@dataclasses.dataclass
+class MarkerEstimate:
+    """One marker in one frame (`marker_poses` output).
+
+    Attributes:
+        X_WM: (4, 4) marker pose in the world (m): X_WS X_SM of its
+            compound's tracked pose (its corners fitted together with the
+            compound's other seen markers), or its own if not used.
+        visibility: Degree of visibility in [0, 1].
+        covariance: (6, 6) of (rotation, translation) in the world frame,
+            of the marker's own pose estimate.
+        X_WM_single: (4, 4) the pose from this marker's corners alone.
+        used: Whether the compound fusion used it (visibility above the
+            tracker's `min_visibility`).
+    """
+
+    X_WM: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+    X_WM_single: np.ndarray = None
+    used: bool = True
+
+
+@dataclasses.dataclass
+class TrackedCompound:
+    """A compound's state (`compound_poses` output).
+
+    Attributes:
+        X_WS: (4, 4) last measured pose (its rotation is held while the
+            compound is lost), or None before the first sighting.
+        visibility: Summed visibility in the last frame (0 if not seen).
+        covariance: (6, 6) of the last measurement (world frame), or None.
+        seen: Whether the last frame showed it.
+        position: (3,) Kalman-filtered position of the body origin (m).
+        position_covariance: (3, 3) its covariance (m^2).
+        frames: Frames processed (dropped ones included).
+        frames_lost: Frames in which it was not seen.
+        marker_ids: Markers used in the last frame.
+        measurement: (time s, position (3,) m, covariance (3, 3) m^2) of
+            the position measurement the Kalman filter took in the last
+            frame that had one: the markers' fit (fused with the joint
+            prediction where the compound is a `joints` child) or, while
+            hidden, the joint prediction alone; or None.
+    """
+
+    X_WS: np.ndarray
+    visibility: float
+    covariance: np.ndarray
+    seen: bool
+    position: np.ndarray
+    position_covariance: np.ndarray
+    frames: int
+    frames_lost: int
+    marker_ids: tuple
+    measurement: tuple = None
+
+    @property
+    def initialized(self):
+        """Whether the compound has been seen at least once."""
+        return self.X_WS is not None
+
+
+class TrackerState:
+    """The tracker's abstract state (copied by Drake as a whole)."""
+
+    def __init__(self, names):
+        self.filters = {n: PositionKalmanFilter() for n in names}
+        self.compounds = {}
+        self.markers = {}
+        self.last_time = None
+        self.joints = {}  # child compound -> recent joint points in parent
+        self.stats = dict(frames=0, frames_dropped=0, unknown_markers=0,
+                          frame_time=None, processing_s=0.0)
+
+    def __deepcopy__(self, memo):
+        import copy
+        new = TrackerState.__new__(TrackerState)
+        new.filters = {n: copy.copy(f) for n, f in self.filters.items()}
+        for f in new.filters.values():
+            f.x, f.P = f.x.copy(), f.P.copy()
+        new.compounds = dict(self.compounds)
+        new.markers = dict(self.markers)
+        new.last_time = self.last_time
+        new.stats = dict(self.stats)
+        new.joints = {n: list(v) for n, v in self.joints.items()}
+        return new
+
+
+class CompoundTracker:
+    """Markers, compounds and filtered positions from camera images: the
+    tracker's math, without Drake (`systems.marker_tracker.MarkerTracker`
+    runs it on a camera's images in a Diagram).
+
+    For each image: detect the markers (`MarkerDetector`), put each seen
+    marker into the world (X_WM = X_WC X_CM, covariances rotated alike),
+    fuse each compound's markers by visibility (`fuse_compound`), fit the
+    compound's pose to the corners of all its used markers from there
+    (`fit_compound_pose`, `_fit`: outlier markers, IPPE's ambiguity), fuse
+    a `joints` child's position with the joint point its parent predicts,
+    and run each compound's constant-velocity Kalman filter (prediction
+    every frame, update when measured). A frame with no pixels (a dropped
+    frame) is a prediction only. A marker id of no compound is ignored and
+    counted (`TrackerState.stats`).
+
+    All that changes lives in a `TrackerState` (`initial_state`), which
+    `process` updates in place; the tracker itself is its fixed settings.
+
+    Args:
+        marker_set: The `MarkerSet`.
+        camera_matrix: (3, 3) K of the images.
+        X_WC: (4, 4) camera pose in the world.
+        rate: The camera's frames per second (how far a body may turn or
+            move between two frames scales with the frames between them).
+        dist_coeffs: Distortion coefficients or None.
+        acceleration_psd: q of the Kalman filters (m^2/s^3).
+        min_visibility: Markers below it are not fused.
+        sigma_px: Corner noise (pixels) for the marker covariances.
+        position_floor_m: Standard deviation (m) added to every measured
+            position's covariance (unmodelled errors).
+        static_compounds: Compounds known not to move (welded objects):
+            their filters are constant-position (q and the initial velocity
+            spread near zero), so that they average every sighting and
+            hold still while hidden instead of drifting on a velocity
+            estimated from noise.
+        joints: mapping child compound -> parent compound whose body
+            origins are joint centres of a chain (the arm: forearm ->
+            upper_arm, hand -> forearm): the child's origin is a fixed
+            point of the parent's body. The tracker learns that point (the
+            median over the last `JOINT_SAMPLES` frames that saw both) and
+            uses it as a prior when it chooses between a single marker's
+            two poses (`_fit`): the mirrored pose of a hand marker puts the
+            wrist 10 cm off the forearm's end.
+    """
+
+    def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
+                 dist_coeffs=None,
+                 acceleration_psd=0.5, min_visibility=0.05, sigma_px=0.3,
+                 position_floor_m=0.002, static_compounds=(), joints=None):
+        self._set = marker_set
+        self._joints = dict(joints or {})
+        for child, parent in self._joints.items():
+            if child not in marker_set.compounds or \
+                    parent not in marker_set.compounds:
+                raise ImitationError(
+                    f"MarkerTracker: joint {child!r} -> {parent!r} names a "
+                    f"compound not in the marker set "
+                    f"({sorted(marker_set.compounds)})")
+        self._K = np.asarray(camera_matrix, dtype=float)
+        self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
+        self._X_WC = np.asarray(X_WC, dtype=float)
+        self._rate = float(rate)
+        self._owners = marker_set.owners
+        self._lengths = marker_set.lengths
+        self._detector = MarkerDetector(
+            marker_set.dictionary, sigma_px=sigma_px)
+        self._min_visibility = float(min_visibility)
+        self._floor = float(position_floor_m) ** 2 * np.eye(3)
+        self._names = list(marker_set.compounds)
+        self._q = float(acceleration_psd)
+        self._static = set(static_compounds)
+        unknown = self._static - set(self._names)
+        if unknown:
+            raise ImitationError(
+                f"MarkerTracker: static compounds {sorted(unknown)} are not "
+                f"in the marker set ({self._names})")
+
+    @property
+    def names(self):
+        """The compounds' names, in the marker set's order."""
+        return list(self._names)
+
+    def initial_state(self):
+        """A `TrackerState` before the first image."""
+        state = TrackerState(self._names)
+        for n, f in state.filters.items():
+            f.q = STATIC_PSD if n in self._static else self._q
+            if n in self._static:
+                f.initial_velocity_std = STATIC_VELOCITY_STD
+        return state
+
+    def compounds(self, state):
+        """mapping name -> `TrackedCompound` of `state`."""
+        out = {}
+        for n in self._names:
+            f = state.filters[n]
+            last = state.compounds.get(n)
+            out[n] = TrackedCompound(
+                X_WS=None if last is None else last["X_WS"],
+                visibility=0.0 if last is None else last["visibility"],
+                covariance=None if last is None else last["covariance"],
+                seen=False if last is None else last["seen"],
+                position=f.position, position_covariance=(
+                    f.position_covariance),
+                frames=state.stats["frames"],
+                frames_lost=state.stats.get("lost_" + n, 0),
+                marker_ids=() if last is None else last["marker_ids"],
+                measurement=None if last is None else last.get(
+                    "measurement"),
+            )
+        return out
+
+    @staticmethod
+    def filtered(state):
+        """mapping name -> ((3,) position m, (3, 3) covariance m^2) of the
+        Kalman filters (zeros and a unit covariance before the first
+        sighting)."""
+        return {n: (f.position, f.position_covariance)
+                for n, f in state.filters.items()}
+
+    def process(self, state, pixels, t):
+        """Processes one image at time t into `state` (a `TrackerState`).
+
+        Args:
+            state: The `TrackerState`, updated in place.
+            pixels: (H, W, 3 or 4) uint8 image, or an empty array for a
+                dropped frame.
+            t: The image's time, seconds.
+        """
+        start = time.perf_counter()
+        dt = 0.0 if state.last_time is None else max(0.0, t - state.last_time)
+        state.last_time = t
+        state.stats["frames"] += 1
+        state.stats["frame_time"] = t
+        for f in state.filters.values():
+            f.predict(dt)
+        pixels = np.asarray(pixels)
+        observations, detections = [], []
+        if pixels.size == 0:
+            state.stats["frames_dropped"] += 1
+        else:
+            detections, unknown = self._detector.detect(
+                pixels, self._K, self._D, self._lengths,
+                return_unknown=True)
+            state.stats["unknown_markers"] += len(unknown)
+            for d in detections:
+                observations.append(MarkerObservation(
+                    id=d.id, X_WM=self._choose_pose(state, d, t),
+                    visibility=d.visibility,
+                    covariance=self._to_world(d.covariance)))
+        by_id = {d.id: d for d in detections}
+        single = {o.id: o for o in observations}
+        state.markers = {}
+        by_compound, _ = assign_observations(observations, self._owners)
+        for n in self._names:
+            self._track_compound(state, n, t, by_compound.get(n, []), by_id,
+                                 single)
+        for i, o in single.items():
+            if i not in state.markers:  # too poorly seen to be used
+                state.markers[i] = MarkerEstimate(
+                    o.X_WM, o.visibility, o.covariance, X_WM_single=o.X_WM,
+                    used=False)
+        state.markers = dict(sorted(state.markers.items()))
+        state.stats["processing_s"] += time.perf_counter() - start
+        return state
+
+    def _track_compound(self, state, n, t, observations, by_id, single):
+        """One compound in one frame: fuse, fit, chain, filter."""
+        compound = self._set.compounds[n]
+        estimate = fuse_compound(observations, compound,
+                                 min_visibility=self._min_visibility)
+        last = state.compounds.get(n)
+        fit = None
+        if estimate is not None:
+            fit = self._fit(state, n, estimate,
+                            [by_id[i] for i in estimate.marker_ids], t)
+            if fit is not None and fit.rms_px > REJECT_PX:
+                # Corners no pose explains (a marker half hidden): no
+                # measurement this frame rather than a wrong one.
+                state.stats["rejected_" + n] = state.stats.get(
+                    "rejected_" + n, 0) + 1
+                estimate = None
+        joint = self._joint_prior_world(state, n, t)
+        if estimate is None:
+            state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
+            if last is None:
+                return
+            measurement = None
+            if joint is not None:
+                # Hidden, but its parent was seen: its origin is where the
+                # joint is.
+                measurement = (t, joint[0], joint[1])
+                state.filters[n].update(joint[0], joint[1])
+            state.compounds[n] = dict(last, seen=False, visibility=0.0,
+                                      marker_ids=(), measurement=measurement)
+            return
+        X_WS, covariance = estimate.X_WS, estimate.covariance
+        rms = max(by_id[i].reprojection_error_px
+                  for i in estimate.marker_ids)
+        if fit is not None:
+            X_WS = self._X_WC @ fit.X_CS
+            covariance = self._to_world(fit.covariance)
+            rms = fit.rms_px
+        parent = self._joints.get(n)
+        if parent is not None and self._parent_seen(state, parent, t):
+            point = invert(state.compounds[parent]["X_WS"]) @ np.append(
+                X_WS[:3, 3], 1)
+            samples = state.joints.setdefault(n, [])
+            samples.append(point[:3])
+            del samples[:-JOINT_SAMPLES]
+        z, R = X_WS[:3, 3], covariance[3:, 3:] + self._floor
+        if joint is not None:
+            # The joint's prediction and the markers' measurement, fused in
+            # information form: a lone marker's distance along the ray is
+            # its weak direction, the parent's pose fixes it.
+            info_z, info_j = np.linalg.inv(R), np.linalg.inv(joint[1])
+            R = np.linalg.inv(info_z + info_j)
+            R = 0.5 * (R + R.T)
+            z = R @ (info_z @ z + info_j @ joint[0])
+            X_WS = X_WS.copy()
+            X_WS[:3, 3] = z
+        for i in estimate.marker_ids:
+            o = single[i]
+            state.markers[i] = MarkerEstimate(
+                X_WS @ compound.X_SM[i], o.visibility, o.covariance,
+                X_WM_single=o.X_WM)
+        state.filters[n].update(z, R)
+        state.compounds[n] = dict(
+            X_WS=X_WS, visibility=estimate.visibility,
+            covariance=covariance, seen=True,
+            marker_ids=estimate.marker_ids, time=t, rms_px=rms,
+            measurement=(t, z, R))
+
+    @staticmethod
+    def _parent_seen(state, parent, t):
+        seen = state.compounds.get(parent)
+        return seen is not None and seen.get("time") == t and bool(
+            seen.get("seen"))
+
+    def _joint_prior_world(self, state, name, t):
+        """(position (3,), covariance (3, 3)) in the world of the
+        compound's origin as its parent's joint point, or None (no parent,
+        parent not seen in this frame, too few samples)."""
+        parent = self._joints.get(name)
+        samples = state.joints.get(name, [])
+        if parent is None or len(samples) < JOINT_MIN_SAMPLES or \
+                not self._parent_seen(state, parent, t):
+            return None
+        seen = state.compounds[parent]
+        point = np.median(np.array(samples), axis=0)
+        X_WP = seen["X_WS"]
+        r = X_WP[:3, :3] @ point
+        # The parent's pose uncertainty carried to the point, plus the
+        # joint's own play (and the error of the learned point).
+        A = np.hstack([-np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]],
+                                  [-r[1], r[0], 0]]), np.eye(3)])
+        P = A @ seen["covariance"] @ A.T + (
+            JOINT_PLAY_M**2 * np.eye(3) + self._floor)
+        return r + X_WP[:3, 3], 0.5 * (P + P.T)
+
+    def _joint_prior(self, state, name, t):
+        """`_joint_prior_world` in the camera frame, or None."""
+        joint = self._joint_prior_world(state, name, t)
+        if joint is None:
+            return None
+        R_CW = self._X_WC[:3, :3].T
+        return (R_CW @ (joint[0] - self._X_WC[:3, 3]),
+                R_CW @ joint[1] @ R_CW.T)
+
+    def _to_world(self, covariance):
+        """A (6, 6) camera-frame pose covariance in the world frame."""
+        A = np.zeros((6, 6))
+        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3]
+        return A @ covariance @ A.T
+
+    def _fit(self, state, name, estimate, detections, t):
+        """The compound's pose fitted to all its seen markers' corners
+        (`fit_compound_pose`), or None if no start converged.
+
+        Starts: the interpolated pose and, per marker, both IPPE poses
+        carried to the body. If the best fit of several markers leaves more
+        than `OUTLIER_PX`, each marker is left out in turn (a marker whose
+        corners disagree with the others': half hidden or edge-on). If the
+        compound was seen within `HISTORY_S`, the fit (of those within
+        `REJECT_PX`) of least surprise is taken: its excess squared
+        reprojection error over the best fit's (in units of the corner
+        noise) plus the squared Mahalanobis distance of its position from
+        the Kalman prediction plus its squared turn from the last rotation
+        (in units of `TURN_PER_FRAME` per frame), i.e. -2 log of its
+        posterior up to a constant. This resolves a single marker's
+        two-fold IPPE ambiguity, whose mirrored pose can fit slightly-off
+        corners better. Otherwise the best fit.
+        """
+        compound = self._set.compounds[name]
+        X_CW = invert(self._X_WC)
+        starts = [X_CW @ estimate.X_WS]
+        # Several markers: their joint fit has one clear minimum, found
+        # from the interpolated pose or the most visible marker's; one
+        # marker: both of its IPPE poses.
+        best = max(detections, key=lambda d: d.visibility)
+        for d in detections if len(detections) == 1 else [best]:
+            X_MS = invert(compound.X_SM[d.id])
+            starts.append(d.X_CM @ X_MS)
+            if d.X_CM_alternative is not None and len(detections) == 1:
+                starts.append(d.X_CM_alternative @ X_MS)
+        corners = {d.id: d.corners for d in detections}
+        fits = fit_compound_pose(compound, corners, self._K, self._D, starts,
+                                 sigma_px=self._detector.sigma_px)
+        if not fits:
+            return None
+        if len(corners) > 1 and fits[0].rms_px > OUTLIER_PX:
+            # A marker that disagrees with the others (its corners are
+            # wrong: half hidden, or too oblique): leave each out in turn.
+            for d in detections:
+                rest = {i: c for i, c in corners.items() if i != d.id}
+                fits += fit_compound_pose(
+                    compound, rest, self._K, self._D, starts,
+                    sigma_px=self._detector.sigma_px)
+            fits.sort(key=lambda f: (f.rms_px > OUTLIER_PX, -len(
+                f.marker_ids), f.rms_px))
+            fits = [f for f in fits if f.marker_ids == fits[0].marker_ids]
+        last = state.compounds.get(name)
+        track = state.filters[name]
+        joint = self._joint_prior(state, name, t)
+        if len(fits) > 1 and joint is not None and (
+                last is None or t - last.get("time", -np.inf) > HISTORY_S):
+            p_joint, P_joint = joint
+            plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+
+            def off_joint(f):
+                d = f.X_CS[:3, 3] - p_joint
+                return float(d @ np.linalg.solve(
+                    P_joint + f.covariance[3:, 3:], d))
+
+            return min(plausible, key=off_joint)
+        if len(fits) == 1 or last is None or not track.initialized or \
+                t - last.get("time", -np.inf) > HISTORY_S:
+            return fits[0]
+        # Seen before: the fit that explains the corners and continues the
+        # track best (a body cannot turn over in one frame, nor jump).
+        R_last = X_CW[:3, :3] @ last["X_WS"][:3, :3]
+        p_pred = X_CW[:3, :3] @ track.position + X_CW[:3, 3]
+        P_pred = X_CW[:3, :3] @ track.position_covariance @ X_CW[:3, :3].T
+        frames = max(1.0, (t - last["time"]) * self._rate)
+        sigma = max(self._detector.sigma_px, fits[0].rms_px)
+
+        def surprise(f):
+            corners = 2 * 4 * len(f.marker_ids)
+            misfit = corners * (f.rms_px**2 - fits[0].rms_px**2) / sigma**2
+            d = f.X_CS[:3, 3] - p_pred
+            S = P_pred + f.covariance[3:, 3:] + self._floor
+            turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
+                TURN_PER_FRAME * np.sqrt(frames))
+            score = misfit + float(d @ np.linalg.solve(S, d)) + turn**2
+            if joint is not None:
+                dj = f.X_CS[:3, 3] - joint[0]
+                score += float(dj @ np.linalg.solve(
+                    joint[1] + f.covariance[3:, 3:], dj))
+            return score
+
+        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        return min(plausible, key=surprise)
+
+    def _choose_pose(self, state, detection, t):
+        """X_WM of a detection, resolving IPPE's two-fold ambiguity.
+
+        Of the two square-marker solutions, the one whose implied body
+        rotation is nearer the compound's last one (if seen within
+        `HISTORY_S`) is taken, as long as its reprojection error is within
+        `AMBIGUITY_PX` of the best; otherwise the best-fitting one.
+        """
+        X = self._X_WC @ detection.X_CM
+        if detection.X_CM_alternative is None or (
+                detection.alternative_error_px
+                > detection.reprojection_error_px + AMBIGUITY_PX):
+            return X
+        name = self._owners.get(detection.id)
+        last = state.compounds.get(name)
+        if last is None or t - last.get("time", -np.inf) > HISTORY_S:
+            return X
+        X_alt = self._X_WC @ detection.X_CM_alternative
+        X_MS = invert(self._set.compounds[name].X_SM[detection.id])
+        R_last = last["X_WS"][:3, :3]
+        angle = rotation_angle(R_last.T @ (X @ X_MS)[:3, :3])
+        angle_alt = rotation_angle(R_last.T @ (X_alt @ X_MS)[:3, :3])
+        return X_alt if angle_alt < angle else X
