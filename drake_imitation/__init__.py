@@ -19,6 +19,7 @@ from drake_imitation.core.alignment import align, ddtw, derivative_estimate
 from drake_imitation.core.capture.markers import MarkerDetection, detect_markers
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.kinematics import PointKinematics
+from drake_imitation.core.learning import learn_task
 from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
 from drake_imitation.core.planning.roadmap import (
     GlobalPlan,
@@ -29,7 +30,7 @@ from drake_imitation.core.planning.roadmap import (
     mahalanobis_cost,
     plan_global,
 )
-from drake_imitation.core.relations import GaussianTrack, TaskModel, learn_task
+from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import (
     IncrementalPolicy,
     Reproduction,

@@ -101,7 +101,7 @@ def _sweep(args):
 
 def _learn(args):
     from drake_imitation.core.demonstration import Demonstration
-    from drake_imitation.core.relations import learn_task
+    from drake_imitation.core.learning import learn_task
 
     check_output_file(args.output, args.overwrite, inputs=args.demos)
     demos = [Demonstration.load(p) for p in args.demos]

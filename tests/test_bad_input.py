@@ -24,7 +24,8 @@ import drake_imitation.experiments.plots as plots
 from drake_imitation.cli import main
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.io.atomic_files import MARKER
-from drake_imitation.core.relations import TaskModel, learn_task
+from drake_imitation.core.learning import learn_task
+from drake_imitation.core.relations import TaskModel
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.models import make_arm_kinematics

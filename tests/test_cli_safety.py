@@ -32,7 +32,7 @@ from drake_imitation.core.io.atomic_files import (
     output_folder,
 )
 from drake_imitation.core.io.npz_files import MAX_ARRAY_BYTES, write_npz
-from drake_imitation.core.relations import learn_task
+from drake_imitation.core.learning import learn_task
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments.experiment import _write_metrics
 from drake_imitation.station.loading import load_scenario
@@ -590,12 +590,12 @@ def test_experiments_with_an_unknown_name_is_one_line(tmp_path, capsys):
 
 def test_a_bug_is_one_line_and_debug_shows_the_traceback(
         tmp_path, capsys, monkeypatch):
-    import drake_imitation.core.relations as relations
+    import drake_imitation.core.learning as learning
 
     def bug(*args, **kwargs):
         raise TypeError("an unexpected\nproblem")
 
-    monkeypatch.setattr(relations, "learn_task", bug)
+    monkeypatch.setattr(learning, "learn_task", bug)
     demo().save(tmp_path / "a.npz")
     args = ["learn", tmp_path / "a.npz", "-o", tmp_path / "m.npz"]
     rc, _, err = run_main(capsys, args)

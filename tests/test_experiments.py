@@ -331,7 +331,7 @@ def test_convergence_scenario_is_a_1_m_carry_within_reach():
 
 
 def test_report_row_of_a_global_run_without_a_plan():
-    from drake_imitation.experiments.report import render_report
+    from drake_imitation.experiments.report_markdown import render_report
 
     failure = "no plan within reproduction.planner.budget_s = 0.5 s"
     results = {"quick": True, "wall_s": 60.0, "study": None, "figures": [],

@@ -4,12 +4,9 @@ import numpy as np
 import pytest
 
 from drake_imitation.core.demonstration import Demonstration
-from drake_imitation.core.relations import (
-    GaussianTrack,
-    TaskModel,
-    learn_task,
-    parzen_mean_variance,
-)
+from drake_imitation.core.learning import learn_task
+from drake_imitation.core.parzen import parzen_mean_variance
+from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.errors import (
     DemonstrationError,
     ImitationError,

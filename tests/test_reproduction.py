@@ -6,8 +6,9 @@ import pytest
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.kinematics import PointKinematics
+from drake_imitation.core.learning import learn_task
 from drake_imitation.core.obstacles import Obstacle
-from drake_imitation.core.relations import GaussianTrack, TaskModel, learn_task
+from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import IncrementalPolicy, reproduce
 from drake_imitation.errors import ImitationError
 

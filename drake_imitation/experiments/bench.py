@@ -95,8 +95,8 @@ def bench_controller(repeats):
     from pydrake.common.value import AbstractValue
     from pydrake.systems.framework import LeafSystem
 
+    from drake_imitation.core.learning import learn_task
     from drake_imitation.core.obstacles import ClearanceConstraints
-    from drake_imitation.core.relations import learn_task
     from drake_imitation.core.reproduction import IncrementalPolicy
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import MODELS_DIR, make_arm_kinematics
@@ -160,7 +160,7 @@ def bench_learning(repeats):
     from dtaidistance import dtw
 
     from drake_imitation.core.alignment import ddtw
-    from drake_imitation.core.relations import learn_task
+    from drake_imitation.core.learning import learn_task
 
     demos = synthetic_demonstrations()
     learning = statistics.median(
@@ -211,7 +211,7 @@ def bench_obstacles(repeats):
     from pydrake.common.value import AbstractValue
     from pydrake.geometry import Role
 
-    from drake_imitation.core.relations import learn_task
+    from drake_imitation.core.learning import learn_task
     from drake_imitation.core.reproduction import IncrementalPolicy
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import MODELS_DIR

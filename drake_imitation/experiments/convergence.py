@@ -8,7 +8,7 @@ the first 1, 2, ... of them (prefixes, so adding demonstrations only adds
 information) and reproduced by the relation controller on a new placement
 of the cup and the target: drawn uniformly from the demonstrated ranges
 with the seed's own generator, so no demonstration had it. Each run is
-measured on the simulated plant (`experiment.placement_metrics`), and each
+measured on the simulated plant (`metrics.placement_metrics`), and each
 model's relation variance profile (RMS sigma over the axes, over model
 time) is kept, to show how the relations tighten or loosen as
 demonstrations are added.
@@ -34,9 +34,9 @@ from drake_imitation.experiments.baselines import (
 )
 from drake_imitation.experiments.experiment import (
     learn_from_scenario,
-    placement_metrics,
     run_reproduction,
 )
+from drake_imitation.experiments.metrics import placement_metrics
 from drake_imitation.experiments.recording import record_demonstrations
 
 COUNTS = tuple(range(1, 9))

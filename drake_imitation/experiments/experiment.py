@@ -16,11 +16,15 @@ from drake_imitation.core.io.atomic_files import (
     output_folder,
     write_text_atomic,
 )
+from drake_imitation.core.learning import learn_task
 from drake_imitation.core.planning.roadmap import PlanningError
-from drake_imitation.core.relations import learn_task
 from drake_imitation.core.reproduction import IncrementalPolicy
-from drake_imitation.core.tasks.whiteboard import in_contact, swept_mask
 from drake_imitation.errors import ImitationError
+from drake_imitation.experiments.metrics import (
+    marker_capture_metrics,
+    measure,
+    path_distance_to_demos,
+)
 from drake_imitation.experiments.recording import (
     advance,
     corner_placements,
@@ -135,109 +139,6 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     }
 
 
-def placement_metrics(scenario, run):
-    """Success of a pick-and-place, measured on the simulated plant."""
-    station, context = run["station"], run["context"]
-    plant = station.plant
-    plant_context = plant.GetMyContextFromRoot(context)
-    demo = scenario.demonstration
-    names = station.object_names
-    carried = station.object_bodies[names.index(demo.carried)]
-    X_WC = plant.EvalBodyPoseInWorld(plant_context, carried)
-    goal = np.asarray(scenario.reproduction.placements[demo.goal])
-    cup = X_WC.translation()
-    error = float(np.linalg.norm(cup[:2] - goal[:2]))
-    height_error = float(abs(cup[2] - goal[2] - demo.place_height))
-    tilt = float(np.degrees(np.arccos(np.clip(
-        X_WC.rotation().matrix()[2, 2], -1.0, 1.0))))
-    grasp_context = station.grasp.GetMyContextFromRoot(context)
-    grasps = station.grasp.grasps(grasp_context)
-    drops = station.grasp.drops(grasp_context)
-    held_now = bool(station.grasp.GetOutputPort("held_objects").Eval(
-        grasp_context).max() > 0.5)
-    success = bool(
-        grasps >= 1 and drops == 0 and not held_now
-        and error <= scenario.success.placement_tolerance
-        and height_error <= 0.01
-        and tilt <= scenario.success.upright_tolerance_deg
-        and np.all(np.isfinite(cup))
-    )
-    return {
-        "success": success,
-        "placement_error_m": error,
-        "placement_height_error_m": height_error,
-        "tilt_deg": tilt,
-        "grasps": grasps,
-        "drops": drops,
-        "released": not held_now,
-    }
-
-
-def coverage_metrics(scenario, run):
-    """How much of the board the sponge wiped, and where it did not."""
-    board = reproduced_board(scenario)
-    task = scenario.whiteboard
-    path = run["log"].end_effector
-    contact = in_contact(board, path, task.sponge_radius,
-                         task.contact_tolerance)
-    mask, u, v = swept_mask(board, path, contact, task.sponge_radius)
-    blocked = obstacle_cells(board, scenario.reproduction.obstacles, u, v)
-    coverage = float(mask[~blocked].mean())
-    metrics = {
-        "coverage": coverage,
-        "contact_fraction": float(contact.mean()),
-        "board_width_m": board.width,
-        "board_height_m": board.height,
-    }
-    success = coverage >= scenario.success.min_coverage
-    if blocked.any():
-        metrics["obstacle_area_contact_fraction"] = float(mask[blocked].mean())
-        success = success and not mask[blocked].any()
-    metrics["success"] = bool(success)
-    run["coverage"] = (board, mask, u, v, contact, blocked)
-    return metrics
-
-
-def obstacle_cells(board, obstacles, u, v):
-    """Board cells covered by the obstacles' outlines (seen from -x)."""
-    cells = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1)
-    blocked = np.zeros(cells.shape[:2], dtype=bool)
-    for obstacle in obstacles:
-        cu, cv, out = board.coordinates(np.asarray(obstacle.position, float))
-        offset = np.abs(cells - [cu, cv])
-        if obstacle.shape == "box":
-            half = np.asarray(obstacle.size[1:]) / 2
-            blocked |= np.all(offset <= half, axis=-1)
-        else:  # where the ball meets (or overhangs) the board plane
-            radius = np.sqrt(max(obstacle.size[0] ** 2 - max(-out, 0) ** 2,
-                                 0.0))
-            blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= radius
-    return blocked
-
-
-def task_metrics(scenario, run):
-    """The task's own success measures (placement or coverage)."""
-    if scenario.task == "whiteboard":
-        return coverage_metrics(scenario, run)
-    return placement_metrics(scenario, run)
-
-
-def path_distance_to_demos(log, aligned_demos):
-    """RMS distance of the reproduced end-effector path to each demo's.
-
-    Each aligned demonstration is on model time; the reproduction's log is
-    sampled at the same times. Returns one distance per demonstration, m.
-    """
-    out = []
-    for demo in aligned_demos:
-        t = np.clip(demo.time, log.time[0], log.time[-1])
-        path = np.column_stack([
-            np.interp(t, log.time, log.end_effector[:, k]) for k in range(3)])
-        out.append(float(np.sqrt(np.mean(np.sum(
-            (path - demo.end_effector) ** 2, axis=1)))))
-    return out
-
-
 def check_model_fits(scenario, model, model_name="the task model",
                      scenario_name="the scenario"):
     """Raises ImitationError unless the model's relations are to the
@@ -249,20 +150,6 @@ def check_model_fits(scenario, model, model_name="the task model",
             f"{list(model.relation_names)}, {scenario_name} has objects "
             f"{objects}; a model fits a scenario with the same objects, in "
             f"the same order")
-
-
-def measure(scenario, run):
-    """The task's metrics of a run, with clearance where there are
-    obstacles: a run that touches an obstacle does not succeed."""
-    metrics = task_metrics(scenario, run)
-    if scenario.reproduction.obstacles:
-        clearance = run["station"].clearance
-        metrics["min_clearance_m"] = float(clearance.min_clearance())
-        metrics["clearance_per_link_m"] = {
-            k: float(v) for k, v in clearance.per_body.items()}
-        metrics["success"] = bool(
-            metrics["success"] and metrics["min_clearance_m"] > 0)
-    return metrics
 
 
 def global_plan(scenario, model, *, obstacles=None):
@@ -488,55 +375,6 @@ def draw_capture(meshcat, demos, truths):
                                    ("true", truth, Rgba(0.2, 0.7, 0.2))):
             meshcat.SetLine(f"capture/demo_{i}/{name}_hand",
                             demo.end_effector.T, 2.0, colour)
-
-
-def marker_capture_metrics(captures, demos, work):
-    """Accuracy of the marker capture against the logged ground truth.
-
-    Means over the demonstrations of `MarkerRecorder.accuracy()`; writes
-    the ground-truth demonstrations to `demos_truth/` and `capture.png`
-    (estimated vs true end-effector path and joint angles of the first
-    demonstration).
-    """
-    from drake_imitation.experiments import plots
-
-    for i, c in enumerate(captures):
-        c["truth"].save(work / "demos_truth" / f"demo_{i:03d}.npz")
-    accuracies = [c["accuracy"] for c in captures]
-
-    def mean(key):
-        return float(np.mean([a[key] for a in accuracies]))
-
-    names = list(accuracies[0]["compound_lost_fraction"])
-    frames = sum(a["frames"] for a in accuracies)
-    out = {
-        "marker_position_rmse_m": mean("marker_position_rmse_m"),
-        "single_marker_position_rmse_m": mean(
-            "single_marker_position_rmse_m"),
-        "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
-        "end_effector_rmse_m": mean("end_effector_rmse_m"),
-        "object_position_rmse_m": mean("object_position_rmse_m"),
-        "compound_lost_fraction": {
-            n: float(np.mean([a["compound_lost_fraction"][n]
-                              for a in accuracies])) for n in names},
-        "capture_frames": int(frames),
-        "capture_frames_dropped_fraction": float(sum(
-            a["frames_dropped"] for a in accuracies) / max(frames, 1)),
-        "tracker_fps": mean("tracker_fps"),
-        "capture_wall_s": [float(c["wall_s"]) for c in captures],
-        # Wall-clock time of capture (render, track, record) over the
-        # demonstration's own duration.
-        "capture_over_duration": float(np.median([
-            c["wall_s"] / d.duration for c, d in zip(
-                captures, demos, strict=True)])),
-        "capture_per_demo": [
-            {k: a[k] for k in ("marker_position_rmse_m",
-                               "joint_angle_rmse_rad", "end_effector_rmse_m",
-                               "object_position_rmse_m")}
-            for a in accuracies],
-    }
-    plots.plot_capture(demos[0], captures[0]["truth"], work / "capture.png")
-    return out
 
 
 def reproduce_saved(scenario, model, out_dir, *, meshcat=None,

@@ -1,4 +1,12 @@
-"""DOC"""
+"""The demonstrations' camera in Drake, and the markers it films.
+
+A rendered camera (`RgbdSensor` with `RenderEngineVtk`) looking at the
+workspace, its imperfections (pixel noise, blur, dropped frames) as a
+LeafSystem after it, its intrinsics as the images have them
+(`rendered_camera_matrix`, see `RENDER_PIXEL_OFFSET`), and the markers'
+textured plates registered as visuals on their bodies
+(`add_markers_to_plant`), with their true poses for the ground truth.
+"""
 
 import dataclasses
 

@@ -1,4 +1,5 @@
-"""DOC"""
+"""The marker recorder: a `Demonstration` from the tracker's outputs,
+through the anthropomorphic arm model, with the ground truth beside it."""
 
 
 import numpy as np

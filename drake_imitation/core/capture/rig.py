@@ -1,4 +1,6 @@
-"""DOC"""
+"""The marker rig: which markers exist, on which body, in which compound
+(the paper's three cuffs of four markers on the arm, one on top of each
+object), and the textured marker plates a renderer draws."""
 
 import dataclasses
 import tempfile

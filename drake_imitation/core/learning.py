@@ -1,0 +1,207 @@
+"""Learning a task (Sec. IV-B, IV-C): the demonstrations aligned by DDTW,
+then every relation, the joints and the gripper smoothed into time-indexed
+Gaussians (`learn_task`)."""
+
+import itertools
+import math
+
+import numpy as np
+
+from drake_imitation.core import alignment
+from drake_imitation.core.demonstration import (
+    check_compatible,
+)
+from drake_imitation.core.parzen import check_positive, parzen_mean_variance
+from drake_imitation.core.relations import (
+    MAX_GRID_POINTS,
+    GaussianTrack,
+    TaskModel,
+)
+from drake_imitation.errors import (
+    DemonstrationError,
+    ImitationError,
+)
+
+
+def _check_floor(value, name):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ImitationError(
+            f"{name} must be a number, got {value!r}"
+        ) from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ImitationError(f"{name} must be >= 0, got {value}")
+    return value
+
+
+# The learned tracks' grid: at most relations.MAX_GRID_POINTS times, and
+# this many Parzen weights (grid times x samples, one float each) in the
+# kernel matrix.
+
+
+MAX_KERNEL_ELEMENTS = 50_000_000
+
+
+def _check_bandwidth_fits(bandwidth, times):
+    """The Parzen window must be narrower than the task and wide enough to
+    reach a sample from every time between two of them."""
+    duration = float(times[-1] - times[0])
+    if bandwidth > duration / 2:
+        raise ImitationError(
+            f"bandwidth {bandwidth:.6g} s is more than half the reference "
+            f"demonstration ({duration:.6g} s): the window would average "
+            f"the whole task into one mean")
+    spacing = float(np.max(np.diff(times)))
+    if bandwidth < spacing / 20:
+        raise ImitationError(
+            f"bandwidth {bandwidth:.6g} s is under a twentieth of the "
+            f"largest sample spacing ({spacing:.6g} s): between samples the"
+            f" Parzen window would hold no weight")
+
+
+def learn_task(
+    demos,
+    bandwidth=0.2,
+    align=True,
+    relation_variance_floor=1e-5,
+    joint_variance_floor=1e-4,
+    gripper_variance_floor=1e-4,
+    grid_step=None,
+):
+    """Learns a `TaskModel` from demonstrations (Sec. IV-B and IV-C).
+
+    1. Validates the demonstrations (`check_compatible`).
+    2. With `align=True` and more than one demonstration, maps all onto the
+       medoid's time axis with DDTW (`alignment.align`, on speed-normalised
+       shape features; see `drake_imitation.core.alignment`). With `align=False`
+       the demonstrations must already share a time axis: the same number of
+       samples and the same times measured from each one's first sample
+       (within 1 us); they are not resampled (use
+       `Demonstration.resampled` beforehand if needed). The reference is then
+       demonstration 0.
+    3. For every object the relation samples l = x_i - x_E, and the joint
+       angles and gripper command, are smoothed into Parzen means and
+       variances (Eq. 7-9) on the grid 0, step, ..., duration of model time
+       (time from the reference's first sample).
+    4. Each variance is raised to its floor: variance = max(variance, floor),
+       so a relation all demonstrations agree on never becomes infinitely
+       stiff.
+
+    Args:
+        demos: A non-empty sequence of `Demonstration`s with the same
+            objects, all or none with joints (same m), all or none with a
+            gripper command.
+        bandwidth: Parzen window size h, seconds, > 0.
+        align: Whether to time-align with DDTW first.
+        relation_variance_floor: Minimum relation variance, m^2.
+        joint_variance_floor: Minimum joint variance, rad^2.
+        gripper_variance_floor: Minimum gripper-command variance.
+        grid_step: Grid spacing of the learned tracks, seconds; None for
+            min(bandwidth / 4, reference duration / (T - 1)). The grid
+            spans [0, duration] in equal steps no longer than this.
+
+    Returns:
+        The `TaskModel`; `duration` is the reference's duration.
+
+    Raises:
+        DemonstrationError: The demonstrations are incompatible (the message
+            names the demonstration index), or with `align=False` their time
+            axes differ.
+        ImitationError: bandwidth, grid_step or a floor is invalid; the
+            bandwidth is wider than half the task or too narrow for the
+            sample spacing; the grid would exceed `MAX_GRID_POINTS` or
+            `MAX_KERNEL_ELEMENTS`.
+    """
+    bandwidth = check_positive(bandwidth, "bandwidth", " s")
+    floors = {
+        name: _check_floor(value, name)
+        for name, value in (
+            ("relation_variance_floor", relation_variance_floor),
+            ("joint_variance_floor", joint_variance_floor),
+            ("gripper_variance_floor", gripper_variance_floor),
+        )
+    }
+    if grid_step is not None:
+        grid_step = check_positive(grid_step, "grid_step", " s")
+    demos = check_compatible(demos)
+    if align and len(demos) > 1:
+        demos = alignment.align(demos)
+    elif not align:
+        _check_common_time_axis(demos)
+    reference = demos[0]
+    times = reference.time - reference.time[0]
+    duration = float(times[-1])
+    _check_bandwidth_fits(bandwidth, times)
+    if grid_step is None:
+        grid_step = min(bandwidth / 4.0, duration / (len(times) - 1))
+    num_steps = max(1, math.ceil(duration / grid_step - 1e-9))
+    if num_steps + 1 > MAX_GRID_POINTS or (
+            (num_steps + 1) * len(times) > MAX_KERNEL_ELEMENTS):
+        raise ImitationError(
+            f"the learned grid would have {num_steps + 1} times (duration "
+            f"{duration:.6g} s in steps of {grid_step:.3g} s) against "
+            f"{len(times)} samples; at most {MAX_GRID_POINTS} times and "
+            f"{MAX_KERNEL_ELEMENTS} kernel weights: raise the bandwidth or "
+            f"grid_step, or resample the demonstrations")
+    grid = np.linspace(0.0, duration, num_steps + 1)
+
+    names = reference.object_names
+    channels = [
+        np.stack([d.objects[n] - d.end_effector for d in demos]) for n in names
+    ]
+    if reference.joints is not None:
+        channels.append(np.stack([d.joints for d in demos]))
+    if reference.gripper is not None:
+        channels.append(np.stack([d.gripper[:, None] for d in demos]))
+    if channels:
+        # One kernel matrix for every channel.
+        means, variances = parzen_mean_variance(
+            times, np.concatenate(channels, axis=2), grid, bandwidth
+        )
+    bounds = np.cumsum([0] + [c.shape[2] for c in channels])
+    columns = iter(slice(a, b) for a, b in itertools.pairwise(bounds))
+
+    def next_track(floor):
+        cols = next(columns)
+        return GaussianTrack(
+            grid, means[:, cols], np.maximum(variances[:, cols], floor)
+        )
+
+    relations = {
+        n: next_track(floors["relation_variance_floor"]) for n in names
+    }
+    joints = gripper = None
+    if reference.joints is not None:
+        joints = next_track(floors["joint_variance_floor"])
+    if reference.gripper is not None:
+        gripper = next_track(floors["gripper_variance_floor"])
+    return TaskModel(
+        duration=duration,
+        relations=relations,
+        joints=joints,
+        gripper=gripper,
+        bandwidth=bandwidth,
+        num_demonstrations=len(demos),
+    )
+
+
+def _check_common_time_axis(demos):
+    first = demos[0].time - demos[0].time[0]
+    for k, demo in enumerate(demos[1:], start=1):
+        times = demo.time - demo.time[0]
+        if times.shape != first.shape:
+            raise DemonstrationError(
+                f"demonstration {k} has {times.shape[0]} samples but "
+                f"demonstration 0 has {first.shape[0]}; with align=False all "
+                "must share one time axis (align them, or resample with "
+                "Demonstration.resampled)"
+            )
+        error = np.abs(times - first)
+        if (error > 1e-6).any():
+            i = int(np.argmax(error > 1e-6))
+            raise DemonstrationError(
+                f"demonstration {k}: time[{i}] is {times[i]} s after its "
+                f"first sample but {first[i]} s in demonstration 0; with "
+                "align=False all must share one time axis"
+            )
