@@ -8,92 +8,62 @@ time-indexed Gaussian relations between the end effector and each object
 reproduced by fusing those Gaussians in joint space, in new situations and
 on other arms.
 
-The core (demonstrations, alignment, relations, fusion, incremental and
-global reproduction) is numpy (the controller's per-update formulas
-compiled with numba); the Drake parts (PlantKinematics,
-systems, scenarios, simulation) load pydrake on first use, so
-`import drake_imitation` stays light.
+The package is four layers (see the README's Architecture): `core` (numpy,
+no pydrake), `systems` (Drake LeafSystems over the core), `station` (the
+scenario and the Diagram) and `experiments`, with `cli` on top. The public
+names below are re-exported here and load on first use: `import
+drake_imitation` imports none of numpy, scipy, numba or pydrake, and
+nothing is compiled at import (`core.kernels.warmup`).
 """
 
-from drake_imitation.core.alignment import align, ddtw, derivative_estimate
-from drake_imitation.core.capture.markers import MarkerDetection, detect_markers
-from drake_imitation.core.demonstration import Demonstration
-from drake_imitation.core.kinematics import PointKinematics
-from drake_imitation.core.learning import learn_task
-from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
-from drake_imitation.core.planning.roadmap import (
-    GlobalPlan,
-    PlannerSettings,
-    PlanningError,
-    TaskGaussians,
-    combined_gaussians,
-    mahalanobis_cost,
-    plan_global,
-)
-from drake_imitation.core.relations import GaussianTrack, TaskModel
-from drake_imitation.core.reproduction import (
-    IncrementalPolicy,
-    Reproduction,
-    reproduce,
-)
-from drake_imitation.errors import (
-    DemonstrationError,
-    ImitationError,
-    ModelFileError,
-    ScenarioError,
-)
+import importlib
 
-_LAZY = {
-    "PlantKinematics": "drake_imitation.systems.plant_kinematics",
-    "RelationController": "drake_imitation.systems.relation_controller",
-    "GraspLatch": "drake_imitation.systems.grasp",
-    "SimulatedDemonstrator": "drake_imitation.systems.person",
-    "DemonstrationRecorder": "drake_imitation.systems.recorder",
-    "Scenario": "drake_imitation.station.scenario",
-    "load_scenario": "drake_imitation.station.scenario",
-    "simulate": "drake_imitation.experiments.experiment",
-    "build_station": "drake_imitation.station.station",
-    "PlanFollower": "drake_imitation.systems.plan_follower",
-    "ArmCollisionChecker": "drake_imitation.systems.collision_checking",
-    "refine_plan": "drake_imitation.systems.plan_refinement",
-    "run_sweep": "drake_imitation.experiments.sweep",
+_PUBLIC = {
+    "drake_imitation.core.alignment": ("align", "ddtw",
+                                       "derivative_estimate"),
+    "drake_imitation.core.capture.markers": ("MarkerDetection",
+                                             "detect_markers"),
+    "drake_imitation.core.demonstration": ("Demonstration",),
+    "drake_imitation.core.kinematics": ("PointKinematics",),
+    "drake_imitation.core.learning": ("learn_task",),
+    "drake_imitation.core.obstacles": ("Obstacle", "obstacle_constraint"),
+    "drake_imitation.core.planning.roadmap": (
+        "GlobalPlan", "PlannerSettings", "TaskGaussians",
+        "combined_gaussians", "mahalanobis_cost", "plan_global"),
+    "drake_imitation.core.relations": ("GaussianTrack", "TaskModel"),
+    "drake_imitation.core.reproduction": ("IncrementalPolicy",
+                                          "Reproduction", "reproduce"),
+    "drake_imitation.errors": ("DemonstrationError", "ImitationError",
+                               "ModelFileError", "PlanningError",
+                               "ScenarioError"),
+    "drake_imitation.systems.plant_kinematics": ("PlantKinematics",),
+    "drake_imitation.systems.relation_controller": ("RelationController",),
+    "drake_imitation.systems.grasp": ("GraspLatch",),
+    "drake_imitation.systems.person": ("SimulatedDemonstrator",),
+    "drake_imitation.systems.recorder": ("DemonstrationRecorder",),
+    "drake_imitation.systems.plan_follower": ("PlanFollower",),
+    "drake_imitation.systems.collision_checking": ("ArmCollisionChecker",),
+    "drake_imitation.systems.plan_refinement": ("refine_plan",),
+    "drake_imitation.station.scenario": ("Scenario",),
+    "drake_imitation.station.loading": ("load_scenario",),
+    "drake_imitation.station.station": ("build_station",),
+    "drake_imitation.experiments.experiment": ("simulate",),
+    "drake_imitation.experiments.sweep": ("run_sweep",),
 }
+_MODULE_OF = {name: module for module, names in _PUBLIC.items()
+              for name in names}
 
 
 def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _MODULE_OF:
+        value = getattr(importlib.import_module(_MODULE_OF[name]), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
     raise AttributeError(f"module 'drake_imitation' has no attribute {name!r}")
 
 
-__all__ = [
-    "Demonstration",
-    "DemonstrationError",
-    "GaussianTrack",
-    "GlobalPlan",
-    "ImitationError",
-    "IncrementalPolicy",
-    "MarkerDetection",
-    "ModelFileError",
-    "Obstacle",
-    "PlannerSettings",
-    "PlanningError",
-    "PointKinematics",
-    "Reproduction",
-    "ScenarioError",
-    "TaskGaussians",
-    "TaskModel",
-    "align",
-    "combined_gaussians",
-    "ddtw",
-    "derivative_estimate",
-    "detect_markers",
-    "learn_task",
-    "mahalanobis_cost",
-    "obstacle_constraint",
-    "plan_global",
-    "reproduce",
-    *_LAZY,
-]
+def __dir__():
+    return sorted([*globals(), *_MODULE_OF])
+
+
+__all__ = sorted(_MODULE_OF)

@@ -18,14 +18,11 @@ import signal
 import sys
 import traceback
 
-import numpy as np
-
 from drake_imitation.core.io.atomic_files import (
     check_output_file,
     check_output_folder,
 )
-from drake_imitation.core.planning.roadmap import PlanningError
-from drake_imitation.errors import ImitationError, Terminated
+from drake_imitation.errors import ImitationError, PlanningError, Terminated
 
 # Relations whose standard deviation stays below this are reported as
 # "tight" by `inspect`, metres.
@@ -161,6 +158,8 @@ def _experiments(args):
 
 def describe(model):
     """A text summary of a task model: where each relation is tight."""
+    import numpy as np  # on first use: the CLI starts without numpy
+
     lines = [
         f"duration {model.duration:.2f} s, {model.num_demonstrations} "
         f"demonstrations, bandwidth {model.bandwidth:.3f} s",

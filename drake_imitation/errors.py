@@ -29,6 +29,11 @@ class SimulationError(ImitationError):
     something physically extreme (very stiff constraints, deep contact)."""
 
 
+class PlanningError(ImitationError):
+    """The global planner found no plan (start in collision, no path, or
+    the time budget ran out): the task failed, which is not bad input."""
+
+
 class Terminated(KeyboardInterrupt):
     """The process was asked to stop (SIGTERM).
 

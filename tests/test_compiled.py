@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def compiled_functions():
     """(module, name, dispatcher) of every compiled function defined in
-    the package."""
+    the package, wherever it is."""
     out = []
     for info in pkgutil.walk_packages(drake_imitation.__path__,
                                       "drake_imitation."):
@@ -28,26 +28,37 @@ def compiled_functions():
     return out
 
 
-def test_compiled_functions_call_only_their_own_module():
-    # numba checks a cached function against its own file only: one that
-    # called another module's compiled function would keep running that
-    # function's old code after an edit of the other module.
+def test_every_compiled_function_is_a_kernel():
+    # numba checks a cached function against its own file only: a compiled
+    # function that called another module's would keep running that
+    # function's old code after an edit. So they all live in one module.
     found = compiled_functions()
     assert len(found) >= 9, [name for _, name, _ in found]
-    for module, name, dispatcher in found:
-        for called in dispatcher.py_func.__code__.co_names:
-            value = vars(module).get(called)
-            if isinstance(value, CPUDispatcher):
-                assert value.py_func.__module__ == module.__name__, (
-                    f"{module.__name__}.{name} calls the compiled "
-                    f"{value.py_func.__module__}.{called}")
+    assert {module.__name__ for module, _, _ in found} == {
+        "drake_imitation.core.kernels"}
 
 
-def test_a_run_compiles_nothing_more_than_the_imports():
+def test_nothing_is_compiled_or_imported_at_import():
+    code = (
+        "import sys, drake_imitation, drake_imitation.cli\n"
+        "heavy = [m for m in ('numpy', 'scipy', 'numba', 'pydrake', 'cv2')\n"
+        "         if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+        "from drake_imitation.core import kernels\n"
+        "assert all(not f.signatures for f in (\n"
+        "    kernels.incremental_step, kernels.cholesky_solve))\n"
+        "drake_imitation.Demonstration, drake_imitation.load_scenario\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+
+
+def test_a_run_compiles_nothing_more_than_warmup():
     # A short reproduction with the whole-body constraints acting from the
     # start (a ball on the hand) and the cup held, in a fresh process: every
-    # compiled function keeps the one signature its module's import
-    # compiled, so no timed run pays for the compiler.
+    # compiled function keeps the one signature `kernels.warmup` compiled,
+    # so no timed run pays for the compiler.
     code = """
 import numpy as np
 from numba.core.registry import CPUDispatcher
@@ -65,6 +76,8 @@ def signatures():
     return {f"{m.__name__}.{k}": len(v.signatures) for m in mods
             for k, v in vars(m).items() if isinstance(v, CPUDispatcher)
             and v.py_func.__module__ == m.__name__}
+from drake_imitation.core import kernels
+kernels.warmup()
 before = signatures()
 scenario = load_scenario("scenarios/pick_and_place_obstacle.yaml")
 scenario.reproduction.joint_constraints = False

@@ -16,14 +16,13 @@ from drake_imitation.core.planning.astar import (
 )
 from drake_imitation.core.planning.roadmap import (
     PlannerSettings,
-    PlanningError,
     combined_gaussians,
     mahalanobis_cost,
     plan_global,
 )
 from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import IncrementalPolicy
-from drake_imitation.errors import ImitationError
+from drake_imitation.errors import ImitationError, PlanningError
 
 # ------------------------------------------------------------------- A*
 

@@ -14,15 +14,15 @@ import json
 import sys
 from pathlib import Path
 
-from drake_imitation.core.planning.roadmap import PlanningError
+from drake_imitation.errors import PlanningError
 from drake_imitation.experiments.experiment import (
     global_plan,
     learn_from_scenario,
-    measure,
     run_reproduction,
 )
+from drake_imitation.experiments.metrics import measure
 from drake_imitation.experiments.recording import record_demonstrations
-from drake_imitation.station.scenario import load_scenario
+from drake_imitation.station.loading import load_scenario
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / (
     "u_obstacle.yaml")

@@ -8,15 +8,15 @@ away from the obstacle, with a variance that grows with the distance
 closest point of every link (`ClearanceConstraint(s)`) act on that point's
 distance alone: `distance_gaussians` gives the wanted change of each
 distance and its variance, which the controller fuses along the normal.
-Pure numpy, no pydrake; `distance_gaussian_arrays` is numba-compiled (the
-controller calls it at every update).
+Pure numpy, no pydrake; `kernels.distance_gaussian_arrays` is the compiled
+form the controller calls at every update.
 """
 
 import dataclasses
 
 import numpy as np
-from numba import njit
 
+from drake_imitation.core.kernels import distance_gaussian_arrays
 from drake_imitation.errors import ImitationError
 
 
@@ -100,18 +100,6 @@ def distance_gaussians(distances, alphas, betas, length_scales):
     return distance_gaussian_arrays(
         *(np.asarray(a, dtype=float)
           for a in (distances, alphas, betas, length_scales)))
-
-
-@njit(cache=True, error_model="numpy")
-def distance_gaussian_arrays(d, alphas, betas, length_scales):
-    """`distance_gaussians` on (k,) arrays (compiled: the controller calls
-    it at every update; compiled when this module is imported, see
-    `fusion`)."""
-    exponent = np.minimum((np.maximum(d, 0.0) / length_scales) ** 2, 700.0)
-    return np.maximum(alphas - d, 0.0), betas * np.exp(exponent)
-
-
-distance_gaussian_arrays(*np.ones((4, 1)))
 
 
 def obstacle_constraint(point, obstacle):

@@ -17,13 +17,9 @@ import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
-from numba import njit
 
-from drake_imitation.core.fusion import (
-    check_status,
-    incremental_step,
-    task_information,
-)
+from drake_imitation.core.fusion import check_status, task_information
+from drake_imitation.core.kernels import incremental_step, interpolate_row
 from drake_imitation.core.obstacles import obstacle_constraint
 from drake_imitation.errors import ImitationError
 
@@ -247,15 +243,6 @@ class IncrementalPolicy:
                                      f"have shape {shape}, got {value.shape}")
 
 
-@njit(cache=True, error_model="numpy")
-def interpolate_row(grid, table, t):
-    """The row of `table` (one per time of `grid`) at time t, linearly
-    interpolated, t clamped to the grid."""
-    i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
-    w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
-    return (1.0 - w) * table[i - 1] + w * table[i]
-
-
 def _limits(values, m, default):
     if values is None:
         return np.full(m, default)
@@ -371,4 +358,3 @@ def _object_array(objects, names, t):
 __all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]
 
 
-interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)  # compiled now

@@ -438,6 +438,9 @@ def _timed(function):
 
 def run_benchmarks(repeats=5, log=print):
     """Runs every benchmark; returns the figures (and prints them)."""
+    from drake_imitation.core import kernels
+
+    kernels.warmup()  # no figure times the compiler
     figures = {}
     for name, bench in (("controller", bench_controller),
                         ("obstacles", bench_obstacles),

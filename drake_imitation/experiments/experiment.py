@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
+from drake_imitation.core import kernels
 from drake_imitation.core.alignment import align
 from drake_imitation.core.io import strict_json
 from drake_imitation.core.io.atomic_files import (
@@ -17,9 +18,8 @@ from drake_imitation.core.io.atomic_files import (
     write_text_atomic,
 )
 from drake_imitation.core.learning import learn_task
-from drake_imitation.core.planning.roadmap import PlanningError
 from drake_imitation.core.reproduction import IncrementalPolicy
-from drake_imitation.errors import ImitationError
+from drake_imitation.errors import ImitationError, PlanningError
 from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
     measure,
@@ -93,6 +93,7 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
         the reproduction at LOG_RATE), `controller` (None for a plan),
         `wall_s`, `sim_s`.
     """
+    kernels.warmup()  # compile (or load) before anything is timed
     config = scenario.reproduction
     controllers = []
 
@@ -340,6 +341,7 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
         The metrics dict.
     """
     inputs = [*scenario_inputs(scenario), *inputs]
+    kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (
             None)

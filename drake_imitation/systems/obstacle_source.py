@@ -3,11 +3,11 @@
 import dataclasses
 
 import numpy as np
-from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.systems.framework import LeafSystem
 
+from drake_imitation.core.kernels import closest_in_reach, constraint_arrays
 from drake_imitation.core.obstacles import ClearanceConstraints
 
 _NONE = ClearanceConstraints()  # immutable: one for every empty output
@@ -109,7 +109,7 @@ class ObstacleConstraintSource(LeafSystem):
         pairs = [distance(geometry, obstacle)
                  for geometry, obstacle in plan.asked]
         distances = np.array([pair.distance for pair in pairs])
-        chosen = _closest_in_reach(distances, plan.slots, plan.alphas)
+        chosen = closest_in_reach(distances, plan.slots, plan.alphas)
         if not len(chosen):
             output.set_value(_NONE)
             return
@@ -117,7 +117,7 @@ class ObstacleConstraintSource(LeafSystem):
         robot_is_A = plan.robot_is_A[chosen]
         R_WO, p_WO = self._obstacle_poses(query)
         points, normals, distances, alphas, betas, length_scales = (
-            _constraint_arrays(
+            constraint_arrays(
                 chosen, distances, robot_is_A,
                 np.array([pair.nhat_BA_W for pair in pairs]),
                 np.array([pair.p_BCb if a else pair.p_ACa
@@ -221,57 +221,6 @@ class _Plan:
             alphas=alphas[[c.obstacle for c in candidates]],
             robot_is_A=np.array([c.robot_is_A for c in candidates],
                                 dtype=bool))
-
-
-@njit(cache=True, error_model="numpy")
-def _closest_in_reach(distances, slots, alphas):
-    """Indices of the closest candidate of each slot (the candidates sorted
-    by slot) among those within their alpha, in slot order."""
-    chosen = []
-    i = 0
-    while i < len(slots):
-        best = -1
-        j = i
-        while j < len(slots) and slots[j] == slots[i]:
-            if distances[j] <= alphas[j] and (
-                    best < 0 or distances[j] < distances[best]):
-                best = j
-            j += 1
-        if best >= 0:
-            chosen.append(best)
-        i = j
-    return np.array(chosen, dtype=np.int64)
-
-
-@njit(cache=True, error_model="numpy")
-def _constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
-                       obstacles, R_WO, p_WO, parameters):
-    """The output's arrays for the chosen candidates: (points, normals,
-    distances, alphas, betas, length scales).
-
-    The normal from the obstacle to the robot is SceneGraph's nhat_BA_W or
-    its opposite, by which side the robot is; the robot's point is the
-    obstacle's witness (`on_obstacle`, in the obstacle's frame, whose pose
-    is R_WO, p_WO) plus d along it (SceneGraph's p_WCa - p_WCb = d
-    nhat_BA_W)."""
-    k = len(chosen)
-    points, normals = np.empty((k, 3)), np.empty((k, 3))
-    for i in range(k):
-        o = obstacles[chosen[i]]
-        d = distances[chosen[i]]
-        normals[i] = nhat_BA_W[i] if robot_is_A[i] else -nhat_BA_W[i]
-        points[i] = R_WO[o] @ on_obstacle[i] + p_WO[o] + d * normals[i]
-    ks = obstacles[chosen]
-    return (points, normals, distances[chosen], parameters[0][ks],
-            parameters[1][ks], parameters[2][ks])
-
-
-# Compiled when imported (see `fusion`).
-_closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
-_constraint_arrays(np.zeros(1, dtype=np.int64), np.ones(1),
-                   np.ones(1, dtype=bool), np.ones((1, 3)), np.ones((1, 3)),
-                   np.zeros(1, dtype=np.int64), np.ones((1, 3, 3)),
-                   np.ones((1, 3)), np.ones((3, 1)))
 
 
 def _poses_in_world(query, geometries):

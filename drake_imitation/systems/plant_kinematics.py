@@ -1,8 +1,9 @@
 """Kinematics of a frame on a Drake MultibodyPlant (the robot arm)."""
 
 import numpy as np
-from numba import njit
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
+
+from drake_imitation.core.kernels import gradients_along_normals
 
 
 class PlantKinematics:
@@ -107,7 +108,7 @@ class PlantKinematics:
                 f"distance_gradients: {len(bodies)} bodies need points and "
                 f"normals of shape ({len(bodies)}, 3), got {points.shape} "
                 f"and {normals.shape}")
-        return _gradients_along_normals(
+        return gradients_along_normals(
             p_WE, J_v, np.ascontiguousarray(spatial[:3]), points, normals,
             self._mask_rows[1])
 
@@ -166,27 +167,3 @@ def _joints_moving_each_body(plant):
     return masks
 
 
-@njit(cache=True, error_model="numpy")
-def _gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
-    """n_i^T (v_j + w_j x (p_i - p_E)) = n_i^T v_j + ((p_i - p_E) x n_i)
-    . w_j for every point i and joint j, times the joint masks (compiled:
-    the controller calls it at every update)."""
-    k, m = masks.shape
-    out = np.empty((k, m))
-    for i in range(k):
-        n = normals[i]
-        r = points[i] - p_WE
-        r_x_n = np.array([r[1] * n[2] - r[2] * n[1],
-                          r[2] * n[0] - r[0] * n[2],
-                          r[0] * n[1] - r[1] * n[0]])
-        for j in range(m):
-            out[i, j] = masks[i, j] * (
-                n[0] * J_v[0, j] + n[1] * J_v[1, j] + n[2] * J_v[2, j]
-                + r_x_n[0] * J_w[0, j] + r_x_n[1] * J_w[1, j]
-                + r_x_n[2] * J_w[2, j])
-    return out
-
-
-_gradients_along_normals(  # compiled when imported (see `fusion`)
-    np.zeros(3), np.ones((3, 2)), np.ones((3, 2)), np.ones((1, 3)),
-    np.ones((1, 3)), np.ones((1, 2)))

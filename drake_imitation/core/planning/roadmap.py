@@ -48,14 +48,9 @@ from drake_imitation.core.planning.astar import (
     NoPathError,
     astar,
 )
-from drake_imitation.errors import ImitationError
+from drake_imitation.errors import ImitationError, PlanningError
 
 _UNIT = np.array([1.0, 0.0, 0.0])  # a normal: only the distance matters
-
-
-class PlanningError(ImitationError):
-    """The global planner found no plan (start in collision, no path, or
-    the time budget ran out)."""
 
 
 @dataclasses.dataclass

@@ -1,0 +1,254 @@
+"""Every numba-compiled function of the package, in one module.
+
+The formulas that run at every controller update (1 kHz) are compiled:
+the incremental step of Eq. 11-16 with the distance constraints
+(`incremental_step`, which calls `mapped_information`,
+`distance_information_arrays` and `cholesky_solve`), the learned table's
+row at a time (`interpolate_row`), Eq. 18's Gaussians
+(`distance_gaussian_arrays`), the obstacle source's choice and arrays of
+constraints (`closest_in_reach`, `constraint_arrays`) and the whole-body
+distance gradients (`gradients_along_normals`). On 3 x 7 arrays numpy's
+per-call overhead was most of each update. The functions that take any
+array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
+`PlantKinematics.distance_gradients`, ...) wrap these.
+
+They live together because numba's on-disk cache of a compiled function
+is checked against its own file only: a compiled function calling one of
+another module would keep running that function's old code after an edit.
+
+Nothing is compiled at import. numba compiles each function at its first
+call (about 15 s in all on a new checkout or after an edit of this file,
+then about 0.2 s from its cache in `__pycache__` or `NUMBA_CACHE_DIR`).
+`warmup()` compiles all of them ahead, for the array types the package
+passes, so that no timed run (a simulation, the planner's budget, the
+bench) times the compiler: `simulate` and `bench` call it first.
+"""
+
+import numpy as np
+from numba import njit
+
+SOLVED, SINGULAR, NOT_FINITE = 0, 1, 2  # what the compiled solves return
+
+
+
+@njit(cache=True, error_model="numpy")
+def mapped_information(J, P, w, damping, singular_value_floor):
+    """`task_information` on arrays: J (k, m), P (k, k), w (k,) (compiled;
+    the controller's step calls it)."""
+    # A^+ = U diag((s^2 + lambda^2)/s) V^T = N J with N = U diag(1 +
+    # lambda^2 / s^2) U^T, and (s^2, U) the eigen-decomposition of the small
+    # J J^T: cheaper than an SVD of J. Squared singular values below floor^2
+    # are raised to it, so a singular J stays finite.
+    eigenvalues, U = np.linalg.eigh(J @ J.T)
+    scale = 1.0 + damping**2 / np.maximum(eigenvalues,
+                                         singular_value_floor**2)
+    NJ = ((U * scale) @ U.T) @ J  # A^+
+    return NJ.T @ (P @ NJ), NJ.T @ w
+
+
+@njit(cache=True, error_model="numpy")
+def distance_information_arrays(g, displacements, variances, damping,
+                                singular_value_floor):
+    """`distance_information` on arrays (compiled; the controller's step
+    calls it)."""
+    squared = (g * g).sum(axis=1)
+    c = 1.0 + damping**2 / np.maximum(squared, singular_value_floor**2)
+    weight = c / variances
+    return g.T @ ((weight * c)[:, None] * g), g.T @ (weight * displacements)
+
+
+@njit(cache=True, error_model="numpy")
+def cholesky_solve(information, eta, covariance):
+    """`solve_information` on arrays (compiled; the step calls it): (mean,
+    Lambda^-1 or a (0, 0) array, SOLVED, SINGULAR if Lambda is not positive
+    definite, or NOT_FINITE). Lambda's lower triangle is read: it is
+    symmetric."""
+    m = len(eta)
+    if not (np.all(np.isfinite(information)) and np.all(np.isfinite(eta))):
+        return np.zeros(m), np.zeros((0, 0)), NOT_FINITE
+    try:
+        L = np.linalg.cholesky(information)
+    except Exception:  # not positive definite
+        return np.zeros(m), np.zeros((0, 0)), SINGULAR
+    # A Cholesky factor of a numerically singular matrix can succeed with a
+    # pivot at rounding level: reject a pivot ratio below 1e-7 (condition
+    # number above 1e14), where the solution would be rounding noise.
+    pivots = np.diag(L)
+    if pivots.min() <= 1e-7 * pivots.max():
+        return np.zeros(m), np.zeros((0, 0)), SINGULAR
+    mean = np.linalg.solve(L.T, np.linalg.solve(L, eta))
+    if not covariance:
+        return mean, np.zeros((0, 0)), SOLVED
+    inverse_factor = np.linalg.inv(L)
+    return mean, inverse_factor.T @ inverse_factor, SOLVED
+
+
+@njit(cache=True, error_model="numpy")
+def incremental_step(row, q, x_E, J, objects, free, task_precision,
+                     task_weighted, information, eta, gradients, pushes,
+                     variances, damping, singular_value_floor,
+                     rest_precision, joint_constraints, reach, lower, upper,
+                     covariance):
+    """`reproduction.IncrementalPolicy.step` on arrays (compiled: it runs
+    at 1 kHz in the controller): (q_next, Sigma_hat or a (0, 0) array,
+    status: SOLVED, SINGULAR or NOT_FINITE).
+
+    `row` is the learned table at t + 1 (relation means, variances, joint
+    means, variances); `task_precision`, `task_weighted` (3,) and
+    `information`, `eta` are Gaussians already summed in task and joint
+    space, which the relations, the distance constraints, the rest prior
+    and the joint relation join.
+    """
+    n, m = len(objects), len(q)
+    n3 = 3 * n
+    if not (np.isfinite(row).all() and np.isfinite(q).all()
+            and np.isfinite(x_E).all() and np.isfinite(J).all()
+            and np.isfinite(objects).all()
+            and np.isfinite(task_precision).all()
+            and np.isfinite(task_weighted).all()
+            and np.isfinite(information).all() and np.isfinite(eta).all()
+            and np.isfinite(gradients).all() and np.isfinite(pushes).all()
+            and np.isfinite(variances).all()):
+        return q.copy(), np.zeros((0, 0)), NOT_FINITE
+    information, eta = information.copy(), eta.copy()
+    # Eq. 11: the end-effector displacement each relation asks for, summed
+    # in task space with its precision (a held object's relation asks
+    # nothing: it moves with the end effector).
+    task_precision = task_precision.copy()
+    task_weighted = task_weighted.copy()
+    for i in range(n):
+        if free[i]:
+            for a in range(3):
+                precision = 1.0 / row[n3 + 3 * i + a]
+                task_precision[a] += precision
+                task_weighted[a] += precision * (
+                    objects[i, a] - x_E[a] - row[3 * i + a])
+    if n or task_precision.any():  # Eq. 12-13
+        L, e = mapped_information(J, np.diag(task_precision), task_weighted,
+                                  damping, singular_value_floor)
+        information = information + L
+        eta = eta + e
+    if len(gradients):  # the whole-body obstacle constraints
+        L, e = distance_information_arrays(
+            gradients, pushes, variances, damping, singular_value_floor)
+        information = information + L
+        eta = eta + e
+    for j in range(m):
+        information[j, j] += rest_precision
+    if joint_constraints:  # Eq. 14: the joint relation, in joint space
+        for j in range(m):
+            precision = 1.0 / row[2 * n3 + m + j]
+            information[j, j] += precision
+            eta[j] += precision * (row[2 * n3 + j] - q[j])
+    step, sigma, status = cholesky_solve(  # Eq. 15-16
+        information, eta, covariance)
+    q_next = np.minimum(np.maximum(q + np.minimum(np.maximum(
+        step, -reach), reach), lower), upper)
+    return q_next, sigma, status
+
+
+@njit(cache=True, error_model="numpy")
+def distance_gaussian_arrays(d, alphas, betas, length_scales):
+    """`obstacles.distance_gaussians` on (k,) arrays (the controller calls
+    it at every update)."""
+    exponent = np.minimum((np.maximum(d, 0.0) / length_scales) ** 2, 700.0)
+    return np.maximum(alphas - d, 0.0), betas * np.exp(exponent)
+
+
+@njit(cache=True, error_model="numpy")
+def interpolate_row(grid, table, t):
+    """The row of `table` (one per time of `grid`) at time t, linearly
+    interpolated, t clamped to the grid."""
+    i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
+    w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
+    return (1.0 - w) * table[i - 1] + w * table[i]
+
+
+@njit(cache=True, error_model="numpy")
+def closest_in_reach(distances, slots, alphas):
+    """Indices of the closest candidate of each slot (the candidates sorted
+    by slot) among those within their alpha, in slot order."""
+    chosen = []
+    i = 0
+    while i < len(slots):
+        best = -1
+        j = i
+        while j < len(slots) and slots[j] == slots[i]:
+            if distances[j] <= alphas[j] and (
+                    best < 0 or distances[j] < distances[best]):
+                best = j
+            j += 1
+        if best >= 0:
+            chosen.append(best)
+        i = j
+    return np.array(chosen, dtype=np.int64)
+
+
+@njit(cache=True, error_model="numpy")
+def constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
+                       obstacles, R_WO, p_WO, parameters):
+    """The output's arrays for the chosen candidates: (points, normals,
+    distances, alphas, betas, length scales).
+
+    The normal from the obstacle to the robot is SceneGraph's nhat_BA_W or
+    its opposite, by which side the robot is; the robot's point is the
+    obstacle's witness (`on_obstacle`, in the obstacle's frame, whose pose
+    is R_WO, p_WO) plus d along it (SceneGraph's p_WCa - p_WCb = d
+    nhat_BA_W)."""
+    k = len(chosen)
+    points, normals = np.empty((k, 3)), np.empty((k, 3))
+    for i in range(k):
+        o = obstacles[chosen[i]]
+        d = distances[chosen[i]]
+        normals[i] = nhat_BA_W[i] if robot_is_A[i] else -nhat_BA_W[i]
+        points[i] = R_WO[o] @ on_obstacle[i] + p_WO[o] + d * normals[i]
+    ks = obstacles[chosen]
+    return (points, normals, distances[chosen], parameters[0][ks],
+            parameters[1][ks], parameters[2][ks])
+
+
+@njit(cache=True, error_model="numpy")
+def gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
+    """n_i^T (v_j + w_j x (p_i - p_E)) = n_i^T v_j + ((p_i - p_E) x n_i)
+    . w_j for every point i and joint j, times the joint masks (compiled:
+    the controller calls it at every update)."""
+    k, m = masks.shape
+    out = np.empty((k, m))
+    for i in range(k):
+        n = normals[i]
+        r = points[i] - p_WE
+        r_x_n = np.array([r[1] * n[2] - r[2] * n[1],
+                          r[2] * n[0] - r[0] * n[2],
+                          r[0] * n[1] - r[1] * n[0]])
+        for j in range(m):
+            out[i, j] = masks[i, j] * (
+                n[0] * J_v[0, j] + n[1] * J_v[1, j] + n[2] * J_v[2, j]
+                + r_x_n[0] * J_w[0, j] + r_x_n[1] * J_w[1, j]
+                + r_x_n[2] * J_w[2, j])
+    return out
+
+
+def warmup():
+    """Compiles every function for the arrays the package passes
+    (writable, C-ordered float64, int64 indices, bool masks)."""
+    m, n = 2, 1
+    J, w = np.eye(3)[:, :m].copy(), np.ones(3)
+    mapped_information(np.ones((3, m)), np.eye(3), w, 0.1, 1e-3)
+    distance_information_arrays(np.ones((1, m)), np.ones(1), np.ones(1), 0.1,
+                                1e-3)
+    cholesky_solve(np.eye(m), np.ones(m), True)
+    incremental_step(  # row: n relation means, variances, m joint ones
+        np.ones(6 * n + 2 * m), np.zeros(m), np.zeros(3), J, np.zeros((n, 3)),
+        np.ones(1, dtype=bool), np.zeros(3), np.zeros(3), np.zeros((m, m)),
+        np.zeros(m), np.ones((1, m)), np.ones(1), np.ones(1), 0.1, 1e-3, 1.0,
+        True, np.ones(m), -np.ones(m), np.ones(m), True)
+    interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
+    distance_gaussian_arrays(*np.ones((4, 1)))
+    closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
+    constraint_arrays(np.zeros(1, dtype=np.int64), np.ones(1),
+                      np.ones(1, dtype=bool), np.ones((1, 3)),
+                      np.ones((1, 3)), np.zeros(1, dtype=np.int64),
+                      np.ones((1, 3, 3)), np.ones((1, 3)), np.ones((3, 1)))
+    gradients_along_normals(
+        np.zeros(3), np.ones((3, 2)), np.ones((3, 2)), np.ones((1, 3)),
+        np.ones((1, 3)), np.ones((1, 2)))
