@@ -19,23 +19,36 @@ nothing is compiled at import (`core.kernels.warmup`).
 import importlib
 
 _PUBLIC = {
-    "drake_imitation.core.alignment": ("align", "ddtw",
-                                       "derivative_estimate"),
-    "drake_imitation.core.capture.markers": ("MarkerDetection",
-                                             "detect_markers"),
+    "drake_imitation.core.alignment": ("align", "ddtw", "derivative_estimate"),
+    "drake_imitation.core.capture.markers": (
+        "MarkerDetection",
+        "detect_markers",
+    ),
     "drake_imitation.core.demonstration": ("Demonstration",),
     "drake_imitation.core.kinematics": ("PointKinematics",),
     "drake_imitation.core.learning": ("learn_task",),
     "drake_imitation.core.obstacles": ("Obstacle", "obstacle_constraint"),
     "drake_imitation.core.planning.roadmap": (
-        "GlobalPlan", "PlannerSettings", "TaskGaussians",
-        "combined_gaussians", "mahalanobis_cost", "plan_global"),
+        "GlobalPlan",
+        "PlannerSettings",
+        "TaskGaussians",
+        "combined_gaussians",
+        "mahalanobis_cost",
+        "plan_global",
+    ),
     "drake_imitation.core.relations": ("GaussianTrack", "TaskModel"),
-    "drake_imitation.core.reproduction": ("IncrementalPolicy",
-                                          "Reproduction", "reproduce"),
-    "drake_imitation.errors": ("DemonstrationError", "ImitationError",
-                               "ModelFileError", "PlanningError",
-                               "ScenarioError"),
+    "drake_imitation.core.reproduction": (
+        "IncrementalPolicy",
+        "Reproduction",
+        "reproduce",
+    ),
+    "drake_imitation.errors": (
+        "DemonstrationError",
+        "ImitationError",
+        "ModelFileError",
+        "PlanningError",
+        "ScenarioError",
+    ),
     "drake_imitation.systems.plant_kinematics": ("PlantKinematics",),
     "drake_imitation.systems.relation_controller": ("RelationController",),
     "drake_imitation.systems.grasp": ("GraspLatch",),
@@ -50,8 +63,9 @@ _PUBLIC = {
     "drake_imitation.experiments.experiment": ("simulate",),
     "drake_imitation.experiments.sweep": ("run_sweep",),
 }
-_MODULE_OF = {name: module for module, names in _PUBLIC.items()
-              for name in names}
+_MODULE_OF = {
+    name: module for module, names in _PUBLIC.items() for name in names
+}
 
 
 def __getattr__(name):

@@ -36,11 +36,13 @@ def _simulate(args):
 
     check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
-    check_output_folder(args.out, args.overwrite,
-                        inputs=scenario_inputs(scenario))
+    check_output_folder(
+        args.out, args.overwrite, inputs=scenario_inputs(scenario)
+    )
     meshcat = _live_meshcat() if args.meshcat else None
-    metrics = simulate(scenario, args.out, meshcat=meshcat,
-                       overwrite=args.overwrite)
+    metrics = simulate(
+        scenario, args.out, meshcat=meshcat, overwrite=args.overwrite
+    )
     _print_metrics(metrics, args.out)
     if meshcat is not None:
         _serve(meshcat)
@@ -56,17 +58,23 @@ def _reproduce(args):
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import scenario_inputs
 
-    check_output_folder(args.out, args.overwrite,
-                        inputs=[args.scenario, args.model])
+    check_output_folder(
+        args.out, args.overwrite, inputs=[args.scenario, args.model]
+    )
     scenario = load_scenario(args.scenario)
     inputs = [*scenario_inputs(scenario), args.model]
     check_output_folder(args.out, args.overwrite, inputs=inputs)
     model = TaskModel.load(args.model)
-    check_model_fits(scenario, model, f"--model {args.model}",
-                     args.scenario)
+    check_model_fits(scenario, model, f"--model {args.model}", args.scenario)
     meshcat = _live_meshcat() if args.meshcat else None
-    metrics = reproduce_saved(scenario, model, args.out, meshcat=meshcat,
-                              overwrite=args.overwrite, inputs=inputs)
+    metrics = reproduce_saved(
+        scenario,
+        model,
+        args.out,
+        meshcat=meshcat,
+        overwrite=args.overwrite,
+        inputs=inputs,
+    )
     _print_metrics(metrics, args.out)
     if meshcat is not None:
         _serve(meshcat)
@@ -78,20 +86,30 @@ def _sweep(args):
 
     if args.dask is not None and args.workers is not None:
         raise ImitationError(
-            "--workers is for local runs; a Dask cluster has its own workers")
+            "--workers is for local runs; a Dask cluster has its own workers"
+        )
     try:
         summary = run_sweep(
-            args.scenario, args.set or [], seeds=args.seeds, out_dir=args.out,
-            workers=args.workers, dask=args.dask,
-            retry_failed=args.retry_failed)
+            args.scenario,
+            args.set or [],
+            seeds=args.seeds,
+            out_dir=args.out,
+            workers=args.workers,
+            dask=args.dask,
+            retry_failed=args.retry_failed,
+        )
     except KeyboardInterrupt as e:
         what = "terminated" if isinstance(e, Terminated) else "interrupted"
-        print(f"drake-imitation sweep: {what}; finished trials are in "
-              f"{args.out}/results.csv, run the same command to go on",
-              file=sys.stderr)
+        print(
+            f"drake-imitation sweep: {what}; finished trials are in "
+            f"{args.out}/results.csv, run the same command to go on",
+            file=sys.stderr,
+        )
         return 143 if isinstance(e, Terminated) else 130
-    print(f"{summary.total} trials: {summary.ran} run, {summary.skipped} "
-          f"done before, {summary.failed} failed")
+    print(
+        f"{summary.total} trials: {summary.ran} run, {summary.skipped} "
+        f"done before, {summary.failed} failed"
+    )
     print(f"results: {summary.results}")
     return 1 if summary.failed else 0
 
@@ -102,8 +120,7 @@ def _learn(args):
 
     check_output_file(args.output, args.overwrite, inputs=args.demos)
     demos = [Demonstration.load(p) for p in args.demos]
-    model = learn_task(demos, bandwidth=args.bandwidth,
-                       align=not args.no_align)
+    model = learn_task(demos, bandwidth=args.bandwidth, align=not args.no_align)
     model.save(args.output)
     print(f"learned from {len(demos)} demonstrations -> {args.output}")
     print(describe(model))
@@ -115,8 +132,9 @@ def _inspect(args):
 
     if args.plot:
         if not args.plot.lower().endswith(".png"):
-            raise ImitationError(f"--plot {args.plot}: the plot is a PNG; "
-                                 f"name it .png")
+            raise ImitationError(
+                f"--plot {args.plot}: the plot is a PNG; name it .png"
+            )
         check_output_file(args.plot, args.overwrite, inputs=[args.model])
     model = TaskModel.load(args.model)
     print(describe(model))
@@ -131,8 +149,9 @@ def _inspect(args):
 def _bench(args):
     from drake_imitation.experiments.bench import run_benchmarks
 
-    figures = run_benchmarks(repeats=args.repeats,
-                             log=None if args.json else print)
+    figures = run_benchmarks(
+        repeats=args.repeats, log=None if args.json else print
+    )
     if args.json:
         print(json.dumps(figures, indent=2))
     return 0
@@ -145,11 +164,15 @@ def _experiments(args):
     )
 
     check_output_folder(args.out, args.overwrite)
-    only = None if args.only is None else [
-        n.strip() for n in args.only.split(",") if n.strip()]
+    only = (
+        None
+        if args.only is None
+        else [n.strip() for n in args.only.split(",") if n.strip()]
+    )
     plan = plan_experiments(quick=args.quick, only=only)
-    results = run_experiments(plan, args.out, overwrite=args.overwrite,
-                              log=print)
+    results = run_experiments(
+        plan, args.out, overwrite=args.overwrite, log=print
+    )
     print(f"report: {args.out}/report.md ({results['wall_s']:.0f} s)")
     for name, error in results["errors"].items():
         print(f"{name}: error: {error}")
@@ -211,15 +234,30 @@ def _spans(t, mask):
 
 
 def _print_metrics(metrics, out):
-    keys = ("success", "planning_failure", "placement_error_m", "tilt_deg",
-            "grasps", "drops", "coverage", "obstacle_area_contact_fraction",
-            "min_clearance_m",
-            "marker_position_rmse_m", "joint_angle_rmse_rad",
-            "planning_s", "plan_refined", "collision_checks_per_s",
-            "incremental_success", "incremental_placement_error_m",
-            "incremental_min_clearance_m",
-            "num_demonstrations", "learning_s", "controller_update_us",
-            "realtime_factor", "min_path_distance_to_demos_m")
+    keys = (
+        "success",
+        "planning_failure",
+        "placement_error_m",
+        "tilt_deg",
+        "grasps",
+        "drops",
+        "coverage",
+        "obstacle_area_contact_fraction",
+        "min_clearance_m",
+        "marker_position_rmse_m",
+        "joint_angle_rmse_rad",
+        "planning_s",
+        "plan_refined",
+        "collision_checks_per_s",
+        "incremental_success",
+        "incremental_placement_error_m",
+        "incremental_min_clearance_m",
+        "num_demonstrations",
+        "learning_s",
+        "controller_update_us",
+        "realtime_factor",
+        "min_path_distance_to_demos_m",
+    )
     for key in keys:
         if key in metrics:
             value = metrics[key]
@@ -260,10 +298,12 @@ def _count(text, low=1, high=10_000):
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected an integer, got {text!r}") from None
+            f"expected an integer, got {text!r}"
+        ) from None
     if not low <= value <= high:
         raise argparse.ArgumentTypeError(
-            f"must be in [{low}, {high}], got {value}")
+            f"must be in [{low}, {high}], got {value}"
+        )
     return value
 
 
@@ -273,92 +313,158 @@ def make_parser():
         description="Imitation learning with generalized task descriptions "
         "(Eppner et al., ICRA 2009) on Drake.",
     )
-    debug = dict(action="store_true", help="on an error, also print the "
-                 "traceback (for developers)")
+    debug = dict(
+        action="store_true",
+        help="on an error, also print the traceback (for developers)",
+    )
     parser.add_argument("--debug", **debug)
     common = _Parser(add_help=False)
     common.add_argument("--debug", default=argparse.SUPPRESS, **debug)
-    commands = parser.add_subparsers(dest="command", required=True,
-                                     parser_class=_Parser)
+    commands = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser
+    )
 
     def add_command(name, **kwargs):
         return commands.add_parser(name, parents=[common], **kwargs)
 
-    p = add_command("simulate", help="demonstrate, learn, reproduce and "
-                       "measure a scenario")
+    p = add_command(
+        "simulate", help="demonstrate, learn, reproduce and measure a scenario"
+    )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--meshcat", action="store_true",
-                   help="show the reproduction live in Meshcat")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an output folder an earlier run wrote")
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the reproduction live in Meshcat",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an output folder an earlier run wrote",
+    )
     p.set_defaults(run=_simulate)
 
-    p = add_command("reproduce", help="reproduce a saved task model in a "
-                       "scenario's situation")
+    p = add_command(
+        "reproduce",
+        help="reproduce a saved task model in a scenario's situation",
+    )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--model", required=True, help="task model .npz")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--meshcat", action="store_true",
-                   help="show the reproduction live in Meshcat")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an output folder an earlier run wrote")
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the reproduction live in Meshcat",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an output folder an earlier run wrote",
+    )
     p.set_defaults(run=_reproduce)
 
-    p = add_command("sweep", help="run a grid of simulations over "
-                       "scenario settings and seeds, in parallel")
+    p = add_command(
+        "sweep",
+        help="run a grid of simulations over "
+        "scenario settings and seeds, in parallel",
+    )
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--set", action="append", metavar="KEY=V1,V2,...",
-                   help="a scenario field (dotted: learning.bandwidth) and "
-                   "its values (YAML); repeat for a grid")
-    p.add_argument("--seeds", type=_count, default=1,
-                   help="seeds per combination, added to demonstration.seed "
-                   "and capture.camera.seed (default 1: the scenario's own)")
-    p.add_argument("--out", required=True,
-                   help="sweep folder: results.csv, trials/<id>/")
-    p.add_argument("--workers", type=_count,
-                   help="local worker processes (default: the cores)")
-    p.add_argument("--dask", metavar="ADDRESS",
-                   help="run on the Dask scheduler at ADDRESS "
-                   "(tcp://host:8786) instead")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="run the trials recorded as failed again")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=V1,V2,...",
+        help="a scenario field (dotted: learning.bandwidth) and "
+        "its values (YAML); repeat for a grid",
+    )
+    p.add_argument(
+        "--seeds",
+        type=_count,
+        default=1,
+        help="seeds per combination, added to demonstration.seed "
+        "and capture.camera.seed (default 1: the scenario's own)",
+    )
+    p.add_argument(
+        "--out", required=True, help="sweep folder: results.csv, trials/<id>/"
+    )
+    p.add_argument(
+        "--workers",
+        type=_count,
+        help="local worker processes (default: the cores)",
+    )
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on the Dask scheduler at ADDRESS (tcp://host:8786) instead",
+    )
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="run the trials recorded as failed again",
+    )
     p.set_defaults(run=_sweep)
 
     p = add_command("learn", help="learn a task model from demonstrations")
     p.add_argument("demos", nargs="+", help="demonstration .npz files")
     p.add_argument("-o", "--output", required=True, help="task model .npz")
-    p.add_argument("--bandwidth", type=float, default=0.2,
-                   help="Parzen window h, seconds (default 0.2)")
-    p.add_argument("--no-align", action="store_true",
-                   help="skip the DDTW alignment")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing model file")
+    p.add_argument(
+        "--bandwidth",
+        type=float,
+        default=0.2,
+        help="Parzen window h, seconds (default 0.2)",
+    )
+    p.add_argument(
+        "--no-align", action="store_true", help="skip the DDTW alignment"
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing model file",
+    )
     p.set_defaults(run=_learn)
 
     p = add_command("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")
     p.add_argument("--plot", help="write mean +- sigma plots to this PNG")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing plot file")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing plot file"
+    )
     p.set_defaults(run=_inspect)
 
     p = add_command("bench", help="print performance figures")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object instead of text")
-    p.add_argument("--repeats", type=_count, default=5,
-                   help="runs per figure; medians are reported")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object instead of text",
+    )
+    p.add_argument(
+        "--repeats",
+        type=_count,
+        default=5,
+        help="runs per figure; medians are reported",
+    )
     p.set_defaults(run=_bench)
 
-    p = add_command("experiments", help="run the paper's experiments and "
-                       "write report.md with measured tables and figures")
+    p = add_command(
+        "experiments",
+        help="run the paper's experiments and "
+        "write report.md with measured tables and figures",
+    )
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--quick", action="store_true",
-                   help="fewer seeds and demonstrations (CI, < 10 min)")
-    p.add_argument("--only", help="comma-separated scenario names and/or "
-                   "'convergence' (default: all)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an output folder an earlier run wrote")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer seeds and demonstrations (CI, < 10 min)",
+    )
+    p.add_argument(
+        "--only",
+        help="comma-separated scenario names and/or "
+        "'convergence' (default: all)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an output folder an earlier run wrote",
+    )
     p.set_defaults(run=_experiments)
     return parser
 
@@ -377,11 +483,15 @@ def _exit_status(error):
         where = f"{error.filename}: " if error.filename else ""
         return 2, f"error: {where}{error.strerror or error}"
     if isinstance(error, MemoryError):
-        return 2, ("error: out of memory (an input asks for more than this "
-                   "machine has)")
+        return 2, (
+            "error: out of memory (an input asks for more than this "
+            "machine has)"
+        )
     text = " ".join(str(error).split())
-    return 1, (f"internal error: {type(error).__name__}: {text} (a bug; "
-               f"--debug shows the traceback)")
+    return 1, (
+        f"internal error: {type(error).__name__}: {text} (a bug; "
+        f"--debug shows the traceback)"
+    )
 
 
 def _raise_terminated(signum, frame):

@@ -31,12 +31,15 @@ def error_line(rc, err, command):
     errors = [line for line in lines if line.startswith("drake-imitation")]
     assert len(errors) == 1, lines
     # Nothing else but Drake's own log lines (Meshcat's "listening").
-    others = [line for line in lines
-              if line not in errors and not line.startswith("INFO:drake:")]
+    others = [
+        line
+        for line in lines
+        if line not in errors and not line.startswith("INFO:drake:")
+    ]
     assert others == [], others
     prefix = f"drake-imitation {command}: error: "
     assert errors[0].startswith(prefix), errors[0]
-    return errors[0][len(prefix):]
+    return errors[0][len(prefix) :]
 
 
 def run_main(capsys, args):

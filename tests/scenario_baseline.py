@@ -43,8 +43,7 @@ def load_baseline():
 
 def write_baseline(baseline):
     BASELINE_PATH.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(dict(sorted(baseline.items())), indent=2,
-                      sort_keys=True)
+    text = json.dumps(dict(sorted(baseline.items())), indent=2, sort_keys=True)
     BASELINE_PATH.write_text(text + "\n")
 
 

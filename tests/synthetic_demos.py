@@ -16,7 +16,12 @@ def synthetic_demo(seed=0, num_samples=30):
     joints = np.outer(phase, np.linspace(0.1, 0.7, 7))
     gripper = ((phase > 0.3) & (phase < 0.7)).astype(float)
     return Demonstration(
-        time, ee,
-        {"cup": np.tile(cup, (num_samples, 1)),
-         "target": np.tile(target, (num_samples, 1))},
-        joints=joints, gripper=gripper)
+        time,
+        ee,
+        {
+            "cup": np.tile(cup, (num_samples, 1)),
+            "target": np.tile(target, (num_samples, 1)),
+        },
+        joints=joints,
+        gripper=gripper,
+    )

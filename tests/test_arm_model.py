@@ -26,13 +26,18 @@ def drake_arm():
 
     plant = MultibodyPlant(0.0)
     (arm,) = Parser(plant).AddModels(str(HUMAN_ARM))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", arm),
-                     RigidTransform(SHOULDER))
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName("base", arm),
+        RigidTransform(SHOULDER),
+    )
     plant.Finalize()
     lower = plant.GetPositionLowerLimits()
     upper = plant.GetPositionUpperLimits()
-    names = [plant.get_joint(plant.GetJointIndices(arm)[i]).name()
-             for i in range(plant.num_positions())]
+    names = [
+        plant.get_joint(plant.GetJointIndices(arm)[i]).name()
+        for i in range(plant.num_positions())
+    ]
     return plant, plant.CreateDefaultContext(), lower, upper, names
 
 
@@ -63,8 +68,12 @@ def test_round_trip_recovers_joint_angles(drake_arm):
     for q in random_q(rng, lower, upper, 200):
         X = forward_kinematics(q, SHOULDER)
         q_hat = inverse_kinematics(
-            SHOULDER, X["forearm"][:3, 3], X["hand"][:3, 3],
-            X["hand"][:3, :3], R_WU=X["upper_arm"][:3, :3])
+            SHOULDER,
+            X["forearm"][:3, 3],
+            X["hand"][:3, 3],
+            X["hand"][:3, :3],
+            R_WU=X["upper_arm"][:3, :3],
+        )
         worst = max(worst, np.abs(q_hat - q).max())
     assert worst < 1e-9
 
@@ -73,8 +82,12 @@ def test_straight_elbow_uses_upper_arm_rotation():
     q = np.array([0.4, 0.3, 0.7, 0.0, 0.2, -0.3, 0.1])
     X = forward_kinematics(q, SHOULDER)
     q_hat = inverse_kinematics(
-        SHOULDER, X["forearm"][:3, 3], X["hand"][:3, 3], X["hand"][:3, :3],
-        R_WU=X["upper_arm"][:3, :3])
+        SHOULDER,
+        X["forearm"][:3, 3],
+        X["hand"][:3, 3],
+        X["hand"][:3, :3],
+        R_WU=X["upper_arm"][:3, :3],
+    )
     np.testing.assert_allclose(q_hat, q, atol=1e-9)
 
 
@@ -83,15 +96,21 @@ def test_lengths_calibrated_from_first_frames():
     true = ArmLengths(0.31, 0.26, 0.08)
     model = ArmModel(SHOULDER, calibration_frames=8)
     # Away from the shoulder singularity (abduction pi/2).
-    qs = rng.uniform([-0.5, 0, -1, 0.5, -1, -1, -0.4],
-                     [2.5, 1.2, 1, 2.4, 1, 1, 0.5], size=(12, 7))
+    qs = rng.uniform(
+        [-0.5, 0, -1, 0.5, -1, -1, -0.4],
+        [2.5, 1.2, 1, 2.4, 1, 1, 0.5],
+        size=(12, 7),
+    )
     errors = []
     for q in qs:
         X = forward_kinematics(q, SHOULDER, true)
         noise = rng.normal(0.0, 0.002, size=(2, 3))
         q_hat = model.joint_angles(
-            X["forearm"][:3, 3] + noise[0], X["hand"][:3, 3] + noise[1],
-            X["hand"][:3, :3], X["upper_arm"][:3, :3])
+            X["forearm"][:3, 3] + noise[0],
+            X["hand"][:3, 3] + noise[1],
+            X["hand"][:3, :3],
+            X["upper_arm"][:3, :3],
+        )
         errors.append(np.abs(q_hat - q).max())
         tool = model.end_effector(X["hand"][:3, 3], X["hand"][:3, :3])
         np.testing.assert_allclose(tool, X["tool"][:3, 3], atol=1e-12)

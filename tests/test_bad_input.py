@@ -47,8 +47,7 @@ SCENARIO_CASES = {
         ["bogus_field"],
     ),
     "unknown_nested_field": (
-        [("  controller_rate: 200.0",
-          "  controller_rate: 200.0\n  bogus: 1")],
+        [("  controller_rate: 200.0", "  controller_rate: 200.0\n  bogus: 1")],
         ["bogus"],
     ),
     "wrong_type": (
@@ -56,8 +55,12 @@ SCENARIO_CASES = {
         ["four"],
     ),
     "missing_package_model": (
-        [("package://drake_imitation/cup.sdf",
-          "package://drake_imitation/no_such_cup.sdf")],
+        [
+            (
+                "package://drake_imitation/cup.sdf",
+                "package://drake_imitation/no_such_cup.sdf",
+            )
+        ],
         ["objects[0].file", "no_such_cup.sdf", "not found"],
     ),
     "missing_relative_model": (
@@ -77,13 +80,22 @@ SCENARIO_CASES = {
         ["reproduction.placements", "'target'"],
     ),
     "demonstration_placement_missing": (
-        [("    cup: {low: [0.30, -0.20, 0.77], high: [0.36, -0.12, 0.77]}\n",
-          "")],
+        [
+            (
+                "    cup: {low: [0.30, -0.20, 0.77], "
+                "high: [0.36, -0.12, 0.77]}\n",
+                "",
+            )
+        ],
         ["demonstration.placements", "'cup'"],
     ),
     "placement_of_unknown_object": (
-        [("    target: [0.29, 0.21, 0.72]\n",
-          "    target: [0.29, 0.21, 0.72]\n    plate: [0.3, 0.0, 0.72]\n")],
+        [
+            (
+                "    target: [0.29, 0.21, 0.72]\n",
+                "    target: [0.29, 0.21, 0.72]\n    plate: [0.3, 0.0, 0.72]\n",
+            )
+        ],
         ["reproduction.placements.plate"],
     ),
     "carried_object_unknown": (
@@ -95,8 +107,12 @@ SCENARIO_CASES = {
 
 @pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
 def test_bad_scenario(case, tmp_path, capsys):
-    simulate_refuses(edit(BASE, *SCENARIO_CASES[case][0]),
-                     SCENARIO_CASES[case][1], tmp_path, capsys)
+    simulate_refuses(
+        edit(BASE, *SCENARIO_CASES[case][0]),
+        SCENARIO_CASES[case][1],
+        tmp_path,
+        capsys,
+    )
 
 
 def simulate_refuses(text, needles, tmp_path, capsys):
@@ -104,8 +120,7 @@ def simulate_refuses(text, needles, tmp_path, capsys):
     and holding every needle, and writes nothing."""
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    rc, _, err = run_main(
-        capsys, ["simulate", path, "--out", tmp_path / "out"])
+    rc, _, err = run_main(capsys, ["simulate", path, "--out", tmp_path / "out"])
     message = error_line(rc, err, "simulate")
     assert message.startswith(f"{path}: "), message
     for needle in needles:
@@ -117,31 +132,45 @@ MARKERS_PATH = SCENARIOS_DIR / "pick_and_place_markers.yaml"
 CAMERA_CASES = {
     "demonstration_seed_negative": (
         [("  seed: 1\n", "  seed: -3\n")],
-        ["demonstration.seed", "-3", "outside its range [0, "]),
+        ["demonstration.seed", "-3", "outside its range [0, "],
+    ),
     "camera_seed_negative": (
         [("    seed: 0\n", "    seed: -5\n")],
-        ["capture.camera.seed", "-5", "outside its range [0, "]),
+        ["capture.camera.seed", "-5", "outside its range [0, "],
+    ),
     "camera_target_at_its_position": (
         [("target: [0.29, -0.05, 0.87]", "target: [1.3, -1.0, 1.5]")],
-        ["capture.camera.target", "position"]),
+        ["capture.camera.target", "position"],
+    ),
     "camera_up_along_the_axis": (
-        [("    fov_y_deg: 22.0\n",
-          "    fov_y_deg: 22.0\n    up: [1.01, -0.95, 0.63]\n")],
-        ["capture.camera.up", "parallel"]),
+        [
+            (
+                "    fov_y_deg: 22.0\n",
+                "    fov_y_deg: 22.0\n    up: [1.01, -0.95, 0.63]\n",
+            )
+        ],
+        ["capture.camera.up", "parallel"],
+    ),
     "camera_up_zero": (
         [("    fov_y_deg: 22.0\n", "    fov_y_deg: 22.0\n    up: [0, 0, 0]\n")],
-        ["capture.camera.up"]),
+        ["capture.camera.up"],
+    ),
     "resolution_zero": (
-        [("    width: 640\n", "    width: 0\n")], ["capture.camera"]),
+        [("    width: 640\n", "    width: 0\n")],
+        ["capture.camera"],
+    ),
     "fov_180": (
         [("fov_y_deg: 22.0", "fov_y_deg: 180.0")],
-        ["capture.camera.fov_y_deg"]),
+        ["capture.camera.fov_y_deg"],
+    ),
     "drop_everything": (
         [("drop_probability: 0.0", "drop_probability: 1.0")],
-        ["capture.camera.drop_probability"]),
+        ["capture.camera.drop_probability"],
+    ),
     "unknown_dictionary": (
         [("dictionary: DICT_4X4_50", "dictionary: DICT_4X4_5O")],
-        ["capture.dictionary", "DICT_4X4_5O"]),
+        ["capture.dictionary", "DICT_4X4_5O"],
+    ),
 }
 
 
@@ -150,14 +179,14 @@ def test_bad_capture_settings_name_the_field(case, tmp_path, capsys):
     # Checked when the scenario loads (so a sweep refuses them before any
     # trial), not when the camera is built.
     replacements, needles = CAMERA_CASES[case]
-    simulate_refuses(edit(MARKERS_PATH.read_text(), *replacements), needles,
-                     tmp_path, capsys)
+    simulate_refuses(
+        edit(MARKERS_PATH.read_text(), *replacements), needles, tmp_path, capsys
+    )
 
 
 def test_nonexistent_scenario_path(tmp_path, capsys):
     path = tmp_path / "nowhere" / "scenario.yaml"
-    rc, _, err = run_main(
-        capsys, ["simulate", path, "--out", tmp_path / "out"])
+    rc, _, err = run_main(capsys, ["simulate", path, "--out", tmp_path / "out"])
     message = error_line(rc, err, "simulate")
     assert str(path) in message and "cannot read" in message
     assert listing(tmp_path) == []
@@ -165,37 +194,54 @@ def test_nonexistent_scenario_path(tmp_path, capsys):
 
 def test_reproduce_with_missing_model_file(tmp_path, capsys):
     model = tmp_path / "no_model.npz"
-    rc, _, err = run_main(capsys, [
-        "reproduce", BASE_PATH, "--model", model, "--out", tmp_path / "out"])
+    rc, _, err = run_main(
+        capsys,
+        ["reproduce", BASE_PATH, "--model", model, "--out", tmp_path / "out"],
+    )
     message = error_line(rc, err, "reproduce")
     assert str(model) in message
     assert listing(tmp_path) == []
 
 
-def test_drake_models_package_is_a_scenario_error(tmp_path, capsys,
-                                                   monkeypatch):
+def test_drake_models_package_is_a_scenario_error(
+    tmp_path, capsys, monkeypatch
+):
     monkeypatch.setenv("DRAKE_ALLOW_NETWORK", "none")  # never download
     path = tmp_path / "bad.yaml"
-    path.write_text(edit(BASE, ("package://drake_imitation/cup.sdf",
-                                "package://drake_models/cup.sdf")))
-    rc, _, err = run_main(
-        capsys, ["simulate", path, "--out", tmp_path / "out"])
+    path.write_text(
+        edit(
+            BASE,
+            (
+                "package://drake_imitation/cup.sdf",
+                "package://drake_models/cup.sdf",
+            ),
+        )
+    )
+    rc, _, err = run_main(capsys, ["simulate", path, "--out", tmp_path / "out"])
     message = error_line(rc, err, "simulate")
     assert "objects[0].file" in message and "drake_models" in message
 
 
 def test_wrong_type_names_the_field(tmp_path):
     path = tmp_path / "bad.yaml"
-    path.write_text(edit(
-        BASE, ("num_demonstrations: 4", 'num_demonstrations: "four"')))
+    path.write_text(
+        edit(BASE, ("num_demonstrations: 4", 'num_demonstrations: "four"'))
+    )
     with pytest.raises(ValueError, match="num_demonstrations"):
         load_scenario(path)
 
 
 def test_unknown_nested_field_names_its_section(tmp_path):
     path = tmp_path / "bad.yaml"
-    path.write_text(edit(BASE, ("  controller_rate: 200.0",
-                                "  controller_rate: 200.0\n  bogus: 1")))
+    path.write_text(
+        edit(
+            BASE,
+            (
+                "  controller_rate: 200.0",
+                "  controller_rate: 200.0\n  bogus: 1",
+            ),
+        )
+    )
     with pytest.raises(ValueError, match="reproduction"):
         load_scenario(path)
 
@@ -208,12 +254,14 @@ def test_unknown_nested_field_names_its_section(tmp_path):
 def bad_frame(tmp_path_factory):
     folder = tmp_path_factory.mktemp("bad_frame")
     path = folder / "bad.yaml"
-    path.write_text(edit(
-        BASE,
-        (IMITATOR + FRAME, IMITATOR + FRAME.replace("tool", "gripper_tip")),
-        ("num_demonstrations: 4", "num_demonstrations: 1"),
-        ("duration: [5.5, 7.5]", "duration: [4.0, 4.0]"),
-    ))
+    path.write_text(
+        edit(
+            BASE,
+            (IMITATOR + FRAME, IMITATOR + FRAME.replace("tool", "gripper_tip")),
+            ("num_demonstrations: 4", "num_demonstrations: 1"),
+            ("duration: [5.5, 7.5]", "duration: [4.0, 4.0]"),
+        )
+    )
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         rc = main(["simulate", str(path), "--out", str(folder / "out")])
@@ -237,9 +285,17 @@ def test_bad_scenario_through_the_console_script(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(edit(BASE, ("capture: ground_truth", "capture: kinect")))
     result = subprocess.run(
-        [str(CONSOLE_SCRIPT), "simulate", str(path), "--out",
-         str(tmp_path / "out")],
-        capture_output=True, text=True, timeout=120, check=False,
+        [
+            str(CONSOLE_SCRIPT),
+            "simulate",
+            str(path),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
     )
     message = error_line(result.returncode, result.stderr, "simulate")
     assert "demonstration.capture" in message and "kinect" in message
@@ -290,7 +346,8 @@ def learn_fails(capsys, tmp_path, demos):
 def test_learn_good_demos_works(capsys, tmp_path, demo_files):
     # The baseline for the cases below: the same files learn fine.
     rc, out, _ = run_main(
-        capsys, ["learn", *demo_files, "-o", tmp_path / "model.npz"])
+        capsys, ["learn", *demo_files, "-o", tmp_path / "model.npz"]
+    )
     assert rc == 0, out
     assert (tmp_path / "model.npz").is_file()
 
@@ -317,8 +374,9 @@ def test_learn_nan_in_an_object(capsys, tmp_path, demo_files):
 
 def test_learn_mismatched_lengths(capsys, tmp_path, demo_files):
     demo = Demonstration.load(demo_files[0])
-    edited_npz(demo_files[0], demo_files[0],
-               end_effector=demo.end_effector[:-3])
+    edited_npz(
+        demo_files[0], demo_files[0], end_effector=demo.end_effector[:-3]
+    )
     message = learn_fails(capsys, tmp_path, demo_files)
     assert str(demo_files[0]) in message
     assert "end_effector" in message and "27" in message and "30" in message
@@ -327,11 +385,15 @@ def test_learn_mismatched_lengths(capsys, tmp_path, demo_files):
 def test_learn_one_sample(capsys, tmp_path, demo_files):
     demo = Demonstration.load(demo_files[0])
     edited_npz(
-        demo_files[0], demo_files[0], time=demo.time[:1],
+        demo_files[0],
+        demo_files[0],
+        time=demo.time[:1],
         end_effector=demo.end_effector[:1],
         object__cup=demo.objects["cup"][:1],
         object__target=demo.objects["target"][:1],
-        joints=demo.joints[:1], gripper=demo.gripper[:1])
+        joints=demo.joints[:1],
+        gripper=demo.gripper[:1],
+    )
     message = learn_fails(capsys, tmp_path, demo_files)
     assert str(demo_files[0]) in message
     assert "time" in message and "at least 2" in message
@@ -368,8 +430,9 @@ def test_inspect_other_format_version(capsys, tmp_path):
     assert out == ""
 
 
-def test_inspect_a_demonstration_instead_of_a_model(capsys, tmp_path,
-                                                     demo_files):
+def test_inspect_a_demonstration_instead_of_a_model(
+    capsys, tmp_path, demo_files
+):
     rc, _, err = run_main(capsys, ["inspect", demo_files[0]])
     message = error_line(rc, err, "inspect")
     assert str(demo_files[0]) in message and "TaskModel" in message
@@ -395,8 +458,12 @@ def assert_untouched(out):
     assert (out / "keep.txt").read_text() == "precious results\n"
     assert (out / "sub" / "more.txt").read_text() == "more\n"
     assert listing(out.parent) == [
-        "out", f"out/{MARKER}", "out/keep.txt", "out/sub",
-        "out/sub/more.txt"]
+        "out",
+        f"out/{MARKER}",
+        "out/keep.txt",
+        "out/sub",
+        "out/sub/more.txt",
+    ]
 
 
 def test_simulate_refuses_non_empty_out(capsys, occupied):
@@ -409,16 +476,18 @@ def test_simulate_refuses_non_empty_out(capsys, occupied):
 def test_reproduce_refuses_non_empty_out(capsys, occupied, tmp_path_factory):
     model = tmp_path_factory.mktemp("model") / "model.npz"
     learn_task([synthetic_demo(i) for i in range(3)]).save(model)
-    rc, _, err = run_main(capsys, [
-        "reproduce", BASE_PATH, "--model", model, "--out", occupied])
+    rc, _, err = run_main(
+        capsys, ["reproduce", BASE_PATH, "--model", model, "--out", occupied]
+    )
     message = error_line(rc, err, "reproduce")
     assert str(occupied) in message and "--overwrite" in message
     assert_untouched(occupied)
 
 
 @pytest.mark.parametrize("overwrite", [False, True])
-def test_out_of_the_current_folder_is_refused(capsys, tmp_path,
-                                              monkeypatch, overwrite):
+def test_out_of_the_current_folder_is_refused(
+    capsys, tmp_path, monkeypatch, overwrite
+):
     # --out . (or a folder holding the current one) would be replaced
     # wholesale: refused before anything runs, with or without --overwrite.
     work = tmp_path / "work"
@@ -429,8 +498,10 @@ def test_out_of_the_current_folder_is_refused(capsys, tmp_path,
     monkeypatch.chdir(work)
     flag = ["--overwrite"] if overwrite else []
     for out in (".", "..", work):
-        rc, _, err = run_main(capsys, ["reproduce", BASE_PATH, "--model",
-                                       model, "--out", out, *flag])
+        rc, _, err = run_main(
+            capsys,
+            ["reproduce", BASE_PATH, "--model", model, "--out", out, *flag],
+        )
         message = error_line(rc, err, "reproduce")
         assert "current folder" in message or "not empty" in message
     assert listing(work) == ["keep.txt", "model.npz"]
@@ -439,8 +510,18 @@ def test_out_of_the_current_folder_is_refused(capsys, tmp_path,
 def test_reproduce_refuses_an_out_that_holds_its_model(capsys, occupied):
     model = occupied / "model.npz"
     learn_task([synthetic_demo(i) for i in range(3)]).save(model)
-    rc, _, err = run_main(capsys, ["reproduce", BASE_PATH, "--model", model,
-                                   "--out", occupied, "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "reproduce",
+            BASE_PATH,
+            "--model",
+            model,
+            "--out",
+            occupied,
+            "--overwrite",
+        ],
+    )
     message = error_line(rc, err, "reproduce")
     assert "holds the input" in message and str(model) in message
     assert model.is_file() and (occupied / "keep.txt").is_file()
@@ -471,8 +552,9 @@ def test_learn_refuses_to_replace_a_model(capsys, tmp_path, demo_files):
     message = error_line(rc, err, "learn")
     assert f"{model} exists" in message and "--overwrite" in message
     assert model.read_bytes() == b"an older model"
-    rc, _, _ = run_main(capsys, ["learn", *demo_files, "-o", model,
-                                 "--overwrite"])
+    rc, _, _ = run_main(
+        capsys, ["learn", *demo_files, "-o", model, "--overwrite"]
+    )
     assert rc == 0
     assert TaskModel.load(model).num_demonstrations == 3
 
@@ -489,18 +571,20 @@ def test_inspect_plot_must_be_a_new_png(capsys, tmp_path):
     rc, _, err = run_main(capsys, ["inspect", model, "--plot", png])
     assert "--overwrite" in error_line(rc, err, "inspect")
     assert png.read_bytes() == b"old plot"
-    rc, _, _ = run_main(capsys, ["inspect", model, "--plot", png,
-                                 "--overwrite"])
+    rc, _, _ = run_main(
+        capsys, ["inspect", model, "--plot", png, "--overwrite"]
+    )
     assert rc == 0 and png.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_reproduce_a_model_of_other_objects_names_both_files(
-        capsys, tmp_path):
+def test_reproduce_a_model_of_other_objects_names_both_files(capsys, tmp_path):
     model = tmp_path / "model.npz"
     learn_task([synthetic_demo(i) for i in range(3)]).save(model)
     whiteboard = BASE_PATH.parent / "whiteboard.yaml"
-    rc, _, err = run_main(capsys, ["reproduce", whiteboard, "--model", model,
-                                   "--out", tmp_path / "out"])
+    rc, _, err = run_main(
+        capsys,
+        ["reproduce", whiteboard, "--model", model, "--out", tmp_path / "out"],
+    )
     message = error_line(rc, err, "reproduce")
     assert f"--model {model}" in message and str(whiteboard) in message
     assert "corner_0" in message
@@ -514,14 +598,18 @@ def test_reproduce_a_model_of_other_objects_names_both_files(
 def out_of_reach(tmp_path_factory):
     folder = tmp_path_factory.mktemp("far")
     path = folder / "far.yaml"
-    path.write_text(edit(
-        BASE,
-        ("target: [0.29, 0.21, 0.72]", "target: [0.29, 3.21, 0.72]"),
-        ("num_demonstrations: 4", "num_demonstrations: 2"),
-    ))
+    path.write_text(
+        edit(
+            BASE,
+            ("target: [0.29, 0.21, 0.72]", "target: [0.29, 3.21, 0.72]"),
+            ("num_demonstrations: 4", "num_demonstrations: 2"),
+        )
+    )
     out_text, err_text = io.StringIO(), io.StringIO()
-    with (contextlib.redirect_stdout(out_text),
-          contextlib.redirect_stderr(err_text)):
+    with (
+        contextlib.redirect_stdout(out_text),
+        contextlib.redirect_stderr(err_text),
+    ):
         rc = main(["simulate", str(path), "--out", str(folder / "out")])
     return path, folder / "out", rc, out_text.getvalue(), err_text.getvalue()
 
@@ -541,8 +629,12 @@ def test_out_of_reach_metrics(out_of_reach):
     assert metrics["success"] is False
     assert metrics["placement_error_m"] > 2.5  # the cup is nowhere near
     assert metrics["num_demonstrations"] == 2
-    for name in ("placement_error_m", "tilt_deg", "controller_update_us",
-                 "realtime_factor"):
+    for name in (
+        "placement_error_m",
+        "tilt_deg",
+        "controller_update_us",
+        "realtime_factor",
+    ):
         assert np.isfinite(metrics[name]), name
 
 
@@ -589,6 +681,7 @@ def test_crash_while_learning_leaves_nothing(monkeypatch, tmp_path):
 def test_crash_late_keeps_old_results_with_overwrite(monkeypatch, occupied):
     """A crash after most outputs are written, with --overwrite: the old
     folder is replaced only by a complete new one, so it survives."""
+
     def crash(model, path):
         raise RuntimeError("simulated crash while plotting")
 

@@ -65,7 +65,8 @@ def test_simulate_exits_0_and_prints_the_metrics(simulated):
     assert metrics["success"] is True
     assert printed(stdout, "success") == "True"
     assert float(printed(stdout, "placement_error_m")) == pytest.approx(
-        metrics["placement_error_m"], rel=1e-3)
+        metrics["placement_error_m"], rel=1e-3
+    )
     assert int(printed(stdout, "num_demonstrations")) == 4
     assert printed(stdout, "outputs") == str(out)
 
@@ -73,8 +74,7 @@ def test_simulate_exits_0_and_prints_the_metrics(simulated):
 def test_learn_writes_the_model_simulate_learned(simulated, learned):
     model_path, rc, stdout, stderr = learned
     assert rc == 0, stderr
-    assert stdout.startswith(
-        f"learned from 4 demonstrations -> {model_path}\n")
+    assert stdout.startswith(f"learned from 4 demonstrations -> {model_path}\n")
     model = TaskModel.load(model_path)
     # Same demonstrations and the scenario's learning settings are the
     # defaults: the CLI's model is the one `simulate` saved.
@@ -83,21 +83,29 @@ def test_learn_writes_the_model_simulate_learned(simulated, learned):
     assert model.relation_names == reference.relation_names
     assert model.duration == pytest.approx(reference.duration)
     for name in model.relation_names:
-        np.testing.assert_allclose(model.relations[name].means,
-                                   reference.relations[name].means,
-                                   atol=1e-12)
-        np.testing.assert_allclose(model.relations[name].variances,
-                                   reference.relations[name].variances,
-                                   atol=1e-12)
-    np.testing.assert_allclose(model.gripper.means, reference.gripper.means,
-                               atol=1e-12)
+        np.testing.assert_allclose(
+            model.relations[name].means,
+            reference.relations[name].means,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            model.relations[name].variances,
+            reference.relations[name].variances,
+            atol=1e-12,
+        )
+    np.testing.assert_allclose(
+        model.gripper.means, reference.gripper.means, atol=1e-12
+    )
 
 
 def closed_spans(text):
-    (line,) = [ln for ln in text.splitlines()
-               if ln.startswith("gripper closed: ")]
-    return [(float(a), float(b)) for a, b in
-            re.findall(r"(\d+\.\d+)-(\d+\.\d+) s", line)]
+    (line,) = [
+        ln for ln in text.splitlines() if ln.startswith("gripper closed: ")
+    ]
+    return [
+        (float(a), float(b))
+        for a, b in re.findall(r"(\d+\.\d+)-(\d+\.\d+) s", line)
+    ]
 
 
 def test_inspect_summarises_the_model(learned):
@@ -106,16 +114,17 @@ def test_inspect_summarises_the_model(learned):
     assert rc == 0, stderr
     model = TaskModel.load(model_path)
     assert stdout.startswith(
-        f"duration {model.duration:.2f} s, 4 demonstrations, "
-        f"bandwidth 0.200 s")
+        f"duration {model.duration:.2f} s, 4 demonstrations, bandwidth 0.200 s"
+    )
     for name in model.relation_names:
-        assert re.search(rf"^relation {name} - x_E: sigma ", stdout,
-                         re.MULTILINE), name
+        assert re.search(
+            rf"^relation {name} - x_E: sigma ", stdout, re.MULTILINE
+        ), name
     assert f"joints ({model.joints.dim})" in stdout
     # The closed span(s) agree with the learned gripper mean.
     spans = closed_spans(stdout)
     assert len(spans) == 1, spans  # one pick, one place
-    (start, end), = spans
+    ((start, end),) = spans
     assert 0.0 < start < end < model.duration
     t = model.gripper.times
     mean = model.gripper.mean(t)[:, 0]
@@ -136,8 +145,9 @@ def test_inspect_plot_writes_a_png(learned, tmp_path):
     assert f"plot: {png}" in stdout
 
 
-def test_reproduce_saved_model_same_situation_with_overwrite(simulated,
-                                                             tmp_path):
+def test_reproduce_saved_model_same_situation_with_overwrite(
+    simulated, tmp_path
+):
     """Reproducing the saved model in the scenario it was learned in gives
     the run `simulate` measured; --overwrite replaces an old folder."""
     out = tmp_path / "again"
@@ -145,8 +155,9 @@ def test_reproduce_saved_model_same_situation_with_overwrite(simulated,
     (out / MARKER).write_text("{}\n")  # an earlier run's output
     (out / "stale.txt").write_text("old run\n")
     model = simulated[0] / "task_model.npz"
-    rc, stdout, stderr = call(["reproduce", HUMAN, "--model", model,
-                               "--out", out, "--overwrite"])
+    rc, stdout, stderr = call(
+        ["reproduce", HUMAN, "--model", model, "--out", out, "--overwrite"]
+    )
     assert rc == 0, stderr
     assert not (out / "stale.txt").exists()
     metrics = json.loads((out / "metrics.json").read_text())
@@ -154,7 +165,8 @@ def test_reproduce_saved_model_same_situation_with_overwrite(simulated,
     assert metrics["success"] is True
     assert metrics["num_demonstrations"] == 4
     assert metrics["placement_error_m"] == pytest.approx(
-        first["placement_error_m"], abs=1e-6)
+        first["placement_error_m"], abs=1e-6
+    )
     assert "meshcat" in (out / "replay.html").read_text()
     assert (out / "reproduction.npz").is_file()
     assert printed(stdout, "success") == "True"
@@ -165,16 +177,21 @@ def test_reproduce_saved_model_on_the_robot(simulated, tmp_path):
     the swapped situation (the robot scenario demonstrates the same way)."""
     out = tmp_path / "robot"
     model = simulated[0] / "task_model.npz"
-    rc, stdout, stderr = call(["reproduce", ROBOT, "--model", model,
-                               "--out", out])
+    rc, stdout, stderr = call(
+        ["reproduce", ROBOT, "--model", model, "--out", out]
+    )
     assert rc == 0, stdout + stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["success"] is True
     assert metrics["placement_error_m"] < 0.02
     assert (out / "replay.html").stat().st_size > 100_000
     assert sorted(p.name for p in out.iterdir()) == [
-        MARKER, "metrics.json", "relations.png", "replay.html",
-        "reproduction.npz"]
+        MARKER,
+        "metrics.json",
+        "relations.png",
+        "replay.html",
+        "reproduction.npz",
+    ]
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)
@@ -196,9 +213,13 @@ def test_help_lists_every_subcommand(capsys):
 
 
 def test_console_script_help():
-    result = subprocess.run([str(CONSOLE_SCRIPT), "simulate", "--help"],
-                            capture_output=True, text=True, timeout=60,
-                            check=False)
+    result = subprocess.run(
+        [str(CONSOLE_SCRIPT), "simulate", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr
     assert "--overwrite" in result.stdout
 

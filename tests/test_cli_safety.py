@@ -41,16 +41,23 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 BASE = (SCENARIOS / "pick_and_place.yaml").read_text()
 CONSOLE_SCRIPT = Path(sys.executable).parent / "drake-imitation"
-IMITATOR_Q0 = ("  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]\n"
-               "\ndemonstration:")
+IMITATOR_Q0 = (
+    "  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]\n"
+    "\ndemonstration:"
+)
 
 
 def kind_of(path):
     """What is at `path`, without following a link: 'dir', 'file', ... ."""
     mode = os.lstat(path).st_mode
-    for test, name in ((stat.S_ISLNK, "link"), (stat.S_ISDIR, "dir"),
-                       (stat.S_ISREG, "file"), (stat.S_ISFIFO, "fifo"),
-                       (stat.S_ISSOCK, "socket"), (stat.S_ISCHR, "chardev")):
+    for test, name in (
+        (stat.S_ISLNK, "link"),
+        (stat.S_ISDIR, "dir"),
+        (stat.S_ISREG, "file"),
+        (stat.S_ISFIFO, "fifo"),
+        (stat.S_ISSOCK, "socket"),
+        (stat.S_ISCHR, "chardev"),
+    ):
         if test(mode):
             return name
     return "other"
@@ -60,8 +67,12 @@ def kind_of(path):
 def specials(tmp_path):
     """A FIFO, a socket, a character device (1, 3: what /dev/null is) and a
     link to a folder holding a file, all inside tmp_path."""
-    made = {"fifo": tmp_path / "fifo", "socket": tmp_path / "socket",
-            "chardev": tmp_path / "null", "link": tmp_path / "link"}
+    made = {
+        "fifo": tmp_path / "fifo",
+        "socket": tmp_path / "socket",
+        "chardev": tmp_path / "null",
+        "link": tmp_path / "link",
+    }
     os.mkfifo(made["fifo"])
     server = socket.socket(socket.AF_UNIX)
     server.bind(str(made["socket"]))
@@ -92,12 +103,17 @@ def snapshot(folder):
 @pytest.mark.parametrize("which", ["fifo", "socket", "chardev", "link"])
 @pytest.mark.parametrize("overwrite", [False, True])
 def test_out_that_is_not_a_real_folder_is_refused(
-        which, overwrite, specials, tmp_path, capsys):
+    which, overwrite, specials, tmp_path, capsys
+):
     if which not in specials:
         pytest.skip("mknod needs root")
     before = snapshot(tmp_path)
-    args = ["simulate", SCENARIOS / "pick_and_place.yaml",
-            "--out", specials[which]]
+    args = [
+        "simulate",
+        SCENARIOS / "pick_and_place.yaml",
+        "--out",
+        specials[which],
+    ]
     rc, _, err = run_main(capsys, args + ["--overwrite"] * overwrite)
     message = error_line(rc, err, "simulate")
     assert str(specials[which]) in message and "exists and is a" in message
@@ -106,40 +122,60 @@ def test_out_that_is_not_a_real_folder_is_refused(
 
 @pytest.mark.parametrize("which", ["fifo", "chardev", "link"])
 def test_sweep_out_that_is_not_a_real_folder_is_refused(
-        which, specials, tmp_path, capsys):
+    which, specials, tmp_path, capsys
+):
     if which not in specials:
         pytest.skip("mknod needs root")
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, [
-        "sweep", SCENARIOS / "pick_and_place.yaml", "--out",
-        specials[which], "--set", "learning.bandwidth=0.2"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "sweep",
+            SCENARIOS / "pick_and_place.yaml",
+            "--out",
+            specials[which],
+            "--set",
+            "learning.bandwidth=0.2",
+        ],
+    )
     assert "exists and is a" in error_line(rc, err, "sweep")
     assert snapshot(tmp_path) == before
 
 
 @pytest.mark.parametrize("which", ["fifo", "socket", "chardev", "link"])
 def test_output_file_that_is_not_a_regular_file_is_refused(
-        which, specials, tmp_path, capsys):
+    which, specials, tmp_path, capsys
+):
     if which not in specials:
         pytest.skip("mknod needs root")
     demo().save(tmp_path / "a.npz")
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, ["learn", tmp_path / "a.npz", "-o",
-                                   specials[which], "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        ["learn", tmp_path / "a.npz", "-o", specials[which], "--overwrite"],
+    )
     message = error_line(rc, err, "learn")
     assert str(specials[which]) in message and "not a regular file" in message
     assert snapshot(tmp_path) == before
 
 
 def test_overwrite_refuses_a_folder_this_project_did_not_write(
-        tmp_path, capsys):
+    tmp_path, capsys
+):
     home = tmp_path / "home"
     (home / ".git").mkdir(parents=True)
     (home / "thesis.tex").write_text("years of work\n")
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, [
-        "simulate", SCENARIOS / "pick_and_place.yaml", "--out", home,
-        "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "simulate",
+            SCENARIOS / "pick_and_place.yaml",
+            "--out",
+            home,
+            "--overwrite",
+        ],
+    )
     message = error_line(rc, err, "simulate")
     assert "was not written by drake-imitation" in message
     assert MARKER in message
@@ -147,15 +183,23 @@ def test_overwrite_refuses_a_folder_this_project_did_not_write(
 
 
 def test_overwrite_refuses_an_earlier_output_holding_a_special_file(
-        tmp_path, capsys):
+    tmp_path, capsys
+):
     out = tmp_path / "out"
     out.mkdir()
     (out / MARKER).write_text("{}\n")
     os.mkfifo(out / "pipe")
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, [
-        "simulate", SCENARIOS / "pick_and_place.yaml", "--out", out,
-        "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "simulate",
+            SCENARIOS / "pick_and_place.yaml",
+            "--out",
+            out,
+            "--overwrite",
+        ],
+    )
     message = error_line(rc, err, "simulate")
     assert "pipe" in message and "a FIFO" in message
     assert snapshot(tmp_path) == before
@@ -163,15 +207,22 @@ def test_overwrite_refuses_an_earlier_output_holding_a_special_file(
 
 def test_out_under_a_file_is_refused(tmp_path, capsys):
     (tmp_path / "file").write_text("x\n")
-    rc, _, err = run_main(capsys, [
-        "simulate", SCENARIOS / "pick_and_place.yaml",
-        "--out", tmp_path / "file" / "out"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "simulate",
+            SCENARIOS / "pick_and_place.yaml",
+            "--out",
+            tmp_path / "file" / "out",
+        ],
+    )
     assert "is not a folder" in error_line(rc, err, "simulate")
     assert listing(tmp_path) == ["file"]
 
 
 def test_reproduce_refuses_an_out_holding_a_model_the_directives_use(
-        tmp_path, capsys):
+    tmp_path, capsys
+):
     """An earlier output folder (marked) into which the user copied the
     table model that the scenario's directives now name by file://."""
     out = tmp_path / "out"
@@ -180,27 +231,44 @@ def test_reproduce_refuses_an_out_holding_a_model_the_directives_use(
     table = out / "table.sdf"
     table.write_bytes((ROOT / "models" / "table.sdf").read_bytes())
     scenario = tmp_path / "scenario.yaml"
-    scenario.write_text(edit(BASE, (
-        "file: package://drake_imitation/table.sdf",
-        f"file: file://{table}")))
+    scenario.write_text(
+        edit(
+            BASE,
+            (
+                "file: package://drake_imitation/table.sdf",
+                f"file: file://{table}",
+            ),
+        )
+    )
     model = tmp_path / "model.npz"
     learn_task([demo(i) for i in range(3)]).save(model)
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, ["reproduce", scenario, "--model", model,
-                                   "--out", out, "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        ["reproduce", scenario, "--model", model, "--out", out, "--overwrite"],
+    )
     message = error_line(rc, err, "reproduce")
     assert "holds the input" in message and str(table) in message
     assert snapshot(tmp_path) == before
 
 
 def test_learn_refuses_to_write_the_model_over_a_demonstration(
-        tmp_path, capsys):
+    tmp_path, capsys
+):
     for name, seed in (("a.npz", 0), ("b.npz", 1)):
         demo(seed).save(tmp_path / name)
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, [
-        "learn", tmp_path / "a.npz", tmp_path / "b.npz",
-        "-o", tmp_path / "a.npz", "--overwrite"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "learn",
+            tmp_path / "a.npz",
+            tmp_path / "b.npz",
+            "-o",
+            tmp_path / "a.npz",
+            "--overwrite",
+        ],
+    )
     message = error_line(rc, err, "learn")
     assert "is the input" in message
     assert snapshot(tmp_path) == before
@@ -210,14 +278,14 @@ def test_inspect_refuses_to_plot_over_its_model(tmp_path, capsys):
     model = tmp_path / "model.png"  # a model file named like a plot
     learn_task([demo(i) for i in range(3)]).save(model)
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, ["inspect", model, "--plot", model,
-                                   "--overwrite"])
+    rc, _, err = run_main(
+        capsys, ["inspect", model, "--plot", model, "--overwrite"]
+    )
     assert "is the input" in error_line(rc, err, "inspect")
     assert snapshot(tmp_path) == before
 
 
-def test_every_output_folder_is_marked_and_an_empty_one_is_replaced(
-        tmp_path):
+def test_every_output_folder_is_marked_and_an_empty_one_is_replaced(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     with output_folder(out, overwrite=True) as work:
@@ -240,7 +308,8 @@ def test_every_output_folder_is_marked_and_an_empty_one_is_replaced(
 
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EROFS])
 def test_a_failed_write_names_the_file_and_leaves_nothing(
-        code, tmp_path, capsys, monkeypatch):
+    code, tmp_path, capsys, monkeypatch
+):
     for i in range(3):
         demo(i).save(tmp_path / f"d{i}.npz")
     before = snapshot(tmp_path)
@@ -250,17 +319,23 @@ def test_a_failed_write_names_the_file_and_leaves_nothing(
 
     monkeypatch.setattr(np, "savez", fail)
     model = tmp_path / "model.npz"
-    rc, _, err = run_main(capsys, ["learn", *sorted(tmp_path.glob("d*")),
-                                   "-o", model])
+    rc, _, err = run_main(
+        capsys, ["learn", *sorted(tmp_path.glob("d*")), "-o", model]
+    )
     message = error_line(rc, err, "learn")
     assert message == f"{model}: {os.strerror(code)}"
     assert snapshot(tmp_path) == before
 
 
 def test_metrics_are_strict_json(tmp_path):
-    written = _write_metrics(tmp_path, {
-        "success": False, "placement_error_m": float("inf"),
-        "per_demo": [1.0, float("nan")]})
+    written = _write_metrics(
+        tmp_path,
+        {
+            "success": False,
+            "placement_error_m": float("inf"),
+            "per_demo": [1.0, float("nan")],
+        },
+    )
     text = (tmp_path / "metrics.json").read_text()
     assert "Infinity" not in text and "NaN" not in text
     on_disk = json.loads(text)
@@ -288,8 +363,7 @@ def refused(tmp_path, capsys, text, *needles, name="bad.yaml"):
     else:
         path.write_text(text)
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, ["simulate", path,
-                                   "--out", tmp_path / "out"])
+    rc, _, err = run_main(capsys, ["simulate", path, "--out", tmp_path / "out"])
     message = error_line(rc, err, "simulate")
     assert message.startswith(f"{path}: "), message
     for needle in needles:
@@ -302,90 +376,139 @@ REPRODUCTION = "  controller_rate: 200.0\n"
 SCENARIO_CASES = {
     "duration_tiny": (
         [("duration: [5.5, 7.5]", "duration: [1e-9, 1e-9]")],
-        ["demonstration.duration[0]", "1e-09", "outside its range [1, 120]"]),
+        ["demonstration.duration[0]", "1e-09", "outside its range [1, 120]"],
+    ),
     "duration_huge": (
         [("duration: [5.5, 7.5]", "duration: [1.0e+300, 1.0e+300]")],
-        ["demonstration.duration[0]", "outside its range"]),
+        ["demonstration.duration[0]", "outside its range"],
+    ),
     "a_thousand_demonstrations": (
         [("num_demonstrations: 4", "num_demonstrations: 1000")],
-        ["demonstration.num_demonstrations", "1000", "[1, 50]",
-         "scenario_limits.py"]),
+        [
+            "demonstration.num_demonstrations",
+            "1000",
+            "[1, 50]",
+            "scenario_limits.py",
+        ],
+    ),
     "sample_rate_huge": (
         [("sample_rate: 5.0", "sample_rate: 1.0e+300")],
-        ["demonstration.sample_rate", "outside its range"]),
+        ["demonstration.sample_rate", "outside its range"],
+    ),
     "controller_rate_huge": (
         [(REPRODUCTION, "  controller_rate: 1.0e+300\n")],
-        ["reproduction.controller_rate", "outside its range"]),
+        ["reproduction.controller_rate", "outside its range"],
+    ),
     "time_step_tiny": (
         [("directives:\n", "time_step: 1e-300\ndirectives:\n")],
-        ["time_step", "1e-300", "outside its range"]),
+        ["time_step", "1e-300", "outside its range"],
+    ),
     "placement_tolerance_nan": (
         [("learning:\n", "success:\n  placement_tolerance: .nan\nlearning:\n")],
-        ["success.placement_tolerance", "must be a finite number", "nan"]),
+        ["success.placement_tolerance", "must be a finite number", "nan"],
+    ),
     "speed_variation_huge": (
-        [("  duration: [5.5, 7.5]\n",
-          "  duration: [5.5, 7.5]\n  speed_variation: 1.0e+300\n")],
-        ["demonstration.speed_variation", "outside its range"]),
+        [
+            (
+                "  duration: [5.5, 7.5]\n",
+                "  duration: [5.5, 7.5]\n  speed_variation: 1.0e+300\n",
+            )
+        ],
+        ["demonstration.speed_variation", "outside its range"],
+    ),
     "placement_huge": (
         [("cup: [0.38, -0.16, 0.77]", "cup: [1.0e+300, -0.16, 0.77]")],
-        ["reproduction.placements.cup[0]", "outside its range"]),
+        ["reproduction.placements.cup[0]", "outside its range"],
+    ),
     "duplicate_top_level_key": (
-        [("learning:\n  bandwidth: 0.2\n",
-          "learning:\n  bandwidth: 0.2\nlearning:\n  bandwidth: 0.4\n")],
-        ["duplicate key 'learning'", "first on line"]),
+        [
+            (
+                "learning:\n  bandwidth: 0.2\n",
+                "learning:\n  bandwidth: 0.2\nlearning:\n  bandwidth: 0.4\n",
+            )
+        ],
+        ["duplicate key 'learning'", "first on line"],
+    ),
     "duplicate_nested_key": (
         [("  bandwidth: 0.2\n", "  bandwidth: 0.2\n  bandwidth: 0.4\n")],
-        ["duplicate key 'bandwidth'"]),
+        ["duplicate key 'bandwidth'"],
+    ),
     "carried_is_the_goal": (
         [("goal: target", "goal: cup")],
-        ["demonstration.goal", "carried"]),
+        ["demonstration.goal", "carried"],
+    ),
     "obstacle_on_the_cup": (
-        [(REPRODUCTION, REPRODUCTION + "  obstacles:\n  - {name: box, "
-          "shape: box, size: [0.05, 0.05, 0.05], position: [0.38, -0.16, "
-          "0.85]}\n")],
-        ["reproduction.obstacles[0]", "overlaps the object 'cup'"]),
+        [
+            (
+                REPRODUCTION,
+                REPRODUCTION + "  obstacles:\n  - {name: box, "
+                "shape: box, size: [0.05, 0.05, 0.05], position: [0.38, -0.16, "
+                "0.85]}\n",
+            )
+        ],
+        ["reproduction.obstacles[0]", "overlaps the object 'cup'"],
+    ),
     "initial_position_nan": (
         [(IMITATOR_Q0, IMITATOR_Q0.replace("[0.2,", "[.nan,"))],
-        ["imitator.initial_positions[0]", "finite"]),
+        ["imitator.initial_positions[0]", "finite"],
+    ),
     "initial_position_beyond_the_joint_limit": (
         [(IMITATOR_Q0, IMITATOR_Q0.replace("1.9,", "9.0,"))],
-        ["imitator.initial_positions[3]", "outside the joint's limits"]),
+        ["imitator.initial_positions[3]", "outside the joint's limits"],
+    ),
     "kp_nan": (
         [(IMITATOR_Q0, "  kp: .nan\n" + IMITATOR_Q0)],
-        ["imitator.kp", "finite"]),
+        ["imitator.kp", "finite"],
+    ),
     "extra_time_negative": (
         [(REPRODUCTION, REPRODUCTION + "  extra_time: -100\n")],
-        ["reproduction.extra_time", "-100", "outside its range [0, 60]"]),
+        ["reproduction.extra_time", "-100", "outside its range [0, 60]"],
+    ),
     "damping_nan": (
         [(REPRODUCTION, REPRODUCTION + "  damping: .nan\n")],
-        ["reproduction.damping", "finite"]),
+        ["reproduction.damping", "finite"],
+    ),
     "rest_variance_negative": (
         [(REPRODUCTION, REPRODUCTION + "  rest_variance: -1\n")],
-        ["reproduction.rest_variance", "outside its range"]),
+        ["reproduction.rest_variance", "outside its range"],
+    ),
     "grasp_stiffness_nan": (
         [("learning:\n", "grasp:\n  stiffness: .nan\nlearning:\n")],
-        ["grasp.stiffness", "finite"]),
+        ["grasp.stiffness", "finite"],
+    ),
     "object_that_is_not_a_model": (
         [("package://drake_imitation/cup.sdf", "/etc/passwd")],
-        ["objects[0].file", "cannot load /etc/passwd"]),
+        ["objects[0].file", "cannot load /etc/passwd"],
+    ),
 }
 
 
 @pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
-def test_bad_scenario_is_one_line_before_anything_runs(
-        case, tmp_path, capsys):
+def test_bad_scenario_is_one_line_before_anything_runs(case, tmp_path, capsys):
     replacements, needles = SCENARIO_CASES[case]
     refused(tmp_path, capsys, edit(BASE, *replacements), *needles)
 
 
-@pytest.mark.parametrize("file, old, new, field", [
-    ("whiteboard.yaml", "strokes: 4", "strokes: 1000000000",
-     "whiteboard.strokes"),
-    ("u_obstacle.yaml", "time_steps: 100", "time_steps: 1000000000",
-     "reproduction.planner.time_steps"),
-])
+@pytest.mark.parametrize(
+    "file, old, new, field",
+    [
+        (
+            "whiteboard.yaml",
+            "strokes: 4",
+            "strokes: 1000000000",
+            "whiteboard.strokes",
+        ),
+        (
+            "u_obstacle.yaml",
+            "time_steps: 100",
+            "time_steps: 1000000000",
+            "reproduction.planner.time_steps",
+        ),
+    ],
+)
 def test_sizes_that_would_run_for_hours_are_refused(
-        file, old, new, field, tmp_path, capsys):
+    file, old, new, field, tmp_path, capsys
+):
     text = edit((SCENARIOS / file).read_text(), (old, new))
     refused(tmp_path, capsys, text, field, "1000000000", "outside its range")
 
@@ -399,28 +522,44 @@ def test_a_malformed_model_file_is_named(tmp_path, capsys):
 
 def test_directives_that_include_themselves_are_refused(tmp_path, capsys):
     loop = tmp_path / "loop.dmd.yaml"
-    loop.write_text(f"directives:\n- add_directives:\n    file: file://{loop}"
-                    "\n")
-    text = edit(BASE, ("directives:\n", f"directives:\n- add_directives:\n"
-                                        f"    file: file://{loop}\n"))
+    loop.write_text(
+        f"directives:\n- add_directives:\n    file: file://{loop}\n"
+    )
+    text = edit(
+        BASE,
+        (
+            "directives:\n",
+            f"directives:\n- add_directives:\n    file: file://{loop}\n",
+        ),
+    )
     refused(tmp_path, capsys, text, "add_directives", "includes itself")
 
 
 def test_a_binary_scenario_is_refused(tmp_path, capsys):
     refused(tmp_path, capsys, b"\x89PNG\r\n\x1a\n\x00\xff\xfe", "not UTF-8")
-    rc, _, err = run_main(capsys, [
-        "sweep", tmp_path / "bad.yaml", "--out", tmp_path / "sweep"])
+    rc, _, err = run_main(
+        capsys, ["sweep", tmp_path / "bad.yaml", "--out", tmp_path / "sweep"]
+    )
     assert "not UTF-8" in error_line(rc, err, "sweep")
 
 
 def test_floats_are_read_as_yaml_1_2_like_drake_does():
-    scenario = load_scenario(data=edit(BASE, (
-        "  bandwidth: 0.2\n",
-        "  bandwidth: 0.2\n  relation_variance_floor: 1e-5\n")))
+    scenario = load_scenario(
+        data=edit(
+            BASE,
+            (
+                "  bandwidth: 0.2\n",
+                "  bandwidth: 0.2\n  relation_variance_floor: 1e-5\n",
+            ),
+        )
+    )
     assert scenario.learning.relation_variance_floor == 1e-5
     with pytest.raises(ScenarioError, match="expected int, got float"):
-        load_scenario(data=edit(BASE, ("num_demonstrations: 4",
-                                       "num_demonstrations: 4e0")))
+        load_scenario(
+            data=edit(
+                BASE, ("num_demonstrations: 4", "num_demonstrations: 4e0")
+            )
+        )
 
 
 def test_the_limits_are_documented_for_every_number():
@@ -438,8 +577,9 @@ def test_the_limits_are_documented_for_every_number():
 
 def learn_refused(tmp_path, capsys, demos, *needles, extra=()):
     before = snapshot(tmp_path)
-    rc, _, err = run_main(capsys, ["learn", *demos, "-o",
-                                   tmp_path / "model.npz", *extra])
+    rc, _, err = run_main(
+        capsys, ["learn", *demos, "-o", tmp_path / "model.npz", *extra]
+    )
     message = error_line(rc, err, "learn")
     for needle in needles:
         assert needle in message, (needle, message)
@@ -447,18 +587,23 @@ def learn_refused(tmp_path, capsys, demos, *needles, extra=()):
     return message
 
 
-@pytest.mark.parametrize("bandwidth, needle", [
-    ("1e-300", "under a twentieth of the largest sample spacing"),
-    ("1e300", "more than half the reference demonstration"),
-])
+@pytest.mark.parametrize(
+    "bandwidth, needle",
+    [
+        ("1e-300", "under a twentieth of the largest sample spacing"),
+        ("1e300", "more than half the reference demonstration"),
+    ],
+)
 def test_learn_refuses_a_bandwidth_that_cannot_work(
-        bandwidth, needle, tmp_path, capsys):
+    bandwidth, needle, tmp_path, capsys
+):
     paths = []
     for i in range(3):
         paths.append(tmp_path / f"d{i}.npz")
         demo(i).save(paths[-1])
-    learn_refused(tmp_path, capsys, paths, needle,
-                  extra=["--bandwidth", bandwidth])
+    learn_refused(
+        tmp_path, capsys, paths, needle, extra=["--bandwidth", bandwidth]
+    )
 
 
 def npz_with(path, **arrays):
@@ -467,18 +612,26 @@ def npz_with(path, **arrays):
 
 
 def test_a_demonstration_of_1e300_seconds_is_refused(tmp_path, capsys):
-    path = npz_with(tmp_path / "long.npz", time=np.array([0.0, 1e300]),
-                    end_effector=np.zeros((2, 3)))
-    learn_refused(tmp_path, capsys, [path], "time spans 1e+300 s",
-                  "at most 3600 s")
+    path = npz_with(
+        tmp_path / "long.npz",
+        time=np.array([0.0, 1e300]),
+        end_effector=np.zeros((2, 3)),
+    )
+    learn_refused(
+        tmp_path, capsys, [path], "time spans 1e+300 s", "at most 3600 s"
+    )
 
 
 def test_a_kind_of_raw_bytes_is_refused(tmp_path, capsys):
     path = tmp_path / "bytes.npz"
     with open(path, "wb") as f:
-        np.savez(f, kind=np.array(b"drake_imitation.Demonstration"),
-                 format_version=np.array(1), time=np.arange(3.0),
-                 end_effector=np.zeros((3, 3)))
+        np.savez(
+            f,
+            kind=np.array(b"drake_imitation.Demonstration"),
+            format_version=np.array(1),
+            time=np.arange(3.0),
+            end_effector=np.zeros((3, 3)),
+        )
     learn_refused(tmp_path, capsys, [path], "'kind' is not a string")
 
 
@@ -486,12 +639,12 @@ def test_a_header_declaring_a_trillion_rows_is_refused(tmp_path, capsys):
     path = tmp_path / "huge.npz"
     with zipfile.ZipFile(path, "w") as archive:
         with archive.open("time.npy", "w") as member:
-            np.lib.format.write_array_header_1_0(member, {
-                "descr": "<f8", "fortran_order": False,
-                "shape": (10**12,)})
+            np.lib.format.write_array_header_1_0(
+                member,
+                {"descr": "<f8", "fortran_order": False, "shape": (10**12,)},
+            )
             member.write(b"\0" * 64)
-    learn_refused(tmp_path, capsys, [path], "'time.npy' declares",
-                  "at most")
+    learn_refused(tmp_path, capsys, [path], "'time.npy' declares", "at most")
 
 
 def test_a_deflate_bomb_is_refused_before_it_is_unpacked(tmp_path, capsys):
@@ -517,9 +670,13 @@ def test_a_member_that_is_not_an_array_is_refused(tmp_path, capsys):
 
 def short_scenario(tmp_path):
     path = tmp_path / "short.yaml"
-    path.write_text(edit(BASE, ("num_demonstrations: 4",
-                                "num_demonstrations: 1"),
-                         ("duration: [5.5, 7.5]", "duration: [4.0, 4.0]")))
+    path.write_text(
+        edit(
+            BASE,
+            ("num_demonstrations: 4", "num_demonstrations: 1"),
+            ("duration: [5.5, 7.5]", "duration: [4.0, 4.0]"),
+        )
+    )
     return path
 
 
@@ -527,9 +684,17 @@ def start_and_wait_for_work(tmp_path, out):
     """Starts `simulate` on a short scenario; returns the process once its
     temporary output folder exists and it is simulating."""
     process = subprocess.Popen(
-        [str(CONSOLE_SCRIPT), "simulate", str(short_scenario(tmp_path)),
-         "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            str(CONSOLE_SCRIPT),
+            "simulate",
+            str(short_scenario(tmp_path)),
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120
     while not list(tmp_path.glob(f".out{TEMPORARY}.*")):
         assert process.poll() is None, process.communicate()
@@ -539,10 +704,13 @@ def start_and_wait_for_work(tmp_path, out):
     return process
 
 
-@pytest.mark.parametrize("signum, status, word", [
-    (signal.SIGINT, 130, "interrupted"),
-    (signal.SIGTERM, 143, "terminated"),
-])
+@pytest.mark.parametrize(
+    "signum, status, word",
+    [
+        (signal.SIGINT, 130, "interrupted"),
+        (signal.SIGTERM, 143, "terminated"),
+    ],
+)
 def test_a_signal_ends_the_run_cleanly(signum, status, word, tmp_path):
     process = start_and_wait_for_work(tmp_path, tmp_path / "out")
     process.send_signal(signum)
@@ -550,8 +718,9 @@ def test_a_signal_ends_the_run_cleanly(signum, status, word, tmp_path):
     assert process.returncode == status, err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if not ln.startswith("INFO:drake")]
-    assert lines == [f"drake-imitation simulate: {word}"
-                     + lines[0].partition(word)[2]], lines
+    assert lines == [
+        f"drake-imitation simulate: {word}" + lines[0].partition(word)[2]
+    ], lines
     assert listing(tmp_path) == ["short.yaml"]
 
 
@@ -566,12 +735,14 @@ def test_after_sigkill_the_next_run_into_the_same_place_cleans_up(tmp_path):
     # process), stay.
     other = tmp_path / f".other{TEMPORARY}.x"
     other.mkdir()
-    (other / MARKER).write_text(json.dumps(
-        {"pid": 2**22 + 1, "host": socket.gethostname()}))
+    (other / MARKER).write_text(
+        json.dumps({"pid": 2**22 + 1, "host": socket.gethostname()})
+    )
     alive = tmp_path / f".out{TEMPORARY}.alive"
     alive.mkdir()
-    (alive / MARKER).write_text(json.dumps(
-        {"pid": os.getpid(), "host": socket.gethostname()}))
+    (alive / MARKER).write_text(
+        json.dumps({"pid": os.getpid(), "host": socket.gethostname()})
+    )
     with output_folder(out):
         pass
     assert not left.exists()
@@ -582,14 +753,23 @@ def test_after_sigkill_the_next_run_into_the_same_place_cleans_up(tmp_path):
 
 
 def test_experiments_with_an_unknown_name_is_one_line(tmp_path, capsys):
-    rc, _, err = run_main(capsys, ["experiments", "--out", tmp_path / "r",
-                                   "--only", "no_such_experiment"])
+    rc, _, err = run_main(
+        capsys,
+        [
+            "experiments",
+            "--out",
+            tmp_path / "r",
+            "--only",
+            "no_such_experiment",
+        ],
+    )
     assert "no_such_experiment" in error_line(rc, err, "experiments")
     assert listing(tmp_path) == []
 
 
 def test_a_bug_is_one_line_and_debug_shows_the_traceback(
-        tmp_path, capsys, monkeypatch):
+    tmp_path, capsys, monkeypatch
+):
     import drake_imitation.core.learning as learning
 
     def bug(*args, **kwargs):
@@ -600,9 +780,11 @@ def test_a_bug_is_one_line_and_debug_shows_the_traceback(
     args = ["learn", tmp_path / "a.npz", "-o", tmp_path / "m.npz"]
     rc, _, err = run_main(capsys, args)
     assert rc == 1
-    assert err == ("drake-imitation learn: internal error: TypeError: an "
-                   "unexpected problem (a bug; --debug shows the "
-                   "traceback)\n")
+    assert err == (
+        "drake-imitation learn: internal error: TypeError: an "
+        "unexpected problem (a bug; --debug shows the "
+        "traceback)\n"
+    )
     rc, _, err = run_main(capsys, [*args, "--debug"])
     assert rc == 1 and "Traceback" in err and "TypeError" in err
     assert listing(tmp_path) == ["a.npz"]
@@ -613,5 +795,7 @@ def test_usage_errors_are_one_line(capsys):
         run_main(capsys, ["bench", "--repeats", "0"])
     assert info.value.code == 2
     err = capsys.readouterr().err
-    assert err == ("drake-imitation bench: error: argument --repeats: must "
-                   "be in [1, 10000], got 0 (--help for usage)\n")
+    assert err == (
+        "drake-imitation bench: error: argument --repeats: must "
+        "be in [1, 10000], got 0 (--help for usage)\n"
+    )

@@ -18,12 +18,15 @@ def compiled_functions():
     """(module, name, dispatcher) of every compiled function defined in
     the package, wherever it is."""
     out = []
-    for info in pkgutil.walk_packages(drake_imitation.__path__,
-                                      "drake_imitation."):
+    for info in pkgutil.walk_packages(
+        drake_imitation.__path__, "drake_imitation."
+    ):
         module = importlib.import_module(info.name)
         for name, value in vars(module).items():
-            if (isinstance(value, CPUDispatcher)
-                    and value.py_func.__module__ == module.__name__):
+            if (
+                isinstance(value, CPUDispatcher)
+                and value.py_func.__module__ == module.__name__
+            ):
                 out.append((module, name, value))
     return out
 
@@ -35,7 +38,8 @@ def test_every_compiled_function_is_a_kernel():
     found = compiled_functions()
     assert len(found) >= 9, [name for _, name, _ in found]
     assert {module.__name__ for module, _, _ in found} == {
-        "drake_imitation.core.kernels"}
+        "drake_imitation.core.kernels"
+    }
 
 
 def test_nothing_is_compiled_or_imported_at_import():
@@ -49,8 +53,13 @@ def test_nothing_is_compiled_or_imported_at_import():
         "    kernels.incremental_step, kernels.cholesky_solve))\n"
         "drake_imitation.Demonstration, drake_imitation.load_scenario\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT,
-                            capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 0, result.stderr
 
 
@@ -94,7 +103,12 @@ after = signatures()
 assert after == before and set(after.values()) == {1}, (before, after)
 print(len(after), "compiled functions, one signature each")
 """
-    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT,
-                            capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     assert "one signature each" in result.stdout

@@ -237,8 +237,9 @@ def test_npy_file(tmp_path):
         Demonstration.load(path)
 
 
-@pytest.mark.parametrize("content", [b"cup, target\n0.1, 0.2\n",
-                                     b"\x80\x04K\x01."])
+@pytest.mark.parametrize(
+    "content", [b"cup, target\n0.1, 0.2\n", b"\x80\x04K\x01."]
+)
 def test_text_or_pickle_is_not_an_npz(tmp_path, content):
     # Not "contains pickled data ... load it unsafely": a plain refusal.
     path = tmp_path / "demo.npz"

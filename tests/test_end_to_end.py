@@ -93,8 +93,7 @@ def test_placement_remeasured_from_the_log(run):
     place_height = run.scenario.demonstration.place_height
     assert height == pytest.approx(place_height, abs=0.01)
     # And the log's target is where the scenario put it.
-    np.testing.assert_allclose(run.log.objects["target"][-1], target,
-                               atol=1e-9)
+    np.testing.assert_allclose(run.log.objects["target"][-1], target, atol=1e-9)
 
 
 def test_grasped_once_never_dropped(run):
@@ -106,11 +105,13 @@ def test_grasped_once_never_dropped(run):
     closed = run.log.gripper >= 0.5
     edges = np.flatnonzero(np.diff(closed.astype(int)))
     assert len(edges) == 2 and not closed[0] and not closed[-1], (
-        f"gripper switches at t = {run.log.time[edges + 1]}")
+        f"gripper switches at t = {run.log.time[edges + 1]}"
+    )
     # ... the cup stays with the hand while it is closed ...
     grasp = run.scenario.grasp
     distance = np.linalg.norm(
-        run.log.objects["cup"] - run.log.end_effector, axis=1)
+        run.log.objects["cup"] - run.log.end_effector, axis=1
+    )
     assert distance[closed].max() < grasp.break_distance
     # ... it is lifted off the table (carried, not pushed) ...
     cup = run.log.objects["cup"]
@@ -129,7 +130,8 @@ def test_path_is_not_a_replay_of_a_demonstration(run):
 def test_cup_starts_where_no_demonstration_had_it(run):
     start = run.log.objects["cup"][0]
     np.testing.assert_allclose(
-        start, run.scenario.reproduction.placements["cup"], atol=1e-6)
+        start, run.scenario.reproduction.placements["cup"], atol=1e-6
+    )
     for i, demo in enumerate(run.demos):
         assert horizontal(start, demo.objects["cup"][0]) > 0.03, i
 
@@ -165,8 +167,9 @@ def shifted_joints(model, offset):
     return TaskModel(
         duration=model.duration,
         relations=dict(model.relations),
-        joints=GaussianTrack(joints.times, joints.means + offset,
-                             joints.variances),
+        joints=GaussianTrack(
+            joints.times, joints.means + offset, joints.variances
+        ),
         gripper=model.gripper,
         bandwidth=model.bandwidth,
         num_demonstrations=model.num_demonstrations,
@@ -174,8 +177,9 @@ def shifted_joints(model, offset):
 
 
 def rerun_with_shifted_joints(run):
-    result = run_reproduction(load_scenario(run.path),
-                              shifted_joints(run.model, 0.3))
+    result = run_reproduction(
+        load_scenario(run.path), shifted_joints(run.model, 0.3)
+    )
     return result["log"]
 
 
@@ -184,8 +188,9 @@ def test_robot_reproduction_ignores_the_joint_relation(robot):
     log = rerun_with_shifted_joints(robot)
     np.testing.assert_array_equal(log.time, robot.log.time)
     np.testing.assert_allclose(log.joints, robot.log.joints, atol=1e-9)
-    np.testing.assert_allclose(log.end_effector, robot.log.end_effector,
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        log.end_effector, robot.log.end_effector, atol=1e-9
+    )
 
 
 def test_human_reproduction_uses_the_joint_relation(human):

@@ -30,23 +30,40 @@ def synthetic_demos(count=4, seed=0):
     demos = []
     for _ in range(count):
         cup = np.array([0.35, -0.5, 0.77]) + rng.uniform(-0.04, 0.04, 3) * [
-            1, 1, 0]
+            1,
+            1,
+            0,
+        ]
         target = np.array([0.35, 0.5, 0.72]) + rng.uniform(-0.04, 0.04, 3) * [
-            1, 1, 0]
+            1,
+            1,
+            0,
+        ]
         motion = pick_and_place_motion(
-            rng, home=home, grasp=cup, place=target + [0, 0, 0.05],
-            duration=rng.uniform(7.0, 9.0))
+            rng,
+            home=home,
+            grasp=cup,
+            place=target + [0, 0, 0.05],
+            duration=rng.uniform(7.0, 9.0),
+        )
         step = 20  # 100 Hz -> 5 Hz
         t = motion.time[::step]
-        demos.append(Demonstration(
-            t, motion.hand[::step],
-            {"cup": np.tile(cup, (len(t), 1)),
-             "target": np.tile(target, (len(t), 1))},
-            gripper=motion.gripper[::step]))
+        demos.append(
+            Demonstration(
+                t,
+                motion.hand[::step],
+                {
+                    "cup": np.tile(cup, (len(t), 1)),
+                    "target": np.tile(target, (len(t), 1)),
+                },
+                gripper=motion.gripper[::step],
+            )
+        )
     return demos
 
 
 # --- baselines on synthetic demonstrations (no Drake) -------------------
+
 
 def test_promp_starts_at_the_demo_start_and_passes_the_new_via_points():
     pytest.importorskip("movement_primitives")
@@ -70,15 +87,16 @@ def test_promp_starts_at_the_demo_start_and_passes_the_new_via_points():
     np.testing.assert_allclose(path.end_effector[0], start, atol=0.003)
     s_close, s_open = grasp_phases(demos)
     s = path.time / path.time[-1]
-    at_close = [np.interp(s_close, s, path.end_effector[:, k])
-                for k in range(3)]
+    at_close = [
+        np.interp(s_close, s, path.end_effector[:, k]) for k in range(3)
+    ]
     # The demonstrations grasp 0-1 mm from the cup: the hand is at the new
     # cup where the demonstrations closed, though it is 14 cm from theirs.
     assert np.linalg.norm(np.subtract(at_close, objects["cup"])) < 0.006
-    at_open = [np.interp(s_open, s, path.end_effector[:, k])
-               for k in range(3)]
-    np.testing.assert_allclose(at_open, np.add(objects["target"],
-                                               [0, 0, 0.05]), atol=0.006)
+    at_open = [np.interp(s_open, s, path.end_effector[:, k]) for k in range(3)]
+    np.testing.assert_allclose(
+        at_open, np.add(objects["target"], [0, 0, 0.05]), atol=0.006
+    )
     closed = s[path.gripper >= 0.5]
     assert closed.min() < s_close + 0.05 and closed.max() > s_open - 0.05
     assert "start" in path.given and "cup" in path.given
@@ -93,8 +111,9 @@ def test_gmr_reproduces_the_demonstrated_mean_from_the_demo_start():
     assert np.all(np.isfinite(path.end_effector))
     # Mixture regression blends the components near s = 0 (the rest at
     # home with the start of the reach): 1.4 cm off, measured.
-    np.testing.assert_allclose(path.end_effector[0],
-                               demos[0].end_effector[0], atol=0.02)
+    np.testing.assert_allclose(
+        path.end_effector[0], demos[0].end_effector[0], atol=0.02
+    )
     assert abs(path.time[-1] - np.mean([d.duration for d in demos])) < 1e-9
     assert path.gripper.max() >= 0.5 > path.gripper[0]
     assert "nothing" in path.given
@@ -109,23 +128,30 @@ def test_baseline_bad_input():
     demos = synthetic_demos(2)
     with pytest.raises(ImitationError, match="unknown baseline 'dmp'"):
         plan_baseline("dmp", demos, np.zeros(3), {})
-    never = Demonstration(demos[0].time, demos[0].end_effector,
-                          demos[0].objects,
-                          gripper=np.zeros(demos[0].num_samples))
-    with pytest.raises(ImitationError, match="demonstration 1: the gripper "
-                       "never closes"):
+    never = Demonstration(
+        demos[0].time,
+        demos[0].end_effector,
+        demos[0].objects,
+        gripper=np.zeros(demos[0].num_samples),
+    )
+    with pytest.raises(
+        ImitationError, match="demonstration 1: the gripper never closes"
+    ):
         grasp_phases([demos[0], never])
     with pytest.raises(ImitationError, match="at least one"):
         grasp_phases([])
 
 
 def test_baselines_module_imports_no_pydrake():
-    code = ("import sys, drake_imitation.experiments.baselines\n"
-            "assert 'pydrake' not in sys.modules\n")
+    code = (
+        "import sys, drake_imitation.experiments.baselines\n"
+        "assert 'pydrake' not in sys.modules\n"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
 # --- the measured run -------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def experiments(tmp_path_factory):
@@ -143,13 +169,21 @@ def experiments(tmp_path_factory):
 
     plan = Plan(
         scenarios=[
-            ("pick_and_place", "Fig. 4", "the pick-and-place, 2 demos",
-             small("pick_and_place")),
+            (
+                "pick_and_place",
+                "Fig. 4",
+                "the pick-and-place, 2 demos",
+                small("pick_and_place"),
+            ),
             ("not_shipped", "Fig. 99", "a scenario that is not there", None),
             ("whiteboard", "Fig. 8", "wiping, 2 demos", small("whiteboard")),
         ],
-        study=(load_scenario(SCENARIOS / "convergence.yaml"), (1, 2), (0,),
-               available_baselines()),
+        study=(
+            load_scenario(SCENARIOS / "convergence.yaml"),
+            (1, 2),
+            (0,),
+            available_baselines(),
+        ),
         quick=True,
     )
     out = tmp_path_factory.mktemp("experiments") / "report"
@@ -190,19 +224,22 @@ def test_baselines_and_ours_on_the_same_placements(experiments):
     methods = {(r["method"], r["placement_set"]) for r in rows}
     from drake_imitation.experiments.convergence import BEYOND, INSIDE
 
-    assert methods == {(m, p) for m in ("ours", "promp", "gmr")
-                       for p in (INSIDE, BEYOND)}
+    assert methods == {
+        (m, p) for m in ("ours", "promp", "gmr") for p in (INSIDE, BEYOND)
+    }
     for row in rows:
         assert row["runs"] == 1 and row["given"]
     for run in study["runs"] + experiments[0]["study"]["runs"]:
         assert np.isfinite(run["placement_error_m"]) or run["error"]
     for row in rows:
         if row["method"] == "ours":
-            assert row["failed_runs"] == 0 and np.isfinite(
-                row["mean_error_m"])
+            assert row["failed_runs"] == 0 and np.isfinite(row["mean_error_m"])
     ours = study["runs"][-1]
-    inside = [r for r in rows if r["method"] == "ours"
-              and r["placement_set"] == INSIDE][0]
+    inside = [
+        r
+        for r in rows
+        if r["method"] == "ours" and r["placement_set"] == INSIDE
+    ][0]
     assert inside["mean_error_m"] == ours["placement_error_m"]
 
 
@@ -228,17 +265,26 @@ def test_report_fills_every_table(experiments):
         previous = is_row
     for widths in tables:
         assert len(set(widths)) == 1, widths
-    for section in ("Pick-and-place scenarios", "Whiteboard scenarios",
-                    "Convergence over demonstrations (Fig. 6)",
-                    "Baselines on the same demonstrations", "## Figures"):
+    for section in (
+        "Pick-and-place scenarios",
+        "Whiteboard scenarios",
+        "Convergence over demonstrations (Fig. 6)",
+        "Baselines on the same demonstrations",
+        "## Figures",
+    ):
         assert section in text
     assert "not available (no scenario file shipped)" in text
     assert results["errors"] == {}
-    for name in ("convergence_runs.csv", "baseline_runs.csv",
-                 "results.json", "figures/fig06_convergence.png",
-                 "figures/fig04_paths.png", "figures/fig08_whiteboard.png",
-                 "scenarios/pick_and_place/metrics.json",
-                 "scenarios/whiteboard/metrics.json"):
+    for name in (
+        "convergence_runs.csv",
+        "baseline_runs.csv",
+        "results.json",
+        "figures/fig06_convergence.png",
+        "figures/fig04_paths.png",
+        "figures/fig08_whiteboard.png",
+        "scenarios/pick_and_place/metrics.json",
+        "scenarios/whiteboard/metrics.json",
+    ):
         assert (out / name).stat().st_size > 0, name
     csv_rows = (out / "convergence_runs.csv").read_text().splitlines()
     assert len(csv_rows) == 1 + 2
@@ -261,15 +307,25 @@ def test_report_refuses_to_overwrite(experiments, tmp_path):
 
 # --- bad input --------------------------------------------------------------
 
+
 def run_cli(*args):
     return subprocess.run(
         [sys.executable, "-m", "drake_imitation.cli", *args],
-        capture_output=True, text=True, cwd=ROOT, timeout=300)
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
 
 
 def test_cli_unknown_experiment(tmp_path):
-    result = run_cli("experiments", "--out", str(tmp_path / "r"),
-                     "--only", "pick_and_place,bogus")
+    result = run_cli(
+        "experiments",
+        "--out",
+        str(tmp_path / "r"),
+        "--only",
+        "pick_and_place,bogus",
+    )
     assert result.returncode == 2
     assert result.stderr.count("\n") == 1
     assert "unknown experiment 'bogus'" in result.stderr
@@ -312,8 +368,9 @@ def test_study_bad_settings():
         check_study(board, (1,), (0,), ())
     missing = copy.deepcopy(scenario)
     del missing.reproduction.placements["target"]
-    with pytest.raises(ImitationError, match="reproduction.placements has "
-                       "no 'target'"):
+    with pytest.raises(
+        ImitationError, match="reproduction.placements has no 'target'"
+    ):
         check_study(missing, (1,), (0,), ())
 
 
@@ -323,29 +380,45 @@ def test_convergence_scenario_is_a_1_m_carry_within_reach():
     scenario = load_scenario(SCENARIOS / "convergence.yaml")
     boxes = scenario.demonstration.placements
     centre = {k: (np.add(b.low, b.high) / 2) for k, b in boxes.items()}
-    assert 0.9 <= np.linalg.norm(centre["cup"][:2] - centre["target"][:2]
-                                 ) <= 1.1
+    assert (
+        0.9 <= np.linalg.norm(centre["cup"][:2] - centre["target"][:2]) <= 1.1
+    )
     new = scenario.reproduction.placements
-    assert 0.9 <= np.linalg.norm(np.subtract(new["cup"], new["target"])[:2]
-                                 ) <= 1.2
+    assert (
+        0.9 <= np.linalg.norm(np.subtract(new["cup"], new["target"])[:2]) <= 1.2
+    )
 
 
 def test_report_row_of_a_global_run_without_a_plan():
     from drake_imitation.experiments.report_markdown import render_report
 
     failure = "no plan within reproduction.planner.budget_s = 0.5 s"
-    results = {"quick": True, "wall_s": 60.0, "study": None, "figures": [],
-               "scenarios": [{
-                   "name": "u_obstacle", "figure": "Fig. 10",
-                   "what": "a U-shaped obstacle", "wall_s": 12.0,
-                   "metrics": {"success": False,
-                               "planning_failure": failure}}]}
+    results = {
+        "quick": True,
+        "wall_s": 60.0,
+        "study": None,
+        "figures": [],
+        "scenarios": [
+            {
+                "name": "u_obstacle",
+                "figure": "Fig. 10",
+                "what": "a U-shaped obstacle",
+                "wall_s": 12.0,
+                "metrics": {"success": False, "planning_failure": failure},
+            }
+        ],
+    }
     text = render_report(results)
-    header, _, row = [line for line in text.splitlines()
-                      if line.startswith("|")]
+    header, _, row = [
+        line for line in text.splitlines() if line.startswith("|")
+    ]
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[:4] == ["u_obstacle", "Fig. 10", "a U-shaped obstacle",
-                         "failure"]
+    assert cells[:4] == [
+        "u_obstacle",
+        "Fig. 10",
+        "a U-shaped obstacle",
+        "failure",
+    ]
     assert cells[4] == "no plan: " + failure
     assert cells[5:9] == ["not measured"] * 4
     assert row.count("|") == header.count("|")

@@ -40,9 +40,7 @@ def test_damped_least_squares_tends_to_pseudo_inverse():
     errors = [
         np.linalg.norm(damped_least_squares(J, lam) - pinv) for lam in lams
     ]
-    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), (
-        errors
-    )
+    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
     # The error is O(lambda^2): tiny at 1e-6.
     assert errors[-1] < 1e-9 * np.linalg.norm(pinv)
     np.testing.assert_allclose(
@@ -64,7 +62,9 @@ def test_damped_least_squares_square_undamped_is_inverse():
     rng = np.random.default_rng(3)
     J = _well_conditioned(rng, 3, 3)
     np.testing.assert_allclose(
-        damped_least_squares(J, 0.0), np.linalg.inv(J), rtol=1e-10,
+        damped_least_squares(J, 0.0),
+        np.linalg.inv(J),
+        rtol=1e-10,
         atol=1e-12,
     )
 
@@ -157,8 +157,9 @@ def test_three_joint_single_relation_maps_exactly():
         [task_information(J, 1.0 / sigma, delta / sigma, lam)], np.inf
     )
     np.testing.assert_allclose(step, A @ delta, rtol=1e-9)
-    np.testing.assert_allclose(cov, A @ np.diag(sigma) @ A.T, rtol=1e-9,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        cov, A @ np.diag(sigma) @ A.T, rtol=1e-9, atol=1e-15
+    )
 
 
 # ------------------------------------------------------- 7 joints
@@ -177,9 +178,7 @@ def test_seven_joints_task_only_without_rest_prior_is_singular():
     for seed in range(200):
         J, sigmas, deltas = _seven_joint_problem(seed)
         p = 1.0 / sigmas
-        term = task_information(
-            J, p.sum(axis=0), (p * deltas).sum(axis=0), 0.1
-        )
+        term = task_information(J, p.sum(axis=0), (p * deltas).sum(axis=0), 0.1)
         assert np.linalg.matrix_rank(term[0]) == 3
         try:
             step, _ = fuse([term], rest_variance=np.inf)
@@ -195,13 +194,14 @@ def test_seven_joints_task_only_is_rank_deficient_information():
     J, sigmas, deltas = _seven_joint_problem(0)
     p = 1.0 / sigmas
     Lambda, eta = task_information(
-        J, p.sum(axis=0), (p * deltas).sum(axis=0), 0.1)
-    np.testing.assert_allclose(Lambda, Lambda.T, atol=1e-9 * abs(
-        Lambda).max())
+        J, p.sum(axis=0), (p * deltas).sum(axis=0), 0.1
+    )
+    np.testing.assert_allclose(Lambda, Lambda.T, atol=1e-9 * abs(Lambda).max())
     assert np.linalg.matrix_rank(Lambda) == 3
     null = np.linalg.svd(J)[2][3:]  # (4, 7) basis of J's null space
-    np.testing.assert_allclose(Lambda @ null.T, 0.0,
-                               atol=1e-9 * abs(Lambda).max())
+    np.testing.assert_allclose(
+        Lambda @ null.T, 0.0, atol=1e-9 * abs(Lambda).max()
+    )
     np.testing.assert_allclose(null @ eta, 0.0, atol=1e-9 * abs(eta).max())
 
 
@@ -212,21 +212,21 @@ def test_seven_joints_rest_prior_solves_the_task():
     target = (deltas / sigmas).sum(axis=0) / (1.0 / sigmas).sum(axis=0)
     errors = []
     for rest_variance, lam in [
-        (1e-2, 1e-1), (1.0, 1e-2), (1e2, 1e-3), (1e4, 1e-4),
+        (1e-2, 1e-1),
+        (1.0, 1e-2),
+        (1e2, 1e-3),
+        (1e4, 1e-4),
     ]:
-        term = task_information(
-            J, p.sum(axis=0), (p * deltas).sum(axis=0), lam
-        )
+        term = task_information(J, p.sum(axis=0), (p * deltas).sum(axis=0), lam)
         step, cov = fuse([term], rest_variance=rest_variance)
         assert np.all(np.isfinite(step)) and np.all(np.isfinite(cov))
         errors.append(np.linalg.norm(J @ step - target))
-    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), (
-        errors
-    )
+    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
     np.testing.assert_allclose(J @ step, target, rtol=1e-6, atol=1e-8)
     # The rest prior picks the minimum-norm joint step.
-    np.testing.assert_allclose(step, np.linalg.pinv(J) @ target, rtol=1e-5,
-                               atol=1e-8)
+    np.testing.assert_allclose(
+        step, np.linalg.pinv(J) @ target, rtol=1e-5, atol=1e-8
+    )
 
 
 # ------------------------------------------ product of two Gaussians
@@ -245,33 +245,35 @@ def test_product_of_two_diagonal_gaussians_is_textbook():
     expected_mean = (mu1 / s1 + mu2 / s2) / (1.0 / s1 + 1.0 / s2)
     expected_var = 1.0 / (1.0 / s1 + 1.0 / s2)
     np.testing.assert_allclose(mean, expected_mean, rtol=1e-12)
-    np.testing.assert_allclose(cov, np.diag(expected_var), rtol=1e-12,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        cov, np.diag(expected_var), rtol=1e-12, atol=1e-15
+    )
 
 
 def test_product_of_two_one_dimensional_gaussians():
     mu1, s1, mu2, s2 = 0.3, 0.04, -0.5, 0.25
     one = np.eye(1)
-    mean, cov = fuse([
-        task_information(one, [1.0 / s1], [mu1 / s1], 0.0),
-        task_information(one, [1.0 / s2], [mu2 / s2], 0.0),
-    ])
+    mean, cov = fuse(
+        [
+            task_information(one, [1.0 / s1], [mu1 / s1], 0.0),
+            task_information(one, [1.0 / s2], [mu2 / s2], 0.0),
+        ]
+    )
     expected = (mu1 / s1 + mu2 / s2) / (1.0 / s1 + 1.0 / s2)
     np.testing.assert_allclose(mean, [expected], rtol=1e-12)
-    np.testing.assert_allclose(cov, [[1.0 / (1.0 / s1 + 1.0 / s2)]],
-                               rtol=1e-12)
+    np.testing.assert_allclose(cov, [[1.0 / (1.0 / s1 + 1.0 / s2)]], rtol=1e-12)
 
 
 def test_rest_prior_is_one_more_gaussian():
     """A finite rest variance is the product with N(0, rest_variance)."""
     mu, s, rho = np.array([0.2, -0.1, 0.4]), np.array([0.5, 1.0, 2.0]), 3.0
-    mean, cov = fuse(
-        [task_information(np.eye(3), 1.0 / s, mu / s, 0.0)], rho
+    mean, cov = fuse([task_information(np.eye(3), 1.0 / s, mu / s, 0.0)], rho)
+    np.testing.assert_allclose(
+        mean, (mu / s) / (1.0 / s + 1.0 / rho), rtol=1e-12
     )
-    np.testing.assert_allclose(mean, (mu / s) / (1.0 / s + 1.0 / rho),
-                               rtol=1e-12)
-    np.testing.assert_allclose(np.diag(cov), 1.0 / (1.0 / s + 1.0 / rho),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        np.diag(cov), 1.0 / (1.0 / s + 1.0 / rho), rtol=1e-12
+    )
 
 
 # ------------------------------------------------------ Eq. 17-18
@@ -282,7 +284,9 @@ def test_obstacle_constraint_direction_magnitude_and_variance(length_scale):
     rng = np.random.default_rng(60)
     centre = np.array([0.4, -0.2, 0.9])
     obstacle = Obstacle(
-        position=tuple(centre), alpha=0.07, beta=2e-3,
+        position=tuple(centre),
+        alpha=0.07,
+        beta=2e-3,
         length_scale=length_scale,
     )
     variances = []
@@ -295,7 +299,8 @@ def test_obstacle_constraint_direction_magnitude_and_variance(length_scale):
         # push of (alpha - d) away from the obstacle inside alpha, and no
         # pull beyond it (one-sided, a potential field).
         np.testing.assert_allclose(
-            displacement, max(0.07 - d, 0.0) * u, rtol=1e-12, atol=1e-15)
+            displacement, max(0.07 - d, 0.0) * u, rtol=1e-12, atol=1e-15
+        )
         np.testing.assert_allclose(
             variance, 2e-3 * np.exp(d**2 / length_scale**2), rtol=1e-12
         )
@@ -325,13 +330,19 @@ def test_obstacle_constraint_far_away_does_not_overflow():
 
 def test_clearance_constraint_pushes_to_alpha_inside_only():
     n = np.array([0.0, 0.6, 0.8])
-    for d, push in [(-0.02, 0.07), (0.0, 0.05), (0.03, 0.02), (0.05, 0.0),
-                    (0.2, 0.0)]:
+    for d, push in [
+        (-0.02, 0.07),
+        (0.0, 0.05),
+        (0.03, 0.02),
+        (0.05, 0.0),
+        (0.2, 0.0),
+    ]:
         displacement, variance = clearance_constraint(d, n, 0.05, 1e-3, 0.5)
         np.testing.assert_allclose(displacement, push * n, atol=1e-15)
         # Inside (d < 0) the variance stays at its contact value beta.
         np.testing.assert_allclose(
-            variance, 1e-3 * np.exp((max(d, 0.0) / 0.5) ** 2))
+            variance, 1e-3 * np.exp((max(d, 0.0) / 0.5) ** 2)
+        )
 
 
 def test_clearance_push_does_not_fade_deeper_inside():
@@ -343,8 +354,9 @@ def test_clearance_push_does_not_fade_deeper_inside():
     for d in [0.02, 0.0, -0.01, -0.03, -0.05, -0.2]:
         displacement, variance = clearance_constraint(d, n, 0.06, 1e-6, 0.03)
         information.append(displacement[2] / variance)
-    assert all(b > a for a, b in zip(information, information[1:],
-                                     strict=False))
+    assert all(
+        b > a for a, b in zip(information, information[1:], strict=False)
+    )
 
 
 @pytest.mark.parametrize(

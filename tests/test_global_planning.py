@@ -31,14 +31,19 @@ U_OBSTACLE = SCENARIOS / "u_obstacle.yaml"
 def arm():
     scenario = load_scenario(SCENARIOS / "pick_and_place.yaml")
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
-    q0 = initial_positions(scenario.imitator, kinematics.num_positions,
-                           "imitator")
+    q0 = initial_positions(
+        scenario.imitator, kinematics.num_positions, "imitator"
+    )
     return scenario.imitator, kinematics, q0
 
 
 def box_at(point, size=0.04, name="box"):
-    return ObstacleConfig(name=name, shape="box", size=[size] * 3,
-                          position=list(map(float, point)))
+    return ObstacleConfig(
+        name=name,
+        shape="box",
+        size=[size] * 3,
+        position=list(map(float, point)),
+    )
 
 
 def test_checker_sees_a_box_at_the_hand_and_not_far_away(arm):
@@ -73,8 +78,9 @@ def test_checker_finds_a_box_between_two_free_configurations(arm):
 def test_a_carried_load_collides_where_the_bare_hand_does_not(arm):
     config, kinematics, q0 = arm
     below = kinematics.position(q0) - [0.0, 0.0, 0.09]
-    checker = arm_collision_checker(config, [box_at(below, 0.04)],
-                                  carried_radius=0.07, padding=0.0)
+    checker = arm_collision_checker(
+        config, [box_at(below, 0.04)], carried_radius=0.07, padding=0.0
+    )
     assert checker.config_free(q0, carrying=False)
     assert not checker.config_free(q0, carrying=True)
 
@@ -85,8 +91,10 @@ def test_a_carried_load_collides_where_the_bare_hand_does_not(arm):
 def follower_outputs(follower, t):
     context = follower.CreateDefaultContext()
     context.SetTime(t)
-    return (follower.GetOutputPort("desired_state").Eval(context),
-            follower.GetOutputPort("gripper_command").Eval(context)[0])
+    return (
+        follower.GetOutputPort("desired_state").Eval(context),
+        follower.GetOutputPort("gripper_command").Eval(context)[0],
+    )
 
 
 def test_plan_follower_passes_through_the_plan_and_holds_its_end():
@@ -126,20 +134,31 @@ def test_plan_follower_builds_in_a_diagram():
 
 def test_reproduction_mode_is_validated():
     text = U_OBSTACLE.read_text().replace("mode: global", "mode: globl")
-    with pytest.raises(ScenarioError, match=r"reproduction.mode: unknown "
-                                            r"mode 'globl'"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"reproduction.mode: unknown "
+        r"mode 'globl'",
+    ):
         load_scenario(data=text)
 
 
-@pytest.mark.parametrize("field, value", [
-    ("budget_s", "0.0"), ("time_steps", "1"), ("connect_radius", "-0.1"),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("budget_s", "0.0"),
+        ("time_steps", "1"),
+        ("connect_radius", "-0.1"),
+    ],
+)
 def test_planner_settings_are_validated(field, value):
-    text = U_OBSTACLE.read_text().replace(
-        "    budget_s: 120.0\n", "").replace(
-        "    time_steps: 100\n", f"    {field}: {value}\n")
-    with pytest.raises(ScenarioError,
-                       match=rf"reproduction\.planner\W.*{field}"):
+    text = (
+        U_OBSTACLE.read_text()
+        .replace("    budget_s: 120.0\n", "")
+        .replace("    time_steps: 100\n", f"    {field}: {value}\n")
+    )
+    with pytest.raises(
+        ScenarioError, match=rf"reproduction\.planner\W.*{field}"
+    ):
         load_scenario(data=text)
 
 
@@ -176,8 +195,7 @@ def test_u_run_reports_planning_figures_and_fig_10(u_run):
     assert metrics["plan_time_steps"] == 100
     assert metrics["planning_s"] > 0
     assert metrics["collision_checks_per_s"] > 0
-    assert (out / "global_vs_incremental.png").read_bytes()[:4] == (
-        b"\x89PNG")
+    assert (out / "global_vs_incremental.png").read_bytes()[:4] == (b"\x89PNG")
     assert (out / "reproduction_incremental.npz").is_file()
 
 
@@ -195,9 +213,11 @@ def test_a_budget_too_small_is_a_failed_run_that_says_why(tmp_path):
     from drake_imitation.cli import main
 
     scenario_file = tmp_path / "u_budget.yaml"
-    scenario_file.write_text(U_OBSTACLE.read_text().replace(
-        "    budget_s: 120.0\n", "    budget_s: 0.001\n").replace(
-        "  num_demonstrations: 4\n", "  num_demonstrations: 2\n"))
+    scenario_file.write_text(
+        U_OBSTACLE.read_text()
+        .replace("    budget_s: 120.0\n", "    budget_s: 0.001\n")
+        .replace("  num_demonstrations: 4\n", "  num_demonstrations: 2\n")
+    )
     out = tmp_path / "out"
     assert main(["simulate", str(scenario_file), "--out", str(out)]) == 1
     metrics = json.loads((out / "metrics.json").read_text())
@@ -219,16 +239,23 @@ def test_refinement_lowers_the_cost_and_stays_collision_free():
     wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
     plan, gaussians, world = plan_line([wall])
     refined = refine_plan(
-        plan, gaussians, world, smoothness_sigma=0.05,
+        plan,
+        gaussians,
+        world,
+        smoothness_sigma=0.05,
         position_lower_limits=np.full(3, -5.0),
         position_upper_limits=np.full(3, 5.0),
-        velocity_limits=np.full(3, 2.0), trust_radius=0.05)
+        velocity_limits=np.full(3, 2.0),
+        trust_radius=0.05,
+    )
     assert refined.refined
     assert refined.eq20_cost < plan.eq20_cost
     np.testing.assert_allclose(refined.q[0], plan.q[0], atol=1e-9)
     check = BoxWorld([wall])
-    assert all(check.edge_free(a, b) for a, b in zip(
-        refined.q[:-1], refined.q[1:], strict=True))
+    assert all(
+        check.edge_free(a, b)
+        for a, b in zip(refined.q[:-1], refined.q[1:], strict=True)
+    )
     # Within the trust region of the A* plan and the velocity limits.
     assert np.abs(refined.q - plan.q).max() <= 0.05 + 1e-6
     assert np.abs(np.diff(refined.q, axis=0)).max() <= 2.0 * 0.05 + 1e-6
@@ -247,9 +274,13 @@ def test_refinement_that_would_collide_falls_back_to_the_search():
             return False
 
     same = refine_plan(
-        plan, gaussians, Everywhere(), smoothness_sigma=0.05,
+        plan,
+        gaussians,
+        Everywhere(),
+        smoothness_sigma=0.05,
         position_lower_limits=np.full(3, -5.0),
         position_upper_limits=np.full(3, 5.0),
-        velocity_limits=np.full(3, 2.0))
+        velocity_limits=np.full(3, 2.0),
+    )
     assert not same.refined
     np.testing.assert_array_equal(same.q, plan.q)

@@ -28,13 +28,16 @@ from drake_imitation.errors import ImitationError, PlanningError
 
 # A graph where the greedy choice (cheapest first edge) is wrong:
 # S -a(1)-> A -(10)-> G and S -(4)-> B -(1)-> G; the optimum is S-B-G (5).
-GRAPH = {"S": [("A", 1.0), ("B", 4.0)], "A": [("G", 10.0)],
-         "B": [("G", 1.0)], "G": []}
+GRAPH = {
+    "S": [("A", 1.0), ("B", 4.0)],
+    "A": [("G", 10.0)],
+    "B": [("G", 1.0)],
+    "G": [],
+}
 
 
 def graph_search(graph, heuristic=lambda n: 0.0, **kw):
-    return astar("S", lambda n: graph[n], heuristic, lambda n: n == "G",
-                 **kw)
+    return astar("S", lambda n: graph[n], heuristic, lambda n: n == "G", **kw)
 
 
 def test_astar_returns_the_optimum_of_a_small_graph():
@@ -65,19 +68,21 @@ def test_astar_matches_dijkstra_on_a_random_grid():
                 yield (a, b), float(weights[a, b])
 
     goal = (n - 1, n - 1)
+
     def h(node):  # Manhattan distance times the least weight: admissible
-        return weights.min() * (abs(goal[0] - node[0])
-                                + abs(goal[1] - node[1]))
+        return weights.min() * (abs(goal[0] - node[0]) + abs(goal[1] - node[1]))
 
     with_h = astar((0, 0), successors, h, lambda node: node == goal)
-    plain = astar((0, 0), successors, lambda node: 0.0,
-                  lambda node: node == goal)
+    plain = astar(
+        (0, 0), successors, lambda node: 0.0, lambda node: node == goal
+    )
     assert with_h.cost == pytest.approx(plain.cost)
     assert with_h.expanded <= plain.expanded
     # The path is connected and its cost is the sum of its node weights.
     assert with_h.path[0] == (0, 0) and with_h.path[-1] == goal
-    assert with_h.cost == pytest.approx(sum(weights[p] for p in
-                                            with_h.path[1:]))
+    assert with_h.cost == pytest.approx(
+        sum(weights[p] for p in with_h.path[1:])
+    )
 
 
 def test_astar_skips_edges_found_invalid_when_popped():
@@ -95,8 +100,13 @@ def test_astar_reports_an_exhausted_graph():
 def test_astar_honours_its_budget_on_an_endless_graph():
     start = time.perf_counter()
     with pytest.raises(BudgetExceededError, match="budget of 0.2 s"):
-        astar(0, lambda n: [(n + 1, 1.0), (-n - 1, 1.0)], lambda n: 0.0,
-              lambda n: False, budget_s=0.2)
+        astar(
+            0,
+            lambda n: [(n + 1, 1.0), (-n - 1, 1.0)],
+            lambda n: 0.0,
+            lambda n: False,
+            budget_s=0.2,
+        )
     assert time.perf_counter() - start < 5.0
 
 
@@ -108,8 +118,7 @@ def test_astar_rejects_a_budget_that_is_not_positive(budget):
 
 def test_astar_rejects_negative_edge_costs():
     with pytest.raises(ImitationError, match="negative cost"):
-        astar("S", lambda n: [("G", -1.0)], lambda n: 0.0,
-              lambda n: n == "G")
+        astar("S", lambda n: [("G", -1.0)], lambda n: 0.0, lambda n: n == "G")
 
 
 # ------------------------------------------------------------- Eq. 20
@@ -132,7 +141,8 @@ def test_cost_is_eq_20_on_hand_made_gaussians():
     # A diagonal covariance gives the sum of squared z-scores.
     var = np.array([0.1, 0.2, 0.3, 0.4])
     assert mahalanobis_cost(q, mean, np.diag(1 / var)) == pytest.approx(
-        np.sum((q - mean) ** 2 / var))
+        np.sum((q - mean) ** 2 / var)
+    )
 
 
 # ----------------------------------------------- a point robot and a wall
@@ -151,14 +161,14 @@ class BoxWorld:
     """Collision checks of a point robot among axis-aligned boxes."""
 
     def __init__(self, boxes, step=0.005):
-        self.boxes = [(np.asarray(lo, float), np.asarray(hi, float))
-                      for lo, hi in boxes]
+        self.boxes = [
+            (np.asarray(lo, float), np.asarray(hi, float)) for lo, hi in boxes
+        ]
         self.step = step
         self.config_checks = self.edge_checks = 0
 
     def _inside(self, q):
-        return any(np.all(q >= lo) and np.all(q <= hi)
-                   for lo, hi in self.boxes)
+        return any(np.all(q >= lo) and np.all(q <= hi) for lo, hi in self.boxes)
 
     def config_free(self, q, carrying=False):
         self.config_checks += 1
@@ -167,32 +177,56 @@ class BoxWorld:
     def edge_free(self, q1, q2, carrying=False):
         self.edge_checks += 1
         n = int(np.ceil(np.linalg.norm(np.subtract(q2, q1)) / self.step))
-        return all(self.config_free(q1 + s * (np.subtract(q2, q1)))
-                   for s in np.linspace(0.0, 1.0, n + 1))
+        return all(
+            self.config_free(q1 + s * (np.subtract(q2, q1)))
+            for s in np.linspace(0.0, 1.0, n + 1)
+        )
 
     def obstacle_distances(self, q, carrying=False):
         q = np.asarray(q, float)
-        return np.array([np.linalg.norm(np.maximum(
-            np.maximum(lo - q, q - hi), 0.0)) for lo, hi in self.boxes])
+        return np.array(
+            [
+                np.linalg.norm(np.maximum(np.maximum(lo - q, q - hi), 0.0))
+                for lo, hi in self.boxes
+            ]
+        )
 
 
-def plan_line(boxes, settings=None, start=(0.0, 0.0, 0.0),
-              end=(0.4, 0.0, 0.0), obstacles=()):
+def plan_line(
+    boxes,
+    settings=None,
+    start=(0.0, 0.0, 0.0),
+    end=(0.4, 0.0, 0.0),
+    obstacles=(),
+):
     model = line_model(np.array(start), np.array(end))
     kinematics = PointKinematics()
     policy = IncrementalPolicy(model, 3, joint_constraints=False)
     gaussians = combined_gaussians(
-        policy, kinematics, np.array(start), {"origin": np.zeros(3)},
-        np.linspace(0.0, 2.0, 41))
+        policy,
+        kinematics,
+        np.array(start),
+        {"origin": np.zeros(3)},
+        np.linspace(0.0, 2.0, 41),
+    )
     world = BoxWorld(boxes)
     plan = plan_global(
-        gaussians, world, settings or PlannerSettings(
-            narrow_samples=10, wide_samples=300,
-            wide_extent=(0.1, 0.2, 0.2), connect_radius=0.06,
-            smoothness_sigma=0.05, budget_s=60.0),
+        gaussians,
+        world,
+        settings
+        or PlannerSettings(
+            narrow_samples=10,
+            wide_samples=300,
+            wide_extent=(0.1, 0.2, 0.2),
+            connect_radius=0.06,
+            smoothness_sigma=0.05,
+            budget_s=60.0,
+        ),
         position_lower_limits=np.full(3, -5.0),
         position_upper_limits=np.full(3, 5.0),
-        velocity_limits=np.full(3, 2.0), obstacles=obstacles)
+        velocity_limits=np.full(3, 2.0),
+        obstacles=obstacles,
+    )
     return plan, gaussians, world
 
 
@@ -200,16 +234,23 @@ def test_combined_gaussians_are_the_incremental_steps():
     model = line_model(np.zeros(3), np.array([0.4, 0.0, 0.0]))
     policy = IncrementalPolicy(model, 3, joint_constraints=False)
     times = np.linspace(0.0, 2.0, 11)
-    g = combined_gaussians(policy, PointKinematics(), np.zeros(3),
-                           {"origin": np.zeros(3)}, times)
+    g = combined_gaussians(
+        policy, PointKinematics(), np.zeros(3), {"origin": np.zeros(3)}, times
+    )
     q = np.zeros(3)
     for i in range(1, len(times)):
-        q_next, sigma, _ = policy.step(times[i], q, q, np.eye(3),
-                                       np.zeros((1, 3)),
-                                       dt=times[i] - times[i - 1])
+        q_next, sigma, _ = policy.step(
+            times[i],
+            q,
+            q,
+            np.eye(3),
+            np.zeros((1, 3)),
+            dt=times[i] - times[i - 1],
+        )
         np.testing.assert_allclose(g.mean[i], q_next)
-        np.testing.assert_allclose(g.information[i], np.linalg.inv(sigma),
-                                   rtol=1e-9)
+        np.testing.assert_allclose(
+            g.information[i], np.linalg.inv(sigma), rtol=1e-9
+        )
         q = q_next
     # The rollout follows the line towards its end.
     assert g.end_effector[-1][0] > 0.35
@@ -273,19 +314,29 @@ def test_a_closed_wall_exhausts_the_roadmap():
 
 def test_the_budget_is_honoured():
     wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
-    settings = PlannerSettings(narrow_samples=10, wide_samples=2000,
-                               wide_extent=(0.1, 0.2, 0.2),
-                               connect_radius=0.1, budget_s=0.05)
+    settings = PlannerSettings(
+        narrow_samples=10,
+        wide_samples=2000,
+        wide_extent=(0.1, 0.2, 0.2),
+        connect_radius=0.1,
+        budget_s=0.05,
+    )
     start = time.perf_counter()
     with pytest.raises(PlanningError, match="budget"):
         plan_line([wall], settings)
     assert time.perf_counter() - start < 30.0
 
 
-@pytest.mark.parametrize("field, value", [
-    ("budget_s", 0.0), ("connect_radius", -1.0), ("narrow_sigma", 0.0),
-    ("smoothness_sigma", float("nan")), ("wide_samples", -1),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("budget_s", 0.0),
+        ("connect_radius", -1.0),
+        ("narrow_sigma", 0.0),
+        ("smoothness_sigma", float("nan")),
+        ("wide_samples", -1),
+    ],
+)
 def test_bad_planner_settings_are_named(field, value):
     with pytest.raises(ImitationError, match=field):
         PlannerSettings(**{field: value})
@@ -298,24 +349,40 @@ def test_the_plan_grasps_where_the_task_does():
     # pinned to q_hat (within pin_radius).
     line = line_model(np.zeros(3), np.array([0.4, 0.0, 0.0]))
     t = np.linspace(0.0, 2.0, 41)
-    model = dataclasses.replace(line, gripper=GaussianTrack(
-        t, (t >= 1.15).astype(float)[:, None], np.full((len(t), 1), 0.01)))
+    model = dataclasses.replace(
+        line,
+        gripper=GaussianTrack(
+            t, (t >= 1.15).astype(float)[:, None], np.full((len(t), 1), 0.01)
+        ),
+    )
     policy = IncrementalPolicy(model, 3, joint_constraints=False)
     gaussians = combined_gaussians(
-        policy, PointKinematics(), np.zeros(3), {"origin": np.zeros(3)},
-        np.linspace(0.0, 2.0, 41))
+        policy,
+        PointKinematics(),
+        np.zeros(3),
+        {"origin": np.zeros(3)},
+        np.linspace(0.0, 2.0, 41),
+    )
     closing = int(np.flatnonzero(gaussians.gripper > 0.5)[0])
     wall = ((0.18, -0.3, -0.3), (0.22, 0.3, 0.08))
 
     def plan(pin_radius):
         settings = PlannerSettings(
-            narrow_samples=10, wide_samples=300, wide_extent=(0.1, 0.2, 0.2),
-            connect_radius=0.06, pin_radius=pin_radius, budget_s=60.0)
+            narrow_samples=10,
+            wide_samples=300,
+            wide_extent=(0.1, 0.2, 0.2),
+            connect_radius=0.06,
+            pin_radius=pin_radius,
+            budget_s=60.0,
+        )
         return plan_global(
-            gaussians, BoxWorld([wall]), settings,
+            gaussians,
+            BoxWorld([wall]),
+            settings,
             position_lower_limits=np.full(3, -5.0),
             position_upper_limits=np.full(3, 5.0),
-            velocity_limits=np.full(3, 2.0)), settings.offsets()
+            velocity_limits=np.full(3, 2.0),
+        ), settings.offsets()
 
     pinned, offsets = plan(0.01)
     assert np.linalg.norm(offsets[pinned.offsets[closing]]) <= 0.01

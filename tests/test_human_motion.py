@@ -16,8 +16,9 @@ def test_every_sample_lies_on_the_motion_for_any_seed_and_duration():
     for seed in range(400):
         rng = np.random.default_rng(seed)
         duration = rng.uniform(5.5, 7.5)
-        motion = pick_and_place_motion(rng, home=HOME, grasp=GRASP,
-                                       place=PLACE, duration=duration)
+        motion = pick_and_place_motion(
+            rng, home=HOME, grasp=GRASP, place=PLACE, duration=duration
+        )
         assert np.all(np.isfinite(motion.hand)), seed
         np.testing.assert_allclose(motion.hand[-1], HOME, atol=1e-9)
         np.testing.assert_allclose(motion.hand[0], HOME, atol=1e-9)
@@ -27,8 +28,13 @@ def test_every_sample_lies_on_the_motion_for_any_seed_and_duration():
 
 
 def test_the_gripper_closes_once_and_opens_once():
-    motion = pick_and_place_motion(np.random.default_rng(0), home=HOME,
-                                   grasp=GRASP, place=PLACE, duration=6.0)
+    motion = pick_and_place_motion(
+        np.random.default_rng(0),
+        home=HOME,
+        grasp=GRASP,
+        place=PLACE,
+        duration=6.0,
+    )
     changes = np.flatnonzero(np.diff(motion.gripper) != 0)
     assert len(changes) == 2
     assert motion.gripper[changes[0] + 1] == 1.0

@@ -29,8 +29,13 @@ def test_dropout_grows_covariance_and_never_nans():
     times = np.arange(120) * DT
     seen = np.ones(120, bool)
     seen[40:70] = False  # 1 s without the marker
-    out = track(f, times, lambda t: np.array([0.3 + 0.2 * t, 0, 1]),
-                times * 0 + seen, rng)
+    out = track(
+        f,
+        times,
+        lambda t: np.array([0.3 + 0.2 * t, 0, 1]),
+        times * 0 + seen,
+        rng,
+    )
     traces = np.array([c for _, c in out])
     assert np.all(np.diff(traces[40:70]) > 0)
     assert traces[69] > 100 * traces[39]
@@ -74,8 +79,10 @@ def test_tracks_a_moving_point_better_than_the_measurements():
     times = np.arange(300) * DT
     truth = lambda t: np.array([0.3 * np.sin(t), 0.2 * np.cos(t), 1.0])  # noqa: E731
     out = track(f, times, truth, np.ones(300, bool), rng)
-    errors = [np.linalg.norm(p - truth(t)) for (p, _), t in zip(
-        out[30:], times[30:], strict=True)]
+    errors = [
+        np.linalg.norm(p - truth(t))
+        for (p, _), t in zip(out[30:], times[30:], strict=True)
+    ]
     assert np.sqrt(np.mean(np.square(errors))) < 0.003 * np.sqrt(3)
 
 
@@ -105,8 +112,9 @@ def test_bad_input_raises():
 
 def _recorded_track(rng, n=240, hidden=slice(100, 130), outliers=()):
     times = np.arange(n) * DT
-    truth = np.column_stack([0.3 * np.sin(times), 0.2 * np.cos(2 * times),
-                             1.0 + 0.1 * times])
+    truth = np.column_stack(
+        [0.3 * np.sin(times), 0.2 * np.cos(2 * times), 1.0 + 0.1 * times]
+    )
     z = truth + rng.normal(0, 0.003, truth.shape)
     z[hidden] = np.nan
     for k in outliers:
@@ -146,7 +154,8 @@ def test_smoother_beats_the_filter_and_bridges_a_dropout():
 def test_smoother_gate_and_edge_cases():
     rng = np.random.default_rng(4)
     times, truth, z, covariances = _recorded_track(
-        rng, hidden=slice(0, 5), outliers=(60,))
+        rng, hidden=slice(0, 5), outliers=(60,)
+    )
     gated, _ = rts_smooth(times, z, covariances, gate=5.0)
     plain, _ = rts_smooth(times, z, covariances)
     # A 20 cm outlier: rejected by the gate, smoothed over without it.
@@ -155,8 +164,9 @@ def test_smoother_gate_and_edge_cases():
     # Rows before the first measurement hold the first estimate.
     np.testing.assert_allclose(gated[:5], np.tile(gated[5], (5, 1)))
     # Nothing measured: NaN, no error.
-    none, P = rts_smooth(times[:3], np.full((3, 3), np.nan),
-                         np.tile(R, (3, 1, 1)))
+    none, P = rts_smooth(
+        times[:3], np.full((3, 3), np.nan), np.tile(R, (3, 1, 1))
+    )
     assert np.isnan(none).all() and np.isnan(P).all()
     with pytest.raises(ImitationError, match="increase"):
         rts_smooth([0.0, 0.0], np.zeros((2, 3)), np.tile(R, (2, 1, 1)))

@@ -50,8 +50,10 @@ def test_every_core_module_imports_without_pydrake():
     """Imported in a process where pydrake cannot be imported at all."""
     import drake_imitation.core as core
 
-    names = [m.name for m in pkgutil.walk_packages(core.__path__,
-                                                   "drake_imitation.core.")]
+    names = [
+        m.name
+        for m in pkgutil.walk_packages(core.__path__, "drake_imitation.core.")
+    ]
     assert len(names) > 20
     code = (
         "import sys\n"

@@ -29,8 +29,11 @@ from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 
-SCENARIO = (Path(__file__).resolve().parent.parent / "scenarios"
-            / "pick_and_place_markers.yaml")
+SCENARIO = (
+    Path(__file__).resolve().parent.parent
+    / "scenarios"
+    / "pick_and_place_markers.yaml"
+)
 NUM_DEMOS = 4
 
 

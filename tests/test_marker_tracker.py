@@ -53,12 +53,13 @@ def test_outputs_on_a_fixed_image(scene):
     stats = tracker.GetOutputPort("tracking_stats").Eval(context)
     # One marker of each compound faces the camera at Q0 (the others are
     # turned away or occluded by the forearm).
-    assert set(compounds) == {"upper_arm", "forearm", "hand", "cup",
-                              "target"}
+    assert set(compounds) == {"upper_arm", "forearm", "hand", "cup", "target"}
     assert all(c.seen for c in compounds.values())
     assert len(markers) >= 5
-    errors = [np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
-              for i, m in markers.items()]
+    errors = [
+        np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
+        for i, m in markers.items()
+    ]
     print("marker position errors (m):", np.round(errors, 4))
     assert np.sqrt(np.mean(np.square(errors))) < 0.01
     for m in markers.values():
@@ -67,7 +68,8 @@ def test_outputs_on_a_fixed_image(scene):
     for name, c in compounds.items():
         body = scene.plant.GetBodyByName(scene.marker_set.bodies[name][1])
         X_true = scene.plant.EvalBodyPoseInWorld(
-            scene.plant_context, body).GetAsMatrix4()
+            scene.plant_context, body
+        ).GetAsMatrix4()
         assert np.linalg.norm(c.X_WS[:3, 3] - X_true[:3, 3]) < 0.02, name
         assert rotation_angle(c.X_WS[:3, :3].T @ X_true[:3, :3]) < 0.1, name
         p, P = filtered[name]
@@ -104,19 +106,26 @@ def test_stray_marker_is_counted(tmp_path):
     # A tracker that knows only the objects: the arm's markers are strays.
     scene = Scene(tmp_path)
     from drake_imitation.core.capture.rig import MarkerSet
+
     objects_only = MarkerSet(
         scene.marker_set.dictionary,
-        {n: c for n, c in scene.marker_set.compounds.items()
-         if n in ("cup", "target")},
-        {n: b for n, b in scene.marker_set.bodies.items()
-         if n in ("cup", "target")})
+        {
+            n: c
+            for n, c in scene.marker_set.compounds.items()
+            if n in ("cup", "target")
+        },
+        {
+            n: b
+            for n, b in scene.marker_set.bodies.items()
+            if n in ("cup", "target")
+        },
+    )
     tracker = MarkerTracker.from_camera(objects_only, scene.camera)
     context = tracker.CreateDefaultContext()
     step(tracker, context, scene.render(Q0), 0.0)
     stats = tracker.GetOutputPort("tracking_stats").Eval(context)
     assert stats["unknown_markers"] >= 3
-    assert set(tracker.GetOutputPort("marker_poses").Eval(context)) == {
-        12, 13}
+    assert set(tracker.GetOutputPort("marker_poses").Eval(context)) == {12, 13}
 
 
 def test_periodic_update_in_a_simulator(scene):
@@ -141,9 +150,9 @@ def test_capture_of_a_moving_arm(tmp_path):
     """Noise-free and with pixel noise (sigma 2) and 30 % dropped frames."""
     results = {}
     for label, config in (
-            ("clean", CameraConfig()),
-            ("noisy", CameraConfig(noise_sigma=2.0, drop_probability=0.3,
-                                   seed=3))):
+        ("clean", CameraConfig()),
+        ("noisy", CameraConfig(noise_sigma=2.0, drop_probability=0.3, seed=3)),
+    ):
         scene = Scene(tmp_path / label, camera_config=config)
         tracker, context = isolated_tracker(scene)
         model = arm_model_for([0.0, 0.0, 1.12], calibration_frames=5)
@@ -156,18 +165,22 @@ def test_capture_of_a_moving_arm(tmp_path):
             step(tracker, context, image, t)
             busy += time.perf_counter() - start
             truth = scene.true_marker_poses()
-            for i, m in tracker.GetOutputPort("marker_poses").Eval(
-                    context).items():
-                marker_err.append(np.linalg.norm(
-                    m.X_WM[:3, 3] - truth[i][:3, 3]))
+            for i, m in (
+                tracker.GetOutputPort("marker_poses").Eval(context).items()
+            ):
+                marker_err.append(
+                    np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
+                )
             c = tracker.GetOutputPort("compound_poses").Eval(context)
             if not all(c[n].initialized for n in ARM):
                 continue
             q_hat = model.joint_angles(
-                c["forearm"].position, c["hand"].position,
-                c["hand"].X_WS[:3, :3], c["upper_arm"].X_WS[:3, :3])
-            ee = model.end_effector(c["hand"].position,
-                                    c["hand"].X_WS[:3, :3])
+                c["forearm"].position,
+                c["hand"].position,
+                c["hand"].X_WS[:3, :3],
+                c["upper_arm"].X_WS[:3, :3],
+            )
+            ee = model.end_effector(c["hand"].position, c["hand"].X_WS[:3, :3])
             X = forward_kinematics(q, [0.0, 0.0, 1.12], ArmLengths())
             if k >= 5:
                 q_err.append(q_hat - q)
@@ -178,7 +191,8 @@ def test_capture_of_a_moving_arm(tmp_path):
             joint_rmse=np.sqrt(np.mean(np.square(q_err))),
             joint_rmse_each=np.sqrt(np.mean(np.square(q_err), axis=0)),
             ee_rmse=np.sqrt(np.mean(np.square(ee_err))),
-            fps=46 / busy, dropped=stats["frames_dropped"],
+            fps=46 / busy,
+            dropped=stats["frames_dropped"],
             lengths=model.lengths,
         )
         print(label, results[label])
@@ -214,28 +228,44 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     parser = make_parser(plant)
     (arm,) = parser.AddModels(url="package://drake_imitation/human_arm.sdf")
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", arm),
-                     RigidTransform([0.0, 0.0, 1.12]))
-    for url, name, p in (("cup.sdf", "cup", CUP),
-                         ("target_pad.sdf", "target_pad", TARGET)):
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName("base", arm),
+        RigidTransform([0.0, 0.0, 1.12]),
+    )
+    for url, name, p in (
+        ("cup.sdf", "cup", CUP),
+        ("target_pad.sdf", "target_pad", TARGET),
+    ):
         (m,) = parser.AddModels(url=f"package://drake_imitation/{url}")
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(name, m),
-                         RigidTransform(p))
+        plant.WeldFrames(
+            plant.world_frame(),
+            plant.GetFrameByName(name, m),
+            RigidTransform(p),
+        )
     plant.set_gravity_enabled(arm, False)  # it holds still at Q0
     markers = marker_set()
     mounts = add_markers_to_plant(plant, markers, tmp_path)
     plant.Finalize()
     plant.SetDefaultPositions(arm, Q0)
     capture = add_marker_capture(
-        builder, plant, scene_graph, markers, mounts,
+        builder,
+        plant,
+        scene_graph,
+        markers,
+        mounts,
         arm_model_for([0.0, 0.0, 1.12], calibration_frames=2),
-        ["cup", "target"], record_rate=5.0)
+        ["cup", "target"],
+        record_rate=5.0,
+    )
     recorder = capture.recorder
-    for port, value in (("gripper_command", [0.0]), ("arm_positions", Q0),
-                        ("object_positions", np.concatenate([CUP, TARGET]))):
+    for port, value in (
+        ("gripper_command", [0.0]),
+        ("arm_positions", Q0),
+        ("object_positions", np.concatenate([CUP, TARGET])),
+    ):
         source = builder.AddSystem(ConstantVectorSource(np.asarray(value)))
-        builder.Connect(source.get_output_port(),
-                        recorder.GetInputPort(port))
+        builder.Connect(source.get_output_port(), recorder.GetInputPort(port))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.AdvanceTo(0.81)
@@ -269,8 +299,9 @@ def test_joint_chain_learns_the_forearm_and_steadies_the_hand(tmp_path):
     chain = {"forearm": "upper_arm", "hand": "forearm"}
     trackers = {}
     for label, joints in (("alone", None), ("chain", chain)):
-        tracker = MarkerTracker.from_camera(scene.marker_set, scene.camera,
-                                            joints=joints)
+        tracker = MarkerTracker.from_camera(
+            scene.marker_set, scene.camera, joints=joints
+        )
         trackers[label] = (tracker, tracker.CreateDefaultContext())
     errors = {label: [] for label in trackers}
     body = scene.plant.GetBodyByName("hand")
@@ -278,13 +309,15 @@ def test_joint_chain_learns_the_forearm_and_steadies_the_hand(tmp_path):
         t = k / 30
         image = scene.render(moving_arm(t), t)
         p_true = scene.plant.EvalBodyPoseInWorld(
-            scene.plant_context, body).translation()
+            scene.plant_context, body
+        ).translation()
         for label, (tracker, context) in trackers.items():
             step(tracker, context, image, t)
             c = tracker.GetOutputPort("compound_poses").Eval(context)
             if c["hand"].seen:
                 errors[label].append(
-                    np.linalg.norm(c["hand"].X_WS[:3, 3] - p_true))
+                    np.linalg.norm(c["hand"].X_WS[:3, 3] - p_true)
+                )
     tracker, context = trackers["chain"]
     state = context.get_abstract_state(0).get_value()
     point = np.median(np.array(state.joints["hand"]), axis=0)
@@ -294,5 +327,6 @@ def test_joint_chain_learns_the_forearm_and_steadies_the_hand(tmp_path):
     print("hand origin rmse:", rmse)
     assert rmse["chain"] <= rmse["alone"] + 1e-4
     with pytest.raises(ImitationError, match="not in the marker set"):
-        MarkerTracker.from_camera(scene.marker_set, scene.camera,
-                                  joints={"hand": "elbow"})
+        MarkerTracker.from_camera(
+            scene.marker_set, scene.camera, joints={"hand": "elbow"}
+        )

@@ -76,16 +76,32 @@ def unit(v):
 # Gravity is off: nothing moves while the monitor samples.
 
 BALL = ObstacleConfig(
-    name="ball", shape="sphere", size=[0.1], position=[0.5, 0.0, 1.0],
-    appear_time=0.0, alpha=0.1, beta=1e-3, length_scale=0.5)
+    name="ball",
+    shape="sphere",
+    size=[0.1],
+    position=[0.5, 0.0, 1.0],
+    appear_time=0.0,
+    alpha=0.1,
+    beta=1e-3,
+    length_scale=0.5,
+)
 CRATE = ObstacleConfig(
-    name="crate", shape="box", size=[0.2, 0.3, 0.4],
-    position=[-0.5, 0.0, 1.0], appear_time=1.0, alpha=0.05, beta=2e-3)
+    name="crate",
+    shape="box",
+    size=[0.2, 0.3, 0.4],
+    position=[-0.5, 0.0, 1.0],
+    appear_time=1.0,
+    alpha=0.05,
+    beta=2e-3,
+)
 R_A, P_AG = 0.05, np.array([0.0, 0.02, -0.01])  # link_a sphere in body
 BOX_B, P_BG = np.array([0.1, 0.2, 0.3]), np.array([0.01, 0.0, 0.0])
 R_CUP = 0.04
-FAR = {"link_a": [5.0, 5.0, 5.0], "link_b": [10.0, 5.0, 5.0],
-       "cup": [15.0, 5.0, 5.0]}
+FAR = {
+    "link_a": [5.0, 5.0, 5.0],
+    "link_b": [10.0, 5.0, 5.0],
+    "cup": [15.0, 5.0, 5.0],
+}
 
 
 class Scene:
@@ -95,34 +111,53 @@ class Scene:
     def __init__(self, source_obstacles=("ball", "crate")):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlant(
-            MultibodyPlantConfig(time_step=0.0), builder)
+            MultibodyPlantConfig(time_step=0.0), builder
+        )
         ids = {"ball": add_obstacle(plant, BALL)}
         robot = plant.AddModelInstance("robot")
         inertia = SpatialInertia.SolidSphereWithMass(0.1, 0.05)
         self.bodies = {}
         for name, shape, X_BG in (
-                ("link_a", Sphere(R_A), RigidTransform(P_AG)),
-                ("link_b", Box(*BOX_B), RigidTransform(P_BG)),
-                ("cup", Sphere(R_CUP), RigidTransform())):
+            ("link_a", Sphere(R_A), RigidTransform(P_AG)),
+            ("link_b", Box(*BOX_B), RigidTransform(P_BG)),
+            ("cup", Sphere(R_CUP), RigidTransform()),
+        ):
             body = plant.AddRigidBody(name, robot, inertia)
             plant.RegisterCollisionGeometry(
-                body, X_BG, shape, f"{name}_collision",
-                CoulombFriction(0.5, 0.5))
+                body,
+                X_BG,
+                shape,
+                f"{name}_collision",
+                CoulombFriction(0.5, 0.5),
+            )
             self.bodies[name] = body
         ids["crate"] = add_obstacle(plant, CRATE)
         plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
         plant.Finalize()
         configs = {"ball": BALL, "crate": CRATE}
         b = self.bodies
-        self.source = builder.AddSystem(ObstacleConstraintSource(
-            plant, [b["link_a"], b["link_b"]], b["link_b"], [b["cup"]],
-            [(ids[n], configs[n]) for n in source_obstacles]))
-        self.monitor = builder.AddSystem(ClearanceMonitor(
-            plant, [b["link_a"], b["link_b"], b["cup"]],
-            [ids["ball"], ids["crate"]], rate=10.0))
+        self.source = builder.AddSystem(
+            ObstacleConstraintSource(
+                plant,
+                [b["link_a"], b["link_b"]],
+                b["link_b"],
+                [b["cup"]],
+                [(ids[n], configs[n]) for n in source_obstacles],
+            )
+        )
+        self.monitor = builder.AddSystem(
+            ClearanceMonitor(
+                plant,
+                [b["link_a"], b["link_b"], b["cup"]],
+                [ids["ball"], ids["crate"]],
+                rate=10.0,
+            )
+        )
         for system in (self.source, self.monitor):
-            builder.Connect(scene_graph.get_query_output_port(),
-                            system.GetInputPort("geometry_query"))
+            builder.Connect(
+                scene_graph.get_query_output_port(),
+                system.GetInputPort("geometry_query"),
+            )
         self.plant = plant
         self.diagram = builder.Build()
         self.context = self.diagram.CreateDefaultContext()
@@ -135,17 +170,20 @@ class Scene:
         self.poses[name] = X_WB
         self.plant.SetFreeBodyPose(
             self.plant.GetMyMutableContextFromRoot(self.context),
-            self.bodies[name], X_WB)
+            self.bodies[name],
+            X_WB,
+        )
 
     def hold(self, held):
         self.source.GetInputPort("held_objects").FixValue(
-            self.source.GetMyMutableContextFromRoot(self.context), [held])
+            self.source.GetMyMutableContextFromRoot(self.context), [held]
+        )
 
     def constraints(self, t=0.0):
         self.context.SetTime(t)
         return self.source.GetOutputPort("obstacle_constraints").Eval(
-            self.source.GetMyContextFromRoot(self.context))
-
+            self.source.GetMyContextFromRoot(self.context)
+        )
 
 
 # Closed-form placements. Each returns (body pose, distance, normal from
@@ -169,8 +207,11 @@ def link_a_near_ball(gap, direction=U):
 def link_a_near_crate_face(gap):
     """link_a's sphere centre gap + r1 beyond the crate's +y face, inside
     the face's extent: d = gap, n = +y."""
-    c = np.asarray(CRATE.position) + [0.02, CRATE.size[1] / 2 + R_A + gap,
-                                      -0.03]
+    c = np.asarray(CRATE.position) + [
+        0.02,
+        CRATE.size[1] / 2 + R_A + gap,
+        -0.03,
+    ]
     X_WA = RigidTransform(R_WA, np.zeros(3))
     X_WA.set_translation(c - X_WA.rotation().matrix() @ P_AG)
     n = np.array([0.0, 1.0, 0.0])
@@ -193,8 +234,11 @@ def link_b_beside_ball(gap):
 
 def cup_above_crate(gap):
     """The cup's sphere `gap` beyond the crate's +y face: n = +y."""
-    c = np.asarray(CRATE.position) + [0.03, CRATE.size[1] / 2 + R_CUP + gap,
-                                      -0.05]
+    c = np.asarray(CRATE.position) + [
+        0.03,
+        CRATE.size[1] / 2 + R_CUP + gap,
+        -0.05,
+    ]
     n = np.array([0.0, 1.0, 0.0])
     return RigidTransform(c), gap, n, c - R_CUP * n
 
@@ -204,7 +248,10 @@ def check_constraint(scene, c, body, obstacle, distance, normal, witness_W):
     assert c.body == body
     assert obstacle.name in c.obstacle, c.obstacle
     assert (c.alpha, c.beta, c.length_scale) == (
-        obstacle.alpha, obstacle.beta, obstacle.length_scale)
+        obstacle.alpha,
+        obstacle.beta,
+        obstacle.length_scale,
+    )
     assert c.distance == pytest.approx(distance, abs=ATOL)
     assert np.linalg.norm(c.normal) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(c.normal, normal, atol=ATOL)
@@ -257,7 +304,8 @@ def test_box_obstacle_closest_point(scene_factory):
 
 @pytest.mark.parametrize("depth", [0.02, 0.12])
 def test_penetration_gives_negative_distance_and_outward_normal(
-        scene_factory, depth):
+    scene_factory, depth
+):
     scene = scene_factory()
     X_WA, d, n, witness = link_a_near_ball(-depth)
     scene.place("link_a", X_WA)
@@ -266,13 +314,15 @@ def test_penetration_gives_negative_distance_and_outward_normal(
     # witness is the robot's point deepest inside the ball.
     check_constraint(scene, c, "link_a", BALL, -depth, n, witness)
     displacement, variance = c.gaussian()
-    np.testing.assert_allclose(displacement, (BALL.alpha + depth) * n,
-                               atol=ATOL)
+    np.testing.assert_allclose(
+        displacement, (BALL.alpha + depth) * n, atol=ATOL
+    )
     assert np.isfinite(variance) and variance > 0
 
 
-@pytest.mark.parametrize(("gap", "seen"), [(0.099, True), (0.101, False),
-                                           (0.3, False)])
+@pytest.mark.parametrize(
+    ("gap", "seen"), [(0.099, True), (0.101, False), (0.3, False)]
+)
 def test_only_bodies_within_alpha_get_a_constraint(scene_factory, gap, seen):
     scene = scene_factory()
     X_WA, *_ = link_a_near_ball(gap)
@@ -317,14 +367,12 @@ def test_held_object_counts_for_the_hand(scene_factory):
     (c,) = scene.constraints(t=2.0)
     check_constraint(scene, c, "link_b", CRATE, d, n, witness)
     # The point is on the cup, 10 m from link_b, and counts for link_b.
-    assert np.linalg.norm(
-        c.point - scene.poses["link_b"].translation()) > 5.0
+    assert np.linalg.norm(c.point - scene.poses["link_b"].translation()) > 5.0
     # Held, but before the crate appears: nothing.
     assert len(scene.constraints(t=0.5)) == 0
 
 
-def test_hand_takes_the_closer_of_its_own_and_its_held_geometry(
-        scene_factory):
+def test_hand_takes_the_closer_of_its_own_and_its_held_geometry(scene_factory):
     scene = scene_factory()
     X_WB, d_box, n_box, witness_box = link_b_beside_ball(0.06)
     scene.place("link_b", X_WB)
@@ -337,8 +385,7 @@ def test_hand_takes_the_closer_of_its_own_and_its_held_geometry(
     check_constraint(scene, c, "link_b", BALL, d_box, n_box, witness_box)
     scene.hold(1.0)
     (c,) = scene.constraints()
-    check_constraint(scene, c, "link_b", BALL, 0.02, n_cup,
-                     cup - R_CUP * n_cup)
+    check_constraint(scene, c, "link_b", BALL, 0.02, n_cup, cup - R_CUP * n_cup)
 
 
 def test_every_body_and_obstacle_at_once(scene_factory):
@@ -363,40 +410,57 @@ def test_an_obstacle_not_welded_is_followed_where_it_moves():
     # pose at every update, not once as for the welded ones.
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=0.0), builder)
+        MultibodyPlantConfig(time_step=0.0), builder
+    )
     inertia = SpatialInertia.SolidSphereWithMass(0.1, 0.05)
     bodies = {}
     for name, radius in (("link_a", R_A), ("drifter", BALL.size[0])):
         bodies[name] = plant.AddRigidBody(name, inertia)
         gid = plant.RegisterCollisionGeometry(
-            bodies[name], RigidTransform(), Sphere(radius),
-            f"{name}_collision", CoulombFriction(0.5, 0.5))
+            bodies[name],
+            RigidTransform(),
+            Sphere(radius),
+            f"{name}_collision",
+            CoulombFriction(0.5, 0.5),
+        )
     welded_ball = add_obstacle(plant, BALL)  # and one welded, far away
     plant.Finalize()
     drifter = dataclasses.replace(BALL, name="drifter", position=[0, 0, 0])
-    source = builder.AddSystem(ObstacleConstraintSource(
-        plant, [bodies["link_a"]], bodies["link_a"], [],
-        [(welded_ball, BALL), (gid, drifter)]))
-    builder.Connect(scene_graph.get_query_output_port(),
-                    source.GetInputPort("geometry_query"))
+    source = builder.AddSystem(
+        ObstacleConstraintSource(
+            plant,
+            [bodies["link_a"]],
+            bodies["link_a"],
+            [],
+            [(welded_ball, BALL), (gid, drifter)],
+        )
+    )
+    builder.Connect(
+        scene_graph.get_query_output_port(),
+        source.GetInputPort("geometry_query"),
+    )
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    plant.SetFreeBodyPose(plant_context, bodies["link_a"],
-                          RigidTransform([0.0, 0.0, 3.0]))
+    plant.SetFreeBodyPose(
+        plant_context, bodies["link_a"], RigidTransform([0.0, 0.0, 3.0])
+    )
     for p_drifter in ([0.0, 0.0, 2.8], [0.03, 0.0, 2.78]):
-        plant.SetFreeBodyPose(plant_context, bodies["drifter"],
-                              RigidTransform(p_drifter))
+        plant.SetFreeBodyPose(
+            plant_context, bodies["drifter"], RigidTransform(p_drifter)
+        )
         (c,) = source.GetOutputPort("obstacle_constraints").Eval(
-            source.GetMyContextFromRoot(context))
+            source.GetMyContextFromRoot(context)
+        )
         offset = np.array([0.0, 0.0, 3.0]) - p_drifter
         d = np.linalg.norm(offset)
         n = offset / d
         assert c.obstacle == "drifter"
         assert c.distance == pytest.approx(d - R_A - BALL.size[0], abs=ATOL)
         np.testing.assert_allclose(c.normal, n, atol=ATOL)
-        np.testing.assert_allclose(c.point, [0.0, 0.0, 3.0] - R_A * n,
-                                   atol=ATOL)
+        np.testing.assert_allclose(
+            c.point, [0.0, 0.0, 3.0] - R_A * n, atol=ATOL
+        )
 
 
 # ------------------------------------------------------- ClearanceMonitor
@@ -432,8 +496,7 @@ def test_monitor_with_everything_far(scene_factory):
     scene = scene_factory()
     Simulator(scene.diagram, scene.context).Initialize()
     assert min(scene.monitor.per_body.values()) > 4.0
-    assert scene.monitor.min_clearance() == min(
-        scene.monitor.per_body.values())
+    assert scene.monitor.min_clearance() == min(scene.monitor.per_body.values())
 
 
 # --------------------------------------------- RelationController fusion
@@ -446,8 +509,8 @@ PUSH = unit([0.3, -0.5, 0.8])
 @pytest.fixture(scope="module")
 def kinematics():
     return make_arm_kinematics(
-        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
-        "imitator")
+        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]), "imitator"
+    )
 
 
 CUP_MEAN = np.array([0.0, 0.0, -0.02])
@@ -455,34 +518,47 @@ CUP_MEAN = np.array([0.0, 0.0, -0.02])
 
 def controller_model(relation_variance=1e-3):
     times = [0.0, 1.0, 2.0, 3.0]
-    relation = GaussianTrack(times, np.tile(CUP_MEAN, (4, 1)),
-                             np.full((4, 3), relation_variance))
+    relation = GaussianTrack(
+        times, np.tile(CUP_MEAN, (4, 1)), np.full((4, 3), relation_variance)
+    )
     gripper = GaussianTrack(times, [0.0, 0.0, 1.0, 1.0], [1e-2] * 4)
-    return TaskModel(duration=3.0, relations={"cup": relation},
-                     gripper=gripper)
+    return TaskModel(duration=3.0, relations={"cup": relation}, gripper=gripper)
 
 
 def controller_policy(kin, relation_variance=1e-3):
     return IncrementalPolicy(
-        controller_model(relation_variance), 7, joint_constraints=False,
+        controller_model(relation_variance),
+        7,
+        joint_constraints=False,
         position_lower_limits=kin.position_lower_limits,
         position_upper_limits=kin.position_upper_limits,
         velocity_limits=kin.velocity_limits,
     )
 
 
-def controller_step(kin, constraints, q=Q0, cup=(0.4, -0.1, 0.8), t=0.7,
-                    obstacles=(), relation_variance=1e-3):
+def controller_step(
+    kin,
+    constraints,
+    q=Q0,
+    cup=(0.4, -0.1, 0.8),
+    t=0.7,
+    obstacles=(),
+    relation_variance=1e-3,
+):
     """desired_state after one update of a RelationController at t."""
     controller = RelationController(
-        controller_policy(kin, relation_variance), kin,
-        update_rate=1.0 / PERIOD, obstacles=obstacles)
+        controller_policy(kin, relation_variance),
+        kin,
+        update_rate=1.0 / PERIOD,
+        obstacles=obstacles,
+    )
     context = controller.CreateDefaultContext()
     controller.GetInputPort("arm_positions").FixValue(context, q)
     controller.GetInputPort("object_positions").FixValue(context, cup)
     controller.GetInputPort("held_objects").FixValue(context, [0.0])
     controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make(constraints))
+        context, AbstractValue.Make(constraints)
+    )
     Simulator(controller, context).Initialize()
     context.SetTime(t)
     values = controller.EvalUniquePeriodicDiscreteUpdate(context)
@@ -490,17 +566,28 @@ def controller_step(kin, constraints, q=Q0, cup=(0.4, -0.1, 0.8), t=0.7,
     return controller.GetOutputPort("desired_state").Eval(context).copy()
 
 
-def hand_constraint(distance, alpha=0.05, beta=1e-5, body="hand",
-                    normal=PUSH, point_in_body=POINT_IN_HAND):
+def hand_constraint(
+    distance,
+    alpha=0.05,
+    beta=1e-5,
+    body="hand",
+    normal=PUSH,
+    point_in_body=POINT_IN_HAND,
+):
     """A constraint on a point fixed to `body`, in world at Q0 (where the
     controller steps from)."""
     kin = make_arm_kinematics(
-        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
-        "imitator")
+        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]), "imitator"
+    )
     return ClearanceConstraint(
-        body=body, point=point_in_world(kin, Q0, body, point_in_body),
-        distance=distance, normal=np.asarray(normal, dtype=float),
-        obstacle="ball", alpha=alpha, beta=beta)
+        body=body,
+        point=point_in_world(kin, Q0, body, point_in_body),
+        distance=distance,
+        normal=np.asarray(normal, dtype=float),
+        obstacle="ball",
+        alpha=alpha,
+        beta=beta,
+    )
 
 
 def test_controller_fuses_a_clearance_constraint(kinematics):
@@ -512,56 +599,89 @@ def test_controller_fuses_a_clearance_constraint(kinematics):
     # The same step outside the system, with the point's own Jacobian
     # projected on the normal (the constraint acts on the distance only).
     kin = make_arm_kinematics(
-        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]),
-        "imitator")
+        ArmConfig(file=HUMAN_ARM, base_position=[0.0, 0.0, 1.12]), "imitator"
+    )
     x_E, J = kin.position_and_jacobian(Q0)
     J_point = kin.point_jacobian("hand", POINT_IN_HAND)
     n = constraint.normal
     q_next, _, _ = controller_policy(kin).step(
-        0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
-        attached=[False], covariance=False,
+        0.7 + PERIOD,
+        Q0,
+        x_E,
+        J,
+        [[0.4, -0.1, 0.8]],
+        dt=PERIOD,
+        attached=[False],
+        covariance=False,
         point_constraints=[(np.outer(n, n @ J_point), *constraint.gaussian())],
     )
     # Equal to rounding, which the projected Jacobian's two null directions
     # amplify by the damping's 1e4 (lambda^2 / floor^2): ~5e-7 rad here,
     # against the constraint's own effect of > 1e-4.
     np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=2e-6)
-    np.testing.assert_allclose(pushed[7:], (q_next - Q0) / PERIOD,
-                               rtol=0, atol=2e-6 / PERIOD)
+    np.testing.assert_allclose(
+        pushed[7:], (q_next - Q0) / PERIOD, rtol=0, atol=2e-6 / PERIOD
+    )
 
 
-def test_controller_batches_many_constraints_like_one_at_a_time(
-        kinematics):
+def test_controller_batches_many_constraints_like_one_at_a_time(kinematics):
     # Several bodies, several points on one body: the controller's batched
     # Jacobians (one call per body) and vectorised Gaussians give the same
     # step as each constraint mapped on its own.
     rng = np.random.default_rng(3)
-    in_body = [POINT_IN_HAND + rng.normal(scale=0.02, size=3)
-               for _ in range(5)]
+    in_body = [POINT_IN_HAND + rng.normal(scale=0.02, size=3) for _ in range(5)]
     constraints = [
-        hand_constraint(d, alpha=a, beta=b, body=body,
-                        normal=unit(rng.normal(size=3)), point_in_body=p_B)
-        for (d, a, b, body), p_B in zip(((0.045, 0.05, 1e-5, "hand"),
-                                         (0.01, 0.05, 2e-5, "forearm"),
-                                         (-0.02, 0.08, 1e-5, "hand"),
-                                         (0.03, 0.05, 3e-5, "upper_arm"),
-                                         (0.07, 0.05, 1e-5, "forearm")),
-                                        in_body, strict=True)]
+        hand_constraint(
+            d,
+            alpha=a,
+            beta=b,
+            body=body,
+            normal=unit(rng.normal(size=3)),
+            point_in_body=p_B,
+        )
+        for (d, a, b, body), p_B in zip(
+            (
+                (0.045, 0.05, 1e-5, "hand"),
+                (0.01, 0.05, 2e-5, "forearm"),
+                (-0.02, 0.08, 1e-5, "hand"),
+                (0.03, 0.05, 3e-5, "upper_arm"),
+                (0.07, 0.05, 1e-5, "forearm"),
+            ),
+            in_body,
+            strict=True,
+        )
+    ]
     pushed = controller_step(kinematics, constraints)
     # The batch the source outputs gives the same step as the list.
     np.testing.assert_array_equal(
         controller_step(kinematics, ClearanceConstraints.of(constraints)),
-        pushed)
+        pushed,
+    )
     x_E, J = kinematics.position_and_jacobian(Q0)
-    points = [(np.outer(c.normal, c.normal @ kinematics.point_jacobian(
-        c.body, p_B)), *c.gaussian())
-        for c, p_B in zip(constraints, in_body, strict=True)]
+    points = [
+        (
+            np.outer(
+                c.normal, c.normal @ kinematics.point_jacobian(c.body, p_B)
+            ),
+            *c.gaussian(),
+        )
+        for c, p_B in zip(constraints, in_body, strict=True)
+    ]
     q_next, _, _ = controller_policy(kinematics).step(
-        0.7 + PERIOD, Q0, x_E, J, [[0.4, -0.1, 0.8]], dt=PERIOD,
-        attached=[False], covariance=False, point_constraints=points)
+        0.7 + PERIOD,
+        Q0,
+        x_E,
+        J,
+        [[0.4, -0.1, 0.8]],
+        dt=PERIOD,
+        attached=[False],
+        covariance=False,
+        point_constraints=points,
+    )
     np.testing.assert_allclose(pushed[:7], q_next, rtol=0, atol=2e-6)
-    assert np.linalg.norm(pushed[:7] - controller_step(kinematics, [])[:7]
-                          ) > 1e-3
+    assert (
+        np.linalg.norm(pushed[:7] - controller_step(kinematics, [])[:7]) > 1e-3
+    )
 
 
 def test_distance_gaussians_vectorised_equal_one_at_a_time():
@@ -578,27 +698,36 @@ def test_distance_gaussians_vectorised_equal_one_at_a_time():
     scale = rng.uniform(0.03, 1.0, k)
     pushes, variances = distance_gaussians(d, alpha, beta, scale)
     batch = ClearanceConstraints.of(
-        ClearanceConstraint(body="hand", point=np.zeros(3), distance=d[i],
-                            normal=n[i], obstacle="ball", alpha=alpha[i],
-                            beta=beta[i], length_scale=scale[i])
-        for i in range(k))
+        ClearanceConstraint(
+            body="hand",
+            point=np.zeros(3),
+            distance=d[i],
+            normal=n[i],
+            obstacle="ball",
+            alpha=alpha[i],
+            beta=beta[i],
+            length_scale=scale[i],
+        )
+        for i in range(k)
+    )
     assert len(batch) == k
     for got in (batch.distance_gaussians(), (pushes, variances)):
         np.testing.assert_array_equal(got[0], pushes)
         np.testing.assert_array_equal(got[1], variances)
     for i in range(k):
         displacement, variance = clearance_constraint(
-            d[i], n[i], alpha[i], beta[i], scale[i])
-        np.testing.assert_allclose(pushes[i] * n[i], displacement,
-                                   rtol=0, atol=1e-15)
+            d[i], n[i], alpha[i], beta[i], scale[i]
+        )
+        np.testing.assert_allclose(
+            pushes[i] * n[i], displacement, rtol=0, atol=1e-15
+        )
         assert variances[i] == variance
         assert batch[i].gaussian()[1] == variance
     assert np.all(np.isfinite(variances))  # exp capped far away
     assert np.all(pushes >= 0) and pushes[-1] == 0  # pushes, never pulls
 
 
-def test_distance_information_equals_projected_task_information(
-        kinematics):
+def test_distance_information_equals_projected_task_information(kinematics):
     # fusion.distance_information (all distance constraints at once, in
     # closed form) equals task_information of each point's Jacobian
     # projected on its normal, summed; also for singular Jacobians (a point
@@ -607,13 +736,23 @@ def test_distance_information_equals_projected_task_information(
     kinematics.position(Q0 + 0.1)
     gradients, wanted, variances = [], [], []
     Lambda_sum, eta_sum = np.zeros((7, 7)), np.zeros(7)
-    for body in ("base", "shoulder_link1", "upper_arm", "forearm", "hand",
-                 "hand"):
+    for body in (
+        "base",
+        "shoulder_link1",
+        "upper_arm",
+        "forearm",
+        "hand",
+        "hand",
+    ):
         J = kinematics.point_jacobian(body, rng.normal(scale=0.05, size=3))
         n = unit(rng.normal(size=3))
         push, variance = rng.uniform(0.0, 0.05), rng.uniform(1e-6, 1e-3)
-        L, e = task_information(np.outer(n, n @ J), np.full(3, 1 / variance),
-                                push * n / variance, 0.1)
+        L, e = task_information(
+            np.outer(n, n @ J),
+            np.full(3, 1 / variance),
+            push * n / variance,
+            0.1,
+        )
         Lambda_sum += L
         eta_sum += e
         gradients.append(J.T @ n)
@@ -623,10 +762,10 @@ def test_distance_information_equals_projected_task_information(
     # To rounding, which the projected Jacobian's null directions amplify
     # in task_information by the damping's 1e4 (lambda^2 / floor^2).
     scale = np.abs(Lambda_sum).max()
-    np.testing.assert_allclose(Lambda, Lambda_sum, rtol=0,
-                               atol=1e-9 * scale)
-    np.testing.assert_allclose(eta, eta_sum, rtol=0,
-                               atol=1e-9 * np.abs(eta_sum).max())
+    np.testing.assert_allclose(Lambda, Lambda_sum, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(
+        eta, eta_sum, rtol=0, atol=1e-9 * np.abs(eta_sum).max()
+    )
     np.testing.assert_allclose(Lambda, Lambda.T, rtol=0, atol=1e-12 * scale)
     assert np.all(np.linalg.eigvalsh(Lambda) > -1e-9 * scale)
 
@@ -651,14 +790,16 @@ def test_constrained_point_moves_along_the_normal(kinematics):
     # tool's relation and the rest prior let it (observed 0.48 of along).
     assert 0.85 * wanted < along < 1.02 * wanted, (moved, wanted)
     # The first-order motion is the motion of that point of the hand.
-    actual = (point_in_world(kinematics, pushed[:7], "hand", POINT_IN_HAND)
-              - point_in_world(kinematics, Q0, "hand", POINT_IN_HAND))
+    actual = point_in_world(
+        kinematics, pushed[:7], "hand", POINT_IN_HAND
+    ) - point_in_world(kinematics, Q0, "hand", POINT_IN_HAND)
     np.testing.assert_allclose(actual, moved, atol=0.05 * along)
 
 
 @pytest.mark.parametrize("normal", [PUSH, [0, 0, 1], [1, 0, 0], [0, -1, 0]])
 def test_constrained_point_alone_follows_damped_least_squares(
-        kinematics, normal):
+    kinematics, normal
+):
     # A relation so loose (variance 1 m^2) that the constraint alone acts,
     # on the distance only: with g = J_point^T n (the distance's gradient
     # in q) the damped least squares of Eq. 12-13 (lambda = 0.1) moves the
@@ -667,8 +808,9 @@ def test_constrained_point_alone_follows_damped_least_squares(
     n = unit(normal)
     cup = kinematics.position(Q0) + CUP_MEAN
     constraint = hand_constraint(0.045, normal=n)
-    pushed = controller_step(kinematics, [constraint], cup=cup,
-                             relation_variance=1.0)
+    pushed = controller_step(
+        kinematics, [constraint], cup=cup, relation_variance=1.0
+    )
     dq = pushed[:7] - Q0
     assert np.max(np.abs(dq)) < 0.9 * 3.0 * PERIOD  # not velocity-clipped
     kinematics.position(Q0)
@@ -676,18 +818,19 @@ def test_constrained_point_alone_follows_damped_least_squares(
     g = J_point.T @ n
     wanted = constraint.alpha - constraint.distance
     along = (J_point @ dq) @ n
-    assert along == pytest.approx(wanted * (g @ g) / (g @ g + 0.1**2),
-                                  rel=1e-3)
+    assert along == pytest.approx(wanted * (g @ g) / (g @ g + 0.1**2), rel=1e-3)
     expected = wanted * J_point @ g / (g @ g + 0.1**2)
-    np.testing.assert_allclose(J_point @ dq, expected,
-                               atol=0.03 * np.linalg.norm(expected))
+    np.testing.assert_allclose(
+        J_point @ dq, expected, atol=0.03 * np.linalg.norm(expected)
+    )
 
 
 @pytest.mark.parametrize("distance", [0.0, -0.02, -1.0])
 @pytest.mark.parametrize("body", ["hand", "forearm", "base"])
 def test_controller_finite_at_contact_and_inside(kinematics, distance, body):
-    desired = controller_step(kinematics, [hand_constraint(distance,
-                                                           body=body)])
+    desired = controller_step(
+        kinematics, [hand_constraint(distance, body=body)]
+    )
     assert np.all(np.isfinite(desired)), desired
     assert np.all(np.abs(desired[7:]) <= kinematics.velocity_limits + 1e-9)
 
@@ -695,8 +838,9 @@ def test_controller_finite_at_contact_and_inside(kinematics, distance, body):
 def test_controller_finite_with_obstacle_exactly_at_end_effector(kinematics):
     x_E = kinematics.position(Q0)
     obstacle = Obstacle(position=tuple(x_E), alpha=0.05, beta=1e-5)
-    desired = controller_step(kinematics, [hand_constraint(-0.03)],
-                              obstacles=[obstacle], cup=x_E)
+    desired = controller_step(
+        kinematics, [hand_constraint(-0.03)], obstacles=[obstacle], cup=x_E
+    )
     assert np.all(np.isfinite(desired)), desired
 
 
@@ -712,7 +856,8 @@ class ObstacleRun:
         self.metrics = json.loads((out / "metrics.json").read_text())
         self.log = Demonstration.load(out / "reproduction.npz")
         self.free_log = Demonstration.load(
-            out / "reproduction_without_obstacles.npz")
+            out / "reproduction_without_obstacles.npz"
+        )
         self.model = TaskModel.load(out / "task_model.npz")
         blind = copy.deepcopy(self.scenario)
         blind.reproduction.obstacle_constraints = False
@@ -745,8 +890,16 @@ def test_obstacle_run_places_the_cup(obstacle_run):
 def test_obstacle_run_never_touches_the_ball(obstacle_run):
     m = obstacle_run.metrics
     per_link = m["clearance_per_link_m"]
-    arm = {"base", "shoulder_link1", "shoulder_link2", "upper_arm",
-           "forearm", "wrist_link1", "wrist_link2", "hand"}
+    arm = {
+        "base",
+        "shoulder_link1",
+        "shoulder_link2",
+        "upper_arm",
+        "forearm",
+        "wrist_link1",
+        "wrist_link2",
+        "hand",
+    }
     assert set(per_link) == arm | {"cup"}
     assert all(v > 0 for v in per_link.values()), per_link
     assert m["min_clearance_m"] > 0
@@ -758,7 +911,8 @@ def test_without_the_constraints_the_arm_collides(obstacle_run):
     assert min(obstacle_run.blind_clearance.values()) < 0
     # The same bodies are measured; with constraints all stayed clear.
     assert set(obstacle_run.blind_clearance) == set(
-        obstacle_run.metrics["clearance_per_link_m"])
+        obstacle_run.metrics["clearance_per_link_m"]
+    )
 
 
 def carry_height_over_ball(log):
@@ -797,17 +951,21 @@ BAD_OBSTACLES = {
         ["reproduction.obstacles[0]", "overlaps the target", "'target'"],
     ),
     "overlaps_placed_cup": (
-        [("position: [0.33, 0.02, 0.815]", "position: [0.29, 0.21, 0.81]"),
-         ("size: [0.06]", "size: [0.03]")],
+        [
+            ("position: [0.33, 0.02, 0.815]", "position: [0.29, 0.21, 0.81]"),
+            ("size: [0.06]", "size: [0.03]"),
+        ],
         ["reproduction.obstacles[0]", "'target'"],
     ),
     "touches_the_placed_cups_side": (
         # A 4 cm box 5 cm beside the placed cup's axis: 3 cm from it, inside
         # the cup's 3.5 cm radius, though neither the target nor the cup's
         # centre is in the box.
-        [("shape: sphere", "shape: box"),
-         ("position: [0.33, 0.02, 0.815]", "position: [0.34, 0.21, 0.77]"),
-         ("size: [0.06]", "size: [0.04, 0.04, 0.04]")],
+        [
+            ("shape: sphere", "shape: box"),
+            ("position: [0.33, 0.02, 0.815]", "position: [0.34, 0.21, 0.77]"),
+            ("size: [0.06]", "size: [0.04, 0.04, 0.04]"),
+        ],
         ["reproduction.obstacles[0]", "overlaps the target"],
     ),
     "alpha_zero": (
@@ -869,10 +1027,14 @@ def test_shipped_obstacle_scenario_loads():
 
 def test_obstacle_just_clear_of_the_placed_cup_is_fine():
     # The same box 2 cm further out: 5 cm from the cup's axis.
-    load_scenario(data=edit(
-        OBSTACLE_TEXT, ("shape: sphere", "shape: box"),
-        ("position: [0.33, 0.02, 0.815]", "position: [0.36, 0.21, 0.77]"),
-        ("size: [0.06]", "size: [0.04, 0.04, 0.04]")))
+    load_scenario(
+        data=edit(
+            OBSTACLE_TEXT,
+            ("shape: sphere", "shape: box"),
+            ("position: [0.33, 0.02, 0.815]", "position: [0.36, 0.21, 0.77]"),
+            ("size: [0.06]", "size: [0.04, 0.04, 0.04]"),
+        )
+    )
 
 
 def tiny_model():
@@ -884,9 +1046,12 @@ def tiny_model():
 def test_obstacle_inside_the_base_is_a_scenario_error():
     # The torso box of human_arm.sdf hangs from the shoulder (0, 0, 1.12)
     # towards +y and -z: its centre is at (0, 0.175, 0.87).
-    scenario = load_scenario(data=edit(
-        OBSTACLE_TEXT,
-        ("position: [0.33, 0.02, 0.815]", "position: [0.0, 0.17, 0.9]")))
+    scenario = load_scenario(
+        data=edit(
+            OBSTACLE_TEXT,
+            ("position: [0.33, 0.02, 0.815]", "position: [0.0, 0.17, 0.9]"),
+        )
+    )
     scenario.reproduction.joint_constraints = False
     with pytest.raises(ScenarioError) as info:
         run_reproduction(scenario, tiny_model(), duration=0.01)
@@ -897,9 +1062,12 @@ def test_obstacle_inside_the_base_is_a_scenario_error():
 
 def test_obstacle_beside_the_base_is_fine():
     # 2 cm outside the torso's -x face (x = -0.095): no error.
-    scenario = load_scenario(data=edit(
-        OBSTACLE_TEXT,
-        ("position: [0.33, 0.02, 0.815]", "position: [-0.175, 0.17, 0.9]")))
+    scenario = load_scenario(
+        data=edit(
+            OBSTACLE_TEXT,
+            ("position: [0.33, 0.02, 0.815]", "position: [-0.175, 0.17, 0.9]"),
+        )
+    )
     scenario.reproduction.joint_constraints = False
     run = run_reproduction(scenario, tiny_model(), duration=0.05)
     assert run["station"].clearance.min_clearance() > 0
@@ -917,7 +1085,8 @@ def test_station_obstacle_on_the_end_effector_gives_no_nan(kinematics):
     station, context = run["station"], run["context"]
     source = station.obstacle_source
     constraints = source.GetOutputPort("obstacle_constraints").Eval(
-        source.GetMyContextFromRoot(context))
+        source.GetMyContextFromRoot(context)
+    )
     assert any(c.body == "hand" for c in constraints), constraints
     for c in constraints:
         assert np.isfinite(c.distance)
@@ -927,7 +1096,8 @@ def test_station_obstacle_on_the_end_effector_gives_no_nan(kinematics):
         assert np.all(np.isfinite(displacement)) and np.isfinite(variance)
     controller = run["controller"]
     desired = controller.GetOutputPort("desired_state").Eval(
-        controller.GetMyContextFromRoot(context))
+        controller.GetMyContextFromRoot(context)
+    )
     assert np.all(np.isfinite(desired)), desired
     log = run["log"]
     assert np.all(np.isfinite(log.joints))

@@ -33,8 +33,7 @@ def test_a_moved_metric_is_named():
         "s.placement_error_m: 0.004 in the baseline, now 0.0051",
         "s.success: True in the baseline, now False",
     ]
-    assert compare("s", expected, None) == [
-        f"s: not in {BASELINE_PATH.name}"]
+    assert compare("s", expected, None) == [f"s: not in {BASELINE_PATH.name}"]
 
 
 @pytest.mark.slow

@@ -42,8 +42,11 @@ SCENARIO_FILES = sorted(SCENARIOS_DIR.glob("*.yaml"))
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 # DESIGN.md metric names every run must write.
 REQUIRED_METRICS = (
-    "success", "num_demonstrations", "learning_s",
-    "controller_update_us", "realtime_factor",
+    "success",
+    "num_demonstrations",
+    "learning_s",
+    "controller_update_us",
+    "realtime_factor",
 )
 
 
@@ -82,8 +85,7 @@ def test_scenario_loads(path):
 
 def test_default_scenario_without_objects_is_rejected_naming_the_field():
     with pytest.raises(ScenarioError, match=r"defaults: objects: "):
-        validate_scenario(complete_scenario(Scenario(), "defaults"),
-                          "defaults")
+        validate_scenario(complete_scenario(Scenario(), "defaults"), "defaults")
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
@@ -95,10 +97,10 @@ def test_defaults_plus_shipped_objects_validate(path):
         validate_scenario(scenario, "defaults")
         assert [o.name for o in scenario.objects] == list(CORNERS)
         return
-    scenario = Scenario(objects=[
-        dataclasses.replace(o) for o in shipped.objects])
-    scenario.demonstration.placements = dict(
-        shipped.demonstration.placements)
+    scenario = Scenario(
+        objects=[dataclasses.replace(o) for o in shipped.objects]
+    )
+    scenario.demonstration.placements = dict(shipped.demonstration.placements)
     scenario.reproduction.placements = dict(shipped.reproduction.placements)
     complete_scenario(scenario, "defaults")
     before = copy.deepcopy(scenario)
@@ -106,7 +108,8 @@ def test_defaults_plus_shipped_objects_validate(path):
     assert scenario == before  # validation reads, never changes
     # Defaults kept (loading resolves files, changes nothing else).
     assert scenario.demonstration.num_demonstrations == (
-        DemonstrationConfig().num_demonstrations)
+        DemonstrationConfig().num_demonstrations
+    )
     assert Path(scenario.imitator.file) == MODELS_DIR / "human_arm.sdf"
 
 
@@ -115,7 +118,8 @@ def test_default_arm_frames_exist():
     # package:// URL); resolve the default the same way.
     scenario = Scenario()
     scenario.imitator.file = resolve_model_file(
-        scenario.imitator.file, "defaults", "imitator.file")
+        scenario.imitator.file, "defaults", "imitator.file"
+    )
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     assert kinematics.num_positions == 7  # the human-like arm
     q = np.zeros(kinematics.num_positions)
@@ -139,8 +143,7 @@ reproduction:
     assert scenario.learning == defaults.learning
     assert scenario.grasp == defaults.grasp
     assert scenario.success == defaults.success
-    assert scenario.demonstration.duration == (
-        defaults.demonstration.duration)
+    assert scenario.demonstration.duration == (defaults.demonstration.duration)
     assert scenario.reproduction.damping == defaults.reproduction.damping
 
 
@@ -175,8 +178,7 @@ def short_run(request, tmp_path_factory):
 
 def test_short_run_writes_every_output(short_run):
     _, out, _ = short_run
-    assert sorted(p.name for p in (out / "demos").iterdir()) == [
-        "demo_000.npz"]
+    assert sorted(p.name for p in (out / "demos").iterdir()) == ["demo_000.npz"]
     demo = Demonstration.load(out / "demos" / "demo_000.npz")
     # 4 s of motion (+ settling) at the 5 Hz capture rate.
     assert 4.0 <= demo.duration <= 5.0
@@ -197,8 +199,11 @@ def test_short_run_metrics_are_complete_and_finite(short_run):
     _, out, metrics = short_run
     on_disk = json.loads((out / "metrics.json").read_text())
     assert on_disk == metrics
-    task_metric = ("coverage" if on_disk.get("coverage") is not None
-                   else "placement_error_m")
+    task_metric = (
+        "coverage"
+        if on_disk.get("coverage") is not None
+        else "placement_error_m"
+    )
     for name in (*REQUIRED_METRICS, task_metric):
         assert name in on_disk, name
     assert isinstance(on_disk["success"], bool)

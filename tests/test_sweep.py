@@ -34,8 +34,11 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "pick_and_place.yaml"
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
 # The shortest pick-and-place that still runs every stage.
-SHORT = ("demonstration.num_demonstrations=1",
-         "demonstration.duration=[2, 2]", "reproduction.extra_time=0.1")
+SHORT = (
+    "demonstration.num_demonstrations=1",
+    "demonstration.duration=[2, 2]",
+    "reproduction.extra_time=0.1",
+)
 # 1 ms is the scenario's time step; at 10 ms (inside its range) the grasp
 # spring makes the demonstration's simulation fail (SimulationError, a
 # non-finite pose) about a second in.
@@ -51,43 +54,67 @@ def raw():
 # ------------------------------------------------------------ --set texts
 
 
-@pytest.mark.parametrize("text, key, values", [
-    ("learning.bandwidth=0.1,0.2", "learning.bandwidth", ["0.1", "0.2"]),
-    ("demonstration.duration=[3, 3],[4, 4]", "demonstration.duration",
-     ["[3, 3]", "[4, 4]"]),
-    ("reproduction.placements.cup=[0.4, -0.1, 0.77]",
-     "reproduction.placements.cup", ["[0.4, -0.1, 0.77]"]),
-    ("demonstration.goal='a,b',c", "demonstration.goal", ["'a,b'", "c"]),
-])
+@pytest.mark.parametrize(
+    "text, key, values",
+    [
+        ("learning.bandwidth=0.1,0.2", "learning.bandwidth", ["0.1", "0.2"]),
+        (
+            "demonstration.duration=[3, 3],[4, 4]",
+            "demonstration.duration",
+            ["[3, 3]", "[4, 4]"],
+        ),
+        (
+            "reproduction.placements.cup=[0.4, -0.1, 0.77]",
+            "reproduction.placements.cup",
+            ["[0.4, -0.1, 0.77]"],
+        ),
+        ("demonstration.goal='a,b',c", "demonstration.goal", ["'a,b'", "c"]),
+    ],
+)
 def test_set_option_splits_at_top_level_commas(text, key, values):
     assert sweep.parse_set_option(text) == (key, values)
 
 
-@pytest.mark.parametrize("text, match", [
-    ("learning.bandwidth", "expected KEY=VALUE"),
-    ("=0.1", "expected KEY=VALUE"),
-    ("learning.bandwidth=0.1,,0.2", "empty value"),
-    ("learning.bandwidth=", "empty value"),
-    ("demonstration.duration=[3, 3", "unbalanced"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("learning.bandwidth", "expected KEY=VALUE"),
+        ("=0.1", "expected KEY=VALUE"),
+        ("learning.bandwidth=0.1,,0.2", "empty value"),
+        ("learning.bandwidth=", "empty value"),
+        ("demonstration.duration=[3, 3", "unbalanced"),
+    ],
+)
 def test_malformed_set_option_is_an_error(text, match):
     with pytest.raises(ScenarioError, match=match):
         sweep.parse_set_option(text)
 
 
-@pytest.mark.parametrize("text, match", [
-    ("learning.bogus=1", r"unknown field 'learning.bogus' \(known in "
-     r"learning: bandwidth, align"),
-    ("bogus=1,2", r"unknown field 'bogus' \(known: task, directives"),
-    ("source_path=x", "unknown field 'source_path'"),
-    ("demonstration.placements.cup.middle=[0, 0, 0]",
-     "unknown field 'demonstration.placements.cup.middle'"),
-    ("learning.bandwidth.x=1", "learning.bandwidth is a float, it has no "
-     "field 'x'"),
-    ("reproduction.obstacles[0].alpha=0.1",
-     r"reproduction.obstacles\[0\]: no such item \(the scenario has 0\)"),
-    ("learning[0]=1", "learning is not a list"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            "learning.bogus=1",
+            r"unknown field 'learning.bogus' \(known in "
+            r"learning: bandwidth, align",
+        ),
+        ("bogus=1,2", r"unknown field 'bogus' \(known: task, directives"),
+        ("source_path=x", "unknown field 'source_path'"),
+        (
+            "demonstration.placements.cup.middle=[0, 0, 0]",
+            "unknown field 'demonstration.placements.cup.middle'",
+        ),
+        (
+            "learning.bandwidth.x=1",
+            "learning.bandwidth is a float, it has no field 'x'",
+        ),
+        (
+            "reproduction.obstacles[0].alpha=0.1",
+            r"reproduction.obstacles\[0\]: no such item \(the scenario has 0\)",
+        ),
+        ("learning[0]=1", "learning is not a list"),
+    ],
+)
 def test_unknown_key_is_an_error_naming_key_and_value(raw, text, match):
     key, texts = sweep.parse_set_option(text)
     with pytest.raises(ScenarioError, match=match) as info:
@@ -95,21 +122,34 @@ def test_unknown_key_is_an_error_naming_key_and_value(raw, text, match):
     assert str(info.value).startswith(f"--set {text}:")
 
 
-@pytest.mark.parametrize("text, bad, match", [
-    ("learning.bandwidth=0.2,abc", "abc", "expected float, got str 'abc'"),
-    ("learning.bandwidth=true", "true", "expected float, got bool True"),
-    ("demonstration.num_demonstrations=2,2.5", "2.5",
-     "expected int, got float 2.5"),
-    ("learning.align=maybe", "maybe", "expected bool, got str 'maybe'"),
-    ("demonstration.duration=3", "3", "expected list, got int 3"),
-    ("reproduction.placements.cup=[0.4, x, 0.7]", "[0.4, x, 0.7]",
-     r"reproduction.placements.cup\[1\]: expected float, got str 'x'"),
-    ("learning={bandwidth: 0.1, bogus: 1}", "{bandwidth: 0.1, bogus: 1}",
-     "learning.bogus: unknown field"),
-    ("learning.bandwidth=[0.1", "[0.1", "unbalanced"),
-])
+@pytest.mark.parametrize(
+    "text, bad, match",
+    [
+        ("learning.bandwidth=0.2,abc", "abc", "expected float, got str 'abc'"),
+        ("learning.bandwidth=true", "true", "expected float, got bool True"),
+        (
+            "demonstration.num_demonstrations=2,2.5",
+            "2.5",
+            "expected int, got float 2.5",
+        ),
+        ("learning.align=maybe", "maybe", "expected bool, got str 'maybe'"),
+        ("demonstration.duration=3", "3", "expected list, got int 3"),
+        (
+            "reproduction.placements.cup=[0.4, x, 0.7]",
+            "[0.4, x, 0.7]",
+            r"reproduction.placements.cup\[1\]: expected float, got str 'x'",
+        ),
+        (
+            "learning={bandwidth: 0.1, bogus: 1}",
+            "{bandwidth: 0.1, bogus: 1}",
+            "learning.bogus: unknown field",
+        ),
+        ("learning.bandwidth=[0.1", "[0.1", "unbalanced"),
+    ],
+)
 def test_value_of_the_wrong_type_is_an_error_naming_key_and_value(
-        raw, text, bad, match):
+    raw, text, bad, match
+):
     with pytest.raises(ScenarioError, match=match) as info:
         sweep.resolve_setting(*sweep.parse_set_option(text), raw)
     if "unbalanced" not in match:
@@ -118,31 +158,41 @@ def test_value_of_the_wrong_type_is_an_error_naming_key_and_value(
 
 
 def test_values_are_converted_to_the_field_types(raw):
-    s = sweep.resolve_setting(*sweep.parse_set_option(
-        "learning.bandwidth=1e-3,0.2,1"), raw)
+    s = sweep.resolve_setting(
+        *sweep.parse_set_option("learning.bandwidth=1e-3,0.2,1"), raw
+    )
     assert s.values == (0.001, 0.2, 1.0)
     assert all(type(v) is float for v in s.values)
     assert s.texts == ("1e-3", "0.2", "1")
-    s = sweep.resolve_setting(*sweep.parse_set_option(
-        "demonstration.num_demonstrations=3"), raw)
+    s = sweep.resolve_setting(
+        *sweep.parse_set_option("demonstration.num_demonstrations=3"), raw
+    )
     assert s.values == (3,) and type(s.values[0]) is int
-    s = sweep.resolve_setting(*sweep.parse_set_option(
-        "learning.align=false,true"), raw)
+    s = sweep.resolve_setting(
+        *sweep.parse_set_option("learning.align=false,true"), raw
+    )
     assert s.values == (False, True)
-    s = sweep.resolve_setting(*sweep.parse_set_option(
-        "demonstration.capture=markers"), raw)
+    s = sweep.resolve_setting(
+        *sweep.parse_set_option("demonstration.capture=markers"), raw
+    )
     assert s.values == ("markers",)
-    s = sweep.resolve_setting(*sweep.parse_set_option(
-        "demonstration.placements.cup={low: [0.3, -0.2, 0.77], "
-        "high: [0.36, -0.12, 0.77]}"), raw)
-    assert s.values == ({"low": [0.3, -0.2, 0.77],
-                         "high": [0.36, -0.12, 0.77]},)
+    s = sweep.resolve_setting(
+        *sweep.parse_set_option(
+            "demonstration.placements.cup={low: [0.3, -0.2, 0.77], "
+            "high: [0.36, -0.12, 0.77]}"
+        ),
+        raw,
+    )
+    assert s.values == (
+        {"low": [0.3, -0.2, 0.77], "high": [0.36, -0.12, 0.77]},
+    )
 
 
 def test_a_value_given_twice_is_an_error(raw):
     with pytest.raises(ScenarioError, match="given twice"):
-        sweep.resolve_setting(*sweep.parse_set_option(
-            "learning.bandwidth=0.2,0.20"), raw)
+        sweep.resolve_setting(
+            *sweep.parse_set_option("learning.bandwidth=0.2,0.20"), raw
+        )
 
 
 # ------------------------------------------------------------ scenarios
@@ -156,11 +206,15 @@ def test_build_scenario_without_overrides_is_load_scenario(path):
 
 
 def test_build_scenario_applies_overrides(raw):
-    scenario = scenario_from_data(raw, SCENARIO, [
-        ("learning.bandwidth", 0.1),
-        ("reproduction.placements.cup", [0.37, -0.15, 0.77]),
-        ("demonstration.duration", [3.0, 3.0]),
-    ])
+    scenario = scenario_from_data(
+        raw,
+        SCENARIO,
+        [
+            ("learning.bandwidth", 0.1),
+            ("reproduction.placements.cup", [0.37, -0.15, 0.77]),
+            ("demonstration.duration", [3.0, 3.0]),
+        ],
+    )
     assert scenario.learning.bandwidth == 0.1
     assert scenario.reproduction.placements["cup"] == [0.37, -0.15, 0.77]
     assert scenario.demonstration.duration == [3.0, 3.0]
@@ -170,37 +224,45 @@ def test_build_scenario_applies_overrides(raw):
 
 
 def test_invalid_combination_is_an_error_naming_it(raw):
-    with pytest.raises(ScenarioError,
-                       match=r"with learning.bandwidth=-1.0: "
-                       r"learning.bandwidth: -1.0 is outside its range"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"with learning.bandwidth=-1.0: "
+        r"learning.bandwidth: -1.0 is outside its range",
+    ):
         scenario_from_data(raw, SCENARIO, [("learning.bandwidth", -1.0)])
 
 
 def test_combination_wrong_for_the_arm_model_is_an_error(raw):
     # Checked on the arm's model before any trial (it was a failed row
     # after the trial's demonstrations).
-    with pytest.raises(ScenarioError, match=r"imitator.initial_positions: "
-                       r"the arm has 7 joints, got 3 values"):
-        scenario_from_data(raw, SCENARIO, [
-            ("imitator.initial_positions", [0.0, 0.0, 0.0])])
+    with pytest.raises(
+        ScenarioError,
+        match=r"imitator.initial_positions: "
+        r"the arm has 7 joints, got 3 values",
+    ):
+        scenario_from_data(
+            raw, SCENARIO, [("imitator.initial_positions", [0.0, 0.0, 0.0])]
+        )
 
 
 # ---------------------------------------------------------------- grid
 
 
 def _settings(raw, *texts):
-    return [sweep.resolve_setting(*sweep.parse_set_option(t), raw)
-            for t in texts]
+    return [
+        sweep.resolve_setting(*sweep.parse_set_option(t), raw) for t in texts
+    ]
 
 
 def test_grid_is_the_product_of_the_settings_times_the_seeds(raw):
-    settings = _settings(raw, "learning.bandwidth=0.1,0.2,0.3",
-                         "reproduction.damping=0.05,0.1")
+    settings = _settings(
+        raw, "learning.bandwidth=0.1,0.2,0.3", "reproduction.damping=0.05,0.1"
+    )
     trials = sweep.expand_grid(settings, 2, raw, SCENARIO)
     assert len(trials) == 3 * 2 * 2
     assert [dict(t.overrides) for t in trials[:4]] == [
-        {"learning.bandwidth": 0.1, "reproduction.damping": 0.05}] * 2 + [
-        {"learning.bandwidth": 0.1, "reproduction.damping": 0.1}] * 2
+        {"learning.bandwidth": 0.1, "reproduction.damping": 0.05}
+    ] * 2 + [{"learning.bandwidth": 0.1, "reproduction.damping": 0.1}] * 2
     assert [t.seed_offset for t in trials] == [0, 1] * 6
     # Seeds count from the scenario's own (1 in pick_and_place.yaml).
     assert [t.seed for t in trials[:2]] == [1, 2]
@@ -215,14 +277,18 @@ def test_grid_is_the_product_of_the_settings_times_the_seeds(raw):
 
 def test_grid_seeds_start_at_a_swept_seed(raw):
     trials = sweep.expand_grid(
-        _settings(raw, "demonstration.seed=10,20"), 2, raw, SCENARIO)
+        _settings(raw, "demonstration.seed=10,20"), 2, raw, SCENARIO
+    )
     assert [t.seed for t in trials] == [10, 11, 20, 21]
 
 
 def test_grid_without_settings_is_the_seeds(raw):
     trials = sweep.expand_grid([], 3, raw, SCENARIO)
     assert [(t.overrides, t.seed) for t in trials] == [
-        ((), 1), ((), 2), ((), 3)]
+        ((), 1),
+        ((), 2),
+        ((), 3),
+    ]
 
 
 @pytest.mark.parametrize("seeds", [0, -1, 1.5, True])
@@ -232,8 +298,9 @@ def test_bad_seed_count_is_an_error(raw, seeds):
 
 
 def test_a_key_given_twice_is_an_error(raw):
-    settings = _settings(raw, "learning.bandwidth=0.1",
-                         "learning.bandwidth=0.2")
+    settings = _settings(
+        raw, "learning.bandwidth=0.1", "learning.bandwidth=0.2"
+    )
     with pytest.raises(ScenarioError, match="key is given twice"):
         sweep.expand_grid(settings, 1, raw, SCENARIO)
 
@@ -248,8 +315,12 @@ def must_not_run(spec):
 
 
 def quick_ok(spec):
-    return {"status": "ok", "error": "", "placement_error_m": 0.5,
-            "success": True}
+    return {
+        "status": "ok",
+        "error": "",
+        "placement_error_m": 0.5,
+        "success": True,
+    }
 
 
 def killing_trial(spec):
@@ -262,8 +333,12 @@ def killing_trial(spec):
     if k == 1 or (k == 2 and attempts == 1):
         time.sleep(0.5)  # let offset 0 finish first
         os._exit(3)
-    return {"status": "ok", "error": "", "attempts": attempts,
-            "worker": f"pid {os.getpid()}"}
+    return {
+        "status": "ok",
+        "error": "",
+        "attempts": attempts,
+        "worker": f"pid {os.getpid()}",
+    }
 
 
 def sleeping_trial(spec):
@@ -283,8 +358,14 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            sweep.run_sweep(SCENARIO, seeds=3, out_dir=out, workers=2,
-                            progress=False, trial_function=sleeping_trial)
+            sweep.run_sweep(
+                SCENARIO,
+                seeds=3,
+                out_dir=out,
+                workers=2,
+                progress=False,
+                trial_function=sleeping_trial,
+            )
     finally:
         timer.cancel()
     assert time.monotonic() - start < 40
@@ -294,11 +375,17 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
 
 def test_invalid_combination_stops_the_sweep_before_any_trial(tmp_path):
     out = tmp_path / "sweep"
-    with pytest.raises(ScenarioError,
-                       match="learning.bandwidth: -1.0 is outside its range"):
-        sweep.run_sweep(SCENARIO, ["learning.bandwidth=0.2,-1"], out_dir=out,
-                        workers=1, progress=False,
-                        trial_function=must_not_run)
+    with pytest.raises(
+        ScenarioError, match="learning.bandwidth: -1.0 is outside its range"
+    ):
+        sweep.run_sweep(
+            SCENARIO,
+            ["learning.bandwidth=0.2,-1"],
+            out_dir=out,
+            workers=1,
+            progress=False,
+            trial_function=must_not_run,
+        )
     assert not out.exists()
 
 
@@ -308,25 +395,39 @@ def test_unreachable_dask_scheduler_is_an_error_before_any_trial(tmp_path):
         port = s.getsockname()[1]
     out = tmp_path / "sweep"
     address = f"tcp://127.0.0.1:{port}"
-    with pytest.raises(ImitationError,
-                       match=f"--dask {address}: cannot reach a Dask "
-                       f"scheduler"):
-        sweep.run_sweep(SCENARIO, out_dir=out, dask=address, progress=False,
-                        trial_function=must_not_run)
+    with pytest.raises(
+        ImitationError, match=f"--dask {address}: cannot reach a Dask scheduler"
+    ):
+        sweep.run_sweep(
+            SCENARIO,
+            out_dir=out,
+            dask=address,
+            progress=False,
+            trial_function=must_not_run,
+        )
     assert not (out / sweep.RESULTS_FILE).exists()
 
 
 def test_malformed_dask_address_is_an_error(tmp_path):
     with pytest.raises(ImitationError, match="--dask nonsense::"):
-        sweep.run_sweep(SCENARIO, out_dir=tmp_path / "s", dask="nonsense::",
-                        progress=False, trial_function=must_not_run)
+        sweep.run_sweep(
+            SCENARIO,
+            out_dir=tmp_path / "s",
+            dask="nonsense::",
+            progress=False,
+            trial_function=must_not_run,
+        )
 
 
 def test_out_folder_of_something_else_is_refused(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     with pytest.raises(ImitationError, match="not a sweep's folder"):
-        sweep.run_sweep(SCENARIO, out_dir=tmp_path, progress=False,
-                        trial_function=must_not_run)
+        sweep.run_sweep(
+            SCENARIO,
+            out_dir=tmp_path,
+            progress=False,
+            trial_function=must_not_run,
+        )
 
 
 # ---------------------------------------------------------- real sweeps
@@ -338,11 +439,18 @@ def dask_cluster():
     distributed = pytest.importorskip("distributed")
     # A trial that kills its worker twice is given up (KilledWorker); one
     # task per worker thread, so a dying worker takes no queued task along.
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+    with dask.config.set(
+        {
+            "distributed.scheduler.allowed-failures": 1,
+            "distributed.scheduler.worker-saturation": 1.0,
+        }
+    ):
         cluster = distributed.LocalCluster(
-            n_workers=2, processes=True, threads_per_worker=1,
-            dashboard_address=None)
+            n_workers=2,
+            processes=True,
+            threads_per_worker=1,
+            dashboard_address=None,
+        )
     yield cluster
     cluster.close()
 
@@ -352,17 +460,23 @@ def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("local") / "sweep"
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr):
-        summary = sweep.run_sweep(SCENARIO, GRID, seeds=SEEDS, out_dir=out,
-                                  workers=2)
+        summary = sweep.run_sweep(
+            SCENARIO, GRID, seeds=SEEDS, out_dir=out, workers=2
+        )
     return summary, stderr.getvalue()
 
 
 @pytest.fixture(scope="module")
 def dask_sweep(tmp_path_factory, dask_cluster):
     out = tmp_path_factory.mktemp("dask") / "sweep"
-    return sweep.run_sweep(SCENARIO, GRID, seeds=SEEDS, out_dir=out,
-                           dask=dask_cluster.scheduler_address,
-                           progress=False)
+    return sweep.run_sweep(
+        SCENARIO,
+        GRID,
+        seeds=SEEDS,
+        out_dir=out,
+        dask=dask_cluster.scheduler_address,
+        progress=False,
+    )
 
 
 def _table(summary):
@@ -382,15 +496,16 @@ def test_local_sweep_runs_every_trial_into_its_folder(local_sweep):
         folder = summary.out_dir / sweep.TRIALS_DIR / row["trial_id"]
         metrics = json.loads((folder / "metrics.json").read_text())
         assert row["error"] == ""
-        assert float(row["placement_error_m"]) == metrics[
-            "placement_error_m"]
+        assert float(row["placement_error_m"]) == metrics["placement_error_m"]
         assert row["success"] == ("true" if metrics["success"] else "false")
         assert int(row["num_demonstrations"]) == 1
         assert (folder / "task_model.npz").is_file()
         assert row["demonstration.duration"] == "[2.0, 2.0]"
     # The seed reaches the demonstrations: the two seeds' paths differ.
-    assert ok[0]["min_path_distance_to_demos_m"] != ok[1][
-        "min_path_distance_to_demos_m"]
+    assert (
+        ok[0]["min_path_distance_to_demos_m"]
+        != ok[1]["min_path_distance_to_demos_m"]
+    )
 
 
 def test_failed_trial_is_a_row_with_its_error(local_sweep):
@@ -401,11 +516,13 @@ def test_failed_trial_is_a_row_with_its_error(local_sweep):
     for row in failed:
         assert row["status"] == "failed"
         assert row["time_step"] == "0.01"
-        assert row["error"].startswith("SimulationError: demonstration 0: "
-                                       "the simulation failed at t = ")
+        assert row["error"].startswith(
+            "SimulationError: demonstration 0: the simulation failed at t = "
+        )
         assert row["placement_error_m"] == ""
-        assert not (summary.out_dir / sweep.TRIALS_DIR
-                    / row["trial_id"]).exists()
+        assert not (
+            summary.out_dir / sweep.TRIALS_DIR / row["trial_id"]
+        ).exists()
     leftovers = list((summary.out_dir / sweep.TRIALS_DIR).glob(".*"))
     assert leftovers == []
 
@@ -423,46 +540,90 @@ def test_dask_sweep_gives_the_local_table(local_sweep, dask_sweep):
     columns = set(next(iter(local.values())))
     assert set(next(iter(dask.values()))) == columns
     compared = sorted(columns - set(sweep.TIMING_COLUMNS))
-    assert {"placement_error_m", "min_path_distance_to_demos_m",
-            "status", "error", "seed"} <= set(compared)
+    assert {
+        "placement_error_m",
+        "min_path_distance_to_demos_m",
+        "status",
+        "error",
+        "seed",
+    } <= set(compared)
     for trial_id, row in local.items():
         assert {c: row[c] for c in compared} == {
-            c: dask[trial_id][c] for c in compared}, trial_id
+            c: dask[trial_id][c] for c in compared
+        }, trial_id
     # Dask ran them on its own worker processes.
     assert {r["worker"] for r in dask.values()}.isdisjoint(
-        {r["worker"] for r in local.values()})
+        {r["worker"] for r in local.values()}
+    )
 
 
 def test_rerun_skips_the_trials_done(local_sweep):
     summary, _ = local_sweep
     before = summary.results.read_text()
-    again = sweep.run_sweep(SCENARIO, GRID, seeds=SEEDS,
-                            out_dir=summary.out_dir, workers=1,
-                            progress=False, trial_function=must_not_run)
-    assert (again.total, again.ran, again.skipped, again.failed) == (
-        4, 0, 4, 2)
+    again = sweep.run_sweep(
+        SCENARIO,
+        GRID,
+        seeds=SEEDS,
+        out_dir=summary.out_dir,
+        workers=1,
+        progress=False,
+        trial_function=must_not_run,
+    )
+    assert (again.total, again.ran, again.skipped, again.failed) == (4, 0, 4, 2)
     assert not (summary.out_dir / sweep.TRIALS_DIR / "RAN").exists()
     assert summary.results.read_text() == before
 
 
 def test_cli_sweep_exit_codes(local_sweep, capsys):
     summary, _ = local_sweep
-    args = ["sweep", str(SCENARIO), "--seeds", str(SEEDS), "--out",
-            str(summary.out_dir)]
+    args = [
+        "sweep",
+        str(SCENARIO),
+        "--seeds",
+        str(SEEDS),
+        "--out",
+        str(summary.out_dir),
+    ]
     for text in GRID:
         args += ["--set", text]
     assert main(args) == 1  # all done before; two of them failed
     out = capsys.readouterr().out
     assert "4 trials: 0 run, 4 done before, 2 failed" in out
-    assert main(["sweep", str(SCENARIO), "--set", "learning.bogus=1",
-                 "--out", str(summary.out_dir)]) == 2
+    assert (
+        main(
+            [
+                "sweep",
+                str(SCENARIO),
+                "--set",
+                "learning.bogus=1",
+                "--out",
+                str(summary.out_dir),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["drake-imitation sweep: error: --set learning.bogus=1: "
-                   "unknown field 'learning.bogus' (known in learning: "
-                   "bandwidth, align, relation_variance_floor, "
-                   "joint_variance_floor)"]
-    assert main(["sweep", str(SCENARIO), "--workers", "2", "--dask",
-                 "tcp://127.0.0.1:1", "--out", str(summary.out_dir)]) == 2
+    assert err == [
+        "drake-imitation sweep: error: --set learning.bogus=1: "
+        "unknown field 'learning.bogus' (known in learning: "
+        "bandwidth, align, relation_variance_floor, "
+        "joint_variance_floor)"
+    ]
+    assert (
+        main(
+            [
+                "sweep",
+                str(SCENARIO),
+                "--workers",
+                "2",
+                "--dask",
+                "tcp://127.0.0.1:1",
+                "--out",
+                str(summary.out_dir),
+            ]
+        )
+        == 2
+    )
 
 
 def test_rerun_with_another_scenario_file_is_refused(local_sweep, tmp_path):
@@ -470,8 +631,12 @@ def test_rerun_with_another_scenario_file_is_refused(local_sweep, tmp_path):
     edited = tmp_path / "edited.yaml"
     edited.write_text(SCENARIO.read_text().replace("seed: 1", "seed: 5"))
     with pytest.raises(ImitationError, match="differs"):
-        sweep.run_sweep(edited, out_dir=summary.out_dir, progress=False,
-                        trial_function=must_not_run)
+        sweep.run_sweep(
+            edited,
+            out_dir=summary.out_dir,
+            progress=False,
+            trial_function=must_not_run,
+        )
 
 
 def test_trial_with_a_folder_but_no_row_is_recovered(local_sweep, tmp_path):
@@ -486,17 +651,30 @@ def test_trial_with_a_folder_but_no_row_is_recovered(local_sweep, tmp_path):
     table = sweep.ResultsTable(out / sweep.RESULTS_FILE)
     del table.rows[ok_id]
     table.write()
-    again = sweep.run_sweep(SCENARIO, GRID, seeds=SEEDS, out_dir=out,
-                            workers=1, progress=False,
-                            trial_function=must_not_run)
+    again = sweep.run_sweep(
+        SCENARIO,
+        GRID,
+        seeds=SEEDS,
+        out_dir=out,
+        workers=1,
+        progress=False,
+        trial_function=must_not_run,
+    )
     assert again.ran == 0
     recovered = sweep.ResultsTable(out / sweep.RESULTS_FILE).rows[ok_id]
     assert recovered["placement_error_m"] == rows[ok_id]["placement_error_m"]
     assert recovered["status"] == "ok"
     # Failed trials run again when asked to.
-    retried = sweep.run_sweep(SCENARIO, GRID, seeds=SEEDS, out_dir=out,
-                              workers=1, progress=False, retry_failed=True,
-                              trial_function=quick_ok)
+    retried = sweep.run_sweep(
+        SCENARIO,
+        GRID,
+        seeds=SEEDS,
+        out_dir=out,
+        workers=1,
+        progress=False,
+        retry_failed=True,
+        trial_function=quick_ok,
+    )
     assert (retried.ran, retried.failed) == (2, 0)
     statuses = [r["status"] for r in read(out)]
     assert statuses == ["ok"] * 4
@@ -523,10 +701,19 @@ def _check_killed_sweep(summary, out, lost_error):
 
 def test_killed_local_worker_loses_no_finished_trial(tmp_path):
     out = tmp_path / "sweep"
-    summary = sweep.run_sweep(SCENARIO, seeds=4, out_dir=out, workers=2,
-                              progress=False, trial_function=killing_trial)
-    _check_killed_sweep(summary, out, "WorkerDied: the worker process "
-                        "running this trial died 2 times")
+    summary = sweep.run_sweep(
+        SCENARIO,
+        seeds=4,
+        out_dir=out,
+        workers=2,
+        progress=False,
+        trial_function=killing_trial,
+    )
+    _check_killed_sweep(
+        summary,
+        out,
+        "WorkerDied: the worker process running this trial died 2 times",
+    )
     # Offset 1 ran alone twice (and maybe once beside offset 2, when the
     # pool broke and it was not yet known which trial killed it).
     rows = {int(r["seed"]) - 1: r for r in read(out)}
@@ -536,9 +723,14 @@ def test_killed_local_worker_loses_no_finished_trial(tmp_path):
 
 def test_killed_dask_worker_loses_no_finished_trial(tmp_path, dask_cluster):
     out = tmp_path / "sweep"
-    summary = sweep.run_sweep(SCENARIO, seeds=4, out_dir=out,
-                              dask=dask_cluster.scheduler_address,
-                              progress=False, trial_function=killing_trial)
+    summary = sweep.run_sweep(
+        SCENARIO,
+        seeds=4,
+        out_dir=out,
+        dask=dask_cluster.scheduler_address,
+        progress=False,
+        trial_function=killing_trial,
+    )
     _check_killed_sweep(summary, out, "KilledWorker")
 
 
@@ -548,17 +740,42 @@ def test_killed_dask_worker_loses_no_finished_trial(tmp_path, dask_cluster):
 def test_results_table_rows_survive_a_reload(tmp_path):
     path = tmp_path / "results.csv"
     table = sweep.ResultsTable(path)
-    table.add({"trial_id": "b", "learning.bandwidth": 0.1, "seed": 1,
-               "status": "ok", "error": "", "success": True,
-               "placement_error_m": 0.004, "wall_s": 3.5, "worker": "h:1"})
-    table.add({"trial_id": "a", "learning.bandwidth": 0.2, "seed": 1,
-               "status": "failed", "error": "SimulationError: at t = 1 s"},
-              order=["a", "b"])
+    table.add(
+        {
+            "trial_id": "b",
+            "learning.bandwidth": 0.1,
+            "seed": 1,
+            "status": "ok",
+            "error": "",
+            "success": True,
+            "placement_error_m": 0.004,
+            "wall_s": 3.5,
+            "worker": "h:1",
+        }
+    )
+    table.add(
+        {
+            "trial_id": "a",
+            "learning.bandwidth": 0.2,
+            "seed": 1,
+            "status": "failed",
+            "error": "SimulationError: at t = 1 s",
+        },
+        order=["a", "b"],
+    )
     rows = sweep.read_results(path)
     assert [r["trial_id"] for r in rows] == ["a", "b"]  # grid order
     assert list(rows[0]) == [
-        "trial_id", "learning.bandwidth", "seed", "status", "error",
-        "success", "placement_error_m", "wall_s", "worker"]
+        "trial_id",
+        "learning.bandwidth",
+        "seed",
+        "status",
+        "error",
+        "success",
+        "placement_error_m",
+        "wall_s",
+        "worker",
+    ]
     assert rows[1]["success"] == "true"
     assert rows[1]["placement_error_m"] == "0.004"
     assert rows[0]["placement_error_m"] == ""
@@ -568,11 +785,13 @@ def test_results_table_rows_survive_a_reload(tmp_path):
 
 def test_results_table_without_rows_has_the_set_columns(tmp_path):
     path = tmp_path / "results.csv"
-    sweep.ResultsTable(path, ["learning.bandwidth", "demonstration.seed"]
-                       ).write()
+    sweep.ResultsTable(
+        path, ["learning.bandwidth", "demonstration.seed"]
+    ).write()
     assert path.read_text().splitlines() == [
         "trial_id,learning.bandwidth,demonstration.seed,seed,status,error,"
-        "wall_s,worker"]
+        "wall_s,worker"
+    ]
 
 
 def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
@@ -590,17 +809,25 @@ def pid_trial(spec):
     return {"status": "ok", "error": "", "worker": str(os.getpid())}
 
 
-@pytest.mark.parametrize("per_child", [True, False],
-                         ids=["max_tasks_per_child", "pool_budget"])
-def test_local_workers_are_replaced_every_few_trials(tmp_path, monkeypatch,
-                                                     per_child):
+@pytest.mark.parametrize(
+    "per_child", [True, False], ids=["max_tasks_per_child", "pool_budget"]
+)
+def test_local_workers_are_replaced_every_few_trials(
+    tmp_path, monkeypatch, per_child
+):
     if per_child and sys.version_info < (3, 11):
         pytest.skip("max_tasks_per_child needs Python >= 3.11")
     monkeypatch.setattr(sweep.local, "_PER_CHILD_LIMIT", per_child)
     monkeypatch.setattr(sweep.local, "TRIALS_PER_WORKER", 2)
     out = tmp_path / "sweep"
-    summary = sweep.run_sweep(SCENARIO, seeds=5, out_dir=out, workers=2,
-                              progress=False, trial_function=pid_trial)
+    summary = sweep.run_sweep(
+        SCENARIO,
+        seeds=5,
+        out_dir=out,
+        workers=2,
+        progress=False,
+        trial_function=pid_trial,
+    )
     assert (summary.ran, summary.failed) == (5, 0)
     per_pid = collections.Counter(r["worker"] for r in read(out))
     assert sum(per_pid.values()) == 5

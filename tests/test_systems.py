@@ -63,18 +63,22 @@ def test_plant_jacobian_matches_finite_differences(kinematics):
         for k in range(7):
             e = np.zeros(7)
             e[k] = h
-            numeric[:, k] = (kinematics.position(q + e)
-                             - kinematics.position(q - e)) / (2 * h)
+            numeric[:, k] = (
+                kinematics.position(q + e) - kinematics.position(q - e)
+            ) / (2 * h)
         np.testing.assert_allclose(J, numeric, rtol=0, atol=1e-6)
 
 
 def test_plant_kinematics_limits_and_base(kinematics):
     assert kinematics.num_positions == 7
     np.testing.assert_allclose(kinematics.velocity_limits, np.full(7, 3.0))
-    np.testing.assert_allclose(kinematics.position_lower_limits,
-                               [-1.0, -0.5, -1.5, 0.0, -1.5, -1.2, -0.5])
-    np.testing.assert_allclose(kinematics.position_upper_limits,
-                               [3.0, 2.5, 1.5, 2.6, 1.5, 1.2, 0.6])
+    np.testing.assert_allclose(
+        kinematics.position_lower_limits,
+        [-1.0, -0.5, -1.5, 0.0, -1.5, -1.2, -0.5],
+    )
+    np.testing.assert_allclose(
+        kinematics.position_upper_limits, [3.0, 2.5, 1.5, 2.6, 1.5, 1.2, 0.6]
+    )
     # All joints zero: the arm hangs straight down from the shoulder at
     # 1.12 m (its Jacobian has no vertical row then).
     J = kinematics.jacobian(np.zeros(7))
@@ -89,8 +93,11 @@ def body_point_in_world(kinematics, q, body, p_B):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     return plant.CalcPointsPositions(
-        context, plant.GetBodyByName(body).body_frame(),
-        np.asarray(p_B, float), plant.world_frame()).ravel()
+        context,
+        plant.GetBodyByName(body).body_frame(),
+        np.asarray(p_B, float),
+        plant.world_frame(),
+    ).ravel()
 
 
 @pytest.mark.parametrize("arm", ["human_arm.sdf", "schunk_arm.sdf"])
@@ -98,20 +105,29 @@ def test_distance_gradients_are_point_jacobians_along_normals(arm):
     # One spatial Jacobian of the end effector gives every body's points:
     # equal to Drake's Jacobian of each point and to finite differences of
     # n . p_W(q), zero for a body no joint moves.
-    kinematics = make_arm_kinematics(ArmConfig(file=str(MODELS_DIR / arm)),
-                                     "imitator")
+    kinematics = make_arm_kinematics(
+        ArmConfig(file=str(MODELS_DIR / arm)), "imitator"
+    )
     plant = kinematics.plant
     rng = np.random.default_rng(1)
     m = kinematics.num_positions
-    bodies = [plant.get_body(BodyIndex(i)).name()
-              for i in range(1, plant.num_bodies())]
-    q = rng.uniform(kinematics.position_lower_limits + 0.1,
-                    kinematics.position_upper_limits - 0.1)
+    bodies = [
+        plant.get_body(BodyIndex(i)).name()
+        for i in range(1, plant.num_bodies())
+    ]
+    q = rng.uniform(
+        kinematics.position_lower_limits + 0.1,
+        kinematics.position_upper_limits - 0.1,
+    )
     in_body = rng.normal(scale=0.05, size=(len(bodies), 3))
     normals = rng.normal(size=(len(bodies), 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    points = np.array([body_point_in_world(kinematics, q, b, p)
-                       for b, p in zip(bodies, in_body, strict=True)])
+    points = np.array(
+        [
+            body_point_in_world(kinematics, q, b, p)
+            for b, p in zip(bodies, in_body, strict=True)
+        ]
+    )
     _, J = kinematics.position_and_jacobian(q)
     np.testing.assert_array_equal(J, kinematics.jacobian(q))
     kinematics.position_and_jacobian(q)
@@ -119,21 +135,28 @@ def test_distance_gradients_are_point_jacobians_along_normals(arm):
     assert gradients.shape == (len(bodies), m)
     h = 1e-6
     for i, (body, p_B, n) in enumerate(
-            zip(bodies, in_body, normals, strict=True)):
+        zip(bodies, in_body, normals, strict=True)
+    ):
         np.testing.assert_allclose(
-            gradients[i], n @ kinematics.point_jacobian(body, p_B),
-            rtol=0, atol=1e-12)
-        numeric = [(n @ body_point_in_world(kinematics, q + h * e, body, p_B)
-                    - n @ body_point_in_world(kinematics, q - h * e, body,
-                                              p_B)) / (2 * h)
-                   for e in np.eye(m)]
+            gradients[i],
+            n @ kinematics.point_jacobian(body, p_B),
+            rtol=0,
+            atol=1e-12,
+        )
+        numeric = [
+            (
+                n @ body_point_in_world(kinematics, q + h * e, body, p_B)
+                - n @ body_point_in_world(kinematics, q - h * e, body, p_B)
+            )
+            / (2 * h)
+            for e in np.eye(m)
+        ]
         np.testing.assert_allclose(gradients[i], numeric, rtol=0, atol=1e-8)
     assert np.all(gradients[bodies.index("base")] == 0.0)
     assert np.abs(gradients).max() > 0.01
 
 
-def test_distance_gradients_need_a_configuration_and_a_known_body(
-        kinematics):
+def test_distance_gradients_need_a_configuration_and_a_known_body(kinematics):
     kinematics.position(Q0)  # sets q without the end effector's Jacobian
     with pytest.raises(RuntimeError, match="position_and_jacobian"):
         kinematics.distance_gradients(["hand"], [[0, 0, 1]], [[1, 0, 0]])
@@ -142,30 +165,41 @@ def test_distance_gradients_need_a_configuration_and_a_known_body(
         kinematics.distance_gradients(["elbow"], [[0, 0, 1]], [[1, 0, 0]])
     # A point or normal per body, or the compiled loop would read past them.
     with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
-        kinematics.distance_gradients(["hand", "forearm"], [[0, 0, 1]],
-                                      [[1, 0, 0], [0, 1, 0]])
+        kinematics.distance_gradients(
+            ["hand", "forearm"], [[0, 0, 1]], [[1, 0, 0], [0, 1, 0]]
+        )
 
 
 def test_distance_gradients_refuse_a_branch_off_the_chain():
     # Two links on one base, the end effector on the first: the second
     # moves by a joint the end effector does not feel.
     plant = MultibodyPlant(0.0)
-    base = plant.AddRigidBody("base", SpatialInertia.SolidSphereWithMass(
-        1.0, 0.1))
+    base = plant.AddRigidBody(
+        "base", SpatialInertia.SolidSphereWithMass(1.0, 0.1)
+    )
     plant.WeldFrames(plant.world_frame(), base.body_frame())
     for name in ("link", "branch"):
-        body = plant.AddRigidBody(name, SpatialInertia.SolidSphereWithMass(
-            1.0, 0.1))
-        plant.AddJoint(RevoluteJoint(f"{name}_joint", base.body_frame(),
-                                     body.body_frame(), [0.0, 0.0, 1.0]))
+        body = plant.AddRigidBody(
+            name, SpatialInertia.SolidSphereWithMass(1.0, 0.1)
+        )
+        plant.AddJoint(
+            RevoluteJoint(
+                f"{name}_joint",
+                base.body_frame(),
+                body.body_frame(),
+                [0.0, 0.0, 1.0],
+            )
+        )
     plant.Finalize()
     kinematics = PlantKinematics(plant, plant.GetFrameByName("link"))
     kinematics.position_and_jacobian(np.zeros(2))
     assert kinematics.distance_gradients(
-        ["link"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]).shape == (1, 2)
+        ["link"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
+    ).shape == (1, 2)
     with pytest.raises(ValueError, match="'branch'.*serial chain"):
         kinematics.distance_gradients(
-            ["branch"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+            ["branch"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
+        )
 
 
 # ---------------------------------------------------- RelationController
@@ -176,17 +210,19 @@ CUP_MEAN = np.array([0.0, 0.0, -0.02])
 
 def controller_model(mean=CUP_MEAN):
     times = [0.0, 1.0, 2.0, 3.0]
-    relation = GaussianTrack(times, np.tile(mean, (4, 1)),
-                             np.full((4, 3), 1e-3))
+    relation = GaussianTrack(
+        times, np.tile(mean, (4, 1)), np.full((4, 3), 1e-3)
+    )
     # The mean gripper command passes 0.5 at t = 1.5 s.
     gripper = GaussianTrack(times, [0.0, 0.0, 1.0, 1.0], [1e-2] * 4)
-    return TaskModel(duration=3.0, relations={"cup": relation},
-                     gripper=gripper)
+    return TaskModel(duration=3.0, relations={"cup": relation}, gripper=gripper)
 
 
 def controller_policy(kin, model):
     return IncrementalPolicy(
-        model, 7, joint_constraints=False,
+        model,
+        7,
+        joint_constraints=False,
         position_lower_limits=kin.position_lower_limits,
         position_upper_limits=kin.position_upper_limits,
         velocity_limits=kin.velocity_limits,
@@ -196,17 +232,18 @@ def controller_policy(kin, model):
 def make_controller(kin, model=None):
     model = controller_model() if model is None else model
     controller = RelationController(
-        controller_policy(kin, model), kin, update_rate=1.0 / PERIOD)
+        controller_policy(kin, model), kin, update_rate=1.0 / PERIOD
+    )
     return controller, controller.CreateDefaultContext()
 
 
-def fix_controller_inputs(controller, context, q, cup, held=0.0,
-                          clearances=()):
+def fix_controller_inputs(controller, context, q, cup, held=0.0, clearances=()):
     controller.GetInputPort("arm_positions").FixValue(context, q)
     controller.GetInputPort("object_positions").FixValue(context, cup)
     controller.GetInputPort("held_objects").FixValue(context, [held])
     controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make(list(clearances)))
+        context, AbstractValue.Make(list(clearances))
+    )
 
 
 def test_controller_initialises_to_measured_positions(kinematics):
@@ -233,19 +270,26 @@ def test_controller_update_is_one_policy_step(kinematics, held):
     kin = arm_kinematics()
     policy = controller_policy(kin, controller_model())
     q_next, _, grip = policy.step(
-        t + PERIOD, Q0, kin.position(Q0), kin.jacobian(Q0), [cup],
-        dt=PERIOD, attached=[held > 0.5],
+        t + PERIOD,
+        Q0,
+        kin.position(Q0),
+        kin.jacobian(Q0),
+        [cup],
+        dt=PERIOD,
+        attached=[held > 0.5],
     )
     np.testing.assert_allclose(desired[:7], q_next, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(desired[7:], (q_next - Q0) / PERIOD,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        desired[7:], (q_next - Q0) / PERIOD, rtol=0, atol=1e-9
+    )
     if held:
         np.testing.assert_allclose(desired[:7], Q0, atol=1e-12)
     else:
         assert np.linalg.norm(q_next - Q0) > 1e-3
     assert grip < 0.5
     np.testing.assert_array_equal(
-        controller.GetOutputPort("gripper_command").Eval(context), [0.0])
+        controller.GetOutputPort("gripper_command").Eval(context), [0.0]
+    )
 
 
 def test_controller_velocity_uses_previous_desired(kinematics):
@@ -257,17 +301,25 @@ def test_controller_velocity_uses_previous_desired(kinematics):
     context.SetTime(0.2)
     apply_periodic_update(controller, context)
     desired = controller.GetOutputPort("desired_state").Eval(context)
-    np.testing.assert_allclose(desired[7:], (desired[:7] - q_prev) / PERIOD,
-                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(
+        desired[7:], (desired[:7] - q_prev) / PERIOD, rtol=1e-12, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize(
     ("t", "closed"),
-    [(0.0, 0.0), (1.0, 0.0), (1.485, 0.0), (1.495, 1.0), (1.6, 1.0),
-     (2.9, 1.0)],
+    [
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (1.485, 0.0),
+        (1.495, 1.0),
+        (1.6, 1.0),
+        (2.9, 1.0),
+    ],
 )
 def test_controller_gripper_closes_where_mean_passes_half(
-        kinematics, t, closed):
+    kinematics, t, closed
+):
     # The update at t targets t + period: the mean is 0.5 at t + 0.01 = 1.5.
     controller, context = make_controller(kinematics)
     fix_controller_inputs(controller, context, Q0, [0.4, -0.1, 0.8])
@@ -315,32 +367,49 @@ MASSES = {CUP: 0.2, PLATE: 0.5, PAD: 1.0}
 X_HT = RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), [0.0, 0.0, -0.08])
 X_WH = RigidTransform(RollPitchYaw(0.3, -0.2, 0.5), [0.3, 0.0, 1.0])
 # Tool point by hand: p_WT = R_WH p_HT + p_WH.
-TOOL = X_WH.rotation().matrix() @ np.array([0.0, 0.0, -0.08]) + [0.3, 0.0,
-                                                                  1.0]
+TOOL = X_WH.rotation().matrix() @ np.array([0.0, 0.0, -0.08]) + [0.3, 0.0, 1.0]
 FAR = np.array([2.0, 2.0, 0.0])
 
 
 def make_latch():
     latch = GraspLatch(
-        HAND, X_HT,
-        [(CUP, MASSES[CUP], True), (PLATE, MASSES[PLATE], True),
-         (PAD, MASSES[PAD], False)],
-        GraspConfig(), GRAVITY,
+        HAND,
+        X_HT,
+        [
+            (CUP, MASSES[CUP], True),
+            (PLATE, MASSES[PLATE], True),
+            (PAD, MASSES[PAD], False),
+        ],
+        GraspConfig(),
+        GRAVITY,
     )
     return latch, latch.CreateDefaultContext()
 
 
-def set_world(latch, context, cup=FAR, plate=FAR + 1, pad=FAR + 2,
-              command=0.0, velocities=None):
-    poses = [RigidTransform(), X_WH, RigidTransform(np.asarray(cup, float)),
-             RigidTransform(np.asarray(plate, float)),
-             RigidTransform(np.asarray(pad, float))]
+def set_world(
+    latch,
+    context,
+    cup=FAR,
+    plate=FAR + 1,
+    pad=FAR + 2,
+    command=0.0,
+    velocities=None,
+):
+    poses = [
+        RigidTransform(),
+        X_WH,
+        RigidTransform(np.asarray(cup, float)),
+        RigidTransform(np.asarray(plate, float)),
+        RigidTransform(np.asarray(pad, float)),
+    ]
     if velocities is None:
         velocities = [SpatialVelocity.Zero()] * 5
     latch.GetInputPort("body_poses").FixValue(
-        context, AbstractValue.Make(poses))
+        context, AbstractValue.Make(poses)
+    )
     latch.GetInputPort("body_spatial_velocities").FixValue(
-        context, AbstractValue.Make(velocities))
+        context, AbstractValue.Make(velocities)
+    )
     latch.GetInputPort("gripper_command").FixValue(context, [command])
 
 
@@ -399,8 +468,14 @@ def test_closing_beyond_reach_does_not_grasp():
 
 def test_closest_graspable_object_is_grasped():
     latch, context = make_latch()
-    set_world(latch, context, cup=offset(0.02), plate=offset(0.01, (0, 1, 0)),
-              pad=TOOL, command=1.0)
+    set_world(
+        latch,
+        context,
+        cup=offset(0.02),
+        plate=offset(0.01, (0, 1, 0)),
+        pad=TOOL,
+        command=1.0,
+    )
     apply_periodic_update(latch, context)
     # The pad (welded, not graspable) is closest; the plate is next.
     np.testing.assert_array_equal(held(latch, context), [0, 1, 0])
@@ -460,20 +535,31 @@ def test_held_object_at_rest_at_tool_point_has_its_weight_carried():
     on_object, on_hand = forces
     weight = MASSES[CUP] * 9.81
     assert on_object.body_index == CUP
-    np.testing.assert_allclose(on_object.F_Bq_W.translational(),
-                               [0.0, 0.0, weight], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(on_object.F_Bq_W.rotational(), np.zeros(3),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        on_object.F_Bq_W.translational(),
+        [0.0, 0.0, weight],
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(
+        on_object.F_Bq_W.rotational(), np.zeros(3), atol=1e-12
+    )
     np.testing.assert_allclose(on_object.p_BoBq_B, np.zeros(3), atol=1e-15)
     assert on_hand.body_index == HAND
-    np.testing.assert_allclose(on_hand.F_Bq_W.translational(),
-                               [0.0, 0.0, -weight], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(on_hand.F_Bq_W.rotational(), np.zeros(3),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        on_hand.F_Bq_W.translational(),
+        [0.0, 0.0, -weight],
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(
+        on_hand.F_Bq_W.rotational(), np.zeros(3), atol=1e-12
+    )
     # The reaction acts on the hand at the object's position.
     np.testing.assert_allclose(
         X_WH.rotation().matrix() @ on_hand.p_BoBq_B + X_WH.translation(),
-        TOOL, atol=1e-12,
+        TOOL,
+        atol=1e-12,
     )
 
 
@@ -486,12 +572,17 @@ def test_held_object_spring_and_damper():
     velocities[int(CUP)] = SpatialVelocity(w=np.zeros(3), v=v_cup)
     set_world(latch, context, cup=cup, command=1.0, velocities=velocities)
     (on_object, on_hand) = latch.GetOutputPort("spatial_forces").Eval(context)
-    expected = (config.stiffness * (TOOL - cup) - config.damping * v_cup
-                + [0.0, 0.0, MASSES[CUP] * 9.81])
-    np.testing.assert_allclose(on_object.F_Bq_W.translational(), expected,
-                               rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(on_hand.F_Bq_W.translational(), -expected,
-                               rtol=1e-12, atol=1e-12)
+    expected = (
+        config.stiffness * (TOOL - cup)
+        - config.damping * v_cup
+        + [0.0, 0.0, MASSES[CUP] * 9.81]
+    )
+    np.testing.assert_allclose(
+        on_object.F_Bq_W.translational(), expected, rtol=1e-12, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        on_hand.F_Bq_W.translational(), -expected, rtol=1e-12, atol=1e-12
+    )
 
 
 # ------------------------------------------------------ object positions
@@ -506,12 +597,14 @@ def test_object_positions_stack_free_and_welded_bodies():
     cup = plant.GetBodyByName("cup", cup_instance)
     pad = plant.GetBodyByName("target_pad", pad_instance)
     pad_position = np.array([0.3, 0.2, 0.72])
-    plant.WeldFrames(plant.world_frame(), pad.body_frame(),
-                     RigidTransform(pad_position))
+    plant.WeldFrames(
+        plant.world_frame(), pad.body_frame(), RigidTransform(pad_position)
+    )
     plant.Finalize()
     # Output order is the order given, welded body first here.
-    port = add_object_positions(builder, plant, [pad, cup],
-                                [pad_position, None])
+    port = add_object_positions(
+        builder, plant, [pad, cup], [pad_position, None]
+    )
     builder.ExportOutput(port, "positions")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
@@ -520,15 +613,19 @@ def test_object_positions_stack_free_and_welded_bodies():
     plant.SetFreeBodyPose(plant_context, cup, X_WC)
     positions = diagram.GetOutputPort("positions").Eval(context)
     np.testing.assert_allclose(
-        positions, np.concatenate([pad_position, X_WC.translation()]),
-        rtol=0, atol=1e-12,
+        positions,
+        np.concatenate([pad_position, X_WC.translation()]),
+        rtol=0,
+        atol=1e-12,
     )
     # The same as the plant's own body poses.
     poses = plant.get_body_poses_output_port().Eval(plant_context)
-    np.testing.assert_allclose(positions[3:], poses[int(cup.index())]
-                               .translation(), atol=1e-12)
-    np.testing.assert_allclose(positions[:3], poses[int(pad.index())]
-                               .translation(), atol=1e-12)
+    np.testing.assert_allclose(
+        positions[3:], poses[int(cup.index())].translation(), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        positions[:3], poses[int(pad.index())].translation(), atol=1e-12
+    )
 
 
 # -------------------------------------------------- SimulatedDemonstrator
@@ -543,8 +640,10 @@ def demo_joints():
 
 def demonstrator_outputs(system, context, t):
     context.SetTime(t)
-    return (system.GetOutputPort("desired_state").Eval(context),
-            system.GetOutputPort("gripper_command").Eval(context)[0])
+    return (
+        system.GetOutputPort("desired_state").Eval(context),
+        system.GetOutputPort("gripper_command").Eval(context)[0],
+    )
 
 
 def test_demonstrator_passes_through_the_samples():
@@ -569,15 +668,23 @@ def test_demonstrator_velocity_is_the_derivative():
         state, _ = demonstrator_outputs(system, context, t)
         plus, _ = demonstrator_outputs(system, context, t + h)
         minus, _ = demonstrator_outputs(system, context, t - h)
-        np.testing.assert_allclose(state[7:], (plus[:7] - minus[:7]) / (2 * h),
-                                   atol=1e-5)
+        np.testing.assert_allclose(
+            state[7:], (plus[:7] - minus[:7]) / (2 * h), atol=1e-5
+        )
 
 
 def test_demonstrator_gripper_is_piecewise_constant():
     system = SimulatedDemonstrator(DEMO_TIME, demo_joints(), DEMO_GRIPPER)
     context = system.CreateDefaultContext()
-    for t, expected in [(0.0, 0.0), (0.5, 0.0), (0.999, 0.0), (1.0, 1.0),
-                        (2.0, 1.0), (2.5, 1.0), (3.9, 1.0)]:
+    for t, expected in [
+        (0.0, 0.0),
+        (0.5, 0.0),
+        (0.999, 0.0),
+        (1.0, 1.0),
+        (2.0, 1.0),
+        (2.5, 1.0),
+        (3.9, 1.0),
+    ]:
         _, grip = demonstrator_outputs(system, context, t)
         assert grip == expected, (t, grip)
 
@@ -602,16 +709,20 @@ def test_recorder_samples_at_its_rate(kinematics):
     recorder.GetInputPort("gripper_command").FixValue(context, [0.7])
     Simulator(recorder, context).AdvanceTo(1.0)
     demo = recorder.demonstration()
-    np.testing.assert_allclose(demo.time, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        demo.time, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0], atol=1e-12
+    )
     expected_ee = arm_kinematics().position(Q0)
-    np.testing.assert_allclose(demo.end_effector, np.tile(expected_ee, (6, 1)),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        demo.end_effector, np.tile(expected_ee, (6, 1)), atol=1e-12
+    )
     np.testing.assert_array_equal(demo.joints, np.tile(Q0, (6, 1)))
-    np.testing.assert_array_equal(demo.objects["cup"],
-                                  np.tile(objects[:3], (6, 1)))
-    np.testing.assert_array_equal(demo.objects["target"],
-                                  np.tile(objects[3:], (6, 1)))
+    np.testing.assert_array_equal(
+        demo.objects["cup"], np.tile(objects[:3], (6, 1))
+    )
+    np.testing.assert_array_equal(
+        demo.objects["target"], np.tile(objects[3:], (6, 1))
+    )
     np.testing.assert_array_equal(demo.gripper, np.full(6, 0.7))
 
 

@@ -52,8 +52,7 @@ def test_swept_mask_of_one_stroke_is_a_capsule():
     board = Board((0.5, 0.0, 1.0), 0.4, 0.3)
     radius = 0.04
     # A stroke along the full height at u = 0.2 m, in contact.
-    path = board.point(np.full(20, 0.5), np.linspace(0.25, 0.75, 20),
-                       radius)
+    path = board.point(np.full(20, 0.5), np.linspace(0.25, 0.75, 20), radius)
     contact = in_contact(board, path, radius)
     assert contact.all()
     mask, u, v = swept_mask(board, path, contact, radius, resolution=0.002)
@@ -71,8 +70,13 @@ def test_wiping_motion_has_the_same_number_of_ups_and_downs():
     for width, height in [(0.3, 0.22), (0.45, 0.35)]:
         board = Board((0.46, -0.05, 1.05), width, height)
         motion = wiping_motion(
-            rng, home=[0.3, 0.0, 1.0], board=board, strokes=4,
-            duration=16.0, sponge_radius=0.04)
+            rng,
+            home=[0.3, 0.0, 1.0],
+            board=board,
+            strokes=4,
+            duration=16.0,
+            sponge_radius=0.04,
+        )
         touching = in_contact(board, motion.hand, 0.04)
         _, v, _ = board.coordinates(motion.hand[touching])
         direction = np.sign(np.diff(v))
@@ -90,8 +94,7 @@ def runs(tmp_path_factory):
     for name in ("whiteboard", "whiteboard_resized", "whiteboard_obstacle"):
         folder = tmp_path_factory.mktemp(name) / "out"
         simulate(load_scenario(SCENARIOS / f"{name}.yaml"), folder)
-        out[name] = (json.loads((folder / "metrics.json").read_text()),
-                     folder)
+        out[name] = (json.loads((folder / "metrics.json").read_text()), folder)
     return out
 
 
@@ -117,9 +120,11 @@ def test_resized_board_coverage_target(runs):
     # 0.84-0.92 with other demonstrations (seeds 3, 5, 7).
     board = load_scenario(SCENARIOS / "whiteboard_resized.yaml").whiteboard
     assert board.reproduced.width == pytest.approx(
-        1.5 * max(board.demonstrated.width))
+        1.5 * max(board.demonstrated.width)
+    )
     assert board.reproduced.height == pytest.approx(
-        1.5 * max(board.demonstrated.height))
+        1.5 * max(board.demonstrated.height)
+    )
     metrics, _ = runs["whiteboard_resized"]
     assert metrics["coverage"] >= 0.8
 

@@ -23,10 +23,16 @@ from pathlib import Path
 
 from drake_imitation.experiments.sweep import read_results, run_sweep
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / (
-    "pick_and_place.yaml")
-QUICK = ("demonstration.num_demonstrations=1",
-         "demonstration.duration=[2, 2]", "reproduction.extra_time=0.1")
+SCENARIO = (
+    Path(__file__).resolve().parent.parent
+    / "scenarios"
+    / ("pick_and_place.yaml")
+)
+QUICK = (
+    "demonstration.num_demonstrations=1",
+    "demonstration.duration=[2, 2]",
+    "reproduction.extra_time=0.1",
+)
 TARGET_SPEEDUP = 1.8
 
 
@@ -35,22 +41,27 @@ def measure(workers, trials, settings):
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench_sweep.") as tmp:
         start = time.perf_counter()
-        summary = run_sweep(SCENARIO, settings, seeds=trials,
-                            out_dir=Path(tmp) / "sweep", workers=workers,
-                            progress=False)
+        summary = run_sweep(
+            SCENARIO,
+            settings,
+            seeds=trials,
+            out_dir=Path(tmp) / "sweep",
+            workers=workers,
+            progress=False,
+        )
         wall = time.perf_counter() - start
         rows = read_results(summary.results)
     if summary.failed:
         errors = sorted({r["error"] for r in rows if r["status"] != "ok"})
-        raise SystemExit(f"bench_sweep: {summary.failed} trials failed: "
-                         f"{errors}")
+        raise SystemExit(
+            f"bench_sweep: {summary.failed} trials failed: {errors}"
+        )
     return {
         "workers": workers,
         "trials": trials,
         "wall_s": wall,
         "trials_per_minute": 60.0 * trials / wall,
-        "median_trial_s": statistics.median(
-            float(r["wall_s"]) for r in rows),
+        "median_trial_s": statistics.median(float(r["wall_s"]) for r in rows),
         # The machine's 1-minute load average before and after: how many
         # runnable processes the workers shared the cores with.
         "load_average": [load_before, os.getloadavg()[0]],
@@ -59,12 +70,18 @@ def measure(workers, trials, settings):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--trials", type=int, default=4,
-                        help="trials (seeds) per sweep (default 4)")
-    parser.add_argument("--quick", action="store_true",
-                        help="the tests' shortened trials")
-    parser.add_argument("--json", action="store_true",
-                        help="print one JSON object")
+    parser.add_argument(
+        "--trials",
+        type=int,
+        default=4,
+        help="trials (seeds) per sweep (default 4)",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="the tests' shortened trials"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print one JSON object"
+    )
     args = parser.parse_args(argv)
     settings = QUICK if args.quick else ()
     one = measure(1, args.trials, settings)
@@ -81,13 +98,16 @@ def main(argv=None):
         return 0
     print(f"sweep of {args.trials} {figures['scenario']} trials")
     for r in (one, two):
-        print(f"  {r['workers']} worker(s): {r['trials_per_minute']:.2f} "
-              f"trials/min ({r['wall_s']:.1f} s; median trial "
-              f"{r['median_trial_s']:.1f} s; load average "
-              f"{r['load_average'][0]:.1f} -> {r['load_average'][1]:.1f} "
-              f"on {os.cpu_count()} cores)")
-    print(f"  speed-up: {figures['speedup']:.2f}x (target >= "
-          f"{TARGET_SPEEDUP}x)")
+        print(
+            f"  {r['workers']} worker(s): {r['trials_per_minute']:.2f} "
+            f"trials/min ({r['wall_s']:.1f} s; median trial "
+            f"{r['median_trial_s']:.1f} s; load average "
+            f"{r['load_average'][0]:.1f} -> {r['load_average'][1]:.1f} "
+            f"on {os.cpu_count()} cores)"
+        )
+    print(
+        f"  speed-up: {figures['speedup']:.2f}x (target >= {TARGET_SPEEDUP}x)"
+    )
     return 0
 
 

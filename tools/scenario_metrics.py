@@ -34,13 +34,19 @@ from scenario_baseline import (  # noqa: E402
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true",
-                        help="write the baseline instead of comparing")
-    parser.add_argument("--only", nargs="+", metavar="NAME",
-                        help="scenario stems to run (default: all)")
+    parser.add_argument(
+        "--write",
+        action="store_true",
+        help="write the baseline instead of comparing",
+    )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        help="scenario stems to run (default: all)",
+    )
     args = parser.parse_args(argv)
-    files = [p for p in SCENARIO_FILES
-             if not args.only or p.stem in args.only]
+    files = [p for p in SCENARIO_FILES if not args.only or p.stem in args.only]
     baseline = {} if args.write and not args.only else load_baseline()
     problems = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -48,8 +54,7 @@ def main(argv=None):
             start = time.perf_counter()
             got = run_scenario(path, Path(tmp) / path.stem)
             wall = time.perf_counter() - start
-            print(f"{path.stem}: {json.dumps(got)} ({wall:.0f} s)",
-                  flush=True)
+            print(f"{path.stem}: {json.dumps(got)} ({wall:.0f} s)", flush=True)
             if args.write:
                 baseline[path.stem] = got
             else:
@@ -60,8 +65,9 @@ def main(argv=None):
         return 0
     for line in problems:
         print("moved:", line)
-    print("baseline holds" if not problems else
-          f"{len(problems)} metric(s) moved")
+    print(
+        "baseline holds" if not problems else f"{len(problems)} metric(s) moved"
+    )
     return 1 if problems else 0
 
 

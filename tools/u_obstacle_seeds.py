@@ -24,8 +24,9 @@ from drake_imitation.experiments.metrics import measure
 from drake_imitation.experiments.recording import record_demonstrations
 from drake_imitation.station.loading import load_scenario
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / (
-    "u_obstacle.yaml")
+SCENARIO = (
+    Path(__file__).resolve().parent.parent / "scenarios" / ("u_obstacle.yaml")
+)
 
 
 def run_seed(seed):
@@ -33,22 +34,29 @@ def run_seed(seed):
     scenario.demonstration.seed = seed
     scenario.reproduction.planner.seed = seed
     model = learn_from_scenario(
-        [d for d, _ in record_demonstrations(scenario)], scenario)
+        [d for d, _ in record_demonstrations(scenario)], scenario
+    )
     incremental = copy.deepcopy(scenario)
     incremental.reproduction.mode = "incremental"
     inc = measure(incremental, run_reproduction(incremental, model))
-    row = {"seed": seed, "incremental_success": inc["success"],
-           "incremental_placement_error_m": inc["placement_error_m"],
-           "incremental_min_clearance_m": inc["min_clearance_m"]}
+    row = {
+        "seed": seed,
+        "incremental_success": inc["success"],
+        "incremental_placement_error_m": inc["placement_error_m"],
+        "incremental_min_clearance_m": inc["min_clearance_m"],
+    }
     try:
         plan, found = global_plan(scenario, model)
     except PlanningError as e:
         return {**row, "global_success": False, "global_error": str(e)}
     glob = measure(scenario, run_reproduction(scenario, model, plan=plan))
-    return {**row, "global_success": glob["success"],
-            "global_placement_error_m": glob["placement_error_m"],
-            "global_min_clearance_m": glob["min_clearance_m"],
-            "planning_s": found.planning_s}
+    return {
+        **row,
+        "global_success": glob["success"],
+        "global_placement_error_m": glob["placement_error_m"],
+        "global_min_clearance_m": glob["min_clearance_m"],
+        "planning_s": found.planning_s,
+    }
 
 
 def main(argv=None):
@@ -60,12 +68,19 @@ def main(argv=None):
     for seed in range(1, args.seeds + 1):
         row = run_seed(seed)
         rows.append(row)
-        print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else
-                       f"{k}={v}" for k, v in row.items()), flush=True)
+        print(
+            " ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in row.items()
+            ),
+            flush=True,
+        )
     inc = sum(r["incremental_success"] for r in rows)
     glob = sum(r["global_success"] for r in rows)
-    print(f"incremental succeeded on {inc} of {len(rows)} seeds, global on "
-          f"{glob} of {len(rows)}")
+    print(
+        f"incremental succeeded on {inc} of {len(rows)} seeds, global on "
+        f"{glob} of {len(rows)}"
+    )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
     return 0 if glob == len(rows) else 1

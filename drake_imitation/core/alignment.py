@@ -77,8 +77,7 @@ def _as_series(x, name):
     Returns:
         A float64 C-contiguous array of shape (T, d).
     """
-    series = np.ascontiguousarray(
-        as_float_array(x, name, error=ImitationError))
+    series = np.ascontiguousarray(as_float_array(x, name, error=ImitationError))
     if series.ndim == 1:
         series = series[:, None]
     if series.ndim != 2:

@@ -72,7 +72,8 @@ def _check_time(time, field="time", error=DemonstrationError):
     if time[-1] - time[0] > MAX_DURATION_S:
         raise error(
             f"{field} spans {time[-1] - time[0]:.6g} s; a demonstration "
-            f"lasts at most {MAX_DURATION_S:.0f} s")
+            f"lasts at most {MAX_DURATION_S:.0f} s"
+        )
     steps = np.diff(time)
     if (steps <= 0).any():
         k = int(np.flatnonzero(steps <= 0)[0]) + 1

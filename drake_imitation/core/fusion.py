@@ -75,7 +75,10 @@ def joint_gaussian(jacobian, displacement, covariance, damping):
 
 
 def task_information(
-    jacobian, precision, weighted_displacement, damping,
+    jacobian,
+    precision,
+    weighted_displacement,
+    damping,
     singular_value_floor=1e-3,
 ):
     """Joint-space information of a task-space Gaussian (Eq. 12-13).
@@ -101,13 +104,17 @@ def task_information(
     J = np.ascontiguousarray(jacobian, dtype=float)
     P = np.asarray(precision, dtype=float)
     return mapped_information(
-        J, np.diag(P) if P.ndim == 1 else np.ascontiguousarray(P),
-        np.asarray(weighted_displacement, dtype=float), float(damping),
-        float(singular_value_floor))
+        J,
+        np.diag(P) if P.ndim == 1 else np.ascontiguousarray(P),
+        np.asarray(weighted_displacement, dtype=float),
+        float(damping),
+        float(singular_value_floor),
+    )
 
 
-def distance_information(gradients, displacements, variances, damping,
-                         singular_value_floor=1e-3):
+def distance_information(
+    gradients, displacements, variances, damping, singular_value_floor=1e-3
+):
     """The summed joint-space information of Gaussians on distances (the
     whole-body obstacle constraints, Eq. 17-18, which act on a point's
     distance to an obstacle only), all at once.
@@ -137,8 +144,10 @@ def distance_information(gradients, displacements, variances, damping,
     return distance_information_arrays(
         np.ascontiguousarray(gradients, dtype=float),
         np.asarray(displacements, dtype=float),
-        np.asarray(variances, dtype=float), float(damping),
-        float(singular_value_floor))
+        np.asarray(variances, dtype=float),
+        float(damping),
+        float(singular_value_floor),
+    )
 
 
 def fuse(information_terms, rest_variance=np.inf):
@@ -181,11 +190,11 @@ def solve_information(information, eta, covariance=True):
     """
     mean, inverse, status = cholesky_solve(
         np.ascontiguousarray(information, dtype=float),
-        np.asarray(eta, dtype=float), bool(covariance))
+        np.asarray(eta, dtype=float),
+        bool(covariance),
+    )
     check_status(status, "solve_information: information or eta")
     return mean, inverse if covariance else None
-
-
 
 
 def check_status(status, inputs):
@@ -194,8 +203,7 @@ def check_status(status, inputs):
     if status == SINGULAR:
         raise np.linalg.LinAlgError(
             "the fused information is singular or not positive definite: "
-            "some joint directions are unconstrained (add a rest prior)")
+            "some joint directions are unconstrained (add a rest prior)"
+        )
     if status == NOT_FINITE:
         raise ImitationError(f"{inputs}: not finite (NaN or inf)")
-
-

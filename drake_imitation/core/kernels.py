@@ -30,7 +30,6 @@ from numba import njit
 SOLVED, SINGULAR, NOT_FINITE = 0, 1, 2  # what the compiled solves return
 
 
-
 @njit(cache=True, error_model="numpy")
 def mapped_information(J, P, w, damping, singular_value_floor):
     """`task_information` on arrays: J (k, m), P (k, k), w (k,) (compiled;
@@ -40,15 +39,15 @@ def mapped_information(J, P, w, damping, singular_value_floor):
     # J J^T: cheaper than an SVD of J. Squared singular values below floor^2
     # are raised to it, so a singular J stays finite.
     eigenvalues, U = np.linalg.eigh(J @ J.T)
-    scale = 1.0 + damping**2 / np.maximum(eigenvalues,
-                                         singular_value_floor**2)
+    scale = 1.0 + damping**2 / np.maximum(eigenvalues, singular_value_floor**2)
     NJ = ((U * scale) @ U.T) @ J  # A^+
     return NJ.T @ (P @ NJ), NJ.T @ w
 
 
 @njit(cache=True, error_model="numpy")
-def distance_information_arrays(g, displacements, variances, damping,
-                                singular_value_floor):
+def distance_information_arrays(
+    g, displacements, variances, damping, singular_value_floor
+):
     """`distance_information` on arrays (compiled; the controller's step
     calls it)."""
     squared = (g * g).sum(axis=1)
@@ -84,11 +83,29 @@ def cholesky_solve(information, eta, covariance):
 
 
 @njit(cache=True, error_model="numpy")
-def incremental_step(row, q, x_E, J, objects, free, task_precision,
-                     task_weighted, information, eta, gradients, pushes,
-                     variances, damping, singular_value_floor,
-                     rest_precision, joint_constraints, reach, lower, upper,
-                     covariance):
+def incremental_step(
+    row,
+    q,
+    x_E,
+    J,
+    objects,
+    free,
+    task_precision,
+    task_weighted,
+    information,
+    eta,
+    gradients,
+    pushes,
+    variances,
+    damping,
+    singular_value_floor,
+    rest_precision,
+    joint_constraints,
+    reach,
+    lower,
+    upper,
+    covariance,
+):
     """`reproduction.IncrementalPolicy.step` on arrays (compiled: it runs
     at 1 kHz in the controller): (q_next, Sigma_hat or a (0, 0) array,
     status: SOLVED, SINGULAR or NOT_FINITE).
@@ -101,14 +118,20 @@ def incremental_step(row, q, x_E, J, objects, free, task_precision,
     """
     n, m = len(objects), len(q)
     n3 = 3 * n
-    if not (np.isfinite(row).all() and np.isfinite(q).all()
-            and np.isfinite(x_E).all() and np.isfinite(J).all()
-            and np.isfinite(objects).all()
-            and np.isfinite(task_precision).all()
-            and np.isfinite(task_weighted).all()
-            and np.isfinite(information).all() and np.isfinite(eta).all()
-            and np.isfinite(gradients).all() and np.isfinite(pushes).all()
-            and np.isfinite(variances).all()):
+    if not (
+        np.isfinite(row).all()
+        and np.isfinite(q).all()
+        and np.isfinite(x_E).all()
+        and np.isfinite(J).all()
+        and np.isfinite(objects).all()
+        and np.isfinite(task_precision).all()
+        and np.isfinite(task_weighted).all()
+        and np.isfinite(information).all()
+        and np.isfinite(eta).all()
+        and np.isfinite(gradients).all()
+        and np.isfinite(pushes).all()
+        and np.isfinite(variances).all()
+    ):
         return q.copy(), np.zeros((0, 0)), NOT_FINITE
     information, eta = information.copy(), eta.copy()
     # Eq. 11: the end-effector displacement each relation asks for, summed
@@ -122,15 +145,22 @@ def incremental_step(row, q, x_E, J, objects, free, task_precision,
                 precision = 1.0 / row[n3 + 3 * i + a]
                 task_precision[a] += precision
                 task_weighted[a] += precision * (
-                    objects[i, a] - x_E[a] - row[3 * i + a])
+                    objects[i, a] - x_E[a] - row[3 * i + a]
+                )
     if n or task_precision.any():  # Eq. 12-13
-        L, e = mapped_information(J, np.diag(task_precision), task_weighted,
-                                  damping, singular_value_floor)
+        L, e = mapped_information(
+            J,
+            np.diag(task_precision),
+            task_weighted,
+            damping,
+            singular_value_floor,
+        )
         information = information + L
         eta = eta + e
     if len(gradients):  # the whole-body obstacle constraints
         L, e = distance_information_arrays(
-            gradients, pushes, variances, damping, singular_value_floor)
+            gradients, pushes, variances, damping, singular_value_floor
+        )
         information = information + L
         eta = eta + e
     for j in range(m):
@@ -141,9 +171,12 @@ def incremental_step(row, q, x_E, J, objects, free, task_precision,
             information[j, j] += precision
             eta[j] += precision * (row[2 * n3 + j] - q[j])
     step, sigma, status = cholesky_solve(  # Eq. 15-16
-        information, eta, covariance)
-    q_next = np.minimum(np.maximum(q + np.minimum(np.maximum(
-        step, -reach), reach), lower), upper)
+        information, eta, covariance
+    )
+    q_next = np.minimum(
+        np.maximum(q + np.minimum(np.maximum(step, -reach), reach), lower),
+        upper,
+    )
     return q_next, sigma, status
 
 
@@ -175,7 +208,8 @@ def closest_in_reach(distances, slots, alphas):
         j = i
         while j < len(slots) and slots[j] == slots[i]:
             if distances[j] <= alphas[j] and (
-                    best < 0 or distances[j] < distances[best]):
+                best < 0 or distances[j] < distances[best]
+            ):
                 best = j
             j += 1
         if best >= 0:
@@ -185,8 +219,17 @@ def closest_in_reach(distances, slots, alphas):
 
 
 @njit(cache=True, error_model="numpy")
-def constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
-                       obstacles, R_WO, p_WO, parameters):
+def constraint_arrays(
+    chosen,
+    distances,
+    robot_is_A,
+    nhat_BA_W,
+    on_obstacle,
+    obstacles,
+    R_WO,
+    p_WO,
+    parameters,
+):
     """The output's arrays for the chosen candidates: (points, normals,
     distances, alphas, betas, length scales).
 
@@ -203,8 +246,14 @@ def constraint_arrays(chosen, distances, robot_is_A, nhat_BA_W, on_obstacle,
         normals[i] = nhat_BA_W[i] if robot_is_A[i] else -nhat_BA_W[i]
         points[i] = R_WO[o] @ on_obstacle[i] + p_WO[o] + d * normals[i]
     ks = obstacles[chosen]
-    return (points, normals, distances[chosen], parameters[0][ks],
-            parameters[1][ks], parameters[2][ks])
+    return (
+        points,
+        normals,
+        distances[chosen],
+        parameters[0][ks],
+        parameters[1][ks],
+        parameters[2][ks],
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -217,14 +266,22 @@ def gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
     for i in range(k):
         n = normals[i]
         r = points[i] - p_WE
-        r_x_n = np.array([r[1] * n[2] - r[2] * n[1],
-                          r[2] * n[0] - r[0] * n[2],
-                          r[0] * n[1] - r[1] * n[0]])
+        r_x_n = np.array(
+            [
+                r[1] * n[2] - r[2] * n[1],
+                r[2] * n[0] - r[0] * n[2],
+                r[0] * n[1] - r[1] * n[0],
+            ]
+        )
         for j in range(m):
             out[i, j] = masks[i, j] * (
-                n[0] * J_v[0, j] + n[1] * J_v[1, j] + n[2] * J_v[2, j]
-                + r_x_n[0] * J_w[0, j] + r_x_n[1] * J_w[1, j]
-                + r_x_n[2] * J_w[2, j])
+                n[0] * J_v[0, j]
+                + n[1] * J_v[1, j]
+                + n[2] * J_v[2, j]
+                + r_x_n[0] * J_w[0, j]
+                + r_x_n[1] * J_w[1, j]
+                + r_x_n[2] * J_w[2, j]
+            )
     return out
 
 
@@ -234,21 +291,52 @@ def warmup():
     m, n = 2, 1
     J, w = np.eye(3)[:, :m].copy(), np.ones(3)
     mapped_information(np.ones((3, m)), np.eye(3), w, 0.1, 1e-3)
-    distance_information_arrays(np.ones((1, m)), np.ones(1), np.ones(1), 0.1,
-                                1e-3)
+    distance_information_arrays(
+        np.ones((1, m)), np.ones(1), np.ones(1), 0.1, 1e-3
+    )
     cholesky_solve(np.eye(m), np.ones(m), True)
     incremental_step(  # row: n relation means, variances, m joint ones
-        np.ones(6 * n + 2 * m), np.zeros(m), np.zeros(3), J, np.zeros((n, 3)),
-        np.ones(1, dtype=bool), np.zeros(3), np.zeros(3), np.zeros((m, m)),
-        np.zeros(m), np.ones((1, m)), np.ones(1), np.ones(1), 0.1, 1e-3, 1.0,
-        True, np.ones(m), -np.ones(m), np.ones(m), True)
+        np.ones(6 * n + 2 * m),
+        np.zeros(m),
+        np.zeros(3),
+        J,
+        np.zeros((n, 3)),
+        np.ones(1, dtype=bool),
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros((m, m)),
+        np.zeros(m),
+        np.ones((1, m)),
+        np.ones(1),
+        np.ones(1),
+        0.1,
+        1e-3,
+        1.0,
+        True,
+        np.ones(m),
+        -np.ones(m),
+        np.ones(m),
+        True,
+    )
     interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
     distance_gaussian_arrays(*np.ones((4, 1)))
     closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
-    constraint_arrays(np.zeros(1, dtype=np.int64), np.ones(1),
-                      np.ones(1, dtype=bool), np.ones((1, 3)),
-                      np.ones((1, 3)), np.zeros(1, dtype=np.int64),
-                      np.ones((1, 3, 3)), np.ones((1, 3)), np.ones((3, 1)))
+    constraint_arrays(
+        np.zeros(1, dtype=np.int64),
+        np.ones(1),
+        np.ones(1, dtype=bool),
+        np.ones((1, 3)),
+        np.ones((1, 3)),
+        np.zeros(1, dtype=np.int64),
+        np.ones((1, 3, 3)),
+        np.ones((1, 3)),
+        np.ones((3, 1)),
+    )
     gradients_along_normals(
-        np.zeros(3), np.ones((3, 2)), np.ones((3, 2)), np.ones((1, 3)),
-        np.ones((1, 3)), np.ones((1, 2)))
+        np.zeros(3),
+        np.ones((3, 2)),
+        np.ones((3, 2)),
+        np.ones((1, 3)),
+        np.ones((1, 3)),
+        np.ones((1, 2)),
+    )

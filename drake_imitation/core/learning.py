@@ -51,13 +51,15 @@ def _check_bandwidth_fits(bandwidth, times):
         raise ImitationError(
             f"bandwidth {bandwidth:.6g} s is more than half the reference "
             f"demonstration ({duration:.6g} s): the window would average "
-            f"the whole task into one mean")
+            f"the whole task into one mean"
+        )
     spacing = float(np.max(np.diff(times)))
     if bandwidth < spacing / 20:
         raise ImitationError(
             f"bandwidth {bandwidth:.6g} s is under a twentieth of the "
             f"largest sample spacing ({spacing:.6g} s): between samples the"
-            f" Parzen window would hold no weight")
+            f" Parzen window would hold no weight"
+        )
 
 
 def learn_task(
@@ -137,13 +139,15 @@ def learn_task(
         grid_step = min(bandwidth / 4.0, duration / (len(times) - 1))
     num_steps = max(1, math.ceil(duration / grid_step - 1e-9))
     if num_steps + 1 > MAX_GRID_POINTS or (
-            (num_steps + 1) * len(times) > MAX_KERNEL_ELEMENTS):
+        (num_steps + 1) * len(times) > MAX_KERNEL_ELEMENTS
+    ):
         raise ImitationError(
             f"the learned grid would have {num_steps + 1} times (duration "
             f"{duration:.6g} s in steps of {grid_step:.3g} s) against "
             f"{len(times)} samples; at most {MAX_GRID_POINTS} times and "
             f"{MAX_KERNEL_ELEMENTS} kernel weights: raise the bandwidth or "
-            f"grid_step, or resample the demonstrations")
+            f"grid_step, or resample the demonstrations"
+        )
     grid = np.linspace(0.0, duration, num_steps + 1)
 
     names = reference.object_names

@@ -80,7 +80,8 @@ def clearance_constraint(distance, normal, alpha, beta, length_scale=1.0):
         as the point sinks in instead of fading with exp(d^2).
     """
     (push,), (variance,) = distance_gaussians(
-        [distance], [alpha], [beta], [length_scale])
+        [distance], [alpha], [beta], [length_scale]
+    )
     return push * np.asarray(normal, dtype=float), variance
 
 
@@ -98,8 +99,11 @@ def distance_gaussians(distances, alphas, betas, length_scales):
         (pushes (k,), variances (k,)).
     """
     return distance_gaussian_arrays(
-        *(np.asarray(a, dtype=float)
-          for a in (distances, alphas, betas, length_scales)))
+        *(
+            np.asarray(a, dtype=float)
+            for a in (distances, alphas, betas, length_scales)
+        )
+    )
 
 
 def obstacle_constraint(point, obstacle):
@@ -117,8 +121,9 @@ def obstacle_constraint(point, obstacle):
     offset = np.asarray(point, dtype=float) - np.asarray(obstacle.position)
     distance = float(np.linalg.norm(offset))
     n = offset / distance if distance > 1e-12 else np.array([0.0, 0.0, 1.0])
-    return clearance_constraint(distance, n, obstacle.alpha, obstacle.beta,
-                                obstacle.length_scale)
+    return clearance_constraint(
+        distance, n, obstacle.alpha, obstacle.beta, obstacle.length_scale
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,8 +154,9 @@ class ClearanceConstraint:
         """(displacement (3,), variance) of Eq. 17-18 for this point, in
         3-D; the controller uses only its part along `normal`
         (`distance_gaussians`)."""
-        return clearance_constraint(self.distance, self.normal, self.alpha,
-                                    self.beta, self.length_scale)
+        return clearance_constraint(
+            self.distance, self.normal, self.alpha, self.beta, self.length_scale
+        )
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -171,18 +177,20 @@ class ClearanceConstraints:
 
     bodies: tuple = ()
     points: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros((0, 3)))
+        default_factory=lambda: np.zeros((0, 3))
+    )
     distances: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(0))
+        default_factory=lambda: np.zeros(0)
+    )
     normals: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros((0, 3)))
+        default_factory=lambda: np.zeros((0, 3))
+    )
     obstacles: tuple = ()
-    alphas: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(0))
-    betas: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(0))
+    alphas: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    betas: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     length_scales: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(0))
+        default_factory=lambda: np.zeros(0)
+    )
 
     @classmethod
     def of(cls, constraints):
@@ -198,8 +206,9 @@ class ClearanceConstraints:
             obstacles=tuple(c.obstacle for c in constraints),
             alphas=np.array([c.alpha for c in constraints], dtype=float),
             betas=np.array([c.beta for c in constraints], dtype=float),
-            length_scales=np.array([c.length_scale for c in constraints],
-                                   dtype=float),
+            length_scales=np.array(
+                [c.length_scale for c in constraints], dtype=float
+            ),
         )
 
     def __len__(self):
@@ -209,13 +218,18 @@ class ClearanceConstraints:
         if not -len(self) <= i < len(self):
             raise IndexError(f"constraint {i} of {len(self)}")
         return ClearanceConstraint(
-            body=self.bodies[i], point=self.points[i],
-            distance=float(self.distances[i]), normal=self.normals[i],
-            obstacle=self.obstacles[i], alpha=float(self.alphas[i]),
+            body=self.bodies[i],
+            point=self.points[i],
+            distance=float(self.distances[i]),
+            normal=self.normals[i],
+            obstacle=self.obstacles[i],
+            alpha=float(self.alphas[i]),
             beta=float(self.betas[i]),
-            length_scale=float(self.length_scales[i]))
+            length_scale=float(self.length_scales[i]),
+        )
 
     def distance_gaussians(self):
         """(pushes (k,), variances (k,)): `distance_gaussians` of all."""
-        return distance_gaussians(self.distances, self.alphas, self.betas,
-                                  self.length_scales)
+        return distance_gaussians(
+            self.distances, self.alphas, self.betas, self.length_scales
+        )

@@ -343,7 +343,8 @@ class TaskModel:
             if np.size(parts["times"]) > MAX_GRID_POINTS:
                 raise ModelFileError(
                     f"{path}: {prefix}: {np.size(parts['times'])} times; a "
-                    f"learned track has at most {MAX_GRID_POINTS}")
+                    f"learned track has at most {MAX_GRID_POINTS}"
+                )
             try:
                 tracks[prefix] = GaussianTrack(
                     parts["times"], parts["means"], parts["variances"]
@@ -366,5 +367,3 @@ class TaskModel:
             )
         except ImitationError as e:
             raise ModelFileError(f"{path}: {e}") from None
-
-

@@ -47,9 +47,16 @@ class IncrementalPolicy:
     """
 
     def __init__(
-        self, model, num_positions, *, damping=0.1, joint_constraints=True,
-        rest_variance=1.0, singular_value_floor=1e-3,
-        position_lower_limits=None, position_upper_limits=None,
+        self,
+        model,
+        num_positions,
+        *,
+        damping=0.1,
+        joint_constraints=True,
+        rest_variance=1.0,
+        singular_value_floor=1e-3,
+        position_lower_limits=None,
+        position_upper_limits=None,
         velocity_limits=None,
     ):
         m = int(num_positions)
@@ -92,8 +99,11 @@ class IncrementalPolicy:
         if model.gripper is not None:
             extra.append(model.gripper)
         tracks = relations + extra
-        grid = (np.unique(np.concatenate([t.times for t in tracks]))
-                if tracks else np.array([0.0, self.duration]))
+        grid = (
+            np.unique(np.concatenate([t.times for t in tracks]))
+            if tracks
+            else np.array([0.0, self.duration])
+        )
         if len(grid) < 2:
             grid = np.array([grid[0], grid[0] + 1.0])
         columns = [np.zeros((len(grid), 0))]
@@ -108,8 +118,8 @@ class IncrementalPolicy:
         # variance).
         self._gripper_column = self._table.shape[1] - 2
         self._rest_precision = (
-            1.0 / self.rest_variance if np.isfinite(self.rest_variance)
-            else 0.0)
+            1.0 / self.rest_variance if np.isfinite(self.rest_variance) else 0.0
+        )
         self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
         self._no_task_gaussian = (np.zeros(3), np.zeros(3))
         self._no_joint_gaussian = (np.zeros((m, m)), np.zeros(m))
@@ -131,20 +141,32 @@ class IncrementalPolicy:
         n3, m = 3 * len(self.relation_names), self.num_positions
         out = {
             "relation_mean": row[:n3].reshape(-1, 3),
-            "relation_variance": row[n3: 2 * n3].reshape(-1, 3),
+            "relation_variance": row[n3 : 2 * n3].reshape(-1, 3),
             "joint_mean": None,
             "joint_variance": None,
-            "gripper": (float(row[self._gripper_column])
-                        if self._has_gripper else None),
+            "gripper": (
+                float(row[self._gripper_column]) if self._has_gripper else None
+            ),
         }
         if self.joint_constraints:
-            out["joint_mean"] = row[2 * n3: 2 * n3 + m]
-            out["joint_variance"] = row[2 * n3 + m: 2 * n3 + 2 * m]
+            out["joint_mean"] = row[2 * n3 : 2 * n3 + m]
+            out["joint_variance"] = row[2 * n3 + m : 2 * n3 + 2 * m]
         return out
 
-    def step(self, t_next, q, end_effector, jacobian, objects,
-             obstacles=(), dt=None, attached=None, covariance=True,
-             point_constraints=(), distance_constraints=None):
+    def step(
+        self,
+        t_next,
+        q,
+        end_effector,
+        jacobian,
+        objects,
+        obstacles=(),
+        dt=None,
+        attached=None,
+        covariance=True,
+        point_constraints=(),
+        distance_constraints=None,
+    ):
         """One incremental step towards model time t_next.
 
         Args:
@@ -179,8 +201,11 @@ class IncrementalPolicy:
         row = self._lookup(t_next)
         m, n = self.num_positions, len(self.relation_names)
         x_E = np.array(end_effector, dtype=float)  # Drake's is read-only
-        free = (np.ones(n, dtype=bool) if attached is None
-                else ~np.asarray(attached, dtype=bool))
+        free = (
+            np.ones(n, dtype=bool)
+            if attached is None
+            else ~np.asarray(attached, dtype=bool)
+        )
         # The paper's obstacles at the end effector join the relations in
         # task space; other robot points' Gaussians enter in joint space.
         # (The compiled step copies what it adds to: shared zeros will do.)
@@ -192,9 +217,12 @@ class IncrementalPolicy:
         information, eta = self._no_joint_gaussian
         for point_jacobian, displacement, variance in point_constraints:
             L, e = task_information(
-                point_jacobian, np.full(3, 1.0 / variance),
-                displacement / variance, self.damping,
-                self.singular_value_floor)
+                point_jacobian,
+                np.full(3, 1.0 / variance),
+                displacement / variance,
+                self.damping,
+                self.singular_value_floor,
+            )
             information = information + L
             eta = eta + e
         if distance_constraints is None:
@@ -205,42 +233,77 @@ class IncrementalPolicy:
         jacobian = np.ascontiguousarray(jacobian, dtype=float)
         objects = np.ascontiguousarray(objects, dtype=float)
         gradients, pushes, variances = (
-            np.ascontiguousarray(a, dtype=float) for a in distance_constraints)
+            np.ascontiguousarray(a, dtype=float) for a in distance_constraints
+        )
         k = len(pushes)
-        if (q.shape != (m,) or x_E.shape != (3,) or jacobian.shape != (3, m)
-                or objects.shape != (n, 3) or free.shape != (n,)
-                or gradients.shape != (k, m) or variances.shape != (k,)):
-            self._shape_error(q, x_E, jacobian, objects, free, gradients,
-                              variances, k)
+        if (
+            q.shape != (m,)
+            or x_E.shape != (3,)
+            or jacobian.shape != (3, m)
+            or objects.shape != (n, 3)
+            or free.shape != (n,)
+            or gradients.shape != (k, m)
+            or variances.shape != (k,)
+        ):
+            self._shape_error(
+                q, x_E, jacobian, objects, free, gradients, variances, k
+            )
         reach = self._unlimited if dt is None else self._velocity * dt
         q_next, sigma, status = incremental_step(
-            row, q, x_E, jacobian, objects, free,
-            task_precision, task_weighted, information, eta, gradients,
-            pushes, variances, self.damping,
-            self.singular_value_floor, self._rest_precision,
-            self.joint_constraints, reach, self._lower, self._upper,
-            bool(covariance))
-        check_status(status, "IncrementalPolicy.step: q, end_effector, "
-                     "jacobian, objects, the constraints or the precision "
-                     "of a learned variance of 0")
-        return q_next, sigma if covariance else None, (
-            float(row[self._gripper_column]) if self._has_gripper else None)
+            row,
+            q,
+            x_E,
+            jacobian,
+            objects,
+            free,
+            task_precision,
+            task_weighted,
+            information,
+            eta,
+            gradients,
+            pushes,
+            variances,
+            self.damping,
+            self.singular_value_floor,
+            self._rest_precision,
+            self.joint_constraints,
+            reach,
+            self._lower,
+            self._upper,
+            bool(covariance),
+        )
+        check_status(
+            status,
+            "IncrementalPolicy.step: q, end_effector, "
+            "jacobian, objects, the constraints or the precision "
+            "of a learned variance of 0",
+        )
+        return (
+            q_next,
+            sigma if covariance else None,
+            (float(row[self._gripper_column]) if self._has_gripper else None),
+        )
 
-
-    def _shape_error(self, q, x_E, jacobian, objects, free, gradients,
-                     variances, k):
+    def _shape_error(
+        self, q, x_E, jacobian, objects, free, gradients, variances, k
+    ):
         """Raises naming the first argument of a wrong shape (k: the
         number of distance constraints, from their pushes)."""
         m, n = self.num_positions, len(self.relation_names)
         for name, value, shape in (
-                ("q", q, (m,)), ("end_effector", x_E, (3,)),
-                ("jacobian", jacobian, (3, m)), ("objects", objects, (n, 3)),
-                ("attached", free, (n,)),
-                ("distance_constraints gradients", gradients, (k, m)),
-                ("distance_constraints variances", variances, (k,))):
+            ("q", q, (m,)),
+            ("end_effector", x_E, (3,)),
+            ("jacobian", jacobian, (3, m)),
+            ("objects", objects, (n, 3)),
+            ("attached", free, (n,)),
+            ("distance_constraints gradients", gradients, (k, m)),
+            ("distance_constraints variances", variances, (k,)),
+        ):
             if value.shape != shape:
-                raise ImitationError(f"IncrementalPolicy.step: {name} must "
-                                     f"have shape {shape}, got {value.shape}")
+                raise ImitationError(
+                    f"IncrementalPolicy.step: {name} must "
+                    f"have shape {shape}, got {value.shape}"
+                )
 
 
 def _limits(values, m, default):
@@ -248,8 +311,9 @@ def _limits(values, m, default):
         return np.full(m, default)
     values = np.asarray(values, dtype=float)
     if values.shape != (m,):
-        raise ImitationError(f"limits must have shape ({m},), got "
-                             f"{values.shape}")
+        raise ImitationError(
+            f"limits must have shape ({m},), got {values.shape}"
+        )
     return values
 
 
@@ -271,8 +335,17 @@ class Reproduction:
 
 
 def reproduce(
-    model, kinematics, q0, objects, *, obstacles=(), joint_constraints=True,
-    damping=0.1, rate=100.0, duration=None, rest_variance=1.0,
+    model,
+    kinematics,
+    q0,
+    objects,
+    *,
+    obstacles=(),
+    joint_constraints=True,
+    damping=0.1,
+    rate=100.0,
+    duration=None,
+    rest_variance=1.0,
 ):
     """Reproduces a learned task on a kinematic imitator (Sec. V-A).
 
@@ -298,12 +371,17 @@ def reproduce(
     if not rate > 0:
         raise ImitationError(f"rate must be > 0, got {rate!r}")
     policy = IncrementalPolicy(
-        model, kinematics.num_positions, damping=damping,
-        joint_constraints=joint_constraints, rest_variance=rest_variance,
+        model,
+        kinematics.num_positions,
+        damping=damping,
+        joint_constraints=joint_constraints,
+        rest_variance=rest_variance,
         position_lower_limits=getattr(
-            kinematics, "position_lower_limits", None),
+            kinematics, "position_lower_limits", None
+        ),
         position_upper_limits=getattr(
-            kinematics, "position_upper_limits", None),
+            kinematics, "position_upper_limits", None
+        ),
         velocity_limits=getattr(kinematics, "velocity_limits", None),
     )
     object_at = objects if callable(objects) else (lambda t: objects)
@@ -313,8 +391,7 @@ def reproduce(
     q = np.array(q0, dtype=float)
     if q.shape != (kinematics.num_positions,):
         raise ImitationError(
-            f"q0 must have shape ({kinematics.num_positions},), got "
-            f"{q.shape}"
+            f"q0 must have shape ({kinematics.num_positions},), got {q.shape}"
         )
     qs, ees, grips = [], [], []
     for t in times:
@@ -325,11 +402,18 @@ def reproduce(
         grip = policy.targets(t)["gripper"]
         grips.append(np.nan if grip is None else grip)
         q, _, _ = policy.step(
-            t + dt, q, x_E, kinematics.jacobian(q), positions, obstacles,
+            t + dt,
+            q,
+            x_E,
+            kinematics.jacobian(q),
+            positions,
+            obstacles,
             dt=dt,
         )
     return Reproduction(
-        time=times, q=np.array(qs), end_effector=np.array(ees),
+        time=times,
+        q=np.array(qs),
+        end_effector=np.array(ees),
         gripper=np.array(grips),
     )
 
@@ -349,12 +433,8 @@ def _object_array(objects, names, t):
         return np.zeros((0, 3))
     out = np.array([np.asarray(objects[n], dtype=float) for n in names])
     if out.shape != (len(names), 3) or not np.all(np.isfinite(out)):
-        raise ImitationError(
-            f"objects at t={t:.3f} must be finite 3-vectors"
-        )
+        raise ImitationError(f"objects at t={t:.3f} must be finite 3-vectors")
     return out
 
 
 __all__ = ["IncrementalPolicy", "Reproduction", "reproduce"]
-
-

@@ -66,7 +66,8 @@ def _require(module, extra="baselines"):
     except ImportError:
         raise ImitationError(
             f"the {module.split('.')[0]} package is needed for this "
-            f"baseline: pip install -e '.[{extra}]'") from None
+            f"baseline: pip install -e '.[{extra}]'"
+        ) from None
 
 
 def phase_samples(demos):
@@ -79,11 +80,9 @@ def phase_samples(demos):
     out = []
     for i, demo in enumerate(demos):
         if demo.duration <= 0:
-            raise ImitationError(
-                f"demonstration {i}: zero duration, no phase")
+            raise ImitationError(f"demonstration {i}: zero duration, no phase")
         s = (demo.time - demo.time[0]) / demo.duration
-        g = (np.zeros(demo.num_samples) if demo.gripper is None
-             else demo.gripper)
+        g = np.zeros(demo.num_samples) if demo.gripper is None else demo.gripper
         out.append((s, np.column_stack([demo.end_effector, g])))
     return out
 
@@ -106,12 +105,12 @@ def grasp_phases(demos):
     for i, (s, y) in enumerate(phase_samples(demos)):
         closed = np.flatnonzero(y[:, 3] >= 0.5)
         if closed.size == 0:
-            raise ImitationError(
-                f"demonstration {i}: the gripper never closes")
-        after = np.flatnonzero(y[closed[0]:, 3] < 0.5)
+            raise ImitationError(f"demonstration {i}: the gripper never closes")
+        after = np.flatnonzero(y[closed[0] :, 3] < 0.5)
         if after.size == 0:
             raise ImitationError(
-                f"demonstration {i}: the gripper never opens again")
+                f"demonstration {i}: the gripper never opens again"
+            )
         closes.append(s[closed[0]])
         opens.append(s[closed[0] + after[0]])
     return float(np.mean(closes)), float(np.mean(opens))
@@ -124,8 +123,9 @@ def mean_offset(demos, name, phase):
         if name not in demo.objects:
             raise ImitationError(f"the demonstrations have no object {name!r}")
         obj = demo.objects[name]
-        offsets.append([
-            np.interp(phase, s, y[:, k] - obj[:, k]) for k in range(3)])
+        offsets.append(
+            [np.interp(phase, s, y[:, k] - obj[:, k]) for k in range(3)]
+        )
     return np.mean(offsets, axis=0)
 
 
@@ -142,12 +142,10 @@ class ProMPBaseline:
         samples = phase_samples(demos)
         self.demos = list(demos)
         self.duration = mean_duration(demos)
-        self.promp = promp.ProMP(n_dims=4,
-                                 n_weights_per_dim=n_weights_per_dim)
+        self.promp = promp.ProMP(n_dims=4, n_weights_per_dim=n_weights_per_dim)
         self.promp.imitate([s for s, _ in samples], [y for _, y in samples])
 
-    def plan(self, start, objects, *, carried="cup", goal="target",
-             rate=50.0):
+    def plan(self, start, objects, *, carried="cup", goal="target", rate=50.0):
         """The ProMP conditioned on the new start and via-points.
 
         Args:
@@ -169,18 +167,23 @@ class ProMPBaseline:
         conditioned = self.promp
         for phase, x in points:
             conditioned = conditioned.condition_position(
-                np.append(x, 0.0), y_cov=cov, t=phase, t_max=1.0)
+                np.append(x, 0.0), y_cov=cov, t=phase, t_max=1.0
+            )
         s = _phase_grid(self.duration, rate)
         y = conditioned.mean_trajectory(s)
         # The gripper command of the unconditioned ProMP: conditioning the
         # positions would shift it through the learned correlations.
         grip = self.promp.mean_trajectory(s)[:, 3]
         return PlannedPath(
-            time=s * self.duration, end_effector=y[:, :3],
+            time=s * self.duration,
+            end_effector=y[:, :3],
             gripper=np.clip(grip, 0.0, 1.0),
-            given=(f"start; hand at the new {carried} at phase "
-                   f"{s_close:.2f} and at the new {goal} at phase "
-                   f"{s_open:.2f}"))
+            given=(
+                f"start; hand at the new {carried} at phase "
+                f"{s_close:.2f} and at the new {goal} at phase "
+                f"{s_open:.2f}"
+            ),
+        )
 
 
 class GMRBaseline:
@@ -199,20 +202,30 @@ class GMRBaseline:
         k = int(max(1, min(n_components, len(data) // 8)))
         self.duration = mean_duration(demos)
         self.gmm = gmr.GMM(n_components=k, random_state=seed)
-        self.gmm.from_samples(data, init_params="kmeans++",
-                              oracle_approximating_shrinkage=True)
+        self.gmm.from_samples(
+            data, init_params="kmeans++", oracle_approximating_shrinkage=True
+        )
 
-    def plan(self, start=None, objects=None, *, carried="cup",
-             goal="target", rate=50.0):
+    def plan(
+        self,
+        start=None,
+        objects=None,
+        *,
+        carried="cup",
+        goal="target",
+        rate=50.0,
+    ):
         """The regressed mean path. It is told nothing about the new
         situation: `start`, `objects`, `carried` and `goal` are ignored
         (they are accepted so that every baseline plans alike)."""
         s = _phase_grid(self.duration, rate)
         y = self.gmm.predict(np.array([0]), s[:, None])
         return PlannedPath(
-            time=s * self.duration, end_effector=y[:, :3],
+            time=s * self.duration,
+            end_effector=y[:, :3],
             gripper=np.clip(y[:, 3], 0.0, 1.0),
-            given="nothing (the demonstrated mean over phase)")
+            given="nothing (the demonstrated mean over phase)",
+        )
 
 
 def _phase_grid(duration, rate):
@@ -231,14 +244,17 @@ def fit_baseline(name, demos, *, seed=0):
     if name == "gmr":
         return GMRBaseline(demos, seed=seed)
     raise ImitationError(
-        f"unknown baseline {name!r}; choose one of {list(BASELINES)}")
+        f"unknown baseline {name!r}; choose one of {list(BASELINES)}"
+    )
 
 
-def plan_baseline(name, demos, start, objects, *, carried="cup",
-                  goal="target", seed=0):
+def plan_baseline(
+    name, demos, start, objects, *, carried="cup", goal="target", seed=0
+):
     """Fits baseline `name` and plans the path of a new situation."""
     return fit_baseline(name, demos, seed=seed).plan(
-        start, objects, carried=carried, goal=goal)
+        start, objects, carried=carried, goal=goal
+    )
 
 
 def execute_path(scenario, path, *, extra_time=None):
@@ -291,22 +307,30 @@ def execute_path(scenario, path, *, extra_time=None):
     gripper = (np.asarray(path.gripper) >= 0.5).astype(float)
     config = scenario.reproduction
     station = build_station(
-        scenario, arm, config.placements,
+        scenario,
+        arm,
+        config.placements,
         lambda builder, kin, names: builder.AddNamedSystem(
-            "baseline", SimulatedDemonstrator(path.time, joints, gripper)),
-        field="imitator", record_rate=LOG_RATE, obstacles=config.obstacles,
+            "baseline", SimulatedDemonstrator(path.time, joints, gripper)
+        ),
+        field="imitator",
+        record_rate=LOG_RATE,
+        obstacles=config.obstacles,
         obstacle_constraints=False,
     )
     simulator = Simulator(station.diagram)
     simulator.Initialize()
-    sim_s = float(path.time[-1]) + (config.extra_time if extra_time is None
-                                    else extra_time)
+    sim_s = float(path.time[-1]) + (
+        config.extra_time if extra_time is None else extra_time
+    )
     start = time.perf_counter()
     advance(simulator, sim_s, "baseline execution")
     return {
-        "station": station, "context": simulator.get_context(),
+        "station": station,
+        "context": simulator.get_context(),
         "log": station.recorder.demonstration(),
-        "wall_s": time.perf_counter() - start, "sim_s": sim_s,
+        "wall_s": time.perf_counter() - start,
+        "sim_s": sim_s,
     }
 
 
@@ -318,6 +342,7 @@ def imitator_start(scenario):
     )
 
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
-    q0 = initial_positions(scenario.imitator, kinematics.num_positions,
-                           "imitator")
+    q0 = initial_positions(
+        scenario.imitator, kinematics.num_positions, "imitator"
+    )
     return np.asarray(kinematics.position(q0), float)

@@ -61,8 +61,9 @@ def _median_us(function, repeats):
     return statistics.median(samples) * 1e6
 
 
-def synthetic_demonstrations(num_demos=8, num_samples=1000, num_objects=5,
-                             num_joints=7, seed=0):
+def synthetic_demonstrations(
+    num_demos=8, num_samples=1000, num_objects=5, num_joints=7, seed=0
+):
     """Pick-and-place-like demonstrations of a given size (for timing)."""
     from drake_imitation.core.demonstration import Demonstration
     from drake_imitation.core.tasks.human_motion import pick_and_place_motion
@@ -72,8 +73,11 @@ def synthetic_demonstrations(num_demos=8, num_samples=1000, num_objects=5,
     for _ in range(num_demos):
         duration = rng.uniform(6.0, 8.0)
         motion = pick_and_place_motion(
-            rng, home=[0.3, 0.0, 1.0], grasp=[0.35, -0.15, 0.77],
-            place=[0.35, 0.15, 0.77], duration=duration,
+            rng,
+            home=[0.3, 0.0, 1.0],
+            grasp=[0.35, -0.15, 0.77],
+            place=[0.35, 0.15, 0.77],
+            duration=duration,
             rate=(num_samples - 1) / duration,
         )
         hand = motion.hand[:num_samples]
@@ -83,10 +87,15 @@ def synthetic_demonstrations(num_demos=8, num_samples=1000, num_objects=5,
         }
         phase = np.linspace(0.0, 1.0, len(hand))[:, None]
         joints = np.sin(np.pi * phase * rng.uniform(0.5, 2.0, num_joints))
-        demos.append(Demonstration(
-            time=motion.time[:num_samples], end_effector=hand,
-            objects=objects, joints=joints,
-            gripper=motion.gripper[:num_samples]))
+        demos.append(
+            Demonstration(
+                time=motion.time[:num_samples],
+                end_effector=hand,
+                objects=objects,
+                joints=joints,
+                gripper=motion.gripper[:num_samples],
+            )
+        )
     return demos
 
 
@@ -104,21 +113,27 @@ def bench_controller(repeats):
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
-    model = learn_task(synthetic_demonstrations(
-        num_demos=4, num_samples=40, num_objects=5))
+    model = learn_task(
+        synthetic_demonstrations(num_demos=4, num_samples=40, num_objects=5)
+    )
     policy = IncrementalPolicy(
-        model, 7, position_lower_limits=kinematics.position_lower_limits,
+        model,
+        7,
+        position_lower_limits=kinematics.position_lower_limits,
         position_upper_limits=kinematics.position_upper_limits,
-        velocity_limits=kinematics.velocity_limits)
+        velocity_limits=kinematics.velocity_limits,
+    )
     controller = RelationController(policy, kinematics, update_rate=1000.0)
     context = controller.CreateDefaultContext()
     rng = np.random.default_rng(0)
     q0 = np.array(scenario.imitator.initial_positions)
     controller.GetInputPort("object_positions").FixValue(
-        context, rng.uniform(-0.5, 0.5, 15))
+        context, rng.uniform(-0.5, 0.5, 15)
+    )
     controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
     controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make(ClearanceConstraints()))
+        context, AbstractValue.Make(ClearanceConstraints())
+    )
     q_port = controller.GetInputPort("arm_positions")
     calls = []
     for k in range(max(repeats, 1) * 200):
@@ -142,11 +157,15 @@ def bench_controller(repeats):
     empty_context = empty.CreateDefaultContext()
     event_us = _median_us(
         lambda: empty.EvalUniquePeriodicDiscreteUpdate(empty_context),
-        200 * max(repeats, 1))
-    qs = iter(q0 + 0.01 * np.sin(k + np.arange(7))
-              for k in range(400 * max(repeats, 1)))
-    jacobian_us = _median_us(lambda: kinematics.jacobian(next(qs)),
-                             200 * max(repeats, 1))
+        200 * max(repeats, 1),
+    )
+    qs = iter(
+        q0 + 0.01 * np.sin(k + np.arange(7))
+        for k in range(400 * max(repeats, 1))
+    )
+    jacobian_us = _median_us(
+        lambda: kinematics.jacobian(next(qs)), 200 * max(repeats, 1)
+    )
     return {
         "controller_update_us": float(inner),
         "controller_update_call_us": float(np.median(calls) * 1e6),
@@ -164,14 +183,16 @@ def bench_learning(repeats):
 
     demos = synthetic_demonstrations()
     learning = statistics.median(
-        _timed(lambda: learn_task(demos)) for _ in range(repeats))
+        _timed(lambda: learn_task(demos)) for _ in range(repeats)
+    )
     a = np.column_stack([demos[0].end_effector, demos[0].gripper])
     b = np.column_stack([demos[1].end_effector, demos[1].gripper])
     ddtw_us, raw_us = [], []
     for _ in range(repeats):  # interleaved, side by side
         ddtw_us.append(_timed(lambda: ddtw(a, b)))
-        raw_us.append(_timed(lambda: dtw.warping_path_fast(
-            a, b, include_distance=True)))
+        raw_us.append(
+            _timed(lambda: dtw.warping_path_fast(a, b, include_distance=True))
+        )
     ddtw_s, raw_s = statistics.median(ddtw_us), statistics.median(raw_us)
     return {
         "learning_s": learning,
@@ -224,16 +245,29 @@ def bench_obstacles(repeats):
     arm = scenario.imitator
     q0 = np.array(arm.initial_positions)
     obstacles = [
-        ObstacleConfig(name=f"ball{i}", shape="sphere", size=[0.04],
-                       position=list(p), alpha=0.15, beta=1e-4)
-        for i, p in enumerate([(0.45, -0.05, 0.95), (0.25, 0.12, 0.95),
-                               (0.15, -0.15, 0.85)])
+        ObstacleConfig(
+            name=f"ball{i}",
+            shape="sphere",
+            size=[0.04],
+            position=list(p),
+            alpha=0.15,
+            beta=1e-4,
+        )
+        for i, p in enumerate(
+            [(0.45, -0.05, 0.95), (0.25, 0.12, 0.95), (0.15, -0.15, 0.85)]
+        )
     ]
     station = build_station(
-        scenario, arm, scenario.reproduction.placements,
+        scenario,
+        arm,
+        scenario.reproduction.placements,
         lambda builder, kin, names: builder.AddNamedSystem(
-            "still", SimulatedDemonstrator([0.0, 1.0], [q0, q0], [0, 0])),
-        field="imitator", record_rate=5.0, obstacles=obstacles)
+            "still", SimulatedDemonstrator([0.0, 1.0], [q0, q0], [0, 0])
+        ),
+        field="imitator",
+        record_rate=5.0,
+        obstacles=obstacles,
+    )
     kinematics_probe = station.kinematics
     context = station.diagram.CreateDefaultContext()
     plant_context = station.plant.GetMyContextFromRoot(context)
@@ -245,8 +279,8 @@ def bench_obstacles(repeats):
         samples, found = [], []
         for k in range(100 * max(repeats, 1)):
             station.plant.SetPositions(
-                plant_context, station.arm,
-                q0 + 0.02 * np.sin(k + np.arange(7)))
+                plant_context, station.arm, q0 + 0.02 * np.sin(k + np.arange(7))
+            )
             start = time.perf_counter()
             constraints = port.Eval(source_context)
             samples.append(time.perf_counter() - start)
@@ -255,28 +289,36 @@ def bench_obstacles(repeats):
 
     # Mid-carry the held cup's geometries are measured too.
     cup = next(i for i, o in enumerate(scenario.objects) if o.free)
-    station.grasp.set_held(station.grasp.GetMyMutableContextFromRoot(
-        context), cup)
+    station.grasp.set_held(
+        station.grasp.GetMyMutableContextFromRoot(context), cup
+    )
     holding_us, _, _ = time_source()
-    station.grasp.set_held(station.grasp.GetMyMutableContextFromRoot(
-        context), -1)
+    station.grasp.set_held(
+        station.grasp.GetMyMutableContextFromRoot(context), -1
+    )
     source_us, found, constraints = time_source()
 
-    model = learn_task(synthetic_demonstrations(
-        num_demos=4, num_samples=40, num_objects=5))
+    model = learn_task(
+        synthetic_demonstrations(num_demos=4, num_samples=40, num_objects=5)
+    )
     policy = IncrementalPolicy(
-        model, 7,
+        model,
+        7,
         position_lower_limits=kinematics_probe.position_lower_limits,
         position_upper_limits=kinematics_probe.position_upper_limits,
-        velocity_limits=kinematics_probe.velocity_limits)
-    controller = RelationController(policy, kinematics_probe,
-                                    update_rate=1000.0)
+        velocity_limits=kinematics_probe.velocity_limits,
+    )
+    controller = RelationController(
+        policy, kinematics_probe, update_rate=1000.0
+    )
     c = controller.CreateDefaultContext()
     controller.GetInputPort("object_positions").FixValue(
-        c, np.random.default_rng(0).uniform(-0.5, 0.5, 15))
+        c, np.random.default_rng(0).uniform(-0.5, 0.5, 15)
+    )
     controller.GetInputPort("held_objects").FixValue(c, np.zeros(5))
     controller.GetInputPort("obstacle_constraints").FixValue(
-        c, AbstractValue.Make(constraints))
+        c, AbstractValue.Make(constraints)
+    )
     q_port = controller.GetInputPort("arm_positions")
     for k in range(200 * max(repeats, 1)):
         q_port.FixValue(c, q0 + 0.01 * np.sin(k + np.arange(7)))
@@ -288,27 +330,51 @@ def bench_obstacles(repeats):
     # the same constraints, and SceneGraph's pose update and pair query.
     x_E, J = kinematics_probe.position_and_jacobian(q0)
     pushes, variances = constraints.distance_gaussians()
-    distances = (kinematics_probe.distance_gradients(
-        constraints.bodies, constraints.points, constraints.normals),
-        pushes, variances)
+    distances = (
+        kinematics_probe.distance_gradients(
+            constraints.bodies, constraints.points, constraints.normals
+        ),
+        pushes,
+        variances,
+    )
     objects = np.random.default_rng(0).uniform(-0.5, 0.5, (5, 3))
-    step_us = _median_us(lambda: policy.step(
-        0.5, q0, x_E, J, objects, dt=1e-3, attached=np.zeros(5, bool),
-        covariance=False, distance_constraints=distances),
-        200 * max(repeats, 1))
+    step_us = _median_us(
+        lambda: policy.step(
+            0.5,
+            q0,
+            x_E,
+            J,
+            objects,
+            dt=1e-3,
+            attached=np.zeros(5, bool),
+            covariance=False,
+            distance_constraints=distances,
+        ),
+        200 * max(repeats, 1),
+    )
     query_port = source.GetInputPort("geometry_query")
     inspector = query_port.Eval(source_context).inspector()
-    balls = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
-             if inspector.GetName(g).endswith(tuple(
-                 f"{o.name}_collision" for o in obstacles))]
-    pairs = [(g, ball) for body in station.plant.GetBodyIndices(station.arm)
-             if not station.plant.IsAnchored(station.plant.get_body(body))
-             for g in station.plant.GetCollisionGeometriesForBody(
-                 station.plant.get_body(body)) for ball in balls]
+    balls = [
+        g
+        for g in inspector.GetAllGeometryIds(Role.kProximity)
+        if inspector.GetName(g).endswith(
+            tuple(f"{o.name}_collision" for o in obstacles)
+        )
+    ]
+    pairs = [
+        (g, ball)
+        for body in station.plant.GetBodyIndices(station.arm)
+        if not station.plant.IsAnchored(station.plant.get_body(body))
+        for g in station.plant.GetCollisionGeometriesForBody(
+            station.plant.get_body(body)
+        )
+        for ball in balls
+    ]
     first, each = [], []
     for k in range(100 * max(repeats, 1)):
-        station.plant.SetPositions(plant_context, station.arm,
-                                   q0 + 0.02 * np.sin(k + np.arange(7)))
+        station.plant.SetPositions(
+            plant_context, station.arm, q0 + 0.02 * np.sin(k + np.arange(7))
+        )
         query = query_port.Eval(source_context)
         start = time.perf_counter()
         query.ComputeSignedDistancePairClosestPoints(*pairs[0])
@@ -343,10 +409,12 @@ def bench_global_planning(repeats):
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import MODELS_DIR
 
-    scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
-                             "u_obstacle.yaml")
+    scenario = load_scenario(
+        MODELS_DIR.parent / "scenarios" / "u_obstacle.yaml"
+    )
     model = learn_from_scenario(
-        [d for d, _ in record_demonstrations(scenario)], scenario)
+        [d for d, _ in record_demonstrations(scenario)], scenario
+    )
     incremental = copy.deepcopy(scenario)
     incremental.reproduction.mode = "incremental"
     plans, runs, rates = [], [], []
@@ -380,18 +448,25 @@ def bench_tracker(repeats):
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    camera_position, centre = np.array([1.3, -1.0, 1.5]), np.array(
-        [0.25, -0.05, 0.95])
+    camera_position, centre = (
+        np.array([1.3, -1.0, 1.5]),
+        np.array([0.25, -0.05, 0.95]),
+    )
     # A board facing the camera: 4 compounds of 2 x 2 markers (5 cm).
     X_WB = look_at(centre, camera_position)  # its z towards the camera
     compounds, bodies = {}, {}
     for k in range(4):
         corner = np.array([(k % 2 - 0.5) * 0.2, (k // 2 - 0.5) * 0.2, 0.0])
-        X_SM = {4 * k + j: X_WB @ transform(p=corner + [
-            (j % 2 - 0.5) * 0.08, (j // 2 - 0.5) * 0.08, 0.0])
-            for j in range(4)}
+        X_SM = {
+            4 * k + j: X_WB
+            @ transform(
+                p=corner + [(j % 2 - 0.5) * 0.08, (j // 2 - 0.5) * 0.08, 0.0]
+            )
+            for j in range(4)
+        }
         compounds[f"c{k}"] = MarkerCompound(
-            f"c{k}", X_SM, {i: 0.05 for i in X_SM})
+            f"c{k}", X_SM, {i: 0.05 for i in X_SM}
+        )
         bodies[f"c{k}"] = (None, "world")
     marker_set = MarkerSet("DICT_4X4_50", compounds, bodies)
     add_markers_to_plant(plant, marker_set)
@@ -401,7 +476,8 @@ def bench_tracker(repeats):
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     image = camera.image_output.Eval(
-        camera.imperfections.GetMyContextFromRoot(context))
+        camera.imperfections.GetMyContextFromRoot(context)
+    )
     tracking = tracker.tracking
     pixels = np.asarray(image.data)
     state = tracking.initial_state()
@@ -411,8 +487,10 @@ def bench_tracker(repeats):
     for k in range(1, frames + 1):
         tracking.process(state, pixels, k / 30.0)
     elapsed = time.perf_counter() - start
-    return {"tracker_fps": frames / elapsed,
-            "tracker_markers": float(len(state.markers))}
+    return {
+        "tracker_fps": frames / elapsed,
+        "tracker_markers": float(len(state.markers)),
+    }
 
 
 def bench_capture(repeats):
@@ -421,13 +499,16 @@ def bench_capture(repeats):
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import MODELS_DIR
 
-    scenario = load_scenario(MODELS_DIR.parent / "scenarios" /
-                             "pick_and_place_markers.yaml")
+    scenario = load_scenario(
+        MODELS_DIR.parent / "scenarios" / "pick_and_place_markers.yaml"
+    )
     scenario.demonstration.num_demonstrations = 1
     captures = []
     ((demo, _),) = record_demonstrations(scenario, captures=captures)
-    return {"capture_over_duration": captures[0]["wall_s"] / demo.duration,
-            "capture_demo_duration_s": demo.duration}
+    return {
+        "capture_over_duration": captures[0]["wall_s"] / demo.duration,
+        "capture_demo_duration_s": demo.duration,
+    }
 
 
 def _timed(function):
@@ -442,13 +523,15 @@ def run_benchmarks(repeats=5, log=print):
 
     kernels.warmup()  # no figure times the compiler
     figures = {}
-    for name, bench in (("controller", bench_controller),
-                        ("obstacles", bench_obstacles),
-                        ("learning", bench_learning),
-                        ("closed loop", bench_closed_loop),
-                        ("global planning", bench_global_planning),
-                        ("marker tracker", bench_tracker),
-                        ("marker capture", bench_capture)):
+    for name, bench in (
+        ("controller", bench_controller),
+        ("obstacles", bench_obstacles),
+        ("learning", bench_learning),
+        ("closed loop", bench_closed_loop),
+        ("global planning", bench_global_planning),
+        ("marker tracker", bench_tracker),
+        ("marker capture", bench_capture),
+    ):
         result = bench(repeats)
         figures.update(result)
         if log is not None:

@@ -46,8 +46,10 @@ PROFILE_PHASES = np.linspace(0.0, 1.0, 101)
 # A count is "converged" when it and every larger count succeed at least
 # this often.
 CONVERGED_SUCCESS_RATE = 0.9
-INSIDE, BEYOND = "new, inside the demonstrated ranges", (
-    "scenario's, beyond every demonstration")
+INSIDE, BEYOND = (
+    "new, inside the demonstrated ranges",
+    ("scenario's, beyond every demonstration"),
+)
 
 
 @dataclasses.dataclass
@@ -94,14 +96,19 @@ class StudyResult:
         rows = []
         for placement_set in (INSIDE, BEYOND):
             for method in ("ours", *BASELINES):
-                runs = [r for r in self.baseline_runs
-                        if r["method"] == method
-                        and r["placement_set"] == placement_set]
+                runs = [
+                    r
+                    for r in self.baseline_runs
+                    if r["method"] == method
+                    and r["placement_set"] == placement_set
+                ]
                 if runs:
-                    row = _summarise(runs, method=method,
-                                     placement_set=placement_set)
+                    row = _summarise(
+                        runs, method=method, placement_set=placement_set
+                    )
                     row["given"] = next(
-                        (r["given"] for r in runs if r["given"]), "")
+                        (r["given"] for r in runs if r["given"]), ""
+                    )
                     rows.append(row)
         return rows
 
@@ -120,19 +127,26 @@ def _summarise(runs, sigma=False, **keys):
     errors = np.array([r["placement_error_m"] for r in runs], float)
     finite = errors[np.isfinite(errors)]
     row = dict(keys)
-    row.update({
-        "runs": len(runs),
-        "success_rate": float(np.mean([r["success"] for r in runs])),
-        "mean_error_m": float(finite.mean()) if finite.size else np.nan,
-        "median_error_m": float(np.median(finite)) if finite.size else np.nan,
-        "max_error_m": float(finite.max()) if finite.size else np.nan,
-        "failed_runs": sum(bool(r["error"]) for r in runs),
-    })
+    row.update(
+        {
+            "runs": len(runs),
+            "success_rate": float(np.mean([r["success"] for r in runs])),
+            "mean_error_m": float(finite.mean()) if finite.size else np.nan,
+            "median_error_m": float(np.median(finite))
+            if finite.size
+            else np.nan,
+            "max_error_m": float(finite.max()) if finite.size else np.nan,
+            "failed_runs": sum(bool(r["error"]) for r in runs),
+        }
+    )
     if sigma:
         names = sorted({k for r in runs for k in r["sigma_m"]})
         for name in names:
-            row[f"sigma_{name}_m"] = float(np.mean(
-                [r["sigma_m"][name] for r in runs if name in r["sigma_m"]]))
+            row[f"sigma_{name}_m"] = float(
+                np.mean(
+                    [r["sigma_m"][name] for r in runs if name in r["sigma_m"]]
+                )
+            )
     return row
 
 
@@ -146,28 +160,34 @@ def check_study(scenario, counts, seeds, methods):
     if scenario.task != "pick_and_place":
         raise ImitationError(
             f"{where}: the convergence study needs a pick_and_place "
-            f"scenario, not {scenario.task!r}")
+            f"scenario, not {scenario.task!r}"
+        )
     counts = tuple(int(c) for c in counts)
     if not counts or min(counts) < 1 or sorted(set(counts)) != list(counts):
         raise ImitationError(
             f"counts: increasing positive numbers of demonstrations, got "
-            f"{list(counts)}")
+            f"{list(counts)}"
+        )
     seeds = tuple(int(s) for s in seeds)
     if not seeds or len(set(seeds)) != len(seeds) or min(seeds) < 0:
         raise ImitationError(
-            f"seeds: distinct non-negative integers, got {list(seeds)}")
+            f"seeds: distinct non-negative integers, got {list(seeds)}"
+        )
     for m in methods:
         if m not in BASELINES:
             raise ImitationError(
-                f"baselines: unknown {m!r}; choose from {list(BASELINES)}")
+                f"baselines: unknown {m!r}; choose from {list(BASELINES)}"
+            )
     demo = scenario.demonstration
     for name in (demo.carried, demo.goal):
         if name not in demo.placements:
             raise ImitationError(
-                f"{where}: demonstration.placements has no {name!r}")
+                f"{where}: demonstration.placements has no {name!r}"
+            )
         if name not in scenario.reproduction.placements:
             raise ImitationError(
-                f"{where}: reproduction.placements has no {name!r}")
+                f"{where}: reproduction.placements has no {name!r}"
+            )
     return counts, seeds
 
 
@@ -175,15 +195,18 @@ def new_placements(scenario, seed):
     """The seed's new placement: uniform in the demonstrated ranges, from a
     generator of its own (so no demonstration had it)."""
     rng = np.random.default_rng([scenario.demonstration.seed, seed, 6])
-    return {name: rng.uniform(box.low, box.high).tolist()
-            for name, box in sorted(scenario.demonstration.placements.items())}
+    return {
+        name: rng.uniform(box.low, box.high).tolist()
+        for name, box in sorted(scenario.demonstration.placements.items())
+    }
 
 
 def with_placements(scenario, placements):
     """A copy of the scenario reproducing at other object placements."""
     out = copy.deepcopy(scenario)
-    out.reproduction.placements = {k: list(map(float, v))
-                                   for k, v in placements.items()}
+    out.reproduction.placements = {
+        k: list(map(float, v)) for k, v in placements.items()
+    }
     return out
 
 
@@ -203,15 +226,24 @@ def _measure(scenario, run_fn, *args):
     try:
         run = run_fn(*args)
     except ImitationError as e:
-        return {"success": False, "placement_error_m": np.nan, "grasps": 0,
-                "drops": 0, "tilt_deg": np.nan, "error": str(e)}
+        return {
+            "success": False,
+            "placement_error_m": np.nan,
+            "grasps": 0,
+            "drops": 0,
+            "tilt_deg": np.nan,
+            "error": str(e),
+        }
     metrics = placement_metrics(scenario, run)
-    return {k: metrics[k] for k in ("success", "placement_error_m", "grasps",
-                                    "drops", "tilt_deg")} | {"error": ""}
+    return {
+        k: metrics[k]
+        for k in ("success", "placement_error_m", "grasps", "drops", "tilt_deg")
+    } | {"error": ""}
 
 
-def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
-              log=None):
+def run_study(
+    scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES, log=None
+):
     """Runs the convergence study and the baseline comparison.
 
     Args:
@@ -234,7 +266,8 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
     log = log or (lambda text: None)
     demo_config = scenario.demonstration
     timing = dict.fromkeys(
-        ("demonstrations", "learning", "reproductions", "baselines"), 0.0)
+        ("demonstrations", "learning", "reproductions", "baselines"), 0.0
+    )
     start_all = time.perf_counter()
     runs, baseline_runs, profiles = [], [], {n: [] for n in counts}
     start_position = imitator_start(scenario) if baselines else None
@@ -257,28 +290,47 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
             t0 = time.perf_counter()
             row = _measure(inside, run_reproduction, inside, model)
             timing["reproductions"] += time.perf_counter() - t0
-            row.update({"seed": seed, "count": n, "placements": placements,
-                        "sigma_m": {k: float(v.mean())
-                                    for k, v in profile.items()}})
+            row.update(
+                {
+                    "seed": seed,
+                    "count": n,
+                    "placements": placements,
+                    "sigma_m": {k: float(v.mean()) for k, v in profile.items()},
+                }
+            )
             runs.append(row)
-            log(f"seed {seed}, {n} demonstrations: "
+            log(
+                f"seed {seed}, {n} demonstrations: "
                 f"{'success' if row['success'] else 'failure'}, "
                 f"placement error {row['placement_error_m']:.4f} m"
-                + (f" ({row['error']})" if row["error"] else ""))
+                + (f" ({row['error']})" if row["error"] else "")
+            )
         if not baselines:
             continue
         n = max(counts)
         ours_inside = runs[-1]
-        baseline_runs.append(_baseline_row(
-            "ours", seed, INSIDE, ours_inside,
-            f"the new object positions, seen all along ({n} demos)"))
+        baseline_runs.append(
+            _baseline_row(
+                "ours",
+                seed,
+                INSIDE,
+                ours_inside,
+                f"the new object positions, seen all along ({n} demos)",
+            )
+        )
         beyond = scenario
         t0 = time.perf_counter()
         row = _measure(beyond, run_reproduction, beyond, model)
         timing["reproductions"] += time.perf_counter() - t0
-        baseline_runs.append(_baseline_row(
-            "ours", seed, BEYOND, row,
-            f"the new object positions, seen all along ({n} demos)"))
+        baseline_runs.append(
+            _baseline_row(
+                "ours",
+                seed,
+                BEYOND,
+                row,
+                f"the new object positions, seen all along ({n} demos)",
+            )
+        )
         for method in baselines:
             t0 = time.perf_counter()
             try:
@@ -289,26 +341,43 @@ def run_study(scenario, *, counts=COUNTS, seeds=SEEDS, baselines=BASELINES,
             for placement_set, world in ((INSIDE, inside), (BEYOND, beyond)):
                 t0 = time.perf_counter()
                 planned = []
-                row = _measure(world, _plan_and_execute, fitted,
-                               start_position, world, planned, fit_error)
+                row = _measure(
+                    world,
+                    _plan_and_execute,
+                    fitted,
+                    start_position,
+                    world,
+                    planned,
+                    fit_error,
+                )
                 given = planned[0].given if planned else ""
                 timing["baselines"] += time.perf_counter() - t0
-                baseline_runs.append(_baseline_row(
-                    method, seed, placement_set, row, given))
-                log(f"seed {seed}, {method}, {placement_set}: "
+                baseline_runs.append(
+                    _baseline_row(method, seed, placement_set, row, given)
+                )
+                log(
+                    f"seed {seed}, {method}, {placement_set}: "
                     f"{'success' if row['success'] else 'failure'}, "
                     f"placement error {row['placement_error_m']:.4f} m"
-                    + (f" ({row['error']})" if row["error"] else ""))
+                    + (f" ({row['error']})" if row["error"] else "")
+                )
     timing["total"] = time.perf_counter() - start_all
     mean_profiles = {
-        n: {name: np.mean([p[name] for p in profiles[n]], axis=0)
-            for name in profiles[n][0]}
+        n: {
+            name: np.mean([p[name] for p in profiles[n]], axis=0)
+            for name in profiles[n][0]
+        }
         for n in counts
     }
     return StudyResult(
-        scenario=scenario.source_path, counts=counts, seeds=seeds,
-        runs=runs, profiles=mean_profiles, baseline_runs=baseline_runs,
-        timing_s=timing)
+        scenario=scenario.source_path,
+        counts=counts,
+        seeds=seeds,
+        runs=runs,
+        profiles=mean_profiles,
+        baseline_runs=baseline_runs,
+        timing_s=timing,
+    )
 
 
 def _plan_and_execute(fitted, start, world, planned, fit_error=""):
@@ -317,15 +386,27 @@ def _plan_and_execute(fitted, start, world, planned, fit_error=""):
     if fitted is None:
         raise ImitationError(fit_error)
     demo = world.demonstration
-    path = fitted.plan(start, world.reproduction.placements,
-                       carried=demo.carried, goal=demo.goal)
+    path = fitted.plan(
+        start,
+        world.reproduction.placements,
+        carried=demo.carried,
+        goal=demo.goal,
+    )
     planned.append(path)
     return execute_path(world, path)
 
 
 def _baseline_row(method, seed, placement_set, measured, given):
-    row = {k: measured[k] for k in ("success", "placement_error_m", "grasps",
-                                    "drops", "error")}
-    row.update({"method": method, "seed": seed,
-                "placement_set": placement_set, "given": given})
+    row = {
+        k: measured[k]
+        for k in ("success", "placement_error_m", "grasps", "drops", "error")
+    }
+    row.update(
+        {
+            "method": method,
+            "seed": seed,
+            "placement_set": placement_set,
+            "given": given,
+        }
+    )
     return row

@@ -45,7 +45,9 @@ def learn_from_scenario(demos, scenario):
     """`learn_task` with the scenario's learning settings."""
     config = scenario.learning
     return learn_task(
-        demos, bandwidth=config.bandwidth, align=config.align,
+        demos,
+        bandwidth=config.bandwidth,
+        align=config.align,
         relation_variance_floor=config.relation_variance_floor,
         joint_variance_floor=config.joint_variance_floor,
     )
@@ -61,11 +63,12 @@ def reproduction_placements(scenario):
 
 
 def make_policy(scenario, model, kinematics):
-    """The `IncrementalPolicy` of a learned task on the scenario's imitator.
-    """
+    """The `IncrementalPolicy` of a learned task on the scenario's imitator."""
     config = scenario.reproduction
     return IncrementalPolicy(
-        model, kinematics.num_positions, damping=config.damping,
+        model,
+        kinematics.num_positions,
+        damping=config.damping,
         joint_constraints=config.joint_constraints,
         rest_variance=config.rest_variance,
         position_lower_limits=kinematics.position_lower_limits,
@@ -74,8 +77,9 @@ def make_policy(scenario, model, kinematics):
     )
 
 
-def run_reproduction(scenario, model, *, meshcat=None, duration=None,
-                     live=False, plan=None):
+def run_reproduction(
+    scenario, model, *, meshcat=None, duration=None, live=False, plan=None
+):
     """Reproduces the learned task in the scenario's new situation.
 
     Args:
@@ -102,30 +106,40 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
     def make_controller(builder, kinematics, names):
         policy = make_policy(scenario, model, kinematics)
         if plan is not None:
-            return builder.AddNamedSystem("plan_follower",
-                                          PlanFollower(*plan))
-        controllers.append(builder.AddNamedSystem(
-            "relation_controller", RelationController(
-                policy, kinematics, update_rate=config.controller_rate)))
+            return builder.AddNamedSystem("plan_follower", PlanFollower(*plan))
+        controllers.append(
+            builder.AddNamedSystem(
+                "relation_controller",
+                RelationController(
+                    policy, kinematics, update_rate=config.controller_rate
+                ),
+            )
+        )
         return controllers[0]
 
     board, placements = reproduction_placements(scenario)
     station = build_station(
-        scenario, scenario.imitator, placements, make_controller,
-        field="imitator", record_rate=LOG_RATE, meshcat=meshcat,
+        scenario,
+        scenario.imitator,
+        placements,
+        make_controller,
+        field="imitator",
+        record_rate=LOG_RATE,
+        meshcat=meshcat,
         obstacles=config.obstacles,
-        obstacle_constraints=config.obstacle_constraints, board=board,
+        obstacle_constraints=config.obstacle_constraints,
+        board=board,
     )
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
     if station.visualizer is not None:
-        station.visualizer.StartRecording(
-            set_transforms_while_recording=live)
+        station.visualizer.StartRecording(set_transforms_while_recording=live)
     if live:
         simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()
-    sim_s = model.duration + config.extra_time if duration is None else (
-        duration)
+    sim_s = (
+        model.duration + config.extra_time if duration is None else (duration)
+    )
     start = time.perf_counter()
     advance(simulator, sim_s, "reproduction")
     wall_s = time.perf_counter() - start
@@ -133,15 +147,18 @@ def run_reproduction(scenario, model, *, meshcat=None, duration=None,
         station.visualizer.StopRecording()
         station.visualizer.PublishRecording()
     return {
-        "station": station, "context": context,
+        "station": station,
+        "context": context,
         "log": station.recorder.demonstration(),
         "controller": controllers[0] if controllers else None,
-        "wall_s": wall_s, "sim_s": sim_s,
+        "wall_s": wall_s,
+        "sim_s": sim_s,
     }
 
 
-def check_model_fits(scenario, model, model_name="the task model",
-                     scenario_name="the scenario"):
+def check_model_fits(
+    scenario, model, model_name="the task model", scenario_name="the scenario"
+):
     """Raises ImitationError unless the model's relations are to the
     scenario's objects, in the same order (naming both as given)."""
     objects = [o.name for o in scenario.objects]
@@ -150,7 +167,8 @@ def check_model_fits(scenario, model, model_name="the task model",
             f"{model_name} relates the end effector to "
             f"{list(model.relation_names)}, {scenario_name} has objects "
             f"{objects}; a model fits a scenario with the same objects, in "
-            f"the same order")
+            f"the same order"
+        )
 
 
 def global_plan(scenario, model, *, obstacles=None):
@@ -165,8 +183,13 @@ def global_plan(scenario, model, *, obstacles=None):
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     policy = make_policy(scenario, model, kinematics)
     plan, gaussians = plan_scenario(
-        scenario, policy, kinematics, reproduction_placements(scenario)[1],
-        obstacles=obstacles, progress=sys.stderr.isatty())
+        scenario,
+        policy,
+        kinematics,
+        reproduction_placements(scenario)[1],
+        obstacles=obstacles,
+        progress=sys.stderr.isatty(),
+    )
     return (plan.time, plan.q, gaussians.gripper), plan
 
 
@@ -193,27 +216,43 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
     inc_run = run_reproduction(incremental, model)
     inc = measure(incremental, inc_run)
     inc_run["log"].save(work / "reproduction_incremental.npz")
-    out = {f"incremental_{k}": v for k, v in inc.items()
-           if k in ("success", "placement_error_m", "min_clearance_m",
-                    "grasps", "drops")}
-    out["controller_update_us"] = float(np.median(
-        inc_run["controller"].update_seconds) * 1e6)
+    out = {
+        f"incremental_{k}": v
+        for k, v in inc.items()
+        if k
+        in (
+            "success",
+            "placement_error_m",
+            "min_clearance_m",
+            "grasps",
+            "drops",
+        )
+    }
+    out["controller_update_us"] = float(
+        np.median(inc_run["controller"].update_seconds) * 1e6
+    )
     out["incremental_wall_s"] = inc_run["wall_s"]
     plots.plot_end_effector_traces(
         {"global": run["log"], "incremental": inc_run["log"]},
-        work / "global_vs_incremental.png")
+        work / "global_vs_incremental.png",
+    )
     if free_log is not None:
         (times, q, _), _ = global_plan(scenario, model, obstacles=[])
-        q_inc = np.column_stack([
-            np.interp(times, free_log.time, free_log.joints[:, j])
-            for j in range(q.shape[1])])
+        q_inc = np.column_stack(
+            [
+                np.interp(times, free_log.time, free_log.joints[:, j])
+                for j in range(q.shape[1])
+            ]
+        )
         out["global_vs_incremental_free_joint_distance_rad"] = float(
-            np.mean(np.linalg.norm(q - q_inc, axis=1)))
+            np.mean(np.linalg.norm(q - q_inc, axis=1))
+        )
     return out
 
 
-def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
-                           truths=None):
+def _reproduce_and_measure(
+    scenario, model, work, meshcat, demos=None, truths=None
+):
     """Runs the reproduction, writes replay and plots, returns metrics.
 
     With `truths` (the ground truth of marker-captured `demos`), the replay
@@ -225,9 +264,11 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
     meshcat = meshcat or _replay_meshcat()
     plan = None
     metrics = {}
-    about = {"model_duration_s": model.duration,
-             "scenario": scenario.source_path,
-             "reproduction_mode": scenario.reproduction.mode}
+    about = {
+        "model_duration_s": model.duration,
+        "scenario": scenario.source_path,
+        "reproduction_mode": scenario.reproduction.mode,
+    }
     if scenario.reproduction.mode == "global":
         try:
             plan, found = global_plan(scenario, model)
@@ -236,8 +277,9 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
             plots.plot_relations(model, work / "relations.png")
             return {"success": False, "planning_failure": str(e), **about}
         metrics.update(_plan_metrics(found))
-    run = run_reproduction(scenario, model, meshcat=meshcat, live=live,
-                           plan=plan)
+    run = run_reproduction(
+        scenario, model, meshcat=meshcat, live=live, plan=plan
+    )
     metrics = {**measure(scenario, run), **metrics}
     free_log = None
     if scenario.reproduction.obstacles:
@@ -248,12 +290,15 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
         free_log = run_reproduction(free, model)["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
-            model, _shown_relation(scenario),
+            model,
+            _shown_relation(scenario),
             {"with obstacle": run["log"], "without obstacle": free_log},
-            work / "obstacle_relation.png")
+            work / "obstacle_relation.png",
+        )
     if plan is not None:
-        metrics.update(_compare_with_incremental(
-            scenario, model, run, free_log, work))
+        metrics.update(
+            _compare_with_incremental(scenario, model, run, free_log, work)
+        )
     else:
         updates = np.asarray(run["controller"].update_seconds)
         metrics["controller_update_us"] = float(np.median(updates) * 1e6)
@@ -267,8 +312,9 @@ def _reproduce_and_measure(scenario, model, work, meshcat, demos=None,
         draw_capture(meshcat, demos, truths)
     write_text_atomic(work / "replay.html", meshcat.StaticHtml())
     if "coverage" in run:
-        plots.plot_board(*run["coverage"], run["log"].end_effector,
-                         work / "board.png")
+        plots.plot_board(
+            *run["coverage"], run["log"].end_effector, work / "board.png"
+        )
     plots.plot_relations(model, work / "relations.png")
     run["log"].save(work / "reproduction.npz")
     return metrics
@@ -311,13 +357,13 @@ def _write_metrics(work, metrics):
     """Writes metrics.json (strict JSON: a non-finite value is null, and
     `non_finite` names it); returns the metrics as written."""
     metrics = strict_json.with_non_finite_noted(metrics)
-    write_text_atomic(work / "metrics.json",
-                      strict_json.dumps(metrics, indent=2) + "\n")
+    write_text_atomic(
+        work / "metrics.json", strict_json.dumps(metrics, indent=2) + "\n"
+    )
     return metrics
 
 
-def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
-             inputs=()):
+def simulate(scenario, out_dir, *, meshcat=None, overwrite=False, inputs=()):
     """Runs demonstrate -> learn -> reproduce -> measure.
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
@@ -343,10 +389,10 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
     inputs = [*scenario_inputs(scenario), *inputs]
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
-        captures = [] if scenario.demonstration.capture == "markers" else (
-            None)
-        demos = [d for d, _ in record_demonstrations(
-            scenario, captures=captures)]
+        captures = [] if scenario.demonstration.capture == "markers" else (None)
+        demos = [
+            d for d, _ in record_demonstrations(scenario, captures=captures)
+        ]
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         capture_metrics = None
@@ -357,10 +403,16 @@ def simulate(scenario, out_dir, *, meshcat=None, overwrite=False,
         learning_s = time.perf_counter() - start
         model.save(work / "task_model.npz")
         metrics = _reproduce_and_measure(
-            scenario, model, work, meshcat, demos,
-            truths=[c["truth"] for c in captures] if captures else None)
-        metrics.update({"num_demonstrations": len(demos),
-                        "learning_s": learning_s})
+            scenario,
+            model,
+            work,
+            meshcat,
+            demos,
+            truths=[c["truth"] for c in captures] if captures else None,
+        )
+        metrics.update(
+            {"num_demonstrations": len(demos), "learning_s": learning_s}
+        )
         if capture_metrics is not None:
             metrics.update(capture_metrics)
         metrics = _write_metrics(work, metrics)
@@ -373,14 +425,21 @@ def draw_capture(meshcat, demos, truths):
     from pydrake.geometry import Rgba
 
     for i, (seen, truth) in enumerate(zip(demos, truths, strict=True)):
-        for name, demo, colour in (("estimated", seen, Rgba(0.9, 0.2, 0.2)),
-                                   ("true", truth, Rgba(0.2, 0.7, 0.2))):
-            meshcat.SetLine(f"capture/demo_{i}/{name}_hand",
-                            demo.end_effector.T, 2.0, colour)
+        for name, demo, colour in (
+            ("estimated", seen, Rgba(0.9, 0.2, 0.2)),
+            ("true", truth, Rgba(0.2, 0.7, 0.2)),
+        ):
+            meshcat.SetLine(
+                f"capture/demo_{i}/{name}_hand",
+                demo.end_effector.T,
+                2.0,
+                colour,
+            )
 
 
-def reproduce_saved(scenario, model, out_dir, *, meshcat=None,
-                    overwrite=False, inputs=()):
+def reproduce_saved(
+    scenario, model, out_dir, *, meshcat=None, overwrite=False, inputs=()
+):
     """Reproduces a saved `TaskModel` in the scenario's new situation.
 
     Writes `metrics.json`, `reproduction.npz`, `replay.html` and plots into

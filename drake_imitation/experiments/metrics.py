@@ -2,7 +2,6 @@
 to the demonstrations, and the marker capture's accuracy (the names of
 `metrics.json`, see DESIGN.md)."""
 
-
 import numpy as np
 
 from drake_imitation.core.tasks.whiteboard import in_contact, swept_mask
@@ -22,15 +21,22 @@ def placement_metrics(scenario, run):
     cup = X_WC.translation()
     error = float(np.linalg.norm(cup[:2] - goal[:2]))
     height_error = float(abs(cup[2] - goal[2] - demo.place_height))
-    tilt = float(np.degrees(np.arccos(np.clip(
-        X_WC.rotation().matrix()[2, 2], -1.0, 1.0))))
+    tilt = float(
+        np.degrees(
+            np.arccos(np.clip(X_WC.rotation().matrix()[2, 2], -1.0, 1.0))
+        )
+    )
     grasp_context = station.grasp.GetMyContextFromRoot(context)
     grasps = station.grasp.grasps(grasp_context)
     drops = station.grasp.drops(grasp_context)
-    held_now = bool(station.grasp.GetOutputPort("held_objects").Eval(
-        grasp_context).max() > 0.5)
+    held_now = bool(
+        station.grasp.GetOutputPort("held_objects").Eval(grasp_context).max()
+        > 0.5
+    )
     success = bool(
-        grasps >= 1 and drops == 0 and not held_now
+        grasps >= 1
+        and drops == 0
+        and not held_now
         and error <= scenario.success.placement_tolerance
         and height_error <= 0.01
         and tilt <= scenario.success.upright_tolerance_deg
@@ -52,8 +58,9 @@ def coverage_metrics(scenario, run):
     board = reproduced_board(scenario)
     task = scenario.whiteboard
     path = run["log"].end_effector
-    contact = in_contact(board, path, task.sponge_radius,
-                         task.contact_tolerance)
+    contact = in_contact(
+        board, path, task.sponge_radius, task.contact_tolerance
+    )
     mask, u, v = swept_mask(board, path, contact, task.sponge_radius)
     blocked = obstacle_cells(board, scenario.reproduction.obstacles, u, v)
     coverage = float(mask[~blocked].mean())
@@ -83,8 +90,9 @@ def obstacle_cells(board, obstacles, u, v):
             half = np.asarray(obstacle.size[1:]) / 2
             blocked |= np.all(offset <= half, axis=-1)
         else:  # where the ball meets (or overhangs) the board plane
-            radius = np.sqrt(max(obstacle.size[0] ** 2 - max(-out, 0) ** 2,
-                                 0.0))
+            radius = np.sqrt(
+                max(obstacle.size[0] ** 2 - max(-out, 0) ** 2, 0.0)
+            )
             blocked |= np.hypot(*np.moveaxis(offset, -1, 0)) <= radius
     return blocked
 
@@ -105,10 +113,16 @@ def path_distance_to_demos(log, aligned_demos):
     out = []
     for demo in aligned_demos:
         t = np.clip(demo.time, log.time[0], log.time[-1])
-        path = np.column_stack([
-            np.interp(t, log.time, log.end_effector[:, k]) for k in range(3)])
-        out.append(float(np.sqrt(np.mean(np.sum(
-            (path - demo.end_effector) ** 2, axis=1)))))
+        path = np.column_stack(
+            [np.interp(t, log.time, log.end_effector[:, k]) for k in range(3)]
+        )
+        out.append(
+            float(
+                np.sqrt(
+                    np.mean(np.sum((path - demo.end_effector) ** 2, axis=1))
+                )
+            )
+        )
     return out
 
 
@@ -120,9 +134,11 @@ def measure(scenario, run):
         clearance = run["station"].clearance
         metrics["min_clearance_m"] = float(clearance.min_clearance())
         metrics["clearance_per_link_m"] = {
-            k: float(v) for k, v in clearance.per_body.items()}
+            k: float(v) for k, v in clearance.per_body.items()
+        }
         metrics["success"] = bool(
-            metrics["success"] and metrics["min_clearance_m"] > 0)
+            metrics["success"] and metrics["min_clearance_m"] > 0
+        )
     return metrics
 
 
@@ -147,29 +163,44 @@ def marker_capture_metrics(captures, demos, work):
     frames = sum(a["frames"] for a in accuracies)
     out = {
         "marker_position_rmse_m": mean("marker_position_rmse_m"),
-        "single_marker_position_rmse_m": mean(
-            "single_marker_position_rmse_m"),
+        "single_marker_position_rmse_m": mean("single_marker_position_rmse_m"),
         "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
         "end_effector_rmse_m": mean("end_effector_rmse_m"),
         "object_position_rmse_m": mean("object_position_rmse_m"),
         "compound_lost_fraction": {
-            n: float(np.mean([a["compound_lost_fraction"][n]
-                              for a in accuracies])) for n in names},
+            n: float(
+                np.mean([a["compound_lost_fraction"][n] for a in accuracies])
+            )
+            for n in names
+        },
         "capture_frames": int(frames),
-        "capture_frames_dropped_fraction": float(sum(
-            a["frames_dropped"] for a in accuracies) / max(frames, 1)),
+        "capture_frames_dropped_fraction": float(
+            sum(a["frames_dropped"] for a in accuracies) / max(frames, 1)
+        ),
         "tracker_fps": mean("tracker_fps"),
         "capture_wall_s": [float(c["wall_s"]) for c in captures],
         # Wall-clock time of capture (render, track, record) over the
         # demonstration's own duration.
-        "capture_over_duration": float(np.median([
-            c["wall_s"] / d.duration for c, d in zip(
-                captures, demos, strict=True)])),
+        "capture_over_duration": float(
+            np.median(
+                [
+                    c["wall_s"] / d.duration
+                    for c, d in zip(captures, demos, strict=True)
+                ]
+            )
+        ),
         "capture_per_demo": [
-            {k: a[k] for k in ("marker_position_rmse_m",
-                               "joint_angle_rmse_rad", "end_effector_rmse_m",
-                               "object_position_rmse_m")}
-            for a in accuracies],
+            {
+                k: a[k]
+                for k in (
+                    "marker_position_rmse_m",
+                    "joint_angle_rmse_rad",
+                    "end_effector_rmse_m",
+                    "object_position_rmse_m",
+                )
+            }
+            for a in accuracies
+        ],
     }
     plots.plot_capture(demos[0], captures[0]["truth"], work / "capture.png")
     return out

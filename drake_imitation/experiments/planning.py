@@ -23,8 +23,9 @@ from drake_imitation.station.models import (
 from drake_imitation.systems.plan_refinement import refine_plan
 
 
-def plan_scenario(scenario, policy, kinematics, placements, *,
-                  obstacles=None, progress=False):
+def plan_scenario(
+    scenario, policy, kinematics, placements, *, obstacles=None, progress=False
+):
     """Plans the whole reproduction of a scenario at once.
 
     Args:
@@ -46,35 +47,51 @@ def plan_scenario(scenario, policy, kinematics, placements, *,
     config = scenario.reproduction
     planner = config.planner
     obstacles = config.obstacles if obstacles is None else obstacles
-    q0 = initial_positions(scenario.imitator, kinematics.num_positions,
-                           "imitator")
+    q0 = initial_positions(
+        scenario.imitator, kinematics.num_positions, "imitator"
+    )
     times = np.linspace(0.0, policy.duration, planner.time_steps + 1)
     placements = {n: np.asarray(p, float) for n, p in placements.items()}
-    gaussians = combined_gaussians(policy, kinematics, q0, placements, times,
-                                   grasp_reach=scenario.grasp.reach)
+    gaussians = combined_gaussians(
+        policy,
+        kinematics,
+        q0,
+        placements,
+        times,
+        grasp_reach=scenario.grasp.reach,
+    )
     checker = arm_collision_checker(
-        scenario.imitator, obstacles, carried_radius=planner.carried_radius,
-        padding=planner.padding)
+        scenario.imitator,
+        obstacles,
+        carried_radius=planner.carried_radius,
+        padding=planner.padding,
+    )
     bar = _ProgressBar() if progress else None
     try:
         plan = plan_global(
-            gaussians, checker, planner,
+            gaussians,
+            checker,
+            planner,
             position_lower_limits=kinematics.position_lower_limits,
             position_upper_limits=kinematics.position_upper_limits,
             velocity_limits=kinematics.velocity_limits,
             obstacles=[(o.alpha, o.beta, o.length_scale) for o in obstacles],
-            on_progress=bar)
+            on_progress=bar,
+        )
     finally:
         if bar is not None:
             bar.close()
     if planner.refine:
         plan = refine_plan(
-            plan, gaussians, checker,
+            plan,
+            gaussians,
+            checker,
             smoothness_sigma=planner.smoothness_sigma,
             position_lower_limits=kinematics.position_lower_limits,
             position_upper_limits=kinematics.position_upper_limits,
             velocity_limits=kinematics.velocity_limits,
-            trust_radius=planner.trust_radius)
+            trust_radius=planner.trust_radius,
+        )
     return plan, gaussians
 
 

@@ -19,17 +19,25 @@ def plot_relations(model, path):
     """
     names = list(model.relation_names)
     rows = len(names) + (model.gripper is not None)
-    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.4 * rows), sharex=True,
-                             squeeze=False)
-    t = model.relations[names[0]].times if names else np.linspace(
-        0, model.duration, 100)
+    fig, axes = plt.subplots(
+        rows, 1, figsize=(8, 2.4 * rows), sharex=True, squeeze=False
+    )
+    t = (
+        model.relations[names[0]].times
+        if names
+        else np.linspace(0, model.duration, 100)
+    )
     for ax, name in zip(axes[:, 0], names, strict=False):
         track = model.relations[name]
         mean, sigma = track.mean(t), np.sqrt(track.variance(t))
         for k in range(mean.shape[1]):
             ax.plot(t, mean[:, k], label=_AXES[k])
-            ax.fill_between(t, mean[:, k] - sigma[:, k],
-                            mean[:, k] + sigma[:, k], alpha=0.25)
+            ax.fill_between(
+                t,
+                mean[:, k] - sigma[:, k],
+                mean[:, k] + sigma[:, k],
+                alpha=0.25,
+            )
         ax.set_ylabel(f"{name} - x_E [m]")
         ax.legend(loc="upper right", ncol=3, fontsize=8)
         ax.grid(alpha=0.3)
@@ -52,8 +60,11 @@ def plot_reproduction(demos, log, path):
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
     for i, demo in enumerate(demos):
         ee = demo.end_effector
-        kw = {"color": "0.6", "lw": 1, "label": "demonstrations" if i == 0
-              else None}
+        kw = {
+            "color": "0.6",
+            "lw": 1,
+            "label": "demonstrations" if i == 0 else None,
+        }
         top.plot(ee[:, 0], ee[:, 1], **kw)
         side.plot(demo.time, ee[:, 2], **kw)
     ee = log.end_effector
@@ -61,8 +72,7 @@ def plot_reproduction(demos, log, path):
     side.plot(log.time, ee[:, 2], color="C3", lw=2)
     for name, positions in log.objects.items():
         top.plot(positions[0, 0], positions[0, 1], "o", label=f"{name} start")
-        top.plot(positions[-1, 0], positions[-1, 1], "x",
-                 label=f"{name} end")
+        top.plot(positions[-1, 0], positions[-1, 1], "x", label=f"{name} end")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     top.axis("equal")
@@ -91,8 +101,14 @@ def plot_relation_with_obstacle(model, name, logs, path):
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for k, ax in enumerate(axes):
         ax.plot(t, mean[:, k], color="k", label="learned mean")
-        ax.fill_between(t, mean[:, k] - sigma[:, k], mean[:, k] + sigma[:, k],
-                        color="k", alpha=0.2, label="+- sigma")
+        ax.fill_between(
+            t,
+            mean[:, k] - sigma[:, k],
+            mean[:, k] + sigma[:, k],
+            color="k",
+            alpha=0.2,
+            label="+- sigma",
+        )
         for i, (label, log) in enumerate(logs.items()):
             relation = log.objects[name] - log.end_effector
             ax.plot(log.time, relation[:, k], color=f"C{i}", label=label)
@@ -110,24 +126,40 @@ def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
     sponge path (solid where in contact). Fig. 8 and 9."""
     fig, ax = plt.subplots(figsize=(7, 7 * board.height / board.width + 1))
     extent = [0, board.width, 0, board.height]
-    ax.imshow(mask.T, origin="lower", extent=extent, cmap="Blues",
-              vmin=0, vmax=1.6, alpha=0.9)
+    ax.imshow(
+        mask.T,
+        origin="lower",
+        extent=extent,
+        cmap="Blues",
+        vmin=0,
+        vmax=1.6,
+        alpha=0.9,
+    )
     if blocked.any():
-        ax.contour(u, v, blocked.T.astype(float), levels=[0.5],
-                   colors="r", linewidths=2)
+        ax.contour(
+            u,
+            v,
+            blocked.T.astype(float),
+            levels=[0.5],
+            colors="r",
+            linewidths=2,
+        )
     pu, pv, _ = board.coordinates(path_3d)
     ax.plot(pu, pv, color="0.6", lw=0.8, label="sponge path")
     wiping = np.where(contact, pv, np.nan)
     ax.plot(pu, wiping, color="k", lw=1.2, label="in contact")
     ax.set_xlim(-0.05, board.width + 0.05)
     ax.set_ylim(-0.05, board.height + 0.05)
-    ax.add_patch(plt.Rectangle((0, 0), board.width, board.height, fill=False,
-                               lw=1.5))
+    ax.add_patch(
+        plt.Rectangle((0, 0), board.width, board.height, fill=False, lw=1.5)
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("along the board [m]")
     ax.set_ylabel("up the board [m]")
-    ax.set_title(f"swept in contact: {mask[~blocked].mean():.0%} of the "
-                 f"board" + (" (obstacle in red)" if blocked.any() else ""))
+    ax.set_title(
+        f"swept in contact: {mask[~blocked].mean():.0%} of the "
+        f"board" + (" (obstacle in red)" if blocked.any() else "")
+    )
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     _save(fig, path)
@@ -142,8 +174,10 @@ def plot_capture(estimated, truth, path):
     fig = plt.figure(figsize=(11, 3.2 * rows))
     grid = fig.add_gridspec(rows, 2)
     top, side = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
-    for demo, style, label in ((truth, "--", "true"),
-                               (estimated, "-", "estimated")):
+    for demo, style, label in (
+        (truth, "--", "true"),
+        (estimated, "-", "estimated"),
+    ):
         ee = demo.end_effector
         top.plot(ee[:, 0], ee[:, 1], style, label=label)
         side.plot(demo.time, ee[:, 2], style, label=label)
@@ -158,10 +192,15 @@ def plot_capture(estimated, truth, path):
     for k in range(joints):
         ax = fig.add_subplot(grid[1 + k // 2, k % 2])
         if truth.joints is not None:
-            ax.plot(truth.time, truth.joints[:, k], "--", color="0.4",
-                    label="true")
-        ax.plot(estimated.time, estimated.joints[:, k], color="C3",
-                label="estimated")
+            ax.plot(
+                truth.time, truth.joints[:, k], "--", color="0.4", label="true"
+            )
+        ax.plot(
+            estimated.time,
+            estimated.joints[:, k],
+            color="C3",
+            label="estimated",
+        )
         ax.set_ylabel(f"q{k} [rad]")
         ax.set_xlabel("time [s]")
         axes.append(ax)
@@ -192,17 +231,20 @@ def plot_convergence(counts, runs, profiles, phases, path):
         path: PNG file.
     """
     names = sorted({n for p in profiles.values() for n in p})
-    fig, axes = plt.subplots(1, 2 + len(names),
-                             figsize=(4.2 * (2 + len(names)), 3.8))
-    rate = [np.mean([r["success"] for r in runs if r["count"] == n])
-            for n in counts]
+    fig, axes = plt.subplots(
+        1, 2 + len(names), figsize=(4.2 * (2 + len(names)), 3.8)
+    )
+    rate = [
+        np.mean([r["success"] for r in runs if r["count"] == n]) for n in counts
+    ]
     axes[0].plot(counts, np.multiply(rate, 100), "o-", color="C0")
     axes[0].set_ylim(-5, 105)
     axes[0].set_ylabel("success [%]")
     ax = axes[1]
     for n in counts:
-        errors = np.array([r["placement_error_m"] for r in runs
-                           if r["count"] == n], float)
+        errors = np.array(
+            [r["placement_error_m"] for r in runs if r["count"] == n], float
+        )
         errors = errors[np.isfinite(errors)]
         ax.plot(np.full(errors.size, n), errors * 1000, ".", color="0.5")
         if errors.size:
@@ -216,8 +258,9 @@ def plot_convergence(counts, runs, profiles, phases, path):
     for ax, name in zip(axes[2:], names, strict=True):
         for n, colour in zip(counts, colours, strict=True):
             if name in profiles[n]:
-                ax.plot(phases, profiles[n][name] * 100, color=colour,
-                        label=f"{n}")
+                ax.plot(
+                    phases, profiles[n][name] * 100, color=colour, label=f"{n}"
+                )
         ax.set_yscale("log")
         ax.set_xlabel("model time / duration")
         ax.set_ylabel(f"sigma of {name} - x_E [cm]")
@@ -235,8 +278,13 @@ def plot_end_effector_traces(logs, path):
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for i, (label, log) in enumerate(logs.items()):
         for k, ax in enumerate(axes):
-            ax.plot(log.time, log.end_effector[:, k], color=f"C{i}", lw=2,
-                    label=label if k == 0 else None)
+            ax.plot(
+                log.time,
+                log.end_effector[:, k],
+                color=f"C{i}",
+                lw=2,
+                label=label if k == 0 else None,
+            )
     for k, ax in enumerate(axes):
         ax.set_ylabel(f"end effector {'xyz'[k]} [m]")
         ax.grid(alpha=0.3)

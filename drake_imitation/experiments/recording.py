@@ -48,14 +48,17 @@ def advance(simulator, t, what):
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise SimulationError(
             f"{what}: the simulation failed at t = "
-            f"{simulator.get_context().get_time():.3f} s: {first}") from None
+            f"{simulator.get_context().get_time():.3f} s: {first}"
+        ) from None
 
 
 def sample_board(rng, span):
     """A board of the demonstrations (`scenario.BoardRange`), uniform."""
-    return Board(tuple(rng.uniform(span.center.low, span.center.high)),
-                 float(rng.uniform(*span.width)),
-                 float(rng.uniform(*span.height)))
+    return Board(
+        tuple(rng.uniform(span.center.low, span.center.high)),
+        float(rng.uniform(*span.width)),
+        float(rng.uniform(*span.height)),
+    )
 
 
 def corner_placements(board):
@@ -70,8 +73,11 @@ def _plan_pick_and_place(rng, scenario, home):
     noise[:, 2] = 0.0
     goal = placements[config.goal] + [0.0, 0.0, config.place_height]
     motion = pick_and_place_motion(
-        rng, home=home, grasp=placements[config.carried] + noise[0],
-        place=goal + noise[1], duration=rng.uniform(*config.duration),
+        rng,
+        home=home,
+        grasp=placements[config.carried] + noise[0],
+        place=goal + noise[1],
+        duration=rng.uniform(*config.duration),
         speed_variation=config.speed_variation,
         path_deviation=config.path_deviation,
         lift_height=config.lift_height,
@@ -84,7 +90,10 @@ def _plan_wiping(rng, scenario, home):
     config, task = scenario.demonstration, scenario.whiteboard
     board = sample_board(rng, task.demonstrated)
     motion = wiping_motion(
-        rng, home=home, board=board, strokes=task.strokes,
+        rng,
+        home=home,
+        board=board,
+        strokes=task.strokes,
         duration=rng.uniform(*config.duration),
         sponge_radius=task.sponge_radius,
         approach_distance=task.approach_distance,
@@ -94,8 +103,7 @@ def _plan_wiping(rng, scenario, home):
     return corner_placements(board), motion, board
 
 
-_PLANNERS = {"pick_and_place": _plan_pick_and_place,
-             "whiteboard": _plan_wiping}
+_PLANNERS = {"pick_and_place": _plan_pick_and_place, "whiteboard": _plan_wiping}
 
 
 def record_demonstrations(scenario, *, captures=None):
@@ -128,19 +136,27 @@ def record_demonstrations(scenario, *, captures=None):
         placements, motion, board = plan(rng, scenario, home)
         joints = solve_path(kinematics, motion.hand, q_home, posture=q_home)
         station = build_station(
-            scenario, arm, placements,
-            lambda builder, kin, names, joints=joints, motion=motion:
-                builder.AddNamedSystem("demonstrator", SimulatedDemonstrator(
-                    motion.time, joints, motion.gripper)),
-            field="demonstrator", record_rate=config.sample_rate,
-            board=board, capture=scenario.capture if markers else None,
+            scenario,
+            arm,
+            placements,
+            lambda builder, kin, names, joints=joints, motion=motion: (
+                builder.AddNamedSystem(
+                    "demonstrator",
+                    SimulatedDemonstrator(motion.time, joints, motion.gripper),
+                )
+            ),
+            field="demonstrator",
+            record_rate=config.sample_rate,
+            board=board,
+            capture=scenario.capture if markers else None,
             capture_seed_offset=len(out),
         )
         simulator = Simulator(station.diagram)
         simulator.Initialize()
         start = time.perf_counter()
-        advance(simulator, motion.time[-1] + _SETTLE,
-                f"demonstration {len(out)}")
+        advance(
+            simulator, motion.time[-1] + _SETTLE, f"demonstration {len(out)}"
+        )
         if not markers:
             out.append((station.recorder.demonstration(), placements))
             continue
@@ -149,12 +165,15 @@ def record_demonstrations(scenario, *, captures=None):
             demo = recorder.demonstration()
         except ImitationError as e:
             raise SimulationError(
-                f"demonstration {len(out)}: marker capture: {e}") from None
+                f"demonstration {len(out)}: marker capture: {e}"
+            ) from None
         if captures is not None:
-            captures.append({
-                "accuracy": recorder.accuracy(),
-                "truth": station.recorder.demonstration(),
-                "wall_s": time.perf_counter() - start,
-            })
+            captures.append(
+                {
+                    "accuracy": recorder.accuracy(),
+                    "truth": station.recorder.demonstration(),
+                    "wall_s": time.perf_counter() - start,
+                }
+            )
         out.append((demo, placements))
     return out

@@ -35,17 +35,29 @@ SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 # The shipped scenarios that reproduce the paper: name, the paper's figure
 # or section, what it shows.
 PAPER_SCENARIOS = (
-    ("pick_and_place", "Fig. 4", "human-like arm, joint and task "
-     "constraints, cup and target moved"),
-    ("pick_and_place_robot", "Fig. 5", "6-DoF arm, joint constraints off, "
-     "source and target swapped"),
+    (
+        "pick_and_place",
+        "Fig. 4",
+        "human-like arm, joint and task constraints, cup and target moved",
+    ),
+    (
+        "pick_and_place_robot",
+        "Fig. 5",
+        "6-DoF arm, joint constraints off, source and target swapped",
+    ),
     ("pick_and_place_obstacle", "Fig. 7", "an obstacle no demonstration had"),
     ("u_obstacle", "Fig. 10", "a U-shaped obstacle across the carry"),
-    ("pick_and_place_markers", "Sec. IV-A", "learned from camera images "
-     "(marker capture)"),
+    (
+        "pick_and_place_markers",
+        "Sec. IV-A",
+        "learned from camera images (marker capture)",
+    ),
     ("whiteboard", "Fig. 8", "wiping a board like the demonstrated ones"),
-    ("whiteboard_resized", "Fig. 8", "a board 1.5 times the largest "
-     "demonstrated, moved"),
+    (
+        "whiteboard_resized",
+        "Fig. 8",
+        "a board 1.5 times the largest demonstrated, moved",
+    ),
     ("whiteboard_obstacle", "Fig. 9", "an obstacle marker on the board"),
 )
 STUDY = "convergence"
@@ -72,8 +84,9 @@ class Plan:
     quick: bool = False
 
 
-def plan_experiments(*, quick=False, only=None, scenarios_dir=SCENARIOS_DIR,
-                     baselines=None):
+def plan_experiments(
+    *, quick=False, only=None, scenarios_dir=SCENARIOS_DIR, baselines=None
+):
     """Loads everything the experiments need, before anything runs.
 
     Args:
@@ -100,7 +113,8 @@ def plan_experiments(*, quick=False, only=None, scenarios_dir=SCENARIOS_DIR,
     if unknown:
         raise ImitationError(
             f"--only: unknown experiment {unknown[0]!r}; choose from "
-            f"{[*names, STUDY]}")
+            f"{[*names, STUDY]}"
+        )
     scenarios_dir = Path(scenarios_dir)
     entries = []
     for name, figure, what in PAPER_SCENARIOS:
@@ -117,8 +131,9 @@ def plan_experiments(*, quick=False, only=None, scenarios_dir=SCENARIOS_DIR,
     if STUDY in wanted:
         counts, seeds = QUICK_STUDY if quick else FULL_STUDY
         scenario = load_scenario(scenarios_dir / f"{STUDY_SCENARIO}.yaml")
-        methods = available_baselines() if baselines is None else tuple(
-            baselines)
+        methods = (
+            available_baselines() if baselines is None else tuple(baselines)
+        )
         from drake_imitation.experiments.convergence import check_study
 
         check_study(scenario, counts, seeds, methods)
@@ -133,8 +148,9 @@ def available_baselines():
     from drake_imitation.experiments.baselines import BASELINES
 
     package = {"promp": "movement_primitives", "gmr": "gmr"}
-    return tuple(b for b in BASELINES
-                 if importlib.util.find_spec(package[b]) is not None)
+    return tuple(
+        b for b in BASELINES if importlib.util.find_spec(package[b]) is not None
+    )
 
 
 def run_experiments(plan, out_dir, *, overwrite=False, log=None):
@@ -169,15 +185,19 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
             log(f"{name} ({figure}): running")
             t0 = time.perf_counter()
             try:
-                entry["metrics"] = simulate(
-                    scenario, work / "scenarios" / name)
+                entry["metrics"] = simulate(scenario, work / "scenarios" / name)
             except ImitationError as e:
                 entry["error"] = str(e)
             entry["wall_s"] = time.perf_counter() - t0
             scenarios.append(entry)
-            log(f"{name}: " + (entry.get("error") or (
-                "success" if entry["metrics"]["success"] else "failure"))
-                + f" ({entry['wall_s']:.0f} s)")
+            log(
+                f"{name}: "
+                + (
+                    entry.get("error")
+                    or ("success" if entry["metrics"]["success"] else "failure")
+                )
+                + f" ({entry['wall_s']:.0f} s)"
+            )
         study = None
         if plan.study is not None:
             study = _run_study(plan.study, work, log)
@@ -187,12 +207,16 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
             "study": study,
             "figures": _collect_figures(work, scenarios, study),
             # Experiments that raised (not merely failed their task).
-            "errors": {s["name"]: s["error"] for s in scenarios
-                       if "error" in s and s.get("available", True)},
+            "errors": {
+                s["name"]: s["error"]
+                for s in scenarios
+                if "error" in s and s.get("available", True)
+            },
             "wall_s": time.perf_counter() - start,
         }
-        write_text_atomic(work / "results.json", strict_json.dumps(
-            results, indent=2) + "\n")
+        write_text_atomic(
+            work / "results.json", strict_json.dumps(results, indent=2) + "\n"
+        )
         write_text_atomic(work / "report.md", render_report(results))
     return results
 
@@ -205,24 +229,35 @@ def _run_study(study, work, log):
     from drake_imitation.experiments.plots import plot_convergence
 
     scenario, counts, seeds, methods = study
-    log(f"convergence study: counts {list(counts)}, seeds {list(seeds)}, "
-        f"baselines {list(methods)}")
-    result = run_study(scenario, counts=counts, seeds=seeds,
-                       baselines=methods, log=log)
-    plot_convergence(result.counts, result.runs, result.profiles,
-                     PROFILE_PHASES, work / "figures" / "fig06_convergence.png")
-    _write_csv(work / "convergence_runs.csv", [
-        {k: _cell(v) for k, v in r.items() if k != "sigma_m"}
-        | {f"sigma_{k}_m": v for k, v in r["sigma_m"].items()}
-        for r in result.runs])
+    log(
+        f"convergence study: counts {list(counts)}, seeds {list(seeds)}, "
+        f"baselines {list(methods)}"
+    )
+    result = run_study(
+        scenario, counts=counts, seeds=seeds, baselines=methods, log=log
+    )
+    plot_convergence(
+        result.counts,
+        result.runs,
+        result.profiles,
+        PROFILE_PHASES,
+        work / "figures" / "fig06_convergence.png",
+    )
+    _write_csv(
+        work / "convergence_runs.csv",
+        [
+            {k: _cell(v) for k, v in r.items() if k != "sigma_m"}
+            | {f"sigma_{k}_m": v for k, v in r["sigma_m"].items()}
+            for r in result.runs
+        ],
+    )
     _write_csv(work / "baseline_runs.csv", result.baseline_runs)
     return {
         "scenario": result.scenario,
         "counts": list(result.counts),
         "seeds": list(result.seeds),
         "baselines": list(methods),
-        "missing_baselines": [b for b in ("promp", "gmr")
-                              if b not in methods],
+        "missing_baselines": [b for b in ("promp", "gmr") if b not in methods],
         "summary": result.summary(),
         "runs": result.runs,
         "baseline_runs": result.baseline_runs,
@@ -254,25 +289,64 @@ def _write_csv(path, rows):
 # Figures of the report: (file in figures/, paper figure, scenario, file
 # of its simulate output, caption).
 _FIGURES = (
-    ("fig04_paths.png", "Fig. 4", "pick_and_place", "paths.png",
-     "demonstrated and reproduced hand paths, human-like arm"),
-    ("fig05_paths.png", "Fig. 5", "pick_and_place_robot", "paths.png",
-     "the 6-DoF arm, source and target swapped"),
-    ("fig07_relations.png", "Fig. 7", "pick_and_place_obstacle",
-     "relations.png", "the learned relations, mean +- sigma"),
-    ("fig07_obstacle_relation.png", "Fig. 7", "pick_and_place_obstacle",
-     "obstacle_relation.png",
-     "the goal relation reproduced with and without the obstacle"),
-    ("fig08_whiteboard.png", "Fig. 8", "whiteboard", "board.png",
-     "swept area on a board like the demonstrated ones"),
-    ("fig08_whiteboard_resized.png", "Fig. 8", "whiteboard_resized",
-     "board.png", "swept area on the resized, moved board"),
-    ("fig09_whiteboard_obstacle.png", "Fig. 9", "whiteboard_obstacle",
-     "board.png", "swept area around the obstacle marker"),
+    (
+        "fig04_paths.png",
+        "Fig. 4",
+        "pick_and_place",
+        "paths.png",
+        "demonstrated and reproduced hand paths, human-like arm",
+    ),
+    (
+        "fig05_paths.png",
+        "Fig. 5",
+        "pick_and_place_robot",
+        "paths.png",
+        "the 6-DoF arm, source and target swapped",
+    ),
+    (
+        "fig07_relations.png",
+        "Fig. 7",
+        "pick_and_place_obstacle",
+        "relations.png",
+        "the learned relations, mean +- sigma",
+    ),
+    (
+        "fig07_obstacle_relation.png",
+        "Fig. 7",
+        "pick_and_place_obstacle",
+        "obstacle_relation.png",
+        "the goal relation reproduced with and without the obstacle",
+    ),
+    (
+        "fig08_whiteboard.png",
+        "Fig. 8",
+        "whiteboard",
+        "board.png",
+        "swept area on a board like the demonstrated ones",
+    ),
+    (
+        "fig08_whiteboard_resized.png",
+        "Fig. 8",
+        "whiteboard_resized",
+        "board.png",
+        "swept area on the resized, moved board",
+    ),
+    (
+        "fig09_whiteboard_obstacle.png",
+        "Fig. 9",
+        "whiteboard_obstacle",
+        "board.png",
+        "swept area around the obstacle marker",
+    ),
 )
 # Files of a `simulate` output that are not Fig. 10's own figure.
-_STANDARD_PNGS = {"relations.png", "paths.png", "board.png",
-                  "obstacle_relation.png", "capture.png"}
+_STANDARD_PNGS = {
+    "relations.png",
+    "paths.png",
+    "board.png",
+    "obstacle_relation.png",
+    "capture.png",
+}
 
 
 def _collect_figures(work, scenarios, study):
@@ -283,31 +357,50 @@ def _collect_figures(work, scenarios, study):
     ran = {s["name"] for s in scenarios if "metrics" in s}
     out = []
     if study is not None:
-        out.append(("figures/fig06_convergence.png", "Fig. 6",
-                    "success, placement error and relation sigma against "
-                    "the number of demonstrations"))
+        out.append(
+            (
+                "figures/fig06_convergence.png",
+                "Fig. 6",
+                "success, placement error and relation sigma against "
+                "the number of demonstrations",
+            )
+        )
     for target, figure, name, source, caption in _FIGURES:
         src = work / "scenarios" / name / source
         if name in ran and src.exists():
             shutil.copyfile(src, figures_dir / target)
             out.append((f"figures/{target}", figure, caption))
         elif any(s["name"] == name for s in scenarios):
-            out.append((None, figure, f"{caption}: not available "
-                        f"({name} did not run)"))
+            out.append(
+                (None, figure, f"{caption}: not available ({name} did not run)")
+            )
     if any(s["name"] == "u_obstacle" for s in scenarios):
         folder = work / "scenarios" / "u_obstacle"
-        own = sorted(p for p in folder.glob("*.png")
-                     if p.name not in _STANDARD_PNGS) if folder.is_dir() else []
+        own = (
+            sorted(
+                p for p in folder.glob("*.png") if p.name not in _STANDARD_PNGS
+            )
+            if folder.is_dir()
+            else []
+        )
         for p in own:
             shutil.copyfile(p, figures_dir / f"fig10_{p.name}")
-            out.append((f"figures/fig10_{p.name}", "Fig. 10",
-                        f"U-shaped obstacle: {p.stem.replace('_', ' ')}"))
+            out.append(
+                (
+                    f"figures/fig10_{p.name}",
+                    "Fig. 10",
+                    f"U-shaped obstacle: {p.stem.replace('_', ' ')}",
+                )
+            )
         if not own:
-            out.append((None, "Fig. 10", "U-shaped obstacle end-effector "
-                        "traces: not available"))
+            out.append(
+                (
+                    None,
+                    "Fig. 10",
+                    "U-shaped obstacle end-effector traces: not available",
+                )
+            )
     return out
 
 
 # --- report.md --------------------------------------------------------
-
-

@@ -23,8 +23,10 @@ def _fmt(value, digits=3):
 
 
 def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |",
-             "| " + " | ".join("---" for _ in header) + " |"]
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join("---" for _ in header) + " |",
+    ]
     for row in rows:
         if len(row) != len(header):
             raise ValueError(f"table row {row} does not fit {header}")
@@ -55,22 +57,40 @@ def render_report(results):
     picks = [s for s in scenarios if not s["name"].startswith("whiteboard")]
     boards = [s for s in scenarios if s["name"].startswith("whiteboard")]
     if picks:
-        parts += ["## Pick-and-place scenarios (Fig. 4, 5, 7, 10, Sec. IV-A)",
-                  "", _pick_table(picks), ""]
-        captures = [s for s in picks
-                    if "marker_position_rmse_m" in s.get("metrics", {})]
+        parts += [
+            "## Pick-and-place scenarios (Fig. 4, 5, 7, 10, Sec. IV-A)",
+            "",
+            _pick_table(picks),
+            "",
+        ]
+        captures = [
+            s for s in picks if "marker_position_rmse_m" in s.get("metrics", {})
+        ]
         if captures:
-            parts += ["Marker capture (Sec. IV-A), against the ground truth:",
-                      "", _capture_table(captures), ""]
-        globals_ = [s for s in picks
-                    if "incremental_success" in s.get("metrics", {})]
+            parts += [
+                "Marker capture (Sec. IV-A), against the ground truth:",
+                "",
+                _capture_table(captures),
+                "",
+            ]
+        globals_ = [
+            s for s in picks if "incremental_success" in s.get("metrics", {})
+        ]
         if globals_:
-            parts += ["Global reproduction (Sec. V-C) against the "
-                      "incremental one (Sec. V-A, B), same model and world:",
-                      "", _global_table(globals_), ""]
+            parts += [
+                "Global reproduction (Sec. V-C) against the "
+                "incremental one (Sec. V-A, B), same model and world:",
+                "",
+                _global_table(globals_),
+                "",
+            ]
     if boards:
-        parts += ["## Whiteboard scenarios (Fig. 8, 9)", "",
-                  _board_table(boards), ""]
+        parts += [
+            "## Whiteboard scenarios (Fig. 8, 9)",
+            "",
+            _board_table(boards),
+            "",
+        ]
     study = results["study"]
     if study is not None:
         parts += _study_sections(study)
@@ -79,8 +99,12 @@ def render_report(results):
         if path is None:
             parts += [f"- {figure}: {caption}", ""]
         else:
-            parts += [f"### {figure}: {caption}", "", f"![{figure}]({path})",
-                      ""]
+            parts += [
+                f"### {figure}: {caption}",
+                "",
+                f"![{figure}]({path})",
+                "",
+            ]
     return "\n".join(parts).rstrip() + "\n"
 
 
@@ -97,19 +121,26 @@ def _scenario_table(entries, columns, cells):
     rows = []
     for s in entries:
         m = s.get("metrics")
-        measured = (["not measured"] * len(columns) if m is None
-                    else cells(m))
-        rows.append([s["name"], s["figure"], s["what"], _outcome(s),
-                     *measured, _fmt(s.get("wall_s", float("nan")), 3)])
-    return _table(["scenario", "paper", "what", "result", *columns,
-                   "wall [s]"], rows)
+        measured = ["not measured"] * len(columns) if m is None else cells(m)
+        rows.append(
+            [
+                s["name"],
+                s["figure"],
+                s["what"],
+                _outcome(s),
+                *measured,
+                _fmt(s.get("wall_s", float("nan")), 3),
+            ]
+        )
+    return _table(
+        ["scenario", "paper", "what", "result", *columns, "wall [s]"], rows
+    )
 
 
 def _pick_table(entries):
     def cells(m):
         if "planning_failure" in m:  # a global run that found no plan
-            return ["no plan: " + m["planning_failure"]] + [
-                "not measured"] * 4
+            return ["no plan: " + m["planning_failure"]] + ["not measured"] * 4
         clearance = m.get("min_clearance_m")
         return [
             _mm(m.get("placement_error_m", float("nan"))),
@@ -117,39 +148,79 @@ def _pick_table(entries):
             f"{m.get('grasps', 0)} / {m.get('drops', 0)}",
             "no obstacle" if clearance is None else _mm(clearance),
             _fmt(m["min_path_distance_to_demos_m"] * 100, 3)
-            if "min_path_distance_to_demos_m" in m else "not measured",
+            if "min_path_distance_to_demos_m" in m
+            else "not measured",
         ]
+
     return _scenario_table(
-        entries, ["placement error [mm]", "tilt [deg]", "grasps / drops",
-                  "min clearance [mm]", "path to nearest demo [cm]"], cells)
+        entries,
+        [
+            "placement error [mm]",
+            "tilt [deg]",
+            "grasps / drops",
+            "min clearance [mm]",
+            "path to nearest demo [cm]",
+        ],
+        cells,
+    )
 
 
 def _capture_table(entries):
-    rows = [[s["name"], _mm(s["metrics"]["marker_position_rmse_m"]),
-             _fmt(s["metrics"]["joint_angle_rmse_rad"], 3),
-             _mm(s["metrics"].get("end_effector_rmse_m", float("nan")))]
-            for s in entries]
-    return _table(["scenario", "marker position RMSE [mm]",
-                   "joint angle RMSE [rad]", "end-effector RMSE [mm]"], rows)
+    rows = [
+        [
+            s["name"],
+            _mm(s["metrics"]["marker_position_rmse_m"]),
+            _fmt(s["metrics"]["joint_angle_rmse_rad"], 3),
+            _mm(s["metrics"].get("end_effector_rmse_m", float("nan"))),
+        ]
+        for s in entries
+    ]
+    return _table(
+        [
+            "scenario",
+            "marker position RMSE [mm]",
+            "joint angle RMSE [rad]",
+            "end-effector RMSE [mm]",
+        ],
+        rows,
+    )
 
 
 def _global_table(entries):
     rows = []
     for s in entries:
         m = s["metrics"]
-        rows.append([s["name"], "global", _outcome(s),
-                     _mm(m.get("placement_error_m", float("nan"))),
-                     _mm(m.get("min_clearance_m", float("nan"))),
-                     _fmt(m.get("planning_s", float("nan")), 3)])
-        rows.append([s["name"], "incremental",
-                     "success" if m["incremental_success"] else "failure",
-                     _mm(m.get("incremental_placement_error_m",
-                               float("nan"))),
-                     _mm(m.get("incremental_min_clearance_m", float("nan"))),
-                     "no planning"])
-    return _table(["scenario", "reproduction", "result",
-                   "placement error [mm]", "min clearance [mm]",
-                   "planning [s]"], rows)
+        rows.append(
+            [
+                s["name"],
+                "global",
+                _outcome(s),
+                _mm(m.get("placement_error_m", float("nan"))),
+                _mm(m.get("min_clearance_m", float("nan"))),
+                _fmt(m.get("planning_s", float("nan")), 3),
+            ]
+        )
+        rows.append(
+            [
+                s["name"],
+                "incremental",
+                "success" if m["incremental_success"] else "failure",
+                _mm(m.get("incremental_placement_error_m", float("nan"))),
+                _mm(m.get("incremental_min_clearance_m", float("nan"))),
+                "no planning",
+            ]
+        )
+    return _table(
+        [
+            "scenario",
+            "reproduction",
+            "result",
+            "placement error [mm]",
+            "min clearance [mm]",
+            "planning [s]",
+        ],
+        rows,
+    )
 
 
 def _board_table(entries):
@@ -157,30 +228,44 @@ def _board_table(entries):
         clearance = m.get("min_clearance_m")
         inside = m.get("obstacle_area_contact_fraction")
         return [
-            _fmt(m["coverage"], 3), _fmt(m["contact_fraction"], 3),
+            _fmt(m["coverage"], 3),
+            _fmt(m["contact_fraction"], 3),
             "no obstacle" if inside is None else _fmt(inside, 3),
             "no obstacle" if clearance is None else _mm(clearance),
         ]
+
     return _scenario_table(
-        entries, ["coverage", "contact fraction", "wiped inside obstacle",
-                  "min clearance [mm]"], cells)
+        entries,
+        [
+            "coverage",
+            "contact fraction",
+            "wiped inside obstacle",
+            "min clearance [mm]",
+        ],
+        cells,
+    )
 
 
 def _study_sections(study):
     counts, seeds = study["counts"], study["seeds"]
     summary = study["summary"]
-    names = sorted(k[len("sigma_"):-len("_m")] for k in summary[0]
-                   if k.startswith("sigma_"))
+    names = sorted(
+        k[len("sigma_") : -len("_m")]
+        for k in summary[0]
+        if k.startswith("sigma_")
+    )
     converged = study["converged_count"]
     finding = (
         f"success in at least 90 % of the seeds from **{converged}** "
         f"demonstrations on (and for every larger count tried)"
-        if converged is not None else
-        "**no** count reached 90 % success for itself and every larger "
-        "count tried")
+        if converged is not None
+        else "**no** count reached 90 % success for itself and every larger "
+        "count tried"
+    )
     timing = study["timing_s"]
     parts = [
-        "## Convergence over demonstrations (Fig. 6)", "",
+        "## Convergence over demonstrations (Fig. 6)",
+        "",
         f"The cup is picked up and placed about 1 m away "
         f"(`scenarios/{Path(study['scenario']).name}`). For each of "
         f"{len(seeds)} seeds the "
@@ -192,20 +277,39 @@ def _study_sections(study):
         f"{timing['total'] / 60:.1f} min (demonstrations "
         f"{timing['demonstrations']:.0f} s, reproductions "
         f"{timing['reproductions']:.0f} s, baselines "
-        f"{timing['baselines']:.0f} s).", "",
+        f"{timing['baselines']:.0f} s).",
+        "",
     ]
     rows = []
     for row in summary:
-        rows.append([
-            row["count"], row["runs"], f"{row['success_rate']:.0%}",
-            _mm(row["mean_error_m"]), _mm(row["median_error_m"]),
-            _mm(row["max_error_m"]), row["failed_runs"],
-            *[_fmt(row[f"sigma_{n}_m"] * 100, 3) for n in names],
-        ])
-    parts += [_table(
-        ["demos", "runs", "success", "mean error [mm]", "median error [mm]",
-         "max error [mm]", "runs that raised",
-         *[f"mean sigma {n} - x_E [cm]" for n in names]], rows), ""]
+        rows.append(
+            [
+                row["count"],
+                row["runs"],
+                f"{row['success_rate']:.0%}",
+                _mm(row["mean_error_m"]),
+                _mm(row["median_error_m"]),
+                _mm(row["max_error_m"]),
+                row["failed_runs"],
+                *[_fmt(row[f"sigma_{n}_m"] * 100, 3) for n in names],
+            ]
+        )
+    parts += [
+        _table(
+            [
+                "demos",
+                "runs",
+                "success",
+                "mean error [mm]",
+                "median error [mm]",
+                "max error [mm]",
+                "runs that raised",
+                *[f"mean sigma {n} - x_E [cm]" for n in names],
+            ],
+            rows,
+        ),
+        "",
+    ]
     parts += ["Every run (placement error in mm; S success, F failure):", ""]
     by_key = {(r["seed"], r["count"]): r for r in study["runs"]}
     grid = []
@@ -213,38 +317,82 @@ def _study_sections(study):
         cells = []
         for seed in seeds:
             r = by_key[(seed, n)]
-            cells.append(("S " if r["success"] else "F ")
-                         + (_mm(r["placement_error_m"]) if not r["error"]
-                            else "error: " + r["error"]))
+            cells.append(
+                ("S " if r["success"] else "F ")
+                + (
+                    _mm(r["placement_error_m"])
+                    if not r["error"]
+                    else "error: " + r["error"]
+                )
+            )
         grid.append([n, *cells])
     parts += [_table(["demos", *[f"seed {s}" for s in seeds]], grid), ""]
-    parts += ["## Baselines on the same demonstrations", "",
-              f"ProMP (`movement_primitives`) and GMR (`gmr`) fitted to the "
-              f"same {max(counts)} demonstrations of every seed (end-effector "
-              f"path and gripper command over the phase t / duration), "
-              f"executed by the same arm (inverse kinematics of the path, "
-              f"the same PD position control, the same grasp rule), on the "
-              f"seed's new placement and on the scenario's own placement "
-              f"beyond every demonstration. `given` says what each method "
-              f"knows of the new situation.", ""]
+    parts += [
+        "## Baselines on the same demonstrations",
+        "",
+        f"ProMP (`movement_primitives`) and GMR (`gmr`) fitted to the "
+        f"same {max(counts)} demonstrations of every seed (end-effector "
+        f"path and gripper command over the phase t / duration), "
+        f"executed by the same arm (inverse kinematics of the path, "
+        f"the same PD position control, the same grasp rule), on the "
+        f"seed's new placement and on the scenario's own placement "
+        f"beyond every demonstration. `given` says what each method "
+        f"knows of the new situation.",
+        "",
+    ]
     if study["missing_baselines"]:
-        parts += [f"Not run (package not installed): "
-                  f"{', '.join(study['missing_baselines'])}; install "
-                  f"`.[baselines]`.", ""]
-    rows = [[r["method"], r["given"] or "not planned (the fit failed)",
-             r["placement_set"], r["runs"],
-             f"{r['success_rate']:.0%}", _mm(r["mean_error_m"]),
-             _mm(r["median_error_m"]), _mm(r["max_error_m"]),
-             r["failed_runs"]]
-            for r in study["baseline_summary"]]
+        parts += [
+            f"Not run (package not installed): "
+            f"{', '.join(study['missing_baselines'])}; install "
+            f"`.[baselines]`.",
+            "",
+        ]
+    rows = [
+        [
+            r["method"],
+            r["given"] or "not planned (the fit failed)",
+            r["placement_set"],
+            r["runs"],
+            f"{r['success_rate']:.0%}",
+            _mm(r["mean_error_m"]),
+            _mm(r["median_error_m"]),
+            _mm(r["max_error_m"]),
+            r["failed_runs"],
+        ]
+        for r in study["baseline_summary"]
+    ]
     if rows:
-        parts += [_table(["method", "given", "placements", "runs", "success",
-                          "mean error [mm]", "median error [mm]",
-                          "max error [mm]", "not executable"], rows), ""]
-        reasons = sorted({f"{r['method']}: {r['error']}"
-                          for r in study["baseline_runs"] if r["error"]})
+        parts += [
+            _table(
+                [
+                    "method",
+                    "given",
+                    "placements",
+                    "runs",
+                    "success",
+                    "mean error [mm]",
+                    "median error [mm]",
+                    "max error [mm]",
+                    "not executable",
+                ],
+                rows,
+            ),
+            "",
+        ]
+        reasons = sorted(
+            {
+                f"{r['method']}: {r['error']}"
+                for r in study["baseline_runs"]
+                if r["error"]
+            }
+        )
         if reasons:
-            parts += ["Runs not executable (the arm cannot reach the "
-                      "planned path, or the run raised), errors not in the "
-                      "means:", "", *[f"- {x}" for x in reasons], ""]
+            parts += [
+                "Runs not executable (the arm cannot reach the "
+                "planned path, or the run raised), errors not in the "
+                "means:",
+                "",
+                *[f"- {x}" for x in reasons],
+                "",
+            ]
     return parts

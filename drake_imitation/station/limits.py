@@ -160,16 +160,17 @@ def numbers(node, path="", pattern=""):
         for field in dataclasses.fields(node):
             if field.name == "directives":
                 continue
-            yield from numbers(getattr(node, field.name),
-                               _join(path, field.name),
-                               _join(pattern, field.name))
+            yield from numbers(
+                getattr(node, field.name),
+                _join(path, field.name),
+                _join(pattern, field.name),
+            )
     elif isinstance(node, (list, tuple)):
         for i, item in enumerate(node):
             yield from numbers(item, f"{path}[{i}]", f"{pattern}[]")
     elif isinstance(node, dict):
         for key, item in node.items():
-            yield from numbers(item, _join(path, str(key)),
-                               _join(pattern, "*"))
+            yield from numbers(item, _join(path, str(key)), _join(pattern, "*"))
 
 
 def _join(prefix, name):
@@ -185,9 +186,11 @@ def check_numbers(scenario, where):
     for path, pattern, value in numbers(scenario):
         if not math.isfinite(value):
             raise ScenarioError(
-                f"{where}: {path}: must be a finite number, got {value!r}")
+                f"{where}: {path}: must be a finite number, got {value!r}"
+            )
         interval = LIMITS.get(pattern)
         if interval is not None and not _inside(value, interval):
             raise ScenarioError(
                 f"{where}: {path}: {value!r} is outside its range "
-                f"{interval} (drake_imitation/scenario_limits.py)")
+                f"{interval} (drake_imitation/scenario_limits.py)"
+            )

@@ -40,24 +40,34 @@ class ScenarioYamlLoader(yaml.SafeLoader):
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r} (first on line "
-                    f"{seen[key] + 1})", key_node.start_mark)
+                    None,
+                    None,
+                    f"duplicate key {key!r} (first on line {seen[key] + 1})",
+                    key_node.start_mark,
+                )
             seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep=deep)
 
 
 ScenarioYamlLoader.yaml_implicit_resolvers = {
-    first: [(tag, regexp) for tag, regexp in resolvers
-            if tag != "tag:yaml.org,2002:float"]
+    first: [
+        (tag, regexp)
+        for tag, regexp in resolvers
+        if tag != "tag:yaml.org,2002:float"
+    ]
     for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 ScenarioYamlLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
                     |[-+]?[0-9]+[eE][-+]?[0-9]+
                     |[-+]?\.(?:inf|Inf|INF)
-                    |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
-    list("-+0123456789."))
+                    |\.(?:nan|NaN|NAN))$""",
+        re.VERBOSE,
+    ),
+    list("-+0123456789."),
+)
 # The YAML 1.2 float patterns above overlap the int pattern only where an
 # exponent or a point is present, so the int resolver (kept, after the
 # float one) still reads plain integers.
@@ -75,21 +85,21 @@ def read_scenario_text(path=None, *, data=None):
         try:
             raw = Path(path).read_bytes()
         except OSError as e:
-            raise ScenarioError(
-                f"{where}: cannot read: {e.strerror}") from None
+            raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
             raise ScenarioError(
                 f"{where}: not UTF-8 text (byte {e.start}: "
-                f"{raw[e.start:e.start + 1]!r}); a scenario is a YAML file"
+                f"{raw[e.start : e.start + 1]!r}); a scenario is a YAML file"
             ) from None
     else:
         text = data
     if "\0" in text:
         raise ScenarioError(
             f"{where}: holds a NUL character at offset {text.index(chr(0))};"
-            f" a scenario is a YAML text file")
+            f" a scenario is a YAML text file"
+        )
     try:
         return yaml.load(text, Loader=ScenarioYamlLoader), text
     except yaml.YAMLError as e:
@@ -99,11 +109,21 @@ def read_scenario_text(path=None, *, data=None):
 def yaml_problem(error):
     """A PyYAML error in one line: where it is and what is wrong."""
     mark = getattr(error, "context_mark", None) or getattr(
-        error, "problem_mark", None)
-    what = ", ".join(p for p in (getattr(error, "context", None),
-                                 getattr(error, "problem", None)) if p)
-    where = (f"line {mark.line + 1}, column {mark.column + 1}: "
-             if mark is not None else "")
+        error, "problem_mark", None
+    )
+    what = ", ".join(
+        p
+        for p in (
+            getattr(error, "context", None),
+            getattr(error, "problem", None),
+        )
+        if p
+    )
+    where = (
+        f"line {mark.line + 1}, column {mark.column + 1}: "
+        if mark is not None
+        else ""
+    )
     return f"{where}not valid YAML: {what or error}"
 
 
@@ -153,7 +173,8 @@ def scenario_from_data(raw, path=None, overrides=(), *, text=None):
             set_key(data, key, value)
         where += " with " + " ".join(
             f"{k}={json.dumps(v, sort_keys=True, default=str)}"
-            for k, v in overrides)
+            for k, v in overrides
+        )
         text = None
     problem = find_schema_problem(Scenario, data)
     if problem:
@@ -191,18 +212,27 @@ def complete_scenario(scenario, where, base=None):
         if scenario.objects:
             raise ScenarioError(
                 f"{where}: objects: must be empty for the whiteboard task "
-                f"(its objects are the four corner markers {list(CORNERS)})")
-        if (scenario.demonstration.placements
-                or scenario.reproduction.placements):
+                f"(its objects are the four corner markers {list(CORNERS)})"
+            )
+        if (
+            scenario.demonstration.placements
+            or scenario.reproduction.placements
+        ):
             raise ScenarioError(
                 f"{where}: placements: not used by the whiteboard task (the "
-                f"corners come from whiteboard.demonstrated / reproduced)")
-        file = resolve_model_file(scenario.whiteboard.corner_file, where,
-                                  "whiteboard.corner_file", base)
+                f"corners come from whiteboard.demonstrated / reproduced)"
+            )
+        file = resolve_model_file(
+            scenario.whiteboard.corner_file,
+            where,
+            "whiteboard.corner_file",
+            base,
+        )
         scenario.objects = [SceneObject(name=n, file=file) for n in CORNERS]
     for i, obj in enumerate(scenario.objects):
         obj.file = resolve_model_file(
-            obj.file, where, f"objects[{i}].file", base)
+            obj.file, where, f"objects[{i}].file", base
+        )
     return scenario
 
 
@@ -269,8 +299,7 @@ def find_schema_problem(schema, data, path=""):
         for key, value in data.items():
             field = f"{path}.{key}" if path else str(key)
             if key not in hints:
-                return (f"{field}: unknown field (known: "
-                        f"{', '.join(hints)})")
+                return f"{field}: unknown field (known: {', '.join(hints)})"
             problem = find_schema_problem(hints[key], value, field)
             if problem:
                 return problem
@@ -296,13 +325,14 @@ def find_schema_problem(schema, data, path=""):
     if schema in expected:
         wrong_bool = isinstance(data, bool) and schema is not bool
         if wrong_bool or not isinstance(data, expected[schema]):
-            return (f"{where}: expected {schema.__name__}, got "
-                    f"{_kind(data)} {data!r}")
+            return (
+                f"{where}: expected {schema.__name__}, got "
+                f"{_kind(data)} {data!r}"
+            )
     return None
 
 
 def _kind(data):
     return {dict: "a mapping", list: "a list"}.get(
-        type(data), type(data).__name__)
-
-
+        type(data), type(data).__name__
+    )

@@ -59,10 +59,20 @@ class MarkerCapture:
     recorder: MarkerRecorder
 
 
-def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
-                       arm_model, object_names, *, camera_config=None,
-                       record_rate=5.0, truth_kinematics=None,
-                       static_compounds=()):
+def add_marker_capture(
+    builder,
+    plant,
+    scene_graph,
+    marker_set,
+    mounts,
+    arm_model,
+    object_names,
+    *,
+    camera_config=None,
+    record_rate=5.0,
+    truth_kinematics=None,
+    static_compounds=(),
+):
     """Camera + tracker + recorder, wired to each other and to the plant.
 
     `mounts` comes from `add_markers_to_plant` (called before Finalize).
@@ -78,27 +88,43 @@ def add_marker_capture(builder, plant, scene_graph, marker_set, mounts,
     """
     camera = add_camera(builder, scene_graph, camera_config)
     chain = {"forearm": "upper_arm", "hand": "forearm"}
-    joints = {c: p for c, p in chain.items()
-              if c in marker_set.compounds and p in marker_set.compounds}
+    joints = {
+        c: p
+        for c, p in chain.items()
+        if c in marker_set.compounds and p in marker_set.compounds
+    }
     tracker = builder.AddNamedSystem(
-        "marker_tracker", MarkerTracker.from_camera(
-            marker_set, camera, static_compounds=static_compounds,
-            joints=joints))
+        "marker_tracker",
+        MarkerTracker.from_camera(
+            marker_set, camera, static_compounds=static_compounds, joints=joints
+        ),
+    )
     builder.Connect(camera.image_output, tracker.GetInputPort("color_image"))
-    recorder = builder.AddNamedSystem("marker_recorder", MarkerRecorder(
-        arm_model, object_names, record_rate, mounts=mounts,
-        truth_kinematics=truth_kinematics, frame_rate=camera.config.rate,
-        static_compounds=static_compounds))
+    recorder = builder.AddNamedSystem(
+        "marker_recorder",
+        MarkerRecorder(
+            arm_model,
+            object_names,
+            record_rate,
+            mounts=mounts,
+            truth_kinematics=truth_kinematics,
+            frame_rate=camera.config.rate,
+            static_compounds=static_compounds,
+        ),
+    )
     for name in ("marker_poses", "compound_poses", "tracking_stats"):
-        builder.Connect(tracker.GetOutputPort(name),
-                        recorder.GetInputPort(name))
-    builder.Connect(plant.get_body_poses_output_port(),
-                    recorder.GetInputPort("body_poses"))
+        builder.Connect(
+            tracker.GetOutputPort(name), recorder.GetInputPort(name)
+        )
+    builder.Connect(
+        plant.get_body_poses_output_port(), recorder.GetInputPort("body_poses")
+    )
     return MarkerCapture(camera=camera, tracker=tracker, recorder=recorder)
 
 
 def arm_model_for(base_position, base_rpy_deg=(0.0, 0.0, 0.0), **kwargs):
     """An `ArmModel` for a human arm welded at `base_position`."""
     from pydrake.math import RollPitchYaw
+
     R = RotationMatrix(RollPitchYaw(np.radians(base_rpy_deg))).matrix()
     return ArmModel(np.asarray(base_position, dtype=float), R_WB=R, **kwargs)

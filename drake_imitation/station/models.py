@@ -43,7 +43,6 @@ MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 PACKAGE_XML = MODELS_DIR / "package.xml"
 
 
-
 def make_parser(plant):
     """A Parser that knows `package://drake_imitation`."""
     parser = Parser(plant)
@@ -57,7 +56,8 @@ def add_directives(plant, directives):
     parser = make_parser(plant)
     try:
         ProcessModelDirectives(
-            ModelDirectives(directives=directives), plant, parser)
+            ModelDirectives(directives=directives), plant, parser
+        )
     except (RuntimeError, ValueError) as e:
         raise ScenarioError(f"directives: cannot load: {e}") from None
     return parser
@@ -85,8 +85,10 @@ def add_arm(plant, arm_config, field):
                 f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
             )
     plant.WeldFrames(
-        plant.world_frame(), plant.GetFrameByName(arm_config.base_frame, arm),
-        arm_base_pose(arm_config))
+        plant.world_frame(),
+        plant.GetFrameByName(arm_config.base_frame, arm),
+        arm_base_pose(arm_config),
+    )
     return arm
 
 
@@ -96,7 +98,8 @@ def make_arm_kinematics(arm_config, field):
     arm = add_arm(plant, arm_config, field)
     plant.Finalize()
     return PlantKinematics(
-        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm))
+        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    )
 
 
 def check_arms(scenario):
@@ -117,14 +120,17 @@ def check_arms(scenario):
         config = getattr(scenario, field)
         kinematics = make_arm_kinematics(config, field)
         q0 = initial_positions(config, kinematics.num_positions, field)
-        low, high = (kinematics.position_lower_limits,
-                     kinematics.position_upper_limits)
+        low, high = (
+            kinematics.position_lower_limits,
+            kinematics.position_upper_limits,
+        )
         outside = np.flatnonzero((q0 < low) | (q0 > high))
         if outside.size:
             j = int(outside[0])
             raise ScenarioError(
                 f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
-                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]")
+                f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]"
+            )
 
 
 def initial_positions(arm_config, num_positions, field):
@@ -146,7 +152,8 @@ def add_object_model(parser, file, field):
         raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
     if len(models) != 1:
         raise ScenarioError(
-            f"{field}: {file} holds {len(models)} models; an object is one")
+            f"{field}: {file} holds {len(models)} models; an object is one"
+        )
     return models[0]
 
 
@@ -155,21 +162,32 @@ def add_obstacle(plant, config):
     instance = plant.AddModelInstance(f"obstacle_{config.name}")
     inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
     body = plant.AddRigidBody(config.name, instance, inertia)
-    plant.WeldFrames(plant.world_frame(), body.body_frame(),
-                     RigidTransform(np.asarray(config.position, float)))
-    shape = (Box(*config.size) if config.shape == "box"
-             else Sphere(config.size[0]))
+    plant.WeldFrames(
+        plant.world_frame(),
+        body.body_frame(),
+        RigidTransform(np.asarray(config.position, float)),
+    )
+    shape = (
+        Box(*config.size) if config.shape == "box" else Sphere(config.size[0])
+    )
     geometry = plant.RegisterCollisionGeometry(
-        body, RigidTransform(), shape, f"{config.name}_collision",
-        CoulombFriction(0.5, 0.5))
+        body,
+        RigidTransform(),
+        shape,
+        f"{config.name}_collision",
+        CoulombFriction(0.5, 0.5),
+    )
     plant.RegisterVisualGeometry(
-        body, RigidTransform(), shape, f"{config.name}_visual",
-        np.array([0.85, 0.2, 0.1, 0.7]))
+        body,
+        RigidTransform(),
+        shape,
+        f"{config.name}_visual",
+        np.array([0.85, 0.2, 0.1, 0.7]),
+    )
     return geometry
 
 
-def arm_collision_checker(arm_config, obstacles, field="imitator",
-                          **settings):
+def arm_collision_checker(arm_config, obstacles, field="imitator", **settings):
     """An `ArmCollisionChecker` of a scenario's arm among `obstacles`
     (`ObstacleConfig`s); `settings` are the checker's keywords."""
 
@@ -192,16 +210,25 @@ def add_board(plant, board):
 
     instance = plant.AddModelInstance("whiteboard")
     body = plant.AddRigidBody(
-        "whiteboard", instance,
-        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1))
+        "whiteboard",
+        instance,
+        SpatialInertia.SolidBoxWithMass(1.0, 0.01, 0.1, 0.1),
+    )
     center = np.asarray(board.center) - 0.005 * NORMAL
-    plant.WeldFrames(plant.world_frame(), body.body_frame(),
-                     RigidTransform(center))
+    plant.WeldFrames(
+        plant.world_frame(), body.body_frame(), RigidTransform(center)
+    )
     shape = Box(0.01, board.width, board.height)
-    plant.RegisterVisualGeometry(body, RigidTransform(), shape, "surface",
-                                 np.array([0.97, 0.97, 0.97, 1.0]))
+    plant.RegisterVisualGeometry(
+        body,
+        RigidTransform(),
+        shape,
+        "surface",
+        np.array([0.97, 0.97, 0.97, 1.0]),
+    )
     return plant.RegisterCollisionGeometry(
-        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2))
+        body, RigidTransform(), shape, "surface", CoulombFriction(0.2, 0.2)
+    )
 
 
 def add_sponge(plant, tool_frame, radius):
@@ -211,10 +238,12 @@ def add_sponge(plant, tool_frame, radius):
     (only positions are learned)."""
     X_BT = tool_frame.GetFixedPoseInBodyFrame()
     body = tool_frame.body()
-    plant.RegisterVisualGeometry(body, X_BT, Sphere(radius), "sponge",
-                                 np.array([0.95, 0.8, 0.2, 1.0]))
+    plant.RegisterVisualGeometry(
+        body, X_BT, Sphere(radius), "sponge", np.array([0.95, 0.8, 0.2, 1.0])
+    )
     return plant.RegisterCollisionGeometry(
-        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2))
+        body, X_BT, Sphere(radius), "sponge", CoulombFriction(0.2, 0.2)
+    )
 
 
 def single_body(plant, instance, field):
@@ -241,13 +270,14 @@ def resolve_model_file(file, where, field, base=None):
     """Returns an absolute path for a model file named in a scenario."""
     base = Path.cwd() if base is None else Path(base)
     if file.startswith("package://"):
-        package, _, rest = file[len("package://"):].partition("/")
+        package, _, rest = file[len("package://") :].partition("/")
         if package == "drake_models":
             raise ScenarioError(
                 f"{where}: {field}: {file!r}: Drake downloads "
                 f"package://drake_models at run time, which does not work "
                 f"offline; use a model under models/ "
-                f"(package://drake_imitation/...)")
+                f"(package://drake_imitation/...)"
+            )
         package_map = _package_map()
         if not package_map.Contains(package):
             raise ScenarioError(
@@ -288,10 +318,12 @@ def directive_files(directives, where, field="directives", _stack=()):
             except RuntimeError as e:
                 raise ScenarioError(
                     f"{where}: {name}.{kind}.file: {item.file!r}: "
-                    f"{str(e).removeprefix('error: ')}") from None
+                    f"{str(e).removeprefix('error: ')}"
+                ) from None
             if not Path(path).is_file():
                 raise ScenarioError(
-                    f"{where}: {name}.{kind}.file: {item.file!r} not found")
+                    f"{where}: {name}.{kind}.file: {item.file!r} not found"
+                )
             files.append(path)
             if kind == "add_model":
                 continue
@@ -299,15 +331,18 @@ def directive_files(directives, where, field="directives", _stack=()):
                 chain = " -> ".join((*_stack, path))
                 raise ScenarioError(
                     f"{where}: {name}.add_directives.file: {item.file!r} "
-                    f"includes itself ({chain})" if path in _stack else
-                    f"{where}: {name}.add_directives: nested more than "
-                    f"{MAX_DIRECTIVE_DEPTH} deep ({chain})")
+                    f"includes itself ({chain})"
+                    if path in _stack
+                    else f"{where}: {name}.add_directives: nested more than "
+                    f"{MAX_DIRECTIVE_DEPTH} deep ({chain})"
+                )
             try:
                 included = LoadModelDirectives(path).directives
             except RuntimeError as e:
                 raise ScenarioError(
                     f"{where}: {name}.add_directives.file: {path}: cannot "
-                    f"load: {e}") from None
+                    f"load: {e}"
+                ) from None
             files += directive_files(included, where, path, (*_stack, path))
     return files
 
@@ -317,10 +352,9 @@ def scenario_inputs(scenario):
     itself, the arms' and objects' models (the whiteboard's corner markers
     among them) and the directives' files (an output folder must not hold
     any of them)."""
-    files = [scenario.source_path] if Path(
-        scenario.source_path).is_file() else []
+    files = (
+        [scenario.source_path] if Path(scenario.source_path).is_file() else []
+    )
     files += [scenario.demonstrator.file, scenario.imitator.file]
     files += [o.file for o in scenario.objects]
     return files + directive_files(scenario.directives, scenario.source_path)
-
-

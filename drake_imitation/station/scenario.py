@@ -161,8 +161,7 @@ class CaptureConfig:
     dictionary: str = "DICT_4X4_50"
     camera: CameraSettings = dataclasses.field(default_factory=CameraSettings)
     # Markers per object name (every object needs an entry).
-    objects: dict[str, ObjectMarkers] = dataclasses.field(
-        default_factory=dict)
+    objects: dict[str, ObjectMarkers] = dataclasses.field(default_factory=dict)
     # Demonstrator's hand: wrist centre to the end effector, metres.
     hand_length: float = 0.08
     # Frames from which the arm's segment lengths are calibrated.
@@ -190,8 +189,11 @@ class BoardConfig:
 class BoardRange:
     """Boards of the demonstrations, sampled uniformly."""
 
-    center: Box = dataclasses.field(default_factory=lambda: Box(
-        low=[0.44, -0.08, 1.02], high=[0.48, -0.02, 1.08]))
+    center: Box = dataclasses.field(
+        default_factory=lambda: Box(
+            low=[0.44, -0.08, 1.02], high=[0.48, -0.02, 1.08]
+        )
+    )
     # [low, high] metres.
     width: list[float] = _vec(0.28, 0.38)
     height: list[float] = _vec(0.22, 0.30)
@@ -287,8 +289,7 @@ class ReproductionConfig:
     planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
 
     # Object positions (body origin, world) in the new situation, metres.
-    placements: dict[str, list[float]] = dataclasses.field(
-        default_factory=dict)
+    placements: dict[str, list[float]] = dataclasses.field(default_factory=dict)
     # Use the learned joint relation (only for a human-like imitator).
     joint_constraints: bool = True
     # Damping lambda of the damped least squares (Eq. 12-13).
@@ -349,14 +350,16 @@ class Scenario:
     demonstrator: ArmConfig = dataclasses.field(default_factory=ArmConfig)
     imitator: ArmConfig = dataclasses.field(default_factory=ArmConfig)
     demonstration: DemonstrationConfig = dataclasses.field(
-        default_factory=DemonstrationConfig)
-    learning: LearningConfig = dataclasses.field(
-        default_factory=LearningConfig)
+        default_factory=DemonstrationConfig
+    )
+    learning: LearningConfig = dataclasses.field(default_factory=LearningConfig)
     reproduction: ReproductionConfig = dataclasses.field(
-        default_factory=ReproductionConfig)
+        default_factory=ReproductionConfig
+    )
     grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
     whiteboard: WhiteboardConfig = dataclasses.field(
-        default_factory=WhiteboardConfig)
+        default_factory=WhiteboardConfig
+    )
     success: SuccessConfig = dataclasses.field(default_factory=SuccessConfig)
     # Camera and markers of `demonstration.capture: markers`.
     capture: CaptureConfig = dataclasses.field(default_factory=CaptureConfig)
@@ -364,5 +367,3 @@ class Scenario:
     time_step: float = 0.001
     # Where the scenario was read from (set by `load_scenario`).
     source_path: str = ""
-
-

@@ -112,16 +112,20 @@ def object_marker_compounds(capture, object_names, first_id=12):
         config = capture.objects[name]
         X_SM, lengths = {}, {}
         if config.top_length > 0:
-            X_SM[next_id] = transform(p=[
-                0.0, 0.0, config.top_height + 0.5 * PLATE_THICKNESS])
+            X_SM[next_id] = transform(
+                p=[0.0, 0.0, config.top_height + 0.5 * PLATE_THICKNESS]
+            )
             lengths[next_id] = float(config.top_length)
             next_id += 1
         if config.cuff_length > 0:
             cuff = cuff_compound(
-                name, range(next_id, next_id + 4),
+                name,
+                range(next_id, next_id + 4),
                 half_width=config.cuff_half_width,
-                axial_offset=config.cuff_height, axis_direction=+1.0,
-                marker_length=config.cuff_length)
+                axial_offset=config.cuff_height,
+                axis_direction=+1.0,
+                marker_length=config.cuff_length,
+            )
             X_SM.update(cuff.X_SM)
             lengths.update(cuff.lengths)
             next_id += 4
@@ -138,8 +142,10 @@ def _marker_set(plant, arm, capture, objects, bodies):
     extra, _ = object_marker_compounds(capture, names)
     for name, body in zip(names, bodies, strict=True):
         compounds[name] = extra[name]
-        owners[name] = (plant.GetModelInstanceName(body.model_instance()),
-                        body.name())
+        owners[name] = (
+            plant.GetModelInstanceName(body.model_instance()),
+            body.name(),
+        )
     return MarkerSet(capture.dictionary, compounds, owners)
 
 
@@ -149,16 +155,34 @@ def camera_config(capture, seed_offset=0):
 
     c = capture.camera
     return CameraConfig(
-        position=tuple(c.position), target=tuple(c.target), up=tuple(c.up),
-        width=c.width, height=c.height, fov_y=float(np.radians(c.fov_y_deg)),
-        rate=c.rate, noise_sigma=c.noise_sigma, blur_sigma=c.blur_sigma,
-        drop_probability=c.drop_probability, seed=c.seed + seed_offset)
+        position=tuple(c.position),
+        target=tuple(c.target),
+        up=tuple(c.up),
+        width=c.width,
+        height=c.height,
+        fov_y=float(np.radians(c.fov_y_deg)),
+        rate=c.rate,
+        noise_sigma=c.noise_sigma,
+        blur_sigma=c.blur_sigma,
+        drop_probability=c.drop_probability,
+        seed=c.seed + seed_offset,
+    )
 
 
 def build_station(
-    scenario, arm_config, placements, make_commander, *, field,
-    record_rate, meshcat=None, obstacles=(), obstacle_constraints=True,
-    board=None, capture=None, capture_seed_offset=0,
+    scenario,
+    arm_config,
+    placements,
+    make_commander,
+    *,
+    field,
+    record_rate,
+    meshcat=None,
+    obstacles=(),
+    obstacle_constraints=True,
+    board=None,
+    capture=None,
+    capture_seed_offset=0,
 ):
     """Builds the world for one demonstration or one reproduction.
 
@@ -203,12 +227,14 @@ def build_station(
         actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(i))
         if actuator.model_instance() == arm:
             actuator.set_controller_gains(
-                PdControllerGains(p=arm_config.kp, d=arm_config.kd))
+                PdControllerGains(p=arm_config.kp, d=arm_config.kd)
+            )
     bodies, graspable = [], []
     for i, obj in enumerate(scenario.objects):
         field = f"objects[{i}].file"
         (body_index,) = single_body(
-            plant, add_object_model(parser, obj.file, field), field)
+            plant, add_object_model(parser, obj.file, field), field
+        )
         body = plant.get_body(body_index)
         X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
         if obj.free:
@@ -221,16 +247,18 @@ def build_station(
     tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
     wiping = None
     if board is not None:
-        wiping = (add_board(plant, board), add_sponge(
-            plant, tool, scenario.whiteboard.sponge_radius))
+        wiping = (
+            add_board(plant, board),
+            add_sponge(plant, tool, scenario.whiteboard.sponge_radius),
+        )
     marker_set = mounts = None
     if capture is not None:
         from drake_imitation.systems.camera import add_markers_to_plant
 
-        marker_set = _marker_set(plant, arm, capture, scenario.objects,
-                                 bodies)
-        mounts = add_markers_to_plant(plant, marker_set,
-                                      capture.cache_dir or None)
+        marker_set = _marker_set(plant, arm, capture, scenario.objects, bodies)
+        mounts = add_markers_to_plant(
+            plant, marker_set, capture.cache_dir or None
+        )
     plant.Finalize()
     m = plant.num_positions(arm)
     if plant.num_actuated_dofs(arm) != m:
@@ -246,38 +274,69 @@ def build_station(
         board_geometry, sponge = wiping
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeBetween(
-                GeometrySet([board_geometry]), GeometrySet(
-                    [sponge, *plant.GetCollisionGeometriesForBody(
-                        tool.body())])))
+                GeometrySet([board_geometry]),
+                GeometrySet(
+                    [sponge, *plant.GetCollisionGeometriesForBody(tool.body())]
+                ),
+            )
+        )
     arm_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(arm)]
-    _check_base_clear(plant, scene_graph, arm_config, arm_bodies[0],
-                      obstacles, obstacle_geometries)
+    _check_base_clear(
+        plant,
+        scene_graph,
+        arm_config,
+        arm_bodies[0],
+        obstacles,
+        obstacle_geometries,
+    )
 
     kinematics = make_arm_kinematics(arm_config, field)
     names = [o.name for o in scenario.objects]
-    grasp = builder.AddNamedSystem("grasp", GraspLatch(
-        tool.body().index(), tool.GetFixedPoseInBodyFrame(),
-        [(b.index(), b.default_mass(), g) for b, g in zip(
-            bodies, graspable, strict=True)],
-        scenario.grasp, plant.gravity_field().gravity_vector(),
-    ))
+    grasp = builder.AddNamedSystem(
+        "grasp",
+        GraspLatch(
+            tool.body().index(),
+            tool.GetFixedPoseInBodyFrame(),
+            [
+                (b.index(), b.default_mass(), g)
+                for b, g in zip(bodies, graspable, strict=True)
+            ],
+            scenario.grasp,
+            plant.gravity_field().gravity_vector(),
+        ),
+    )
     object_positions = add_object_positions(
-        builder, plant, bodies, [placements[n] for n in names])
+        builder, plant, bodies, [placements[n] for n in names]
+    )
     demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
     obstacle_source = builder.AddNamedSystem(
-        "obstacle_constraints", ObstacleConstraintSource(
-            plant, arm_bodies, tool.body(), bodies,
+        "obstacle_constraints",
+        ObstacleConstraintSource(
+            plant,
+            arm_bodies,
+            tool.body(),
+            bodies,
             list(zip(obstacle_geometries, obstacles, strict=True))
-            if obstacle_constraints else []))
+            if obstacle_constraints
+            else [],
+        ),
+    )
     carried = [b for b, free in zip(bodies, graspable, strict=True) if free]
-    clearance = builder.AddNamedSystem("clearance", ClearanceMonitor(
-        plant, arm_bodies + carried, obstacle_geometries, rate=record_rate))
+    clearance = builder.AddNamedSystem(
+        "clearance",
+        ClearanceMonitor(
+            plant, arm_bodies + carried, obstacle_geometries, rate=record_rate
+        ),
+    )
     for system in (obstacle_source, clearance):
-        builder.Connect(scene_graph.get_query_output_port(),
-                        system.GetInputPort("geometry_query"))
+        builder.Connect(
+            scene_graph.get_query_output_port(),
+            system.GetInputPort("geometry_query"),
+        )
     commander = make_commander(builder, kinematics, names)
     recorder = builder.AddNamedSystem(
-        "recorder", DemonstrationRecorder(kinematics, names, record_rate))
+        "recorder", DemonstrationRecorder(kinematics, names, record_rate)
+    )
 
     filmed = None
     if capture is not None:
@@ -287,61 +346,92 @@ def build_station(
         )
 
         filmed = add_marker_capture(
-            builder, plant, scene_graph, marker_set, mounts,
-            arm_model_for(arm_config.base_position, arm_config.base_rpy_deg,
-                          hand_length=capture.hand_length,
-                          calibration_frames=capture.calibration_frames),
-            names, camera_config=camera_config(capture, capture_seed_offset),
-            record_rate=record_rate, truth_kinematics=kinematics,
-            static_compounds=[o.name for o in scenario.objects
-                              if not o.free])
+            builder,
+            plant,
+            scene_graph,
+            marker_set,
+            mounts,
+            arm_model_for(
+                arm_config.base_position,
+                arm_config.base_rpy_deg,
+                hand_length=capture.hand_length,
+                calibration_frames=capture.calibration_frames,
+            ),
+            names,
+            camera_config=camera_config(capture, capture_seed_offset),
+            record_rate=record_rate,
+            truth_kinematics=kinematics,
+            static_compounds=[o.name for o in scenario.objects if not o.free],
+        )
 
     connect = builder.Connect
     connect(plant.get_state_output_port(arm), demux.get_input_port())
-    connect(plant.get_body_poses_output_port(),
-            grasp.GetInputPort("body_poses"))
-    connect(plant.get_body_spatial_velocities_output_port(),
-            grasp.GetInputPort("body_spatial_velocities"))
-    connect(grasp.GetOutputPort("spatial_forces"),
-            plant.get_applied_spatial_force_input_port())
-    connect(commander.GetOutputPort("desired_state"),
-            plant.get_desired_state_input_port(arm))
+    connect(
+        plant.get_body_poses_output_port(), grasp.GetInputPort("body_poses")
+    )
+    connect(
+        plant.get_body_spatial_velocities_output_port(),
+        grasp.GetInputPort("body_spatial_velocities"),
+    )
+    connect(
+        grasp.GetOutputPort("spatial_forces"),
+        plant.get_applied_spatial_force_input_port(),
+    )
+    connect(
+        commander.GetOutputPort("desired_state"),
+        plant.get_desired_state_input_port(arm),
+    )
     sources = {
         "arm_positions": demux.get_output_port(0),
         "object_positions": object_positions,
         "held_objects": grasp.GetOutputPort("held_objects"),
         "gripper_command": commander.GetOutputPort("gripper_command"),
         "obstacle_constraints": obstacle_source.GetOutputPort(
-            "obstacle_constraints"),
+            "obstacle_constraints"
+        ),
     }
-    connect(grasp.GetOutputPort("held_objects"),
-            obstacle_source.GetInputPort("held_objects"))
+    connect(
+        grasp.GetOutputPort("held_objects"),
+        obstacle_source.GetInputPort("held_objects"),
+    )
     receivers = [commander, recorder, grasp]
     if filmed is not None:
         receivers.append(filmed.recorder)
     for system in receivers:
         for name, source in sources.items():
             if system.HasInputPort(name) and not (
-                    system is grasp and name != "gripper_command"):
+                system is grasp and name != "gripper_command"
+            ):
                 connect(source, system.GetInputPort(name))
 
     visualizer = None
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat, MeshcatVisualizerParams())
+            builder, scene_graph, meshcat, MeshcatVisualizerParams()
+        )
     diagram = builder.Build()
     diagram.set_name("drake_imitation_station")
     return Station(
-        diagram=diagram, plant=plant, scene_graph=scene_graph, arm=arm,
-        kinematics=kinematics, object_names=names, object_bodies=bodies,
-        commander=commander, grasp=grasp, recorder=recorder,
-        obstacle_source=obstacle_source, clearance=clearance,
-        visualizer=visualizer, marker_capture=filmed,
+        diagram=diagram,
+        plant=plant,
+        scene_graph=scene_graph,
+        arm=arm,
+        kinematics=kinematics,
+        object_names=names,
+        object_bodies=bodies,
+        commander=commander,
+        grasp=grasp,
+        recorder=recorder,
+        obstacle_source=obstacle_source,
+        clearance=clearance,
+        visualizer=visualizer,
+        marker_capture=filmed,
     )
 
 
-def _check_base_clear(plant, scene_graph, arm_config, base, obstacles,
-                      geometries):
+def _check_base_clear(
+    plant, scene_graph, arm_config, base, obstacles, geometries
+):
     """An obstacle inside the robot's base is a scenario error."""
     base_geometries = plant.GetCollisionGeometriesForBody(base)
     if not geometries or not base_geometries:
@@ -349,16 +439,19 @@ def _check_base_clear(plant, scene_graph, arm_config, base, obstacles,
     context = scene_graph.CreateDefaultContext()
     plant_context = plant.CreateDefaultContext()
     query = scene_graph.get_query_output_port().Eval(
-        _geometry_context(plant, scene_graph, plant_context, context))
+        _geometry_context(plant, scene_graph, plant_context, context)
+    )
     for config, gid in zip(obstacles, geometries, strict=True):
         for base_gid in base_geometries:
             d = query.ComputeSignedDistancePairClosestPoints(
-                gid, base_gid).distance
+                gid, base_gid
+            ).distance
             if d <= 0:
                 raise ScenarioError(
                     f"reproduction.obstacles: {config.name!r} at "
                     f"{list(config.position)} is inside the base of the "
-                    f"robot ({arm_config.file})")
+                    f"robot ({arm_config.file})"
+                )
 
 
 def _geometry_context(plant, scene_graph, plant_context, context):
@@ -366,22 +459,27 @@ def _geometry_context(plant, scene_graph, plant_context, context):
     context (the base and the obstacles are welded: any q will do)."""
     poses = plant.get_geometry_pose_output_port().Eval(plant_context)
     scene_graph.get_source_pose_port(plant.get_source_id()).FixValue(
-        context, poses)
+        context, poses
+    )
     return context
 
 
-def _exclude_arm_object_collisions(plant, scene_graph, arm, bodies,
-                                   graspable):
+def _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable):
     """The gripper overlaps what it holds: no contact arm <-> graspable."""
     arm_geometries = [
-        g for b in plant.GetBodyIndices(arm)
+        g
+        for b in plant.GetBodyIndices(arm)
         for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
     ]
     held_geometries = [
-        g for b, free in zip(bodies, graspable, strict=True) if free
+        g
+        for b, free in zip(bodies, graspable, strict=True)
+        if free
         for g in plant.GetCollisionGeometriesForBody(b)
     ]
     if arm_geometries and held_geometries:
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeBetween(
-                GeometrySet(arm_geometries), GeometrySet(held_geometries)))
+                GeometrySet(arm_geometries), GeometrySet(held_geometries)
+            )
+        )

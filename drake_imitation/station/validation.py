@@ -6,7 +6,6 @@ obstacles clear of every placed object, the capture settings, the
 planner, the whiteboard). It reads the scenario and never changes it.
 """
 
-
 import numpy as np
 
 from drake_imitation.errors import ImitationError, ScenarioError
@@ -50,7 +49,8 @@ def validate_scenario(scenario, where):
     if scenario.task not in TASKS:
         raise ScenarioError(
             f"{where}: task: unknown task {scenario.task!r} (known: "
-            f"{', '.join(TASKS)})")
+            f"{', '.join(TASKS)})"
+        )
     if scenario.task == "whiteboard":
         _validate_whiteboard(scenario, where)
     names = [o.name for o in scenario.objects]
@@ -72,8 +72,10 @@ def validate_scenario(scenario, where):
     if demo.capture == "markers":
         _validate_capture(scenario, where, names)
     for role in ("carried", "goal"):
-        if scenario.task == "pick_and_place" and getattr(
-                demo, role) not in names:
+        if (
+            scenario.task == "pick_and_place"
+            and getattr(demo, role) not in names
+        ):
             raise ScenarioError(
                 f"{where}: demonstration.{role}: no object named "
                 f"{getattr(demo, role)!r} (objects: {names})"
@@ -82,7 +84,8 @@ def validate_scenario(scenario, where):
         raise ScenarioError(
             f"{where}: demonstration.goal: {demo.goal!r} is also the carried"
             f" object (demonstration.carried); the goal is where it is "
-            f"placed")
+            f"placed"
+        )
     if len(demo.duration) != 2 or not 0 < demo.duration[0] <= demo.duration[1]:
         raise ScenarioError(
             f"{where}: demonstration.duration: expected [low, high] seconds "
@@ -120,7 +123,8 @@ def validate_scenario(scenario, where):
         raise ScenarioError(
             f"{where}: grasp.break_distance: {scenario.grasp.break_distance}"
             f" must exceed grasp.reach ({scenario.grasp.reach}), or every "
-            f"grasp breaks at once")
+            f"grasp breaks at once"
+        )
     return scenario
 
 
@@ -132,7 +136,8 @@ def _validate_capture(scenario, where, names):
     if scenario.task != "pick_and_place":
         raise ScenarioError(
             f"{where}: demonstration.capture: 'markers' is supported for "
-            f"the pick_and_place task only, not {scenario.task!r}")
+            f"the pick_and_place task only, not {scenario.task!r}"
+        )
     try:
         from drake_imitation.core.capture.markers import get_dictionary
 
@@ -146,36 +151,42 @@ def _validate_capture(scenario, where, names):
     if np.linalg.norm(axis) < 1e-9:
         raise ScenarioError(
             f"{where}: capture.camera.target: equals capture.camera.position"
-            f" (the camera must look somewhere)")
-    if np.linalg.norm(np.cross(axis, camera.up)) < 1e-9 * np.linalg.norm(
-            axis):
+            f" (the camera must look somewhere)"
+        )
+    if np.linalg.norm(np.cross(axis, camera.up)) < 1e-9 * np.linalg.norm(axis):
         raise ScenarioError(
             f"{where}: capture.camera.up: {list(camera.up)} is parallel to "
-            f"the optical axis (target - position) or zero")
+            f"the optical axis (target - position) or zero"
+        )
     ratio = camera.rate / scenario.demonstration.sample_rate
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise ScenarioError(
             f"{where}: capture.camera.rate: {camera.rate} Hz must be a "
             f"multiple of demonstration.sample_rate "
             f"({scenario.demonstration.sample_rate} Hz), so that every "
-            f"sample has a frame")
+            f"sample has a frame"
+        )
     for name in names:
         if name not in config.objects:
             raise ScenarioError(
                 f"{where}: capture.objects: no markers for object {name!r} "
-                f"(every object must be seen by the camera)")
+                f"(every object must be seen by the camera)"
+            )
     for name, markers in config.objects.items():
         field = f"capture.objects.{name}"
         if name not in names:
             raise ScenarioError(
-                f"{where}: {field}: no such object (objects: {names})")
+                f"{where}: {field}: no such object (objects: {names})"
+            )
         if markers.top_length == 0 and markers.cuff_length == 0:
             raise ScenarioError(
                 f"{where}: {field}: no marker (top_length and cuff_length "
-                f"are both 0)")
+                f"are both 0)"
+            )
         if markers.cuff_length > 0:
-            _check_positive(markers.cuff_half_width, where,
-                            f"{field}.cuff_half_width")
+            _check_positive(
+                markers.cuff_half_width, where, f"{field}.cuff_half_width"
+            )
 
 
 def _validate_obstacles(scenario, where):
@@ -185,14 +196,17 @@ def _validate_obstacles(scenario, where):
         if not obstacle.name or names.count(obstacle.name) > 1:
             raise ScenarioError(
                 f"{where}: {field}.name: must be unique and non-empty, got "
-                f"{obstacle.name!r}")
+                f"{obstacle.name!r}"
+            )
         sizes = {"box": 3, "sphere": 1}
         if obstacle.shape not in sizes:
             raise ScenarioError(
                 f"{where}: {field}.shape: unknown shape {obstacle.shape!r} "
-                f"(known: 'box', 'sphere')")
-        _check_vector(obstacle.size, where, f"{field}.size",
-                      sizes[obstacle.shape])
+                f"(known: 'box', 'sphere')"
+            )
+        _check_vector(
+            obstacle.size, where, f"{field}.size", sizes[obstacle.shape]
+        )
         _check_vector(obstacle.position, where, f"{field}.position")
         if scenario.task != "pick_and_place":
             continue  # the board's obstacles lie on the board by design
@@ -205,17 +219,19 @@ def _validate_obstacles(scenario, where):
                 # An object's origin is at its mid-height.
                 bottom = np.asarray(at, float) - [0.0, 0.0, demo.place_height]
             if _overlaps_placed(obstacle, bottom, demo.place_height):
-                what = ("the target" if name == demo.goal else "the object")
+                what = "the target" if name == demo.goal else "the object"
                 raise ScenarioError(
                     f"{where}: {field}: overlaps {what} {name!r} at "
-                    f"{list(at)}; the task cannot be done there")
+                    f"{list(at)}; the task cannot be done there"
+                )
 
 
 def _validate_planner(reproduction, where):
     if reproduction.mode not in REPRODUCTION_MODES:
         raise ScenarioError(
             f"{where}: reproduction.mode: unknown mode {reproduction.mode!r}"
-            f" (known: {', '.join(REPRODUCTION_MODES)})")
+            f" (known: {', '.join(REPRODUCTION_MODES)})"
+        )
     planner = reproduction.planner
     try:
         planner.validate()
@@ -233,13 +249,15 @@ def _overlaps_placed(obstacle, bottom, place_height):
     vertical axis, from `bottom` up to twice the height a placed object's
     origin is held at (the cup's origin is at its mid-height)."""
     axis = np.asarray(bottom, float) + np.outer(
-        np.linspace(0.0, 2.0 * place_height, 11), [0.0, 0.0, 1.0])
+        np.linspace(0.0, 2.0 * place_height, 11), [0.0, 0.0, 1.0]
+    )
     offset = np.abs(axis - obstacle.position)
     if obstacle.shape == "sphere":
         gap = np.linalg.norm(offset, axis=1) - obstacle.size[0]
     else:
-        gap = np.linalg.norm(np.maximum(
-            offset - np.asarray(obstacle.size) / 2, 0.0), axis=1)
+        gap = np.linalg.norm(
+            np.maximum(offset - np.asarray(obstacle.size) / 2, 0.0), axis=1
+        )
     return bool(gap.min() <= PLACED_CLEARANCE)
 
 
@@ -261,15 +279,18 @@ def _validate_whiteboard(scenario, where):
     if [o.name for o in scenario.objects] != list(CORNERS):
         raise ScenarioError(
             f"{where}: objects: the whiteboard task's objects are its four "
-            f"corner markers {list(CORNERS)}")
+            f"corner markers {list(CORNERS)}"
+        )
     span = config.demonstrated
     _check_vector(span.center.low, where, "whiteboard.demonstrated.center.low")
-    _check_vector(span.center.high, where,
-                  "whiteboard.demonstrated.center.high")
+    _check_vector(
+        span.center.high, where, "whiteboard.demonstrated.center.high"
+    )
     for key in ("width", "height"):
         value = getattr(span, key)
         if len(value) != 2 or not 0 < value[0] <= value[1]:
             raise ScenarioError(
                 f"{where}: whiteboard.demonstrated.{key}: expected [low, "
-                f"high] metres with 0 < low <= high, got {value!r}")
+                f"high] metres with 0 < low <= high, got {value!r}"
+            )
     reproduced_board(scenario, where)

@@ -28,9 +28,9 @@ def add_object_positions(builder, plant, bodies, placements):
         The output port with the 3 * len(bodies) stacked positions.
     """
     mux = builder.AddNamedSystem(
-        "object_positions", Multiplexer([3] * len(bodies)))
-    for i, (body, position) in enumerate(zip(bodies, placements,
-                                             strict=True)):
+        "object_positions", Multiplexer([3] * len(bodies))
+    )
+    for i, (body, position) in enumerate(zip(bodies, placements, strict=True)):
         name = f"object_positions.{i}.{body.name()}"
         if body.is_floating_base_body():
             # A one-body model instance: state [q_wxyz, p_WB, w, v].
@@ -38,12 +38,13 @@ def add_object_positions(builder, plant, bodies, placements):
             select = np.zeros((3, plant.num_multibody_states(instance)))
             select[:, 4:7] = np.eye(3)
             gain = builder.AddNamedSystem(name, MatrixGain(select))
-            builder.Connect(plant.get_state_output_port(instance),
-                            gain.get_input_port())
+            builder.Connect(
+                plant.get_state_output_port(instance), gain.get_input_port()
+            )
             source = gain.get_output_port()
         else:
-            source = builder.AddNamedSystem(name, ConstantVectorSource(
-                np.asarray(position, dtype=float))).get_output_port()
+            source = builder.AddNamedSystem(
+                name, ConstantVectorSource(np.asarray(position, dtype=float))
+            ).get_output_port()
         builder.Connect(source, mux.get_input_port(i))
     return mux.get_output_port()
-

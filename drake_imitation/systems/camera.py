@@ -85,13 +85,15 @@ class CameraConfig:
     def __post_init__(self):
         if self.width < 16 or self.height < 16:
             raise ScenarioError(
-                f"camera resolution {self.width}x{self.height} is too small")
+                f"camera resolution {self.width}x{self.height} is too small"
+            )
         if not self.rate > 0:
             raise ScenarioError(f"camera rate must be > 0, got {self.rate}")
         if not 0 <= self.drop_probability < 1:
             raise ScenarioError(
                 "camera drop_probability must be in [0, 1), got "
-                f"{self.drop_probability}")
+                f"{self.drop_probability}"
+            )
         if self.noise_sigma < 0 or self.blur_sigma < 0:
             raise ScenarioError("camera noise and blur must be >= 0")
 
@@ -117,11 +119,15 @@ def camera_info(config):
     if config.focal is None:
         if config.center is not None:
             fy = 0.5 * config.height / np.tan(0.5 * config.fov_y)
-            return CameraInfo(config.width, config.height, fy, fy,
-                              *config.center)
+            return CameraInfo(
+                config.width, config.height, fy, fy, *config.center
+            )
         return CameraInfo(config.width, config.height, config.fov_y)
-    cx, cy = (config.center if config.center is not None else (
-        config.width / 2 - 0.5, config.height / 2 - 0.5))
+    cx, cy = (
+        config.center
+        if config.center is not None
+        else (config.width / 2 - 0.5, config.height / 2 - 0.5)
+    )
     return CameraInfo(config.width, config.height, *config.focal, cx, cy)
 
 
@@ -183,8 +189,10 @@ class CameraImperfections(LeafSystem):
         model = AbstractValue.Make(ImageRgba8U(config.width, config.height))
         self._input = self.DeclareAbstractInputPort("color_image", model)
         self.DeclareAbstractOutputPort(
-            "color_image", lambda: AbstractValue.Make(ImageRgba8U(0, 0)),
-            self._Calc)
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(0, 0)),
+            self._Calc,
+        )
 
     def _Calc(self, context, output):
         c = self._config
@@ -201,11 +209,9 @@ class CameraImperfections(LeafSystem):
         if c.blur_sigma > 0:
             rgb = cv2.GaussianBlur(rgb, (0, 0), c.blur_sigma)
         if c.noise_sigma > 0:
-            rgb += rng.normal(0.0, c.noise_sigma, rgb.shape).astype(
-                np.float32)
+            rgb += rng.normal(0.0, c.noise_sigma, rgb.shape).astype(np.float32)
         out = ImageRgba8U(image.width(), image.height())
-        out.mutable_data[:, :, :3] = np.clip(rgb + 0.5, 0, 255).astype(
-            np.uint8)
+        out.mutable_data[:, :, :3] = np.clip(rgb + 0.5, 0, 255).astype(np.uint8)
         out.mutable_data[:, :, 3] = 255
         output.set_value(out)
 
@@ -229,28 +235,45 @@ def add_camera(builder, scene_graph, config=None):
     config = CameraConfig() if config is None else config
     if not scene_graph.HasRenderer(config.renderer):
         scene_graph.AddRenderer(
-            config.renderer, MakeRenderEngineVtk(RenderEngineVtkParams()))
+            config.renderer, MakeRenderEngineVtk(RenderEngineVtkParams())
+        )
     info = camera_info(config)
     X_WC = look_at(config.position, config.target, config.up)
     core = RenderCameraCore(
-        config.renderer, info, ClippingRange(config.near, config.far),
-        RigidTransform())
-    sensor = builder.AddNamedSystem("marker_camera", RgbdSensor(
-        SceneGraph.world_frame_id(), RigidTransform(X_WC),
-        ColorRenderCamera(core, False),
-        DepthRenderCamera(core, DepthRange(config.near * 1.01,
-                                           config.far * 0.99))))
-    builder.Connect(scene_graph.get_query_output_port(),
-                    sensor.query_object_input_port())
+        config.renderer,
+        info,
+        ClippingRange(config.near, config.far),
+        RigidTransform(),
+    )
+    sensor = builder.AddNamedSystem(
+        "marker_camera",
+        RgbdSensor(
+            SceneGraph.world_frame_id(),
+            RigidTransform(X_WC),
+            ColorRenderCamera(core, False),
+            DepthRenderCamera(
+                core, DepthRange(config.near * 1.01, config.far * 0.99)
+            ),
+        ),
+    )
+    builder.Connect(
+        scene_graph.get_query_output_port(), sensor.query_object_input_port()
+    )
     imperfect = builder.AddNamedSystem(
-        "marker_camera_imperfections", CameraImperfections(config))
-    builder.Connect(sensor.color_image_output_port(),
-                    imperfect.get_input_port())
+        "marker_camera_imperfections", CameraImperfections(config)
+    )
+    builder.Connect(
+        sensor.color_image_output_port(), imperfect.get_input_port()
+    )
     return Camera(
-        sensor=sensor, imperfections=imperfect,
+        sensor=sensor,
+        imperfections=imperfect,
         image_output=imperfect.get_output_port(),
-        camera_matrix=rendered_camera_matrix(info), dist_coeffs=np.zeros(5),
-        X_WC=X_WC, config=config)
+        camera_matrix=rendered_camera_matrix(info),
+        dist_coeffs=np.zeros(5),
+        X_WC=X_WC,
+        config=config,
+    )
 
 
 def add_markers_to_plant(plant, marker_set, cache_dir=None):
@@ -282,20 +305,27 @@ def add_markers_to_plant(plant, marker_set, cache_dir=None):
                 body = plant.GetBodyByName(body_name)
             else:
                 body = plant.GetBodyByName(
-                    body_name, plant.GetModelInstanceByName(instance_name))
+                    body_name, plant.GetModelInstanceByName(instance_name)
+                )
         except RuntimeError as e:
             raise ScenarioError(
                 f"marker compound {name!r}: no body {body_name!r}"
                 f"{'' if instance_name is None else ' in ' + instance_name}"
-                f": {e}") from None
+                f": {e}"
+            ) from None
         for marker_id in compound.ids:
             X_BM = np.asarray(compound.X_SM[marker_id], dtype=float)
             obj = write_marker_mesh(
-                folder, marker_set.dictionary, marker_id,
-                compound.lengths[marker_id])
+                folder,
+                marker_set.dictionary,
+                marker_id,
+                compound.lengths[marker_id],
+            )
             gi = GeometryInstance(
-                RigidTransform(X_BM), Mesh(str(obj)),
-                f"marker_{marker_set.dictionary}_{marker_id}")
+                RigidTransform(X_BM),
+                Mesh(str(obj)),
+                f"marker_{marker_set.dictionary}_{marker_id}",
+            )
             gi.set_illustration_properties(IllustrationProperties())
             gi.set_perception_properties(PerceptionProperties())
             plant.RegisterVisualGeometry(body, gi)
@@ -305,5 +335,7 @@ def add_markers_to_plant(plant, marker_set, cache_dir=None):
 
 def true_marker_poses(body_poses, mounts):
     """mapping id -> (4, 4) X_WM from the plant's `body_poses` output."""
-    return {i: body_poses[int(b)].GetAsMatrix4() @ X_BM
-            for i, (b, X_BM) in mounts.items()}
+    return {
+        i: body_poses[int(b)].GetAsMatrix4() @ X_BM
+        for i, (b, X_BM) in mounts.items()
+    }

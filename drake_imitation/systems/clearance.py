@@ -30,7 +30,8 @@ class ClearanceMonitor(LeafSystem):
     def __init__(self, plant, robot_bodies, obstacle_geometries, rate):
         LeafSystem.__init__(self)
         self._query = self.DeclareAbstractInputPort(
-            "geometry_query", AbstractValue.Make(QueryObject()))
+            "geometry_query", AbstractValue.Make(QueryObject())
+        )
         self._pairs = [
             (body.name(), gid, obstacle)
             for body in robot_bodies
@@ -47,7 +48,8 @@ class ClearanceMonitor(LeafSystem):
         query = self._query.Eval(context)
         for body, gid, obstacle in self._pairs:
             d = query.ComputeSignedDistancePairClosestPoints(
-                gid, obstacle).distance
+                gid, obstacle
+            ).distance
             if d < self.per_body[body]:
                 self.per_body[body] = d
 

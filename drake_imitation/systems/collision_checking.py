@@ -47,15 +47,23 @@ class ArmCollisionChecker:
         edge_checks: Edges checked so far.
     """
 
-    def __init__(self, add_arm, add_obstacles, *, carried_radius=0.0,
-                 carried_offset=(0.0, 0.0, 0.0), padding=0.01,
-                 edge_step_size=0.02):
+    def __init__(
+        self,
+        add_arm,
+        add_obstacles,
+        *,
+        carried_radius=0.0,
+        carried_offset=(0.0, 0.0, 0.0),
+        padding=0.01,
+        edge_step_size=0.02,
+    ):
         self._edge_step = float(edge_step_size)
         build = (add_arm, add_obstacles, padding)
         self._checkers = {
             False: self._make(*build, 0.0, None),
             True: self._make(*build, carried_radius, carried_offset)
-            if carried_radius > 0 else None,
+            if carried_radius > 0
+            else None,
         }
         self._checkers[True] = self._checkers[True] or self._checkers[False]
         self.config_checks = 0
@@ -70,21 +78,33 @@ class ArmCollisionChecker:
             # The load is a body of the arm's own instance, welded to the
             # end effector, so the checker counts it as part of the robot.
             load = plant.AddRigidBody(
-                "carried_object", arm,
-                SpatialInertia.SolidSphereWithMass(0.1, radius))
-            plant.WeldFrames(tool, load.body_frame(),
-                             RigidTransform(np.asarray(offset, float)))
+                "carried_object",
+                arm,
+                SpatialInertia.SolidSphereWithMass(0.1, radius),
+            )
+            plant.WeldFrames(
+                tool,
+                load.body_frame(),
+                RigidTransform(np.asarray(offset, float)),
+            )
             plant.RegisterCollisionGeometry(
-                load, RigidTransform(), Sphere(radius), "carried_object",
-                CoulombFriction(0.5, 0.5))
+                load,
+                RigidTransform(),
+                Sphere(radius),
+                "carried_object",
+                CoulombFriction(0.5, 0.5),
+            )
         plant.Finalize()
         checker = SceneGraphCollisionChecker(
-            model=builder.Build(), robot_model_instances=[arm],
+            model=builder.Build(),
+            robot_model_instances=[arm],
             edge_step_size=self._edge_step,
-            env_collision_padding=padding, self_collision_padding=0.0)
+            env_collision_padding=padding,
+            self_collision_padding=0.0,
+        )
         bodies = [plant.get_body(b) for b in plant.GetBodyIndices(arm)]
         for i, a in enumerate(bodies):
-            for b in bodies[i + 1:]:
+            for b in bodies[i + 1 :]:
                 checker.SetCollisionFilteredBetween(a, b, True)
         index = {int(b.index()): i for i, b in enumerate(obstacle_bodies)}
         return checker, index
@@ -98,19 +118,20 @@ class ArmCollisionChecker:
         checker, _ = self._checkers[bool(carrying)]
         q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
         self.edge_checks += 1
-        self.config_checks += 1 + int(np.ceil(
-            np.linalg.norm(q2 - q1) / self._edge_step))
+        self.config_checks += 1 + int(
+            np.ceil(np.linalg.norm(q2 - q1) / self._edge_step)
+        )
         return bool(checker.CheckEdgeCollisionFree(q1, q2))
 
     def obstacle_distances(self, q, carrying=False, influence=0.5):
         """(num obstacles,) least distance from the robot to each obstacle
         (padding not subtracted; `influence` where farther), metres."""
         checker, index = self._checkers[bool(carrying)]
-        clearance = checker.CalcRobotClearance(np.asarray(q, float),
-                                               influence)
+        clearance = checker.CalcRobotClearance(np.asarray(q, float), influence)
         out = np.full(len(index), float(influence))
-        for other, distance in zip(clearance.other_indices(),
-                                   clearance.distances(), strict=True):
+        for other, distance in zip(
+            clearance.other_indices(), clearance.distances(), strict=True
+        ):
             i = index.get(int(other))
             if i is not None:
                 out[i] = min(out[i], distance)

@@ -53,8 +53,9 @@ class GraspLatch(LeafSystem):
         update_period: seconds between evaluations of the grasp rule.
     """
 
-    def __init__(self, hand_body, X_HT, objects, config, gravity,
-                 update_period=0.005):
+    def __init__(
+        self, hand_body, X_HT, objects, config, gravity, update_period=0.005
+    ):
         LeafSystem.__init__(self)
         self._hand = hand_body
         self._X_HT = X_HT
@@ -63,24 +64,30 @@ class GraspLatch(LeafSystem):
         self._gravity = np.asarray(gravity, dtype=float)
         self._grasped = (None, None)  # (state quaternion, its R_WC)
         self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
         self._velocities = self.DeclareAbstractInputPort(
-            "body_spatial_velocities",
-            AbstractValue.Make([SpatialVelocity()]))
+            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()])
+        )
         self._command = self.DeclareVectorInputPort("gripper_command", 1)
         initial = np.zeros(8)
         initial[_HELD] = -1.0
         initial[_QUAT] = [1.0, 0.0, 0.0, 0.0]
         self._state = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            update_period, 0.0, self._Update)
+            update_period, 0.0, self._Update
+        )
         self.DeclareAbstractOutputPort(
             "spatial_forces",
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._CalcForces)
+            self._CalcForces,
+        )
         self.DeclareVectorOutputPort(
-            "held_objects", BasicVector(len(self._objects)), self._CalcHeld,
-            {self.discrete_state_ticket(self._state)})
+            "held_objects",
+            BasicVector(len(self._objects)),
+            self._CalcHeld,
+            {self.discrete_state_ticket(self._state)},
+        )
 
     def _tool_pose(self, poses):
         return poses[int(self._hand)] @ self._X_HT
@@ -94,7 +101,8 @@ class GraspLatch(LeafSystem):
         if held >= 0:
             body = self._objects[held][0]
             gap = np.linalg.norm(
-                poses[int(body)].translation() - X_WT.translation())
+                poses[int(body)].translation() - X_WT.translation()
+            )
             if not closed:
                 held = -1
             elif gap > self._config.break_distance:
@@ -104,15 +112,23 @@ class GraspLatch(LeafSystem):
             best = None
             for i, (body, _, graspable) in enumerate(self._objects):
                 gap = np.linalg.norm(
-                    poses[int(body)].translation() - X_WT.translation())
-                if graspable and gap <= self._config.reach and (
-                        best is None or gap < best[1]):
+                    poses[int(body)].translation() - X_WT.translation()
+                )
+                if (
+                    graspable
+                    and gap <= self._config.reach
+                    and (best is None or gap < best[1])
+                ):
                     best = (i, gap)
             if best is not None:
                 held = best[0]
                 x[_GRASPS] += 1
-                x[_QUAT] = poses[int(self._objects[held][0])].rotation(
-                    ).ToQuaternion().wxyz()
+                x[_QUAT] = (
+                    poses[int(self._objects[held][0])]
+                    .rotation()
+                    .ToQuaternion()
+                    .wxyz()
+                )
         x[_HELD] = held
         x[_PREVIOUS] = 1.0 if closed else 0.0
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)
@@ -142,14 +158,17 @@ class GraspLatch(LeafSystem):
         # The tool point's velocity: the hand's, shifted to it (this runs at
         # every plant step while holding; np.cross costs ~30 us here).
         v_WT = V_WH.Shift(p_WT - X_WH.translation()).translational()
-        force = (c.stiffness * (p_WT - p_WC)
-                 + c.damping * (v_WT - V_WC.translational())
-                 - mass * self._gravity)
+        force = (
+            c.stiffness * (p_WT - p_WC)
+            + c.damping * (v_WT - V_WC.translational())
+            - mass * self._gravity
+        )
         error = self._grasped_rotation(x[_QUAT]) @ X_WC.rotation().inverse()
         angle_axis = error.ToAngleAxis()
-        torque = (c.rotational_stiffness * angle_axis.angle()
-                  * angle_axis.axis()
-                  - c.rotational_damping * V_WC.rotational())
+        torque = (
+            c.rotational_stiffness * angle_axis.angle() * angle_axis.axis()
+            - c.rotational_damping * V_WC.rotational()
+        )
         on_object = ExternallyAppliedSpatialForce()
         on_object.body_index = body
         on_object.p_BoBq_B = np.zeros(3)
@@ -165,8 +184,10 @@ class GraspLatch(LeafSystem):
         (kept for the last one: it changes only at a grasp)."""
         key = tuple(wxyz)
         if self._grasped[0] != key:
-            self._grasped = (key, RotationMatrix(Quaternion(
-                wxyz / np.linalg.norm(wxyz))))
+            self._grasped = (
+                key,
+                RotationMatrix(Quaternion(wxyz / np.linalg.norm(wxyz))),
+            )
         return self._grasped[1]
 
     def set_held(self, context, index):
@@ -179,16 +200,15 @@ class GraspLatch(LeafSystem):
         """
         if not -1 <= index < len(self._objects):
             raise IndexError(
-                f"object {index} of {len(self._objects)} (or -1 for none)")
+                f"object {index} of {len(self._objects)} (or -1 for none)"
+            )
         state = context.get_mutable_discrete_state(self._state)
         state.SetAtIndex(_HELD, float(index))
 
     def grasps(self, context):
         """Number of grasps so far in this system's `context`."""
-        return int(context.get_discrete_state(self._state).get_value()[
-            _GRASPS])
+        return int(context.get_discrete_state(self._state).get_value()[_GRASPS])
 
     def drops(self, context):
         """Number of times a held object was pulled out of the grip."""
-        return int(context.get_discrete_state(self._state).get_value()[
-            _DROPS])
+        return int(context.get_discrete_state(self._state).get_value()[_DROPS])

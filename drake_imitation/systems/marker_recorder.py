@@ -1,7 +1,6 @@
 """The marker recorder: a `Demonstration` from the tracker's outputs,
 through the anthropomorphic arm model, with the ground truth beside it."""
 
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -85,13 +84,25 @@ class MarkerRecorder(LeafSystem):
             tracker's near-constant-position model).
     """
 
-    def __init__(self, arm_model, object_names, rate, *, mounts=None,
-                 arm_compounds=("upper_arm", "forearm", "hand"),
-                 num_joints=7, truth_kinematics=None, offset=1e-4,
-                 frame_rate=None, smooth=True, acceleration_psd=0.5,
-                 static_compounds=()):
+    def __init__(
+        self,
+        arm_model,
+        object_names,
+        rate,
+        *,
+        mounts=None,
+        arm_compounds=("upper_arm", "forearm", "hand"),
+        num_joints=7,
+        truth_kinematics=None,
+        offset=1e-4,
+        frame_rate=None,
+        smooth=True,
+        acceleration_psd=0.5,
+        static_compounds=(),
+    ):
         LeafSystem.__init__(self)
         import copy
+
         self._arm = arm_model
         self._arm_pristine = copy.deepcopy(arm_model)
         self._names = list(object_names)
@@ -100,25 +111,25 @@ class MarkerRecorder(LeafSystem):
         self._truth_kinematics = truth_kinematics
         empty = AbstractValue.Make({})
         self._markers = self.DeclareAbstractInputPort("marker_poses", empty)
-        self._compounds = self.DeclareAbstractInputPort(
-            "compound_poses", empty)
+        self._compounds = self.DeclareAbstractInputPort("compound_poses", empty)
         self._stats = self.DeclareAbstractInputPort("tracking_stats", empty)
         self._grip = self.DeclareVectorInputPort("gripper_command", 1)
-        self._q_true = self.DeclareVectorInputPort(
-            "arm_positions", num_joints)
+        self._q_true = self.DeclareVectorInputPort("arm_positions", num_joints)
         self._objects_true = self.DeclareVectorInputPort(
-            "object_positions", 3 * len(self._names))
+            "object_positions", 3 * len(self._names)
+        )
         self._body_poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
         self._offset = float(offset)
-        self.DeclarePeriodicPublishEvent(1.0 / rate, self._offset,
-                                         self._Sample)
+        self.DeclarePeriodicPublishEvent(1.0 / rate, self._offset, self._Sample)
         self._smooth = bool(smooth) and frame_rate is not None
         self._q = float(acceleration_psd)
         self._static = set(static_compounds)
         if frame_rate is not None:
-            self.DeclarePeriodicPublishEvent(1.0 / frame_rate, self._offset,
-                                             self._Frame)
+            self.DeclarePeriodicPublishEvent(
+                1.0 / frame_rate, self._offset, self._Frame
+            )
         self._samples = []
         self._sample_rotations = []
         self._frames = []
@@ -129,8 +140,10 @@ class MarkerRecorder(LeafSystem):
 
     def _fresh_frame(self, context, stats):
         t = context.get_time()
-        return stats.get("frame_time") is not None and abs(
-            stats["frame_time"] - t) <= self._offset + 1e-9
+        return (
+            stats.get("frame_time") is not None
+            and abs(stats["frame_time"] - t) <= self._offset + 1e-9
+        )
 
     def _Frame(self, context):
         stats = self._stats.Eval(context)
@@ -143,8 +156,11 @@ class MarkerRecorder(LeafSystem):
         for n, c in self._compounds.Eval(context).items():
             m = c.measurement
             if m is not None and abs(m[0] - t) <= 1e-9:
-                entry[n] = (np.array(m[1]), c.X_WS[:3, :3].copy()
-                            if c.seen else None, np.array(m[2]))
+                entry[n] = (
+                    np.array(m[1]),
+                    c.X_WS[:3, :3].copy() if c.seen else None,
+                    np.array(m[2]),
+                )
         self._frames.append((t, entry))
 
     def _Sample(self, context):
@@ -156,42 +172,60 @@ class MarkerRecorder(LeafSystem):
         if missing:
             raise ImitationError(
                 f"MarkerRecorder: the tracker has no compound {missing} "
-                f"(it has {sorted(compounds)})")
+                f"(it has {sorted(compounds)})"
+            )
         if not all(compounds[n].initialized for n in needed):
             return
         upper, fore, hand = (compounds[n] for n in self._segments)
         q = self._arm.joint_angles(
-            fore.position, hand.position, hand.X_WS[:3, :3],
-            upper.X_WS[:3, :3])
+            fore.position, hand.position, hand.X_WS[:3, :3], upper.X_WS[:3, :3]
+        )
         ee = self._arm.end_effector(hand.position, hand.X_WS[:3, :3])
         objects = np.array([compounds[n].position for n in self._names])
-        grip = float(self._grip.Eval(context)[0]) if self._grip.HasValue(
-            context) else 0.0
+        grip = (
+            float(self._grip.Eval(context)[0])
+            if self._grip.HasValue(context)
+            else 0.0
+        )
         t = context.get_time()
         self._samples.append((t, q, ee, objects, grip))
         self._sample_rotations.append(
-            (stats.get("frame_time"), upper.X_WS[:3, :3].copy(),
-             hand.X_WS[:3, :3].copy()))
+            (
+                stats.get("frame_time"),
+                upper.X_WS[:3, :3].copy(),
+                hand.X_WS[:3, :3].copy(),
+            )
+        )
         if self._q_true.HasValue(context):
             q_true = self._q_true.Eval(context).copy()
-            ee_true = (self._truth_kinematics.position(q_true).copy()
-                       if self._truth_kinematics is not None else None)
-            objects_true = self._objects_true.Eval(context).reshape(
-                -1, 3).copy() if self._objects_true.HasValue(
-                    context) else None
+            ee_true = (
+                self._truth_kinematics.position(q_true).copy()
+                if self._truth_kinematics is not None
+                else None
+            )
+            objects_true = (
+                self._objects_true.Eval(context).reshape(-1, 3).copy()
+                if self._objects_true.HasValue(context)
+                else None
+            )
             self._truth.append((t, q_true, ee_true, objects_true))
-        if self._mounts is not None and self._body_poses.HasValue(context) \
-                and self._fresh_frame(context, stats):
+        if (
+            self._mounts is not None
+            and self._body_poses.HasValue(context)
+            and self._fresh_frame(context, stats)
+        ):
             truth = true_marker_poses(
-                self._body_poses.Eval(context), self._mounts)
+                self._body_poses.Eval(context), self._mounts
+            )
             for i, m in self._markers.Eval(context).items():
                 if i in truth and getattr(m, "used", True):
-                    self._marker_errors.append(np.linalg.norm(
-                        m.X_WM[:3, 3] - truth[i][:3, 3]))
-                    single = m.X_WM if m.X_WM_single is None else \
-                        m.X_WM_single
-                    self._single_marker_errors.append(np.linalg.norm(
-                        single[:3, 3] - truth[i][:3, 3]))
+                    self._marker_errors.append(
+                        np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
+                    )
+                    single = m.X_WM if m.X_WM_single is None else m.X_WM_single
+                    self._single_marker_errors.append(
+                        np.linalg.norm(single[:3, 3] - truth[i][:3, 3])
+                    )
 
     @property
     def num_samples(self):
@@ -213,17 +247,22 @@ class MarkerRecorder(LeafSystem):
                     z[k], R[k] = entry[n][0], entry[n][2]
             static = n in self._static
             smoothed[n], _ = rts_smooth(
-                times, z, R,
+                times,
+                z,
+                R,
                 acceleration_psd=STATIC_PSD if static else self._q,
-                initial_velocity_std=STATIC_VELOCITY_STD if static else 0.5)
+                initial_velocity_std=STATIC_VELOCITY_STD if static else 0.5,
+            )
         upper_name, fore_name, hand_name = self._segments
         arm = copy.deepcopy(self._arm_pristine)
         out = []
         for (t, q, ee, objects, grip), (frame_t, R_up, R_hand) in zip(
-                self._samples, self._sample_rotations, strict=True):
+            self._samples, self._sample_rotations, strict=True
+        ):
             k = None if frame_t is None else index.get(round(frame_t * 1e6))
-            if k is None or not all(np.isfinite(smoothed[n][k]).all()
-                                    for n in smoothed):
+            if k is None or not all(
+                np.isfinite(smoothed[n][k]).all() for n in smoothed
+            ):
                 out.append((t, q, ee, objects, grip))
                 continue
             R_up = self._rotation_at(upper_name, k, R_up)
@@ -238,6 +277,7 @@ class MarkerRecorder(LeafSystem):
     def _rotation_at(self, name, k, fallback):
         """The compound's rotation at frame k: measured there, else slerped
         between the nearest frames before and after that saw it."""
+
         def measured(j):
             entry = self._frames[j][1]
             return name in entry and entry[name][1] is not None
@@ -245,13 +285,17 @@ class MarkerRecorder(LeafSystem):
         if measured(k):
             return self._frames[k][1][name][1]
         before = next((j for j in range(k - 1, -1, -1) if measured(j)), None)
-        after = next((j for j in range(k + 1, len(self._frames))
-                      if measured(j)), None)
+        after = next(
+            (j for j in range(k + 1, len(self._frames)) if measured(j)), None
+        )
         if before is None or after is None:
             return fallback
         t0, t1, t = (self._frames[j][0] for j in (before, after, k))
-        return slerp(self._frames[before][1][name][1],
-                     self._frames[after][1][name][1], (t - t0) / (t1 - t0))
+        return slerp(
+            self._frames[before][1][name][1],
+            self._frames[after][1][name][1],
+            (t - t0) / (t1 - t0),
+        )
 
     def _estimates(self, smooth):
         smooth = self._smooth if smooth is None else bool(smooth)
@@ -269,13 +313,17 @@ class MarkerRecorder(LeafSystem):
         if len(self._samples) < 2:
             raise ImitationError(
                 f"MarkerRecorder: {len(self._samples)} samples; the arm "
-                "compounds or an object were never seen together")
+                "compounds or an object were never seen together"
+            )
         t, q, ee, objects, grip = zip(*self._estimates(smooth), strict=True)
         objects = np.array(objects)
         return Demonstration(
-            time=np.asarray(t) - t[0], end_effector=np.array(ee),
+            time=np.asarray(t) - t[0],
+            end_effector=np.array(ee),
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
-            joints=np.array(q), gripper=np.clip(grip, 0.0, 1.0))
+            joints=np.array(q),
+            gripper=np.clip(grip, 0.0, 1.0),
+        )
 
     def accuracy(self, smooth=None):
         """Estimate vs ground truth so far.
@@ -295,9 +343,10 @@ class MarkerRecorder(LeafSystem):
             included), frames, frames_dropped, unknown_markers,
             tracker_fps, smoothed.
         """
-        out = {"marker_position_rmse_m": _rmse(self._marker_errors),
-               "single_marker_position_rmse_m": _rmse(
-                   self._single_marker_errors)}
+        out = {
+            "marker_position_rmse_m": _rmse(self._marker_errors),
+            "single_marker_position_rmse_m": _rmse(self._single_marker_errors),
+        }
         truth = {s[0]: s for s in self._truth}
         dq, de, do = [], [], []
         for t, q, ee, objects, _ in self._estimates(smooth):
@@ -309,26 +358,31 @@ class MarkerRecorder(LeafSystem):
                 de.append(np.linalg.norm(ee - ee_true))
             if objects_true is not None:
                 do.extend(np.linalg.norm(objects - objects_true, axis=1))
-        out["joint_angle_rmse_rad"] = float(np.sqrt(np.mean(
-            np.square(dq)))) if dq else float("nan")
+        out["joint_angle_rmse_rad"] = (
+            float(np.sqrt(np.mean(np.square(dq)))) if dq else float("nan")
+        )
         out["end_effector_rmse_m"] = _rmse(de)
         out["object_position_rmse_m"] = _rmse(do)
         s = self._last_stats
         frames = max(1, s.get("frames", 0))
         out["compound_lost_fraction"] = {
             n: s.get("lost_" + n, 0) / frames
-            for n in list(self._segments) + self._names}
+            for n in list(self._segments) + self._names
+        }
         out["frames"] = s.get("frames", 0)
         out["frames_dropped"] = s.get("frames_dropped", 0)
         out["unknown_markers"] = s.get("unknown_markers", 0)
         busy = s.get("processing_s", 0.0)
-        out["tracker_fps"] = s.get("frames", 0) / busy if busy else float(
-            "nan")
+        out["tracker_fps"] = s.get("frames", 0) / busy if busy else float("nan")
         out["smoothed"] = bool(
-            (self._smooth if smooth is None else smooth) and self._frames)
+            (self._smooth if smooth is None else smooth) and self._frames
+        )
         return out
 
 
 def _rmse(errors):
-    return float(np.sqrt(np.mean(np.square(errors)))) if len(
-        errors) else float("nan")
+    return (
+        float(np.sqrt(np.mean(np.square(errors))))
+        if len(errors)
+        else float("nan")
+    )

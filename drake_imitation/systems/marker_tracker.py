@@ -57,17 +57,29 @@ class MarkerTracker(LeafSystem):
         tracking: The `CompoundTracker`.
     """
 
-    def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
-                 image_size=(640, 480), **settings):
+    def __init__(
+        self,
+        marker_set,
+        camera_matrix,
+        X_WC,
+        rate,
+        *,
+        image_size=(640, 480),
+        **settings,
+    ):
         LeafSystem.__init__(self)
-        self.tracking = CompoundTracker(marker_set, camera_matrix, X_WC,
-                                        rate, **settings)
+        self.tracking = CompoundTracker(
+            marker_set, camera_matrix, X_WC, rate, **settings
+        )
         self._input = self.DeclareAbstractInputPort(
-            "color_image", AbstractValue.Make(ImageRgba8U(*image_size)))
+            "color_image", AbstractValue.Make(ImageRgba8U(*image_size))
+        )
         self._state = self.DeclareAbstractState(
-            AbstractValue.Make(self.tracking.initial_state()))
+            AbstractValue.Make(self.tracking.initial_state())
+        )
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            1.0 / float(rate), 0.0, self._Update)
+            1.0 / float(rate), 0.0, self._Update
+        )
         self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
         deps = {self.abstract_state_ticket(self._state)}
         outputs = {
@@ -78,18 +90,27 @@ class MarkerTracker(LeafSystem):
         }
         for name, calc in outputs.items():
             self.DeclareAbstractOutputPort(
-                name, lambda: AbstractValue.Make({}),
+                name,
+                lambda: AbstractValue.Make({}),
                 lambda context, output, calc=calc: output.set_value(
-                    calc(self.tracker_state(context))),
-                prerequisites_of_calc=deps)
+                    calc(self.tracker_state(context))
+                ),
+                prerequisites_of_calc=deps,
+            )
 
     @classmethod
     def from_camera(cls, marker_set, camera, **settings):
         """A tracker matching a `Camera` from `systems.camera.add_camera`."""
         c = camera.config
-        return cls(marker_set, camera.camera_matrix, camera.X_WC, c.rate,
-                   dist_coeffs=camera.dist_coeffs,
-                   image_size=(c.width, c.height), **settings)
+        return cls(
+            marker_set,
+            camera.camera_matrix,
+            camera.X_WC,
+            c.rate,
+            dist_coeffs=camera.dist_coeffs,
+            image_size=(c.width, c.height),
+            **settings,
+        )
 
     def tracker_state(self, context):
         """The `TrackerState` in `context` (read only)."""

@@ -61,33 +61,47 @@ class ObstacleConstraintSource(LeafSystem):
         obstacles: list of (GeometryId, `scenario.ObstacleConfig`).
     """
 
-    def __init__(self, plant, robot_bodies, hand_body, held_bodies,
-                 obstacles):
+    def __init__(self, plant, robot_bodies, hand_body, held_bodies, obstacles):
         LeafSystem.__init__(self)
         self._query = self.DeclareAbstractInputPort(
-            "geometry_query", AbstractValue.Make(QueryObject()))
+            "geometry_query", AbstractValue.Make(QueryObject())
+        )
         self._held = self.DeclareVectorInputPort(
-            "held_objects", len(held_bodies))
+            "held_objects", len(held_bodies)
+        )
         self.DeclareAbstractOutputPort(
             "obstacle_constraints",
-            lambda: AbstractValue.Make(ClearanceConstraints()), self._Calc)
+            lambda: AbstractValue.Make(ClearanceConstraints()),
+            self._Calc,
+        )
         self._obstacles = list(obstacles)
         self._first_appearance = min(
-            (c.appear_time for _, c in self._obstacles), default=np.inf)
+            (c.appear_time for _, c in self._obstacles), default=np.inf
+        )
         self._last_appearance = max(
-            (c.appear_time for _, c in self._obstacles), default=np.inf)
+            (c.appear_time for _, c in self._obstacles), default=np.inf
+        )
         self._names = [c.name for _, c in self._obstacles]
-        self._parameters = np.array(  # alpha, beta, l; a column each
-            [[c.alpha, c.beta, c.length_scale] for _, c in self._obstacles],
-            dtype=float).reshape(-1, 3).T.copy()
+        self._parameters = (
+            np.array(  # alpha, beta, l; a column each
+                [[c.alpha, c.beta, c.length_scale] for _, c in self._obstacles],
+                dtype=float,
+            )
+            .reshape(-1, 3)
+            .T.copy()
+        )
         # (geometry, body name it counts for, index into held_objects or
         # -1) of the arm's moving bodies and of the objects it may hold.
         self._geometries = [
-            (gid, body.name(), -1) for body in robot_bodies
+            (gid, body.name(), -1)
+            for body in robot_bodies
             if not plant.IsAnchored(body)
-            for gid in plant.GetCollisionGeometriesForBody(body)] + [
-            (gid, hand_body.name(), i) for i, body in enumerate(held_bodies)
-            for gid in plant.GetCollisionGeometriesForBody(body)]
+            for gid in plant.GetCollisionGeometriesForBody(body)
+        ] + [
+            (gid, hand_body.name(), i)
+            for i, body in enumerate(held_bodies)
+            for gid in plant.GetCollisionGeometriesForBody(body)
+        ]
         self._num_held = len(held_bodies)
         self._plant = plant
         self._candidates = None  # what to measure (read once)
@@ -103,11 +117,11 @@ class ObstacleConstraintSource(LeafSystem):
         query = self._query.Eval(context)
         if self._candidates is None:
             self._read_scene(query)
-        plan = self._plan(t, self._held.Eval(context) if self._num_held
-                          else ())
+        plan = self._plan(t, self._held.Eval(context) if self._num_held else ())
         distance = query.ComputeSignedDistancePairClosestPoints
-        pairs = [distance(geometry, obstacle)
-                 for geometry, obstacle in plan.asked]
+        pairs = [
+            distance(geometry, obstacle) for geometry, obstacle in plan.asked
+        ]
         distances = np.array([pair.distance for pair in pairs])
         chosen = closest_in_reach(distances, plan.slots, plan.alphas)
         if not len(chosen):
@@ -118,31 +132,55 @@ class ObstacleConstraintSource(LeafSystem):
         R_WO, p_WO = self._obstacle_poses(query)
         points, normals, distances, alphas, betas, length_scales = (
             constraint_arrays(
-                chosen, distances, robot_is_A,
+                chosen,
+                distances,
+                robot_is_A,
                 np.array([pair.nhat_BA_W for pair in pairs]),
-                np.array([pair.p_BCb if a else pair.p_ACa
-                          for pair, a in zip(pairs, robot_is_A, strict=True)]),
-                plan.obstacles, R_WO, p_WO, self._parameters))
-        output.set_value(ClearanceConstraints(
-            bodies=tuple(plan.bodies[i] for i in chosen), points=points,
-            distances=distances, normals=normals,
-            obstacles=tuple(plan.names[i] for i in chosen),
-            alphas=alphas, betas=betas, length_scales=length_scales))
+                np.array(
+                    [
+                        pair.p_BCb if a else pair.p_ACa
+                        for pair, a in zip(pairs, robot_is_A, strict=True)
+                    ]
+                ),
+                plan.obstacles,
+                R_WO,
+                p_WO,
+                self._parameters,
+            )
+        )
+        output.set_value(
+            ClearanceConstraints(
+                bodies=tuple(plan.bodies[i] for i in chosen),
+                points=points,
+                distances=distances,
+                normals=normals,
+                obstacles=tuple(plan.names[i] for i in chosen),
+                alphas=alphas,
+                betas=betas,
+                length_scales=length_scales,
+            )
+        )
 
     def _plan(self, t, held):
         """The pairs to ask at time t with these objects held (kept: there
         are few combinations)."""
         seen = t >= self._last_appearance or tuple(
-            t >= c.appear_time for _, c in self._obstacles)
+            t >= c.appear_time for _, c in self._obstacles
+        )
         holding = np.asarray(held) > 0.5
         key = (seen, holding.tobytes())
         plan = self._plans.get(key)
         if plan is None:
-            plan = self._plans[key] = _Plan.of([
-                c for c in self._candidates
-                if (seen is True or seen[c.obstacle])
-                and (c.held < 0 or holding[c.held])], self._names,
-                self._parameters[0])
+            plan = self._plans[key] = _Plan.of(
+                [
+                    c
+                    for c in self._candidates
+                    if (seen is True or seen[c.obstacle])
+                    and (c.held < 0 or holding[c.held])
+                ],
+                self._names,
+                self._parameters[0],
+            )
         return plan
 
     def _read_scene(self, query):
@@ -155,17 +193,30 @@ class ObstacleConstraintSource(LeafSystem):
         inspector = query.inspector()
         order = list(dict.fromkeys(body for _, body, _ in self._geometries))
         self._candidates = [
-            _Candidate(geometry, obstacle, body, k, i,
-                       query.ComputeSignedDistancePairClosestPoints(
-                           geometry, obstacle).id_A == geometry,
-                       slot=order.index(body) * len(self._obstacles) + k)
+            _Candidate(
+                geometry,
+                obstacle,
+                body,
+                k,
+                i,
+                query.ComputeSignedDistancePairClosestPoints(
+                    geometry, obstacle
+                ).id_A
+                == geometry,
+                slot=order.index(body) * len(self._obstacles) + k,
+            )
             for k, (obstacle, config) in enumerate(self._obstacles)
             for geometry, body, i in self._geometries
-            if not inspector.CollisionFiltered(geometry, obstacle)]
+            if not inspector.CollisionFiltered(geometry, obstacle)
+        ]
         self._welded = _poses_in_world(
-            query, [obstacle for obstacle, _ in self._obstacles])
-        self._free = [k for k, (obstacle, _) in enumerate(self._obstacles)
-                      if not self._is_welded(inspector, obstacle)]
+            query, [obstacle for obstacle, _ in self._obstacles]
+        )
+        self._free = [
+            k
+            for k, (obstacle, _) in enumerate(self._obstacles)
+            if not self._is_welded(inspector, obstacle)
+        ]
 
     def _is_welded(self, inspector, geometry):
         body = self._plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
@@ -178,7 +229,8 @@ class ObstacleConstraintSource(LeafSystem):
             return self._welded
         R_WO, p_WO = (a.copy() for a in self._welded)
         R_WO[self._free], p_WO[self._free] = _poses_in_world(
-            query, [self._obstacles[k][0] for k in self._free])
+            query, [self._obstacles[k][0] for k in self._free]
+        )
         return R_WO, p_WO
 
 
@@ -216,15 +268,18 @@ class _Plan:
             bodies=[c.body for c in candidates],
             names=[names[c.obstacle] for c in candidates],
             slots=np.array([c.slot for c in candidates], dtype=np.int64),
-            obstacles=np.array([c.obstacle for c in candidates],
-                               dtype=np.int64),
+            obstacles=np.array(
+                [c.obstacle for c in candidates], dtype=np.int64
+            ),
             alphas=alphas[[c.obstacle for c in candidates]],
-            robot_is_A=np.array([c.robot_is_A for c in candidates],
-                                dtype=bool))
+            robot_is_A=np.array([c.robot_is_A for c in candidates], dtype=bool),
+        )
 
 
 def _poses_in_world(query, geometries):
     """(R_WG (k, 3, 3), p_WG (k, 3)) of geometries."""
     poses = [query.GetPoseInWorld(g) for g in geometries]
-    return (np.array([X.rotation().matrix() for X in poses]).reshape(-1, 3, 3),
-            np.array([X.translation() for X in poses]).reshape(-1, 3))
+    return (
+        np.array([X.rotation().matrix() for X in poses]).reshape(-1, 3, 3),
+        np.array([X.translation() for X in poses]).reshape(-1, 3),
+    )

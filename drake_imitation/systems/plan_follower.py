@@ -31,28 +31,40 @@ class PlanFollower(LeafSystem):
         LeafSystem.__init__(self)
         times = np.asarray(times, dtype=float)
         q = np.asarray(q, dtype=float)
-        if (times.ndim != 1 or len(times) < 2 or q.shape[0] != len(times)
-                or np.any(np.diff(times) <= 0)):
+        if (
+            times.ndim != 1
+            or len(times) < 2
+            or q.shape[0] != len(times)
+            or np.any(np.diff(times) <= 0)
+        ):
             raise ImitationError(
                 "a plan needs >= 2 increasing times and one configuration "
-                "per time")
+                "per time"
+            )
         m = q.shape[1]
         self._end = times[-1]
         self._q = PiecewisePolynomial.CubicShapePreserving(
-            times, q.T, zero_end_point_derivatives=True)
+            times, q.T, zero_end_point_derivatives=True
+        )
         self._v = self._q.derivative(1)
         self._times = times
-        self._closed = (np.nan_to_num(np.asarray(gripper, dtype=float))
-                        > 0.5).astype(float)
+        self._closed = (
+            np.nan_to_num(np.asarray(gripper, dtype=float)) > 0.5
+        ).astype(float)
         self.DeclareVectorOutputPort(
-            "desired_state", BasicVector(2 * m), self._CalcState)
+            "desired_state", BasicVector(2 * m), self._CalcState
+        )
         self.DeclareVectorOutputPort(
-            "gripper_command", BasicVector(1), self._CalcGripper)
+            "gripper_command", BasicVector(1), self._CalcGripper
+        )
 
     def _CalcState(self, context, output):
         t = min(context.get_time(), self._end)
-        v = self._v.value(t).ravel() if t < self._end else (
-            np.zeros(self._v.rows()))
+        v = (
+            self._v.value(t).ravel()
+            if t < self._end
+            else (np.zeros(self._v.rows()))
+        )
         output.SetFromVector(np.concatenate([self._q.value(t).ravel(), v]))
 
     def _CalcGripper(self, context, output):

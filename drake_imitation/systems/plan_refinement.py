@@ -29,9 +29,18 @@ from pydrake.solvers import MathematicalProgram, Solve
 from drake_imitation.core.planning.roadmap import mahalanobis_cost
 
 
-def refine_plan(plan, gaussians, checker, *, smoothness_sigma,
-                position_lower_limits, position_upper_limits,
-                velocity_limits, trust_radius=0.1, attempts=8):
+def refine_plan(
+    plan,
+    gaussians,
+    checker,
+    *,
+    smoothness_sigma,
+    position_lower_limits,
+    position_upper_limits,
+    velocity_limits,
+    trust_radius=0.1,
+    attempts=8,
+):
     """The QP refinement of a `GlobalPlan` (see the module's docstring).
 
     Args:
@@ -55,25 +64,45 @@ def refine_plan(plan, gaussians, checker, *, smoothness_sigma,
     carrying = gaussians.carrying
     radius = np.where(pinned, 0.0, float(trust_radius))
     for _ in range(attempts):
-        q = _solve(plan, gaussians, radius, smoothness_sigma,
-                   position_lower_limits, position_upper_limits,
-                   velocity_limits)
+        q = _solve(
+            plan,
+            gaussians,
+            radius,
+            smoothness_sigma,
+            position_lower_limits,
+            position_upper_limits,
+            velocity_limits,
+        )
         if q is None:
             break
-        colliding = [t for t in range(T) if not checker.edge_free(
-            q[t], q[t + 1], bool(carrying[t] or carrying[t + 1]))]
+        colliding = [
+            t
+            for t in range(T)
+            if not checker.edge_free(
+                q[t], q[t + 1], bool(carrying[t] or carrying[t + 1])
+            )
+        ]
         if not colliding:
-            eq20 = float(sum(
-                mahalanobis_cost(q[t], gaussians.mean[t],
-                                 gaussians.information[t])
-                for t in range(1, T + 1)))
+            eq20 = float(
+                sum(
+                    mahalanobis_cost(
+                        q[t], gaussians.mean[t], gaussians.information[t]
+                    )
+                    for t in range(1, T + 1)
+                )
+            )
             return dataclasses.replace(
-                plan, q=q, eq20_cost=eq20, refined=True,
-                planning_s=plan.planning_s + time.perf_counter() - start)
+                plan,
+                q=q,
+                eq20_cost=eq20,
+                refined=True,
+                planning_s=plan.planning_s + time.perf_counter() - start,
+            )
         for t in colliding:  # closer to the A* plan around it
-            radius[max(t - 1, 0): t + 3] /= 4
+            radius[max(t - 1, 0) : t + 3] /= 4
     return dataclasses.replace(
-        plan, planning_s=plan.planning_s + time.perf_counter() - start)
+        plan, planning_s=plan.planning_s + time.perf_counter() - start
+    )
 
 
 def _solve(plan, gaussians, radius, sigma, lower, upper, velocity):
@@ -84,18 +113,27 @@ def _solve(plan, gaussians, radius, sigma, lower, upper, velocity):
     for t in range(T + 1):
         prog.AddBoundingBoxConstraint(
             np.maximum(lower, plan.q[t] - radius[t]),
-            np.minimum(upper, plan.q[t] + radius[t]), q[t])
+            np.minimum(upper, plan.q[t] + radius[t]),
+            q[t],
+        )
         if t == 0:
             continue
-        prog.AddQuadraticErrorCost(gaussians.information[t],
-                                   gaussians.mean[t], q[t])
+        prog.AddQuadraticErrorCost(
+            gaussians.information[t], gaussians.mean[t], q[t]
+        )
         step = np.hstack([-eye, eye])
         dt = gaussians.time[t] - gaussians.time[t - 1]
         prog.Add2NormSquaredCost(
-            step / sigma, (gaussians.mean[t] - gaussians.mean[t - 1]) / sigma,
-            np.concatenate([q[t - 1], q[t]]))
-        prog.AddLinearConstraint(step, -velocity * dt, velocity * dt,
-                                 np.concatenate([q[t - 1], q[t]]))
+            step / sigma,
+            (gaussians.mean[t] - gaussians.mean[t - 1]) / sigma,
+            np.concatenate([q[t - 1], q[t]]),
+        )
+        prog.AddLinearConstraint(
+            step,
+            -velocity * dt,
+            velocity * dt,
+            np.concatenate([q[t - 1], q[t]]),
+        )
     result = Solve(prog)
     if not result.is_success():
         return None

@@ -32,8 +32,11 @@ class PlantKinematics:
         # the bodies on the end effector's chain; the others by name.
         moved_by = _joints_moving_each_body(plant)
         on_chain = moved_by[frame.body().name()]
-        self._masks = {name: mask for name, mask in moved_by.items()
-                       if np.all(mask <= on_chain)}
+        self._masks = {
+            name: mask
+            for name, mask in moved_by.items()
+            if np.all(mask <= on_chain)
+        }
         self._branches = set(moved_by) - set(self._masks)
         self._mask_rows = ((), np.zeros((0, plant.num_positions())))
         self._end_effector = None  # (p_WE, J_v, spatial J) at the last q
@@ -61,8 +64,13 @@ class PlantKinematics:
         Also keeps the frame's angular Jacobian for `distance_gradients`."""
         self._set(q)
         spatial = self.plant.CalcJacobianSpatialVelocity(
-            self._context, JacobianWrtVariable.kQDot, self.frame,
-            self._origin, self._world, self._world)
+            self._context,
+            JacobianWrtVariable.kQDot,
+            self.frame,
+            self._origin,
+            self._world,
+            self._world,
+        )
         # Writable C-ordered copies (Drake's are read-only, column-major):
         # the compiled functions have one signature. The angular part is
         # copied only when `distance_gradients` needs it.
@@ -95,22 +103,31 @@ class PlantKinematics:
         """
         if self._end_effector is None:
             raise RuntimeError(
-                "distance_gradients needs position_and_jacobian(q) first")
+                "distance_gradients needs position_and_jacobian(q) first"
+            )
         p_WE, J_v, spatial = self._end_effector
         bodies = tuple(bodies)
         if bodies != self._mask_rows[0]:  # else the last call's masks
-            self._mask_rows = (bodies, np.array(
-                [self._joint_mask(body) for body in bodies]))
+            self._mask_rows = (
+                bodies,
+                np.array([self._joint_mask(body) for body in bodies]),
+            )
         points = np.ascontiguousarray(points, dtype=float)
         normals = np.ascontiguousarray(normals, dtype=float)
         if points.shape != (len(bodies), 3) or normals.shape != points.shape:
             raise ValueError(
                 f"distance_gradients: {len(bodies)} bodies need points and "
                 f"normals of shape ({len(bodies)}, 3), got {points.shape} "
-                f"and {normals.shape}")
+                f"and {normals.shape}"
+            )
         return gradients_along_normals(
-            p_WE, J_v, np.ascontiguousarray(spatial[:3]), points, normals,
-            self._mask_rows[1])
+            p_WE,
+            J_v,
+            np.ascontiguousarray(spatial[:3]),
+            points,
+            normals,
+            self._mask_rows[1],
+        )
 
     def _joint_mask(self, body):
         mask = self._masks.get(body)
@@ -120,7 +137,8 @@ class PlantKinematics:
             raise ValueError(
                 f"{body!r} is moved by joints that do not move the end "
                 f"effector {self.frame.name()!r}: distance_gradients needs "
-                "a serial chain")
+                "a serial chain"
+            )
         raise ValueError(f"{body!r} is not a body of the arm")
 
     def point_jacobian(self, body, point_in_body):
@@ -136,14 +154,22 @@ class PlantKinematics:
             frame = self.plant.GetBodyByName(body).body_frame()
             self._body_frames[body] = frame
         return self.plant.CalcJacobianTranslationalVelocity(
-            self._context, JacobianWrtVariable.kQDot, frame,
-            np.asarray(point_in_body, dtype=float), self._world, self._world,
+            self._context,
+            JacobianWrtVariable.kQDot,
+            frame,
+            np.asarray(point_in_body, dtype=float),
+            self._world,
+            self._world,
         )
 
     def _jacobian(self):
         return self.plant.CalcJacobianTranslationalVelocity(
-            self._context, JacobianWrtVariable.kQDot, self.frame,
-            self._origin, self._world, self._world,
+            self._context,
+            JacobianWrtVariable.kQDot,
+            self.frame,
+            self._origin,
+            self._world,
+            self._world,
         )
 
 
@@ -161,9 +187,7 @@ def _joints_moving_each_body(plant):
         joint = parent_joint.get(body.index())
         while joint is not None:
             start = joint.position_start()
-            mask[start: start + joint.num_positions()] = 1.0
+            mask[start : start + joint.num_positions()] = 1.0
             joint = parent_joint.get(joint.parent_body().index())
         masks[body.name()] = mask
     return masks
-
-

@@ -34,25 +34,32 @@ class DemonstrationRecorder(LeafSystem):
         m = kinematics.num_positions
         self._q = self.DeclareVectorInputPort("arm_positions", m)
         self._objects = self.DeclareVectorInputPort(
-            "object_positions", 3 * len(self._names))
+            "object_positions", 3 * len(self._names)
+        )
         self._grip = self.DeclareVectorInputPort("gripper_command", 1)
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
         self._samples = []
 
     def _Sample(self, context):
         q = self._q.Eval(context).copy()
-        self._samples.append((
-            context.get_time(), q, self._kinematics.position(q).copy(),
-            self._objects.Eval(context).reshape(-1, 3).copy(),
-            float(self._grip.Eval(context)[0]),
-        ))
+        self._samples.append(
+            (
+                context.get_time(),
+                q,
+                self._kinematics.position(q).copy(),
+                self._objects.Eval(context).reshape(-1, 3).copy(),
+                float(self._grip.Eval(context)[0]),
+            )
+        )
 
     def demonstration(self):
         """The samples so far as a `Demonstration` (time from 0)."""
         t, q, ee, objects, grip = zip(*self._samples, strict=True)
         objects = np.array(objects)
         return Demonstration(
-            time=np.asarray(t) - t[0], end_effector=np.array(ee),
+            time=np.asarray(t) - t[0],
+            end_effector=np.array(ee),
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
-            joints=np.array(q), gripper=np.clip(grip, 0.0, 1.0),
+            joints=np.array(q),
+            gripper=np.clip(grip, 0.0, 1.0),
         )

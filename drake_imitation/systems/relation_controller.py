@@ -58,19 +58,24 @@ class RelationController(LeafSystem):
         self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
         self._held = self.DeclareVectorInputPort("held_objects", n)
         self._clearances = self.DeclareAbstractInputPort(
-            "obstacle_constraints",
-            AbstractValue.Make(ClearanceConstraints()))
+            "obstacle_constraints", AbstractValue.Make(ClearanceConstraints())
+        )
         self._state = self.DeclareDiscreteState(2 * m + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            self._period, 0.0, self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Update)
         ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort(
-            "desired_state", BasicVector(2 * m),
-            lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]), ticket)
+            "desired_state",
+            BasicVector(2 * m),
+            lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]),
+            ticket,
+        )
         self.DeclareVectorOutputPort(
-            "gripper_command", BasicVector(1),
-            lambda c, o: o.SetFromVector(self._x(c)[2 * m:]), ticket)
+            "gripper_command",
+            BasicVector(1),
+            lambda c, o: o.SetFromVector(self._x(c)[2 * m :]),
+            ticket,
+        )
         self.update_seconds = []
         """Wall-clock duration of every update (instrumentation)."""
 
@@ -92,14 +97,22 @@ class RelationController(LeafSystem):
         kinematics = self._kinematics
         x_E, J = kinematics.position_and_jacobian(q)
         distances = _distance_constraints(
-            kinematics, self._clearances.Eval(context))
+            kinematics, self._clearances.Eval(context)
+        )
         q_next, _, grip = self._policy.step(
-            context.get_time() + self._period, q, x_E, J, objects,
-            self._obstacles, dt=self._period, attached=held,
-            covariance=False, distance_constraints=distances,
+            context.get_time() + self._period,
+            q,
+            x_E,
+            J,
+            objects,
+            self._obstacles,
+            dt=self._period,
+            attached=held,
+            covariance=False,
+            distance_constraints=distances,
         )
         x = discrete_state.get_mutable_value(self._state)
-        x[m: 2 * m] = (q_next - x[:m]) / self._period
+        x[m : 2 * m] = (q_next - x[:m]) / self._period
         x[:m] = q_next
         x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
         self.update_seconds.append(time.perf_counter() - start)
@@ -125,5 +138,6 @@ def _distance_constraints(kinematics, clearances):
         clearances = ClearanceConstraints.of(clearances)
     pushes, variances = clearances.distance_gaussians()
     gradients = kinematics.distance_gradients(
-        clearances.bodies, clearances.points, clearances.normals)
+        clearances.bodies, clearances.points, clearances.normals
+    )
     return gradients, pushes, variances

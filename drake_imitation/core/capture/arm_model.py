@@ -38,8 +38,13 @@ from drake_imitation.errors import ImitationError
 
 #: Joint names of models/human_arm.sdf, in the order of q.
 JOINT_NAMES = (
-    "shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
-    "elbow_flexion", "wrist_pronation", "wrist_flexion", "wrist_deviation",
+    "shoulder_flexion",
+    "shoulder_abduction",
+    "shoulder_rotation",
+    "elbow_flexion",
+    "wrist_pronation",
+    "wrist_flexion",
+    "wrist_deviation",
 )
 #: Segment names (link names of models/human_arm.sdf).
 SEGMENTS = ("upper_arm", "forearm", "hand")
@@ -122,9 +127,12 @@ def _unit(v, what):
 
 def _circular_blend(a, b, alpha):
     """Angle a fraction (1 - alpha) of the way from a towards b."""
-    return float(np.arctan2(
-        alpha * np.sin(a) + (1 - alpha) * np.sin(b),
-        alpha * np.cos(a) + (1 - alpha) * np.cos(b)))
+    return float(
+        np.arctan2(
+            alpha * np.sin(a) + (1 - alpha) * np.sin(b),
+            alpha * np.cos(a) + (1 - alpha) * np.cos(b),
+        )
+    )
 
 
 #: Joint limits (rad) of models/human_arm.sdf, `JOINT_NAMES` order.
@@ -136,9 +144,18 @@ def _wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
-def inverse_kinematics(shoulder, elbow, wrist, R_WH, *, R_WU=None,
-                       R_WB=None, q_previous=None, straight_elbow=0.35,
-                       limits=(LOWER_LIMITS, UPPER_LIMITS)):
+def inverse_kinematics(
+    shoulder,
+    elbow,
+    wrist,
+    R_WH,
+    *,
+    R_WU=None,
+    R_WB=None,
+    q_previous=None,
+    straight_elbow=0.35,
+    limits=(LOWER_LIMITS, UPPER_LIMITS),
+):
     """Joint angles from joint centres and segment orientations.
 
     The direction of the upper arm fixes flexion and abduction up to two
@@ -176,15 +193,19 @@ def inverse_kinematics(shoulder, elbow, wrist, R_WH, *, R_WU=None,
         q0 = 0.0
     best, best_key = None, None
     for b0, b1 in ((q0, q1), (_wrap(q0 - np.pi), _wrap(-np.pi - q1))):
-        q = _branch(b0, b1, v_W, R_WB, R_WH, R_WU, q_previous,
-                    straight_elbow)
+        q = _branch(b0, b1, v_W, R_WB, R_WH, R_WU, q_previous, straight_elbow)
         violation = 0.0
         if limits is not None:
             lo, hi = limits
-            violation = float(np.sum(np.maximum(lo - q, 0.0)) + np.sum(
-                np.maximum(q - hi, 0.0)))
-        distance = 0.0 if q_previous is None else float(
-            np.sum(np.abs(_wrap(q - q_previous))))
+            violation = float(
+                np.sum(np.maximum(lo - q, 0.0))
+                + np.sum(np.maximum(q - hi, 0.0))
+            )
+        distance = (
+            0.0
+            if q_previous is None
+            else float(np.sum(np.abs(_wrap(q - q_previous))))
+        )
         key = (round(violation, 9), distance)
         if best_key is None or key < best_key:
             best, best_key = q, key
@@ -235,13 +256,21 @@ class ArmModel:
         R_WB: (3, 3) orientation of the base frame (identity if None).
     """
 
-    def __init__(self, shoulder, lengths=None, *, hand_length=0.08,
-                 calibration_frames=10, R_WB=None):
+    def __init__(
+        self,
+        shoulder,
+        lengths=None,
+        *,
+        hand_length=0.08,
+        calibration_frames=10,
+        R_WB=None,
+    ):
         self.shoulder = np.asarray(shoulder, dtype=float)
         self.R_WB = np.eye(3) if R_WB is None else np.asarray(R_WB, float)
         self.lengths = lengths
         self.hand_length = float(
-            hand_length if lengths is None else lengths.hand)
+            hand_length if lengths is None else lengths.hand
+        )
         self.calibration_frames = int(calibration_frames)
         self._samples = []
         self._q = None
@@ -255,9 +284,12 @@ class ArmModel:
         """Adds a frame to the calibration (no-op once calibrated)."""
         if self.calibrated:
             return
-        self._samples.append((
-            np.linalg.norm(np.asarray(elbow) - self.shoulder),
-            np.linalg.norm(np.asarray(wrist) - np.asarray(elbow))))
+        self._samples.append(
+            (
+                np.linalg.norm(np.asarray(elbow) - self.shoulder),
+                np.linalg.norm(np.asarray(wrist) - np.asarray(elbow)),
+            )
+        )
         if len(self._samples) >= self.calibration_frames:
             u, f = np.median(np.array(self._samples), axis=0)
             self.lengths = ArmLengths(float(u), float(f), self.hand_length)
@@ -273,12 +305,21 @@ class ArmModel:
         """
         self.observe(elbow, wrist)
         q = inverse_kinematics(
-            self.shoulder, elbow, wrist, R_WH, R_WU=R_WU, R_WB=self.R_WB,
-            q_previous=self._q)
+            self.shoulder,
+            elbow,
+            wrist,
+            R_WH,
+            R_WU=R_WU,
+            R_WB=self.R_WB,
+            q_previous=self._q,
+        )
         self._q = q
         return q
 
     def end_effector(self, wrist, R_WH):
         """(3,) tool point (m): wrist + R_WH (0, 0, -hand length)."""
         return np.asarray(wrist, dtype=float) + np.asarray(R_WH) @ [
-            0.0, 0.0, -self.hand_length]
+            0.0,
+            0.0,
+            -self.hand_length,
+        ]

@@ -69,8 +69,12 @@ def quaternion_from_rotation(R):
     tr = np.trace(m)
     if tr > 0:
         s = 2.0 * np.sqrt(tr + 1.0)
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s,
-             (m[1, 0] - m[0, 1]) / s]
+        q = [
+            0.25 * s,
+            (m[2, 1] - m[1, 2]) / s,
+            (m[0, 2] - m[2, 0]) / s,
+            (m[1, 0] - m[0, 1]) / s,
+        ]
     else:
         i = int(np.argmax(np.diag(m)))
         j, k = (i + 1) % 3, (i + 2) % 3
@@ -88,11 +92,13 @@ def quaternion_from_rotation(R):
 def rotation_from_quaternion(q):
     """(3, 3) rotation of a quaternion (w, x, y, z) (normalised here)."""
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def slerp(R0, R1, s):
@@ -105,8 +111,7 @@ def slerp(R0, R1, s):
     theta = np.arccos(dot)
     if theta < 1e-9:
         return rotation_from_quaternion((1 - s) * q0 + s * q1)
-    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(
-        theta)
+    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
     return rotation_from_quaternion(q)
 
 
@@ -137,18 +142,21 @@ class MarkerCompound:
             raise ImitationError(
                 f"compound {self.name!r}: marker ids of poses "
                 f"{sorted(self.X_SM)} and of lengths {sorted(self.lengths)} "
-                "differ")
+                "differ"
+            )
         for i, X in self.X_SM.items():
             X = np.asarray(X, dtype=float)
             R = X[:3, :3] if X.shape == (4, 4) else None
             if R is None or not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
                 raise ImitationError(
                     f"compound {self.name!r}: marker {i}: X_SM must be a 4x4 "
-                    "rigid transform")
+                    "rigid transform"
+                )
             if not self.lengths[i] > 0:
                 raise ImitationError(
                     f"compound {self.name!r}: marker {i}: length must be "
-                    f"positive, got {self.lengths[i]}")
+                    f"positive, got {self.lengths[i]}"
+                )
 
     @property
     def ids(self):
@@ -156,8 +164,9 @@ class MarkerCompound:
         return sorted(self.X_SM)
 
 
-def cuff_compound(name, ids, *, half_width, axial_offset, marker_length,
-                  axis_direction=-1.0):
+def cuff_compound(
+    name, ids, *, half_width, axial_offset, marker_length, axis_direction=-1.0
+):
     """The paper's compound: 4 markers on 4 orthogonal faces of a segment.
 
     The segment's long axis is the body's z axis (the human arm's links
@@ -180,7 +189,8 @@ def cuff_compound(name, ids, *, half_width, axial_offset, marker_length,
     ids = [int(i) for i in ids]
     if len(ids) != 4 or len(set(ids)) != 4:
         raise ImitationError(
-            f"compound {name!r}: a cuff needs 4 distinct ids, got {ids}")
+            f"compound {name!r}: a cuff needs 4 distinct ids, got {ids}"
+        )
     z = np.array([0.0, 0.0, 1.0])
     X_SM = {}
     for k, marker_id in enumerate(ids):
@@ -235,7 +245,8 @@ def _adjoint_marker_to_body(X_WM, X_SM):
     r = X_WM[:3, :3] @ invert(X_SM)[:3, 3]  # from the marker to S, in W
     A = np.eye(6)
     A[3:, :3] = -np.array(
-        [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+        [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
+    )
     return A
 
 
@@ -262,7 +273,8 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
         if obs.id not in compound.X_SM:
             raise ImitationError(
                 f"marker {obs.id} does not belong to compound "
-                f"{compound.name!r} (ids {compound.ids})")
+                f"{compound.name!r} (ids {compound.ids})"
+            )
         if obs.visibility > min_visibility and np.isfinite(obs.X_WM).all():
             used.append(obs)
     if not used:
@@ -306,7 +318,8 @@ def marker_owners(compounds):
             if i in owner:
                 raise ImitationError(
                     f"marker {i} is in both compounds {owner[i]!r} and "
-                    f"{c.name!r}")
+                    f"{c.name!r}"
+                )
             owner[i] = c.name
     return owner
 
@@ -366,8 +379,16 @@ def compound_corner_points(compound, marker_ids):
     return np.concatenate(out)
 
 
-def fit_compound_pose(compound, corners, camera_matrix, dist_coeffs,
-                      initial_poses, *, sigma_px=0.3, max_distance=50.0):
+def fit_compound_pose(
+    compound,
+    corners,
+    camera_matrix,
+    dist_coeffs,
+    initial_poses,
+    *,
+    sigma_px=0.3,
+    max_distance=50.0,
+):
     """Joint PnP of one compound over all corners of its seen markers.
 
     Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
@@ -398,15 +419,20 @@ def fit_compound_pose(compound, corners, camera_matrix, dist_coeffs,
         if i not in compound.X_SM:
             raise ImitationError(
                 f"marker {i} does not belong to compound {compound.name!r} "
-                f"(ids {compound.ids})")
+                f"(ids {compound.ids})"
+            )
     if not ids:
         return []
     obj = compound_corner_points(compound, ids)
-    img = np.concatenate([np.asarray(corners[i], dtype=float).reshape(4, 2)
-                          for i in ids])
+    img = np.concatenate(
+        [np.asarray(corners[i], dtype=float).reshape(4, 2) for i in ids]
+    )
     K = np.asarray(camera_matrix, dtype=float)
-    D = np.zeros(5) if dist_coeffs is None else np.asarray(
-        dist_coeffs, dtype=float).ravel()
+    D = (
+        np.zeros(5)
+        if dist_coeffs is None
+        else np.asarray(dist_coeffs, dtype=float).ravel()
+    )
     fits = []
     for X0 in initial_poses:
         X0 = np.asarray(X0, dtype=float)
@@ -415,19 +441,27 @@ def fit_compound_pose(compound, corners, camera_matrix, dist_coeffs,
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
         R = cv2.Rodrigues(rvec)[0]
         t = tvec.ravel()
-        if not (np.isfinite(R).all() and np.isfinite(t).all()) or t[2] <= 0 \
-                or np.linalg.norm(t) > max_distance:
+        if (
+            not (np.isfinite(R).all() and np.isfinite(t).all())
+            or t[2] <= 0
+            or np.linalg.norm(t) > max_distance
+        ):
             continue
-        if any(rotation_angle(R.T @ f.X_CS[:3, :3]) < 1e-3
-               and np.linalg.norm(t - f.X_CS[:3, 3]) < 1e-4 for f in fits):
+        if any(
+            rotation_angle(R.T @ f.X_CS[:3, :3]) < 1e-3
+            and np.linalg.norm(t - f.X_CS[:3, 3]) < 1e-4
+            for f in fits
+        ):
             continue
         proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-        rms = float(np.sqrt(np.mean(np.sum(
-            (proj.reshape(-1, 2) - img) ** 2, axis=1))))
+        rms = float(
+            np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1)))
+        )
         J = projection_jacobian(K, R, t, obj)
         info = J.T @ J + 1e-12 * np.eye(6)
         cov = max(float(sigma_px), rms) ** 2 * np.linalg.inv(info)
-        fits.append(CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T),
-                                tuple(ids)))
+        fits.append(
+            CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T), tuple(ids))
+        )
     fits.sort(key=lambda f: f.rms_px)
     return fits

@@ -59,15 +59,22 @@ class PositionKalmanFilter:
             from the measurement.
     """
 
-    def __init__(self, acceleration_psd=0.5, *, initial_velocity_std=0.5,
-                 max_gain=0.8, max_position_variance=1.0, gate=None,
-                 max_rejections=3):
+    def __init__(
+        self,
+        acceleration_psd=0.5,
+        *,
+        initial_velocity_std=0.5,
+        max_gain=0.8,
+        max_position_variance=1.0,
+        gate=None,
+        max_rejections=3,
+    ):
         if not acceleration_psd > 0:
             raise ImitationError(
-                f"acceleration_psd must be positive, got {acceleration_psd}")
+                f"acceleration_psd must be positive, got {acceleration_psd}"
+            )
         if not 0 < max_gain <= 1:
-            raise ImitationError(
-                f"max_gain must be in (0, 1], got {max_gain}")
+            raise ImitationError(f"max_gain must be in (0, 1], got {max_gain}")
         self.q = float(acceleration_psd)
         self.initial_velocity_std = float(initial_velocity_std)
         self.max_gain = float(max_gain)
@@ -118,10 +125,12 @@ class PositionKalmanFilter:
         F = np.eye(6)
         F[:3, 3:] = dt * np.eye(3)
         I3 = np.eye(3)
-        Q = self.q * np.block([
-            [dt**3 / 3 * I3, dt**2 / 2 * I3],
-            [dt**2 / 2 * I3, dt * I3],
-        ])
+        Q = self.q * np.block(
+            [
+                [dt**3 / 3 * I3, dt**2 / 2 * I3],
+                [dt**2 / 2 * I3, dt * I3],
+            ]
+        )
         self.x = F @ self.x
         P = F @ self.P @ F.T + Q
         # Cap the position variance, scaling the correlations alike.
@@ -177,13 +186,20 @@ def transition(dt):
     F = np.eye(6)
     F[:3, 3:] = dt * np.eye(3)
     I3 = np.eye(3)
-    Q = np.block([[dt**3 / 3 * I3, dt**2 / 2 * I3], [dt**2 / 2 * I3,
-                                                      dt * I3]])
+    Q = np.block([[dt**3 / 3 * I3, dt**2 / 2 * I3], [dt**2 / 2 * I3, dt * I3]])
     return F, Q
 
 
-def rts_smooth(times, measurements, covariances, *, acceleration_psd=0.5,
-               initial_velocity_std=0.5, gate=None, max_rejections=3):
+def rts_smooth(
+    times,
+    measurements,
+    covariances,
+    *,
+    acceleration_psd=0.5,
+    initial_velocity_std=0.5,
+    gate=None,
+    max_rejections=3,
+):
     """Rauch-Tung-Striebel smoothing of one 3-D track (offline).
 
     The forward pass is `PositionKalmanFilter` without its gain limit (the
@@ -218,7 +234,8 @@ def rts_smooth(times, measurements, covariances, *, acceleration_psd=0.5,
     if z.shape != (n, 3) or Rs.shape != (n, 3, 3):
         raise ImitationError(
             f"rts_smooth: {n} times need (n, 3) measurements and (n, 3, 3) "
-            f"covariances, got {z.shape} and {Rs.shape}")
+            f"covariances, got {z.shape} and {Rs.shape}"
+        )
     if n > 1 and not (np.diff(t) > 0).all():
         raise ImitationError("rts_smooth: times must increase strictly")
     seen = np.isfinite(z).all(axis=1)
@@ -228,9 +245,13 @@ def rts_smooth(times, measurements, covariances, *, acceleration_psd=0.5,
         return positions, position_covariances
     first = int(np.argmax(seen))
     f = PositionKalmanFilter(
-        acceleration_psd, initial_velocity_std=initial_velocity_std,
-        max_gain=1.0, max_position_variance=np.inf, gate=gate,
-        max_rejections=max_rejections)
+        acceleration_psd,
+        initial_velocity_std=initial_velocity_std,
+        max_gain=1.0,
+        max_position_variance=np.inf,
+        gate=gate,
+        max_rejections=max_rejections,
+    )
     m = n - first
     x_prior, P_prior = np.empty((m, 6)), np.empty((m, 6, 6))
     x_post, P_post = np.empty((m, 6)), np.empty((m, 6, 6))
@@ -269,10 +290,9 @@ def _check_measurement(z, R):
         raise ImitationError(f"measurement must be 3 finite numbers, got {z}")
     if R.shape != (3, 3) or not np.isfinite(R).all():
         raise ImitationError(
-            f"measurement covariance must be a finite 3x3, got shape "
-            f"{R.shape}")
+            f"measurement covariance must be a finite 3x3, got shape {R.shape}"
+        )
     R = 0.5 * (R + R.T)
     if np.linalg.eigvalsh(R).min() <= 0:
-        raise ImitationError(
-            "measurement covariance must be positive definite")
+        raise ImitationError("measurement covariance must be positive definite")
     return z, R

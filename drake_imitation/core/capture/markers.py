@@ -99,7 +99,8 @@ class MarkerDetection:
 def dictionary_names():
     """Every predefined aruco dictionary name this OpenCV knows, sorted."""
     return sorted(
-        n for n in dir(cv2.aruco)
+        n
+        for n in dir(cv2.aruco)
         if n.startswith("DICT_") and isinstance(getattr(cv2.aruco, n), int)
     )
 
@@ -115,10 +116,18 @@ def get_dictionary(name):
     names = dictionary_names()
     if not isinstance(name, str) or name not in names:
         examples = ", ".join(
-            n for n in names if n in (
-                "DICT_4X4_50", "DICT_5X5_100", "DICT_6X6_250",
-                "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_36h11",
-                "DICT_APRILTAG_16h5"))
+            n
+            for n in names
+            if n
+            in (
+                "DICT_4X4_50",
+                "DICT_5X5_100",
+                "DICT_6X6_250",
+                "DICT_ARUCO_ORIGINAL",
+                "DICT_APRILTAG_36h11",
+                "DICT_APRILTAG_16h5",
+            )
+        )
         raise ImitationError(
             f"unknown marker dictionary {name!r}: expected an OpenCV aruco "
             f"dictionary name such as {examples} ({len(names)} in all)"
@@ -156,13 +165,15 @@ def marker_texture(dictionary, id, pixels):
     size = d.bytesList.shape[0]
     if not 0 <= int(id) < size:
         raise ImitationError(
-            f"marker id {id} is not in {dictionary} (ids 0..{size - 1})")
+            f"marker id {id} is not in {dictionary} (ids 0..{size - 1})"
+        )
     inner, total = texture_cells(dictionary)
     cell = max(1, int(pixels) // total)
     image = cv2.aruco.generateImageMarker(d, int(id), inner * cell)
     pad = QUIET_ZONE_CELLS * cell
     return cv2.copyMakeBorder(
-        image, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
+        image, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255
+    )
 
 
 def to_grey_uint8(image):
@@ -180,8 +191,8 @@ def to_grey_uint8(image):
         a = a[:, :, 0]
     if not (a.ndim == 2 or (a.ndim == 3 and a.shape[2] in (3, 4))):
         raise ImitationError(
-            f"image must be (H, W), (H, W, 3) or (H, W, 4), got shape "
-            f"{a.shape}")
+            f"image must be (H, W), (H, W, 3) or (H, W, 4), got shape {a.shape}"
+        )
     if a.shape[0] < 2 or a.shape[1] < 2:
         raise ImitationError(f"image is empty (shape {a.shape})")
     if a.dtype == np.uint8:
@@ -192,8 +203,8 @@ def to_grey_uint8(image):
         a = (np.clip(a, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
     else:
         raise ImitationError(
-            f"image dtype must be uint8 (0..255) or float (0..1), got "
-            f"{a.dtype}")
+            f"image dtype must be uint8 (0..255) or float (0..1), got {a.dtype}"
+        )
     if a.ndim == 3:
         code = cv2.COLOR_RGB2GRAY if a.shape[2] == 3 else cv2.COLOR_RGBA2GRAY
         a = cv2.cvtColor(np.ascontiguousarray(a), code)
@@ -202,11 +213,16 @@ def to_grey_uint8(image):
 
 def _check_camera(camera_matrix, dist_coeffs):
     K = np.asarray(camera_matrix, dtype=float)
-    if K.shape != (3, 3) or not np.isfinite(K).all() or K[0, 0] <= 0 \
-            or K[1, 1] <= 0:
+    if (
+        K.shape != (3, 3)
+        or not np.isfinite(K).all()
+        or K[0, 0] <= 0
+        or K[1, 1] <= 0
+    ):
         raise ImitationError(
             f"camera_matrix must be a finite 3x3 matrix with fx, fy > 0, got "
-            f"{np.asarray(camera_matrix).tolist()}")
+            f"{np.asarray(camera_matrix).tolist()}"
+        )
     if dist_coeffs is None:
         D = np.zeros(5)
     else:
@@ -214,7 +230,8 @@ def _check_camera(camera_matrix, dist_coeffs):
         if D.size not in (0, 4, 5, 8, 12, 14) or not np.isfinite(D).all():
             raise ImitationError(
                 f"dist_coeffs must hold 4, 5, 8, 12 or 14 finite numbers "
-                f"(OpenCV's model), got {D.size}")
+                f"(OpenCV's model), got {D.size}"
+            )
         if D.size == 0:
             D = np.zeros(5)
     return K, D
@@ -223,8 +240,7 @@ def _check_camera(camera_matrix, dist_coeffs):
 def marker_object_points(marker_length):
     """(4, 3) corners in the marker frame, OpenCV's order (metres)."""
     h = 0.5 * float(marker_length)
-    return np.array(
-        [[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
 def projection_jacobian(K, R, t, object_points):
@@ -239,12 +255,14 @@ def projection_jacobian(K, R, t, object_points):
         r = R @ c
         x, y, z = r + t
         fx, fy = K[0, 0], K[1, 1]
-        P = np.array([[fx / z, 0.0, -fx * x / z**2],
-                      [0.0, fy / z, -fy * y / z**2]])
-        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]],
-                         [-r[1], r[0], 0.0]])
-        J[2 * i:2 * i + 2, :3] = -P @ skew
-        J[2 * i:2 * i + 2, 3:] = P
+        P = np.array(
+            [[fx / z, 0.0, -fx * x / z**2], [0.0, fy / z, -fy * y / z**2]]
+        )
+        skew = np.array(
+            [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
+        )
+        J[2 * i : 2 * i + 2, :3] = -P @ skew
+        J[2 * i : 2 * i + 2, 3:] = P
     return J
 
 
@@ -271,8 +289,14 @@ class MarkerDetector:
         full_area_px: Apparent area of a fully resolved marker (pixels^2).
     """
 
-    def __init__(self, dictionary, *, edge_refinement=True,
-                 sigma_px=DEFAULT_SIGMA_PX, full_area_px=FULL_AREA_PX):
+    def __init__(
+        self,
+        dictionary,
+        *,
+        edge_refinement=True,
+        sigma_px=DEFAULT_SIGMA_PX,
+        full_area_px=FULL_AREA_PX,
+    ):
         self.dictionary = dictionary
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
@@ -280,7 +304,8 @@ class MarkerDetector:
         params.cornerRefinementMaxIterations = 50
         params.cornerRefinementMinAccuracy = 0.01
         self._detector = cv2.aruco.ArucoDetector(
-            get_dictionary(dictionary), params)
+            get_dictionary(dictionary), params
+        )
         self._inner_cells = texture_cells(dictionary)[0]
         self.edge_refinement = bool(edge_refinement)
         self.sigma_px = float(sigma_px)
@@ -341,8 +366,10 @@ class MarkerDetector:
         flip = np.sum(normal * (0.5 * (p0 + p1) - centre), axis=2) < 0
         normal = np.where(flip[..., None], -normal, normal)  # outward
         # Width of the quad across each side: the border cell's width there.
-        depth = -np.einsum("nkd,njd->nkj", normal, quad) + np.sum(
-            normal * p0, axis=2)[..., None]  # (n, 4 sides, 4 corners)
+        depth = (
+            -np.einsum("nkd,njd->nkj", normal, quad)
+            + np.sum(normal * p0, axis=2)[..., None]
+        )  # (n, 4 sides, 4 corners)
         cell_across = depth.max(axis=2) / self._inner_cells  # (n, 4)
         cell = cell_across.min(axis=1)
         half = np.minimum(3.0, 0.8 * cell_across)  # within the border cell
@@ -350,24 +377,36 @@ class MarkerDetector:
         a = np.linspace(0.05, 0.95, na)
         u = np.linspace(-1.0, 1.0, ns)  # times `half`
         s = u[None, None, :] * half[..., None]  # (n, 4, ns)
-        base = p0[:, :, None, :] + a[None, None, :, None] * (
-            p1 - p0)[:, :, None, :]  # (n, 4, na, 2)
-        pts = base[:, :, :, None, :] + s[:, :, None, :, None] * normal[
-            :, :, None, None, :]  # (n, 4, na, ns, 2)
+        base = (
+            p0[:, :, None, :]
+            + a[None, None, :, None] * (p1 - p0)[:, :, None, :]
+        )  # (n, 4, na, 2)
+        pts = (
+            base[:, :, :, None, :]
+            + s[:, :, None, :, None] * normal[:, :, None, None, :]
+        )  # (n, 4, na, ns, 2)
         # Profiles that would reach the neighbouring sides are not used.
         clear = np.ones(base.shape[:3], dtype=bool)
         for shift in (1, -1):
             n_nb = np.roll(normal, shift, axis=1)
-            p_nb = np.roll(p0, shift, axis=1) if shift == 1 else np.roll(
-                p0, -1, axis=1)
-            dist = -np.einsum("nkd,nkad->nka", n_nb, base) + np.sum(
-                n_nb * p_nb, axis=2)[..., None]
+            p_nb = (
+                np.roll(p0, shift, axis=1)
+                if shift == 1
+                else np.roll(p0, -1, axis=1)
+            )
+            dist = (
+                -np.einsum("nkd,nkad->nka", n_nb, base)
+                + np.sum(n_nb * p_nb, axis=2)[..., None]
+            )
             clear &= dist > 1.5 * half[..., None] + 0.5
         flat = pts.reshape(-1, ns, 2).astype(np.float32)
         prof = cv2.remap(
-            g, np.ascontiguousarray(flat[..., 0]),
-            np.ascontiguousarray(flat[..., 1]), cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_REPLICATE).reshape(n, 4, na, ns)
+            g,
+            np.ascontiguousarray(flat[..., 0]),
+            np.ascontiguousarray(flat[..., 1]),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        ).reshape(n, 4, na, ns)
         grad = np.clip(np.diff(prof, axis=3), 0.0, None)
         w = grad.sum(axis=3)  # (n, 4, na)
         mid = 0.5 * (s[..., 1:] + s[..., :-1])  # (n, 4, ns - 1)
@@ -388,7 +427,8 @@ class MarkerDetector:
         ok &= (np.abs(det) > 1e-3).all(axis=1)
         rhs = c2 - c1
         u1 = (rhs[..., 0] * (-d2[..., 1]) - (-d2[..., 0]) * rhs[..., 1]) / (
-            np.where(np.abs(det) > 1e-3, det, 1.0))
+            np.where(np.abs(det) > 1e-3, det, 1.0)
+        )
         new = c1 + u1[..., None] * d1
         ok &= np.isfinite(new).all(axis=(1, 2)) & (cell >= 1.5)
         return new, ok
@@ -409,17 +449,22 @@ class MarkerDetector:
         """
         obj = marker_object_points(marker_length)
         n, rvecs, tvecs, errors = cv2.solvePnPGeneric(
-            obj, corners.reshape(4, 1, 2), K, D,
-            flags=cv2.SOLVEPNP_IPPE_SQUARE)
+            obj, corners.reshape(4, 1, 2), K, D, flags=cv2.SOLVEPNP_IPPE_SQUARE
+        )
         poses = []
         for k in range(n):
             rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
-            if not (np.isfinite(rvec).all() and np.isfinite(tvec).all()) \
-                    or tvec[2] <= 0:
+            if (
+                not (np.isfinite(rvec).all() and np.isfinite(tvec).all())
+                or tvec[2] <= 0
+            ):
                 continue
             proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-            rms = float(np.sqrt(np.mean(
-                np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))))
+            rms = float(
+                np.sqrt(
+                    np.mean(np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))
+                )
+            )
             X = np.eye(4)
             X[:3, :3] = cv2.Rodrigues(rvec)[0]
             X[:3, 3] = tvec
@@ -431,8 +476,15 @@ class MarkerDetector:
         alternative = poses[1] if len(poses) > 1 else None
         return rvec, tvec, X, rms, alternative
 
-    def detect(self, image, camera_matrix, dist_coeffs, marker_length, *,
-               return_unknown=False):
+    def detect(
+        self,
+        image,
+        camera_matrix,
+        dist_coeffs,
+        marker_length,
+        *,
+        return_unknown=False,
+    ):
         """Detects markers and estimates their poses.
 
         Args:
@@ -453,8 +505,11 @@ class MarkerDetector:
             corners = self.refine_edges(grey, corners)
         out, unknown = [], []
         for marker_id, quad in zip(ids, corners, strict=True):
-            L = lengths.get(int(marker_id)) if isinstance(
-                lengths, dict) else lengths
+            L = (
+                lengths.get(int(marker_id))
+                if isinstance(lengths, dict)
+                else lengths
+            )
             if L is None:
                 unknown.append(int(marker_id))
                 continue
@@ -462,11 +517,9 @@ class MarkerDetector:
             if pose is None:
                 continue
             rvec, tvec, X, rms, alternative = pose
-            d = self._detection(int(marker_id), quad, rvec, tvec, X, rms, L,
-                                K)
+            d = self._detection(int(marker_id), quad, rvec, tvec, X, rms, L, K)
             if alternative is not None:
-                d.alternative_error_px, _, _, d.X_CM_alternative = \
-                    alternative
+                d.alternative_error_px, _, _, d.X_CM_alternative = alternative
             out.append(d)
         out.sort(key=lambda d: d.id)
         return (out, unknown) if return_unknown else out
@@ -483,10 +536,17 @@ class MarkerDetector:
         cov = sigma**2 * np.linalg.inv(info)
         cov = 0.5 * (cov + cov.T)
         return MarkerDetection(
-            id=marker_id, corners=quad.copy(), rvec=rvec, tvec=tvec,
-            X_CM=X, visibility=float(visibility), covariance=cov,
-            reprojection_error_px=rms, area_px=float(area),
-            cos_view_angle=cos_view, marker_length=float(L),
+            id=marker_id,
+            corners=quad.copy(),
+            rvec=rvec,
+            tvec=tvec,
+            X_CM=X,
+            visibility=float(visibility),
+            covariance=cov,
+            reprojection_error_px=rms,
+            area_px=float(area),
+            cos_view_angle=cos_view,
+            marker_length=float(L),
         )
 
 
@@ -508,7 +568,8 @@ def _check_length(value, field):
         ) from None
     if not np.isfinite(L) or L <= 0:
         raise ImitationError(
-            f"{field} must be a positive number (metres), got {value!r}")
+            f"{field} must be a positive number (metres), got {value!r}"
+        )
     return L
 
 
@@ -517,8 +578,9 @@ def _detector(dictionary):
     return MarkerDetector(dictionary)
 
 
-def detect_markers(image, camera_matrix, dist_coeffs, *, dictionary,
-                   marker_length):
+def detect_markers(
+    image, camera_matrix, dist_coeffs, *, dictionary, marker_length
+):
     """Finds the fiducial markers in an image and their poses.
 
     OpenCV aruco detection with sub-pixel corners (corner search plus an
@@ -544,4 +606,5 @@ def detect_markers(image, camera_matrix, dist_coeffs, *, dictionary,
     """
     get_dictionary(dictionary)
     return _detector(dictionary).detect(
-        image, camera_matrix, dist_coeffs, marker_length)
+        image, camera_matrix, dist_coeffs, marker_length
+    )

@@ -58,17 +58,20 @@ class MarkerSet:
                 if not 0 <= i < size:
                     raise ScenarioError(
                         f"marker id {i} of compound {c.name!r} is not in "
-                        f"{self.dictionary} (ids 0..{size - 1})")
+                        f"{self.dictionary} (ids 0..{size - 1})"
+                    )
         missing = set(self.compounds) - set(self.bodies)
         if missing:
             raise ScenarioError(
-                f"marker compounds {sorted(missing)} name no body")
+                f"marker compounds {sorted(missing)} name no body"
+            )
 
     @property
     def lengths(self):
         """mapping marker id -> side of its black square (m)."""
-        return {i: L for c in self.compounds.values()
-                for i, L in c.lengths.items()}
+        return {
+            i: L for c in self.compounds.values() for i, L in c.lengths.items()
+        }
 
     @property
     def owners(self):
@@ -102,8 +105,12 @@ def arm_compounds(model_instance=None, *, first_id=0):
     for k, (name, (half, offset, length)) in enumerate(spec.items()):
         ids = range(first_id + 4 * k, first_id + 4 * k + 4)
         compounds[name] = cuff_compound(
-            name, ids, half_width=half, axial_offset=offset,
-            marker_length=length)
+            name,
+            ids,
+            half_width=half,
+            axial_offset=offset,
+            marker_length=length,
+        )
         bodies[name] = (model_instance, name)
     return compounds, bodies
 
@@ -112,8 +119,9 @@ def top_marker_compound(name, marker_id, *, height, marker_length):
     """One marker lying face up on top of an object, its centre `height`
     (m) above the body origin (the cup: 0.05; the target pad: 0.002)."""
     X = transform(p=[0.0, 0.0, height + 0.5 * PLATE_THICKNESS])
-    return MarkerCompound(name, {int(marker_id): X},
-                          {int(marker_id): float(marker_length)})
+    return MarkerCompound(
+        name, {int(marker_id): X}, {int(marker_id): float(marker_length)}
+    )
 
 
 def write_marker_mesh(folder, dictionary, marker_id, length):
@@ -123,8 +131,9 @@ def write_marker_mesh(folder, dictionary, marker_id, length):
     zone; every other face samples the white quiet zone.
     """
     inner, total = texture_cells(dictionary)
-    image = marker_texture(dictionary, marker_id,
-                           total * TEXTURE_PIXELS_PER_CELL)
+    image = marker_texture(
+        dictionary, marker_id, total * TEXTURE_PIXELS_PER_CELL
+    )
     stem = f"{dictionary}_{marker_id}_{int(round(length * 1e5))}"
     png, mtl, obj = (folder / f"{stem}.{x}" for x in ("png", "mtl", "obj"))
     if obj.exists():
@@ -132,20 +141,40 @@ def write_marker_mesh(folder, dictionary, marker_id, length):
     cv2.imwrite(str(png), image)
     mtl.write_text(
         f"newmtl marker\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\n"
-        f"map_Kd {png.name}\n")
+        f"map_Kd {png.name}\n"
+    )
     h = 0.5 * length * total / inner
     t = PLATE_THICKNESS
-    v = [(-h, -h, 0), (h, -h, 0), (h, h, 0), (-h, h, 0),
-         (-h, -h, -t), (h, -h, -t), (h, h, -t), (-h, h, -t)]
+    v = [
+        (-h, -h, 0),
+        (h, -h, 0),
+        (h, h, 0),
+        (-h, h, 0),
+        (-h, -h, -t),
+        (h, -h, -t),
+        (h, h, -t),
+        (-h, h, -t),
+    ]
     white = 0.5 / total  # inside the quiet zone
     lines = [f"mtllib {mtl.name}", "usemtl marker"]
     lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
     lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", f"vt {white} {white}"]
-    lines += ["vn 0 0 1", "vn 0 0 -1", "vn 1 0 0", "vn -1 0 0", "vn 0 1 0",
-              "vn 0 -1 0"]
+    lines += [
+        "vn 0 0 1",
+        "vn 0 0 -1",
+        "vn 1 0 0",
+        "vn -1 0 0",
+        "vn 0 1 0",
+        "vn 0 -1 0",
+    ]
     lines.append("f 1/1/1 2/2/1 3/3/1 4/4/1")
-    faces = [((8, 7, 6, 5), 2), ((2, 6, 7, 3), 3), ((1, 4, 8, 5), 4),
-             ((4, 3, 7, 8), 5), ((1, 5, 6, 2), 6)]
+    faces = [
+        ((8, 7, 6, 5), 2),
+        ((2, 6, 7, 3), 3),
+        ((1, 4, 8, 5), 4),
+        ((4, 3, 7, 8), 5),
+        ((1, 5, 6, 2), 6),
+    ]
     for f, n in faces:
         lines.append("f " + " ".join(f"{i}/5/{n}" for i in f))
     tmp = obj.with_suffix(".obj.tmp")

@@ -139,11 +139,17 @@ class TrackerState:
         self.markers = {}
         self.last_time = None
         self.joints = {}  # child compound -> recent joint points in parent
-        self.stats = dict(frames=0, frames_dropped=0, unknown_markers=0,
-                          frame_time=None, processing_s=0.0)
+        self.stats = dict(
+            frames=0,
+            frames_dropped=0,
+            unknown_markers=0,
+            frame_time=None,
+            processing_s=0.0,
+        )
 
     def __deepcopy__(self, memo):
         import copy
+
         new = TrackerState.__new__(TrackerState)
         new.filters = {n: copy.copy(f) for n, f in self.filters.items()}
         for f in new.filters.values():
@@ -202,19 +208,33 @@ class CompoundTracker:
             wrist 10 cm off the forearm's end.
     """
 
-    def __init__(self, marker_set, camera_matrix, X_WC, rate, *,
-                 dist_coeffs=None,
-                 acceleration_psd=0.5, min_visibility=0.05, sigma_px=0.3,
-                 position_floor_m=0.002, static_compounds=(), joints=None):
+    def __init__(
+        self,
+        marker_set,
+        camera_matrix,
+        X_WC,
+        rate,
+        *,
+        dist_coeffs=None,
+        acceleration_psd=0.5,
+        min_visibility=0.05,
+        sigma_px=0.3,
+        position_floor_m=0.002,
+        static_compounds=(),
+        joints=None,
+    ):
         self._set = marker_set
         self._joints = dict(joints or {})
         for child, parent in self._joints.items():
-            if child not in marker_set.compounds or \
-                    parent not in marker_set.compounds:
+            if (
+                child not in marker_set.compounds
+                or parent not in marker_set.compounds
+            ):
                 raise ImitationError(
                     f"MarkerTracker: joint {child!r} -> {parent!r} names a "
                     f"compound not in the marker set "
-                    f"({sorted(marker_set.compounds)})")
+                    f"({sorted(marker_set.compounds)})"
+                )
         self._K = np.asarray(camera_matrix, dtype=float)
         self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
         self._X_WC = np.asarray(X_WC, dtype=float)
@@ -222,7 +242,8 @@ class CompoundTracker:
         self._owners = marker_set.owners
         self._lengths = marker_set.lengths
         self._detector = MarkerDetector(
-            marker_set.dictionary, sigma_px=sigma_px)
+            marker_set.dictionary, sigma_px=sigma_px
+        )
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
         self._names = list(marker_set.compounds)
@@ -232,7 +253,8 @@ class CompoundTracker:
         if unknown:
             raise ImitationError(
                 f"MarkerTracker: static compounds {sorted(unknown)} are not "
-                f"in the marker set ({self._names})")
+                f"in the marker set ({self._names})"
+            )
 
     @property
     def names(self):
@@ -259,13 +281,12 @@ class CompoundTracker:
                 visibility=0.0 if last is None else last["visibility"],
                 covariance=None if last is None else last["covariance"],
                 seen=False if last is None else last["seen"],
-                position=f.position, position_covariance=(
-                    f.position_covariance),
+                position=f.position,
+                position_covariance=(f.position_covariance),
                 frames=state.stats["frames"],
                 frames_lost=state.stats.get("lost_" + n, 0),
                 marker_ids=() if last is None else last["marker_ids"],
-                measurement=None if last is None else last.get(
-                    "measurement"),
+                measurement=None if last is None else last.get("measurement"),
             )
         return out
 
@@ -274,8 +295,10 @@ class CompoundTracker:
         """mapping name -> ((3,) position m, (3, 3) covariance m^2) of the
         Kalman filters (zeros and a unit covariance before the first
         sighting)."""
-        return {n: (f.position, f.position_covariance)
-                for n, f in state.filters.items()}
+        return {
+            n: (f.position, f.position_covariance)
+            for n, f in state.filters.items()
+        }
 
     def process(self, state, pixels, t):
         """Processes one image at time t into `state` (a `TrackerState`).
@@ -299,26 +322,35 @@ class CompoundTracker:
             state.stats["frames_dropped"] += 1
         else:
             detections, unknown = self._detector.detect(
-                pixels, self._K, self._D, self._lengths,
-                return_unknown=True)
+                pixels, self._K, self._D, self._lengths, return_unknown=True
+            )
             state.stats["unknown_markers"] += len(unknown)
             for d in detections:
-                observations.append(MarkerObservation(
-                    id=d.id, X_WM=self._choose_pose(state, d, t),
-                    visibility=d.visibility,
-                    covariance=self._to_world(d.covariance)))
+                observations.append(
+                    MarkerObservation(
+                        id=d.id,
+                        X_WM=self._choose_pose(state, d, t),
+                        visibility=d.visibility,
+                        covariance=self._to_world(d.covariance),
+                    )
+                )
         by_id = {d.id: d for d in detections}
         single = {o.id: o for o in observations}
         state.markers = {}
         by_compound, _ = assign_observations(observations, self._owners)
         for n in self._names:
-            self._track_compound(state, n, t, by_compound.get(n, []), by_id,
-                                 single)
+            self._track_compound(
+                state, n, t, by_compound.get(n, []), by_id, single
+            )
         for i, o in single.items():
             if i not in state.markers:  # too poorly seen to be used
                 state.markers[i] = MarkerEstimate(
-                    o.X_WM, o.visibility, o.covariance, X_WM_single=o.X_WM,
-                    used=False)
+                    o.X_WM,
+                    o.visibility,
+                    o.covariance,
+                    X_WM_single=o.X_WM,
+                    used=False,
+                )
         state.markers = dict(sorted(state.markers.items()))
         state.stats["processing_s"] += time.perf_counter() - start
         return state
@@ -326,18 +358,21 @@ class CompoundTracker:
     def _track_compound(self, state, n, t, observations, by_id, single):
         """One compound in one frame: fuse, fit, chain, filter."""
         compound = self._set.compounds[n]
-        estimate = fuse_compound(observations, compound,
-                                 min_visibility=self._min_visibility)
+        estimate = fuse_compound(
+            observations, compound, min_visibility=self._min_visibility
+        )
         last = state.compounds.get(n)
         fit = None
         if estimate is not None:
-            fit = self._fit(state, n, estimate,
-                            [by_id[i] for i in estimate.marker_ids], t)
+            fit = self._fit(
+                state, n, estimate, [by_id[i] for i in estimate.marker_ids], t
+            )
             if fit is not None and fit.rms_px > REJECT_PX:
                 # Corners no pose explains (a marker half hidden): no
                 # measurement this frame rather than a wrong one.
-                state.stats["rejected_" + n] = state.stats.get(
-                    "rejected_" + n, 0) + 1
+                state.stats["rejected_" + n] = (
+                    state.stats.get("rejected_" + n, 0) + 1
+                )
                 estimate = None
         joint = self._joint_prior_world(state, n, t)
         if estimate is None:
@@ -350,12 +385,16 @@ class CompoundTracker:
                 # joint is.
                 measurement = (t, joint[0], joint[1])
                 state.filters[n].update(joint[0], joint[1])
-            state.compounds[n] = dict(last, seen=False, visibility=0.0,
-                                      marker_ids=(), measurement=measurement)
+            state.compounds[n] = dict(
+                last,
+                seen=False,
+                visibility=0.0,
+                marker_ids=(),
+                measurement=measurement,
+            )
             return
         X_WS, covariance = estimate.X_WS, estimate.covariance
-        rms = max(by_id[i].reprojection_error_px
-                  for i in estimate.marker_ids)
+        rms = max(by_id[i].reprojection_error_px for i in estimate.marker_ids)
         if fit is not None:
             X_WS = self._X_WC @ fit.X_CS
             covariance = self._to_world(fit.covariance)
@@ -363,7 +402,8 @@ class CompoundTracker:
         parent = self._joints.get(n)
         if parent is not None and self._parent_seen(state, parent, t):
             point = invert(state.compounds[parent]["X_WS"]) @ np.append(
-                X_WS[:3, 3], 1)
+                X_WS[:3, 3], 1
+            )
             samples = state.joints.setdefault(n, [])
             samples.append(point[:3])
             del samples[:-JOINT_SAMPLES]
@@ -381,20 +421,31 @@ class CompoundTracker:
         for i in estimate.marker_ids:
             o = single[i]
             state.markers[i] = MarkerEstimate(
-                X_WS @ compound.X_SM[i], o.visibility, o.covariance,
-                X_WM_single=o.X_WM)
+                X_WS @ compound.X_SM[i],
+                o.visibility,
+                o.covariance,
+                X_WM_single=o.X_WM,
+            )
         state.filters[n].update(z, R)
         state.compounds[n] = dict(
-            X_WS=X_WS, visibility=estimate.visibility,
-            covariance=covariance, seen=True,
-            marker_ids=estimate.marker_ids, time=t, rms_px=rms,
-            measurement=(t, z, R))
+            X_WS=X_WS,
+            visibility=estimate.visibility,
+            covariance=covariance,
+            seen=True,
+            marker_ids=estimate.marker_ids,
+            time=t,
+            rms_px=rms,
+            measurement=(t, z, R),
+        )
 
     @staticmethod
     def _parent_seen(state, parent, t):
         seen = state.compounds.get(parent)
-        return seen is not None and seen.get("time") == t and bool(
-            seen.get("seen"))
+        return (
+            seen is not None
+            and seen.get("time") == t
+            and bool(seen.get("seen"))
+        )
 
     def _joint_prior_world(self, state, name, t):
         """(position (3,), covariance (3, 3)) in the world of the
@@ -402,8 +453,11 @@ class CompoundTracker:
         parent not seen in this frame, too few samples)."""
         parent = self._joints.get(name)
         samples = state.joints.get(name, [])
-        if parent is None or len(samples) < JOINT_MIN_SAMPLES or \
-                not self._parent_seen(state, parent, t):
+        if (
+            parent is None
+            or len(samples) < JOINT_MIN_SAMPLES
+            or not self._parent_seen(state, parent, t)
+        ):
             return None
         seen = state.compounds[parent]
         point = np.median(np.array(samples), axis=0)
@@ -411,10 +465,17 @@ class CompoundTracker:
         r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
         # joint's own play (and the error of the learned point).
-        A = np.hstack([-np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]],
-                                  [-r[1], r[0], 0]]), np.eye(3)])
+        A = np.hstack(
+            [
+                -np.array(
+                    [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
+                ),
+                np.eye(3),
+            ]
+        )
         P = A @ seen["covariance"] @ A.T + (
-            JOINT_PLAY_M**2 * np.eye(3) + self._floor)
+            JOINT_PLAY_M**2 * np.eye(3) + self._floor
+        )
         return r + X_WP[:3, 3], 0.5 * (P + P.T)
 
     def _joint_prior(self, state, name, t):
@@ -423,8 +484,7 @@ class CompoundTracker:
         if joint is None:
             return None
         R_CW = self._X_WC[:3, :3].T
-        return (R_CW @ (joint[0] - self._X_WC[:3, 3]),
-                R_CW @ joint[1] @ R_CW.T)
+        return (R_CW @ (joint[0] - self._X_WC[:3, 3]), R_CW @ joint[1] @ R_CW.T)
 
     def _to_world(self, covariance):
         """A (6, 6) camera-frame pose covariance in the world frame."""
@@ -463,8 +523,14 @@ class CompoundTracker:
             if d.X_CM_alternative is not None and len(detections) == 1:
                 starts.append(d.X_CM_alternative @ X_MS)
         corners = {d.id: d.corners for d in detections}
-        fits = fit_compound_pose(compound, corners, self._K, self._D, starts,
-                                 sigma_px=self._detector.sigma_px)
+        fits = fit_compound_pose(
+            compound,
+            corners,
+            self._K,
+            self._D,
+            starts,
+            sigma_px=self._detector.sigma_px,
+        )
         if not fits:
             return None
         if len(corners) > 1 and fits[0].rms_px > OUTLIER_PX:
@@ -473,27 +539,45 @@ class CompoundTracker:
             for d in detections:
                 rest = {i: c for i, c in corners.items() if i != d.id}
                 fits += fit_compound_pose(
-                    compound, rest, self._K, self._D, starts,
-                    sigma_px=self._detector.sigma_px)
-            fits.sort(key=lambda f: (f.rms_px > OUTLIER_PX, -len(
-                f.marker_ids), f.rms_px))
+                    compound,
+                    rest,
+                    self._K,
+                    self._D,
+                    starts,
+                    sigma_px=self._detector.sigma_px,
+                )
+            fits.sort(
+                key=lambda f: (
+                    f.rms_px > OUTLIER_PX,
+                    -len(f.marker_ids),
+                    f.rms_px,
+                )
+            )
             fits = [f for f in fits if f.marker_ids == fits[0].marker_ids]
         last = state.compounds.get(name)
         track = state.filters[name]
         joint = self._joint_prior(state, name, t)
-        if len(fits) > 1 and joint is not None and (
-                last is None or t - last.get("time", -np.inf) > HISTORY_S):
+        if (
+            len(fits) > 1
+            and joint is not None
+            and (last is None or t - last.get("time", -np.inf) > HISTORY_S)
+        ):
             p_joint, P_joint = joint
             plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
 
             def off_joint(f):
                 d = f.X_CS[:3, 3] - p_joint
-                return float(d @ np.linalg.solve(
-                    P_joint + f.covariance[3:, 3:], d))
+                return float(
+                    d @ np.linalg.solve(P_joint + f.covariance[3:, 3:], d)
+                )
 
             return min(plausible, key=off_joint)
-        if len(fits) == 1 or last is None or not track.initialized or \
-                t - last.get("time", -np.inf) > HISTORY_S:
+        if (
+            len(fits) == 1
+            or last is None
+            or not track.initialized
+            or t - last.get("time", -np.inf) > HISTORY_S
+        ):
             return fits[0]
         # Seen before: the fit that explains the corners and continues the
         # track best (a body cannot turn over in one frame, nor jump).
@@ -505,16 +589,18 @@ class CompoundTracker:
 
         def surprise(f):
             corners = 2 * 4 * len(f.marker_ids)
-            misfit = corners * (f.rms_px**2 - fits[0].rms_px**2) / sigma**2
+            misfit = corners * (f.rms_px**2 - fits[0].rms_px ** 2) / sigma**2
             d = f.X_CS[:3, 3] - p_pred
             S = P_pred + f.covariance[3:, 3:] + self._floor
             turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
-                TURN_PER_FRAME * np.sqrt(frames))
+                TURN_PER_FRAME * np.sqrt(frames)
+            )
             score = misfit + float(d @ np.linalg.solve(S, d)) + turn**2
             if joint is not None:
                 dj = f.X_CS[:3, 3] - joint[0]
-                score += float(dj @ np.linalg.solve(
-                    joint[1] + f.covariance[3:, 3:], dj))
+                score += float(
+                    dj @ np.linalg.solve(joint[1] + f.covariance[3:, 3:], dj)
+                )
             return score
 
         plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
@@ -530,8 +616,9 @@ class CompoundTracker:
         """
         X = self._X_WC @ detection.X_CM
         if detection.X_CM_alternative is None or (
-                detection.alternative_error_px
-                > detection.reprojection_error_px + AMBIGUITY_PX):
+            detection.alternative_error_px
+            > detection.reprojection_error_px + AMBIGUITY_PX
+        ):
             return X
         name = self._owners.get(detection.id)
         last = state.compounds.get(name)

@@ -102,13 +102,15 @@ def _lstat(path):
 
 def _kind(mode):
     """What a non-folder, non-regular file is, for messages."""
-    for test, name in ((stat.S_ISLNK, "a symbolic link"),
-                       (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISFIFO, "a FIFO"),
-                       (stat.S_ISSOCK, "a socket"),
-                       (stat.S_ISREG, "a file"),
-                       (stat.S_ISDIR, "a folder")):
+    for test, name in (
+        (stat.S_ISLNK, "a symbolic link"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISREG, "a file"),
+        (stat.S_ISDIR, "a folder"),
+    ):
         if test(mode):
             return name
     return "not a regular file"
@@ -151,16 +153,19 @@ def check_output_file(path, overwrite=False, inputs=()):
         if not stat.S_ISREG(st.st_mode):
             raise ImitationError(
                 f"{path} exists and is {_kind(st.st_mode)}, not a regular "
-                f"file; choose another name")
+                f"file; choose another name"
+            )
         if not overwrite:
             raise ImitationError(
-                f"{path} exists; choose another name or pass --overwrite")
+                f"{path} exists; choose another name or pass --overwrite"
+            )
         for source in inputs:
             with contextlib.suppress(OSError):
                 if os.path.samefile(source, path):
                     raise ImitationError(
                         f"{path} is the input {source}; writing the output "
-                        f"there would destroy it, choose another name")
+                        f"there would destroy it, choose another name"
+                    )
     _check_parents(path, "output file")
 
 
@@ -178,7 +183,8 @@ def check_real_folder(path, what="output folder"):
     if st is not None and not stat.S_ISDIR(st.st_mode):
         raise ImitationError(
             f"{what} {path} exists and is {_kind(st.st_mode)}; choose "
-            f"another --out")
+            f"another --out"
+        )
     _check_parents(path, what)
     return st
 
@@ -204,36 +210,49 @@ def check_output_folder(out_dir, overwrite=False, inputs=()):
             entries = os.listdir(out_dir)
         except OSError as e:
             raise ImitationError(
-                f"output folder {out_dir}: {e.strerror}") from None
+                f"output folder {out_dir}: {e.strerror}"
+            ) from None
         if entries and not overwrite:
             raise ImitationError(
                 f"output folder {out_dir} exists and is not empty; choose "
-                f"another --out or pass --overwrite")
+                f"another --out or pass --overwrite"
+            )
         if entries and MARKER not in entries:
             raise ImitationError(
                 f"output folder {out_dir} is not empty and was not written "
                 f"by drake-imitation (it has no {MARKER}); --overwrite "
-                f"replaces only an empty folder or an earlier output")
+                f"replaces only an empty folder or an earlier output"
+            )
         found = _unremovable(out_dir) if entries else None
         if found is not None:
             raise ImitationError(
                 f"output folder {out_dir} holds {found[0]}, which is "
-                f"{_kind(found[1])}; it is not replaced")
+                f"{_kind(found[1])}; it is not replaced"
+            )
     if Path.cwd().resolve().is_relative_to(out_dir.resolve()):
         raise ImitationError(
             f"output folder {out_dir} is the current folder or holds it; "
-            f"choose another --out")
+            f"choose another --out"
+        )
     found = _inputs_inside(out_dir, inputs)
     if found:
         raise ImitationError(
             f"output folder {out_dir} holds the input {found[0]}, which "
-            f"replacing the folder would delete; choose another --out")
+            f"replacing the folder would delete; choose another --out"
+        )
 
 
 def _write_marker(folder):
-    (folder / MARKER).write_text(json.dumps(
-        {"written_by": "drake-imitation", "pid": os.getpid(),
-         "host": socket.gethostname()}) + "\n")
+    (folder / MARKER).write_text(
+        json.dumps(
+            {
+                "written_by": "drake-imitation",
+                "pid": os.getpid(),
+                "host": socket.gethostname(),
+            }
+        )
+        + "\n"
+    )
 
 
 def _owner_is_gone(folder):
@@ -263,8 +282,11 @@ def _remove_stale_temporaries(out_dir):
             if not entry.name.startswith(prefix):
                 continue
             st = _lstat(entry)
-            if st is not None and stat.S_ISDIR(st.st_mode) and (
-                    _owner_is_gone(entry)):
+            if (
+                st is not None
+                and stat.S_ISDIR(st.st_mode)
+                and (_owner_is_gone(entry))
+            ):
                 _remove_tree(entry)
 
 
@@ -275,8 +297,9 @@ def _unremovable(folder):
         for name in dirs + files:
             path = os.path.join(root, name)
             mode = os.lstat(path).st_mode
-            if not (stat.S_ISDIR(mode) or stat.S_ISREG(mode)
-                    or stat.S_ISLNK(mode)):
+            if not (
+                stat.S_ISDIR(mode) or stat.S_ISREG(mode) or stat.S_ISLNK(mode)
+            ):
                 return path, mode
     return None
 
@@ -288,7 +311,8 @@ def _remove_tree(folder):
     found = _unremovable(folder)
     if found is not None:
         raise ImitationError(
-            f"{found[0]} is {_kind(found[1])}; {folder} is not removed")
+            f"{found[0]} is {_kind(found[1])}; {folder} is not removed"
+        )
     shutil.rmtree(folder)
 
 
@@ -312,8 +336,11 @@ def output_folder(out_dir, overwrite=False, inputs=()):
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         _remove_stale_temporaries(out_dir)
-        work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}{TEMPORARY}.",
-                                     dir=out_dir.parent))
+        work = Path(
+            tempfile.mkdtemp(
+                prefix=f".{out_dir.name}{TEMPORARY}.", dir=out_dir.parent
+            )
+        )
     except OSError as e:
         raise ImitationError(
             f"cannot create output folder {out_dir}: {e.strerror or e}"
@@ -327,7 +354,8 @@ def output_folder(out_dir, overwrite=False, inputs=()):
             old = None
             if _lstat(out_dir) is not None:
                 old = out_dir.parent / (
-                    f".{out_dir.name}{TEMPORARY}.old.{secrets.token_hex(4)}")
+                    f".{out_dir.name}{TEMPORARY}.old.{secrets.token_hex(4)}"
+                )
                 out_dir.rename(old)
             work.rename(out_dir)
             if old is not None:

@@ -44,15 +44,19 @@ def write_npz(path, kind, version, arrays):
 def _array_bytes(member, path):
     """The size of the array a `.npy` member declares, from its header."""
     version = np.lib.format.read_magic(member)
-    readers = {(1, 0): np.lib.format.read_array_header_1_0,
-               (2, 0): np.lib.format.read_array_header_2_0}
+    readers = {
+        (1, 0): np.lib.format.read_array_header_1_0,
+        (2, 0): np.lib.format.read_array_header_2_0,
+    }
     if version not in readers:
         raise ModelFileError(
-            f"{path}: .npy format version {version} is not supported")
+            f"{path}: .npy format version {version} is not supported"
+        )
     shape, _, dtype = readers[version](member, max_header_size=_MAX_HEADER)
     if dtype.hasobject:
         raise ModelFileError(
-            f"{path}: holds Python objects (pickled data is never loaded)")
+            f"{path}: holds Python objects (pickled data is never loaded)"
+        )
     return math.prod(shape) * dtype.itemsize
 
 
@@ -63,19 +67,22 @@ def _read_members(path):
         infos = archive.infolist()
         if len(infos) > MAX_MEMBERS:
             raise ModelFileError(
-                f"{path}: {len(infos)} members; at most {MAX_MEMBERS}")
+                f"{path}: {len(infos)} members; at most {MAX_MEMBERS}"
+            )
         for info in infos:
             name = info.filename
             if info.is_dir() or not name.endswith(".npy"):
                 raise ModelFileError(
-                    f"{path}: member {name!r} is not a .npy array")
+                    f"{path}: member {name!r} is not a .npy array"
+                )
             key = name[: -len(".npy")]
             if key in arrays:
                 raise ModelFileError(f"{path}: member {name!r} appears twice")
             if info.file_size > MAX_ARRAY_BYTES + _MAX_HEADER:
                 raise ModelFileError(
                     f"{path}: member {name!r} unpacks to {info.file_size} "
-                    f"bytes; at most {MAX_ARRAY_BYTES}")
+                    f"bytes; at most {MAX_ARRAY_BYTES}"
+                )
             with archive.open(info) as member:
                 size = _array_bytes(member, path)
             total += size
@@ -83,10 +90,12 @@ def _read_members(path):
                 raise ModelFileError(
                     f"{path}: member {name!r} declares {size} bytes "
                     f"({total} in all); at most {MAX_ARRAY_BYTES} per array"
-                    f" and {MAX_TOTAL_BYTES} per file")
+                    f" and {MAX_TOTAL_BYTES} per file"
+                )
             with archive.open(info) as member:
                 arrays[key] = np.lib.format.read_array(
-                    member, allow_pickle=False, max_header_size=_MAX_HEADER)
+                    member, allow_pickle=False, max_header_size=_MAX_HEADER
+                )
     return arrays
 
 
@@ -116,8 +125,15 @@ def read_npz(path, kind, version):
         )
     try:
         arrays = _read_members(path)
-    except (OSError, ValueError, EOFError, KeyError, NotImplementedError,
-            zipfile.BadZipFile, zlib.error) as e:
+    except (
+        OSError,
+        ValueError,
+        EOFError,
+        KeyError,
+        NotImplementedError,
+        zipfile.BadZipFile,
+        zlib.error,
+    ) as e:
         if isinstance(e, ModelFileError):
             raise
         raise ModelFileError(

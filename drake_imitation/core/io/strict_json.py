@@ -30,11 +30,17 @@ def jsonable(value):
 def non_finite(value, path=""):
     """The dotted paths of every non-finite float in `value`."""
     if isinstance(value, dict):
-        return [p for k, v in value.items()
-                for p in non_finite(v, f"{path}.{k}" if path else str(k))]
+        return [
+            p
+            for k, v in value.items()
+            for p in non_finite(v, f"{path}.{k}" if path else str(k))
+        ]
     if isinstance(value, list | tuple | np.ndarray):
-        return [p for i, v in enumerate(value)
-                for p in non_finite(v, f"{path}[{i}]")]
+        return [
+            p
+            for i, v in enumerate(value)
+            for p in non_finite(v, f"{path}[{i}]")
+        ]
     if isinstance(value, float | np.floating) and not math.isfinite(value):
         return [path]
     return []

@@ -43,8 +43,16 @@ class SearchResult:
     rejected: int
 
 
-def astar(start, successors, heuristic, is_goal, *, edge_valid=None,
-          budget_s=None, on_expand=None):
+def astar(
+    start,
+    successors,
+    heuristic,
+    is_goal,
+    *,
+    edge_valid=None,
+    budget_s=None,
+    on_expand=None,
+):
     """The cheapest path from `start` to any goal node.
 
     Args:
@@ -82,8 +90,11 @@ def astar(start, successors, heuristic, is_goal, *, edge_valid=None,
         _, _, g, node, parent = heapq.heappop(frontier)
         if node in parents:
             continue
-        if parent is not None and edge_valid is not None and not edge_valid(
-                parent, node):
+        if (
+            parent is not None
+            and edge_valid is not None
+            and not edge_valid(parent, node)
+        ):
             rejected += 1
             continue
         parents[node], costs[node] = parent, g
@@ -94,8 +105,9 @@ def astar(start, successors, heuristic, is_goal, *, edge_valid=None,
             path = [node]
             while parents[path[-1]] is not None:
                 path.append(parents[path[-1]])
-            return SearchResult(path=path[::-1], cost=g, expanded=expanded,
-                                rejected=rejected)
+            return SearchResult(
+                path=path[::-1], cost=g, expanded=expanded, rejected=rejected
+            )
         for neighbour, edge_cost in successors(node):
             if neighbour in parents:
                 continue
@@ -105,9 +117,16 @@ def astar(start, successors, heuristic, is_goal, *, edge_valid=None,
                     f"{edge_cost!r}; A* needs costs >= 0"
                 )
             g_next = g + edge_cost
-            heapq.heappush(frontier, (
-                g_next + heuristic(neighbour), next(tie), g_next, neighbour,
-                node))
+            heapq.heappush(
+                frontier,
+                (
+                    g_next + heuristic(neighbour),
+                    next(tie),
+                    g_next,
+                    neighbour,
+                    node,
+                ),
+            )
     raise NoPathError(
         f"no path: the search exhausted the graph ({expanded} nodes "
         f"expanded, {rejected} edges invalid)"

@@ -96,8 +96,9 @@ def mahalanobis_cost(q, mean, information):
     return np.einsum("...i,ij,...j->...", e, information, e)
 
 
-def combined_gaussians(policy, kinematics, q0, objects, times, *,
-                       grasp_reach=0.03):
+def combined_gaussians(
+    policy, kinematics, q0, objects, times, *, grasp_reach=0.03
+):
     """q_hat(t), Sigma_hat(t) of Eq. 15-16 along the obstacle-free rollout.
 
     Args:
@@ -119,19 +120,32 @@ def combined_gaussians(policy, kinematics, q0, objects, times, *,
     names = policy.relation_names
     missing = [n for n in names if n not in objects]
     if missing:
-        raise ImitationError(f"objects lack {missing}; the task model "
-                             f"relates the end effector to {list(names)}")
-    positions = np.array([np.asarray(objects[n], dtype=float) for n in names]
-                         ).reshape(len(names), 3)
+        raise ImitationError(
+            f"objects lack {missing}; the task model "
+            f"relates the end effector to {list(names)}"
+        )
+    positions = np.array(
+        [np.asarray(objects[n], dtype=float) for n in names]
+    ).reshape(len(names), 3)
     held = np.zeros(len(names), dtype=bool)
     offsets = np.zeros((len(names), 3))
     q = np.array(q0, dtype=float)
     if q.shape != (policy.num_positions,):
-        raise ImitationError(f"q0 must have shape ({policy.num_positions},)"
-                             f", got {q.shape}")
+        raise ImitationError(
+            f"q0 must have shape ({policy.num_positions},), got {q.shape}"
+        )
     closed = False
-    out = {k: [] for k in ("mean", "information", "end_effector",
-                           "jacobian", "gripper", "held")}
+    out = {
+        k: []
+        for k in (
+            "mean",
+            "information",
+            "end_effector",
+            "jacobian",
+            "gripper",
+            "held",
+        )
+    }
     for i, t in enumerate(times):
         x_E, J = kinematics.position(q), kinematics.jacobian(q)
         command = policy.targets(t)["gripper"]
@@ -143,26 +157,37 @@ def combined_gaussians(policy, kinematics, q0, objects, times, *,
             held = np.zeros_like(held)
         closed = now_closed
         positions[held] = x_E + offsets[held]
-        for key, value in (("mean", q), ("end_effector", x_E),
-                           ("jacobian", J), ("held", held.copy()),
-                           ("gripper", np.nan if command is None else
-                            command)):
+        for key, value in (
+            ("mean", q),
+            ("end_effector", x_E),
+            ("jacobian", J),
+            ("held", held.copy()),
+            ("gripper", np.nan if command is None else command),
+        ):
             out[key].append(value)
         if i + 1 < len(times):
             # Sigma_hat(t + 1) belongs to the layer of q_hat(t + 1).
             q, sigma, _ = policy.step(
-                times[i + 1], q, x_E, J, positions, attached=held,
-                dt=times[i + 1] - t)
+                times[i + 1],
+                q,
+                x_E,
+                J,
+                positions,
+                attached=held,
+                dt=times[i + 1] - t,
+            )
             out["information"].append(np.linalg.inv(sigma))
     # The start layer is fixed; it takes the first step's information.
     info = out["information"][:1] + out["information"]
     return TaskGaussians(
-        time=times, mean=np.array(out["mean"]),
+        time=times,
+        mean=np.array(out["mean"]),
         information=0.5 * (np.array(info) + np.transpose(info, (0, 2, 1))),
         end_effector=np.array(out["end_effector"]),
         jacobian=np.array(out["jacobian"]),
         gripper=np.array(out["gripper"], dtype=float),
-        held=np.array(out["held"]))
+        held=np.array(out["held"]),
+    )
 
 
 @dataclasses.dataclass
@@ -203,30 +228,40 @@ class PlannerSettings:
 
     def validate(self):
         """Raises ImitationError naming the first setting out of range."""
-        for name in ("narrow_sigma", "connect_radius", "smoothness_sigma",
-                     "budget_s", "pin_radius"):
+        for name in (
+            "narrow_sigma",
+            "connect_radius",
+            "smoothness_sigma",
+            "budget_s",
+            "pin_radius",
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ImitationError(
-                    f"planner setting {name} must be > 0, got {value!r}")
+                    f"planner setting {name} must be > 0, got {value!r}"
+                )
         for name in ("narrow_samples", "wide_samples", "seed"):
             if int(getattr(self, name)) < 0:
-                raise ImitationError(
-                    f"planner setting {name} must be >= 0")
+                raise ImitationError(f"planner setting {name} must be >= 0")
         extent = np.asarray(self.wide_extent, dtype=float)
         if extent.shape != (3,) or np.any(extent < 0):
             raise ImitationError(
-                "planner setting wide_extent must be 3 values >= 0")
+                "planner setting wide_extent must be 3 values >= 0"
+            )
 
     def offsets(self):
         """(K + 1, 3) end-effector offsets, row 0 the zero offset."""
         rng = np.random.default_rng(self.seed)
         extent = np.asarray(self.wide_extent, dtype=float)
-        return np.vstack([
-            np.zeros((1, 3)),
-            rng.normal(0.0, self.narrow_sigma, (int(self.narrow_samples), 3)),
-            rng.uniform(-extent, extent, (int(self.wide_samples), 3)),
-        ])
+        return np.vstack(
+            [
+                np.zeros((1, 3)),
+                rng.normal(
+                    0.0, self.narrow_sigma, (int(self.narrow_samples), 3)
+                ),
+                rng.uniform(-extent, extent, (int(self.wide_samples), 3)),
+            ]
+        )
 
 
 @dataclasses.dataclass
@@ -271,16 +306,25 @@ class LayeredRoadmap:
             most velocity_limit * dt per joint.
     """
 
-    def __init__(self, gaussians, settings, *, position_lower_limits,
-                 position_upper_limits, velocity_limits):
+    def __init__(
+        self,
+        gaussians,
+        settings,
+        *,
+        position_lower_limits,
+        position_upper_limits,
+        velocity_limits,
+    ):
         self.gaussians = gaussians
         self.settings = settings
         self.offsets = settings.offsets()
         tree = cKDTree(self.offsets)
         self.neighbours = [
             np.asarray(sorted(n), dtype=int)
-            for n in tree.query_ball_point(self.offsets,
-                                           settings.connect_radius)]
+            for n in tree.query_ball_point(
+                self.offsets, settings.connect_radius
+            )
+        ]
         self._lower = np.asarray(position_lower_limits, dtype=float)
         self._upper = np.asarray(position_upper_limits, dtype=float)
         self._velocity = np.asarray(velocity_limits, dtype=float)
@@ -297,8 +341,10 @@ class LayeredRoadmap:
             P = damped_least_squares(g.jacobian[t], self.settings.damping)
             q = g.mean[t] + self.offsets @ P.T
             q = np.clip(q, self._lower, self._upper)
-            self._layers[t] = (q, mahalanobis_cost(
-                q, g.mean[t], g.information[t]))
+            self._layers[t] = (
+                q,
+                mahalanobis_cost(q, g.mean[t], g.information[t]),
+            )
         return self._layers[t]
 
     def step_reach(self, t):
@@ -307,9 +353,17 @@ class LayeredRoadmap:
         return self._velocity * dt
 
 
-def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
-                position_upper_limits, velocity_limits, obstacles=(),
-                on_progress=None):
+def plan_global(
+    gaussians,
+    checker,
+    settings=None,
+    *,
+    position_lower_limits,
+    position_upper_limits,
+    velocity_limits,
+    obstacles=(),
+    on_progress=None,
+):
     """The most likely sequence q_1..T (Eq. 19) by A* on a layered roadmap.
 
     Args:
@@ -336,15 +390,19 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
     start_s = time.perf_counter()
     checks0 = (checker.config_checks, checker.edge_checks)
     roadmap = LayeredRoadmap(
-        gaussians, settings, position_lower_limits=position_lower_limits,
+        gaussians,
+        settings,
+        position_lower_limits=position_lower_limits,
         position_upper_limits=position_upper_limits,
-        velocity_limits=velocity_limits)
+        velocity_limits=velocity_limits,
+    )
     T = roadmap.num_layers - 1
     carrying = gaussians.carrying
     q_start = gaussians.mean[0]
     if not checker.config_free(q_start, bool(carrying[0])):
         raise PlanningError(
-            "the start configuration is in collision with an obstacle")
+            "the start configuration is in collision with an obstacle"
+        )
     params = np.asarray(obstacles, dtype=float).reshape(-1, 3)
 
     def obstacle_cost(q, t):
@@ -353,10 +411,14 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
         if not len(params):
             return 0.0
         cost = 0.0
-        for d, (alpha, beta, scale) in zip(checker.obstacle_distances(
-                q, bool(carrying[t])), params, strict=True):
+        for d, (alpha, beta, scale) in zip(
+            checker.obstacle_distances(q, bool(carrying[t])),
+            params,
+            strict=True,
+        ):
             displacement, variance = clearance_constraint(
-                d, _UNIT, alpha, beta, scale)
+                d, _UNIT, alpha, beta, scale
+            )
             cost += float(displacement @ displacement) / variance
         return cost
 
@@ -382,10 +444,11 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
                 f"no collision-free configuration near the task at "
                 f"t = {gaussians.time[t]:.2f} s (layer {t} of {T}): the goal "
                 f"is unreachable there; widen the planner's samples or move "
-                f"the obstacle")
+                f"the obstacle"
+            )
     ahead = np.concatenate([np.cumsum(least[::-1])[::-1][1:], [0.0]])
     step_q = np.diff(gaussians.mean, axis=0)
-    smooth_var = settings.smoothness_sigma ** 2
+    smooth_var = settings.smoothness_sigma**2
     node_cost = {}
 
     def cost_of(t, k):
@@ -415,7 +478,8 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
         q_a = roadmap.layer(a[0])[0][a[1]]
         q_b = roadmap.layer(b[0])[0][b[1]]
         return checker.edge_free(
-            q_a, q_b, bool(carrying[a[0]] or carrying[b[0]]))
+            q_a, q_b, bool(carrying[a[0]] or carrying[b[0]])
+        )
 
     reached = [0]
 
@@ -429,33 +493,52 @@ def plan_global(gaussians, checker, settings=None, *, position_lower_limits,
         raise PlanningError(
             f"the planning budget of {settings.budget_s:g} s ran out while "
             f"sampling the roadmap; raise budget_s "
-            f"(reproduction.planner.budget_s in a scenario)")
+            f"(reproduction.planner.budget_s in a scenario)"
+        )
     try:
         result = astar(
-            (0, 0), successors, lambda node: ahead[node[0]],
-            lambda node: node[0] == T, edge_valid=edge_valid,
-            budget_s=remaining, on_expand=on_expand)
+            (0, 0),
+            successors,
+            lambda node: ahead[node[0]],
+            lambda node: node[0] == T,
+            edge_valid=edge_valid,
+            budget_s=remaining,
+            on_expand=on_expand,
+        )
     except BudgetExceededError as e:
         raise PlanningError(
             f"global planning: {e}; reached layer {reached[0]} of {T}; raise "
             f"budget_s (reproduction.planner.budget_s in a scenario) or "
-            f"widen the samples") from None
+            f"widen the samples"
+        ) from None
     except NoPathError as e:
         raise PlanningError(
             f"global planning: {e}; reached layer {reached[0]} of {T} "
-            f"(t = {gaussians.time[reached[0]]:.2f} s)") from None
+            f"(t = {gaussians.time[reached[0]]:.2f} s)"
+        ) from None
     ks = np.array([k for _, k in result.path])
     q = np.array([roadmap.layer(t)[0][k] for t, k in result.path])
     eq20 = float(sum(roadmap.layer(t)[1][k] for t, k in result.path[1:]))
     return GlobalPlan(
-        time=gaussians.time.copy(), q=q, offsets=ks, cost=result.cost,
-        eq20_cost=eq20, expanded=result.expanded,
+        time=gaussians.time.copy(),
+        q=q,
+        offsets=ks,
+        cost=result.cost,
+        eq20_cost=eq20,
+        expanded=result.expanded,
         planning_s=time.perf_counter() - start_s,
         collision_checks=checker.config_checks - checks0[0],
-        edge_checks=checker.edge_checks - checks0[1])
+        edge_checks=checker.edge_checks - checks0[1],
+    )
 
 
 __all__ = [
-    "GlobalPlan", "LayeredRoadmap", "PlannerSettings", "PlanningError",
-    "TaskGaussians", "combined_gaussians", "mahalanobis_cost", "plan_global",
+    "GlobalPlan",
+    "LayeredRoadmap",
+    "PlannerSettings",
+    "PlanningError",
+    "TaskGaussians",
+    "combined_gaussians",
+    "mahalanobis_cost",
+    "plan_global",
 ]

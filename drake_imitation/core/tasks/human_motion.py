@@ -51,8 +51,17 @@ _SEGMENTS = (
 
 
 def pick_and_place_motion(
-    rng, *, home, grasp, place, duration, speed_variation=0.3,
-    path_deviation=0.01, lift_height=0.12, approach_height=0.08, rate=100.0,
+    rng,
+    *,
+    home,
+    grasp,
+    place,
+    duration,
+    speed_variation=0.3,
+    path_deviation=0.01,
+    lift_height=0.12,
+    approach_height=0.08,
+    rate=100.0,
 ):
     """Plans one human-like pick-and-place hand motion.
 
@@ -72,13 +81,21 @@ def pick_and_place_motion(
     Returns:
         A `HandMotion`.
     """
-    home, grasp, place = (np.asarray(p, dtype=float)
-                          for p in (home, grasp, place))
+    home, grasp, place = (
+        np.asarray(p, dtype=float) for p in (home, grasp, place)
+    )
     up = np.array([0.0, 0.0, 1.0])
     waypoints = [
-        home, grasp + approach_height * up, grasp, grasp,
-        grasp + lift_height * up, place + lift_height * up, place, place,
-        place + approach_height * up, home,
+        home,
+        grasp + approach_height * up,
+        grasp,
+        grasp,
+        grasp + lift_height * up,
+        place + lift_height * up,
+        place,
+        place,
+        place + approach_height * up,
+        home,
     ]
     shares = np.array([s for _, s, _ in _SEGMENTS])
     shares = shares * rng.uniform(0.8, 1.25, size=len(shares))
@@ -97,10 +114,12 @@ def pick_and_place_motion(
         tau = (time[inside] - t0) / (t1 - t0)
         warped = tau ** np.exp(rng.uniform(-speed_variation, speed_variation))
         s = minimum_jerk(warped)[:, None]
-        offset = bow * rng.normal(0.0, path_deviation) * _sideways(
-            rng, end - start)
-        hand[inside] = start + s * (end - start) + np.sin(
-            np.pi * tau)[:, None] * offset
+        offset = (
+            bow * rng.normal(0.0, path_deviation) * _sideways(rng, end - start)
+        )
+        hand[inside] = (
+            start + s * (end - start) + np.sin(np.pi * tau)[:, None] * offset
+        )
         if name == "close":
             gripper[time >= 0.5 * (t0 + t1)] = 1.0
         if name == "open":
@@ -119,8 +138,16 @@ def _sideways(rng, direction):
 
 
 def wiping_motion(
-    rng, *, home, board, strokes, duration, sponge_radius,
-    approach_distance=0.08, speed_variation=0.3, path_deviation=0.01,
+    rng,
+    *,
+    home,
+    board,
+    strokes,
+    duration,
+    sponge_radius,
+    approach_distance=0.08,
+    speed_variation=0.3,
+    path_deviation=0.01,
     rate=100.0,
 ):
     """Plans one human-like wipe of a board in a zig-zag.
@@ -156,8 +183,11 @@ def wiping_motion(
     mv = min(sponge_radius / board.height, 0.5)
     us = np.linspace(mu, 1.0 - mu, legs)
     r = sponge_radius
-    waypoints = [home, board.point(us[0], mv, r + approach_distance),
-                 board.point(us[0], mv, r)]
+    waypoints = [
+        home,
+        board.point(us[0], mv, r + approach_distance),
+        board.point(us[0], mv, r),
+    ]
     segments = [("reach", 1.5, 1.0), ("touch", 0.5, 0.0)]
     v = mv
     for k, u in enumerate(us):
@@ -187,6 +217,7 @@ def wiping_motion(
             side -= side.dot(NORMAL) * NORMAL
             side /= max(np.linalg.norm(side), 1e-12)
         offset = bow * rng.normal(0.0, path_deviation) * side
-        hand[inside] = start + s * (end - start) + np.sin(
-            np.pi * tau)[:, None] * offset
+        hand[inside] = (
+            start + s * (end - start) + np.sin(np.pi * tau)[:, None] * offset
+        )
     return HandMotion(time=time, hand=hand, gripper=np.zeros(len(time)))

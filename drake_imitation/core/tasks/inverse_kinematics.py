@@ -13,8 +13,15 @@ from drake_imitation.errors import ImitationError
 
 
 def solve_path(
-    kinematics, positions, q_start, *, posture=None, position_tolerance=1e-3,
-    posture_variance=0.5, damping=0.05, iterations=20,
+    kinematics,
+    positions,
+    q_start,
+    *,
+    posture=None,
+    position_tolerance=1e-3,
+    posture_variance=0.5,
+    damping=0.05,
+    iterations=20,
 ):
     """Joint configurations that put the end effector on `positions`.
 
@@ -51,8 +58,12 @@ def solve_path(
             if np.linalg.norm(error) < 0.1 * position_tolerance:
                 break
             terms = [
-                task_information(kinematics.jacobian(q), precision,
-                                 precision * error, damping),
+                task_information(
+                    kinematics.jacobian(q),
+                    precision,
+                    precision * error,
+                    damping,
+                ),
                 (np.diag(joint_precision), joint_precision * (posture - q)),
             ]
             step, _ = fuse(terms)

@@ -36,28 +36,31 @@ class Board:
     def __post_init__(self):
         c = np.asarray(self.center, dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise ImitationError(f"board center must be 3 finite numbers, "
-                                 f"got {self.center!r}")
+            raise ImitationError(
+                f"board center must be 3 finite numbers, got {self.center!r}"
+            )
         for name in ("width", "height"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
-                raise ImitationError(
-                    f"board {name} must be > 0, got {value!r}")
+                raise ImitationError(f"board {name} must be > 0, got {value!r}")
         object.__setattr__(self, "center", tuple(c))
 
     def point(self, u, v, offset=0.0):
         """World point at board coordinates (u, v) in [0, 1]^2 (0, 0 the
         bottom-left corner), `offset` metres out of the surface."""
         u, v = np.asarray(u, float), np.asarray(v, float)
-        return (np.asarray(self.center)
-                + ((u - 0.5) * self.width)[..., None] * _U
-                + ((v - 0.5) * self.height)[..., None] * _V
-                + np.asarray(offset, float)[..., None] * NORMAL)
+        return (
+            np.asarray(self.center)
+            + ((u - 0.5) * self.width)[..., None] * _U
+            + ((v - 0.5) * self.height)[..., None] * _V
+            + np.asarray(offset, float)[..., None] * NORMAL
+        )
 
     def corners(self):
         """(4, 3): bottom-left, bottom-right, top-right, top-left."""
-        return self.point(np.array([0.0, 1.0, 1.0, 0.0]),
-                          np.array([0.0, 0.0, 1.0, 1.0]))
+        return self.point(
+            np.array([0.0, 1.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0, 1.0])
+        )
 
     def coordinates(self, points):
         """Board coordinates of world points: (u, v) in metres from the
@@ -80,25 +83,28 @@ class Board:
         c = np.asarray(corners, dtype=float)
         if c.shape != (4, 3) or not np.all(np.isfinite(c)):
             raise ImitationError(
-                f"board corners must be 4 finite 3-vectors, got shape "
-                f"{c.shape}")
+                f"board corners must be 4 finite 3-vectors, got shape {c.shape}"
+            )
         plane = np.abs((c - c.mean(axis=0)) @ NORMAL)
         if plane.max() > tolerance:
             raise ImitationError(
                 f"board corners are not planar: corner {int(plane.argmax())} "
-                f"is {plane.max():.3f} m off the board plane (x = const)")
+                f"is {plane.max():.3f} m off the board plane (x = const)"
+            )
         width = (c[1] - c[0]) @ _U
         height = (c[3] - c[0]) @ _V
         if width <= 0 or height <= 0:
             raise ImitationError(
                 "board corners are out of order: expected bottom-left, "
-                "bottom-right, top-right, top-left as seen from -x")
+                "bottom-right, top-right, top-left as seen from -x"
+            )
         board = Board(tuple(c.mean(axis=0)), float(width), float(height))
         error = np.linalg.norm(board.corners() - c, axis=1)
         if error.max() > tolerance:
             raise ImitationError(
                 f"board corners do not form a rectangle: corner "
-                f"{int(error.argmax())} is {error.max():.3f} m off")
+                f"{int(error.argmax())} is {error.max():.3f} m off"
+            )
         return board
 
 

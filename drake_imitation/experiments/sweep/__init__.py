@@ -54,8 +54,21 @@ from drake_imitation.experiments.sweep.settings import (
 )
 
 __all__ = [
-    "MANIFEST_FILE", "RESULTS_FILE", "TIMING_COLUMNS", "TRIALS_DIR",
-    "ResultsTable", "Setting", "SweepSummary", "Trial", "coerce_value",
-    "expand_grid", "parse_set_option", "read_results", "read_scenario_yaml",
-    "resolve_setting", "run_sweep", "run_trial", "trial_id",
+    "MANIFEST_FILE",
+    "RESULTS_FILE",
+    "TIMING_COLUMNS",
+    "TRIALS_DIR",
+    "ResultsTable",
+    "Setting",
+    "SweepSummary",
+    "Trial",
+    "coerce_value",
+    "expand_grid",
+    "parse_set_option",
+    "read_results",
+    "read_scenario_yaml",
+    "resolve_setting",
+    "run_sweep",
+    "run_trial",
+    "trial_id",
 ]

@@ -2,8 +2,6 @@
 a timeout, and one future per trial, a lost worker's trial rescheduled
 until Dask gives up on it."""
 
-
-
 from drake_imitation.errors import ImitationError
 from drake_imitation.experiments.sweep.grid import error_text
 
@@ -21,21 +19,24 @@ def connect_dask(address):
     except ImportError:
         raise ImitationError(
             "--dask needs dask.distributed: pip install "
-            "'drake-imitation[sweep]'") from None
+            "'drake-imitation[sweep]'"
+        ) from None
     try:
-        client = Client(address, timeout=DASK_CONNECT_TIMEOUT_S,
-                        set_as_default=False)
+        client = Client(
+            address, timeout=DASK_CONNECT_TIMEOUT_S, set_as_default=False
+        )
     except (OSError, ValueError, TimeoutError) as e:
         raise ImitationError(
-            f"--dask {address}: cannot reach a Dask scheduler: "
-            f"{error_text(e)}") from None
+            f"--dask {address}: cannot reach a Dask scheduler: {error_text(e)}"
+        ) from None
     try:
         client.wait_for_workers(1, timeout=DASK_WORKER_TIMEOUT_S)
     except (OSError, TimeoutError):
         client.close()
         raise ImitationError(
             f"--dask {address}: the scheduler has no worker (waited "
-            f"{DASK_WORKER_TIMEOUT_S:g} s)") from None
+            f"{DASK_WORKER_TIMEOUT_S:g} s)"
+        ) from None
     return client
 
 
@@ -48,8 +49,10 @@ def run_dask(client, specs, trial_function, record):
     """
     from distributed import as_completed
 
-    futures = {client.submit(trial_function, spec, key=f"trial-{tid}",
-                             pure=False): tid for tid, spec in specs.items()}
+    futures = {
+        client.submit(trial_function, spec, key=f"trial-{tid}", pure=False): tid
+        for tid, spec in specs.items()
+    }
     try:
         for future in as_completed(futures, loop=client.loop):
             tid = futures[future]

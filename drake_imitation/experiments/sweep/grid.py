@@ -54,9 +54,14 @@ def expand_grid(settings, seeds, raw, path):
         overrides = tuple(zip(keys, combination, strict=True))
         base_seed = scenario_from_data(raw, path, overrides).demonstration.seed
         for k in range(seeds):
-            trials.append(Trial(
-                trial_id=trial_id(overrides, base_seed + k),
-                overrides=overrides, seed_offset=k, seed=base_seed + k))
+            trials.append(
+                Trial(
+                    trial_id=trial_id(overrides, base_seed + k),
+                    overrides=overrides,
+                    seed_offset=k,
+                    seed=base_seed + k,
+                )
+            )
     return trials
 
 
@@ -69,8 +74,11 @@ def _product(value_lists):
 
 def trial_id(overrides, seed):
     """A short stable name of a trial: a hash of its settings and seed."""
-    text = json.dumps({"set": {k: v for k, v in overrides}, "seed": seed},
-                      sort_keys=True, default=str)
+    text = json.dumps(
+        {"set": {k: v for k, v in overrides}, "seed": seed},
+        sort_keys=True,
+        default=str,
+    )
     return "t" + hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
@@ -82,8 +90,7 @@ def trial_spec(trial, raw, path, out_dir):
         "scenario_path": str(Path(path).resolve()),
         "overrides": list(trial.overrides),
         "seed_offset": trial.seed_offset,
-        "out_dir": str(Path(out_dir).resolve() / TRIALS_DIR
-                       / trial.trial_id),
+        "out_dir": str(Path(out_dir).resolve() / TRIALS_DIR / trial.trial_id),
     }
 
 
@@ -102,8 +109,11 @@ def run_trial(spec):
     out = Path(spec["out_dir"])  # an attempt killed before: see simulate
     result = {"worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
-        scenario = scenario_from_data(spec["raw"], spec["scenario_path"],
-                                  [tuple(o) for o in spec["overrides"]])
+        scenario = scenario_from_data(
+            spec["raw"],
+            spec["scenario_path"],
+            [tuple(o) for o in spec["overrides"]],
+        )
         scenario.demonstration.seed += spec["seed_offset"]
         scenario.capture.camera.seed += spec["seed_offset"]
         metrics = simulate(scenario, out, overwrite=True)
@@ -118,14 +128,20 @@ def run_trial(spec):
 def error_text(error):
     """One line: the exception's type and message."""
     message = " ".join(str(error).split())
-    return f"{type(error).__name__}: {message}" if message else (
-        type(error).__name__)
+    return (
+        f"{type(error).__name__}: {message}"
+        if message
+        else (type(error).__name__)
+    )
 
 
 def scalar_metrics(metrics):
     """The metrics that fit a table cell (numbers, flags, text)."""
-    return {k: v for k, v in metrics.items()
-            if isinstance(v, (bool, int, float, str)) and k != "scenario"}
+    return {
+        k: v
+        for k, v in metrics.items()
+        if isinstance(v, (bool, int, float, str)) and k != "scenario"
+    }
 
 
 TRIALS_DIR = "trials"

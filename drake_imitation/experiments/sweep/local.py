@@ -50,12 +50,15 @@ def run_local(specs, trial_function, workers, record):
     while queue or suspects:
         if _PER_CHILD_LIMIT:
             pool = concurrent.futures.ProcessPoolExecutor(
-                max_workers=workers, mp_context=context,
-                max_tasks_per_child=TRIALS_PER_WORKER)
+                max_workers=workers,
+                mp_context=context,
+                max_tasks_per_child=TRIALS_PER_WORKER,
+            )
             budget = len(queue) + len(suspects)
         else:
             pool = concurrent.futures.ProcessPoolExecutor(
-                max_workers=workers, mp_context=context)
+                max_workers=workers, mp_context=context
+            )
             budget = TRIALS_PER_WORKER * workers
         running = {}
         try:
@@ -67,15 +70,21 @@ def run_local(specs, trial_function, workers, record):
                     solo, budget = True, budget - 1
                 elif not running:
                     solo = False
-                while (queue and not suspects and not solo and budget
-                       and len(running) < workers):
+                while (
+                    queue
+                    and not suspects
+                    and not solo
+                    and budget
+                    and len(running) < workers
+                ):
                     tid = queue.popleft()
                     running[_submit(pool, trial_function, specs[tid])] = tid
                     budget -= 1
                 if not running:  # all done, or this pool's budget spent
                     break
                 done, _ = concurrent.futures.wait(
-                    running, return_when=concurrent.futures.FIRST_COMPLETED)
+                    running, return_when=concurrent.futures.FIRST_COMPLETED
+                )
                 lost = []
                 for future in done:
                     tid = running.pop(future)
@@ -84,8 +93,9 @@ def run_local(specs, trial_function, workers, record):
                     except concurrent.futures.process.BrokenProcessPool:
                         lost.append(tid)
                     except Exception as e:  # e.g. the result did not pickle
-                        record(tid, {"status": "failed",
-                                     "error": error_text(e)})
+                        record(
+                            tid, {"status": "failed", "error": error_text(e)}
+                        )
                     else:
                         record(tid, result)
                 if lost:
@@ -97,8 +107,10 @@ def run_local(specs, trial_function, workers, record):
                         except concurrent.futures.process.BrokenProcessPool:
                             lost.append(running[future])
                         except Exception as e:
-                            record(running[future], {
-                                "status": "failed", "error": error_text(e)})
+                            record(
+                                running[future],
+                                {"status": "failed", "error": error_text(e)},
+                            )
                     running.clear()
                     _requeue_lost(lost, suspects, deaths, record)
         except BaseException:
@@ -137,8 +149,15 @@ def _requeue_lost(lost, suspects, deaths, record):
     (tid,) = lost
     deaths[tid] += 1
     if deaths[tid] >= MAX_WORKER_DEATHS:
-        record(tid, {"status": "failed", "error": (
-            f"WorkerDied: the worker process running this trial died "
-            f"{deaths[tid]} times (killed, or crashed in native code)")})
+        record(
+            tid,
+            {
+                "status": "failed",
+                "error": (
+                    f"WorkerDied: the worker process running this trial died "
+                    f"{deaths[tid]} times (killed, or crashed in native code)"
+                ),
+            },
+        )
     else:
         suspects.append(tid)

@@ -16,16 +16,28 @@ RESULTS_FILE = "results.csv"
 # Columns that differ between two runs of the same trial (timings and where
 # it ran); every other column is a deterministic function of the trial.
 TIMING_COLUMNS = (
-    "wall_s", "worker", "learning_s", "controller_update_us",
-    "realtime_factor", "tracker_fps", "planning_s",
+    "wall_s",
+    "worker",
+    "learning_s",
+    "controller_update_us",
+    "realtime_factor",
+    "tracker_fps",
+    "planning_s",
 )
 
 
 # DESIGN.md's metric names, shown first among the metric columns.
 _METRIC_ORDER = (
-    "success", "placement_error_m", "min_clearance_m", "coverage",
-    "num_demonstrations", "learning_s", "controller_update_us",
-    "realtime_factor", "planning_s", "marker_position_rmse_m",
+    "success",
+    "placement_error_m",
+    "min_clearance_m",
+    "coverage",
+    "num_demonstrations",
+    "learning_s",
+    "controller_update_us",
+    "realtime_factor",
+    "planning_s",
+    "marker_position_rmse_m",
     "joint_angle_rmse_rad",
 )
 
@@ -50,7 +62,8 @@ class ResultsTable:
             except (csv.Error, KeyError, UnicodeDecodeError) as e:
                 raise ImitationError(
                     f"{self.path}: not a results table of a sweep "
-                    f"({e}); choose another --out") from None
+                    f"({e}); choose another --out"
+                ) from None
 
     def status(self, trial_id):
         row = self.rows.get(trial_id)
@@ -68,13 +81,15 @@ class ResultsTable:
 
     def write(self, order=()):
         rank = {t: i for i, t in enumerate(order)}
-        rows = sorted(self.rows.values(), key=lambda r: rank.get(
-            r["trial_id"], len(rank)))
+        rows = sorted(
+            self.rows.values(), key=lambda r: rank.get(r["trial_id"], len(rank))
+        )
         columns = _columns(rows, self.params)
         with atomic_path(self.path) as tmp:
             with tmp.open("w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=columns,
-                                        extrasaction="ignore")
+                writer = csv.DictWriter(
+                    f, fieldnames=columns, extrasaction="ignore"
+                )
                 writer.writeheader()
                 for row in rows:
                     writer.writerow({k: _cell(row.get(k)) for k in columns})
@@ -82,14 +97,31 @@ class ResultsTable:
 
 def _columns(rows, params=()):
     seen = list(dict.fromkeys(k for r in rows for k in r))
-    params = list(dict.fromkeys(
-        [*params, *(k for k in seen if "." in k)]))
-    metrics = [k for k in seen if k not in params and k not in (
-        "trial_id", "seed", "status", "error", "wall_s", "worker")]
-    metrics.sort(key=lambda k: (_METRIC_ORDER.index(k) if k in _METRIC_ORDER
-                                else len(_METRIC_ORDER), k))
-    return ["trial_id", *params, "seed", "status", "error", *metrics,
-            "wall_s", "worker"]
+    params = list(dict.fromkeys([*params, *(k for k in seen if "." in k)]))
+    metrics = [
+        k
+        for k in seen
+        if k not in params
+        and k not in ("trial_id", "seed", "status", "error", "wall_s", "worker")
+    ]
+    metrics.sort(
+        key=lambda k: (
+            _METRIC_ORDER.index(k)
+            if k in _METRIC_ORDER
+            else len(_METRIC_ORDER),
+            k,
+        )
+    )
+    return [
+        "trial_id",
+        *params,
+        "seed",
+        "status",
+        "error",
+        *metrics,
+        "wall_s",
+        "worker",
+    ]
 
 
 def _cell(value):

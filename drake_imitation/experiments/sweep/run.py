@@ -72,9 +72,18 @@ class SweepSummary:
 # ------------------------------------------------------------- the sweep
 
 
-def run_sweep(scenario_path, settings=(), *, seeds=1, out_dir, workers=None,
-              dask=None, retry_failed=False, progress=True,
-              trial_function=run_trial):
+def run_sweep(
+    scenario_path,
+    settings=(),
+    *,
+    seeds=1,
+    out_dir,
+    workers=None,
+    dask=None,
+    retry_failed=False,
+    progress=True,
+    trial_function=run_trial,
+):
     """Runs (the rest of) a sweep.
 
     Args:
@@ -102,13 +111,19 @@ def run_sweep(scenario_path, settings=(), *, seeds=1, out_dir, workers=None,
     """
     path = Path(scenario_path)
     raw, text = read_scenario_yaml(path)
-    resolved = [s if isinstance(s, Setting) else resolve_setting(
-        *parse_set_option(s), raw) for s in settings]
+    resolved = [
+        s
+        if isinstance(s, Setting)
+        else resolve_setting(*parse_set_option(s), raw)
+        for s in settings
+    ]
     trials = expand_grid(resolved, seeds, raw, path)
-    if workers is not None and (isinstance(workers, bool) or not isinstance(
-            workers, int) or workers < 1):
-        raise ImitationError(f"--workers: must be an integer >= 1, got "
-                             f"{workers!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ImitationError(
+            f"--workers: must be an integer >= 1, got {workers!r}"
+        )
     out = Path(out_dir)
     _check_manifest(out, path, text)
     table = ResultsTable(out / RESULTS_FILE, [s.key for s in resolved])
@@ -147,8 +162,13 @@ def run_sweep(scenario_path, settings=(), *, seeds=1, out_dir, workers=None,
             client.close()
     failed = sum(1 for t in trials if table.status(t.trial_id) != "ok")
     return SweepSummary(
-        total=len(trials), ran=len(pending), skipped=len(trials) - len(
-            pending), failed=failed, out_dir=out, results=table.path)
+        total=len(trials),
+        ran=len(pending),
+        skipped=len(trials) - len(pending),
+        failed=failed,
+        out_dir=out,
+        results=table.path,
+    )
 
 
 def _recover(out, trial):
@@ -168,26 +188,36 @@ def _check_manifest(out, path, text):
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
             raise ImitationError(
                 f"{out}: exists and is not a sweep's folder (no "
-                f"{MANIFEST_FILE}); choose another --out")
+                f"{MANIFEST_FILE}); choose another --out"
+            )
         return
     try:
         previous = json.loads(manifest.read_text())
         digest = previous["scenario_sha256"]
     except (OSError, ValueError, KeyError, TypeError):
-        raise ImitationError(f"{manifest}: unreadable; choose another "
-                             f"--out") from None
+        raise ImitationError(
+            f"{manifest}: unreadable; choose another --out"
+        ) from None
     if digest != hashlib.sha256(text.encode()).hexdigest():
         raise ImitationError(
             f"{out}: holds a sweep of {previous.get('scenario')!r} as it was "
             f"then; {path} differs, so its trials are not the same; choose "
-            f"another --out")
+            f"another --out"
+        )
 
 
 def _write_manifest(out, path, text):
-    write_text_atomic(out / MANIFEST_FILE, json.dumps({
-        "scenario": str(Path(path).resolve()),
-        "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
-    }, indent=2) + "\n")
+    write_text_atomic(
+        out / MANIFEST_FILE,
+        json.dumps(
+            {
+                "scenario": str(Path(path).resolve()),
+                "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
+            },
+            indent=2,
+        )
+        + "\n",
+    )
 
 
 class _Progress:
@@ -203,8 +233,13 @@ class _Progress:
             except ImportError:
                 self._print()
             else:
-                self.bar = tqdm(total=total, unit="trial", desc="sweep",
-                                file=sys.stderr, dynamic_ncols=True)
+                self.bar = tqdm(
+                    total=total,
+                    unit="trial",
+                    desc="sweep",
+                    file=sys.stderr,
+                    dynamic_ncols=True,
+                )
 
     def update(self, failed):
         self.done += 1
@@ -218,12 +253,15 @@ class _Progress:
             self._print()
 
     def _print(self):
-        print(f"\rsweep: {self.done}/{self.total} trials, {self.failed} "
-              f"failed", end="", file=sys.stderr, flush=True)
+        print(
+            f"\rsweep: {self.done}/{self.total} trials, {self.failed} failed",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self):
         if self.bar is not None:
             self.bar.close()
         elif self.enabled:
             print(file=sys.stderr)
-

@@ -40,7 +40,8 @@ def parse_set_option(text):
     if not sep or not key:
         raise ScenarioError(
             f"--set {text!r}: expected KEY=VALUE[,VALUE...], for example "
-            f"learning.bandwidth=0.1,0.2")
+            f"learning.bandwidth=0.1,0.2"
+        )
     texts, depth, quote, start = [], 0, None, 0
     for i, c in enumerate(rest):
         if quote:
@@ -58,7 +59,8 @@ def parse_set_option(text):
     texts = [t.strip() for t in texts]
     if depth != 0 or quote:
         raise ScenarioError(
-            f"--set {text}: unbalanced brackets or quotes in the values")
+            f"--set {text}: unbalanced brackets or quotes in the values"
+        )
     if any(not t for t in texts):
         raise ScenarioError(f"--set {text}: empty value")
     return key, texts
@@ -75,31 +77,34 @@ def _field_type(key, raw):
         origin, args = typing.get_origin(schema), typing.get_args(schema)
         if isinstance(token, int):
             if origin is not list:
-                raise ScenarioError(
-                    f"--set {key}: {where} is not a list")
+                raise ScenarioError(f"--set {key}: {where} is not a list")
             size = len(node) if isinstance(node, list) else 0
             if token >= size:
                 raise ScenarioError(
                     f"--set {key}: {where}[{token}]: no such item (the "
-                    f"scenario has {size})")
+                    f"scenario has {size})"
+                )
             schema, node, where = args[0], node[token], f"{where}[{token}]"
             continue
         field = f"{where}.{token}" if where else token
         if dataclasses.is_dataclass(schema):
             hints = typing.get_type_hints(schema)
-            if token not in hints or (schema is Scenario
-                                      and token in _INTERNAL_FIELDS):
+            if token not in hints or (
+                schema is Scenario and token in _INTERNAL_FIELDS
+            ):
                 known = [h for h in hints if h not in _INTERNAL_FIELDS]
                 raise ScenarioError(
                     f"--set {key}: unknown field {field!r} (known"
-                    f"{' in ' + where if where else ''}: {', '.join(known)})")
+                    f"{' in ' + where if where else ''}: {', '.join(known)})"
+                )
             schema = hints[token]
         elif origin is dict:
             schema = args[1]
         else:
             raise ScenarioError(
                 f"--set {key}: {where} is a {_type_name(schema)}, it has no "
-                f"field {token!r}")
+                f"field {token!r}"
+            )
         node = node.get(token) if isinstance(node, dict) else None
         where = field
     return schema
@@ -117,10 +122,12 @@ def coerce_value(schema, value, where):
     Raises:
         ScenarioError: naming `where`, the expected type and the value.
     """
+
     def wrong():
         return ScenarioError(
             f"{where}: expected {_type_name(schema)}, got "
-            f"{type(value).__name__} {value!r}")
+            f"{type(value).__name__} {value!r}"
+        )
 
     origin, args = typing.get_origin(schema), typing.get_args(schema)
     if schema is bool:
@@ -150,13 +157,17 @@ def coerce_value(schema, value, where):
     if origin is list:
         if not isinstance(value, list):
             raise wrong()
-        return [coerce_value(args[0], v, f"{where}[{i}]")
-                for i, v in enumerate(value)]
+        return [
+            coerce_value(args[0], v, f"{where}[{i}]")
+            for i, v in enumerate(value)
+        ]
     if origin is dict:
         if not isinstance(value, dict):
             raise wrong()
-        return {str(k): coerce_value(args[1], v, f"{where}.{k}")
-                for k, v in value.items()}
+        return {
+            str(k): coerce_value(args[1], v, f"{where}.{k}")
+            for k, v in value.items()
+        }
     if dataclasses.is_dataclass(schema):
         if not isinstance(value, dict):
             raise wrong()
@@ -165,8 +176,8 @@ def coerce_value(schema, value, where):
         for k, v in value.items():
             if k not in hints:
                 raise ScenarioError(
-                    f"{where}.{k}: unknown field (known: "
-                    f"{', '.join(hints)})")
+                    f"{where}.{k}: unknown field (known: {', '.join(hints)})"
+                )
             out[k] = coerce_value(hints[k], v, f"{where}.{k}")
         return out
     return value  # Drake's own config types: Drake's loader checks them
@@ -188,18 +199,23 @@ def resolve_setting(key, texts, raw):
     except ScenarioError as e:
         label = f"--set {key}={','.join(texts)}"
         raise ScenarioError(
-            str(e).replace(f"--set {key}:", f"{label}:", 1)) from None
+            str(e).replace(f"--set {key}:", f"{label}:", 1)
+        ) from None
     values = []
     for text in texts:
         if schema is str:
-            value = text[1:-1] if (len(text) >= 2 and text[0] == text[-1]
-                                   and text[0] in "'\"") else text
+            value = (
+                text[1:-1]
+                if (len(text) >= 2 and text[0] == text[-1] and text[0] in "'\"")
+                else text
+            )
         else:
             try:
                 value = yaml.safe_load(text)
             except yaml.YAMLError as e:
                 raise ScenarioError(
-                    f"--set {key}={text}: {yaml_problem(e)}") from None
+                    f"--set {key}={text}: {yaml_problem(e)}"
+                ) from None
         try:
             values.append(coerce_value(schema, value, key))
         except ScenarioError as e:
@@ -208,7 +224,8 @@ def resolve_setting(key, texts, raw):
     for i, c in enumerate(canonical):
         if c in canonical[:i]:
             raise ScenarioError(
-                f"--set {key}={texts[i]}: the value is given twice")
+                f"--set {key}={texts[i]}: the value is given twice"
+            )
     return Setting(key, tuple(values), tuple(texts))
 
 
