@@ -3,8 +3,42 @@
 One BLAS thread per process: the tests run on 2 shared cores, and a
 multithreaded BLAS oversubscribed there made a ProMP fit (baselines) take
 minutes instead of half a second. Set before numpy is first imported.
+
+Tiers (markers registered in pyproject.toml):
+
+- `drake`: a test file that needs pydrake declares
+  `pytestmark = pytest.mark.drake`. `pytest --without-pydrake -m "not
+  drake"` makes pydrake unimportable and runs the rest: the core, which
+  must work without Drake (`.ci/run` runs this tier first).
+- `slow`: full runs of every shipped scenario against the metrics baseline.
 """
 
 import os
+import sys
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+DRAKE_MARK = "pytestmark = pytest.mark.drake"
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--without-pydrake",
+        action="store_true",
+        help="make pydrake unimportable and skip the files marked drake "
+        "(the core tier)",
+    )
+
+
+def pytest_configure(config):
+    if config.getoption("--without-pydrake"):
+        sys.modules["pydrake"] = None  # every `import pydrake...` fails
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Without pydrake, a drake file is not even imported."""
+    path = Path(collection_path)
+    if not config.getoption("--without-pydrake") or path.suffix != ".py":
+        return None
+    return True if DRAKE_MARK in path.read_text() else None

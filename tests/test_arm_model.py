@@ -14,6 +14,8 @@ from drake_imitation.core.capture.arm_model import (
     inverse_kinematics,
 )
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 HUMAN_ARM = Path(__file__).resolve().parent.parent / "models/human_arm.sdf"
 SHOULDER = np.array([0.0, 0.0, 1.12])
 

@@ -30,6 +30,8 @@ from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.models import make_arm_kinematics
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 BASE_PATH = SCENARIOS_DIR / "pick_and_place.yaml"
 BASE = BASE_PATH.read_text()

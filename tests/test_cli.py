@@ -19,6 +19,8 @@ from drake_imitation.cli import main
 from drake_imitation.core.io.atomic_files import MARKER
 from drake_imitation.core.relations import TaskModel
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"
 ROBOT = SCENARIOS_DIR / "pick_and_place_robot.yaml"

@@ -37,6 +37,8 @@ from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments.experiment import _write_metrics
 from drake_imitation.station.loading import load_scenario
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 BASE = (SCENARIOS / "pick_and_place.yaml").read_text()

@@ -7,9 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from numba.core.registry import CPUDispatcher
 
 import drake_imitation
+
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -24,6 +24,8 @@ from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.experiments.experiment import run_reproduction, simulate
 from drake_imitation.station.loading import load_scenario
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"
 ROBOT = SCENARIOS_DIR / "pick_and_place_robot.yaml"

@@ -19,6 +19,8 @@ from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.tasks.human_motion import pick_and_place_motion
 from drake_imitation.errors import ImitationError
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 

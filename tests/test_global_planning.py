@@ -20,6 +20,8 @@ from drake_imitation.station.models import (
 from drake_imitation.station.scenario import ObstacleConfig
 from drake_imitation.systems.plan_follower import PlanFollower
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 U_OBSTACLE = SCENARIOS / "u_obstacle.yaml"
 

@@ -29,6 +29,8 @@ from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIO = (
     Path(__file__).resolve().parent.parent
     / "scenarios"

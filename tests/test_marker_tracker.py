@@ -21,6 +21,8 @@ from drake_imitation.station.marker_capture import arm_model_for
 from drake_imitation.systems.camera import CameraConfig
 from drake_imitation.systems.marker_tracker import MarkerTracker
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 ARM = ("upper_arm", "forearm", "hand")
 
 

@@ -30,6 +30,8 @@ from drake_imitation.systems.camera import (
     true_marker_poses,
 )
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 LENGTH = 0.08
 CAMERA = CameraConfig(
     position=(0.0, -1.5, 0.0), target=(0.0, 0.0, 0.0), fov_y=np.radians(40.0)

@@ -10,6 +10,8 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import RevoluteJoint
 from pydrake.systems.framework import DiagramBuilder
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PACKAGE_XML = MODELS_DIR / "package.xml"
 

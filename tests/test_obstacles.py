@@ -49,6 +49,8 @@ from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.relation_controller import RelationController
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 OBSTACLE_PATH = ROOT / "scenarios" / "pick_and_place_obstacle.yaml"
 OBSTACLE_TEXT = OBSTACLE_PATH.read_text()

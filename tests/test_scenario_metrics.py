@@ -17,6 +17,8 @@ from scenario_baseline import (
     run_scenario,
 )
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 
 def test_every_shipped_scenario_has_a_baseline():
     assert sorted(load_baseline()) == sorted(p.stem for p in SCENARIO_FILES)

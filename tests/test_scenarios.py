@@ -37,6 +37,8 @@ from drake_imitation.station.scenario import (
 )
 from drake_imitation.station.validation import validate_scenario
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 SCENARIO_FILES = sorted(SCENARIOS_DIR.glob("*.yaml"))
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

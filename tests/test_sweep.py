@@ -30,6 +30,8 @@ from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments import sweep
 from drake_imitation.station.loading import load_scenario, scenario_from_data
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "pick_and_place.yaml"
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))

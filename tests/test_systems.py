@@ -24,6 +24,8 @@ from drake_imitation.systems.plant_kinematics import PlantKinematics
 from drake_imitation.systems.recorder import DemonstrationRecorder
 from drake_imitation.systems.relation_controller import RelationController
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 HUMAN_ARM = str(MODELS_DIR / "human_arm.sdf")
 Q0 = np.array([0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0])

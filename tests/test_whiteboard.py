@@ -18,6 +18,8 @@ from drake_imitation.errors import ImitationError
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 

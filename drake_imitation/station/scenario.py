@@ -259,13 +259,11 @@ class PlannerConfig(PlannerSettings):
     """The global reproduction (Sec. V-C): a time-layered roadmap + A*.
 
     The sampling and search fields (offsets, connect_radius,
-    smoothness_sigma, pin_radius, budget_s, seed) are those of
-    `global_reproduction.PlannerSettings`, documented there.
+    smoothness_sigma, pin_radius, budget_s, seed) and their defaults are
+    those of `core.planning.roadmap.PlannerSettings`, documented there;
+    these are the scenario's own.
     """
 
-    wide_extent: list[float] = _vec(0.15, 0.15, 0.25)
-    # Wall-clock seconds the search may take.
-    budget_s: float = 120.0
     # Time steps T of the plan over the model's duration.
     time_steps: int = 100
     # Refine the A* plan by a QP within a trust region of this many rad

@@ -215,12 +215,14 @@ class PlannerSettings:
     narrow_samples: int = 60
     narrow_sigma: float = 0.02
     wide_samples: int = 400
-    wide_extent: tuple = (0.15, 0.15, 0.25)
+    wide_extent: list[float] = dataclasses.field(
+        default_factory=lambda: [0.15, 0.15, 0.25]
+    )
     connect_radius: float = 0.08
     smoothness_sigma: float = 0.05
     damping: float = 0.1
     pin_radius: float = 0.01
-    budget_s: float = 60.0
+    budget_s: float = 120.0
     seed: int = 0
 
     def __post_init__(self):
