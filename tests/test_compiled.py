@@ -101,7 +101,7 @@ times = [0.0, 1.0]
 track = GaussianTrack(times, np.zeros((2, 3)), np.full((2, 3), 1e-3))
 model = TaskModel(duration=1.0, relations={"cup": track, "target": track})
 run = run_reproduction(scenario, model, duration=0.1)
-assert run["controller"].update_seconds, "the controller never ran"
+assert run["controller"].update_seconds(run["context"]), "never ran"
 after = signatures()
 assert after == before and set(after.values()) == {1}, (before, after)
 print(len(after), "compiled functions, one signature each")

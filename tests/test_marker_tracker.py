@@ -271,10 +271,11 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.AdvanceTo(0.81)
-    demo = recorder.demonstration()
+    context = simulator.get_context()
+    demo = recorder.demonstration(context)
     assert demo.time.shape == (5,)  # 0, 0.2, ..., 0.8 (+ 0.1 ms)
     assert set(demo.objects) == {"cup", "target"}
-    accuracy = recorder.accuracy()
+    accuracy = recorder.accuracy(context)
     print(accuracy)
     assert accuracy["joint_angle_rmse_rad"] < 0.05
     assert accuracy["marker_position_rmse_m"] < 0.012
@@ -283,10 +284,10 @@ def test_recorder_in_a_diagram_builds_a_demonstration(tmp_path):
     assert all(v == 0 for v in accuracy["compound_lost_fraction"].values())
     # Smoothed over all frames by default; the causal estimates stay.
     assert accuracy["smoothed"] is True
-    causal = recorder.accuracy(smooth=False)
+    causal = recorder.accuracy(context, smooth=False)
     assert causal["smoothed"] is False
     assert causal["joint_angle_rmse_rad"] < 0.05
-    online = recorder.demonstration(smooth=False)
+    online = recorder.demonstration(context, smooth=False)
     np.testing.assert_allclose(online.time, demo.time)
     assert np.abs(online.end_effector - demo.end_effector).max() < 0.01
 

@@ -476,29 +476,39 @@ def test_monitor_measures_signed_distances(scene_factory):
     scene.place("link_a", X_WA)
     scene.place("link_b", X_WB)
     scene.place("cup", X_WC)
-    assert scene.monitor.min_clearance() == np.inf  # nothing sampled yet
+    assert (
+        scene.monitor.min_clearance(scene.context) == np.inf
+    )  # nothing sampled yet
     simulator = Simulator(scene.diagram, scene.context)
     simulator.Initialize()  # the publish at t = 0
     # Every obstacle is measured from the start (appear_time is when the
     # robot sees it, not when it is there), whatever the grasp.
     expected = {"link_a": d_a, "link_b": d_b, "cup": d_c}
-    assert set(scene.monitor.per_body) == set(expected)
+    assert set(scene.monitor.per_body(scene.context)) == set(expected)
     for name, d in expected.items():
-        assert scene.monitor.per_body[name] == pytest.approx(d, abs=ATOL)
-    assert scene.monitor.min_clearance() == pytest.approx(-0.02, abs=ATOL)
+        assert scene.monitor.per_body(scene.context)[name] == pytest.approx(
+            d, abs=ATOL
+        )
+    assert scene.monitor.min_clearance(scene.context) == pytest.approx(
+        -0.02, abs=ATOL
+    )
     # Moving everything away keeps the smallest clearance seen.
     for name, p in FAR.items():
         scene.place(name, RigidTransform(p))
     simulator.AdvanceTo(0.35)
     for name, d in expected.items():
-        assert scene.monitor.per_body[name] == pytest.approx(d, abs=ATOL)
+        assert scene.monitor.per_body(scene.context)[name] == pytest.approx(
+            d, abs=ATOL
+        )
 
 
 def test_monitor_with_everything_far(scene_factory):
     scene = scene_factory()
     Simulator(scene.diagram, scene.context).Initialize()
-    assert min(scene.monitor.per_body.values()) > 4.0
-    assert scene.monitor.min_clearance() == min(scene.monitor.per_body.values())
+    assert min(scene.monitor.per_body(scene.context).values()) > 4.0
+    assert scene.monitor.min_clearance(scene.context) == min(
+        scene.monitor.per_body(scene.context).values()
+    )
 
 
 # --------------------------------------------- RelationController fusion
@@ -864,8 +874,8 @@ class ObstacleRun:
         blind = copy.deepcopy(self.scenario)
         blind.reproduction.obstacle_constraints = False
         run = run_reproduction(blind, self.model)
-        self.blind_clearance = dict(run["station"].clearance.per_body)
-        self.blind_min = run["station"].clearance.min_clearance()
+        self.blind_clearance = run["station"].clearance.per_body(run["context"])
+        self.blind_min = run["station"].clearance.min_clearance(run["context"])
 
 
 @pytest.fixture(scope="module")
@@ -1072,7 +1082,7 @@ def test_obstacle_beside_the_base_is_fine():
     )
     scenario.reproduction.joint_constraints = False
     run = run_reproduction(scenario, tiny_model(), duration=0.05)
-    assert run["station"].clearance.min_clearance() > 0
+    assert run["station"].clearance.min_clearance(run["context"]) > 0
 
 
 def test_station_obstacle_on_the_end_effector_gives_no_nan(kinematics):
@@ -1104,4 +1114,4 @@ def test_station_obstacle_on_the_end_effector_gives_no_nan(kinematics):
     log = run["log"]
     assert np.all(np.isfinite(log.joints))
     assert np.all(np.isfinite(log.end_effector))
-    assert station.clearance.min_clearance() < 0
+    assert station.clearance.min_clearance(context) < 0

@@ -132,8 +132,12 @@ def test_distance_gradients_are_point_jacobians_along_normals(arm):
     )
     _, J = kinematics.position_and_jacobian(q)
     np.testing.assert_array_equal(J, kinematics.jacobian(q))
-    kinematics.position_and_jacobian(q)
-    gradients = kinematics.distance_gradients(bodies, points, normals)
+    gradients = kinematics.distance_gradients(q, bodies, points, normals)
+    # The same at q whatever was computed before, at another q or none.
+    kinematics.position_and_jacobian(np.zeros(m))
+    np.testing.assert_array_equal(
+        kinematics.distance_gradients(q, bodies, points, normals), gradients
+    )
     assert gradients.shape == (len(bodies), m)
     h = 1e-6
     for i, (body, p_B, n) in enumerate(
@@ -158,17 +162,13 @@ def test_distance_gradients_are_point_jacobians_along_normals(arm):
     assert np.abs(gradients).max() > 0.01
 
 
-def test_distance_gradients_need_a_configuration_and_a_known_body(kinematics):
-    kinematics.position(Q0)  # sets q without the end effector's Jacobian
-    with pytest.raises(RuntimeError, match="position_and_jacobian"):
-        kinematics.distance_gradients(["hand"], [[0, 0, 1]], [[1, 0, 0]])
-    kinematics.position_and_jacobian(Q0)
+def test_distance_gradients_need_a_known_body(kinematics):
     with pytest.raises(ValueError, match="'elbow' is not a body"):
-        kinematics.distance_gradients(["elbow"], [[0, 0, 1]], [[1, 0, 0]])
+        kinematics.distance_gradients(Q0, ["elbow"], [[0, 0, 1]], [[1, 0, 0]])
     # A point or normal per body, or the compiled loop would read past them.
     with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
         kinematics.distance_gradients(
-            ["hand", "forearm"], [[0, 0, 1]], [[1, 0, 0], [0, 1, 0]]
+            Q0, ["hand", "forearm"], [[0, 0, 1]], [[1, 0, 0], [0, 1, 0]]
         )
 
 
@@ -194,13 +194,12 @@ def test_distance_gradients_refuse_a_branch_off_the_chain():
         )
     plant.Finalize()
     kinematics = PlantKinematics(plant, plant.GetFrameByName("link"))
-    kinematics.position_and_jacobian(np.zeros(2))
     assert kinematics.distance_gradients(
-        ["link"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
+        np.zeros(2), ["link"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
     ).shape == (1, 2)
     with pytest.raises(ValueError, match="'branch'.*serial chain"):
         kinematics.distance_gradients(
-            ["branch"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
+            np.zeros(2), ["branch"], [[0.1, 0.0, 0.0]], [[0.0, 1.0, 0.0]]
         )
 
 
@@ -710,7 +709,7 @@ def test_recorder_samples_at_its_rate(kinematics):
     recorder.GetInputPort("object_positions").FixValue(context, objects)
     recorder.GetInputPort("gripper_command").FixValue(context, [0.7])
     Simulator(recorder, context).AdvanceTo(1.0)
-    demo = recorder.demonstration()
+    demo = recorder.demonstration(context)
     np.testing.assert_allclose(
         demo.time, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0], atol=1e-12
     )
@@ -735,6 +734,77 @@ def test_recorder_clips_the_gripper_command(kinematics):
     recorder.GetInputPort("object_positions").FixValue(context, [0, 0, 1.0])
     recorder.GetInputPort("gripper_command").FixValue(context, [1.3])
     Simulator(recorder, context).AdvanceTo(0.35)
-    demo = recorder.demonstration()
+    demo = recorder.demonstration(context)
     assert demo.num_samples == 4
     np.testing.assert_array_equal(demo.gripper, np.ones(4))
+
+
+# ---------------------------------------------- state lives in the Context
+
+
+def test_a_station_simulated_twice_from_fresh_contexts_records_the_same():
+    """Everything a run records (the recorder's samples, the clearance
+    monitor's minima, the controller's update count) is in the Context:
+    one diagram, two fresh contexts, identical logs (timings aside)."""
+    from drake_imitation.experiments.experiment import (
+        make_policy,
+        reproduction_placements,
+    )
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.station import build_station
+
+    root = Path(__file__).resolve().parent.parent
+    scenario = load_scenario(
+        root / "scenarios" / "pick_and_place_obstacle.yaml"
+    )
+    scenario.reproduction.joint_constraints = False
+    track = GaussianTrack([0.0, 1.0], np.zeros((2, 3)), np.full((2, 3), 1e-3))
+    model = TaskModel(duration=1.0, relations={"cup": track, "target": track})
+    controllers = []
+
+    def make_controller(builder, kinematics, names):
+        controllers.append(
+            builder.AddNamedSystem(
+                "relation_controller",
+                RelationController(
+                    make_policy(scenario, model, kinematics),
+                    kinematics,
+                    update_rate=200.0,
+                ),
+            )
+        )
+        return controllers[0]
+
+    _, placements = reproduction_placements(scenario)
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        placements,
+        make_controller,
+        field="imitator",
+        record_rate=50.0,
+        obstacles=scenario.reproduction.obstacles,
+    )
+    runs = []
+    for _ in range(2):
+        simulator = Simulator(station.diagram)
+        simulator.AdvanceTo(0.3)
+        context = simulator.get_context()
+        runs.append(
+            (
+                station.recorder.demonstration(context),
+                station.clearance.per_body(context),
+                len(controllers[0].update_seconds(context)),
+            )
+        )
+    (demo_a, clearance_a, updates_a), (demo_b, clearance_b, updates_b) = runs
+    assert demo_a.num_samples == 16  # 0, 0.02, ..., 0.3 s
+    np.testing.assert_array_equal(demo_a.time, demo_b.time)
+    np.testing.assert_array_equal(demo_a.joints, demo_b.joints)
+    np.testing.assert_array_equal(demo_a.end_effector, demo_b.end_effector)
+    assert clearance_a == clearance_b and min(clearance_a.values()) < 1.0
+    assert updates_a == updates_b == 60
+    # A third, fresh context has recorded nothing.
+    fresh = station.diagram.CreateDefaultContext()
+    assert controllers[0].update_seconds(fresh) == []
+    assert set(station.clearance.per_body(fresh).values()) == {np.inf}

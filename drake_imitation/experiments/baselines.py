@@ -328,7 +328,7 @@ def execute_path(scenario, path, *, extra_time=None):
     return {
         "station": station,
         "context": simulator.get_context(),
-        "log": station.recorder.demonstration(),
+        "log": station.recorder.demonstration(simulator.get_context()),
         "wall_s": time.perf_counter() - start,
         "sim_s": sim_s,
     }

@@ -142,7 +142,7 @@ def bench_controller(repeats):
         start = time.perf_counter()
         controller.EvalUniquePeriodicDiscreteUpdate(context)
         calls.append(time.perf_counter() - start)
-    inner = np.median(controller.update_seconds) * 1e6
+    inner = np.median(controller.update_seconds(context)) * 1e6
 
     class Empty(LeafSystem):
         def __init__(self):
@@ -220,7 +220,8 @@ def bench_closed_loop(repeats):
     for _ in range(max(1, repeats // 2)):
         run = run_reproduction(scenario, model)
         factors.append(run["sim_s"] / run["wall_s"])
-        updates.append(np.median(run["controller"].update_seconds) * 1e6)
+        seconds = run["controller"].update_seconds(run["context"])
+        updates.append(np.median(seconds) * 1e6)
     return {
         "realtime_factor": statistics.median(factors),
         "closed_loop_controller_update_us": float(statistics.median(updates)),
@@ -324,7 +325,7 @@ def bench_obstacles(repeats):
         q_port.FixValue(c, q0 + 0.01 * np.sin(k + np.arange(7)))
         c.SetTime(1e-3 * k)
         controller.EvalUniquePeriodicDiscreteUpdate(c)
-    update_us = float(np.median(controller.update_seconds) * 1e6)
+    update_us = float(np.median(controller.update_seconds(c)) * 1e6)
 
     # The floors under those figures: the compiled policy step alone, with
     # the same constraints, and SceneGraph's pose update and pair query.
@@ -332,7 +333,7 @@ def bench_obstacles(repeats):
     pushes, variances = constraints.distance_gaussians()
     distances = (
         kinematics_probe.distance_gradients(
-            constraints.bodies, constraints.points, constraints.normals
+            q0, constraints.bodies, constraints.points, constraints.normals
         ),
         pushes,
         variances,

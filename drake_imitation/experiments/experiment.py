@@ -149,7 +149,7 @@ def run_reproduction(
     return {
         "station": station,
         "context": context,
-        "log": station.recorder.demonstration(),
+        "log": station.recorder.demonstration(context),
         "controller": controllers[0] if controllers else None,
         "wall_s": wall_s,
         "sim_s": sim_s,
@@ -229,7 +229,8 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
         )
     }
     out["controller_update_us"] = float(
-        np.median(inc_run["controller"].update_seconds) * 1e6
+        np.median(inc_run["controller"].update_seconds(inc_run["context"]))
+        * 1e6
     )
     out["incremental_wall_s"] = inc_run["wall_s"]
     plots.plot_end_effector_traces(
@@ -300,7 +301,7 @@ def _reproduce_and_measure(
             _compare_with_incremental(scenario, model, run, free_log, work)
         )
     else:
-        updates = np.asarray(run["controller"].update_seconds)
+        updates = np.asarray(run["controller"].update_seconds(run["context"]))
         metrics["controller_update_us"] = float(np.median(updates) * 1e6)
     metrics.update(realtime_factor=run["sim_s"] / run["wall_s"], **about)
     if demos:

@@ -132,9 +132,10 @@ def measure(scenario, run):
     metrics = task_metrics(scenario, run)
     if scenario.reproduction.obstacles:
         clearance = run["station"].clearance
-        metrics["min_clearance_m"] = float(clearance.min_clearance())
+        per_body = clearance.per_body(run["context"])
+        metrics["min_clearance_m"] = float(min(per_body.values()))
         metrics["clearance_per_link_m"] = {
-            k: float(v) for k, v in clearance.per_body.items()
+            k: float(v) for k, v in per_body.items()
         }
         metrics["success"] = bool(
             metrics["success"] and metrics["min_clearance_m"] > 0
@@ -145,7 +146,7 @@ def measure(scenario, run):
 def marker_capture_metrics(captures, demos, work):
     """Accuracy of the marker capture against the logged ground truth.
 
-    Means over the demonstrations of `MarkerRecorder.accuracy()`; writes
+    Means over the demonstrations of `MarkerRecorder.accuracy`; writes
     the ground-truth demonstrations to `demos_truth/` and `capture.png`
     (estimated vs true end-effector path and joint angles of the first
     demonstration).

@@ -116,7 +116,7 @@ def record_demonstrations(scenario, *, captures=None):
     Args:
         scenario: A `Scenario`.
         captures: A list to append, per demonstration, a dict with
-            `accuracy` (`MarkerRecorder.accuracy()`), `truth` (the
+            `accuracy` (`MarkerRecorder.accuracy`), `truth` (the
             ground-truth `Demonstration`), `wall_s`; only with marker
             capture. None: not collected.
 
@@ -157,12 +157,13 @@ def record_demonstrations(scenario, *, captures=None):
         advance(
             simulator, motion.time[-1] + _SETTLE, f"demonstration {len(out)}"
         )
+        context = simulator.get_context()
         if not markers:
-            out.append((station.recorder.demonstration(), placements))
+            out.append((station.recorder.demonstration(context), placements))
             continue
         recorder = station.marker_capture.recorder
         try:
-            demo = recorder.demonstration()
+            demo = recorder.demonstration(context)
         except ImitationError as e:
             raise SimulationError(
                 f"demonstration {len(out)}: marker capture: {e}"
@@ -170,8 +171,8 @@ def record_demonstrations(scenario, *, captures=None):
         if captures is not None:
             captures.append(
                 {
-                    "accuracy": recorder.accuracy(),
-                    "truth": station.recorder.demonstration(),
+                    "accuracy": recorder.accuracy(context),
+                    "truth": station.recorder.demonstration(context),
                     "wall_s": time.perf_counter() - start,
                 }
             )

@@ -5,6 +5,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.systems.framework import LeafSystem
 
+from drake_imitation.systems.context_log import ContextLog
+
 
 class ClearanceMonitor(LeafSystem):
     """Logs the smallest signed distance of each robot body to any obstacle.
@@ -38,22 +40,31 @@ class ClearanceMonitor(LeafSystem):
             for gid in plant.GetCollisionGeometriesForBody(body)
             for obstacle in obstacle_geometries
         ]
-        self.per_body = {body.name(): np.inf for body in robot_bodies}
-        """Smallest clearance seen per robot body, metres."""
+        names = [body.name() for body in robot_bodies]
+        # The smallest clearance seen per robot body, per Context.
+        self._least = ContextLog(
+            self, "least clearance", lambda: dict.fromkeys(names, np.inf)
+        )
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
 
     def _Sample(self, context):
         if not self._pairs:
             return
         query = self._query.Eval(context)
+        least = self._least.get(context)
         for body, gid, obstacle in self._pairs:
             d = query.ComputeSignedDistancePairClosestPoints(
                 gid, obstacle
             ).distance
-            if d < self.per_body[body]:
-                self.per_body[body] = d
+            if d < least[body]:
+                least[body] = d
 
-    def min_clearance(self):
-        """Smallest clearance of any monitored body over the run (inf if
-        there are no obstacles), metres."""
-        return min(self.per_body.values(), default=np.inf)
+    def per_body(self, context):
+        """Smallest clearance seen per robot body so far in `context` (the
+        monitor's or its diagram's; inf before any sample), metres."""
+        return dict(self._least.get(self.GetMyContextFromRoot(context)))
+
+    def min_clearance(self, context):
+        """Smallest clearance of any monitored body so far (inf if there
+        are no obstacles), metres."""
+        return min(self.per_body(context).values(), default=np.inf)

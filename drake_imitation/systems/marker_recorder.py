@@ -1,6 +1,9 @@
 """The marker recorder: a `Demonstration` from the tracker's outputs,
 through the anthropomorphic arm model, with the ground truth beside it."""
 
+import copy
+import types
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -17,6 +20,7 @@ from drake_imitation.core.capture.tracking import (
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.errors import ImitationError
 from drake_imitation.systems.camera import true_marker_poses
+from drake_imitation.systems.context_log import ContextLog
 
 
 class MarkerRecorder(LeafSystem):
@@ -103,7 +107,6 @@ class MarkerRecorder(LeafSystem):
         LeafSystem.__init__(self)
         import copy
 
-        self._arm = arm_model
         self._arm_pristine = copy.deepcopy(arm_model)
         self._names = list(object_names)
         self._segments = tuple(arm_compounds)
@@ -130,13 +133,24 @@ class MarkerRecorder(LeafSystem):
             self.DeclarePeriodicPublishEvent(
                 1.0 / frame_rate, self._offset, self._Frame
             )
-        self._samples = []
-        self._sample_rotations = []
-        self._frames = []
-        self._truth = []
-        self._marker_errors = []
-        self._single_marker_errors = []
-        self._last_stats = {}
+        # Everything recorded, and the arm model's calibration, per Context.
+        self._log = ContextLog(self, "capture log", self._empty_log)
+
+    def _empty_log(self):
+        return types.SimpleNamespace(
+            samples=[],
+            sample_rotations=[],
+            frames=[],
+            truth=[],
+            marker_errors=[],
+            single_marker_errors=[],
+            last_stats={},
+            arm=copy.deepcopy(self._arm_pristine),
+        )
+
+    def _log_of(self, context):
+        """The log in `context` (the recorder's or its diagram's)."""
+        return self._log.get(self.GetMyContextFromRoot(context))
 
     def _fresh_frame(self, context, stats):
         t = context.get_time()
@@ -146,11 +160,12 @@ class MarkerRecorder(LeafSystem):
         )
 
     def _Frame(self, context):
+        log = self._log.get(context)
         stats = self._stats.Eval(context)
         if not self._fresh_frame(context, stats):
             return
         t = float(stats["frame_time"])
-        if self._frames and self._frames[-1][0] >= t:
+        if log.frames and log.frames[-1][0] >= t:
             return
         entry = {}
         for n, c in self._compounds.Eval(context).items():
@@ -161,12 +176,13 @@ class MarkerRecorder(LeafSystem):
                     c.X_WS[:3, :3].copy() if c.seen else None,
                     np.array(m[2]),
                 )
-        self._frames.append((t, entry))
+        log.frames.append((t, entry))
 
     def _Sample(self, context):
+        log = self._log.get(context)
         compounds = self._compounds.Eval(context)
         stats = self._stats.Eval(context)
-        self._last_stats = dict(stats)
+        log.last_stats = dict(stats)
         needed = list(self._segments) + self._names
         missing = [n for n in needed if n not in compounds]
         if missing:
@@ -177,10 +193,10 @@ class MarkerRecorder(LeafSystem):
         if not all(compounds[n].initialized for n in needed):
             return
         upper, fore, hand = (compounds[n] for n in self._segments)
-        q = self._arm.joint_angles(
+        q = log.arm.joint_angles(
             fore.position, hand.position, hand.X_WS[:3, :3], upper.X_WS[:3, :3]
         )
-        ee = self._arm.end_effector(hand.position, hand.X_WS[:3, :3])
+        ee = log.arm.end_effector(hand.position, hand.X_WS[:3, :3])
         objects = np.array([compounds[n].position for n in self._names])
         grip = (
             float(self._grip.Eval(context)[0])
@@ -188,8 +204,8 @@ class MarkerRecorder(LeafSystem):
             else 0.0
         )
         t = context.get_time()
-        self._samples.append((t, q, ee, objects, grip))
-        self._sample_rotations.append(
+        log.samples.append((t, q, ee, objects, grip))
+        log.sample_rotations.append(
             (
                 stats.get("frame_time"),
                 upper.X_WS[:3, :3].copy(),
@@ -208,7 +224,7 @@ class MarkerRecorder(LeafSystem):
                 if self._objects_true.HasValue(context)
                 else None
             )
-            self._truth.append((t, q_true, ee_true, objects_true))
+            log.truth.append((t, q_true, ee_true, objects_true))
         if (
             self._mounts is not None
             and self._body_poses.HasValue(context)
@@ -219,30 +235,27 @@ class MarkerRecorder(LeafSystem):
             )
             for i, m in self._markers.Eval(context).items():
                 if i in truth and getattr(m, "used", True):
-                    self._marker_errors.append(
+                    log.marker_errors.append(
                         np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3])
                     )
                     single = m.X_WM if m.X_WM_single is None else m.X_WM_single
-                    self._single_marker_errors.append(
+                    log.single_marker_errors.append(
                         np.linalg.norm(single[:3, 3] - truth[i][:3, 3])
                     )
 
-    @property
-    def num_samples(self):
-        """Samples taken so far."""
-        return len(self._samples)
+    def num_samples(self, context):
+        """Samples taken so far in `context`."""
+        return len(self._log_of(context).samples)
 
-    def _smoothed_samples(self):
+    def _smoothed_samples(self, log):
         """The samples with smoothed positions (class docstring)."""
-        import copy
-
-        times = np.array([f[0] for f in self._frames])
+        times = np.array([f[0] for f in log.frames])
         index = {round(t * 1e6): k for k, t in enumerate(times)}
         smoothed = {}
         for n in list(self._segments) + self._names:
             z = np.full((len(times), 3), np.nan)
             R = np.tile(np.eye(3), (len(times), 1, 1))
-            for k, (_, entry) in enumerate(self._frames):
+            for k, (_, entry) in enumerate(log.frames):
                 if n in entry:
                     z[k], R[k] = entry[n][0], entry[n][2]
             static = n in self._static
@@ -257,7 +270,7 @@ class MarkerRecorder(LeafSystem):
         arm = copy.deepcopy(self._arm_pristine)
         out = []
         for (t, q, ee, objects, grip), (frame_t, R_up, R_hand) in zip(
-            self._samples, self._sample_rotations, strict=True
+            log.samples, log.sample_rotations, strict=True
         ):
             k = None if frame_t is None else index.get(round(frame_t * 1e6))
             if k is None or not all(
@@ -265,8 +278,8 @@ class MarkerRecorder(LeafSystem):
             ):
                 out.append((t, q, ee, objects, grip))
                 continue
-            R_up = self._rotation_at(upper_name, k, R_up)
-            R_hand = self._rotation_at(hand_name, k, R_hand)
+            R_up = self._rotation_at(log, upper_name, k, R_up)
+            R_hand = self._rotation_at(log, hand_name, k, R_hand)
             wrist = smoothed[hand_name][k]
             q = arm.joint_angles(smoothed[fore_name][k], wrist, R_hand, R_up)
             ee = arm.end_effector(wrist, R_hand)
@@ -274,48 +287,52 @@ class MarkerRecorder(LeafSystem):
             out.append((t, q, ee, objects, grip))
         return out
 
-    def _rotation_at(self, name, k, fallback):
+    def _rotation_at(self, log, name, k, fallback):
         """The compound's rotation at frame k: measured there, else slerped
         between the nearest frames before and after that saw it."""
 
         def measured(j):
-            entry = self._frames[j][1]
+            entry = log.frames[j][1]
             return name in entry and entry[name][1] is not None
 
         if measured(k):
-            return self._frames[k][1][name][1]
+            return log.frames[k][1][name][1]
         before = next((j for j in range(k - 1, -1, -1) if measured(j)), None)
         after = next(
-            (j for j in range(k + 1, len(self._frames)) if measured(j)), None
+            (j for j in range(k + 1, len(log.frames)) if measured(j)), None
         )
         if before is None or after is None:
             return fallback
-        t0, t1, t = (self._frames[j][0] for j in (before, after, k))
+        t0, t1, t = (log.frames[j][0] for j in (before, after, k))
         return slerp(
-            self._frames[before][1][name][1],
-            self._frames[after][1][name][1],
+            log.frames[before][1][name][1],
+            log.frames[after][1][name][1],
             (t - t0) / (t1 - t0),
         )
 
-    def _estimates(self, smooth):
+    def _estimates(self, log, smooth):
         smooth = self._smooth if smooth is None else bool(smooth)
-        if smooth and self._frames:
-            return self._smoothed_samples()
-        return self._samples
+        if smooth and log.frames:
+            return self._smoothed_samples(log)
+        return log.samples
 
-    def demonstration(self, smooth=None):
+    def demonstration(self, context, smooth=None):
         """The estimated samples as a `Demonstration` (time from 0).
 
         Args:
+            context: The recorder's Context or its diagram's.
             smooth: Smoothed (True) or the tracker's causal estimates
                 (False); None: the recorder's `smooth` setting.
         """
-        if len(self._samples) < 2:
+        log = self._log_of(context)
+        if len(log.samples) < 2:
             raise ImitationError(
-                f"MarkerRecorder: {len(self._samples)} samples; the arm "
+                f"MarkerRecorder: {len(log.samples)} samples; the arm "
                 "compounds or an object were never seen together"
             )
-        t, q, ee, objects, grip = zip(*self._estimates(smooth), strict=True)
+        t, q, ee, objects, grip = zip(
+            *self._estimates(log, smooth), strict=True
+        )
         objects = np.array(objects)
         return Demonstration(
             time=np.asarray(t) - t[0],
@@ -325,10 +342,11 @@ class MarkerRecorder(LeafSystem):
             gripper=np.clip(grip, 0.0, 1.0),
         )
 
-    def accuracy(self, smooth=None):
+    def accuracy(self, context, smooth=None):
         """Estimate vs ground truth so far.
 
         Args:
+            context: The recorder's Context or its diagram's.
             smooth: As for `demonstration`.
 
         Returns:
@@ -343,13 +361,14 @@ class MarkerRecorder(LeafSystem):
             included), frames, frames_dropped, unknown_markers,
             tracker_fps, smoothed.
         """
+        log = self._log_of(context)
         out = {
-            "marker_position_rmse_m": _rmse(self._marker_errors),
-            "single_marker_position_rmse_m": _rmse(self._single_marker_errors),
+            "marker_position_rmse_m": _rmse(log.marker_errors),
+            "single_marker_position_rmse_m": _rmse(log.single_marker_errors),
         }
-        truth = {s[0]: s for s in self._truth}
+        truth = {s[0]: s for s in log.truth}
         dq, de, do = [], [], []
-        for t, q, ee, objects, _ in self._estimates(smooth):
+        for t, q, ee, objects, _ in self._estimates(log, smooth):
             if t not in truth:
                 continue
             _, q_true, ee_true, objects_true = truth[t]
@@ -363,7 +382,7 @@ class MarkerRecorder(LeafSystem):
         )
         out["end_effector_rmse_m"] = _rmse(de)
         out["object_position_rmse_m"] = _rmse(do)
-        s = self._last_stats
+        s = log.last_stats
         frames = max(1, s.get("frames", 0))
         out["compound_lost_fraction"] = {
             n: s.get("lost_" + n, 0) / frames
@@ -375,7 +394,7 @@ class MarkerRecorder(LeafSystem):
         busy = s.get("processing_s", 0.0)
         out["tracker_fps"] = s.get("frames", 0) / busy if busy else float("nan")
         out["smoothed"] = bool(
-            (self._smooth if smooth is None else smooth) and self._frames
+            (self._smooth if smooth is None else smooth) and log.frames
         )
         return out
 

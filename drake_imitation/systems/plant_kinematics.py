@@ -61,7 +61,9 @@ class PlantKinematics:
 
     def position_and_jacobian(self, q):
         """Both at once, setting q once (what a controller update needs).
-        Also keeps the frame's angular Jacobian for `distance_gradients`."""
+        Also keeps the frame's spatial Jacobian at this q, which
+        `distance_gradients` at the same q reuses."""
+        q = np.array(q, dtype=float)
         self._set(q)
         spatial = self.plant.CalcJacobianSpatialVelocity(
             self._context,
@@ -76,15 +78,17 @@ class PlantKinematics:
         # copied only when `distance_gradients` needs it.
         p_WE = self.frame.CalcPoseInWorld(self._context).translation().copy()
         J_v = np.ascontiguousarray(spatial[3:])
-        self._end_effector = (p_WE, J_v, spatial)
+        self._end_effector = (q, p_WE, J_v, spatial)
         return p_WE, J_v
 
-    def distance_gradients(self, bodies, points, normals):
+    def distance_gradients(self, q, bodies, points, normals):
         """(k, m) gradients n_i^T J_i(q) of k points' distances along their
-        normals, at the q of the last `position_and_jacobian` call.
+        normals, at configuration q.
 
         Point i is fixed to body `bodies[i]` and at `points[i]` in world at
-        that q. All k come from the end-effector frame's spatial Jacobian,
+        q. A controller update calls `position_and_jacobian(q)` first, and
+        this reuses that call's spatial Jacobian; at another q it computes
+        one. All k come from the end-effector frame's spatial Jacobian,
         without a Jacobian call per body: joint j moves every body after it
         by one twist, so its column for point P is the end effector's
         v_j + w_j x (p_P - p_E), in the columns of the joints that move P's
@@ -92,20 +96,19 @@ class PlantKinematics:
         that moves a body also moves the end effector.
 
         Args:
+            q: (m,) the configuration.
             bodies: k names of bodies of the arm.
             points: (k, 3) world positions, metres.
             normals: (k, 3) unit directions in world.
 
         Raises:
-            RuntimeError: before any `position_and_jacobian` call.
             ValueError: for a body that a joint moves which does not move
                 the end effector (a branch off the chain).
         """
-        if self._end_effector is None:
-            raise RuntimeError(
-                "distance_gradients needs position_and_jacobian(q) first"
-            )
-        p_WE, J_v, spatial = self._end_effector
+        cached = self._end_effector
+        if cached is None or not np.array_equal(cached[0], q):
+            self.position_and_jacobian(q)
+        _, p_WE, J_v, spatial = self._end_effector
         bodies = tuple(bodies)
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (

@@ -4,6 +4,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.systems.context_log import ContextLog
 
 
 class DemonstrationRecorder(LeafSystem):
@@ -38,11 +39,11 @@ class DemonstrationRecorder(LeafSystem):
         )
         self._grip = self.DeclareVectorInputPort("gripper_command", 1)
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
-        self._samples = []
+        self._samples = ContextLog(self, "samples")  # per Context
 
     def _Sample(self, context):
         q = self._q.Eval(context).copy()
-        self._samples.append(
+        self._samples.get(context).append(
             (
                 context.get_time(),
                 q,
@@ -52,9 +53,11 @@ class DemonstrationRecorder(LeafSystem):
             )
         )
 
-    def demonstration(self):
-        """The samples so far as a `Demonstration` (time from 0)."""
-        t, q, ee, objects, grip = zip(*self._samples, strict=True)
+    def demonstration(self, context):
+        """The samples so far in `context` (the recorder's or its
+        diagram's) as a `Demonstration` (time from 0)."""
+        samples = self._samples.get(self.GetMyContextFromRoot(context))
+        t, q, ee, objects, grip = zip(*samples, strict=True)
         objects = np.array(objects)
         return Demonstration(
             time=np.asarray(t) - t[0],

@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_imitation.core.obstacles import ClearanceConstraints
+from drake_imitation.systems.context_log import ContextLog
 
 
 class RelationController(LeafSystem):
@@ -76,8 +77,8 @@ class RelationController(LeafSystem):
             lambda c, o: o.SetFromVector(self._x(c)[2 * m :]),
             ticket,
         )
-        self.update_seconds = []
-        """Wall-clock duration of every update (instrumentation)."""
+        # Wall-clock duration of every update (instrumentation), per Context.
+        self._timings = ContextLog(self, "update_seconds")
 
     def _x(self, context):
         return context.get_discrete_state(self._state).get_value()
@@ -97,7 +98,7 @@ class RelationController(LeafSystem):
         kinematics = self._kinematics
         x_E, J = kinematics.position_and_jacobian(q)
         distances = _distance_constraints(
-            kinematics, self._clearances.Eval(context)
+            kinematics, q, self._clearances.Eval(context)
         )
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period,
@@ -115,10 +116,15 @@ class RelationController(LeafSystem):
         x[m : 2 * m] = (q_next - x[:m]) / self._period
         x[:m] = q_next
         x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
-        self.update_seconds.append(time.perf_counter() - start)
+        self._timings.get(context).append(time.perf_counter() - start)
+
+    def update_seconds(self, context):
+        """Wall-clock seconds of every update so far in `context` (the
+        controller's or its diagram's): instrumentation, not state."""
+        return list(self._timings.get(self.GetMyContextFromRoot(context)))
 
 
-def _distance_constraints(kinematics, clearances):
+def _distance_constraints(kinematics, q, clearances):
     """(gradients (k, m), wanted distance changes (k,), variances (k,)) of
     the clearance constraints (Eq. 17-18), in input order, for
     `IncrementalPolicy.step`, or None without constraints.
@@ -138,6 +144,6 @@ def _distance_constraints(kinematics, clearances):
         clearances = ClearanceConstraints.of(clearances)
     pushes, variances = clearances.distance_gaussians()
     gradients = kinematics.distance_gradients(
-        clearances.bodies, clearances.points, clearances.normals
+        q, clearances.bodies, clearances.points, clearances.normals
     )
     return gradients, pushes, variances
