@@ -752,6 +752,7 @@ def test_a_station_simulated_twice_from_fresh_contexts_records_the_same():
     )
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.station import build_station
+    from drake_imitation.station.wiring import with_relation_controller
 
     root = Path(__file__).resolve().parent.parent
     scenario = load_scenario(
@@ -760,41 +761,31 @@ def test_a_station_simulated_twice_from_fresh_contexts_records_the_same():
     scenario.reproduction.joint_constraints = False
     track = GaussianTrack([0.0, 1.0], np.zeros((2, 3)), np.full((2, 3), 1e-3))
     model = TaskModel(duration=1.0, relations={"cup": track, "target": track})
-    controllers = []
-
-    def make_controller(builder, kinematics, names):
-        controllers.append(
-            builder.AddNamedSystem(
-                "relation_controller",
-                RelationController(
-                    make_policy(scenario, model, kinematics),
-                    kinematics,
-                    update_rate=200.0,
-                ),
-            )
-        )
-        return controllers[0]
-
     _, placements = reproduction_placements(scenario)
     station = build_station(
         scenario,
         scenario.imitator,
         placements,
-        make_controller,
         field="imitator",
         record_rate=50.0,
         obstacles=scenario.reproduction.obstacles,
     )
+    controller = RelationController(
+        make_policy(scenario, model, station.kinematics),
+        station.kinematics,
+        update_rate=200.0,
+    )
+    world = with_relation_controller(station, controller)
     runs = []
     for _ in range(2):
-        simulator = Simulator(station.diagram)
+        simulator = Simulator(world.diagram)
         simulator.AdvanceTo(0.3)
         context = simulator.get_context()
         runs.append(
             (
                 station.recorder.demonstration(context),
                 station.clearance.per_body(context),
-                len(controllers[0].update_seconds(context)),
+                len(controller.update_seconds(context)),
             )
         )
     (demo_a, clearance_a, updates_a), (demo_b, clearance_b, updates_b) = runs
@@ -805,6 +796,64 @@ def test_a_station_simulated_twice_from_fresh_contexts_records_the_same():
     assert clearance_a == clearance_b and min(clearance_a.values()) < 1.0
     assert updates_a == updates_b == 60
     # A third, fresh context has recorded nothing.
-    fresh = station.diagram.CreateDefaultContext()
-    assert controllers[0].update_seconds(fresh) == []
+    fresh = world.diagram.CreateDefaultContext()
+    assert controller.update_seconds(fresh) == []
     assert set(station.clearance.per_body(fresh).values()) == {np.inf}
+
+
+def test_the_station_alone_holds_a_fixed_command():
+    """The station without a commander: its ports, driven by FixValue."""
+    from pydrake.geometry import QueryObject
+
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.station import build_station
+
+    root = Path(__file__).resolve().parent.parent
+    scenario = load_scenario(root / "scenarios" / "pick_and_place.yaml")
+    placements = scenario.reproduction.placements
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    diagram = station.diagram
+    inputs = {
+        diagram.get_input_port(i).get_name()
+        for i in range(diagram.num_input_ports())
+    }
+    outputs = {
+        diagram.get_output_port(i).get_name()
+        for i in range(diagram.num_output_ports())
+    }
+    assert inputs == {"imitator.desired_state", "gripper_command"}
+    assert outputs == {
+        "imitator.state",
+        "imitator.positions",
+        "object_positions",
+        "held_objects",
+        "obstacle_constraints",
+        "body_poses",
+        "query_object",
+    }
+    context = diagram.CreateDefaultContext()
+    q0 = np.array(scenario.imitator.initial_positions)
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([q0, np.zeros_like(q0)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    Simulator(diagram, context).AdvanceTo(0.4)
+    q = diagram.GetOutputPort("imitator.positions").Eval(context)
+    np.testing.assert_allclose(q, q0, atol=1e-3)  # position control holds
+    objects = diagram.GetOutputPort("object_positions").Eval(context)
+    np.testing.assert_allclose(  # the cup rests where it was placed
+        objects.reshape(-1, 3)[0], placements["cup"], atol=2e-3
+    )
+    held = diagram.GetOutputPort("held_objects").Eval(context)
+    np.testing.assert_array_equal(held, [0.0, 0.0])
+    query = diagram.GetOutputPort("query_object").Eval(context)
+    assert isinstance(query, QueryObject)
+    demo = station.recorder.demonstration(context)
+    np.testing.assert_allclose(demo.time, [0.0, 0.2, 0.4], atol=1e-9)
+    np.testing.assert_allclose(demo.gripper, [0.0, 0.0, 0.0])

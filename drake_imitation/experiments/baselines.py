@@ -292,6 +292,7 @@ def execute_path(scenario, path, *, extra_time=None):
         make_arm_kinematics,
     )
     from drake_imitation.station.station import build_station
+    from drake_imitation.station.wiring import with_person
     from drake_imitation.systems.person import SimulatedDemonstrator
 
     arm = scenario.imitator
@@ -310,15 +311,16 @@ def execute_path(scenario, path, *, extra_time=None):
         scenario,
         arm,
         config.placements,
-        lambda builder, kin, names: builder.AddNamedSystem(
-            "baseline", SimulatedDemonstrator(path.time, joints, gripper)
-        ),
         field="imitator",
         record_rate=LOG_RATE,
         obstacles=config.obstacles,
         obstacle_constraints=False,
     )
-    simulator = Simulator(station.diagram)
+    # The baseline's path is played open loop, as the person plays theirs.
+    world = with_person(
+        station, SimulatedDemonstrator(path.time, joints, gripper)
+    )
+    simulator = Simulator(world.diagram)
     simulator.Initialize()
     sim_s = float(path.time[-1]) + (
         config.extra_time if extra_time is None else extra_time

@@ -239,6 +239,7 @@ def bench_obstacles(repeats):
     from drake_imitation.station.models import MODELS_DIR
     from drake_imitation.station.scenario import ObstacleConfig
     from drake_imitation.station.station import build_station
+    from drake_imitation.station.wiring import with_person
     from drake_imitation.systems.person import SimulatedDemonstrator
     from drake_imitation.systems.relation_controller import RelationController
 
@@ -262,15 +263,15 @@ def bench_obstacles(repeats):
         scenario,
         arm,
         scenario.reproduction.placements,
-        lambda builder, kin, names: builder.AddNamedSystem(
-            "still", SimulatedDemonstrator([0.0, 1.0], [q0, q0], [0, 0])
-        ),
         field="imitator",
         record_rate=5.0,
         obstacles=obstacles,
     )
+    world = with_person(
+        station, SimulatedDemonstrator([0.0, 1.0], [q0, q0], [0, 0])
+    )
     kinematics_probe = station.kinematics
-    context = station.diagram.CreateDefaultContext()
+    context = world.diagram.CreateDefaultContext()
     plant_context = station.plant.GetMyContextFromRoot(context)
     source = station.obstacle_source
     source_context = source.GetMyContextFromRoot(context)

@@ -34,6 +34,10 @@ from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
 from drake_imitation.station.scenario import CORNERS
 from drake_imitation.station.station import build_station
 from drake_imitation.station.validation import reproduced_board
+from drake_imitation.station.wiring import (
+    with_plan_follower,
+    with_relation_controller,
+)
 from drake_imitation.systems.plan_follower import PlanFollower
 from drake_imitation.systems.relation_controller import RelationController
 
@@ -99,30 +103,12 @@ def run_reproduction(
     """
     kernels.warmup()  # compile (or load) before anything is timed
     config = scenario.reproduction
-    controllers = []
-
     check_model_fits(scenario, model)
-
-    def make_controller(builder, kinematics, names):
-        policy = make_policy(scenario, model, kinematics)
-        if plan is not None:
-            return builder.AddNamedSystem("plan_follower", PlanFollower(*plan))
-        controllers.append(
-            builder.AddNamedSystem(
-                "relation_controller",
-                RelationController(
-                    policy, kinematics, update_rate=config.controller_rate
-                ),
-            )
-        )
-        return controllers[0]
-
     board, placements = reproduction_placements(scenario)
     station = build_station(
         scenario,
         scenario.imitator,
         placements,
-        make_controller,
         field="imitator",
         record_rate=LOG_RATE,
         meshcat=meshcat,
@@ -130,7 +116,16 @@ def run_reproduction(
         obstacle_constraints=config.obstacle_constraints,
         board=board,
     )
-    simulator = Simulator(station.diagram)
+    controller = None
+    if plan is not None:
+        world = with_plan_follower(station, PlanFollower(*plan))
+    else:
+        policy = make_policy(scenario, model, station.kinematics)
+        controller = RelationController(
+            policy, station.kinematics, update_rate=config.controller_rate
+        )
+        world = with_relation_controller(station, controller)
+    simulator = Simulator(world.diagram)
     context = simulator.get_mutable_context()
     if station.visualizer is not None:
         station.visualizer.StartRecording(set_transforms_while_recording=live)
@@ -150,7 +145,7 @@ def run_reproduction(
         "station": station,
         "context": context,
         "log": station.recorder.demonstration(context),
-        "controller": controllers[0] if controllers else None,
+        "controller": controller,
         "wall_s": wall_s,
         "sim_s": sim_s,
     }

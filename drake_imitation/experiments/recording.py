@@ -26,6 +26,7 @@ from drake_imitation.station.models import (
 )
 from drake_imitation.station.scenario import CORNERS
 from drake_imitation.station.station import build_station
+from drake_imitation.station.wiring import with_person
 from drake_imitation.systems.person import SimulatedDemonstrator
 
 # Extra time recorded after the motion ends, seconds.
@@ -139,19 +140,16 @@ def record_demonstrations(scenario, *, captures=None):
             scenario,
             arm,
             placements,
-            lambda builder, kin, names, joints=joints, motion=motion: (
-                builder.AddNamedSystem(
-                    "demonstrator",
-                    SimulatedDemonstrator(motion.time, joints, motion.gripper),
-                )
-            ),
             field="demonstrator",
             record_rate=config.sample_rate,
             board=board,
             capture=scenario.capture if markers else None,
             capture_seed_offset=len(out),
         )
-        simulator = Simulator(station.diagram)
+        world = with_person(
+            station, SimulatedDemonstrator(motion.time, joints, motion.gripper)
+        )
+        simulator = Simulator(world.diagram)
         simulator.Initialize()
         start = time.perf_counter()
         advance(

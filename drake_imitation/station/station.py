@@ -1,11 +1,15 @@
-"""The simulated world as one Drake Diagram, built from a scenario.
+"""The simulated world as one Drake Diagram with named ports, built from a
+scenario.
 
 Plant (discrete, with contact) + SceneGraph + the static scene from model
 directives + one arm under joint-level position control + the related
-objects + the grasp latch + a commander (the simulated person or the
-relation controller, supplied as a callback) + a recorder, and Meshcat when
-asked. The arm's kinematics come from a separate controller plant holding
-only the arm, the usual Drake pattern.
+objects + the grasp latch + the obstacle-constraint source + the recorder
+and the clearance monitor, the marker capture when filmed, and Meshcat when
+asked. No commander: the station exports its ports, and `wiring` connects
+the relation controller, the plan follower or the simulated person to
+them (manipulation's `MakeHardwareStation` and Drake's hardware_sim work
+the same way). The arm's kinematics come from a separate controller plant
+holding only the arm, the usual Drake pattern.
 """
 
 import dataclasses
@@ -61,7 +65,7 @@ class Station:
         kinematics: `PlantKinematics` of the arm's end effector.
         object_names: Relation names, in `object_positions` order.
         object_bodies: Body of each object, same order.
-        commander: The system that commands the arm.
+        arm_name: The arm's name in the port names (`field`).
         grasp: The `GraspLatch`.
         recorder: The `DemonstrationRecorder`.
         obstacle_source: The `ObstacleConstraintSource`.
@@ -79,7 +83,7 @@ class Station:
     kinematics: PlantKinematics
     object_names: list
     object_bodies: list
-    commander: object
+    arm_name: str
     grasp: GraspLatch
     recorder: DemonstrationRecorder
     obstacle_source: ObstacleConstraintSource
@@ -173,7 +177,6 @@ def build_station(
     scenario,
     arm_config,
     placements,
-    make_commander,
     *,
     field,
     record_rate,
@@ -184,17 +187,27 @@ def build_station(
     capture=None,
     capture_seed_offset=0,
 ):
-    """Builds the world for one demonstration or one reproduction.
+    """Builds the world for one demonstration or one reproduction, as one
+    Diagram with named ports and no controller (manipulation's
+    `MakeHardwareStation` pattern): `station.wiring` connects a commander
+    to it, and a test can drive it with `FixValue` on its inputs.
+
+    Ports (`<arm>` is `field`, "imitator" or "demonstrator"):
+
+    - inputs: `<arm>.desired_state` ([q, v] for the arm's PD position
+      control), `gripper_command` (1: closed).
+    - outputs: `<arm>.state` ([q, v]), `<arm>.positions` (q),
+      `object_positions` (3n, in `object_names` order), `held_objects` (n,
+      1.0 where held), `obstacle_constraints` (the whole-body
+      `ClearanceConstraints`), `body_poses`, `query_object`, and with
+      marker capture `camera.rgb_image`.
 
     Args:
         scenario: The `Scenario` (static scene, objects, grasp, time step).
         arm_config: The `ArmConfig` of the arm acting in this world.
         placements: mapping object name -> (3,) position of its body origin.
-        make_commander: callback(builder, kinematics, object_names) ->
-            a system with output ports `desired_state` and
-            `gripper_command`, and optionally input ports `arm_positions`,
-            `object_positions`, `held_objects` (connected if present).
-        field: Scenario field of the arm, for error messages.
+        field: Scenario field of the arm: the arm's name in the port
+            names, and in error messages.
         record_rate: Hz of the `DemonstrationRecorder`.
         meshcat: A Meshcat to visualise in, or None.
         obstacles: `scenario.ObstacleConfig`s in this world.
@@ -231,9 +244,11 @@ def build_station(
             )
     bodies, graspable = [], []
     for i, obj in enumerate(scenario.objects):
-        field = f"objects[{i}].file"
+        object_field = f"objects[{i}].file"
         (body_index,) = single_body(
-            plant, add_object_model(parser, obj.file, field), field
+            plant,
+            add_object_model(parser, obj.file, object_field),
+            object_field,
         )
         body = plant.get_body(body_index)
         X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
@@ -333,7 +348,6 @@ def build_station(
             scene_graph.get_query_output_port(),
             system.GetInputPort("geometry_query"),
         )
-    commander = make_commander(builder, kinematics, names)
     recorder = builder.AddNamedSystem(
         "recorder", DemonstrationRecorder(kinematics, names, record_rate)
     )
@@ -378,31 +392,38 @@ def build_station(
         plant.get_applied_spatial_force_input_port(),
     )
     connect(
-        commander.GetOutputPort("desired_state"),
-        plant.get_desired_state_input_port(arm),
-    )
-    sources = {
-        "arm_positions": demux.get_output_port(0),
-        "object_positions": object_positions,
-        "held_objects": grasp.GetOutputPort("held_objects"),
-        "gripper_command": commander.GetOutputPort("gripper_command"),
-        "obstacle_constraints": obstacle_source.GetOutputPort(
-            "obstacle_constraints"
-        ),
-    }
-    connect(
         grasp.GetOutputPort("held_objects"),
         obstacle_source.GetInputPort("held_objects"),
     )
-    receivers = [commander, recorder, grasp]
+    recorders = [recorder] + ([filmed.recorder] if filmed else [])
+    for system in recorders:  # the ground truth of both
+        connect(demux.get_output_port(0), system.GetInputPort("arm_positions"))
+        connect(object_positions, system.GetInputPort("object_positions"))
+    builder.ExportInput(
+        plant.get_desired_state_input_port(arm), f"{field}.desired_state"
+    )
+    builder.ExportInput(
+        grasp.GetInputPort("gripper_command"), "gripper_command"
+    )
+    for system in recorders:
+        builder.ConnectInput(
+            "gripper_command", system.GetInputPort("gripper_command")
+        )
+    for port, name in (
+        (plant.get_state_output_port(arm), f"{field}.state"),
+        (demux.get_output_port(0), f"{field}.positions"),
+        (object_positions, "object_positions"),
+        (grasp.GetOutputPort("held_objects"), "held_objects"),
+        (
+            obstacle_source.GetOutputPort("obstacle_constraints"),
+            "obstacle_constraints",
+        ),
+        (plant.get_body_poses_output_port(), "body_poses"),
+        (scene_graph.get_query_output_port(), "query_object"),
+    ):
+        builder.ExportOutput(port, name)
     if filmed is not None:
-        receivers.append(filmed.recorder)
-    for system in receivers:
-        for name, source in sources.items():
-            if system.HasInputPort(name) and not (
-                system is grasp and name != "gripper_command"
-            ):
-                connect(source, system.GetInputPort(name))
+        builder.ExportOutput(filmed.camera.image_output, "camera.rgb_image")
 
     visualizer = None
     if meshcat is not None:
@@ -417,9 +438,9 @@ def build_station(
         scene_graph=scene_graph,
         arm=arm,
         kinematics=kinematics,
+        arm_name=field,
         object_names=names,
         object_bodies=bodies,
-        commander=commander,
         grasp=grasp,
         recorder=recorder,
         obstacle_source=obstacle_source,
