@@ -26,8 +26,11 @@ The O(Ta * Tb) dynamic programme is dtaidistance's compiled C code; it is
 required (a pure-Python fallback would be about 100 times slower).
 """
 
+from collections.abc import Sequence
+
 import numpy as np
 from dtaidistance import dtw, dtw_ndim
+from numpy.typing import ArrayLike
 from scipy.ndimage import gaussian_filter1d
 
 from drake_imitation.core.demonstration import (
@@ -213,7 +216,9 @@ def _warp_features(series, normalize):
     return derivative_estimate(series)
 
 
-def ddtw(a, b, *, normalize=False):
+def ddtw(
+    a: ArrayLike, b: ArrayLike, *, normalize: bool = False
+) -> tuple[float, list[tuple[int, int]]]:
     """Derivative dynamic time warping of two series.
 
     DTW (dtaidistance's C implementation, no window, no penalty) of the
@@ -322,7 +327,12 @@ def _mean_over_path(values, starts, counts, matched):
     return sums / counts.reshape((-1,) + (1,) * (values.ndim - 1))
 
 
-def align(demos, reference=None, *, normalize=True):
+def align(
+    demos: Sequence[Demonstration],
+    reference: int | None = None,
+    *,
+    normalize: bool = True,
+) -> list[Demonstration]:
     """Maps every demonstration onto the reference's time axis by DDTW.
 
     The warped features are `alignment_features` (end effector plus the

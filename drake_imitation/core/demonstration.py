@@ -8,10 +8,12 @@ so code further down the pipeline can rely on finite, consistent arrays.
 The file is a versioned `.npz` (`npz_files`), like the task model's.
 """
 
+import os
 import types
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_imitation.core.io.npz_files import read_npz, write_npz
 from drake_imitation.errors import DemonstrationError, ModelFileError
@@ -130,7 +132,14 @@ class Demonstration:
             the field and the first bad index.
     """
 
-    def __init__(self, time, end_effector, objects, joints=None, gripper=None):
+    def __init__(
+        self,
+        time: ArrayLike,
+        end_effector: ArrayLike,
+        objects: Mapping[str, ArrayLike],
+        joints: ArrayLike | None = None,
+        gripper: ArrayLike | None = None,
+    ) -> None:
         time = _check_time(time)
         num_samples = time.shape[0]
         end_effector = _check_samples(
@@ -280,7 +289,7 @@ class Demonstration:
             ),
         )
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike) -> None:
         """Writes this demonstration to a `.npz` file, atomically.
 
         The archive holds `kind` ("drake_imitation.Demonstration"),
@@ -300,7 +309,7 @@ class Demonstration:
         write_npz(path, KIND, FORMAT_VERSION, arrays)
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | os.PathLike) -> "Demonstration":
         """Reads and validates a demonstration written by `save`.
 
         Args:

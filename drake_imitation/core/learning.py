@@ -4,11 +4,13 @@ Gaussians (`learn_task`)."""
 
 import itertools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from drake_imitation.core import alignment
 from drake_imitation.core.demonstration import (
+    Demonstration,
     check_compatible,
 )
 from drake_imitation.core.parzen import check_positive, parzen_mean_variance
@@ -63,14 +65,14 @@ def _check_bandwidth_fits(bandwidth, times):
 
 
 def learn_task(
-    demos,
-    bandwidth=0.2,
-    align=True,
-    relation_variance_floor=1e-5,
-    joint_variance_floor=1e-4,
-    gripper_variance_floor=1e-4,
-    grid_step=None,
-):
+    demos: Sequence[Demonstration],
+    bandwidth: float = 0.2,
+    align: bool = True,
+    relation_variance_floor: float = 1e-5,
+    joint_variance_floor: float = 1e-4,
+    gripper_variance_floor: float = 1e-4,
+    grid_step: float | None = None,
+) -> TaskModel:
     """Learns a `TaskModel` from demonstrations (Sec. IV-B and IV-C).
 
     1. Validates the demonstrations (`check_compatible`).

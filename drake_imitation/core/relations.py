@@ -14,10 +14,12 @@ others were aligned to); the model covers [0, duration].
 
 import bisect
 import dataclasses
+import os
 import types
 from collections.abc import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_imitation.core.io.npz_files import read_npz, write_npz
 from drake_imitation.core.parzen import (
@@ -164,7 +166,7 @@ class GaussianTrack:
         result[k >= count - 1] = values[-1]
         return result
 
-    def mean(self, t):
+    def mean(self, t: float | ArrayLike) -> np.ndarray:
         """The mean at time `t`, clamped to [times[0], times[-1]].
 
         Args:
@@ -175,7 +177,7 @@ class GaussianTrack:
         """
         return self._evaluate(self._means, self._mean_slopes, t)
 
-    def variance(self, t):
+    def variance(self, t: float | ArrayLike) -> np.ndarray:
         """The variance at time `t`, clamped to [times[0], times[-1]].
 
         Args:
@@ -265,7 +267,7 @@ class TaskModel:
         """The object names of the relations, in learning order."""
         return tuple(self.relations)
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike) -> None:
         """Writes the model to a versioned `.npz` file, atomically.
 
         The archive holds `kind` ("drake_imitation.TaskModel"),
@@ -294,7 +296,7 @@ class TaskModel:
         write_npz(path, KIND, FORMAT_VERSION, arrays)
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | os.PathLike) -> "TaskModel":
         """Reads a model written by `save`.
 
         Args:

@@ -14,13 +14,16 @@ time.
 """
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_imitation.core.fusion import check_status, task_information
 from drake_imitation.core.kernels import incremental_step, interpolate_row
-from drake_imitation.core.obstacles import obstacle_constraint
+from drake_imitation.core.kinematics import Kinematics
+from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
+from drake_imitation.core.relations import TaskModel
 from drake_imitation.errors import ImitationError
 
 
@@ -335,18 +338,19 @@ class Reproduction:
 
 
 def reproduce(
-    model,
-    kinematics,
-    q0,
-    objects,
+    model: TaskModel,
+    kinematics: Kinematics,
+    q0: ArrayLike,
+    objects: Mapping[str, ArrayLike]
+    | Callable[[float], Mapping[str, ArrayLike]],
     *,
-    obstacles=(),
-    joint_constraints=True,
-    damping=0.1,
-    rate=100.0,
-    duration=None,
-    rest_variance=1.0,
-):
+    obstacles: Sequence[Obstacle] = (),
+    joint_constraints: bool = True,
+    damping: float = 0.1,
+    rate: float = 100.0,
+    duration: float | None = None,
+    rest_variance: float = 1.0,
+) -> "Reproduction":
     """Reproduces a learned task on a kinematic imitator (Sec. V-A).
 
     Args:

@@ -3,8 +3,10 @@ measure, with every output written atomically into one folder."""
 
 import copy
 import logging
+import os
 import sys
 import time
+from collections.abc import Sequence
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -31,7 +33,7 @@ from drake_imitation.experiments.recording import (
     record_demonstrations,
 )
 from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
-from drake_imitation.station.scenario import CORNERS
+from drake_imitation.station.scenario import CORNERS, Scenario
 from drake_imitation.station.station import build_station
 from drake_imitation.station.validation import reproduced_board
 from drake_imitation.station.wiring import (
@@ -359,7 +361,14 @@ def _write_metrics(work, metrics):
     return metrics
 
 
-def simulate(scenario, out_dir, *, meshcat=None, overwrite=False, inputs=()):
+def simulate(
+    scenario: Scenario,
+    out_dir: str | os.PathLike,
+    *,
+    meshcat: Meshcat | None = None,
+    overwrite: bool = False,
+    inputs: Sequence[str | os.PathLike] = (),
+) -> dict:
     """Runs demonstrate -> learn -> reproduce -> measure.
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,

@@ -12,8 +12,10 @@ built it; validation reads.
 import copy
 import dataclasses
 import json
+import os
 import re
 import typing
+from collections.abc import Sequence
 from pathlib import Path
 
 import yaml
@@ -127,7 +129,12 @@ def yaml_problem(error):
     return f"{where}not valid YAML: {what or error}"
 
 
-def load_scenario(path=None, *, data=None, overrides=()):
+def load_scenario(
+    path: str | os.PathLike | None = None,
+    *,
+    data: str | None = None,
+    overrides: Sequence[tuple[str, object]] = (),
+) -> Scenario:
     """Loads and validates a scenario.
 
     Args:

@@ -1,7 +1,15 @@
 """Kinematics of a frame on a Drake MultibodyPlant (the robot arm)."""
 
 import numpy as np
-from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
+from numpy.typing import ArrayLike
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    BodyIndex,
+    Frame,
+    JacobianWrtVariable,
+    JointIndex,
+)
+from pydrake.systems.framework import Context
 
 from drake_imitation.core.kernels import gradients_along_normals
 
@@ -18,7 +26,12 @@ class PlantKinematics:
         context: Optional plant context to work in; a new one by default.
     """
 
-    def __init__(self, plant, frame, context=None):
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        frame: Frame,
+        context: Context | None = None,
+    ) -> None:
         self.plant = plant
         self.frame = frame
         self._context = context or plant.CreateDefaultContext()
@@ -42,19 +55,19 @@ class PlantKinematics:
         self._end_effector = None  # (p_WE, J_v, spatial J) at the last q
 
     @property
-    def num_positions(self):
+    def num_positions(self) -> int:
         return self.plant.num_positions()
 
     def _set(self, q):
         self.plant.SetPositions(self._context, q)
         self._end_effector = None
 
-    def position(self, q):
+    def position(self, q: ArrayLike) -> np.ndarray:
         """World position (3,) of the frame's origin at configuration q."""
         self._set(q)
         return self.frame.CalcPoseInWorld(self._context).translation()
 
-    def jacobian(self, q):
+    def jacobian(self, q: ArrayLike) -> np.ndarray:
         """(3, m) translational Jacobian of the frame origin w.r.t. q."""
         self._set(q)
         return self._jacobian()

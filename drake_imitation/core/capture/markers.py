@@ -43,6 +43,7 @@ from collections.abc import Mapping
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_imitation.errors import ImitationError
 
@@ -579,8 +580,13 @@ def _detector(dictionary):
 
 
 def detect_markers(
-    image, camera_matrix, dist_coeffs, *, dictionary, marker_length
-):
+    image: np.ndarray,
+    camera_matrix: ArrayLike,
+    dist_coeffs: ArrayLike | None,
+    *,
+    dictionary: str,
+    marker_length: float,
+) -> list["MarkerDetection"]:
     """Finds the fiducial markers in an image and their poses.
 
     OpenCV aruco detection with sub-pixel corners (corner search plus an
