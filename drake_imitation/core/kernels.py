@@ -24,6 +24,8 @@ passes, so that no timed run (a simulation, the planner's budget, the
 bench) times the compiler: `simulate` and `bench` call it first.
 """
 
+import collections
+
 import numpy as np
 from numba import njit
 
@@ -82,100 +84,132 @@ def cholesky_solve(information, eta, covariance):
     return mean, inverse_factor.T @ inverse_factor, SOLVED
 
 
+# The compiled step's inputs, grouped and named (numba takes namedtuples
+# of arrays as typed structures).
+Learned = collections.namedtuple(
+    "Learned",
+    ["relation_means", "relation_variances", "joint_means", "joint_variances"],
+)
+Learned.__doc__ = """The learned Gaussians at one time: (n, 3) relation means
+and variances, (m,) joint means and variances ((0,) without joint
+constraints)."""
+Arm = collections.namedtuple("Arm", ["q", "end_effector", "jacobian"])
+Arm.__doc__ = """The arm now: (m,) q, (3,) x_E, (3, m) J."""
+Prior = collections.namedtuple(
+    "Prior", ["task_precision", "task_weighted", "information", "eta"]
+)
+Prior.__doc__ = """Gaussians already summed, which the relations join: in
+task space (3,) precisions and precision-weighted displacements, in joint
+space an (m, m) information matrix and its (m,) vector."""
+Distances = collections.namedtuple(
+    "Distances", ["gradients", "pushes", "variances"]
+)
+Distances.__doc__ = """The whole-body obstacle constraints: (k, m) distance
+gradients, (k,) wanted distance changes, (k,) variances."""
+StepSettings = collections.namedtuple(
+    "StepSettings",
+    [
+        "damping",
+        "singular_value_floor",
+        "rest_precision",
+        "joint_constraints",
+        "lower",
+        "upper",
+    ],
+)
+StepSettings.__doc__ = """A policy's fixed settings: lambda, the mapped
+singular-value floor, the rest prior's precision, whether the joint
+relation is used, (m,) joint limits."""
+
+
 @njit(cache=True, error_model="numpy")
 def incremental_step(
-    row,
-    q,
-    x_E,
-    J,
-    objects,
-    free,
-    task_precision,
-    task_weighted,
-    information,
-    eta,
-    gradients,
-    pushes,
-    variances,
-    damping,
-    singular_value_floor,
-    rest_precision,
-    joint_constraints,
-    reach,
-    lower,
-    upper,
-    covariance,
+    learned, arm, objects, free, prior, distances, settings, reach, covariance
 ):
     """`reproduction.IncrementalPolicy.step` on arrays (compiled: it runs
     at 1 kHz in the controller): (q_next, Sigma_hat or a (0, 0) array,
     status: SOLVED, SINGULAR or NOT_FINITE).
 
-    `row` is the learned table at t + 1 (relation means, variances, joint
-    means, variances); `task_precision`, `task_weighted` (3,) and
-    `information`, `eta` are Gaussians already summed in task and joint
-    space, which the relations, the distance constraints, the rest prior
-    and the joint relation join.
+    Args:
+        learned: The `Learned` Gaussians at t + 1.
+        arm: The `Arm` now.
+        objects: (n, 3) object positions, in the relations' order.
+        free: (n,) False for an object the robot holds.
+        prior: The `Prior` Gaussians the relations join.
+        distances: The `Distances` constraints.
+        settings: The policy's `StepSettings`.
+        reach: (m,) the most each joint may move in this step.
+        covariance: Whether to compute Sigma_hat.
     """
+    q, x_E, J = arm.q, arm.end_effector, arm.jacobian
     n, m = len(objects), len(q)
-    n3 = 3 * n
     if not (
-        np.isfinite(row).all()
+        np.isfinite(learned.relation_means).all()
+        and np.isfinite(learned.relation_variances).all()
+        and np.isfinite(learned.joint_means).all()
+        and np.isfinite(learned.joint_variances).all()
         and np.isfinite(q).all()
         and np.isfinite(x_E).all()
         and np.isfinite(J).all()
         and np.isfinite(objects).all()
-        and np.isfinite(task_precision).all()
-        and np.isfinite(task_weighted).all()
-        and np.isfinite(information).all()
-        and np.isfinite(eta).all()
-        and np.isfinite(gradients).all()
-        and np.isfinite(pushes).all()
-        and np.isfinite(variances).all()
+        and np.isfinite(prior.task_precision).all()
+        and np.isfinite(prior.task_weighted).all()
+        and np.isfinite(prior.information).all()
+        and np.isfinite(prior.eta).all()
+        and np.isfinite(distances.gradients).all()
+        and np.isfinite(distances.pushes).all()
+        and np.isfinite(distances.variances).all()
     ):
         return q.copy(), np.zeros((0, 0)), NOT_FINITE
-    information, eta = information.copy(), eta.copy()
+    information, eta = prior.information.copy(), prior.eta.copy()
     # Eq. 11: the end-effector displacement each relation asks for, summed
     # in task space with its precision (a held object's relation asks
     # nothing: it moves with the end effector).
-    task_precision = task_precision.copy()
-    task_weighted = task_weighted.copy()
+    task_precision = prior.task_precision.copy()
+    task_weighted = prior.task_weighted.copy()
     for i in range(n):
         if free[i]:
             for a in range(3):
-                precision = 1.0 / row[n3 + 3 * i + a]
+                precision = 1.0 / learned.relation_variances[i, a]
                 task_precision[a] += precision
                 task_weighted[a] += precision * (
-                    objects[i, a] - x_E[a] - row[3 * i + a]
+                    objects[i, a] - x_E[a] - learned.relation_means[i, a]
                 )
     if n or task_precision.any():  # Eq. 12-13
         L, e = mapped_information(
             J,
             np.diag(task_precision),
             task_weighted,
-            damping,
-            singular_value_floor,
+            settings.damping,
+            settings.singular_value_floor,
         )
         information = information + L
         eta = eta + e
-    if len(gradients):  # the whole-body obstacle constraints
+    if len(distances.gradients):  # the whole-body obstacle constraints
         L, e = distance_information_arrays(
-            gradients, pushes, variances, damping, singular_value_floor
+            distances.gradients,
+            distances.pushes,
+            distances.variances,
+            settings.damping,
+            settings.singular_value_floor,
         )
         information = information + L
         eta = eta + e
     for j in range(m):
-        information[j, j] += rest_precision
-    if joint_constraints:  # Eq. 14: the joint relation, in joint space
+        information[j, j] += settings.rest_precision
+    if settings.joint_constraints:  # Eq. 14: the joint relation
         for j in range(m):
-            precision = 1.0 / row[2 * n3 + m + j]
+            precision = 1.0 / learned.joint_variances[j]
             information[j, j] += precision
-            eta[j] += precision * (row[2 * n3 + j] - q[j])
+            eta[j] += precision * (learned.joint_means[j] - q[j])
     step, sigma, status = cholesky_solve(  # Eq. 15-16
         information, eta, covariance
     )
     q_next = np.minimum(
-        np.maximum(q + np.minimum(np.maximum(step, -reach), reach), lower),
-        upper,
+        np.maximum(
+            q + np.minimum(np.maximum(step, -reach), reach), settings.lower
+        ),
+        settings.upper,
     )
     return q_next, sigma, status
 
@@ -295,26 +329,20 @@ def warmup():
         np.ones((1, m)), np.ones(1), np.ones(1), 0.1, 1e-3
     )
     cholesky_solve(np.eye(m), np.ones(m), True)
-    incremental_step(  # row: n relation means, variances, m joint ones
-        np.ones(6 * n + 2 * m),
-        np.zeros(m),
-        np.zeros(3),
-        J,
+    row = np.ones(6 * n + 2 * m)  # as IncrementalPolicy slices its table
+    incremental_step(
+        Learned(
+            row[: 3 * n].reshape(n, 3),
+            row[3 * n : 6 * n].reshape(n, 3),
+            row[6 * n : 6 * n + m],
+            row[6 * n + m :],
+        ),
+        Arm(np.zeros(m), np.zeros(3), J),
         np.zeros((n, 3)),
-        np.ones(1, dtype=bool),
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros((m, m)),
-        np.zeros(m),
-        np.ones((1, m)),
-        np.ones(1),
-        np.ones(1),
-        0.1,
-        1e-3,
-        1.0,
-        True,
-        np.ones(m),
-        -np.ones(m),
+        np.ones(n, dtype=bool),
+        Prior(np.zeros(3), np.zeros(3), np.zeros((m, m)), np.zeros(m)),
+        Distances(np.ones((1, m)), np.ones(1), np.ones(1)),
+        StepSettings(0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
         np.ones(m),
         True,
     )

@@ -20,7 +20,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from drake_imitation.core.fusion import check_status, task_information
-from drake_imitation.core.kernels import incremental_step, interpolate_row
+from drake_imitation.core.kernels import (
+    Arm,
+    Distances,
+    Learned,
+    Prior,
+    StepSettings,
+    incremental_step,
+    interpolate_row,
+)
 from drake_imitation.core.kinematics import Kinematics
 from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
 from drake_imitation.core.relations import TaskModel
@@ -122,6 +130,14 @@ class IncrementalPolicy:
         self._gripper_column = self._table.shape[1] - 2
         self._rest_precision = (
             1.0 / self.rest_variance if np.isfinite(self.rest_variance) else 0.0
+        )
+        self._settings = StepSettings(
+            self.damping,
+            self.singular_value_floor,
+            self._rest_precision,
+            self.joint_constraints,
+            self._lower,
+            self._upper,
         )
         self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
         self._no_task_gaussian = (np.zeros(3), np.zeros(3))
@@ -252,27 +268,22 @@ class IncrementalPolicy:
                 q, x_E, jacobian, objects, free, gradients, variances, k
             )
         reach = self._unlimited if dt is None else self._velocity * dt
+        n3, joints = 3 * n, m if self.joint_constraints else 0
+        learned = Learned(  # the table's columns, named (see __init__)
+            row[:n3].reshape(n, 3),
+            row[n3 : 2 * n3].reshape(n, 3),
+            row[2 * n3 : 2 * n3 + joints],
+            row[2 * n3 + joints : 2 * n3 + 2 * joints],
+        )
         q_next, sigma, status = incremental_step(
-            row,
-            q,
-            x_E,
-            jacobian,
+            learned,
+            Arm(q, x_E, jacobian),
             objects,
             free,
-            task_precision,
-            task_weighted,
-            information,
-            eta,
-            gradients,
-            pushes,
-            variances,
-            self.damping,
-            self.singular_value_floor,
-            self._rest_precision,
-            self.joint_constraints,
+            Prior(task_precision, task_weighted, information, eta),
+            Distances(gradients, pushes, variances),
+            self._settings,
             reach,
-            self._lower,
-            self._upper,
             bool(covariance),
         )
         check_status(
