@@ -27,14 +27,15 @@ from scipy.optimize import minimize
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 
-#: Per arm: its URDF and SRDF, base link, shoulder (second) joint,
-#: end-effector frame and a "ready" configuration (joint name -> angle,
-#: others zero) with the tool pointing down.
+#: Per arm: its URDF and SRDF, base link, first (vertical) and second
+#: (shoulder) joints, end-effector frame and a "ready" configuration
+#: (joint name -> angle, others zero) with the tool pointing down.
 ARMS = {
     "ur5": dict(
         urdf="ur5_robot.urdf",
         srdf="ur5.srdf",
         base="base_link",
+        pan="shoulder_pan_joint",
         shoulder="shoulder_lift_joint",
         ee="tool0",
         ready={
@@ -50,6 +51,7 @@ ARMS = {
         urdf="xarm7.urdf",
         srdf="xarm7.srdf",
         base="link_base",
+        pan="joint1",
         shoulder="joint2",
         ee="link_eef",
         ready={"joint4": np.pi / 2, "joint6": np.pi / 2},
@@ -58,6 +60,7 @@ ARMS = {
         urdf="so101.urdf",
         srdf=None,
         base="base_link",
+        pan="shoulder_pan",
         shoulder="shoulder_lift",
         ee="gripper_frame_link",
         ready={"wrist_flex": np.pi / 2},
@@ -154,39 +157,35 @@ class Arm:
         return q
 
     def contacts(self, q, max_distance=0.0):
-        """Body pairs whose collision geometries penetrate (depth, m) or
-        are closer than max_distance (distance, m) at q."""
+        """Body pairs whose collision geometries penetrate or are closer
+        than max_distance (m) at q: the smallest signed distance (m,
+        negative when they penetrate) and whether ComputePointPairPenetration
+        reports them too.
+
+        The depths come from the signed-distance query: the point-pair
+        query's depths between two meshes (convex hulls) were found off by
+        up to a centimetre, either way, against it.
+        """
         self.plant.SetPositions(self.plant_context, q)
         query = self.query()
         inspector = query.inspector()
+
+        def key(id_a, id_b):
+            pair = (self.body(inspector, id_a), self.body(inspector, id_b))
+            return tuple(sorted(pair))
+
         pairs = {}
-        for p in query.ComputePointPairPenetration():
-            key = tuple(
-                sorted(
-                    (self.body(inspector, p.id_A), self.body(inspector, p.id_B))
-                )
-            )
-            pairs.setdefault(key, {})["depth"] = max(
-                pairs.get(key, {}).get("depth", 0.0), p.depth
-            )
-        if max_distance > 0:
-            for d in query.ComputeSignedDistancePairwiseClosestPoints(
-                max_distance
-            ):
-                key = tuple(
-                    sorted(
-                        (
-                            self.body(inspector, d.id_A),
-                            self.body(inspector, d.id_B),
-                        )
-                    )
-                )
-                entry = pairs.setdefault(key, {})
-                entry["distance"] = min(
-                    entry.get("distance", np.inf), d.distance
-                )
-        for key, entry in pairs.items():
-            entry["srdf_disabled"] = frozenset(key) in self.disabled
+        for d in query.ComputeSignedDistancePairwiseClosestPoints(max_distance):
+            entry = pairs.setdefault(key(d.id_A, d.id_B), {})
+            entry["distance"] = min(entry.get("distance", np.inf), d.distance)
+        point_pairs = {
+            key(p.id_A, p.id_B) for p in query.ComputePointPairPenetration()
+        }
+        for pair in point_pairs:
+            pairs.setdefault(pair, {})
+        for pair, entry in pairs.items():
+            entry["point_pair"] = pair in point_pairs
+            entry["srdf_disabled"] = frozenset(pair) in self.disabled
         return pairs
 
     def proximity_geometries(self):
@@ -274,27 +273,23 @@ def joint_rows(arm, efforts, transmissions):
 
 def reach(arm, samples):
     """The largest distance of the end-effector frame's origin from the
-    base's vertical axis, and from the shoulder joint's origin, over random
-    configurations refined by a local search."""
+    first joint's (vertical) axis, and from the shoulder joint's origin,
+    over random configurations refined by a local search."""
     plant, context = arm.plant, arm.plant_context
     ee = plant.GetFrameByName(arm.spec["ee"], arm.model)
-    base = plant.GetFrameByName(arm.spec["base"], arm.model)
-    shoulder = plant.GetJointByName(
-        arm.spec["shoulder"], arm.model
-    ).frame_on_child()
+    pan = plant.GetJointByName(arm.spec["pan"], arm.model).frame_on_child()
+    shoulder = plant.GetJointByName(arm.spec["shoulder"], arm.model)
+    shoulder = shoulder.frame_on_child()
 
     def horizontal(q):
         plant.SetPositions(context, q)
-        p = plant.CalcRelativeTransform(context, base, ee).translation()
-        return np.hypot(p[0], p[1])
+        p = plant.CalcRelativeTransform(context, pan, ee).translation()
+        return np.hypot(p[0], p[1])  # the first joint turns about its z
 
     def from_shoulder(q):
         plant.SetPositions(context, q)
-        p_ee = plant.CalcRelativeTransform(context, base, ee).translation()
-        p_sh = plant.CalcRelativeTransform(
-            context, base, shoulder
-        ).translation()
-        return np.linalg.norm(p_ee - p_sh)
+        p = plant.CalcRelativeTransform(context, shoulder, ee).translation()
+        return np.linalg.norm(p)
 
     lower, upper, qs = arm.random_q(samples, seed=0)
     result = {}
@@ -317,21 +312,26 @@ def reach(arm, samples):
 
 
 def random_contacts(arm, count, seed):
-    """How often each body pair penetrates over random configurations."""
+    """How often each body pair penetrates over random configurations, and
+    how deep (m, from the signed distance)."""
     _, _, qs = arm.random_q(count, seed)
     stats = {}
     any_contact = any_not_disabled = 0
     for q in qs:
-        pairs = arm.contacts(q)
+        pairs = {
+            pair: entry
+            for pair, entry in arm.contacts(q).items()
+            if entry.get("distance", 0.0) < 0 or entry["point_pair"]
+        }
         any_contact += bool(pairs)
         any_not_disabled += any(not v["srdf_disabled"] for v in pairs.values())
-        for key, value in pairs.items():
+        for pair, value in pairs.items():
             entry = stats.setdefault(
-                " / ".join(key),
+                " / ".join(pair),
                 dict(count=0, depths=[], srdf_disabled=value["srdf_disabled"]),
             )
             entry["count"] += 1
-            entry["depths"].append(value["depth"])
+            entry["depths"].append(-value.get("distance", 0.0))
     for entry in stats.values():
         depths = entry.pop("depths")
         entry["min_depth"], entry["max_depth"] = min(depths), max(depths)
