@@ -41,6 +41,9 @@ JSON object with these stable names:
 - `capture_over_duration`: wall-clock time of one marker-captured
   pick-and-place demonstration (simulate the person, render 640x480 at
   30 Hz, track, smooth, fit the arm model) over its duration.
+- `cli_help_s`: `drake-imitation --help` in a new process, start to exit
+  (the package loads numpy, numba, pydrake only on first use). Target
+  <= 0.5.
 """
 
 import copy
@@ -97,6 +100,20 @@ def synthetic_demonstrations(
             )
         )
     return demos
+
+
+def bench_cli_help(repeats):
+    """`drake-imitation --help` in a new Python process, wall clock."""
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "drake_imitation.cli", "--help"]
+    samples = []
+    for _ in range(max(repeats, 1)):
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        samples.append(time.perf_counter() - start)
+    return {"cli_help_s": statistics.median(samples)}
 
 
 def bench_controller(repeats):
@@ -533,6 +550,7 @@ def run_benchmarks(repeats=5, log=print):
         ("global planning", bench_global_planning),
         ("marker tracker", bench_tracker),
         ("marker capture", bench_capture),
+        ("command line", bench_cli_help),
     ):
         result = bench(repeats)
         figures.update(result)
