@@ -309,6 +309,36 @@ def test_obstacle_pushes_the_point_away():
     )
 
 
+def test_a_far_obstacle_does_not_hold_the_point():
+    """Beyond alpha the obstacle's Gaussian is not added: its mean asks for
+    no motion and its variance (about beta) would hold the end effector
+    back. The relation moves (the point must follow it), so a hold shows
+    as a lag: 2.5 mm at the end here before the fix."""
+    track = GaussianTrack(
+        [0.0, 1.0],
+        np.array([[0.0, 0.0, 0.0], [-0.3, -0.2, 0.0]]),
+        np.full((2, 3), 1e-4),
+    )
+    model = TaskModel(duration=1.0, relations={"cup": track})
+    far = Obstacle(position=(0.0, 0.0, 0.5), alpha=0.08, beta=1e-4)
+    runs = [
+        reproduce(
+            model,
+            PointKinematics(),
+            np.zeros(3),
+            {"cup": np.zeros(3)},
+            obstacles=obstacles,
+            joint_constraints=False,
+            duration=1.0,
+        )
+        for obstacles in ((), (far,))
+    ]
+    free, with_far = (r.end_effector[-1] for r in runs)
+    # cup - x_E follows the mean: the point ends at [0.3, 0.2, 0].
+    assert np.linalg.norm(free - [0.3, 0.2, 0.0]) < 1e-4
+    np.testing.assert_array_equal(with_far, free)
+
+
 # --------------------------------------------------------- errors
 
 

@@ -230,6 +230,11 @@ class IncrementalPolicy:
         # (The compiled step copies what it adds to: shared zeros will do.)
         task_precision, task_weighted = self._no_task_gaussian
         for obstacle in obstacles:
+            # Only within alpha (Eq. 17 pushes, never holds): beyond it the
+            # mean asks for no motion, and its small variance would hold
+            # the end effector still.
+            if np.linalg.norm(x_E - obstacle.position) >= obstacle.alpha:
+                continue
             displacement, variance = obstacle_constraint(x_E, obstacle)
             task_precision = task_precision + 1.0 / variance
             task_weighted = task_weighted + displacement / variance
