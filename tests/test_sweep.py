@@ -135,7 +135,7 @@ def test_unknown_key_is_an_error_naming_key_and_value(raw, text, match):
             "expected int, got float 2.5",
         ),
         ("learning.align=maybe", "maybe", "expected bool, got str 'maybe'"),
-        ("demonstration.duration=3", "3", "expected list, got int 3"),
+        ("demonstration.duration=3", "3", "expected a list, got int 3"),
         (
             "reproduction.placements.cup=[0.4, x, 0.7]",
             "[0.4, x, 0.7]",

@@ -183,9 +183,10 @@ def scenario_from_data(raw, path=None, overrides=(), *, text=None):
             for k, v in overrides
         )
         text = None
-    problem = find_schema_problem(Scenario, data)
-    if problem:
-        raise ScenarioError(f"{where}: {problem}")
+    try:
+        conform(Scenario, data)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
     if text is None:
         text = yaml.dump(data, Dumper=_NoAliases)
     try:
@@ -287,56 +288,124 @@ class _NoAliases(yaml.SafeDumper):
         return True
 
 
-def find_schema_problem(schema, data, path=""):
-    """The first place where YAML data does not fit a dataclass schema.
+def conform(schema, data, path=""):
+    """YAML data checked against a dataclass schema, as Drake's typed
+    loading will take it: the one walk of the schema.
 
     Drake's `yaml_load_typed` rejects the same data, but its messages do not
-    always say where; this walks the data and names the field.
+    always say where; this names the field. It is also how a sweep's
+    `--set` value is typed by its field.
+
+    Args:
+        schema: A dataclass, `list[...]`, `dict[str, ...]`, float, int,
+            bool or str (Drake's own config types, such as model
+            directives, are left to Drake).
+        data: Parsed YAML.
+        path: The field `data` is at, for messages.
 
     Returns:
-        A message naming the field ("reproduction.bogus: unknown field
-        ..."), or None if the data fits (as far as plain types go; Drake's
-        own config types, such as model directives, are left to Drake).
+        The data, with integers widened to floats where floats are expected
+        (plain YAML data still).
+
+    Raises:
+        ScenarioError: naming the field ("reproduction.bogus: unknown field
+            ..."), without the file.
     """
     where = path or "the scenario"
+
+    def wrong(expected):
+        return ScenarioError(
+            f"{where}: expected {expected}, got {_kind(data)}"
+            + ("" if isinstance(data, dict | list) else f" {data!r}")
+        )
+
     if dataclasses.is_dataclass(schema):
         if not isinstance(data, dict):
-            return f"{where}: expected a mapping, got {_kind(data)}"
+            raise wrong("a mapping")
         hints = typing.get_type_hints(schema)
+        out = {}
         for key, value in data.items():
             field = f"{path}.{key}" if path else str(key)
             if key not in hints:
-                return f"{field}: unknown field (known: {', '.join(hints)})"
-            problem = find_schema_problem(hints[key], value, field)
-            if problem:
-                return problem
-        return None
+                raise ScenarioError(
+                    f"{field}: unknown field (known: {', '.join(hints)})"
+                )
+            out[key] = conform(hints[key], value, field)
+        return out
     origin, args = typing.get_origin(schema), typing.get_args(schema)
     if origin is list:
         if not isinstance(data, list):
-            return f"{where}: expected a list, got {_kind(data)}"
-        for i, item in enumerate(data):
-            problem = find_schema_problem(args[0], item, f"{path}[{i}]")
-            if problem:
-                return problem
-        return None
+            raise wrong("a list")
+        return [
+            conform(args[0], item, f"{path}[{i}]")
+            for i, item in enumerate(data)
+        ]
     if origin is dict:
         if not isinstance(data, dict):
-            return f"{where}: expected a mapping, got {_kind(data)}"
-        for key, value in data.items():
-            problem = find_schema_problem(args[1], value, f"{path}.{key}")
-            if problem:
-                return problem
-        return None
+            raise wrong("a mapping")
+        return {
+            key: conform(args[1], value, f"{path}.{key}")
+            for key, value in data.items()
+        }
     expected = {float: (int, float), int: (int,), bool: (bool,), str: (str,)}
     if schema in expected:
         wrong_bool = isinstance(data, bool) and schema is not bool
         if wrong_bool or not isinstance(data, expected[schema]):
-            return (
-                f"{where}: expected {schema.__name__}, got "
-                f"{_kind(data)} {data!r}"
+            raise wrong(schema.__name__)
+        return float(data) if schema is float else data
+    return data
+
+
+def field_schema(key, data):
+    """The type of the scenario field a dotted `key` names.
+
+    List items must exist in the scenario's own YAML `data`; mapping
+    entries may be new (the scenario's validation judges them).
+
+    Raises:
+        ScenarioError: an unknown field, an index past a list, or a field
+            under a plain value, naming the key.
+    """
+    schema, node, where = Scenario, data, ""
+    for token in key_tokens(key):
+        origin, args = typing.get_origin(schema), typing.get_args(schema)
+        if isinstance(token, int):
+            if origin is not list:
+                raise ScenarioError(f"--set {key}: {where} is not a list")
+            size = len(node) if isinstance(node, list) else 0
+            if token >= size:
+                raise ScenarioError(
+                    f"--set {key}: {where}[{token}]: no such item (the "
+                    f"scenario has {size})"
+                )
+            schema, node, where = args[0], node[token], f"{where}[{token}]"
+            continue
+        field = f"{where}.{token}" if where else token
+        if dataclasses.is_dataclass(schema):
+            hints = typing.get_type_hints(schema)
+            if token not in hints or (
+                schema is Scenario and token in _INTERNAL_FIELDS
+            ):
+                known = [h for h in hints if h not in _INTERNAL_FIELDS]
+                raise ScenarioError(
+                    f"--set {key}: unknown field {field!r} (known"
+                    f"{' in ' + where if where else ''}: {', '.join(known)})"
+                )
+            schema = hints[token]
+        elif origin is dict:
+            schema = args[1]
+        else:
+            name = getattr(schema, "__name__", str(schema))
+            raise ScenarioError(
+                f"--set {key}: {where} is a {name}, it has no field {token!r}"
             )
-    return None
+        node = node.get(token) if isinstance(node, dict) else None
+        where = field
+    return schema
+
+
+# Fields loading sets itself, which no file or override may.
+_INTERNAL_FIELDS = ("source_path",)
 
 
 def _kind(data):

@@ -47,7 +47,6 @@ from drake_imitation.experiments.sweep.run import (
 )
 from drake_imitation.experiments.sweep.settings import (
     Setting,
-    coerce_value,
     parse_set_option,
     read_scenario_yaml,
     resolve_setting,
@@ -62,7 +61,6 @@ __all__ = [
     "Setting",
     "SweepSummary",
     "Trial",
-    "coerce_value",
     "expand_grid",
     "parse_set_option",
     "read_results",

@@ -3,17 +3,17 @@ value by the scenario field the dotted key names."""
 
 import dataclasses
 import json
-import typing
 
 import yaml
 
 from drake_imitation.errors import ScenarioError
 from drake_imitation.station.loading import (
-    key_tokens,
+    ScenarioYamlLoader,
+    conform,
+    field_schema,
     read_scenario_text,
     yaml_problem,
 )
-from drake_imitation.station.scenario import Scenario
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,123 +66,6 @@ def parse_set_option(text):
     return key, texts
 
 
-def _field_type(key, raw):
-    """The type of the scenario field `key` names (raises ScenarioError).
-
-    List items must exist in the scenario's own YAML (`raw`); mapping
-    entries may be new (the scenario's validation judges them).
-    """
-    schema, node, where = Scenario, raw, ""
-    for token in key_tokens(key):
-        origin, args = typing.get_origin(schema), typing.get_args(schema)
-        if isinstance(token, int):
-            if origin is not list:
-                raise ScenarioError(f"--set {key}: {where} is not a list")
-            size = len(node) if isinstance(node, list) else 0
-            if token >= size:
-                raise ScenarioError(
-                    f"--set {key}: {where}[{token}]: no such item (the "
-                    f"scenario has {size})"
-                )
-            schema, node, where = args[0], node[token], f"{where}[{token}]"
-            continue
-        field = f"{where}.{token}" if where else token
-        if dataclasses.is_dataclass(schema):
-            hints = typing.get_type_hints(schema)
-            if token not in hints or (
-                schema is Scenario and token in _INTERNAL_FIELDS
-            ):
-                known = [h for h in hints if h not in _INTERNAL_FIELDS]
-                raise ScenarioError(
-                    f"--set {key}: unknown field {field!r} (known"
-                    f"{' in ' + where if where else ''}: {', '.join(known)})"
-                )
-            schema = hints[token]
-        elif origin is dict:
-            schema = args[1]
-        else:
-            raise ScenarioError(
-                f"--set {key}: {where} is a {_type_name(schema)}, it has no "
-                f"field {token!r}"
-            )
-        node = node.get(token) if isinstance(node, dict) else None
-        where = field
-    return schema
-
-
-def _type_name(schema):
-    return getattr(schema, "__name__", str(schema))
-
-
-def coerce_value(schema, value, where):
-    """`value` (parsed YAML) checked and converted to the type `schema`.
-
-    Returns plain YAML data (a float for a float field, lists, mappings).
-
-    Raises:
-        ScenarioError: naming `where`, the expected type and the value.
-    """
-
-    def wrong():
-        return ScenarioError(
-            f"{where}: expected {_type_name(schema)}, got "
-            f"{type(value).__name__} {value!r}"
-        )
-
-    origin, args = typing.get_origin(schema), typing.get_args(schema)
-    if schema is bool:
-        if not isinstance(value, bool):
-            raise wrong()
-        return value
-    if schema is float:
-        if isinstance(value, bool):
-            raise wrong()
-        if isinstance(value, (int, float)):
-            return float(value)
-        try:  # PyYAML reads 1e-3 (no dot) as a string
-            return float(value)
-        except (TypeError, ValueError):
-            raise wrong() from None
-    if schema is int:
-        if isinstance(value, bool) or not isinstance(value, (int, str)):
-            raise wrong()
-        try:
-            return int(value)
-        except ValueError:
-            raise wrong() from None
-    if schema is str:
-        if not isinstance(value, str):
-            raise wrong()
-        return value
-    if origin is list:
-        if not isinstance(value, list):
-            raise wrong()
-        return [
-            coerce_value(args[0], v, f"{where}[{i}]")
-            for i, v in enumerate(value)
-        ]
-    if origin is dict:
-        if not isinstance(value, dict):
-            raise wrong()
-        return {
-            str(k): coerce_value(args[1], v, f"{where}.{k}")
-            for k, v in value.items()
-        }
-    if dataclasses.is_dataclass(schema):
-        if not isinstance(value, dict):
-            raise wrong()
-        hints = typing.get_type_hints(schema)
-        out = {}
-        for k, v in value.items():
-            if k not in hints:
-                raise ScenarioError(
-                    f"{where}.{k}: unknown field (known: {', '.join(hints)})"
-                )
-            out[k] = coerce_value(hints[k], v, f"{where}.{k}")
-        return out
-    return value  # Drake's own config types: Drake's loader checks them
-
-
 def resolve_setting(key, texts, raw):
     """A `Setting` with every value checked against the field's type.
 
@@ -195,7 +78,7 @@ def resolve_setting(key, texts, raw):
         ScenarioError: naming the key and the offending value.
     """
     try:
-        schema = _field_type(key, raw)
+        schema = field_schema(key, raw)
     except ScenarioError as e:
         label = f"--set {key}={','.join(texts)}"
         raise ScenarioError(
@@ -211,13 +94,13 @@ def resolve_setting(key, texts, raw):
             )
         else:
             try:
-                value = yaml.safe_load(text)
+                value = yaml.load(text, Loader=ScenarioYamlLoader)
             except yaml.YAMLError as e:
                 raise ScenarioError(
                     f"--set {key}={text}: {yaml_problem(e)}"
                 ) from None
         try:
-            values.append(coerce_value(schema, value, key))
+            values.append(conform(schema, value, key))
         except ScenarioError as e:
             raise ScenarioError(f"--set {key}={text}: {e}") from None
     canonical = [_canonical(v) for v in values]
@@ -240,7 +123,3 @@ def read_scenario_yaml(path):
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: expected a mapping of scenario fields")
     return raw, text
-
-
-# Fields that are not the user's to set.
-_INTERNAL_FIELDS = ("source_path",)
