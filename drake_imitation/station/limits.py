@@ -28,6 +28,7 @@ _ARM = {
     "initial_positions[]": "[-50, 50]",
     "kp": "(0, 1e5]",
     "kd": "[0, 1e4]",
+    "effort_limit": "(0, 1e5]",
 }
 _PLANNER = {
     "narrow_samples": "[0, 10000]",

@@ -216,6 +216,8 @@ def complete_scenario(scenario, where, base=None):
     for key in ("demonstrator", "imitator"):
         arm = getattr(scenario, key)
         arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
+        if arm.srdf:
+            arm.srdf = resolve_model_file(arm.srdf, where, f"{key}.srdf", base)
     if scenario.task == "whiteboard":
         if scenario.objects:
             raise ScenarioError(

@@ -26,14 +26,22 @@ from pydrake.multibody.parsing import (
     ProcessModelDirectives,
 )
 from pydrake.multibody.plant import (
+    AddMultibodyPlant,
     CoulombFriction,
     MultibodyPlant,
+    MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import (
     SpatialInertia,
 )
+from pydrake.systems.framework import DiagramBuilder
 
 from drake_imitation.errors import ScenarioError
+from drake_imitation.station.srdf import (
+    disabled_pairs,
+    filter_pairs,
+    self_contacts,
+)
 from drake_imitation.systems.collision_checking import ArmCollisionChecker
 from drake_imitation.systems.plant_kinematics import PlantKinematics
 
@@ -84,12 +92,44 @@ def add_arm(plant, arm_config, field):
                 f"{field}.{key}: no frame {name!r} in model "
                 f"{plant.GetModelInstanceName(arm)!r} ({arm_config.file})"
             )
-    plant.WeldFrames(
-        plant.world_frame(),
-        plant.GetFrameByName(arm_config.base_frame, arm),
-        arm_base_pose(arm_config),
-    )
+    base = plant.GetFrameByName(arm_config.base_frame, arm)
+    # A robot description often welds its base to the world itself (a URDF
+    # link named "world"): the scenario's base pose replaces that weld.
+    for index in plant.GetJointIndices(arm):
+        joint = plant.get_joint(index)
+        if (
+            joint.parent_body().index() == plant.world_body().index()
+            and joint.child_body().index() == base.body().index()
+        ):
+            plant.RemoveJoint(joint)
+    try:
+        plant.WeldFrames(plant.world_frame(), base, arm_base_pose(arm_config))
+    except RuntimeError as e:
+        raise ScenarioError(
+            f"{field}.base_frame: cannot weld {arm_config.base_frame!r} to "
+            f"the world: {e}"
+        ) from None
+    add_missing_actuators(plant, arm, arm_config.effort_limit)
     return arm
+
+
+def add_missing_actuators(plant, arm, effort_limit):
+    """Gives every joint of `arm` that moves and has no actuator one, for
+    joint-level position control. Drake makes actuators only from a URDF's
+    `<transmission>` elements, and robot descriptions often have none; the
+    joint's own effort limit is not kept by Drake's parser, so the
+    scenario's `effort_limit` (N m or N; inf: none) is the actuator's.
+    Call after parsing and before `Finalize`."""
+    actuated = {  # (by model instance, Drake lists them after Finalize)
+        int(plant.get_joint_actuator(i).joint().index())
+        for i in plant.GetJointActuatorIndices()
+    }
+    for index in plant.GetJointIndices(arm):
+        joint = plant.get_joint(index)
+        if joint.num_velocities() == 1 and int(index) not in actuated:
+            plant.AddJointActuator(
+                f"{joint.name()}_actuator", joint, float(effort_limit)
+            )
 
 
 def make_arm_kinematics(arm_config, field):
@@ -131,6 +171,39 @@ def check_arms(scenario):
                 f"{field}.initial_positions[{j}]: {q0[j]!r} rad is outside "
                 f"the joint's limits [{low[j]:.4g}, {high[j]:.4g}]"
             )
+        _check_no_self_contact(config, q0, field)
+
+
+def _check_no_self_contact(arm_config, q0, field):
+    """The arm alone, its SRDF's pairs filtered, at q0: no two of its own
+    bodies may touch (Drake would simulate a contact of kilonewtons that
+    holds joints still)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.001), builder
+    )
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    if arm_config.srdf:
+        pairs = disabled_pairs(arm_config.srdf, f"{field}.srdf")
+        filter_pairs(plant, scene_graph, arm, pairs, f"{field}.srdf")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant.SetPositions(plant.GetMyContextFromRoot(context), arm, q0)
+    contacts = self_contacts(plant, scene_graph, arm, context)
+    if contacts:
+        a, b, d = min(contacts, key=lambda c: c[2])
+        hint = (
+            "its SRDF does not disable this pair"
+            if arm_config.srdf
+            else f"give the model's SRDF as {field}.srdf (robot descriptions "
+            f"list such pairs there), or filter the pair"
+        )
+        raise ScenarioError(
+            f"{field}.initial_positions: the arm's links {a!r} and {b!r} "
+            f"are in contact ({-d * 1000:.1f} mm deep) at the initial pose; "
+            f"{hint}"
+        )
 
 
 def initial_positions(arm_config, num_positions, field):
@@ -355,6 +428,7 @@ def scenario_inputs(scenario):
     files = (
         [scenario.source_path] if Path(scenario.source_path).is_file() else []
     )
-    files += [scenario.demonstrator.file, scenario.imitator.file]
+    for arm in (scenario.demonstrator, scenario.imitator):
+        files += [arm.file] + ([arm.srdf] if arm.srdf else [])
     files += [o.file for o in scenario.objects]
     return files + directive_files(scenario.directives, scenario.source_path)

@@ -44,6 +44,13 @@ class ArmConfig:
     # Joint-level position control gains: N m / rad and N m s / rad.
     kp: float = 800.0
     kd: float = 60.0
+    # Effort limit of the actuators added to joints the model gives none
+    # (a URDF without <transmission>s), N m or N.
+    effort_limit: float = 1000.0
+    # The model's SRDF (as MoveIt uses): its disable_collisions pairs of
+    # the arm's own links are filtered ("" for none; a path relative to
+    # the scenario, or package://).
+    srdf: str = ""
 
 
 @dataclasses.dataclass

@@ -31,7 +31,7 @@ from pydrake.multibody.tree import (
     PdControllerGains,
 )
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from drake_imitation.errors import ScenarioError
 from drake_imitation.station.models import (
@@ -45,6 +45,7 @@ from drake_imitation.station.models import (
     make_arm_kinematics,
     single_body,
 )
+from drake_imitation.station.srdf import disabled_pairs, filter_pairs
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.grasp import GraspLatch
@@ -276,12 +277,16 @@ def build_station(
         )
     plant.Finalize()
     m = plant.num_positions(arm)
-    if plant.num_actuated_dofs(arm) != m:
+    if plant.num_actuated_dofs(arm) != m:  # a joint of several dofs
         raise ScenarioError(
-            f"{field}.file: every joint of the arm needs an actuator "
-            f"(an effort limit); {m - plant.num_actuated_dofs(arm)} have none"
+            f"{field}.file: every joint of the arm must be a one-dof joint "
+            f"under position control; {m - plant.num_actuated_dofs(arm)} "
+            f"positions have no actuator"
         )
     plant.SetDefaultPositions(arm, initial_positions(arm_config, m, field))
+    if arm_config.srdf:  # the pairs the robot description disables
+        pairs = disabled_pairs(arm_config.srdf, f"{field}.srdf")
+        filter_pairs(plant, scene_graph, arm, pairs, f"{field}.srdf")
     _exclude_arm_object_collisions(plant, scene_graph, arm, bodies, graspable)
     if wiping is not None:
         # The sponge's contact with the board is geometric (whiteboard.py):
@@ -400,7 +405,8 @@ def build_station(
         connect(demux.get_output_port(0), system.GetInputPort("arm_positions"))
         connect(object_positions, system.GetInputPort("object_positions"))
     builder.ExportInput(
-        plant.get_desired_state_input_port(arm), f"{field}.desired_state"
+        _desired_state_in_position_order(builder, plant, arm),
+        f"{field}.desired_state",
     )
     builder.ExportInput(
         grasp.GetInputPort("gripper_command"), "gripper_command"
@@ -448,6 +454,32 @@ def build_station(
         visualizer=visualizer,
         marker_capture=filmed,
     )
+
+
+def _desired_state_in_position_order(builder, plant, arm):
+    """The input taking [q, v] in the arm's position order. The plant's
+    desired-state port orders its actuators by index, which a robot
+    description may list in another order (the SO-101 lists its gripper
+    first): then a permutation is put in front of it."""
+    port = plant.get_desired_state_input_port(arm)
+    positions = plant.GetPositionsFromArray(
+        arm, np.arange(plant.num_positions(), dtype=float)
+    ).astype(int)
+    order = [
+        list(positions).index(
+            plant.get_joint_actuator(i).joint().position_start()
+        )
+        for i in plant.GetJointActuatorIndices(arm)
+    ]
+    m = len(order)
+    if order == list(range(m)):
+        return port
+    permutation = np.zeros((2 * m, 2 * m))
+    for k, j in enumerate(order):
+        permutation[k, j] = permutation[m + k, m + j] = 1.0
+    gain = builder.AddNamedSystem("actuator_order", MatrixGain(permutation))
+    builder.Connect(gain.get_output_port(), port)
+    return gain.get_input_port()
 
 
 def _check_base_clear(

@@ -7,7 +7,6 @@ from pydrake.multibody.tree import (
     BodyIndex,
     Frame,
     JacobianWrtVariable,
-    JointIndex,
 )
 from pydrake.systems.framework import Context
 
@@ -193,8 +192,8 @@ def _joints_moving_each_body(plant):
     """Body name -> (num_positions,) 1.0 where a position moves that body
     (its joint or a joint between it and the world), else 0.0."""
     parent_joint = {}
-    for i in range(plant.num_joints()):
-        joint = plant.get_joint(JointIndex(i))
+    for index in plant.GetJointIndices():  # removed joints have none
+        joint = plant.get_joint(index)
         parent_joint[joint.child_body().index()] = joint
     masks = {}
     for index in range(plant.num_bodies()):

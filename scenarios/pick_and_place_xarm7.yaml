@@ -1,0 +1,62 @@
+# The swapped pick-and-place of Fig. 5 (scenarios/pick_and_place_robot.yaml)
+# imitated by the xArm7 (7-DoF, UFACTORY): a real robot description from
+# the PyPI package example-robot-data 6.0.0, made Drake-ready under
+# models/xarm7/ (see its SOURCE.md; licence BSD-3-Clause). Only the imitator
+# differs from pick_and_place_robot.yaml: the person, the demonstrations and
+# the new situation (source and target swapped) are the same.
+# The URDF welds its base to a `world` link; the scenario's base pose
+# replaces that weld. Its SRDF's disable_collisions pairs become Drake
+# collision filters (imitator.srdf).
+directives:
+- add_model:
+    name: table
+    file: package://drake_imitation/table.sdf
+- add_weld:
+    parent: world
+    child: table::table
+    X_PC:
+      translation: [0.5, 0.0, 0.72]
+
+objects:
+- {name: cup, file: package://drake_imitation/cup.sdf, free: true}
+- {name: target, file: package://drake_imitation/target_pad.sdf, free: false}
+
+demonstrator:
+  file: package://drake_imitation/human_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [0.0, 0.0, 1.12]
+  initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
+
+imitator:
+  file: package://drake_imitation/xarm7/xarm7.urdf
+  base_frame: link_base
+  end_effector_frame: link_eef
+  srdf: package://drake_imitation/xarm7/xarm7.srdf
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0, 1.5708, 0.0]
+  kp: 1500.0
+  kd: 80.0
+
+demonstration:
+  num_demonstrations: 4
+  seed: 1
+  sample_rate: 5.0
+  capture: ground_truth
+  carried: cup
+  goal: target
+  place_height: 0.05
+  placements:
+    cup: {low: [0.30, -0.20, 0.77], high: [0.36, -0.12, 0.77]}
+    target: {low: [0.30, 0.10, 0.72], high: [0.36, 0.18, 0.72]}
+  duration: [5.5, 7.5]
+
+learning:
+  bandwidth: 0.2
+
+reproduction:
+  joint_constraints: false
+  placements:
+    cup: [0.33, 0.14, 0.77]
+    target: [0.33, -0.16, 0.72]
+  controller_rate: 200.0

@@ -1,0 +1,212 @@
+"""Arms as robot descriptions ship them (issue 13): real URDFs from
+example-robot-data under models/, actuators added where a model has none,
+an SRDF's pairs as collision filters, and an arm touching itself refused.
+
+The three shipped arm scenarios (scenarios/pick_and_place_ur5.yaml,
+_xarm7, _so101) run in full in the slow tier, against the metrics
+baseline (tests/test_scenario_metrics.py): each succeeds there.
+"""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from drake_imitation.errors import ScenarioError
+from drake_imitation.station.loading import load_scenario
+from drake_imitation.station.station import build_station
+
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / "scenarios"
+ARMS = ["ur5", "xarm7", "so101"]
+
+
+def arm_scenario(name):
+    return load_scenario(SCENARIOS / f"pick_and_place_{name}.yaml")
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_the_station_holds_each_real_arm_at_its_command(name):
+    """The station's <arm>.desired_state is in the arm's position order
+    whatever order the URDF lists its actuators in (the SO-101's are
+    reversed): a fixed command holds each joint where it was sent."""
+    scenario = arm_scenario(name)
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    diagram = station.diagram
+    context = diagram.CreateDefaultContext()
+    q0 = np.array(scenario.imitator.initial_positions)
+    kinematics = station.kinematics
+    target = np.clip(  # a different move for each joint, inside its limits
+        q0 + np.linspace(0.05, 0.15, len(q0)),
+        kinematics.position_lower_limits + 0.05,
+        kinematics.position_upper_limits - 0.05,
+    )
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([target, np.zeros_like(q0)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    Simulator(diagram, context).AdvanceTo(1.0)
+    q = diagram.GetOutputPort("imitator.positions").Eval(context)
+    np.testing.assert_allclose(q, target, atol=2e-3)
+
+
+def stripped_ur5(folder):
+    """A copy of the UR5's URDF without its <transmission>s (as many
+    robot descriptions come), its meshes referred to where they are."""
+    text = (ROOT / "models" / "ur5" / "ur5_robot.urdf").read_text()
+    text, count = re.subn(
+        r"<transmission.*?</transmission>", "", text, flags=re.S
+    )
+    assert count == 6
+    meshes = ROOT / "models" / "ur5" / "meshes"
+    text = text.replace('filename="meshes/', f'filename="{meshes}/')
+    path = Path(folder) / "ur5_no_transmissions.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_a_urdf_without_transmissions_gets_actuators(tmp_path):
+    text = (SCENARIOS / "pick_and_place_ur5.yaml").read_text()
+    text = text.replace(
+        "file: package://drake_imitation/ur5/ur5_robot.urdf",
+        f"file: {stripped_ur5(tmp_path)}\n  effort_limit: 150.0",
+    )
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    plant, arm = station.plant, station.arm
+    actuators = [
+        plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(arm)
+    ]
+    assert [a.joint().name() for a in actuators] == [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ]
+    assert {a.effort_limit() for a in actuators} == {150.0}
+    assert plant.num_actuated_dofs(arm) == plant.num_positions(arm) == 6
+
+
+OVERLAPPING_ARM = """<?xml version="1.0"?>
+<robot name="overlapping">
+  <link name="base">
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+      ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0 0 0.05"/>
+      <geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+  </link>
+  <link name="link1">
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+      ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0 0 0.2"/>
+      <geometry><cylinder radius="0.02" length="0.2"/></geometry></collision>
+  </link>
+  <link name="link2">
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+      ixy="0" ixz="0" iyz="0"/></inertial>
+    <!-- a housing reaching back into the base at every pose -->
+    <collision><origin xyz="0.03 0 -0.33"/>
+      <geometry><sphere radius="0.04"/></geometry></collision>
+  </link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="link1"/><child link="link2"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="link2"/>
+    <child link="tool"/><origin xyz="0.1 0 0"/></joint>
+</robot>
+"""
+SRDF = """<?xml version="1.0"?>
+<robot name="overlapping">
+  <disable_collisions link1="base" link2="link2" reason="Never"/>
+</robot>
+"""
+
+
+def overlapping_scenario(tmp_path, srdf):
+    (tmp_path / "arm.urdf").write_text(OVERLAPPING_ARM)
+    (tmp_path / "arm.srdf").write_text(SRDF)
+    text = (SCENARIOS / "pick_and_place_robot.yaml").read_text()
+    old = """imitator:
+  file: package://drake_imitation/schunk_arm.sdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]"""
+    assert old in text
+    new = """imitator:
+  file: arm.urdf
+  base_frame: base
+  end_effector_frame: tool
+  base_position: [-0.05, 0.0, 0.72]
+  initial_positions: [0.0, 0.5]"""
+    if srdf:
+        new += "\n  srdf: arm.srdf"
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_an_arm_touching_itself_is_refused_without_its_srdf(tmp_path):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(overlapping_scenario(tmp_path, srdf=False))
+    message = str(info.value)
+    assert "imitator.initial_positions" in message
+    assert "'base'" in message and "'link2'" in message
+    assert "in contact" in message and "imitator.srdf" in message
+
+
+def test_with_its_srdf_the_same_arm_loads_and_holds_its_pose(tmp_path):
+    scenario = load_scenario(overlapping_scenario(tmp_path, srdf=True))
+    assert Path(scenario.imitator.srdf) == tmp_path / "arm.srdf"
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    diagram = station.diagram
+    context = diagram.CreateDefaultContext()
+    target = np.array([0.3, 0.8])
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([target, np.zeros(2)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    Simulator(diagram, context).AdvanceTo(1.0)
+    # Without the filter the housing's contact with the base (kilonewtons)
+    # would hold the joints; with it they go where they are sent.
+    q = diagram.GetOutputPort("imitator.positions").Eval(context)
+    np.testing.assert_allclose(q, target, atol=1e-2)
+
+
+def test_an_srdf_naming_an_unknown_link_is_refused(tmp_path):
+    path = overlapping_scenario(tmp_path, srdf=True)
+    (tmp_path / "arm.srdf").write_text(
+        SRDF.replace('link2="link2"', 'link2="x"')
+    )
+    with pytest.raises(ScenarioError, match="imitator.srdf.*no link 'x'"):
+        load_scenario(path)
