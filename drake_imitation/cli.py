@@ -281,8 +281,9 @@ def _serve(meshcat):
 
         while True:
             time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
+    except KeyboardInterrupt as e:  # Ctrl+C ends the serving
+        if isinstance(e, Terminated):
+            raise
 
 
 class _Parser(argparse.ArgumentParser):

@@ -390,7 +390,7 @@ SCENARIO_CASES = {
             "demonstration.num_demonstrations",
             "1000",
             "[1, 50]",
-            "scenario_limits.py",
+            "station/limits.py",
         ],
     ),
     "sample_rate_huge": (
@@ -801,3 +801,133 @@ def test_usage_errors_are_one_line(capsys):
         "drake-imitation bench: error: argument --repeats: must "
         "be in [1, 10000], got 0 (--help for usage)\n"
     )
+
+
+# ------------------------------------------- found in review (issue 11)
+
+
+def test_a_removal_cut_short_leaves_a_folder_the_next_run_removes(
+    tmp_path, monkeypatch
+):
+    from drake_imitation.core.io import atomic_files
+
+    out = tmp_path / "out"
+    left = tmp_path / f".out{TEMPORARY}.cut"
+    (left / "demos").mkdir(parents=True)
+    (left / "demos" / "demo_000.npz").write_text("x")
+    (left / "metrics.json").write_text("{}")
+    (left / MARKER).write_text(
+        json.dumps({"pid": 2**22 + 1, "host": socket.gethostname()})
+    )
+
+    def interrupted(path, *args, **kwargs):
+        raise KeyboardInterrupt  # as a second Ctrl+C would
+
+    monkeypatch.setattr(atomic_files.shutil, "rmtree", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_files._remove_tree(left)
+    assert (left / MARKER).is_file()  # the marker goes last
+    monkeypatch.undo()
+    with output_folder(out):
+        pass
+    assert not left.exists()
+
+
+def test_an_out_with_dot_dot_is_the_folder_it_names(tmp_path, capsys):
+    (tmp_path / "thesis.tex").write_text("years of work\n")
+    before = snapshot(tmp_path)
+    rc, _, err = run_main(
+        capsys,
+        [
+            "simulate",
+            SCENARIOS / "pick_and_place.yaml",
+            "--out",
+            f"{tmp_path}/sub/..",
+            "--overwrite",
+        ],
+    )
+    message = error_line(rc, err, "simulate")
+    assert f"output folder {tmp_path} is not empty" in message
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("? [a, b]\n: 1\n", "a key must be a plain value"),
+        ("[" * 5000 + "]" * 5000, "nested too deeply"),
+    ],
+)
+def test_odd_yaml_is_one_line(text, needle, tmp_path, capsys):
+    refused(tmp_path, capsys, text, needle)
+
+
+def test_a_fifo_given_as_the_scenario_is_not_read(tmp_path, capsys):
+    fifo = tmp_path / "scenario.yaml"
+    os.mkfifo(fifo)
+    rc, _, err = run_main(capsys, ["simulate", fifo, "--out", tmp_path / "o"])
+    assert "not a regular file" in error_line(rc, err, "simulate")
+
+
+def test_yaml_merge_keys_still_load():
+    text = edit(
+        BASE,
+        ("learning:\n  bandwidth: 0.2\n", "learning: &l\n  bandwidth: 0.2\n"),
+    )
+    text += "success:\n  <<: {placement_tolerance: 0.03}\n"
+    scenario = load_scenario(data=text)
+    assert scenario.success.placement_tolerance == 0.03
+
+
+def test_an_encrypted_npz_member_is_refused(tmp_path, capsys):
+    path = tmp_path / "locked.npz"
+    npz_with(path, time=np.arange(3.0), end_effector=np.zeros((3, 3)))
+    data = bytearray(path.read_bytes())
+    # Set the "encrypted" flag bit in every local and central header.
+    for signature, offset in ((b"PK\x03\x04", 6), (b"PK\x01\x02", 8)):
+        start = 0
+        while (start := data.find(signature, start)) != -1:
+            data[start + offset] |= 0x1
+            start += 4
+    path.write_bytes(bytes(data))
+    learn_refused(tmp_path, capsys, [path], "is encrypted")
+
+
+def test_ragged_board_corners_are_a_scenario_error(tmp_path, capsys):
+    text = (SCENARIOS / "whiteboard.yaml").read_text()
+    text = edit(
+        text,
+        (
+            "  reproduced:\n",
+            "  reproduced:\n    corners: [[0.48, 0.1, 1.0], [0.48, -0.2], "
+            "[0.48, -0.2, 1.2], [0.48, 0.1, 1.2]]\n",
+        ),
+    )
+    refused(tmp_path, capsys, text, "whiteboard.reproduced", "3-vectors")
+
+
+def test_library_overrides_name_a_bad_key_or_index():
+    path = SCENARIOS / "pick_and_place_obstacle.yaml"
+    with pytest.raises(ScenarioError, match=r"obstacles\[5\]: no such item"):
+        load_scenario(path, overrides=[("reproduction.obstacles[5].alpha", 1)])
+    with pytest.raises(ScenarioError, match="unknown field 'learning.nope'"):
+        load_scenario(path, overrides=[("learning.nope", 1)])
+
+
+def test_directives_may_use_drakes_own_package():
+    from pydrake.multibody.parsing import AddModel, ModelDirective
+
+    from drake_imitation.station.models import directive_files
+
+    directive = ModelDirective(
+        add_model=AddModel(
+            name="acrobot", file="package://drake/examples/acrobot/Acrobot.sdf"
+        )
+    )
+    (path,) = directive_files([directive], "scenario")
+    assert path.endswith("Acrobot.sdf")
+    downloads = ModelDirective(
+        add_model=AddModel(name="x", file="package://drake_models/x.sdf")
+    )
+    with pytest.raises(ScenarioError, match="does not work offline"):
+        directive_files([downloads], "scenario")

@@ -8,7 +8,7 @@ obstacle constraints). `reproduce` runs it over a kinematic model alone; the
 Drake `RelationController` runs the same policy inside a simulation.
 
 Pure numpy, no pydrake; the step's arithmetic is compiled by numba
-(`fusion.incremental_step`), because the controller runs it at 1 kHz and
+(`kernels.incremental_step`), because the controller runs it at 1 kHz and
 numpy's per-call overhead on these 3 x 7 arrays was most of the update's
 time.
 """

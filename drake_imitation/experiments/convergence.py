@@ -2,7 +2,7 @@
 ProMP and GMR baselines stand on the same demonstrations.
 
 For every seed the simulated person demonstrates the scenario's
-pick-and-place `max(counts)` times (once: `demonstrate.record_demonstrations`
+pick-and-place `max(counts)` times (once: `recording.record_demonstrations`
 with the seed added to `demonstration.seed`), and the task is learned from
 the first 1, 2, ... of them (prefixes, so adding demonstrations only adds
 information) and reproduced by the relation controller on a new placement

@@ -1,6 +1,6 @@
 """The global reproduction of a scenario (Sec. V-C) on its Drake arm.
 
-Puts the pieces around the core planner (`global_reproduction`) together
+Puts the pieces around the core planner (`core.planning.roadmap`) together
 for one scenario: the combined Gaussians along the task on the imitator's
 `PlantKinematics`, the collision checks of the imitator among the
 scenario's obstacles (`collision_checking.ArmCollisionChecker`, with the
@@ -42,7 +42,7 @@ def plan_scenario(
         (`GlobalPlan`, `TaskGaussians`).
 
     Raises:
-        global_reproduction.PlanningError: no plan (see `plan_global`).
+        errors.PlanningError: no plan (see `plan_global`).
     """
     config = scenario.reproduction
     planner = config.planner

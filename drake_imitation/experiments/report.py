@@ -29,6 +29,7 @@ from drake_imitation.core.io.atomic_files import (
 )
 from drake_imitation.errors import ImitationError
 from drake_imitation.experiments.report_markdown import render_report
+from drake_imitation.station.models import scenario_inputs
 
 SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -172,7 +173,13 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
 
     log = log or (lambda text: None)
     start = time.perf_counter()
-    with output_folder(out_dir, overwrite) as work:
+    inputs = [  # the scenarios and models the experiments read
+        file
+        for _, _, _, scenario in plan.scenarios
+        if scenario is not None
+        for file in scenario_inputs(scenario)
+    ]
+    with output_folder(out_dir, overwrite, inputs) as work:
         scenarios = []
         for name, figure, what, scenario in plan.scenarios:
             entry = {"name": name, "figure": figure, "what": what}

@@ -193,5 +193,5 @@ def check_numbers(scenario, where):
         if interval is not None and not _inside(value, interval):
             raise ScenarioError(
                 f"{where}: {path}: {value!r} is outside its range "
-                f"{interval} (drake_imitation/scenario_limits.py)"
+                f"{interval} (drake_imitation/station/limits.py)"
             )

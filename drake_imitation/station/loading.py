@@ -14,6 +14,7 @@ import dataclasses
 import json
 import os
 import re
+import stat
 import typing
 from collections.abc import Sequence
 from pathlib import Path
@@ -39,7 +40,16 @@ class ScenarioYamlLoader(yaml.SafeLoader):
     def construct_mapping(self, node, deep=False):
         seen = {}
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # `<<: *anchor`: its keys may be overridden
             key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, str | int | float | bool | type(None)):
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"a key must be a plain value, got {type(key).__name__}",
+                    key_node.start_mark,
+                )
             if key in seen:
                 raise yaml.constructor.ConstructorError(
                     None,
@@ -75,6 +85,10 @@ ScenarioYamlLoader.add_implicit_resolver(
 # float one) still reads plain integers.
 
 
+# The largest scenario file read, bytes (the shipped ones are under 5 kB).
+MAX_SCENARIO_BYTES = 1_000_000
+
+
 def read_scenario_text(path=None, *, data=None):
     """(parsed YAML, text) of a scenario file, or of YAML text `data`.
 
@@ -85,6 +99,14 @@ def read_scenario_text(path=None, *, data=None):
     where = str(path) if path is not None else "<scenario text>"
     if path is not None:
         try:
+            st = os.stat(path)
+            if not stat.S_ISREG(st.st_mode):  # a FIFO, a device: never read
+                raise ScenarioError(f"{where}: not a regular file")
+            if st.st_size > MAX_SCENARIO_BYTES:
+                raise ScenarioError(
+                    f"{where}: {st.st_size} bytes; a scenario is at most "
+                    f"{MAX_SCENARIO_BYTES}"
+                )
             raw = Path(path).read_bytes()
         except OSError as e:
             raise ScenarioError(f"{where}: cannot read: {e.strerror}") from None
@@ -106,6 +128,10 @@ def read_scenario_text(path=None, *, data=None):
         return yaml.load(text, Loader=ScenarioYamlLoader), text
     except yaml.YAMLError as e:
         raise ScenarioError(f"{where}: {yaml_problem(e)}") from None
+    except RecursionError:
+        raise ScenarioError(
+            f"{where}: nested too deeply to be a scenario"
+        ) from None
 
 
 def yaml_problem(error):
@@ -176,7 +202,10 @@ def scenario_from_data(raw, path=None, overrides=(), *, text=None):
     data = {} if raw is None else raw
     if overrides:
         data = copy.deepcopy(data)
+        if not isinstance(data, dict):
+            raise ScenarioError(f"{where}: expected a mapping of fields")
         for key, value in overrides:
+            field_schema(key, data)  # names an unknown key or a bad index
             set_key(data, key, value)
         where += " with " + " ".join(
             f"{k}={json.dumps(v, sort_keys=True, default=str)}"
@@ -187,6 +216,10 @@ def scenario_from_data(raw, path=None, overrides=(), *, text=None):
         conform(Scenario, data)
     except ScenarioError as e:
         raise ScenarioError(f"{where}: {e}") from None
+    except RecursionError:
+        raise ScenarioError(
+            f"{where}: nested too deeply to be a scenario"
+        ) from None
     if text is None:
         text = yaml.dump(data, Dumper=_NoAliases)
     try:

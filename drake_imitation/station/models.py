@@ -60,7 +60,12 @@ def make_parser(plant):
 
 
 def add_directives(plant, directives):
-    """Adds the static scene of model directives; returns the parser."""
+    """Adds the static scene of model directives; returns the parser.
+
+    The directives are walked first (`directive_files`): one that includes
+    itself would make Drake's parser recurse until it crashes.
+    """
+    directive_files(directives, "scenario")
     parser = make_parser(plant)
     try:
         ProcessModelDirectives(
@@ -379,13 +384,20 @@ def directive_files(directives, where, field="directives", _stack=()):
             inclusion cycle, naming the directive and the files.
     """
     files = []
-    package_map = _package_map()
+    # The packages the station's parser knows: drake's own and ours.
+    package_map = make_parser(MultibodyPlant(0.0)).package_map()
     for i, directive in enumerate(directives):
         name = f"{field}[{i}]"
         for kind in ("add_model", "add_directives"):
             item = getattr(directive, kind)
             if item is None:
                 continue
+            if item.file.startswith("package://drake_models/"):
+                raise ScenarioError(
+                    f"{where}: {name}.{kind}.file: {item.file!r}: Drake "
+                    f"downloads package://drake_models at run time, which "
+                    f"does not work offline; use a model under models/"
+                )
             try:
                 path = str(Path(package_map.ResolveUrl(item.file)).resolve())
             except RuntimeError as e:

@@ -155,7 +155,7 @@ def _marker_set(plant, arm, capture, objects, bodies):
 
 
 def camera_config(capture, seed_offset=0):
-    """The `marker_capture.CameraConfig` of a `scenario.CaptureConfig`."""
+    """The `systems.camera.CameraConfig` of a `scenario.CaptureConfig`."""
     from drake_imitation.systems.camera import CameraConfig
 
     c = capture.camera

@@ -1,6 +1,6 @@
 """Collision checks of the imitating arm among the obstacles, for planning.
 
-The global planner (`global_reproduction.plan_global`) asks whether a
+The global planner (`core.planning.roadmap.plan_global`) asks whether a
 configuration, or the straight joint-space motion between two, is free of
 the obstacles, and how far the robot is from each obstacle. This module
 answers with Drake's `SceneGraphCollisionChecker` on a planning world of its

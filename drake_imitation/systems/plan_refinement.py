@@ -1,7 +1,7 @@
 """Refinement of a global plan by a quadratic programme (Drake's
 `MathematicalProgram`).
 
-A* on the layered roadmap (`global_reproduction.plan_global`) finds the
+A* on the layered roadmap (`core.planning.roadmap.plan_global`) finds the
 cheapest sequence of *sampled* configurations: it knows which way round the
 obstacles to go, but its steps jump between samples. Around that sequence,
 Eq. 20 and the smoothness term are a convex quadratic in q_1..T, so the

@@ -183,11 +183,19 @@ def write_marker_mesh(folder, dictionary, marker_id, length):
     return obj
 
 
+_PROCESS_CACHE = []  # this process's temporary marker folder, if made
+
+
 def marker_cache_dir(folder=None):
-    """The folder for marker textures: `folder` (created) or a new
-    temporary one (kept for the process's lifetime)."""
+    """The folder for marker textures: `folder` (created), or one temporary
+    folder per process, shared by every station it builds (the meshes are
+    named by dictionary, id and size) and removed when the process ends."""
     if folder is None:
-        return Path(tempfile.mkdtemp(prefix="drake_imitation_markers_"))
+        if not _PROCESS_CACHE:
+            _PROCESS_CACHE.append(
+                tempfile.TemporaryDirectory(prefix="drake_imitation_markers_")
+            )
+        return Path(_PROCESS_CACHE[0].name)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     return folder

@@ -20,6 +20,7 @@ import json
 import os
 import secrets
 import shutil
+import signal
 import socket
 import stat
 import tempfile
@@ -203,7 +204,7 @@ def check_output_folder(out_dir, overwrite=False, inputs=()):
     Raises:
         ImitationError: naming the folder.
     """
-    out_dir = Path(out_dir)
+    out_dir = Path(os.path.abspath(out_dir))  # "a/b/.." is "a"
     st = check_real_folder(out_dir)
     if st is not None:
         try:
@@ -313,7 +314,34 @@ def _remove_tree(folder):
         raise ImitationError(
             f"{found[0]} is {_kind(found[1])}; {folder} is not removed"
         )
-    shutil.rmtree(folder)
+    # The marker goes last: a removal cut short leaves a folder that is
+    # still recognisably ours, which the next run removes.
+    for entry in Path(folder).iterdir():
+        if entry.name == MARKER:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+    (Path(folder) / MARKER).unlink(missing_ok=True)
+    Path(folder).rmdir()
+
+
+@contextlib.contextmanager
+def _signals_deferred():
+    """SIGINT and SIGTERM wait until the block is done (main thread only;
+    elsewhere the block runs as it is)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signals = {signal.SIGINT, signal.SIGTERM}
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 @contextlib.contextmanager
@@ -331,8 +359,8 @@ def output_folder(out_dir, overwrite=False, inputs=()):
             runs and again before the old folder is replaced), or if the
             folder cannot be created (naming it, not the temporary one).
     """
+    out_dir = Path(os.path.abspath(out_dir))  # "a/b/.." is "a"
     check_output_folder(out_dir, overwrite, inputs)
-    out_dir = Path(out_dir).absolute()
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         _remove_stale_temporaries(out_dir)
@@ -351,15 +379,23 @@ def output_folder(out_dir, overwrite=False, inputs=()):
             _write_marker(work)
             yield work
             check_output_folder(out_dir, overwrite, inputs)
-            old = None
-            if _lstat(out_dir) is not None:
-                old = out_dir.parent / (
-                    f".{out_dir.name}{TEMPORARY}.old.{secrets.token_hex(4)}"
-                )
-                out_dir.rename(old)
-            work.rename(out_dir)
-            if old is not None:
-                _remove_tree(old)
+            # The swap and the old folder's removal are not interrupted: a
+            # signal then takes effect once the new results are in place.
+            with _signals_deferred():
+                old = None
+                if _lstat(out_dir) is not None:
+                    old = out_dir.parent / (
+                        f".{out_dir.name}{TEMPORARY}.old.{secrets.token_hex(4)}"
+                    )
+                    out_dir.rename(old)
+                try:
+                    work.rename(out_dir)
+                except OSError:
+                    if old is not None:
+                        old.rename(out_dir)  # the earlier output stays
+                    raise
+                if old is not None:
+                    _remove_tree(old)
     finally:
         if work.exists():
             _remove_tree(work)

@@ -71,6 +71,10 @@ def _read_members(path):
             )
         for info in infos:
             name = info.filename
+            if info.flag_bits & 0x1:
+                raise ModelFileError(
+                    f"{path}: member {name!r} is encrypted; an .npz is not"
+                )
             if info.is_dir() or not name.endswith(".npy"):
                 raise ModelFileError(
                     f"{path}: member {name!r} is not a .npy array"

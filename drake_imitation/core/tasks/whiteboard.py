@@ -80,7 +80,13 @@ class Board:
             ImitationError: if the corners are not a rectangle of this
                 orientation in this order (naming the corner) or not planar.
         """
-        c = np.asarray(corners, dtype=float)
+        try:
+            c = np.asarray(corners, dtype=float)
+        except ValueError:  # ragged: corners of different lengths
+            raise ImitationError(
+                "board corners must be 4 finite 3-vectors, got rows of "
+                "different lengths"
+            ) from None
         if c.shape != (4, 3) or not np.all(np.isfinite(c)):
             raise ImitationError(
                 f"board corners must be 4 finite 3-vectors, got shape {c.shape}"

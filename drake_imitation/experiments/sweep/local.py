@@ -6,8 +6,10 @@ import collections
 import concurrent.futures
 import multiprocessing
 import os
+import signal
 import sys
 
+from drake_imitation.errors import Terminated
 from drake_imitation.experiments.sweep.grid import error_text
 
 # A trial whose local worker process dies is run again, alone, until it
@@ -53,11 +55,14 @@ def run_local(specs, trial_function, workers, record):
                 max_workers=workers,
                 mp_context=context,
                 max_tasks_per_child=TRIALS_PER_WORKER,
+                initializer=_worker_signals,
             )
             budget = len(queue) + len(suspects)
         else:
             pool = concurrent.futures.ProcessPoolExecutor(
-                max_workers=workers, mp_context=context
+                max_workers=workers,
+                mp_context=context,
+                initializer=_worker_signals,
             )
             budget = TRIALS_PER_WORKER * workers
         running = {}
@@ -123,11 +128,30 @@ def run_local(specs, trial_function, workers, record):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _stop_workers(pool):
-    """Terminates a process pool's workers, then shuts it down (Python 3.11
-    has no public call for this; 3.14's is `terminate_workers`)."""
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def _worker_signals():
+    """In each worker: Ctrl+C is the parent's to handle (it stops the
+    workers), and SIGTERM raises `Terminated`, so that a trial's output
+    folder is cleaned up as for Ctrl+C in the CLI."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def _stop_workers(pool, grace_s=10.0):
+    """Terminates a process pool's workers (SIGTERM: each cleans up its
+    trial's temporary folder), kills those still there after `grace_s`,
+    then shuts the pool down (Python 3.11 has no public call for this;
+    3.14's is `terminate_workers`)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         process.terminate()
+    for process in processes:
+        process.join(grace_s)
+        if process.is_alive():
+            process.kill()
     # With its workers gone the pool's manager thread ends at once.
     pool.shutdown(wait=True, cancel_futures=True)
 
