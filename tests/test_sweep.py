@@ -15,6 +15,7 @@ import io
 import json
 import multiprocessing
 import os
+import re
 import signal
 import socket
 import sys
@@ -549,10 +550,16 @@ def test_dask_sweep_gives_the_local_table(local_sweep, dask_sweep):
         "error",
         "seed",
     } <= set(compared)
+
+    def same_run(row):
+        # Drake names the plant's geometry source by a number that differs
+        # from process to process; the rest of an error is the run's.
+        out = {c: row[c] for c in compared}
+        out["error"] = re.sub(r"source id \d+", "source id N", out["error"])
+        return out
+
     for trial_id, row in local.items():
-        assert {c: row[c] for c in compared} == {
-            c: dask[trial_id][c] for c in compared
-        }, trial_id
+        assert same_run(row) == same_run(dask[trial_id]), trial_id
     # Dask ran them on its own worker processes.
     assert {r["worker"] for r in dask.values()}.isdisjoint(
         {r["worker"] for r in local.values()}
