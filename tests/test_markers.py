@@ -13,12 +13,14 @@ from drake_imitation.core.capture.compounds import (
     rotation_about,
     transform,
 )
-from drake_imitation.core.capture.markers import (
-    detect_markers,
+from drake_imitation.core.capture.dictionaries import (
     dictionary_names,
-    marker_object_points,
     marker_texture,
     texture_cells,
+)
+from drake_imitation.core.capture.markers import (
+    detect_markers,
+    marker_object_points,
     to_grey_uint8,
 )
 from drake_imitation.core.capture.rig import MarkerSet

@@ -139,7 +139,7 @@ def _validate_capture(scenario, where, names):
             f"the pick_and_place task only, not {scenario.task!r}"
         )
     try:
-        from drake_imitation.core.capture.markers import get_dictionary
+        from drake_imitation.core.capture.dictionaries import get_dictionary
 
         get_dictionary(config.dictionary)
     except ImitationError as e:

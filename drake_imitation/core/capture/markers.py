@@ -45,14 +45,16 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike
 
+from drake_imitation.core.capture.dictionaries import (
+    get_dictionary,
+    texture_cells,
+)
 from drake_imitation.errors import ImitationError
 
 #: Apparent area (pixels^2) from which a marker counts as fully resolved.
 FULL_AREA_PX = 40.0 * 40.0
 #: Default corner noise (pixels, standard deviation) for the covariance.
 DEFAULT_SIGMA_PX = 0.3
-#: Cells of white quiet zone drawn around a marker by `marker_texture`.
-QUIET_ZONE_CELLS = 1
 
 
 @dataclasses.dataclass
@@ -95,86 +97,6 @@ class MarkerDetection:
     marker_length: float
     X_CM_alternative: np.ndarray = None
     alternative_error_px: float = float("inf")
-
-
-def dictionary_names():
-    """Every predefined aruco dictionary name this OpenCV knows, sorted."""
-    return sorted(
-        n
-        for n in dir(cv2.aruco)
-        if n.startswith("DICT_") and isinstance(getattr(cv2.aruco, n), int)
-    )
-
-
-@functools.cache
-def get_dictionary(name):
-    """The OpenCV aruco dictionary called `name` ("DICT_4X4_50", ...).
-
-    Raises:
-        ImitationError: `name` is not a predefined dictionary; the message
-            lists some valid names.
-    """
-    names = dictionary_names()
-    if not isinstance(name, str) or name not in names:
-        examples = ", ".join(
-            n
-            for n in names
-            if n
-            in (
-                "DICT_4X4_50",
-                "DICT_5X5_100",
-                "DICT_6X6_250",
-                "DICT_ARUCO_ORIGINAL",
-                "DICT_APRILTAG_36h11",
-                "DICT_APRILTAG_16h5",
-            )
-        )
-        raise ImitationError(
-            f"unknown marker dictionary {name!r}: expected an OpenCV aruco "
-            f"dictionary name such as {examples} ({len(names)} in all)"
-        )
-    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
-
-
-def texture_cells(dictionary):
-    """(cells of the black square, cells of the whole texture) per side.
-
-    The black square holds the marker's bits plus a one-cell black border;
-    `marker_texture` adds `QUIET_ZONE_CELLS` of white on every side.
-    """
-    inner = get_dictionary(dictionary).markerSize + 2
-    return inner, inner + 2 * QUIET_ZONE_CELLS
-
-
-def marker_texture(dictionary, id, pixels):
-    """The printed image of a marker with its white quiet zone.
-
-    Args:
-        dictionary: Aruco dictionary name.
-        id: Marker id, 0 <= id < the dictionary's size.
-        pixels: Wanted side of the image (pixels); rounded down to a
-            multiple of the number of cells (at least one pixel per cell).
-
-    Returns:
-        (n, n) uint8 grey image, 0 = black, 255 = white; the black square
-        spans the middle `inner / total` of each side (`texture_cells`).
-
-    Raises:
-        ImitationError: Unknown dictionary or id out of range.
-    """
-    d = get_dictionary(dictionary)
-    size = d.bytesList.shape[0]
-    if not 0 <= int(id) < size:
-        raise ImitationError(
-            f"marker id {id} is not in {dictionary} (ids 0..{size - 1})"
-        )
-    inner, total = texture_cells(dictionary)
-    cell = max(1, int(pixels) // total)
-    image = cv2.aruco.generateImageMarker(d, int(id), inner * cell)
-    pad = QUIET_ZONE_CELLS * cell
-    return cv2.copyMakeBorder(
-        image, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255
-    )
 
 
 def to_grey_uint8(image):

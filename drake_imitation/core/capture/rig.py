@@ -14,7 +14,7 @@ from drake_imitation.core.capture.compounds import (
     marker_owners,
     transform,
 )
-from drake_imitation.core.capture.markers import (
+from drake_imitation.core.capture.dictionaries import (
     get_dictionary,
     marker_texture,
     texture_cells,
