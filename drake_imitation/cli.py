@@ -3,6 +3,7 @@
     drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
     drake-imitation learn DEMO.npz ... -o MODEL.npz [--overwrite]
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
+    drake-imitation check-arm SCENARIO.yaml
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
@@ -33,12 +34,14 @@ def _simulate(args):
     from drake_imitation.experiments.experiment import simulate
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import scenario_inputs
+    from drake_imitation.station.reach import check_reach
 
     check_output_folder(args.out, args.overwrite, inputs=[args.scenario])
     scenario = load_scenario(args.scenario)
     check_output_folder(
         args.out, args.overwrite, inputs=scenario_inputs(scenario)
     )
+    check_reach(scenario)  # an arm that cannot do the task says so now
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = simulate(
         scenario, args.out, meshcat=meshcat, overwrite=args.overwrite
@@ -57,6 +60,7 @@ def _reproduce(args):
     )
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import scenario_inputs
+    from drake_imitation.station.reach import check_reach
 
     check_output_folder(
         args.out, args.overwrite, inputs=[args.scenario, args.model]
@@ -66,6 +70,7 @@ def _reproduce(args):
     check_output_folder(args.out, args.overwrite, inputs=inputs)
     model = TaskModel.load(args.model)
     check_model_fits(scenario, model, f"--model {args.model}", args.scenario)
+    check_reach(scenario)
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = reproduce_saved(
         scenario,
@@ -79,6 +84,40 @@ def _reproduce(args):
     if meshcat is not None:
         _serve(meshcat)
     return 0 if metrics["success"] else 1
+
+
+def _check_arm(args):
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import arm_joints
+    from drake_imitation.station.reach import reach, task_points
+
+    scenario = load_scenario(args.scenario)
+    arm = scenario.imitator
+    joints = arm_joints(arm, "imitator")
+    print(
+        f"imitator: {arm.file} ({len(joints)} joints), end effector "
+        f"{arm.end_effector_frame}"
+    )
+    for name, low, high, velocity, effort in joints:
+        print(
+            f"  {name}: [{low:.4g}, {high:.4g}] rad, velocity "
+            f"{velocity:.4g} rad/s, effort {effort:.4g} N m"
+        )
+    found = reach(arm, task_points(scenario))
+    for r in found:
+        state = "reached" if r.reached else "NOT reached"
+        print(
+            f"  {r.label} at {[round(float(x), 3) for x in r.point]}: "
+            f"{state} ({r.gap_m * 1000:.1f} mm)"
+        )
+    missing = [r for r in found if not r.reached]
+    if missing:
+        worst = max(missing, key=lambda r: r.gap_m)
+        raise ImitationError(
+            f"{args.scenario}: imitator cannot reach {worst.label}: "
+            f"{worst.gap_m * 100:.1f} cm short, within the joint limits"
+        )
+    return 0
 
 
 def _sweep(args):
@@ -403,6 +442,14 @@ def make_parser():
         help="run the trials recorded as failed again",
     )
     p.set_defaults(run=_sweep)
+
+    p = add_command(
+        "check-arm",
+        help="report the imitator's joints and limits, and whether its end "
+        "effector reaches every point of the task (exit 2 if not)",
+    )
+    p.add_argument("scenario", help="scenario YAML file")
+    p.set_defaults(run=_check_arm)
 
     p = add_command("learn", help="learn a task model from demonstrations")
     p.add_argument("demos", nargs="+", help="demonstration .npz files")

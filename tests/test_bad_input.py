@@ -607,20 +607,28 @@ def out_of_reach(tmp_path_factory):
             ("num_demonstrations: 4", "num_demonstrations: 2"),
         )
     )
-    out_text, err_text = io.StringIO(), io.StringIO()
-    with (
-        contextlib.redirect_stdout(out_text),
-        contextlib.redirect_stderr(err_text),
-    ):
-        rc = main(["simulate", str(path), "--out", str(folder / "out")])
-    return path, folder / "out", rc, out_text.getvalue(), err_text.getvalue()
+    # The library runs it (the CLI refuses it first, below): a task that
+    # cannot be done completes, fails, and stays finite.
+    simulate(load_scenario(path), folder / "out")
+    return path, folder / "out", None, None, None
 
 
-def test_out_of_reach_exits_with_status_1(out_of_reach):
-    _, out, rc, stdout, stderr = out_of_reach
-    assert rc == 1, stderr
-    assert "Traceback" not in stderr and "error" not in stderr
-    assert "success: False" in stdout
+def test_out_of_reach_is_refused_by_the_cli_before_it_runs(
+    out_of_reach, tmp_path, capsys
+):
+    path = out_of_reach[0]
+    rc, _, err = run_main(capsys, ["simulate", path, "--out", tmp_path / "o"])
+    message = error_line(rc, err, "simulate")
+    assert "imitator cannot reach reproduction.placements.target" in message
+    assert "cm" in message and "within the joint limits" in message
+    assert listing(tmp_path) == []
+    rc, out, err = run_main(capsys, ["check-arm", path])
+    assert rc == 2 and "NOT reached" in out
+    assert "cm short" in error_line(rc, err, "check-arm")
+
+
+def test_out_of_reach_run_writes_every_output(out_of_reach):
+    out = out_of_reach[1]
     assert (out / "metrics.json").is_file()
     assert (out / "replay.html").is_file()
 

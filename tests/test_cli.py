@@ -26,7 +26,14 @@ HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"
 ROBOT = SCENARIOS_DIR / "pick_and_place_robot.yaml"
 CONSOLE_SCRIPT = Path(sys.executable).parent / "drake-imitation"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-SUBCOMMANDS = ("simulate", "reproduce", "learn", "inspect", "bench")
+SUBCOMMANDS = (
+    "simulate",
+    "reproduce",
+    "learn",
+    "inspect",
+    "bench",
+    "check-arm",
+)
 
 
 def call(args):

@@ -137,6 +137,36 @@ def add_missing_actuators(plant, arm, effort_limit):
             )
 
 
+def arm_joints(arm_config, field):
+    """(name, lower, upper, velocity limit, effort limit) of each position
+    of the arm, in position order, as the station will build it (effort
+    from its actuator: the model's, or the scenario's where it had none)."""
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    effort = {
+        int(
+            plant.get_joint_actuator(i).joint().index()
+        ): plant.get_joint_actuator(i).effort_limit()
+        for i in plant.GetJointActuatorIndices(arm)
+    }
+    rows = []
+    joints = [plant.get_joint(i) for i in plant.GetJointIndices(arm)]
+    for joint in sorted(joints, key=lambda j: j.position_start()):
+        if joint.num_positions() != 1:
+            continue
+        rows.append(
+            (
+                joint.name(),
+                float(joint.position_lower_limits()[0]),
+                float(joint.position_upper_limits()[0]),
+                float(joint.velocity_upper_limits()[0]),
+                float(effort.get(int(joint.index()), np.inf)),
+            )
+        )
+    return rows
+
+
 def make_arm_kinematics(arm_config, field):
     """`PlantKinematics` of an arm alone (a controller plant)."""
     plant = MultibodyPlant(0.0)

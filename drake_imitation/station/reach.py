@@ -1,0 +1,141 @@
+"""Can the imitator's end effector get where the task needs it?
+
+Checked before anything is learned or simulated (`drake-imitation
+check-arm` and `simulate`), so that an arm that cannot do the task says so
+at once instead of after a whole run: the points are the task's, in the
+scenario's new situation (the carried object's grasp point and where it is
+placed; the reproduced board's corners, with the sponge at the surface),
+and each is solved for by Drake's inverse kinematics on the arm alone,
+within its joint limits, from its initial pose and a few random ones.
+Collisions are not part of this check (the task's own approach is the
+reproduction's business); the distance left over is what is missing.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.solvers import Solve
+
+from drake_imitation.errors import ScenarioError
+from drake_imitation.station.models import add_arm, initial_positions
+from drake_imitation.station.validation import reproduced_board
+
+# A point this close counts as reached, metres.
+REACH_TOLERANCE = 0.005
+# Random starts of the inverse kinematics besides the initial pose.
+RANDOM_STARTS = 7
+
+
+@dataclasses.dataclass
+class Reach:
+    """How near the end effector comes to one point the task needs.
+
+    Attributes:
+        label: What the point is ("reproduction.placements.cup (grasp)").
+        point: (3,) world position, metres.
+        gap_m: The least distance left over, metres.
+        q: The configuration that came nearest.
+    """
+
+    label: str
+    point: np.ndarray
+    gap_m: float
+    q: np.ndarray
+
+    @property
+    def reached(self):
+        return self.gap_m <= REACH_TOLERANCE
+
+
+def task_points(scenario):
+    """(label, (3,) point) of every point the imitator's end effector must
+    reach in the scenario's new situation."""
+    if scenario.task == "whiteboard":
+        board = reproduced_board(scenario)
+        radius = scenario.whiteboard.sponge_radius
+        names = ("bottom-left", "bottom-right", "top-right", "top-left")
+        corners = board.point(
+            np.array([0.0, 1.0, 1.0, 0.0]),
+            np.array([0.0, 0.0, 1.0, 1.0]),
+            offset=radius,
+        )
+        return [
+            (f"whiteboard.reproduced {name} corner", corner)
+            for name, corner in zip(names, corners, strict=True)
+        ]
+    demo = scenario.demonstration
+    placements = scenario.reproduction.placements
+    goal = np.asarray(placements[demo.goal], float)
+    return [
+        (
+            f"reproduction.placements.{demo.carried} (grasp)",
+            np.asarray(placements[demo.carried], float),
+        ),
+        (
+            f"reproduction.placements.{demo.goal} (placing "
+            f"{demo.carried} {demo.place_height} m above it)",
+            goal + [0.0, 0.0, demo.place_height],
+        ),
+    ]
+
+
+def reach(arm_config, points, field="imitator", seed=0):
+    """A `Reach` for each (label, point) of `points`."""
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, arm_config, field)
+    plant.Finalize()
+    frame = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    context = plant.CreateDefaultContext()
+    low = np.maximum(plant.GetPositionLowerLimits(), -np.pi)
+    high = np.minimum(plant.GetPositionUpperLimits(), np.pi)
+    q0 = initial_positions(arm_config, plant.num_positions(), field)
+    rng = np.random.default_rng(seed)
+    starts = [q0] + [rng.uniform(low, high) for _ in range(RANDOM_STARTS)]
+    out = []
+    for label, point in points:
+        point = np.asarray(point, float)
+        best = None
+        for start in starts:
+            ik = InverseKinematics(plant)  # within the joint limits
+            ik.AddPositionCost(
+                plant.world_frame(), point, frame, np.zeros(3), np.eye(3)
+            )
+            result = Solve(ik.prog(), start)
+            q = result.GetSolution(ik.q())
+            plant.SetPositions(context, q)
+            gap = float(
+                np.linalg.norm(
+                    frame.CalcPoseInWorld(context).translation() - point
+                )
+            )
+            if best is None or gap < best.gap_m:
+                best = Reach(label, point, gap, q)
+            if best.reached:
+                break
+        out.append(best)
+    return out
+
+
+def check_reach(scenario, field="imitator"):
+    """Refuses a scenario whose imitator cannot reach a point of the task.
+
+    Returns:
+        The `Reach` of every task point.
+
+    Raises:
+        ScenarioError: naming the point and the distance missing.
+    """
+    arm = getattr(scenario, field)
+    found = reach(arm, task_points(scenario), field)
+    missing = [r for r in found if not r.reached]
+    if missing:
+        worst = max(missing, key=lambda r: r.gap_m)
+        raise ScenarioError(
+            f"{scenario.source_path}: {field} cannot reach "
+            f"{worst.label} at {np.round(worst.point, 3).tolist()}: its end "
+            f"effector ({arm.end_effector_frame}) comes no nearer than "
+            f"{worst.gap_m * 100:.1f} cm, within the joint limits"
+        )
+    return found
