@@ -4,6 +4,7 @@
     drake-imitation learn DEMO.npz ... -o MODEL.npz [--overwrite]
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
     drake-imitation check-arm SCENARIO.yaml
+    drake-imitation import-arm MODEL --out DIR [--srdf SRDF] [--no-derive]
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
@@ -117,6 +118,22 @@ def _check_arm(args):
             f"{args.scenario}: imitator cannot reach {worst.label}: "
             f"{worst.gap_m * 100:.1f} cm short, within the joint limits"
         )
+    return 0
+
+
+def _import_arm(args):
+    from drake_imitation.station.arm_import import import_arm
+
+    report = import_arm(
+        args.model,
+        args.out,
+        overwrite=args.overwrite,
+        srdf=args.srdf,
+        derive_pairs=not args.no_derive,
+        samples=args.samples,
+        simplify=not args.no_simplify,
+    )
+    print(report.summary())
     return 0
 
 
@@ -450,6 +467,41 @@ def make_parser():
     )
     p.add_argument("scenario", help="scenario YAML file")
     p.set_defaults(run=_check_arm)
+
+    p = add_command(
+        "import-arm",
+        help="write a Drake-ready copy of a robot description (URDF or "
+        "SDFormat): meshes converted to OBJ, the SRDF copied or derived",
+    )
+    p.add_argument("model", help="URDF (.urdf) or SDFormat (.sdf) file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--srdf",
+        help="the model's SRDF (default: one beside it or in ../srdf/, "
+        "named after the file or the robot)",
+    )
+    p.add_argument(
+        "--no-derive",
+        action="store_true",
+        help="without an SRDF, do not derive the collision pairs to disable",
+    )
+    p.add_argument(
+        "--samples",
+        type=_count,
+        default=1000,
+        help="random configurations checked to derive the pairs (default 1000)",
+    )
+    p.add_argument(
+        "--no-simplify",
+        action="store_true",
+        help="convert every face of the visual meshes",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an output folder an earlier run wrote",
+    )
+    p.set_defaults(run=_import_arm)
 
     p = add_command("learn", help="learn a task model from demonstrations")
     p.add_argument("demos", nargs="+", help="demonstration .npz files")

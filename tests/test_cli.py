@@ -33,6 +33,7 @@ SUBCOMMANDS = (
     "inspect",
     "bench",
     "check-arm",
+    "import-arm",
 )
 
 
