@@ -292,6 +292,7 @@ def _spans(t, mask):
 def _print_metrics(metrics, out):
     keys = (
         "success",
+        "failure_reason",
         "planning_failure",
         "placement_error_m",
         "tilt_deg",

@@ -633,6 +633,13 @@ def test_out_of_reach_run_writes_every_output(out_of_reach):
     assert (out / "replay.html").is_file()
 
 
+def test_out_of_reach_run_says_why_it_failed(out_of_reach):
+    metrics = json.loads((out_of_reach[1] / "metrics.json").read_text())
+    reason = metrics["failure_reason"]
+    assert "cm from the target" in reason or "cup" in reason, reason
+    assert isinstance(metrics["failure_details"], list)
+
+
 def test_out_of_reach_metrics(out_of_reach):
     _, out, _, _, _ = out_of_reach
     metrics = json.loads((out / "metrics.json").read_text())

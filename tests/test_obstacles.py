@@ -42,6 +42,8 @@ from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ScenarioError
 from drake_imitation.experiments.experiment import run_reproduction, simulate
+from drake_imitation.experiments.failure import failure_reason
+from drake_imitation.experiments.metrics import measure
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.models import add_obstacle, make_arm_kinematics
 from drake_imitation.station.scenario import ArmConfig, ObstacleConfig
@@ -847,6 +849,15 @@ def test_controller_finite_at_contact_and_inside(kinematics, distance, body):
     assert np.all(np.abs(desired[7:]) <= kinematics.velocity_limits + 1e-9)
 
 
+def test_a_blind_run_says_it_collided(obstacle_run):
+    reason, _ = obstacle_run.blind_failure
+    assert reason.startswith("collision: ") and "mm deep" in reason
+    body = min(
+        obstacle_run.blind_clearance, key=obstacle_run.blind_clearance.get
+    )
+    assert body in reason
+
+
 def test_controller_finite_with_obstacle_exactly_at_end_effector(kinematics):
     x_E = kinematics.position(Q0)
     obstacle = Obstacle(position=tuple(x_E), alpha=0.05, beta=1e-5)
@@ -876,6 +887,9 @@ class ObstacleRun:
         run = run_reproduction(blind, self.model)
         self.blind_clearance = run["station"].clearance.per_body(run["context"])
         self.blind_min = run["station"].clearance.min_clearance(run["context"])
+        self.blind_failure = failure_reason(
+            blind, run, measure(blind, run), self.model
+        )
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,7 @@ from drake_imitation.core.io.atomic_files import (
 from drake_imitation.core.learning import learn_task
 from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ImitationError, PlanningError
+from drake_imitation.experiments.failure import failure_reason
 from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
     measure,
@@ -273,12 +274,21 @@ def _reproduce_and_measure(
         except PlanningError as e:
             # The task failed before any motion: the metrics say why.
             plots.plot_relations(model, work / "relations.png")
-            return {"success": False, "planning_failure": str(e), **about}
+            return {
+                "success": False,
+                "planning_failure": str(e),
+                "failure_reason": f"no plan: {e}",
+                **about,
+            }
         metrics.update(_plan_metrics(found))
     run = run_reproduction(
         scenario, model, meshcat=meshcat, live=live, plan=plan
     )
     metrics = {**measure(scenario, run), **metrics}
+    reason, details = failure_reason(scenario, run, metrics, model)
+    if reason is not None:
+        metrics["failure_reason"] = reason
+        metrics["failure_details"] = details
     free_log = None
     if scenario.reproduction.obstacles:
         # Fig. 7: the same model reproduced in the obstacle-free world.
