@@ -8,7 +8,8 @@
 # The arm is small (0.44 m reach), so its base stands 17 cm nearer the
 # objects. Its URDF lists its actuators in reverse joint order (the
 # station permutes the command), its gripper joint is one more position
-# the controller holds still, and it ships no SRDF.
+# the controller holds still, and it ships no SRDF: so101.srdf beside it
+# was derived by `drake-imitation import-arm` (see its SOURCE.md).
 directives:
 - add_model:
     name: table
@@ -34,6 +35,7 @@ imitator:
   file: package://drake_imitation/so101/so101.urdf
   base_frame: base_link
   end_effector_frame: gripper_frame_link
+  srdf: package://drake_imitation/so101/so101.srdf
   base_position: [0.12, 0.0, 0.72]
   initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0, 0.0]
   kp: 1500.0
