@@ -41,6 +41,9 @@ JSON object with these stable names:
 - `capture_over_duration`: wall-clock time of one marker-captured
   pick-and-place demonstration (simulate the person, render 640x480 at
   30 Hz, track, smooth, fit the arm model) over its duration.
+- `arm_update_us_<arm>`: the controller update on each shipped arm
+  (human_arm, schunk_arm, ur5, xarm7, so101) with 2 relations and no
+  joint relation.
 - `cli_help_s`: `drake-imitation --help` in a new process, start to exit
   (the package loads numpy, numba, pydrake only on first use). Target
   <= 0.5.
@@ -114,6 +117,65 @@ def bench_cli_help(repeats):
         subprocess.run(command, check=True, capture_output=True)
         samples.append(time.perf_counter() - start)
     return {"cli_help_s": statistics.median(samples)}
+
+
+# The arms of bench_arms: scenario file -> figure suffix.
+_ARM_SCENARIOS = {
+    "pick_and_place.yaml": "human_arm",
+    "pick_and_place_robot.yaml": "schunk_arm",
+    "pick_and_place_ur5.yaml": "ur5",
+    "pick_and_place_xarm7.yaml": "xarm7",
+    "pick_and_place_so101.yaml": "so101",
+}
+
+
+def bench_arms(repeats):
+    """The controller update on each shipped arm: 2 relations (cup,
+    target), no joint relation (the bodies differ), the arm's own
+    kinematics; `arm_update_us_<arm>`."""
+    from pydrake.common.value import AbstractValue
+
+    from drake_imitation.core.learning import learn_task
+    from drake_imitation.core.obstacles import ClearanceConstraints
+    from drake_imitation.core.reproduction import IncrementalPolicy
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR, make_arm_kinematics
+    from drake_imitation.systems.relation_controller import RelationController
+
+    model = learn_task(
+        synthetic_demonstrations(num_demos=4, num_samples=40, num_objects=2)
+    )
+    figures = {}
+    for file, arm in _ARM_SCENARIOS.items():
+        scenario = load_scenario(MODELS_DIR.parent / "scenarios" / file)
+        kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+        m = kinematics.num_positions
+        policy = IncrementalPolicy(
+            model,
+            m,
+            joint_constraints=False,
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+            velocity_limits=kinematics.velocity_limits,
+        )
+        controller = RelationController(policy, kinematics, update_rate=1e3)
+        context = controller.CreateDefaultContext()
+        controller.GetInputPort("object_positions").FixValue(
+            context, np.random.default_rng(0).uniform(-0.5, 0.5, 6)
+        )
+        controller.GetInputPort("held_objects").FixValue(context, np.zeros(2))
+        controller.GetInputPort("obstacle_constraints").FixValue(
+            context, AbstractValue.Make(ClearanceConstraints())
+        )
+        q0 = np.array(scenario.imitator.initial_positions)
+        q_port = controller.GetInputPort("arm_positions")
+        for k in range(max(repeats, 1) * 200):
+            q_port.FixValue(context, q0 + 0.01 * np.sin(k + np.arange(m)))
+            context.SetTime(1e-3 * k)
+            controller.EvalUniquePeriodicDiscreteUpdate(context)
+        seconds = controller.update_seconds(context)
+        figures[f"arm_update_us_{arm}"] = float(np.median(seconds) * 1e6)
+    return figures
 
 
 def bench_controller(repeats):
@@ -551,6 +613,7 @@ def run_benchmarks(repeats=5, log=print):
         ("marker tracker", bench_tracker),
         ("marker capture", bench_capture),
         ("command line", bench_cli_help),
+        ("arms", bench_arms),
     ):
         result = bench(repeats)
         figures.update(result)
