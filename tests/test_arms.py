@@ -210,3 +210,63 @@ def test_an_srdf_naming_an_unknown_link_is_refused(tmp_path):
     )
     with pytest.raises(ScenarioError, match="imitator.srdf.*no link 'x'"):
         load_scenario(path)
+
+
+# -------------------------------------------------- every task, every arm
+
+# Each arm as the imitator block of a scenario (its file, frames, SRDF,
+# a pose in front of the table), from the shipped arm scenarios.
+ARM_SOURCES = {
+    "human_arm": "pick_and_place.yaml",
+    "schunk_arm": "pick_and_place_robot.yaml",
+    "ur5": "pick_and_place_ur5.yaml",
+    "xarm7": "pick_and_place_xarm7.yaml",
+    "so101": "pick_and_place_so101.yaml",
+}
+TASKS = {
+    "pick_and_place": "pick_and_place_robot.yaml",
+    "whiteboard": "whiteboard.yaml",
+}
+
+
+def imitator_block(text):
+    start = text.index("imitator:\n")
+    end = text.index("\n\n", start)
+    return text[start:end]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", sorted(TASKS))
+@pytest.mark.parametrize("arm", sorted(ARM_SOURCES))
+def test_every_task_on_every_arm_runs_or_says_why_not(arm, task, tmp_path):
+    """A short run (one 4 s demonstration) of each task on each arm: it
+    completes with finite metrics and, if it failed, a reason; or the arm
+    cannot reach the task, which check_reach says before anything runs.
+    (Success is the business of the full scenarios' baseline.)"""
+    from drake_imitation.experiments.experiment import simulate
+    from drake_imitation.station.reach import check_reach
+
+    text = (SCENARIOS / TASKS[task]).read_text()
+    arm_text = (SCENARIOS / ARM_SOURCES[arm]).read_text()
+    text = text.replace(imitator_block(text), imitator_block(arm_text))
+    if arm != "human_arm":
+        text = text.replace(
+            "joint_constraints: true", "joint_constraints: false"
+        )
+    path = tmp_path / f"{task}_{arm}.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    scenario.demonstration.num_demonstrations = 1
+    scenario.demonstration.duration = [4.0, 4.0]
+    if task == "whiteboard":
+        scenario.demonstration.duration = [8.0, 8.0]
+    try:
+        check_reach(scenario)
+    except ScenarioError as e:
+        assert "cannot reach" in str(e) and "cm" in str(e)
+        return
+    metrics = simulate(scenario, tmp_path / "out")
+    measured = metrics.get("coverage", metrics.get("placement_error_m"))
+    assert measured is not None and np.isfinite(measured)
+    if not metrics["success"]:
+        assert metrics["failure_reason"]
