@@ -530,3 +530,44 @@ def test_the_ur5_of_example_robot_data_is_imported(tmp_path):
     (arm,) = Parser(plant).AddModels(report.model)
     plant.Finalize()
     assert plant.num_positions(arm) == 6
+
+
+def test_a_scenario_may_name_the_raw_model(tmp_path, monkeypatch):
+    """Loading a scenario whose imitator is the raw URDF (STL and COLLADA
+    meshes under package:// names) imports it once into the cache and
+    uses the copy: the station builds, and a second load finds the copy."""
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.station import build_station
+
+    monkeypatch.setenv("DRAKE_IMITATION_CACHE", str(tmp_path / "cache"))
+    urdf = make_package(tmp_path)
+    root = Path(__file__).resolve().parent.parent
+    text = (root / "scenarios" / "pick_and_place_robot.yaml").read_text()
+    old = text[
+        text.index("imitator:\n") : text.index(
+            "\n\n", text.index("imitator:\n")
+        )
+    ]
+    text = text.replace(
+        old,
+        f"imitator:\n  file: {urdf}\n  base_frame: base_link\n"
+        f"  end_effector_frame: tool0\n  base_position: [-0.05, 0.0, 0.72]\n"
+        f"  initial_positions: [0.0, 0.3, 0.5]",
+    )
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    copy = Path(scenario.imitator.file)
+    assert copy.parent.parent == tmp_path / "cache" and copy.name == urdf.name
+    assert Path(scenario.imitator.srdf).suffix == ".srdf"  # derived
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    assert station.plant.num_actuated_dofs(station.arm) == 3
+    stamp = copy.stat().st_mtime_ns
+    assert load_scenario(path).imitator.file == str(copy)
+    assert copy.stat().st_mtime_ns == stamp  # imported once

@@ -22,7 +22,8 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_imitation.errors import ScenarioError
+from drake_imitation.errors import ImitationError, ScenarioError
+from drake_imitation.station.arm_import.cache import drake_ready
 from drake_imitation.station.models import check_arms, resolve_model_file
 from drake_imitation.station.scenario import CORNERS, Scenario, SceneObject
 from drake_imitation.station.validation import validate_scenario
@@ -251,6 +252,10 @@ def complete_scenario(scenario, where, base=None):
         arm.file = resolve_model_file(arm.file, where, f"{key}.file", base)
         if arm.srdf:
             arm.srdf = resolve_model_file(arm.srdf, where, f"{key}.srdf", base)
+        try:  # a raw robot description: its Drake-ready copy
+            arm.file, arm.srdf = drake_ready(arm.file, arm.srdf)
+        except ImitationError as e:
+            raise ScenarioError(f"{where}: {key}.file: {e}") from None
     if scenario.task == "whiteboard":
         if scenario.objects:
             raise ScenarioError(
