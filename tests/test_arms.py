@@ -270,3 +270,26 @@ def test_every_task_on_every_arm_runs_or_says_why_not(arm, task, tmp_path):
     assert measured is not None and np.isfinite(measured)
     if not metrics["success"]:
         assert metrics["failure_reason"]
+
+
+def test_a_joint_too_weak_to_move_is_reported_stalled(tmp_path):
+    """Actuators too weak for the arm: the run fails and says which joints
+    stalled (asked to move, they did not) and why it failed."""
+    from drake_imitation.experiments.experiment import simulate
+
+    text = (SCENARIOS / "pick_and_place_ur5.yaml").read_text()
+    text = text.replace(
+        "file: package://drake_imitation/ur5/ur5_robot.urdf",
+        f"file: {stripped_ur5(tmp_path)}\n  effort_limit: 0.05",
+    )
+    path = tmp_path / "weak.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    scenario.demonstration.num_demonstrations = 1
+    scenario.demonstration.duration = [4.0, 4.0]
+    metrics = simulate(scenario, tmp_path / "out")
+    assert metrics["success"] is False
+    assert metrics["failure_reason"].startswith("grasp missed")
+    stalled = [d for d in metrics["failure_details"] if "stalled" in d]
+    assert stalled, metrics["failure_details"]
+    assert any("shoulder" in d or "elbow" in d for d in stalled)

@@ -15,6 +15,7 @@ from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.experiments.failure import (
     joints_at_limits,
+    stalled_joints,
     worst_relation,
 )
 from drake_imitation.station.loading import load_scenario
@@ -46,6 +47,19 @@ def test_a_joint_held_at_a_limit_is_found_with_its_duration():
     (found,) = joints_at_limits(log, kinematics, ["a", "b"])
     assert found[:2] == ("b", "upper")
     assert found[2] == pytest.approx(1.0, abs=0.03)
+
+
+def test_a_joint_asked_to_move_that_does_not_is_stalled():
+    t = np.arange(0.0, 2.0, 0.005)
+    measured = np.zeros((len(t), 2))
+    commanded = measured.copy()
+    commanded[:, 0] = 0.002  # every update asks joint a for 2 mrad more
+    measured[:, 1] = np.linspace(0.0, 0.8, len(t))  # joint b moves,
+    commanded[:, 1] = measured[:, 1] + 0.002  # as asked
+    (found,) = stalled_joints((t, measured, commanded), ["a", "b"])
+    name, start, seconds, wanted = found
+    assert name == "a" and start == 0.0
+    assert seconds == pytest.approx(0.3) and wanted == pytest.approx(0.12)
 
 
 def test_the_worst_relation_is_its_mahalanobis_distance():

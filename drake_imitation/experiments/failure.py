@@ -10,9 +10,10 @@ these that holds, with what the log shows.
 - the board not covered enough, or the obstacle's area wiped.
 
 Beside the first reason, `failure_details` lists what else the log shows:
-each joint that stayed at a limit (which, which limit, for how long), and
-the relation followed worst (which, when, its Mahalanobis distance to the
-learned Gaussian).
+each joint that stayed at a limit (which, which limit, for how long), each
+joint that stalled (far from the controller's command: which, when, for
+how long), and the relation followed worst (which, when, its Mahalanobis
+distance to the learned Gaussian).
 """
 
 import numpy as np
@@ -40,6 +41,46 @@ def joints_at_limits(log, kinematics, names):
             seconds = float(dt[at].sum())
             if seconds >= 0.1:
                 out.append((name, side, seconds))
+    return out
+
+
+# A joint is stalled when, over STALL_S, the controller asked it to move at
+# least STALL_RAD in all and it moved less than STALL_FRACTION of that.
+STALL_RAD = 0.05
+STALL_S = 0.3
+STALL_FRACTION = 0.2
+
+
+def stalled_joints(commands, names):
+    """(name, start s, seconds, asked rad) of each joint the controller kept
+    asking to move while it did not (held by a contact, or too weak): its
+    first stalled stretch of STALL_S.
+
+    The controller commands the measured q plus a step, so the command is
+    never far from the joint: what shows a stall is the steps asked for
+    adding up while the joint stays where it is.
+
+    Args:
+        commands: (times (N,), measured q (N, m), commanded q (N, m)) of
+            the controller's updates (`RelationController.commands`).
+        names: The joints' names, in position order.
+    """
+    times, measured, commanded = commands
+    if len(times) < 2:
+        return []
+    asked = np.cumsum(commanded - measured, axis=0)
+    span = max(1, int(round(STALL_S / np.median(np.diff(times)))))
+    out = []
+    for j, name in enumerate(names):
+        for k in range(len(times) - span):
+            wanted = asked[k + span, j] - asked[k, j]
+            moved = measured[k + span, j] - measured[k, j]
+            if abs(wanted) >= STALL_RAD and abs(moved) < STALL_FRACTION * abs(
+                wanted
+            ):
+                seconds = float(times[k + span] - times[k])
+                out.append((name, float(times[k]), seconds, float(abs(wanted))))
+                break
     return out
 
 
@@ -134,6 +175,14 @@ def failure_reason(scenario, run, metrics, model=None):
         run["log"], station.kinematics, names
     ):
         details.append(f"joint {name} at its {side} limit for {seconds:.1f} s")
+    controller = run.get("controller")
+    if controller is not None:
+        commands = controller.commands(run["context"])
+        for name, start, seconds, wanted in stalled_joints(commands, names):
+            details.append(
+                f"joint {name} stalled: asked to move {wanted:.2f} rad over "
+                f"{seconds:.1f} s from t = {start:.2f} s, it did not"
+            )
     if model is not None:
         worst = worst_relation(run["log"], model)
         if worst is not None and worst[2] > NOT_FOLLOWED_SIGMA:

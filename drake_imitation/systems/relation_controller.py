@@ -79,6 +79,8 @@ class RelationController(LeafSystem):
         )
         # Wall-clock duration of every update (instrumentation), per Context.
         self._timings = ContextLog(self, "update_seconds")
+        # (time, measured q, q_hat) of every update, per Context.
+        self._commands = ContextLog(self, "commands")
 
     def _x(self, context):
         return context.get_discrete_state(self._state).get_value()
@@ -117,6 +119,19 @@ class RelationController(LeafSystem):
         x[:m] = q_next
         x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
         self._timings.get(context).append(time.perf_counter() - start)
+        self._commands.get(context).append(
+            (context.get_time(), np.array(q), q_next.copy())
+        )
+
+    def commands(self, context):
+        """(times (N,), measured q (N, m), commanded q_hat (N, m)) of every
+        update so far in `context` (the controller's or its diagram's)."""
+        log = self._commands.get(self.GetMyContextFromRoot(context))
+        if not log:
+            m = self._policy.num_positions
+            return np.zeros(0), np.zeros((0, m)), np.zeros((0, m))
+        times, measured, commanded = zip(*log, strict=True)
+        return np.array(times), np.array(measured), np.array(commanded)
 
     def update_seconds(self, context):
         """Wall-clock seconds of every update so far in `context` (the
