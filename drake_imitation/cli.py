@@ -104,7 +104,7 @@ def _check_arm(args):
             f"  {name}: [{low:.4g}, {high:.4g}] rad, velocity "
             f"{velocity:.4g} rad/s, effort {effort:.4g} N m"
         )
-    found = reach(arm, task_points(scenario))
+    found = reach(arm, task_points(scenario), directives=scenario.directives)
     for r in found:
         state = "reached" if r.reached else "NOT reached"
         print(
@@ -116,7 +116,8 @@ def _check_arm(args):
         worst = max(missing, key=lambda r: r.gap_m)
         raise ImitationError(
             f"{args.scenario}: imitator cannot reach {worst.label}: "
-            f"{worst.gap_m * 100:.1f} cm short, within the joint limits"
+            f"{worst.gap_m * 100:.1f} cm short, within the joint limits and "
+            f"free of collision"
         )
     return 0
 

@@ -293,3 +293,16 @@ def test_a_joint_too_weak_to_move_is_reported_stalled(tmp_path):
     stalled = [d for d in metrics["failure_details"] if "stalled" in d]
     assert stalled, metrics["failure_details"]
     assert any("shoulder" in d or "elbow" in d for d in stalled)
+
+
+def test_a_point_inside_the_table_is_not_reached_free_of_collision():
+    from drake_imitation.station.reach import reach
+
+    scenario = arm_scenario("ur5")
+    inside = [("inside the table top", [0.5, 0.0, 0.70])]
+    (free,) = reach(scenario.imitator, inside)  # no table: it gets there
+    assert free.reached
+    (blocked,) = reach(
+        scenario.imitator, inside, directives=scenario.directives
+    )
+    assert not blocked.reached and blocked.gap_m > 0.01

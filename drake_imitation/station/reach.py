@@ -6,26 +6,35 @@ at once instead of after a whole run: the points are the task's, in the
 scenario's new situation (the carried object's grasp point and where it is
 placed; the reproduced board's corners, with the sponge at the surface),
 and each is solved for by Drake's inverse kinematics on the arm alone,
-within its joint limits, from its initial pose and a few random ones.
-Collisions are not part of this check (the task's own approach is the
-reproduction's business); the distance left over is what is missing.
+within its joint limits and free of collision with the static scene (the
+table) and with itself, from its initial pose and a few random ones. The
+objects are not in that world (the hand is to touch them); the distance
+left over is what is missing.
 """
 
 import dataclasses
 
 import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.solvers import Solve
+from pydrake.systems.framework import DiagramBuilder
 
 from drake_imitation.errors import ScenarioError
-from drake_imitation.station.models import add_arm, initial_positions
+from drake_imitation.station.models import (
+    add_arm,
+    add_directives,
+    initial_positions,
+)
+from drake_imitation.station.srdf import disabled_pairs, filter_pairs
 from drake_imitation.station.validation import reproduced_board
 
 # A point this close counts as reached, metres.
 REACH_TOLERANCE = 0.005
 # Random starts of the inverse kinematics besides the initial pose.
 RANDOM_STARTS = 7
+# The least distance between any two geometries a reach may come to, m.
+COLLISION_MARGIN = 0.001
 
 
 @dataclasses.dataclass
@@ -81,13 +90,24 @@ def task_points(scenario):
     ]
 
 
-def reach(arm_config, points, field="imitator", seed=0):
-    """A `Reach` for each (label, point) of `points`."""
-    plant = MultibodyPlant(0.0)
+def reach(arm_config, points, field="imitator", seed=0, directives=()):
+    """A `Reach` for each (label, point) of `points`: the nearest the end
+    effector comes within the joint limits and free of collision with the
+    static scene of `directives` (the table) and with the arm itself (its
+    SRDF's pairs filtered)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    if directives:
+        add_directives(plant, directives)
     arm = add_arm(plant, arm_config, field)
     plant.Finalize()
+    if arm_config.srdf:
+        pairs = disabled_pairs(arm_config.srdf, f"{field}.srdf")
+        filter_pairs(plant, scene_graph, arm, pairs, f"{field}.srdf")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
     frame = plant.GetFrameByName(arm_config.end_effector_frame, arm)
-    context = plant.CreateDefaultContext()
     low = np.maximum(plant.GetPositionLowerLimits(), -np.pi)
     high = np.minimum(plant.GetPositionUpperLimits(), np.pi)
     q0 = initial_positions(arm_config, plant.num_positions(), field)
@@ -98,23 +118,23 @@ def reach(arm_config, points, field="imitator", seed=0):
         point = np.asarray(point, float)
         best = None
         for start in starts:
-            ik = InverseKinematics(plant)  # within the joint limits
+            ik = InverseKinematics(plant, plant_context)  # joint limits
+            ik.AddMinimumDistanceLowerBoundConstraint(COLLISION_MARGIN)
             ik.AddPositionCost(
                 plant.world_frame(), point, frame, np.zeros(3), np.eye(3)
             )
             result = Solve(ik.prog(), start)
+            if not result.is_success():  # no collision-free solution here
+                continue
             q = result.GetSolution(ik.q())
-            plant.SetPositions(context, q)
-            gap = float(
-                np.linalg.norm(
-                    frame.CalcPoseInWorld(context).translation() - point
-                )
-            )
+            plant.SetPositions(plant_context, q)
+            position = frame.CalcPoseInWorld(plant_context).translation()
+            gap = float(np.linalg.norm(position - point))
             if best is None or gap < best.gap_m:
                 best = Reach(label, point, gap, q)
             if best.reached:
                 break
-        out.append(best)
+        out.append(best or Reach(label, point, np.inf, q0))
     return out
 
 
@@ -128,7 +148,9 @@ def check_reach(scenario, field="imitator"):
         ScenarioError: naming the point and the distance missing.
     """
     arm = getattr(scenario, field)
-    found = reach(arm, task_points(scenario), field)
+    found = reach(
+        arm, task_points(scenario), field, directives=scenario.directives
+    )
     missing = [r for r in found if not r.reached]
     if missing:
         worst = max(missing, key=lambda r: r.gap_m)
@@ -136,6 +158,7 @@ def check_reach(scenario, field="imitator"):
             f"{scenario.source_path}: {field} cannot reach "
             f"{worst.label} at {np.round(worst.point, 3).tolist()}: its end "
             f"effector ({arm.end_effector_frame}) comes no nearer than "
-            f"{worst.gap_m * 100:.1f} cm, within the joint limits"
+            f"{worst.gap_m * 100:.1f} cm, within the joint limits and free "
+            f"of collision"
         )
     return found
