@@ -306,3 +306,48 @@ def test_a_point_inside_the_table_is_not_reached_free_of_collision():
         scenario.imitator, inside, directives=scenario.directives
     )
     assert not blocked.reached and blocked.gap_m > 0.01
+
+
+def test_the_contact_monitor_logs_an_arm_touching_itself(tmp_path):
+    """The overlapping arm, no SRDF filter: the monitor finds the base and
+    link2 in contact, and nothing in a fresh context."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_imitation.systems.contact_monitor import ContactMonitor
+
+    (tmp_path / "arm.urdf").write_text(OVERLAPPING_ARM)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
+    (arm,) = Parser(plant).AddModels(str(tmp_path / "arm.urdf"))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", arm))
+    plant.Finalize()
+    monitor = builder.AddSystem(ContactMonitor(plant, arm, rate=10.0))
+    builder.Connect(
+        scene_graph.get_query_output_port(),
+        monitor.GetInputPort("geometry_query"),
+    )
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.2)
+    (pair, depth, when) = monitor.worst(simulator.get_context())
+    assert pair == ("base", "link2") and 0.0 < depth < 0.1 and when == 0.0
+    assert monitor.contacts(diagram.CreateDefaultContext()) == {}
+
+
+def test_a_hand_in_the_table_is_the_reason(tmp_path):
+    from drake_imitation.experiments.experiment import simulate
+
+    from drake_imitation.station.reach import reach
+
+    scenario = arm_scenario("ur5")
+    scenario.demonstration.num_demonstrations = 1
+    scenario.demonstration.duration = [4.0, 4.0]
+    # The hand starts inside the table top (solved without the table).
+    (inside,) = reach(scenario.imitator, [("in the table", [0.4, 0.1, 0.70])])
+    scenario.imitator.initial_positions = [float(x) for x in inside.q]
+    metrics = simulate(scenario, tmp_path / "out")
+    assert metrics["success"] is False
+    reason = metrics["failure_reason"]
+    assert reason.startswith("collision: ") and "table" in reason, reason

@@ -3,7 +3,9 @@
 A failed run's metrics.json says why in `failure_reason`: the first of
 these that holds, with what the log shows.
 
-- a collision: an obstacle touched (which robot body, how deep);
+- a collision: an obstacle touched (which robot body, how deep), or the
+  arm driven into the table or into itself (which bodies, how deep,
+  when);
 - a grasp missed: the gripper closed but never held the object (the end
   effector's closest approach to it against the grasp's reach);
 - the object dropped, never released, tilted, or placed off the goal;
@@ -18,6 +20,10 @@ distance to the learned Gaussian).
 
 import numpy as np
 
+# The arm's contact with the static scene or itself: noted in the details
+# from this depth, the failure's reason from this one, metres.
+CONTACT_NOTED_M = 0.0005
+CONTACT_FAILS_M = 0.005
 # A joint within this of a limit is at it, rad.
 AT_LIMIT_RAD = 1e-3
 # A relation farther than this many standard deviations (Mahalanobis
@@ -192,11 +198,24 @@ def failure_reason(scenario, run, metrics, model=None):
             )
     clearance = metrics.get("clearance_per_link_m") or {}
     touched = {b: d for b, d in clearance.items() if d <= 0}
+    contact = station.contacts.worst(run["context"])
+    if contact is not None and contact[1] > CONTACT_NOTED_M:
+        (a, b), depth, when = contact
+        details.append(
+            f"{a} and {b} in contact, {depth * 1000:.1f} mm deep at "
+            f"t = {when:.2f} s"
+        )
     if touched:
         body = min(touched, key=touched.get)
         reason = (
             f"collision: {body} touched an obstacle "
             f"({-touched[body] * 1000:.1f} mm deep)"
+        )
+    elif contact is not None and contact[1] >= CONTACT_FAILS_M:
+        (a, b), depth, when = contact
+        reason = (
+            f"collision: {a} and {b} ({depth * 1000:.1f} mm deep at "
+            f"t = {when:.2f} s)"
         )
     elif scenario.task == "whiteboard":
         reason = _whiteboard_reason(scenario, metrics)

@@ -48,6 +48,7 @@ from drake_imitation.station.models import (
 from drake_imitation.station.srdf import disabled_pairs, filter_pairs
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.clearance import ClearanceMonitor
+from drake_imitation.systems.contact_monitor import ContactMonitor
 from drake_imitation.systems.grasp import GraspLatch
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.plant_kinematics import PlantKinematics
@@ -71,6 +72,8 @@ class Station:
         recorder: The `DemonstrationRecorder`.
         obstacle_source: The `ObstacleConstraintSource`.
         clearance: The `ClearanceMonitor`.
+        contacts: The `ContactMonitor` (the arm against the static scene
+            and itself).
         visualizer: MeshcatVisualizer or None.
         marker_capture: The `marker_capture.MarkerCapture` (camera,
             tracker, `MarkerRecorder`) of a world filmed for marker
@@ -89,6 +92,7 @@ class Station:
     recorder: DemonstrationRecorder
     obstacle_source: ObstacleConstraintSource
     clearance: ClearanceMonitor
+    contacts: ContactMonitor
     visualizer: object = None
     marker_capture: object = None
 
@@ -348,7 +352,10 @@ def build_station(
             plant, arm_bodies + carried, obstacle_geometries, rate=record_rate
         ),
     )
-    for system in (obstacle_source, clearance):
+    contacts = builder.AddNamedSystem(
+        "contacts", ContactMonitor(plant, arm, rate=record_rate)
+    )
+    for system in (obstacle_source, clearance, contacts):
         builder.Connect(
             scene_graph.get_query_output_port(),
             system.GetInputPort("geometry_query"),
@@ -451,6 +458,7 @@ def build_station(
         recorder=recorder,
         obstacle_source=obstacle_source,
         clearance=clearance,
+        contacts=contacts,
         visualizer=visualizer,
         marker_capture=filmed,
     )
