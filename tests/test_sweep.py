@@ -815,6 +815,10 @@ def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
 
 
 def pid_trial(spec):
+    # Long enough that the pool starts its second worker: it starts
+    # workers as trials wait, and an instant trial leaves one idle worker
+    # to run them all.
+    time.sleep(0.3)
     return {"status": "ok", "error": "", "worker": str(os.getpid())}
 
 
