@@ -338,7 +338,6 @@ def test_the_contact_monitor_logs_an_arm_touching_itself(tmp_path):
 
 def test_a_hand_in_the_table_is_the_reason(tmp_path):
     from drake_imitation.experiments.experiment import simulate
-
     from drake_imitation.station.reach import reach
 
     scenario = arm_scenario("ur5")
