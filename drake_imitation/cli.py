@@ -90,7 +90,7 @@ def _reproduce(args):
 def _check_arm(args):
     from drake_imitation.station.loading import load_scenario
     from drake_imitation.station.models import arm_joints
-    from drake_imitation.station.reach import reach, task_points
+    from drake_imitation.station.reach import refuse_unreached, task_reach
 
     scenario = load_scenario(args.scenario)
     arm = scenario.imitator
@@ -104,21 +104,14 @@ def _check_arm(args):
             f"  {name}: [{low:.4g}, {high:.4g}] rad, velocity "
             f"{velocity:.4g} rad/s, effort {effort:.4g} N m"
         )
-    found = reach(arm, task_points(scenario), directives=scenario.directives)
+    found = task_reach(scenario)
     for r in found:
         state = "reached" if r.reached else "NOT reached"
         print(
             f"  {r.label} at {[round(float(x), 3) for x in r.point]}: "
             f"{state} ({r.gap_m * 1000:.1f} mm)"
         )
-    missing = [r for r in found if not r.reached]
-    if missing:
-        worst = max(missing, key=lambda r: r.gap_m)
-        raise ImitationError(
-            f"{args.scenario}: imitator cannot reach {worst.label}: "
-            f"{worst.gap_m * 100:.1f} cm short, within the joint limits and "
-            f"free of collision"
-        )
+    refuse_unreached(scenario, found)
     return 0
 
 

@@ -138,6 +138,32 @@ def reach(arm_config, points, field="imitator", seed=0, directives=()):
     return out
 
 
+def task_reach(scenario, field="imitator"):
+    """The `Reach` of every task point of `scenario` for the arm `field`,
+    in its static scene."""
+    return reach(
+        getattr(scenario, field),
+        task_points(scenario),
+        field,
+        directives=scenario.directives,
+    )
+
+
+def refuse_unreached(scenario, found, field="imitator"):
+    """Raises ScenarioError naming the point of `found` the arm misses by
+    most, and by how much; returns if every point is reached."""
+    missing = [r for r in found if not r.reached]
+    if missing:
+        worst = max(missing, key=lambda r: r.gap_m)
+        frame = getattr(scenario, field).end_effector_frame
+        raise ScenarioError(
+            f"{scenario.source_path}: {field} cannot reach "
+            f"{worst.label} at {np.round(worst.point, 3).tolist()}: its end "
+            f"effector ({frame}) stays {worst.gap_m * 100:.1f} cm short, "
+            f"within the joint limits and free of collision"
+        )
+
+
 def check_reach(scenario, field="imitator"):
     """Refuses a scenario whose imitator cannot reach a point of the task.
 
@@ -147,18 +173,6 @@ def check_reach(scenario, field="imitator"):
     Raises:
         ScenarioError: naming the point and the distance missing.
     """
-    arm = getattr(scenario, field)
-    found = reach(
-        arm, task_points(scenario), field, directives=scenario.directives
-    )
-    missing = [r for r in found if not r.reached]
-    if missing:
-        worst = max(missing, key=lambda r: r.gap_m)
-        raise ScenarioError(
-            f"{scenario.source_path}: {field} cannot reach "
-            f"{worst.label} at {np.round(worst.point, 3).tolist()}: its end "
-            f"effector ({arm.end_effector_frame}) comes no nearer than "
-            f"{worst.gap_m * 100:.1f} cm, within the joint limits and free "
-            f"of collision"
-        )
+    found = task_reach(scenario, field)
+    refuse_unreached(scenario, found, field)
     return found
