@@ -38,6 +38,11 @@ from drake_imitation.core.demonstration import (
     as_float_array,
     check_compatible,
 )
+from drake_imitation.core.rotations import (
+    matrix_to_quaternion,
+    project_to_rotation,
+    quaternion_to_matrix,
+)
 from drake_imitation.errors import DemonstrationError, ImitationError
 
 #: Weight of the gripper command in the alignment features, metres per unit
@@ -327,6 +332,27 @@ def _mean_over_path(values, starts, counts, matched):
     return sums / counts.reshape((-1,) + (1,) * (values.ndim - 1))
 
 
+def _mean_orientation_over_path(quaternions, starts, matched):
+    """Chordal means of quaternions[matched] over the runs at `starts`.
+
+    The mean of a run is the projection onto SO(3) of the sum of its
+    rotation matrices: for the neighbouring samples a warping path matches
+    it agrees with the Karcher mean to far below a microradian, and it
+    costs O(T).
+
+    Args:
+        quaternions: Shape (T, 4), unit (w, x, y, z).
+        starts: Shape (R,), the first path index of each run.
+        matched: Shape (P,), the sample index at every path index.
+
+    Returns:
+        Shape (R, 4), unit quaternions, w >= 0.
+    """
+    rotations = quaternion_to_matrix(quaternions)[matched]
+    sums = np.add.reduceat(rotations, starts, axis=0)
+    return matrix_to_quaternion(project_to_rotation(sums))
+
+
 def align(
     demos: Sequence[Demonstration],
     reference: int | None = None,
@@ -343,7 +369,8 @@ def align(
     With the path between the reference (index i) and a demonstration
     (index j), the aligned demonstration at reference sample i is the mean
     of that demonstration's samples matched to i, for every field (end
-    effector, each object, joints, gripper).
+    effector, each object, joints, gripper; the orientations by their
+    chordal mean, `_mean_orientation_over_path`).
 
     Args:
         demos: A non-empty sequence of compatible `Demonstration`s.
@@ -410,6 +437,17 @@ def align(
                     if demo.gripper is None
                     else np.clip(mean(demo.gripper), 0.0, 1.0)
                 ),
+                orientation=(
+                    None
+                    if demo.orientation is None
+                    else _mean_orientation_over_path(
+                        demo.orientation, starts, matched
+                    )
+                ),
+                object_orientations={
+                    name: _mean_orientation_over_path(q, starts, matched)
+                    for name, q in demo.object_orientations.items()
+                },
             )
         )
     return aligned

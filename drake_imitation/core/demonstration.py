@@ -2,8 +2,11 @@
 
 A demonstration holds, per sample, the demonstrator's end-effector position,
 the position of every object of the scene, and optionally the demonstrator's
-joint angles and gripper command. Everything is validated on construction,
-so code further down the pipeline can rely on finite, consistent arrays.
+joint angles, gripper command, the end effector's orientation in the world
+and the orientations of the objects whose frames are known (unit
+quaternions (w, x, y, z), see `rotations`). Everything is validated on
+construction, so code further down the pipeline can rely on finite,
+consistent arrays.
 
 The file is a versioned `.npz` (`npz_files`), like the task model's.
 """
@@ -15,15 +18,29 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from drake_imitation.core.io.npz_files import read_npz, write_npz
+from drake_imitation.core.io.npz_files import read_versioned_npz, write_npz
+from drake_imitation.core.rotations import (
+    interpolate_rotations,
+    matrix_to_quaternion,
+    quaternion_to_matrix,
+)
 from drake_imitation.errors import DemonstrationError, ModelFileError
 
-#: Version of the demonstration `.npz` layout written by `Demonstration.save`.
-FORMAT_VERSION = 1
+#: Version of the demonstration `.npz` layout written by `Demonstration.save`
+#: (2: optional orientations).
+FORMAT_VERSION = 2
+#: The versions `Demonstration.load` reads (1: positions only).
+READABLE_VERSIONS = (1, 2)
+#: How far a quaternion's norm may be from 1 (it is then normalised).
+QUATERNION_NORM_TOLERANCE = 1e-3
+#: The name of the frame of the end effector's own orientation track; no
+#: object with an orientation may have it.
+WORLD = "world"
 #: The `kind` tag of a demonstration file.
 KIND = "drake_imitation.Demonstration"
 
 _OBJECT_PREFIX = "object/"
+_OBJECT_ORIENTATION_PREFIX = "object_orientation/"
 #: The longest demonstration accepted, seconds (the learned model's grid
 #: and the reproduction scale with it).
 MAX_DURATION_S = 3600.0
@@ -105,14 +122,32 @@ def _check_samples(value, field, num_samples, width):
     return array
 
 
+def _check_quaternions(value, field, num_samples):
+    """Validates a (T, 4) array of quaternions and normalises each row.
+
+    Returns:
+        A new float64 array, shape (T, 4), every row of norm 1.
+    """
+    array = _check_samples(value, field, num_samples, 4)
+    norms = np.linalg.norm(array, axis=1)
+    bad = np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise DemonstrationError(
+            f"{field}[{k}] has norm {norms[k]:.6g}; a unit quaternion "
+            f"(w, x, y, z) needs norm 1 (within {QUATERNION_NORM_TOLERANCE})"
+        )
+    return array / norms[:, None]
+
+
 def _read_only(array):
     array.flags.writeable = False
     return array
 
 
 class Demonstration:
-    """A demonstration: sampled end-effector, object, joint and gripper
-    trajectories.
+    """A demonstration: sampled end-effector, object, joint, gripper and
+    (optionally) orientation trajectories.
 
     All arrays are validated on construction, copied, and exposed read-only.
 
@@ -124,12 +159,20 @@ class Demonstration:
         joints: Demonstrator joint angles, shape (T, m), radians, or None.
         gripper: Gripper command, shape (T,), in [0, 1] (1 = closed), or
             None.
+        orientation: The end effector's rotation in the world, unit
+            quaternions (w, x, y, z), shape (T, 4), or None. Each norm must
+            be within `QUATERNION_NORM_TOLERANCE` of 1 (it is normalised).
+        object_orientations: Mapping object name -> that object's rotation
+            in the world, quaternions (w, x, y, z), shape (T, 4), for the
+            objects whose frames are known (each name one of `objects`, not
+            "world"); None or empty for none.
 
     Raises:
         DemonstrationError: A field has the wrong type or shape, a NaN or
             infinite entry, time is not strictly increasing, fewer than 2
-            samples, or the gripper command leaves [0, 1]. The message names
-            the field and the first bad index.
+            samples, the gripper command leaves [0, 1], a quaternion is not
+            of unit norm, or an orientation names an unknown object. The
+            message names the field and the first bad index.
     """
 
     def __init__(
@@ -139,6 +182,8 @@ class Demonstration:
         objects: Mapping[str, ArrayLike],
         joints: ArrayLike | None = None,
         gripper: ArrayLike | None = None,
+        orientation: ArrayLike | None = None,
+        object_orientations: Mapping[str, ArrayLike] | None = None,
     ) -> None:
         time = _check_time(time)
         num_samples = time.shape[0]
@@ -183,11 +228,47 @@ class Demonstration:
                     f"gripper[{k}] = {gripper[k]} is outside [0, 1]"
                 )
             gripper = _read_only(gripper)
+        if orientation is not None:
+            orientation = _read_only(
+                _check_quaternions(orientation, "orientation", num_samples)
+            )
+        self._object_orientations = self._check_object_orientations(
+            object_orientations, checked, num_samples
+        )
+        self._orientation = orientation
         self._time = _read_only(time)
         self._end_effector = _read_only(end_effector)
         self._objects = checked
         self._joints = joints
         self._gripper = gripper
+
+    @staticmethod
+    def _check_object_orientations(value, objects, num_samples):
+        if value is None:
+            return {}
+        if not isinstance(value, Mapping):
+            raise DemonstrationError(
+                "object_orientations must be a mapping name -> (T, 4) array,"
+                f" got {type(value).__name__}"
+            )
+        checked = {}
+        for name, quaternions in value.items():
+            if name not in objects:
+                raise DemonstrationError(
+                    f"object_orientations[{name!r}]: no such object (the "
+                    f"objects are {sorted(objects)})"
+                )
+            if name == WORLD:
+                raise DemonstrationError(
+                    f"object_orientations[{name!r}]: {WORLD!r} names the "
+                    "end effector's orientation track; rename the object"
+                )
+            checked[name] = _read_only(
+                _check_quaternions(
+                    quaternions, f"object_orientations[{name!r}]", num_samples
+                )
+            )
+        return checked
 
     @property
     def time(self):
@@ -215,6 +296,18 @@ class Demonstration:
         return self._gripper
 
     @property
+    def orientation(self):
+        """End-effector rotation in the world, unit quaternions (w, x, y, z),
+        shape (T, 4) (read-only), or None."""
+        return self._orientation
+
+    @property
+    def object_orientations(self):
+        """Read-only mapping object name -> that object's rotation in the
+        world, unit quaternions (w, x, y, z), shape (T, 4); empty for none."""
+        return types.MappingProxyType(self._object_orientations)
+
+    @property
     def num_samples(self):
         """The number of samples T."""
         return self._time.shape[0]
@@ -240,7 +333,9 @@ class Demonstration:
             f"duration={self.duration:.3f} s, "
             f"objects={list(self.object_names)}, "
             f"num_joints={self.num_joints}, "
-            f"gripper={self._gripper is not None})"
+            f"gripper={self._gripper is not None}, "
+            f"orientation={self._orientation is not None}, "
+            f"object_orientations={list(self._object_orientations)})"
         )
 
     def resampled(self, time):
@@ -253,7 +348,9 @@ class Demonstration:
 
         Returns:
             A new `Demonstration` with `time` as its time axis; every field
-            (end effector, objects, joints, gripper) is interpolated.
+            (end effector, objects, joints, gripper) is interpolated
+            linearly, the orientations by slerp (the geodesic between
+            neighbouring samples).
 
         Raises:
             DemonstrationError: `time` is invalid or leaves the range.
@@ -277,6 +374,13 @@ class Demonstration:
             w = weight.reshape((-1,) + (1,) * (values.ndim - 1))
             return values[k] + w * (values[k + 1] - values[k])
 
+        def slerp(quaternions):
+            return matrix_to_quaternion(
+                interpolate_rotations(
+                    self._time, quaternion_to_matrix(quaternions), time
+                )
+            )
+
         return Demonstration(
             time,
             lerp(self._end_effector),
@@ -287,14 +391,21 @@ class Demonstration:
                 if self._gripper is None
                 else np.clip(lerp(self._gripper), 0.0, 1.0)
             ),
+            orientation=(
+                None if self._orientation is None else slerp(self._orientation)
+            ),
+            object_orientations={
+                name: slerp(q) for name, q in self._object_orientations.items()
+            },
         )
 
     def save(self, path: str | os.PathLike) -> None:
         """Writes this demonstration to a `.npz` file, atomically.
 
         The archive holds `kind` ("drake_imitation.Demonstration"),
-        `format_version` (1), `time`, `end_effector`, `object/<name>` per
-        object, and `joints` and `gripper` when present.
+        `format_version` (2), `time`, `end_effector`, `object/<name>` per
+        object, `joints`, `gripper` and `orientation` when present, and
+        `object_orientation/<name>` per object with an orientation.
 
         Args:
             path: The file to write (conventionally ending in `.npz`).
@@ -306,11 +417,17 @@ class Demonstration:
             arrays["joints"] = self._joints
         if self._gripper is not None:
             arrays["gripper"] = self._gripper
+        if self._orientation is not None:
+            arrays["orientation"] = self._orientation
+        for name, quaternions in self._object_orientations.items():
+            arrays[_OBJECT_ORIENTATION_PREFIX + name] = quaternions
         write_npz(path, KIND, FORMAT_VERSION, arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Demonstration":
         """Reads and validates a demonstration written by `save`.
+
+        Reads format versions 1 (no orientations) and 2.
 
         Args:
             path: The `.npz` file.
@@ -325,15 +442,21 @@ class Demonstration:
             DemonstrationError: The arrays are read but invalid (NaN, shape,
                 order); the message starts with the file name.
         """
-        arrays = read_npz(path, KIND, FORMAT_VERSION)
+        version, arrays = read_versioned_npz(path, KIND, READABLE_VERSIONS)
         for key in ("time", "end_effector"):
             if key not in arrays:
                 raise ModelFileError(f"{path}: missing key {key!r}")
         objects = {}
+        object_orientations = {}
         for key in list(arrays):
             if key.startswith(_OBJECT_PREFIX):
                 objects[key[len(_OBJECT_PREFIX) :]] = arrays.pop(key)
+            elif version >= 2 and key.startswith(_OBJECT_ORIENTATION_PREFIX):
+                name = key[len(_OBJECT_ORIENTATION_PREFIX) :]
+                object_orientations[name] = arrays.pop(key)
         known = {"time", "end_effector", "joints", "gripper"}
+        if version >= 2:
+            known.add("orientation")
         unexpected = sorted(set(arrays) - known)
         if unexpected:
             raise ModelFileError(f"{path}: unexpected keys {unexpected}")
@@ -344,6 +467,8 @@ class Demonstration:
                 objects,
                 joints=arrays.get("joints"),
                 gripper=arrays.get("gripper"),
+                orientation=arrays.get("orientation"),
+                object_orientations=object_orientations,
             )
         except DemonstrationError as e:
             raise DemonstrationError(f"{path}: {e}") from None
@@ -361,8 +486,9 @@ def check_compatible(demos):
     """Checks that demonstrations can be aligned and learned together.
 
     All must be `Demonstration`s with the same object names (in any order),
-    all or none with joints (then the same number m), and all or none with a
-    gripper command.
+    all or none with joints (then the same number m), all or none with a
+    gripper command, all or none with an end-effector orientation, and
+    orientations for the same objects.
 
     Args:
         demos: A non-empty sequence of `Demonstration`.
@@ -416,4 +542,20 @@ def check_compatible(demos):
                 f"demonstration {k} {_has_gripper(demo)} gripper command "
                 f"but demonstration 0 {_has_gripper(first)} gripper command"
             )
+        if (demo.orientation is None) != (first.orientation is None):
+            raise DemonstrationError(
+                f"demonstration {k} {_has_orientation(demo)} end-effector "
+                f"orientation but demonstration 0 {_has_orientation(first)}"
+            )
+        other = set(demo.object_orientations)
+        if other != set(first.object_orientations):
+            raise DemonstrationError(
+                f"demonstration {k} has orientations of objects "
+                f"{sorted(other)} but demonstration 0 of "
+                f"{sorted(first.object_orientations)}"
+            )
     return demos
+
+
+def _has_orientation(demo):
+    return "has an" if demo.orientation is not None else "has no"

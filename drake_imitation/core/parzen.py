@@ -1,6 +1,6 @@
 """The Parzen-window estimator of Eq. 7-9: kernel-weighted means and
-variances of aligned samples over time, and the array checks the learned
-tracks share."""
+variances of aligned samples over time (of vectors, and of rotations on
+SO(3)), and the array checks the learned tracks share."""
 
 import math
 
@@ -9,6 +9,7 @@ import numpy as np
 from drake_imitation.core.demonstration import (
     as_float_array,
 )
+from drake_imitation.core.rotations import log_map, weighted_mean_rotations
 from drake_imitation.errors import (
     ImitationError,
 )
@@ -57,11 +58,49 @@ def check_positive(value, name, unit=""):
     return value
 
 
+def kernel_weight_blocks(sample_times, query_times, bandwidth):
+    """The Parzen weights w(t', t) = K((t' - t) / h) of Eq. 8, in blocks.
+
+    Each query's weights are scaled by a constant (the inverse weight of
+    its nearest sample, which cancels in every ratio of Eq. 7-9), and the
+    samples farther than `_KERNEL_CUTOFF` bandwidths (plus the distance to
+    the nearest sample) from every query of a block are left out.
+
+    Args:
+        sample_times: Shape (T,), seconds, strictly increasing.
+        query_times: Shape (K,), seconds, any order.
+        bandwidth: h, seconds, > 0.
+
+    Yields:
+        (queries, lo, hi, weights): `queries` an int index array (n,) into
+        `query_times`, and `weights` shape (n, hi - lo), the weights of
+        samples lo..hi-1 at those queries; the largest weight of each row
+        is 1. Every query appears in exactly one block.
+    """
+    order = np.argsort(query_times, kind="stable")
+    queries = query_times[order]
+    num_samples = sample_times.shape[0]
+    # Distance from each query to its nearest sample.
+    pos = np.searchsorted(sample_times, queries)
+    left = sample_times[np.clip(pos - 1, 0, num_samples - 1)]
+    right = sample_times[np.clip(pos, 0, num_samples - 1)]
+    nearest = np.minimum(np.abs(queries - left), np.abs(queries - right))
+    reach = _KERNEL_CUTOFF * bandwidth
+    for start in range(0, queries.shape[0], _QUERY_BLOCK):
+        block = slice(start, start + _QUERY_BLOCK)
+        q, near = queries[block], nearest[block]
+        lo = np.searchsorted(sample_times, np.min(q - near) - reach, "left")
+        hi = np.searchsorted(sample_times, np.max(q + near) + reach, "right")
+        u = (q[:, None] - sample_times[None, lo:hi]) / bandwidth
+        # Eq. 8, K(u) = exp(-u^2 / 2), divided by K(nearest / h).
+        weights = np.exp(-0.5 * (u * u - (near[:, None] / bandwidth) ** 2))
+        yield order[block], lo, hi, weights
+
+
 def _kernel_sums(sample_times, values, query_times, bandwidth):
     """Parzen numerator and denominator at every query time.
 
-    With w(t', t) = K((t' - t) / h) (Eq. 8) scaled per query by a constant
-    (the weight of its nearest sample, which cancels in every ratio), returns
+    With the weights w(t', t) of `kernel_weight_blocks`, returns
     sum_t w(t', t) values[t] and sum_t w(t', t).
 
     Args:
@@ -73,32 +112,14 @@ def _kernel_sums(sample_times, values, query_times, bandwidth):
     Returns:
         (numerator (K, c), denominator (K,)); the denominator is >= 1.
     """
-    order = np.argsort(query_times, kind="stable")
-    queries = query_times[order]
-    num_samples = sample_times.shape[0]
-    # Distance from each query to its nearest sample.
-    pos = np.searchsorted(sample_times, queries)
-    left = sample_times[np.clip(pos - 1, 0, num_samples - 1)]
-    right = sample_times[np.clip(pos, 0, num_samples - 1)]
-    nearest = np.minimum(np.abs(queries - left), np.abs(queries - right))
-    reach = _KERNEL_CUTOFF * bandwidth
-    numerator = np.empty((queries.shape[0], values.shape[1]))
-    denominator = np.empty(queries.shape[0])
-    for start in range(0, queries.shape[0], _QUERY_BLOCK):
-        block = slice(start, start + _QUERY_BLOCK)
-        q, near = queries[block], nearest[block]
-        lo = np.searchsorted(sample_times, np.min(q - near) - reach, "left")
-        hi = np.searchsorted(sample_times, np.max(q + near) + reach, "right")
-        u = (q[:, None] - sample_times[None, lo:hi]) / bandwidth
-        # Eq. 8, K(u) = exp(-u^2 / 2), divided by K(nearest / h).
-        weights = np.exp(-0.5 * (u * u - (near[:, None] / bandwidth) ** 2))
-        numerator[block] = weights @ values[lo:hi]
-        denominator[block] = weights.sum(axis=1)
-    result_num = np.empty_like(numerator)
-    result_den = np.empty_like(denominator)
-    result_num[order] = numerator
-    result_den[order] = denominator
-    return result_num, result_den
+    numerator = np.empty((query_times.shape[0], values.shape[1]))
+    denominator = np.empty(query_times.shape[0])
+    for queries, lo, hi, weights in kernel_weight_blocks(
+        sample_times, query_times, bandwidth
+    ):
+        numerator[queries] = weights @ values[lo:hi]
+        denominator[queries] = weights.sum(axis=1)
+    return numerator, denominator
 
 
 def parzen_mean_variance(sample_times, samples, query_times, bandwidth):
@@ -174,3 +195,94 @@ def parzen_mean_variance(sample_times, samples, query_times, bandwidth):
     )
     scaled = num / (num_demos * den[:, None])
     return scaled[:, :dim], scaled[:, dim:]  # Eq. 7, Eq. 9 at t'
+
+
+def _kernel_mean_rotations(sample_times, rotations, query_times, bandwidth):
+    """Karcher means (`weighted_mean_rotations`) of all R(t, d), weighted
+    w(t', t), at every query time t'.
+
+    Args:
+        sample_times: Shape (T,), seconds, strictly increasing.
+        rotations: Shape (D, T, 3, 3).
+        query_times: Shape (K,), seconds.
+        bandwidth: h, seconds, > 0.
+
+    Returns:
+        Shape (K, 3, 3).
+    """
+    num_demos = rotations.shape[0]
+    means = np.empty((query_times.shape[0], 3, 3))
+    for queries, lo, hi, weights in kernel_weight_blocks(
+        sample_times, query_times, bandwidth
+    ):
+        # Sample (t, d) is row t * D + d; each has the weight w(t', t).
+        samples = np.swapaxes(rotations[:, lo:hi], 0, 1).reshape(-1, 3, 3)
+        means[queries] = weighted_mean_rotations(
+            samples, np.repeat(weights, num_demos, axis=1)
+        )
+    return means
+
+
+def parzen_rotation_mean_variance(times, rotations, grid, bandwidth):
+    """Parzen-window mean and variance of aligned rotations (Eq. 7-9 on
+    SO(3)).
+
+    With the kernel weights w(t', t) of the positional estimator
+    (`kernel_weight_blocks`, Eq. 8):
+
+        mu(t') = the Karcher mean of every R(t, d) weighted w(t', t)
+                 (`rotations.weighted_mean_rotations`)            (Eq. 7)
+        sigma_a^2(t') = sum_d sum_t w(t', t) delta_a(t, d)^2
+                        / sum_d sum_t w(t', t),
+        delta(t, d) = log(R(t, d) mu(t)^T)                        (Eq. 9)
+
+    per axis a of the reference frame (the tangent space is the left
+    perturbation of `rotations`, so delta is in that frame's axes whatever
+    the mean). As in Eq. 9 each sample deviates from the mean at its own
+    time, mu(t).
+
+    Args:
+        times: Shape (T,), seconds, strictly increasing (the common,
+            aligned time axis of the demonstrations).
+        rotations: Shape (D, T, 3, 3): D demonstrations' rotation matrices.
+        grid: Shape (K,), seconds, the times t' to evaluate at.
+        bandwidth: Parzen window size h, seconds, > 0.
+
+    Returns:
+        (means, variances): shape (K, 3, 3) rotations and (K, 3) rad^2.
+
+    Raises:
+        ImitationError: Shapes disagree, a value is not finite, the times
+            do not increase, or bandwidth <= 0.
+    """
+    bandwidth = check_positive(bandwidth, "bandwidth", " s")
+    times = float_array(times, "times")
+    rotations = float_array(rotations, "rotations")
+    grid = float_array(grid, "grid")
+    if times.ndim != 1 or times.shape[0] < 1:
+        raise ImitationError(
+            f"times must have shape (T,), T >= 1, got {times.shape}"
+        )
+    if (
+        rotations.ndim != 4
+        or rotations.shape[0] < 1
+        or rotations.shape[1] != times.shape[0]
+        or rotations.shape[2:] != (3, 3)
+    ):
+        raise ImitationError(
+            f"rotations must have shape (D, T, 3, 3) with D >= 1 and "
+            f"T = {times.shape[0]}, got {rotations.shape}"
+        )
+    if grid.ndim != 1:
+        raise ImitationError(f"grid must have shape (K,), got {grid.shape}")
+    check_finite(times, "times")
+    check_finite(rotations, "rotations")
+    check_finite(grid, "grid")
+    check_increasing(times, "times")
+    num_demos = rotations.shape[0]
+    at_samples = _kernel_mean_rotations(times, rotations, times, bandwidth)
+    delta = log_map(rotations @ np.swapaxes(at_samples, -1, -2)[None])
+    squares = (delta * delta).sum(axis=0)  # (T, 3), summed over demos
+    num, den = _kernel_sums(times, squares, grid, bandwidth)
+    means = _kernel_mean_rotations(times, rotations, grid, bandwidth)
+    return means, num / (num_demos * den[:, None])

@@ -117,6 +117,25 @@ def read_npz(path, kind, version):
     Raises:
         ModelFileError: Naming the file and the problem.
     """
+    return read_versioned_npz(path, kind, (version,))[1]
+
+
+def read_versioned_npz(path, kind, versions):
+    """Reads every array of a `.npz` file of one of several versions.
+
+    Args:
+        path: The file.
+        kind: The expected `kind` tag.
+        versions: The `format_version`s accepted, a collection of ints.
+
+    Returns:
+        (version, arrays): the file's `format_version` (one of `versions`)
+        and a dict key -> array of all keys except `kind` and
+        `format_version`.
+
+    Raises:
+        ModelFileError: Naming the file and the problem.
+    """
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"{path}: no such file")
@@ -160,9 +179,10 @@ def read_npz(path, kind, version):
     found_version = arrays.pop("format_version")
     if found_version.shape != () or found_version.dtype.kind not in "iu":
         raise ModelFileError(f"{path}: key 'format_version' is not an integer")
-    if int(found_version) != version:
+    if int(found_version) not in versions:
+        readable = " and ".join(str(v) for v in sorted(versions))
         raise ModelFileError(
             f"{path}: format_version {int(found_version)} is not supported "
-            f"(this version of drake_imitation reads {version})"
+            f"(this version of drake_imitation reads {readable})"
         )
-    return arrays
+    return int(found_version), arrays
