@@ -36,7 +36,11 @@ _PUBLIC = {
         "mahalanobis_cost",
         "plan_global",
     ),
-    "drake_imitation.core.relations": ("GaussianTrack", "TaskModel"),
+    "drake_imitation.core.relations": (
+        "GaussianTrack",
+        "RotationTrack",
+        "TaskModel",
+    ),
     "drake_imitation.core.reproduction": (
         "IncrementalPolicy",
         "Reproduction",

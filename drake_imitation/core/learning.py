@@ -1,6 +1,7 @@
 """Learning a task (Sec. IV-B, IV-C): the demonstrations aligned by DDTW,
 then every relation, the joints and the gripper smoothed into time-indexed
-Gaussians (`learn_task`)."""
+Gaussians, and the end effector's orientations into rotation tracks
+(`learn_task`)."""
 
 import itertools
 import math
@@ -10,15 +11,22 @@ import numpy as np
 
 from drake_imitation.core import alignment
 from drake_imitation.core.demonstration import (
+    WORLD,
     Demonstration,
     check_compatible,
 )
-from drake_imitation.core.parzen import check_positive, parzen_mean_variance
+from drake_imitation.core.parzen import (
+    check_positive,
+    parzen_mean_variance,
+    parzen_rotation_mean_variance,
+)
 from drake_imitation.core.relations import (
     MAX_GRID_POINTS,
     GaussianTrack,
+    RotationTrack,
     TaskModel,
 )
+from drake_imitation.core.rotations import quaternion_to_matrix
 from drake_imitation.errors import (
     DemonstrationError,
     ImitationError,
@@ -72,6 +80,8 @@ def learn_task(
     joint_variance_floor: float = 1e-4,
     gripper_variance_floor: float = 1e-4,
     grid_step: float | None = None,
+    orientation: bool = True,
+    orientation_variance_floor: float = 1e-3,
 ) -> TaskModel:
     """Learns a `TaskModel` from demonstrations (Sec. IV-B and IV-C).
 
@@ -88,7 +98,13 @@ def learn_task(
        angles and gripper command, are smoothed into Parzen means and
        variances (Eq. 7-9) on the grid 0, step, ..., duration of model time
        (time from the reference's first sample).
-    4. Each variance is raised to its floor: variance = max(variance, floor),
+    4. With `orientation=True` and demonstrations that carry an
+       end-effector orientation, the rotation tracks (`RotationTrack`) on
+       the same grid, from the same aligned demonstrations
+       (`parzen.parzen_rotation_mean_variance`): "world" of R_WE, and for
+       every object with `object_orientations` that object's track of
+       R_OE = R_WO^T R_WE.
+    5. Each variance is raised to its floor: variance = max(variance, floor),
        so a relation all demonstrations agree on never becomes infinitely
        stiff.
 
@@ -104,6 +120,11 @@ def learn_task(
         grid_step: Grid spacing of the learned tracks, seconds; None for
             min(bandwidth / 4, reference duration / (T - 1)). The grid
             spans [0, duration] in equal steps no longer than this.
+        orientation: Whether to learn the orientation tracks (when the
+            demonstrations have orientations; otherwise none are learned).
+        orientation_variance_floor: Minimum per-axis rotation variance,
+            rad^2; the default 1e-3 rad^2 is a standard deviation of
+            1.8 degrees.
 
     Returns:
         The `TaskModel`; `duration` is the reference's duration.
@@ -124,6 +145,7 @@ def learn_task(
             ("relation_variance_floor", relation_variance_floor),
             ("joint_variance_floor", joint_variance_floor),
             ("gripper_variance_floor", gripper_variance_floor),
+            ("orientation_variance_floor", orientation_variance_floor),
         )
     }
     if grid_step is not None:
@@ -182,6 +204,15 @@ def learn_task(
         joints = next_track(floors["joint_variance_floor"])
     if reference.gripper is not None:
         gripper = next_track(floors["gripper_variance_floor"])
+    orientations = {}
+    if orientation and reference.orientation is not None:
+        orientations = _learn_orientations(
+            demos,
+            times,
+            grid,
+            bandwidth,
+            floors["orientation_variance_floor"],
+        )
     return TaskModel(
         duration=duration,
         relations=relations,
@@ -189,7 +220,31 @@ def learn_task(
         gripper=gripper,
         bandwidth=bandwidth,
         num_demonstrations=len(demos),
+        orientations=orientations,
     )
+
+
+def _learn_orientations(demos, times, grid, bandwidth, floor):
+    """The "world" track of R_WE and, per object with an orientation, the
+    track of R_OE = R_WO^T R_WE, from aligned demonstrations.
+
+    Returns:
+        A dict frame name -> `RotationTrack` on `grid`.
+    """
+    world = np.stack([quaternion_to_matrix(d.orientation) for d in demos])
+    frames = {WORLD: world}
+    for name in demos[0].object_orientations:
+        objects = np.stack(
+            [quaternion_to_matrix(d.object_orientations[name]) for d in demos]
+        )
+        frames[name] = np.swapaxes(objects, -1, -2) @ world
+    tracks = {}
+    for name, rotations in frames.items():
+        means, variances = parzen_rotation_mean_variance(
+            times, rotations, grid, bandwidth
+        )
+        tracks[name] = RotationTrack(grid, means, np.maximum(variances, floor))
+    return tracks
 
 
 def _check_common_time_axis(demos):
