@@ -29,6 +29,9 @@ from drake_imitation.errors import ImitationError, PlanningError, Terminated
 # Relations whose standard deviation stays below this are reported as
 # "tight" by `inspect`, metres.
 TIGHT_SIGMA = 0.01
+# Orientation axes whose standard deviation stays below this are reported
+# as "tight" by `inspect`, degrees.
+TIGHT_SIGMA_DEG = 10.0
 
 
 def _simulate(args):
@@ -230,7 +233,8 @@ def _experiments(args):
 
 
 def describe(model):
-    """A text summary of a task model: where each relation is tight."""
+    """A text summary of a task model: where each relation and each axis
+    of each orientation track is tight."""
     import numpy as np  # on first use: the CLI starts without numpy
 
     lines = [
@@ -252,6 +256,18 @@ def describe(model):
             f"  tight (sigma < {TIGHT_SIGMA * 100:.0f} cm): "
             + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
         )
+    for name, track in model.orientations.items():
+        t = track.times
+        sigma = np.degrees(np.sqrt(track.variance(t)))
+        frame = "world" if name == "world" else f"object {name}"
+        lines.append(f"orientation in {frame} (sigma per axis of that frame):")
+        for axis, column in zip("xyz", sigma.T, strict=True):
+            spans = _spans(t, column < TIGHT_SIGMA_DEG)
+            lines.append(
+                f"  {axis}: sigma {column.min():.1f} .. {column.max():.1f}"
+                f" deg; tight (< {TIGHT_SIGMA_DEG:.0f} deg): "
+                + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
+            )
     if model.joints is not None:
         t = model.joints.times
         sigma = np.sqrt(model.joints.variance(t))

@@ -424,11 +424,11 @@ def test_learn_missing_file(capsys, tmp_path, demo_files):
 def test_inspect_other_format_version(capsys, tmp_path):
     model = tmp_path / "model.npz"
     learn_task([synthetic_demo(i) for i in range(3)]).save(model)
-    edited_npz(model, model, format_version=np.array(2, dtype=np.int64))
+    edited_npz(model, model, format_version=np.array(3, dtype=np.int64))
     rc, out, err = run_main(capsys, ["inspect", model])
     message = error_line(rc, err, "inspect")
     assert message.startswith(f"{model}: ")
-    assert "format_version 2" in message
+    assert "format_version 3" in message
     assert out == ""
 
 

@@ -201,8 +201,8 @@ def _rewrite(path, drop=(), **replace):
 def test_wrong_version(tmp_path):
     path = tmp_path / "demo.npz"
     make_demo().save(path)
-    _rewrite(path, format_version=np.array(2))
-    with pytest.raises(ModelFileError, match="demo.npz: format_version 2"):
+    _rewrite(path, format_version=np.array(3))
+    with pytest.raises(ModelFileError, match="demo.npz: format_version 3"):
         Demonstration.load(path)
 
 

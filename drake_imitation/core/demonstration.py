@@ -23,6 +23,7 @@ from drake_imitation.core.rotations import (
     interpolate_rotations,
     matrix_to_quaternion,
     quaternion_to_matrix,
+    unit_quaternions,
 )
 from drake_imitation.errors import DemonstrationError, ModelFileError
 
@@ -137,7 +138,7 @@ def _check_quaternions(value, field, num_samples):
             f"{field}[{k}] has norm {norms[k]:.6g}; a unit quaternion "
             f"(w, x, y, z) needs norm 1 (within {QUATERNION_NORM_TOLERANCE})"
         )
-    return array / norms[:, None]
+    return unit_quaternions(array)
 
 
 def _read_only(array):

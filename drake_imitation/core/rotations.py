@@ -32,6 +32,8 @@ MEAN_MAX_ITERATIONS = 20
 # Below this angle (rad) the exponential and logarithm use their Taylor
 # series (the closed forms divide by the angle).
 _SMALL_ANGLE = 1e-6
+# Quaternions whose norm is this close to 1 count as unit already.
+_UNIT_TOLERANCE = 1e-14
 
 
 def quaternion_to_matrix(quaternions):
@@ -108,8 +110,27 @@ def matrix_to_quaternion(rotations):
     return np.where(q[..., :1] < 0, -q, q)
 
 
+def unit_quaternions(quaternions):
+    """Quaternions divided by their norms.
+
+    Quaternions already of unit norm to rounding (within 1e-14) are
+    returned bit for bit, so normalising twice (a file saved and loaded)
+    changes nothing.
+
+    Args:
+        quaternions: Shape (..., 4), non-zero.
+
+    Returns:
+        Shape (..., 4), a new array.
+    """
+    q = np.array(quaternions, dtype=np.float64)
+    norms = np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(np.abs(norms - 1.0) > _UNIT_TOLERANCE, q / norms, q)
+
+
 def canonical_quaternions(quaternions):
-    """Quaternions normalised to unit length with w >= 0.
+    """Quaternions normalised to unit length (`unit_quaternions`) with
+    w >= 0.
 
     Args:
         quaternions: Shape (..., 4), non-zero.
@@ -117,8 +138,7 @@ def canonical_quaternions(quaternions):
     Returns:
         Shape (..., 4): the same rotations.
     """
-    q = np.asarray(quaternions, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = unit_quaternions(quaternions)
     return np.where(q[..., :1] < 0, -q, q)
 
 
@@ -172,10 +192,11 @@ def quaternion_log(quaternions):
     s = np.linalg.norm(v, axis=-1)
     small = s < _SMALL_ANGLE
     safe = np.where(small, 1.0, s)
+    near_one = np.where(small, w, 1.0)  # w ~ 1 where s is small
     # angle / s = 2 atan2(s, w) / s; for small s, 2 / w (1 - s^2 / (3 w^2)).
     ratio = np.where(
         small,
-        2.0 / w * (1.0 - s * s / (3.0 * w * w)),
+        2.0 / near_one * (1.0 - s * s / (3.0 * near_one * near_one)),
         2.0 * np.arctan2(s, w) / safe,
     )
     return ratio[..., None] * v
