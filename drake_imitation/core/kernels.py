@@ -88,13 +88,33 @@ def cholesky_solve(information, eta, covariance):
 # of arrays as typed structures).
 Learned = collections.namedtuple(
     "Learned",
-    ["relation_means", "relation_variances", "joint_means", "joint_variances"],
+    [
+        "relation_means",
+        "relation_variances",
+        "joint_means",
+        "joint_variances",
+        "orientation_means",
+        "orientation_variances",
+    ],
 )
 Learned.__doc__ = """The learned Gaussians at one time: (n, 3) relation means
 and variances, (m,) joint means and variances ((0,) without joint
-constraints)."""
-Arm = collections.namedtuple("Arm", ["q", "end_effector", "jacobian"])
-Arm.__doc__ = """The arm now: (m,) q, (3,) x_E, (3, m) J."""
+constraints), (k, 4) orientation means as quaternions (w, x, y, z; not
+necessarily unit: rows of a linearly interpolated table) and (k, 3) their
+tangent-space variances ((0, 4) and (0, 3) without orientation)."""
+Arm = collections.namedtuple(
+    "Arm", ["q", "end_effector", "jacobian", "rotation", "angular_jacobian"]
+)
+Arm.__doc__ = """The arm now: (m,) q, (3,) x_E, (3, m) J, (3, 3) R_WE and
+(3, m) angular Jacobian J_w (both unused without orientation tracks)."""
+Orientations = collections.namedtuple(
+    "Orientations", ["frames", "free", "axes"]
+)
+Orientations.__doc__ = """What the orientation tracks are relative to: (k,
+3, 3) R_WF, the world rotation of each track's frame (identity for "world",
+the object's rotation for an object's track); (k,) False for a track whose
+object the robot holds (it then constrains nothing); (k, 3) 1.0 for an axis
+that constrains, 0.0 for one never tight."""
 Prior = collections.namedtuple(
     "Prior", ["task_precision", "task_weighted", "information", "eta"]
 )
@@ -123,8 +143,73 @@ relation is used, (m,) joint limits."""
 
 
 @njit(cache=True, error_model="numpy")
+def quaternion_matrix(quaternion):
+    """(3, 3) rotation of a quaternion (w, x, y, z), normalised first."""
+    w, x, y, z = quaternion / np.sqrt((quaternion * quaternion).sum())
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def rotation_log(R):
+    """The rotation vector (3,) of a rotation matrix: axis times angle in
+    [0, pi], stable near 0 and near pi."""
+    cosine = min(max((R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0, -1.0), 1.0)
+    angle = np.arccos(cosine)
+    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-6:  # sin(angle) ~ angle: the skew part is 2 angle axis
+        return 0.5 * skew
+    if angle < np.pi - 1e-3:
+        return angle / (2.0 * np.sin(angle)) * skew
+    # Near pi the skew part vanishes: the axis from the symmetric part,
+    # R + I = 2 a a^T (1 - cos) + 2 cos I ~ 2 a a^T, its largest column.
+    B = (R + np.eye(3)) / (1.0 - cosine)
+    j = np.argmax(np.diag(B))
+    axis = B[:, j] / np.sqrt(max(B[j, j], 1e-300))
+    if (axis * skew).sum() < 0.0:
+        axis = -axis
+    return angle * axis
+
+
+@njit(cache=True, error_model="numpy")
+def orientation_arrays(means, variances, frames, free, axes, R_WE):
+    """The orientation tracks' Gaussians on the end effector's rotation,
+    summed in world axes: (P (3, 3), P e (3,)).
+
+    Track i asks R_WE to become R_WF R_FE (its mean), with variance
+    `variances[i]` in the frame F's axes (left perturbation, R = exp(d)
+    R_mean). In world axes its error is e = log(R_WF R_FE R_WE^T) and its
+    precision R_WF diag(axes / variance) R_WF^T."""
+    P, w = np.zeros((3, 3)), np.zeros(3)
+    for i in range(len(means)):
+        if not free[i]:
+            continue
+        F = frames[i]
+        target = F @ quaternion_matrix(means[i])
+        error = rotation_log(target @ R_WE.T)
+        Pi = (F * (axes[i] / variances[i])) @ F.T
+        P += Pi
+        w += Pi @ error
+    return P, w
+
+
+@njit(cache=True, error_model="numpy")
 def incremental_step(
-    learned, arm, objects, free, prior, distances, settings, reach, covariance
+    learned,
+    arm,
+    objects,
+    free,
+    prior,
+    distances,
+    orientations,
+    settings,
+    reach,
+    covariance,
 ):
     """`reproduction.IncrementalPolicy.step` on arrays (compiled: it runs
     at 1 kHz in the controller): (q_next, Sigma_hat or a (0, 0) array,
@@ -137,6 +222,7 @@ def incremental_step(
         free: (n,) False for an object the robot holds.
         prior: The `Prior` Gaussians the relations join.
         distances: The `Distances` constraints.
+        orientations: The orientation tracks' `Orientations`.
         settings: The policy's `StepSettings`.
         reach: (m,) the most each joint may move in this step.
         covariance: Whether to compute Sigma_hat.
@@ -159,6 +245,11 @@ def incremental_step(
         and np.isfinite(distances.gradients).all()
         and np.isfinite(distances.pushes).all()
         and np.isfinite(distances.variances).all()
+        and np.isfinite(learned.orientation_means).all()
+        and np.isfinite(learned.orientation_variances).all()
+        and np.isfinite(arm.rotation).all()
+        and np.isfinite(arm.angular_jacobian).all()
+        and np.isfinite(orientations.frames).all()
     ):
         return q.copy(), np.zeros((0, 0)), NOT_FINITE
     information, eta = prior.information.copy(), prior.eta.copy()
@@ -185,6 +276,25 @@ def incremental_step(
         )
         information = information + L
         eta = eta + e
+    if len(learned.orientation_means):  # the angular rows
+        P, w = orientation_arrays(
+            learned.orientation_means,
+            learned.orientation_variances,
+            orientations.frames,
+            orientations.free,
+            orientations.axes,
+            arm.rotation,
+        )
+        if P.any():
+            L, e = mapped_information(
+                arm.angular_jacobian,
+                P,
+                w,
+                settings.damping,
+                settings.singular_value_floor,
+            )
+            information = information + L
+            eta = eta + e
     if len(distances.gradients):  # the whole-body obstacle constraints
         L, e = distance_information_arrays(
             distances.gradients,
@@ -329,23 +439,28 @@ def warmup():
         np.ones((1, m)), np.ones(1), np.ones(1), 0.1, 1e-3
     )
     cholesky_solve(np.eye(m), np.ones(m), True)
-    row = np.ones(6 * n + 2 * m)  # as IncrementalPolicy slices its table
+    k = 1
+    row = np.ones(6 * n + 2 * m + 7 * k)  # as IncrementalPolicy slices it
     incremental_step(
         Learned(
             row[: 3 * n].reshape(n, 3),
             row[3 * n : 6 * n].reshape(n, 3),
             row[6 * n : 6 * n + m],
-            row[6 * n + m :],
+            row[6 * n + m : 6 * n + 2 * m],
+            row[6 * n + 2 * m : 6 * n + 2 * m + 4 * k].reshape(k, 4),
+            row[6 * n + 2 * m + 4 * k :].reshape(k, 3),
         ),
-        Arm(np.zeros(m), np.zeros(3), J),
+        Arm(np.zeros(m), np.zeros(3), J, np.eye(3), J.copy()),
         np.zeros((n, 3)),
         np.ones(n, dtype=bool),
         Prior(np.zeros(3), np.zeros(3), np.zeros((m, m)), np.zeros(m)),
         Distances(np.ones((1, m)), np.ones(1), np.ones(1)),
+        Orientations(np.ones((k, 3, 3)), np.ones(k, dtype=bool), np.ones((k, 3))),
         StepSettings(0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
         np.ones(m),
         True,
     )
+    rotation_log(np.eye(3))
     interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
     distance_gaussian_arrays(*np.ones((4, 1)))
     closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))

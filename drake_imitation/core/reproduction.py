@@ -24,6 +24,7 @@ from drake_imitation.core.kernels import (
     Arm,
     Distances,
     Learned,
+    Orientations,
     Prior,
     StepSettings,
     incremental_step,
@@ -32,6 +33,11 @@ from drake_imitation.core.kernels import (
 from drake_imitation.core.kinematics import Kinematics
 from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
 from drake_imitation.core.relations import TaskModel
+from drake_imitation.core.rotations import matrix_to_quaternion
+
+#: rad^2: an orientation axis whose learned variance never comes below this
+#: (about 18 degrees of sigma) was never tight and does not constrain.
+TIGHT_ORIENTATION_VARIANCE = 0.1
 from drake_imitation.errors import ImitationError
 
 
@@ -55,6 +61,13 @@ class IncrementalPolicy:
             step is clipped to (None: unlimited).
         velocity_limits: (m,) rad/s; a step of length dt moves each joint at
             most velocity_limit * dt (None: unlimited).
+        orientation: Use the model's orientation tracks (`TaskModel.
+            orientations`): the angular rows of the fusion, through the
+            end effector's angular Jacobian. `step` then needs `rotation`
+            and `angular_jacobian`.
+        tight_variance: rad^2. An orientation axis whose learned variance
+            never comes below this was never tight, and does not constrain
+            (a loose yaw, say).
     """
 
     def __init__(
@@ -69,6 +82,8 @@ class IncrementalPolicy:
         position_lower_limits=None,
         position_upper_limits=None,
         velocity_limits=None,
+        orientation=True,
+        tight_variance=TIGHT_ORIENTATION_VARIANCE,
     ):
         m = int(num_positions)
         if damping < 0 or not np.isfinite(damping):
@@ -78,6 +93,15 @@ class IncrementalPolicy:
                 f"rest_variance must be > 0, got {rest_variance!r}"
             )
         self.relation_names = tuple(sorted(model.relations))
+        orientations = dict(model.orientations) if orientation else {}
+        unknown = set(orientations) - {"world", *self.relation_names}
+        if unknown:
+            raise ImitationError(
+                f"orientation tracks {sorted(unknown)} are neither 'world' "
+                f"nor a relation's object ({list(self.relation_names)})"
+            )
+        #: The orientation tracks used, in table order.
+        self.orientation_names = tuple(sorted(orientations))
         self.joint_constraints = bool(joint_constraints)
         if self.joint_constraints:
             if model.joints is None:
@@ -102,14 +126,16 @@ class IncrementalPolicy:
 
         # One table of every learned track on one grid, columns: relation
         # means (3n), relation variances (3n), joint means and variances
-        # (m each, if used), gripper mean (1, if learned).
+        # (m each, if used), orientation quaternions (4k) and variances
+        # (3k), gripper mean and variance (1 each, if learned).
         relations = [model.relations[n] for n in self.relation_names]
+        rotations = [orientations[n] for n in self.orientation_names]
         extra = []
         if self.joint_constraints:
             extra.append(model.joints)
+        tracks = relations + extra + rotations
         if model.gripper is not None:
-            extra.append(model.gripper)
-        tracks = relations + extra
+            tracks.append(model.gripper)
         grid = (
             np.unique(np.concatenate([t.times for t in tracks]))
             if tracks
@@ -122,6 +148,10 @@ class IncrementalPolicy:
         columns += [r.variance(grid) for r in relations]
         for track in extra:
             columns += [track.mean(grid), track.variance(grid)]
+        columns += [_continuous_quaternions(r, grid) for r in rotations]
+        columns += [r.variance(grid) for r in rotations]
+        if model.gripper is not None:
+            columns += [model.gripper.mean(grid), model.gripper.variance(grid)]
         self._grid = np.asarray(grid, dtype=float)
         self._table = np.hstack(columns)
         self._has_gripper = model.gripper is not None
@@ -143,6 +173,17 @@ class IncrementalPolicy:
         self._no_task_gaussian = (np.zeros(3), np.zeros(3))
         self._no_joint_gaussian = (np.zeros((m, m)), np.zeros(m))
         self._unlimited = np.full(m, np.inf)
+        k = len(rotations)
+        self._frame_of = [
+            None if n == "world" else self.relation_names.index(n)
+            for n in self.orientation_names
+        ]
+        self._world_frames = np.tile(np.eye(3), (k, 1, 1))
+        self._axes = np.array(
+            [np.min(r.variances, axis=0) < tight_variance for r in rotations],
+            dtype=float,
+        ).reshape(k, 3)
+        self._no_rotation = (np.eye(3), np.zeros((3, m)))
 
     def _lookup(self, t):
         """The table row at time t, linearly interpolated (t clamped)."""
@@ -185,6 +226,9 @@ class IncrementalPolicy:
         covariance=True,
         point_constraints=(),
         distance_constraints=None,
+        rotation=None,
+        angular_jacobian=None,
+        object_rotations=None,
     ):
         """One incremental step towards model time t_next.
 
@@ -211,6 +255,13 @@ class IncrementalPolicy:
                 obstacle constraints, which act along the normal only), as
                 (gradients (k, m), wanted distance changes (k,), variances
                 (k,)); see `fusion.distance_information`.
+            rotation: (3, 3) R_WE, the end effector's rotation in the
+                world (needed with orientation tracks).
+            angular_jacobian: (3, m) J_w, the end effector's angular
+                velocity in the world per q-dot.
+            object_rotations: (n, 3, 3) R_WO of the objects, in
+                `relation_names` order (needed with an object's
+                orientation track).
 
         Returns:
             (q_next (m,), covariance Sigma_hat (m, m) or None, gripper
@@ -274,19 +325,27 @@ class IncrementalPolicy:
             )
         reach = self._unlimited if dt is None else self._velocity * dt
         n3, joints = 3 * n, m if self.joint_constraints else 0
+        k = len(self.orientation_names)
+        start = 2 * n3 + 2 * joints
         learned = Learned(  # the table's columns, named (see __init__)
             row[:n3].reshape(n, 3),
             row[n3 : 2 * n3].reshape(n, 3),
             row[2 * n3 : 2 * n3 + joints],
-            row[2 * n3 + joints : 2 * n3 + 2 * joints],
+            row[2 * n3 + joints : start],
+            row[start : start + 4 * k].reshape(k, 4),
+            row[start + 4 * k : start + 7 * k].reshape(k, 3),
+        )
+        rotation, angular_jacobian, orientations = self._orientation_inputs(
+            rotation, angular_jacobian, object_rotations, free
         )
         q_next, sigma, status = incremental_step(
             learned,
-            Arm(q, x_E, jacobian),
+            Arm(q, x_E, jacobian, rotation, angular_jacobian),
             objects,
             free,
             Prior(task_precision, task_weighted, information, eta),
             Distances(gradients, pushes, variances),
+            orientations,
             self._settings,
             reach,
             bool(covariance),
@@ -302,6 +361,51 @@ class IncrementalPolicy:
             sigma if covariance else None,
             (float(row[self._gripper_column]) if self._has_gripper else None),
         )
+
+    def _orientation_inputs(self, rotation, angular_jacobian, objects, free):
+        """(R_WE, J_w, `Orientations`) for the compiled step, checked."""
+        names, m = self.orientation_names, self.num_positions
+        if not names:
+            R, J_w = self._no_rotation
+            return R, J_w, Orientations(self._world_frames, free[:0], self._axes)
+        if rotation is None or angular_jacobian is None:
+            raise ImitationError(
+                "IncrementalPolicy.step: the orientation tracks "
+                f"{list(names)} need rotation and angular_jacobian (or build "
+                "the policy with orientation=False)"
+            )
+        R = np.ascontiguousarray(rotation, dtype=float)
+        J_w = np.ascontiguousarray(angular_jacobian, dtype=float)
+        for name, value, shape in (
+            ("rotation", R, (3, 3)),
+            ("angular_jacobian", J_w, (3, m)),
+        ):
+            if value.shape != shape:
+                raise ImitationError(
+                    f"IncrementalPolicy.step: {name} must have shape {shape}"
+                    f", got {value.shape}"
+                )
+        frames = self._world_frames
+        track_free = np.ones(len(names), dtype=bool)
+        if any(i is not None for i in self._frame_of):
+            n = len(self.relation_names)
+            if objects is None:
+                raise ImitationError(
+                    "IncrementalPolicy.step: the orientation tracks of "
+                    f"objects need object_rotations ({n}, 3, 3)"
+                )
+            objects = np.asarray(objects, dtype=float)
+            if objects.shape != (n, 3, 3):
+                raise ImitationError(
+                    "IncrementalPolicy.step: object_rotations must have "
+                    f"shape ({n}, 3, 3), got {objects.shape}"
+                )
+            frames = frames.copy()
+            for j, i in enumerate(self._frame_of):
+                if i is not None:
+                    frames[j] = objects[i]
+                    track_free[j] = free[i]
+        return R, J_w, Orientations(frames, track_free, self._axes)
 
     def _shape_error(
         self, q, x_E, jacobian, objects, free, gradients, variances, k
@@ -323,6 +427,16 @@ class IncrementalPolicy:
                     f"IncrementalPolicy.step: {name} must "
                     f"have shape {shape}, got {value.shape}"
                 )
+
+
+def _continuous_quaternions(track, grid):
+    """The track's mean quaternions at the grid times, signs chosen so
+    that neighbours agree (q and -q are one rotation; a table interpolated
+    linearly needs the nearer one)."""
+    quaternions = matrix_to_quaternion(track.mean(grid)).reshape(-1, 4)
+    signs = np.sign(np.einsum("ij,ij->i", quaternions[1:], quaternions[:-1]))
+    signs = np.cumprod(np.concatenate([[1.0], np.where(signs == 0, 1, signs)]))
+    return quaternions * signs[:, None]
 
 
 def _limits(values, m, default):
@@ -366,6 +480,8 @@ def reproduce(
     rate: float = 100.0,
     duration: float | None = None,
     rest_variance: float = 1.0,
+    orientation: bool = True,
+    object_rotations: Mapping[str, ArrayLike] | None = None,
 ) -> "Reproduction":
     """Reproduces a learned task on a kinematic imitator (Sec. V-A).
 
@@ -374,7 +490,8 @@ def reproduce(
         kinematics: `PointKinematics`, `PlantKinematics` or anything with
             `num_positions`, `position(q)`, `jacobian(q)` (and optionally
             `position_lower_limits`, `position_upper_limits`,
-            `velocity_limits`).
+            `velocity_limits`, and `rotation(q)` (3, 3) and
+            `angular_jacobian(q)` (3, m) for the orientation tracks).
         q0: (m,) initial configuration.
         objects: mapping name -> (3,) position, or a callable of time that
             returns such a mapping (objects that move).
@@ -384,6 +501,11 @@ def reproduce(
         rate: Steps per second.
         duration: Seconds to run; the model's duration by default.
         rest_variance: see `IncrementalPolicy`.
+        orientation: Follow the model's orientation tracks, where it has
+            any and `kinematics` has `rotation` and `angular_jacobian`.
+        object_rotations: mapping name -> (3, 3) R_WO of the objects whose
+            frames the orientation tracks are relative to; an object not
+            named is taken as aligned with the world.
 
     Returns:
         A `Reproduction`.
@@ -403,7 +525,11 @@ def reproduce(
             kinematics, "position_upper_limits", None
         ),
         velocity_limits=getattr(kinematics, "velocity_limits", None),
+        orientation=orientation
+        and hasattr(kinematics, "rotation")
+        and hasattr(kinematics, "angular_jacobian"),
     )
+    rotations = _object_rotations(object_rotations, policy.relation_names)
     object_at = objects if callable(objects) else (lambda t: objects)
     duration = model.duration if duration is None else float(duration)
     dt = 1.0 / rate
@@ -421,6 +547,13 @@ def reproduce(
         ees.append(x_E)
         grip = policy.targets(t)["gripper"]
         grips.append(np.nan if grip is None else grip)
+        turning = {}
+        if policy.orientation_names:
+            turning = {
+                "rotation": kinematics.rotation(q),
+                "angular_jacobian": kinematics.angular_jacobian(q),
+                "object_rotations": rotations,
+            }
         q, _, _ = policy.step(
             t + dt,
             q,
@@ -429,6 +562,7 @@ def reproduce(
             positions,
             obstacles,
             dt=dt,
+            **turning,
         )
     return Reproduction(
         time=times,
@@ -436,6 +570,34 @@ def reproduce(
         end_effector=np.array(ees),
         gripper=np.array(grips),
     )
+
+
+def _object_rotations(rotations, names):
+    """(n, 3, 3) R_WO in `names` order; identity for an object not given."""
+    rotations = {} if rotations is None else rotations
+    if not isinstance(rotations, Mapping):
+        raise ImitationError(
+            "object_rotations must be a mapping name -> (3, 3) rotation"
+        )
+    unknown = set(rotations) - set(names)
+    if unknown:
+        raise ImitationError(
+            f"object_rotations names {sorted(unknown)}, which are not the "
+            f"task model's objects {list(names)}"
+        )
+    out = np.tile(np.eye(3), (len(names), 1, 1))
+    for i, name in enumerate(names):
+        if name in rotations:
+            R = np.asarray(rotations[name], dtype=float)
+            if R.shape != (3, 3) or not np.allclose(
+                R @ R.T, np.eye(3), atol=1e-6
+            ):
+                raise ImitationError(
+                    f"object_rotations[{name!r}] must be a (3, 3) rotation "
+                    f"matrix, got {R.tolist()}"
+                )
+            out[i] = R
+    return out
 
 
 def _object_array(objects, names, t):

@@ -6,6 +6,10 @@ JSON object with these stable names:
 - `controller_update_us`: one `RelationController` update (the Python
   callback: ports, kinematics, policy step) for the 7-DoF human-like arm
   with 5 relations and the joint relation. Target <= 50.
+- `controller_update_orientation_us`: the same update with orientation
+  tracks (the world's and one per object, 6 in all) fused as well, and
+  `orientation_update_ratio`, it over `controller_update_us` (measured
+  interleaved). Target <= 1.3.
 - `controller_update_call_us`: the same update evaluated through Drake
   (`EvalUniquePeriodicDiscreteUpdate`), including the framework's dispatch.
 - `drake_python_event_us`, `drake_jacobian_us`: the floors this sits on: an
@@ -68,10 +72,18 @@ def _median_us(function, repeats):
 
 
 def synthetic_demonstrations(
-    num_demos=8, num_samples=1000, num_objects=5, num_joints=7, seed=0
+    num_demos=8,
+    num_samples=1000,
+    num_objects=5,
+    num_joints=7,
+    seed=0,
+    orientation=False,
 ):
-    """Pick-and-place-like demonstrations of a given size (for timing)."""
+    """Pick-and-place-like demonstrations of a given size (for timing);
+    with `orientation`, the planned hand rotations and every object's
+    rotation (the identity) recorded."""
     from drake_imitation.core.demonstration import Demonstration
+    from drake_imitation.core.rotations import matrix_to_quaternion
     from drake_imitation.core.tasks.human_motion import pick_and_place_motion
 
     rng = np.random.default_rng(seed)
@@ -93,6 +105,17 @@ def synthetic_demonstrations(
         }
         phase = np.linspace(0.0, 1.0, len(hand))[:, None]
         joints = np.sin(np.pi * phase * rng.uniform(0.5, 2.0, num_joints))
+        turning = {}
+        if orientation:
+            turning = {
+                "orientation": matrix_to_quaternion(
+                    motion.orientation[:num_samples]
+                ),
+                "object_orientations": {
+                    n: np.tile([1.0, 0.0, 0.0, 0.0], (len(hand), 1))
+                    for n in objects
+                },
+            }
         demos.append(
             Demonstration(
                 time=motion.time[:num_samples],
@@ -100,6 +123,7 @@ def synthetic_demonstrations(
                 objects=objects,
                 joints=joints,
                 gripper=motion.gripper[:num_samples],
+                **turning,
             )
         )
     return demos
@@ -193,35 +217,50 @@ def bench_controller(repeats):
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
     kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     model = learn_task(
-        synthetic_demonstrations(num_demos=4, num_samples=40, num_objects=5)
+        synthetic_demonstrations(
+            num_demos=4, num_samples=40, num_objects=5, orientation=True
+        )
     )
-    policy = IncrementalPolicy(
-        model,
-        7,
-        position_lower_limits=kinematics.position_lower_limits,
-        position_upper_limits=kinematics.position_upper_limits,
-        velocity_limits=kinematics.velocity_limits,
-    )
-    controller = RelationController(policy, kinematics, update_rate=1000.0)
-    context = controller.CreateDefaultContext()
     rng = np.random.default_rng(0)
     q0 = np.array(scenario.imitator.initial_positions)
-    controller.GetInputPort("object_positions").FixValue(
-        context, rng.uniform(-0.5, 0.5, 15)
-    )
-    controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
-    controller.GetInputPort("obstacle_constraints").FixValue(
-        context, AbstractValue.Make(ClearanceConstraints())
-    )
-    q_port = controller.GetInputPort("arm_positions")
+    objects = rng.uniform(-0.5, 0.5, 15)
+
+    def controller_of(orientation):
+        policy = IncrementalPolicy(
+            model,
+            7,
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+            velocity_limits=kinematics.velocity_limits,
+            orientation=orientation,
+        )
+        controller = RelationController(policy, kinematics, update_rate=1e3)
+        context = controller.CreateDefaultContext()
+        controller.GetInputPort("object_positions").FixValue(context, objects)
+        controller.GetInputPort("object_quaternions").FixValue(
+            context, np.tile([1.0, 0.0, 0.0, 0.0], 5)
+        )
+        controller.GetInputPort("held_objects").FixValue(context, np.zeros(5))
+        controller.GetInputPort("obstacle_constraints").FixValue(
+            context, AbstractValue.Make(ClearanceConstraints())
+        )
+        return controller, context
+
+    # Without and with the orientation tracks (world and 5 objects),
+    # interleaved update by update.
+    plain, turning = controller_of(False), controller_of(True)
     calls = []
     for k in range(max(repeats, 1) * 200):
-        q_port.FixValue(context, q0 + 0.01 * np.sin(k + np.arange(7)))
-        context.SetTime(1e-3 * k)
-        start = time.perf_counter()
-        controller.EvalUniquePeriodicDiscreteUpdate(context)
-        calls.append(time.perf_counter() - start)
-    inner = np.median(controller.update_seconds(context)) * 1e6
+        q = q0 + 0.01 * np.sin(k + np.arange(7))
+        for controller, context in (plain, turning):
+            controller.GetInputPort("arm_positions").FixValue(context, q)
+            context.SetTime(1e-3 * k)
+            start = time.perf_counter()
+            controller.EvalUniquePeriodicDiscreteUpdate(context)
+            if controller is plain[0]:
+                calls.append(time.perf_counter() - start)
+    inner = np.median(plain[0].update_seconds(plain[1])) * 1e6
+    with_orientation = np.median(turning[0].update_seconds(turning[1])) * 1e6
 
     class Empty(LeafSystem):
         def __init__(self):
@@ -247,6 +286,8 @@ def bench_controller(repeats):
     )
     return {
         "controller_update_us": float(inner),
+        "controller_update_orientation_us": float(with_orientation),
+        "orientation_update_ratio": float(with_orientation / inner),
         "controller_update_call_us": float(np.median(calls) * 1e6),
         "drake_python_event_us": float(event_us),
         "drake_jacobian_us": float(jacobian_us),

@@ -57,6 +57,8 @@ def learn_from_scenario(demos, scenario):
         align=config.align,
         relation_variance_floor=config.relation_variance_floor,
         joint_variance_floor=config.joint_variance_floor,
+        orientation=config.orientation,
+        orientation_variance_floor=config.orientation_variance_floor,
     )
 
 
@@ -81,6 +83,7 @@ def make_policy(scenario, model, kinematics):
         position_lower_limits=kinematics.position_lower_limits,
         position_upper_limits=kinematics.position_upper_limits,
         velocity_limits=kinematics.velocity_limits,
+        orientation=config.orientation_constraints,
     )
 
 

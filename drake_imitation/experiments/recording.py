@@ -67,7 +67,7 @@ def corner_placements(board):
     return dict(zip(CORNERS, board.corners(), strict=True))
 
 
-def _plan_pick_and_place(rng, scenario, home):
+def _plan_pick_and_place(rng, scenario, home, rest):
     config = scenario.demonstration
     placements = sample_placements(rng, config.placements)
     noise = rng.normal(0.0, config.placement_noise, size=(2, 3))
@@ -83,11 +83,13 @@ def _plan_pick_and_place(rng, scenario, home):
         path_deviation=config.path_deviation,
         lift_height=config.lift_height,
         approach_height=config.approach_height,
+        rest_orientation=rest,
+        origin=scenario.demonstrator.base_position,
     )
     return placements, motion, None
 
 
-def _plan_wiping(rng, scenario, home):
+def _plan_wiping(rng, scenario, home, rest):
     config, task = scenario.demonstration, scenario.whiteboard
     board = sample_board(rng, task.demonstrated)
     motion = wiping_motion(
@@ -100,6 +102,7 @@ def _plan_wiping(rng, scenario, home):
         approach_distance=task.approach_distance,
         speed_variation=config.speed_variation,
         path_deviation=config.path_deviation,
+        rest_orientation=rest,
     )
     return corner_placements(board), motion, board
 
@@ -130,12 +133,19 @@ def record_demonstrations(scenario, *, captures=None):
     kinematics = make_arm_kinematics(arm, "demonstrator")
     q_home = initial_positions(arm, kinematics.num_positions, "demonstrator")
     home = kinematics.position(q_home)
+    rest = kinematics.rotation(q_home)
     plan = _PLANNERS[scenario.task]
     markers = config.capture == "markers"
     out = []
     for _ in range(config.num_demonstrations):
-        placements, motion, board = plan(rng, scenario, home)
-        joints = solve_path(kinematics, motion.hand, q_home, posture=q_home)
+        placements, motion, board = plan(rng, scenario, home, rest)
+        joints = solve_path(
+            kinematics,
+            motion.hand,
+            q_home,
+            posture=q_home,
+            orientations=motion.orientation,
+        )
         station = build_station(
             scenario,
             arm,

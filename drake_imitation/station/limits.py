@@ -24,6 +24,7 @@ _SEED = "[0, 2147483647]"
 _ARM = {
     "base_position[]": _WORLD,
     "base_rpy_deg[]": "[-360, 360]",
+    "end_effector_rpy_deg[]": "[-360, 360]",
     # The arm's own joint limits are checked on its model (station).
     "initial_positions[]": "[-50, 50]",
     "kp": "(0, 1e5]",
@@ -103,6 +104,7 @@ LIMITS = {
     "learning.bandwidth": "[0.01, 10]",
     "learning.relation_variance_floor": "(0, 1]",
     "learning.joint_variance_floor": "(0, 10]",
+    "learning.orientation_variance_floor": "(0, 10]",
     **_prefixed("reproduction.planner", _PLANNER),
     "reproduction.placements.*[]": _WORLD,
     "reproduction.damping": "[0, 100]",

@@ -17,7 +17,7 @@ from pydrake.geometry import (
     Box,
     Sphere,
 )
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import (
     LoadModelDirectives,
     ModelDirectives,
@@ -32,6 +32,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import (
+    FixedOffsetFrame,
     SpatialInertia,
 )
 from pydrake.systems.framework import DiagramBuilder
@@ -115,7 +116,29 @@ def add_arm(plant, arm_config, field):
             f"the world: {e}"
         ) from None
     add_missing_actuators(plant, arm, arm_config.effort_limit)
+    plant.AddFrame(
+        FixedOffsetFrame(
+            HAND_FRAME,
+            plant.GetFrameByName(arm_config.end_effector_frame, arm),
+            RigidTransform(
+                RotationMatrix(
+                    RollPitchYaw(np.radians(arm_config.end_effector_rpy_deg))
+                )
+            ),
+        )
+    )
     return arm
+
+
+#: The frame `add_arm` adds on each arm: the end effector (`end_effector_
+#: frame`) turned by `end_effector_rpy_deg`, whose origin is x_E and whose
+#: rotation the orientation tracks learn and reproduce.
+HAND_FRAME = "drake_imitation_end_effector"
+
+
+def end_effector_frame(plant, arm):
+    """The end-effector frame `add_arm` added to model instance `arm`."""
+    return plant.GetFrameByName(HAND_FRAME, arm)
 
 
 def add_missing_actuators(plant, arm, effort_limit):
@@ -172,9 +195,7 @@ def make_arm_kinematics(arm_config, field):
     plant = MultibodyPlant(0.0)
     arm = add_arm(plant, arm_config, field)
     plant.Finalize()
-    return PlantKinematics(
-        plant, plant.GetFrameByName(arm_config.end_effector_frame, arm)
-    )
+    return PlantKinematics(plant, end_effector_frame(plant, arm))
 
 
 def check_arms(scenario):
@@ -301,7 +322,7 @@ def arm_collision_checker(arm_config, obstacles, field="imitator", **settings):
 
     def arm_and_tool(plant):
         arm = add_arm(plant, arm_config, field)
-        return arm, plant.GetFrameByName(arm_config.end_effector_frame, arm)
+        return arm, end_effector_frame(plant, arm)
 
     def obstacle_bodies(plant):
         for config in obstacles:

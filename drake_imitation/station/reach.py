@@ -24,6 +24,7 @@ from drake_imitation.errors import ScenarioError
 from drake_imitation.station.models import (
     add_arm,
     add_directives,
+    end_effector_frame,
     initial_positions,
 )
 from drake_imitation.station.srdf import disabled_pairs, filter_pairs
@@ -107,7 +108,7 @@ def reach(arm_config, points, field="imitator", seed=0, directives=()):
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    frame = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    frame = end_effector_frame(plant, arm)
     low = np.maximum(plant.GetPositionLowerLimits(), -np.pi)
     high = np.minimum(plant.GetPositionUpperLimits(), np.pi)
     q0 = initial_positions(arm_config, plant.num_positions(), field)

@@ -35,6 +35,12 @@ class ArmConfig:
     base_frame: str = "base"
     # Frame whose origin is the end effector x_E (tool or grasp point).
     end_effector_frame: str = "tool"
+    # The end effector's rotation, whose orientation is learned and
+    # reproduced, relative to `end_effector_frame`: roll-pitch-yaw, degrees.
+    # It maps this arm's hand onto the demonstrator's: [0, 90, 0] turns a
+    # tool whose +z points down at a top grasp into the person's side grasp
+    # (approach axis horizontal, x up).
+    end_effector_rpy_deg: list[float] = _vec(0.0, 0.0, 0.0)
     # World position of the base frame, metres.
     base_position: list[float] = _vec(0.0, 0.0, 0.0)
     # World orientation of the base frame, roll-pitch-yaw in degrees.
@@ -235,6 +241,11 @@ class LearningConfig:
     # Variance floors: m^2 for relations, rad^2 for joints.
     relation_variance_floor: float = 1e-5
     joint_variance_floor: float = 1e-4
+    # Learn the end effector's orientation (absolute, and relative to each
+    # object whose rotation was recorded) where the demonstrations have it.
+    orientation: bool = True
+    # Variance floor of the orientation tracks, rad^2 (per tangent axis).
+    orientation_variance_floor: float = 1e-3
 
 
 @dataclasses.dataclass
@@ -297,6 +308,9 @@ class ReproductionConfig:
     placements: dict[str, list[float]] = dataclasses.field(default_factory=dict)
     # Use the learned joint relation (only for a human-like imitator).
     joint_constraints: bool = True
+    # Follow the learned orientation tracks (the angular rows of the
+    # fusion), where the task model has any.
+    orientation_constraints: bool = True
     # Damping lambda of the damped least squares (Eq. 12-13).
     damping: float = 0.1
     # Variance of the per-step stay-put prior per joint, rad^2.

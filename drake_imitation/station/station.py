@@ -41,12 +41,16 @@ from drake_imitation.station.models import (
     add_object_model,
     add_obstacle,
     add_sponge,
+    end_effector_frame,
     initial_positions,
     make_arm_kinematics,
     single_body,
 )
 from drake_imitation.station.srdf import disabled_pairs, filter_pairs
-from drake_imitation.systems.body_positions import add_object_positions
+from drake_imitation.systems.body_positions import (
+    add_object_positions,
+    add_object_quaternions,
+)
 from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.contact_monitor import ContactMonitor
 from drake_imitation.systems.grasp import GraspLatch
@@ -202,7 +206,8 @@ def build_station(
     - inputs: `<arm>.desired_state` ([q, v] for the arm's PD position
       control), `gripper_command` (1: closed).
     - outputs: `<arm>.state` ([q, v]), `<arm>.positions` (q),
-      `object_positions` (3n, in `object_names` order), `held_objects` (n,
+      `object_positions` (3n, in `object_names` order),
+      `object_quaternions` (4n, their rotations (w, x, y, z)), `held_objects` (n,
       1.0 where held), `obstacle_constraints` (the whole-body
       `ClearanceConstraints`), `body_poses`, `query_object`, and with
       marker capture `camera.rgb_image`.
@@ -264,7 +269,7 @@ def build_station(
         bodies.append(body)
         graspable.append(obj.free)
     obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
-    tool = plant.GetFrameByName(arm_config.end_effector_frame, arm)
+    tool = end_effector_frame(plant, arm)
     wiping = None
     if board is not None:
         wiping = (
@@ -331,6 +336,10 @@ def build_station(
     )
     object_positions = add_object_positions(
         builder, plant, bodies, [placements[n] for n in names]
+    )
+    # Objects are placed (welded or at the start) without rotation.
+    object_quaternions = add_object_quaternions(
+        builder, plant, bodies, [[1.0, 0.0, 0.0, 0.0]] * len(bodies)
     )
     demux = builder.AddNamedSystem("arm_state", Demultiplexer([m, m]))
     obstacle_source = builder.AddNamedSystem(
@@ -411,6 +420,7 @@ def build_station(
     for system in recorders:  # the ground truth of both
         connect(demux.get_output_port(0), system.GetInputPort("arm_positions"))
         connect(object_positions, system.GetInputPort("object_positions"))
+    connect(object_quaternions, recorder.GetInputPort("object_quaternions"))
     builder.ExportInput(
         _desired_state_in_position_order(builder, plant, arm),
         f"{field}.desired_state",
@@ -426,6 +436,7 @@ def build_station(
         (plant.get_state_output_port(arm), f"{field}.state"),
         (demux.get_output_port(0), f"{field}.positions"),
         (object_positions, "object_positions"),
+        (object_quaternions, "object_quaternions"),
         (grasp.GetOutputPort("held_objects"), "held_objects"),
         (
             obstacle_source.GetOutputPort("obstacle_constraints"),

@@ -46,6 +46,9 @@ def validate_scenario(scenario, where):
         arm = getattr(scenario, key)
         _check_vector(arm.base_position, where, f"{key}.base_position")
         _check_vector(arm.base_rpy_deg, where, f"{key}.base_rpy_deg")
+        _check_vector(
+            arm.end_effector_rpy_deg, where, f"{key}.end_effector_rpy_deg"
+        )
     if scenario.task not in TASKS:
         raise ScenarioError(
             f"{where}: task: unknown task {scenario.task!r} (known: "

@@ -68,6 +68,7 @@ def with_relation_controller(station, controller):
         [
             (f"{arm}.positions", "arm_positions"),
             ("object_positions", "object_positions"),
+            ("object_quaternions", "object_quaternions"),
             ("held_objects", "held_objects"),
             ("obstacle_constraints", "obstacle_constraints"),
         ],

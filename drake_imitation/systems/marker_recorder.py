@@ -18,6 +18,10 @@ from drake_imitation.core.capture.tracking import (
     STATIC_VELOCITY_STD,
 )
 from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.rotations import (
+    matrix_to_quaternion,
+    geodesic_angle,
+)
 from drake_imitation.errors import ImitationError
 from drake_imitation.systems.camera import true_marker_poses
 from drake_imitation.systems.context_log import ContextLog
@@ -197,6 +201,7 @@ class MarkerRecorder(LeafSystem):
             fore.position, hand.position, hand.X_WS[:3, :3], upper.X_WS[:3, :3]
         )
         ee = log.arm.end_effector(hand.position, hand.X_WS[:3, :3])
+        rotation = log.arm.end_effector_rotation(hand.X_WS[:3, :3])
         objects = np.array([compounds[n].position for n in self._names])
         grip = (
             float(self._grip.Eval(context)[0])
@@ -204,7 +209,7 @@ class MarkerRecorder(LeafSystem):
             else 0.0
         )
         t = context.get_time()
-        log.samples.append((t, q, ee, objects, grip))
+        log.samples.append((t, q, ee, objects, grip, rotation))
         log.sample_rotations.append(
             (
                 stats.get("frame_time"),
@@ -214,17 +219,16 @@ class MarkerRecorder(LeafSystem):
         )
         if self._q_true.HasValue(context):
             q_true = self._q_true.Eval(context).copy()
-            ee_true = (
-                self._truth_kinematics.position(q_true).copy()
-                if self._truth_kinematics is not None
-                else None
-            )
+            ee_true = R_true = None
+            if self._truth_kinematics is not None:
+                ee_true = self._truth_kinematics.position(q_true).copy()
+                R_true = self._truth_kinematics.rotation(q_true).copy()
             objects_true = (
                 self._objects_true.Eval(context).reshape(-1, 3).copy()
                 if self._objects_true.HasValue(context)
                 else None
             )
-            log.truth.append((t, q_true, ee_true, objects_true))
+            log.truth.append((t, q_true, ee_true, objects_true, R_true))
         if (
             self._mounts is not None
             and self._body_poses.HasValue(context)
@@ -269,14 +273,15 @@ class MarkerRecorder(LeafSystem):
         upper_name, fore_name, hand_name = self._segments
         arm = copy.deepcopy(self._arm_pristine)
         out = []
-        for (t, q, ee, objects, grip), (frame_t, R_up, R_hand) in zip(
+        for sample, (frame_t, R_up, R_hand) in zip(
             log.samples, log.sample_rotations, strict=True
         ):
+            t, grip = sample[0], sample[4]
             k = None if frame_t is None else index.get(round(frame_t * 1e6))
             if k is None or not all(
                 np.isfinite(smoothed[n][k]).all() for n in smoothed
             ):
-                out.append((t, q, ee, objects, grip))
+                out.append(sample)
                 continue
             R_up = self._rotation_at(log, upper_name, k, R_up)
             R_hand = self._rotation_at(log, hand_name, k, R_hand)
@@ -284,7 +289,8 @@ class MarkerRecorder(LeafSystem):
             q = arm.joint_angles(smoothed[fore_name][k], wrist, R_hand, R_up)
             ee = arm.end_effector(wrist, R_hand)
             objects = np.array([smoothed[n][k] for n in self._names])
-            out.append((t, q, ee, objects, grip))
+            rotation = arm.end_effector_rotation(R_hand)
+            out.append((t, q, ee, objects, grip, rotation))
         return out
 
     def _rotation_at(self, log, name, k, fallback):
@@ -330,7 +336,7 @@ class MarkerRecorder(LeafSystem):
                 f"MarkerRecorder: {len(log.samples)} samples; the arm "
                 "compounds or an object were never seen together"
             )
-        t, q, ee, objects, grip = zip(
+        t, q, ee, objects, grip, rotation = zip(
             *self._estimates(log, smooth), strict=True
         )
         objects = np.array(objects)
@@ -340,6 +346,7 @@ class MarkerRecorder(LeafSystem):
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
             joints=np.array(q),
             gripper=np.clip(grip, 0.0, 1.0),
+            orientation=matrix_to_quaternion(np.array(rotation)),
         )
 
     def accuracy(self, context, smooth=None):
@@ -355,6 +362,8 @@ class MarkerRecorder(LeafSystem):
             coincided with a sample), single_marker_position_rmse_m (the
             same markers, each from its own corners alone),
             joint_angle_rmse_rad, end_effector_rmse_m,
+            end_effector_rotation_rmse_deg (the tool frame's angle to the
+            truth),
             object_position_rmse_m (of the demonstration's samples; each
             NaN without truth), compound_lost_fraction (name -> fraction of
             processed frames in which it was not seen, dropped frames
@@ -367,20 +376,22 @@ class MarkerRecorder(LeafSystem):
             "single_marker_position_rmse_m": _rmse(log.single_marker_errors),
         }
         truth = {s[0]: s for s in log.truth}
-        dq, de, do = [], [], []
-        for t, q, ee, objects, _ in self._estimates(log, smooth):
+        dq, de, do, dr = [], [], [], []
+        for t, q, ee, objects, _, R in self._estimates(log, smooth):
             if t not in truth:
                 continue
-            _, q_true, ee_true, objects_true = truth[t]
+            _, q_true, ee_true, objects_true, R_true = truth[t]
             dq.append(q - q_true)
             if ee_true is not None:
                 de.append(np.linalg.norm(ee - ee_true))
+                dr.append(np.degrees(geodesic_angle(R, R_true)))
             if objects_true is not None:
                 do.extend(np.linalg.norm(objects - objects_true, axis=1))
         out["joint_angle_rmse_rad"] = (
             float(np.sqrt(np.mean(np.square(dq)))) if dq else float("nan")
         )
         out["end_effector_rmse_m"] = _rmse(de)
+        out["end_effector_rotation_rmse_deg"] = _rmse(dr)
         out["object_position_rmse_m"] = _rmse(do)
         s = log.last_stats
         frames = max(1, s.get("frames", 0))

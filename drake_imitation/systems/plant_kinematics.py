@@ -88,10 +88,32 @@ class PlantKinematics:
         # Writable C-ordered copies (Drake's are read-only, column-major):
         # the compiled functions have one signature. The angular part is
         # copied only when `distance_gradients` needs it.
-        p_WE = self.frame.CalcPoseInWorld(self._context).translation().copy()
+        X_WE = self.frame.CalcPoseInWorld(self._context)
+        p_WE = X_WE.translation().copy()
         J_v = np.ascontiguousarray(spatial[3:])
-        self._end_effector = (q, p_WE, J_v, spatial)
+        self._end_effector = (q, p_WE, J_v, spatial, X_WE)
         return p_WE, J_v
+
+    def rotation_and_angular_jacobian(self, q):
+        """(R_WE (3, 3), J_w (3, m)): the frame's world rotation and its
+        angular velocity per q-dot, at q. After `position_and_jacobian(q)`
+        at the same q (a controller update) it reuses that call's work."""
+        cached = self._end_effector
+        if cached is None or not np.array_equal(cached[0], q):
+            self.position_and_jacobian(q)
+        _, _, _, spatial, X_WE = self._end_effector
+        return (
+            np.ascontiguousarray(X_WE.rotation().matrix()),
+            np.ascontiguousarray(spatial[:3]),
+        )
+
+    def rotation(self, q: ArrayLike) -> np.ndarray:
+        """(3, 3) world rotation R_WE of the frame at configuration q."""
+        return self.rotation_and_angular_jacobian(np.asarray(q, float))[0]
+
+    def angular_jacobian(self, q: ArrayLike) -> np.ndarray:
+        """(3, m) angular Jacobian J_w of the frame w.r.t. q-dot, at q."""
+        return self.rotation_and_angular_jacobian(np.asarray(q, float))[1]
 
     def distance_gradients(self, q, bodies, points, normals):
         """(k, m) gradients n_i^T J_i(q) of k points' distances along their
@@ -120,7 +142,7 @@ class PlantKinematics:
         cached = self._end_effector
         if cached is None or not np.array_equal(cached[0], q):
             self.position_and_jacobian(q)
-        _, p_WE, J_v, spatial = self._end_effector
+        _, p_WE, J_v, spatial, _ = self._end_effector
         bodies = tuple(bodies)
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (

@@ -4,11 +4,13 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.rotations import matrix_to_quaternion
 from drake_imitation.systems.context_log import ContextLog
 
 
 class DemonstrationRecorder(LeafSystem):
-    """Samples the arm, its end effector, the objects and the gripper.
+    """Samples the arm, its end effector's position and rotation, the
+    objects' positions and rotations, and the gripper.
 
     The capture part of the pipeline, ground truth here: what the simulated
     plant knows, sampled at `rate` (the paper: 5 Hz). A marker-based capture
@@ -20,10 +22,11 @@ class DemonstrationRecorder(LeafSystem):
         input_ports:
         - arm_positions
         - object_positions
+        - object_quaternions
         - gripper_command
 
     Args:
-        kinematics: The arm's `PlantKinematics` (end-effector position).
+        kinematics: The arm's `PlantKinematics` (end-effector pose).
         object_names: names of the objects, in `object_positions` order.
         rate: samples per second.
     """
@@ -36,6 +39,9 @@ class DemonstrationRecorder(LeafSystem):
         self._q = self.DeclareVectorInputPort("arm_positions", m)
         self._objects = self.DeclareVectorInputPort(
             "object_positions", 3 * len(self._names)
+        )
+        self._quaternions = self.DeclareVectorInputPort(
+            "object_quaternions", 4 * len(self._names)
         )
         self._grip = self.DeclareVectorInputPort("gripper_command", 1)
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
@@ -50,6 +56,8 @@ class DemonstrationRecorder(LeafSystem):
                 self._kinematics.position(q).copy(),
                 self._objects.Eval(context).reshape(-1, 3).copy(),
                 float(self._grip.Eval(context)[0]),
+                matrix_to_quaternion(self._kinematics.rotation(q)),
+                self._quaternions.Eval(context).reshape(-1, 4).copy(),
             )
         )
 
@@ -57,12 +65,18 @@ class DemonstrationRecorder(LeafSystem):
         """The samples so far in `context` (the recorder's or its
         diagram's) as a `Demonstration` (time from 0)."""
         samples = self._samples.get(self.GetMyContextFromRoot(context))
-        t, q, ee, objects, grip = zip(*samples, strict=True)
-        objects = np.array(objects)
+        t, q, ee, objects, grip, rotation, rotations = zip(
+            *samples, strict=True
+        )
+        objects, rotations = np.array(objects), np.array(rotations)
         return Demonstration(
             time=np.asarray(t) - t[0],
             end_effector=np.array(ee),
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
             joints=np.array(q),
             gripper=np.clip(grip, 0.0, 1.0),
+            orientation=np.array(rotation),
+            object_orientations={
+                n: rotations[:, i] for i, n in enumerate(self._names)
+            },
         )

@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_imitation.core.obstacles import ClearanceConstraints
+from drake_imitation.core.rotations import quaternion_to_matrix
 from drake_imitation.systems.context_log import ContextLog
 
 
@@ -19,6 +20,7 @@ class RelationController(LeafSystem):
         input_ports:
         - arm_positions
         - object_positions
+        - object_quaternions
         - held_objects
         - obstacle_constraints
         output_ports:
@@ -27,13 +29,17 @@ class RelationController(LeafSystem):
 
     `arm_positions` (m) are the measured joint positions q_t;
     `object_positions` (3n) the objects' positions x_i(t) stacked in
-    `policy.relation_names` order; `held_objects` (n) 1.0 for an object the
+    `policy.relation_names` order; `object_quaternions` (4n) their
+    rotations as quaternions (w, x, y, z), read only for orientation tracks
+    relative to an object; `held_objects` (n) 1.0 for an object the
     gripper holds; `obstacle_constraints` an `obstacles.ClearanceConstraints`
     (whole-body closest points, from the `ObstacleConstraintSource`; a list
     of `obstacles.ClearanceConstraint` also does), each fused as the
     Gaussian of Eq. 17-18 on its point's distance to the obstacle only,
     through the distance's gradient n^T J at the measured q (the points are
-    where the arm is at the update).
+    where the arm is at the update). With the policy's orientation tracks
+    the end effector's rotation and angular Jacobian join the step (the
+    angular rows of the fusion).
 
     At every update (rate `update_rate`) the controller takes one
     `IncrementalPolicy` step towards the learned Gaussians at t + period
@@ -57,6 +63,13 @@ class RelationController(LeafSystem):
         self._obstacles = tuple(obstacles)
         self._q = self.DeclareVectorInputPort("arm_positions", m)
         self._objects = self.DeclareVectorInputPort("object_positions", 3 * n)
+        self._quaternions = self.DeclareVectorInputPort(
+            "object_quaternions", 4 * n
+        )
+        # Whether any orientation track is relative to an object's frame.
+        self._object_frames = any(
+            name != "world" for name in policy.orientation_names
+        )
         self._held = self.DeclareVectorInputPort("held_objects", n)
         self._clearances = self.DeclareAbstractInputPort(
             "obstacle_constraints", AbstractValue.Make(ClearanceConstraints())
@@ -102,6 +115,14 @@ class RelationController(LeafSystem):
         distances = _distance_constraints(
             kinematics, q, self._clearances.Eval(context)
         )
+        turning = {}
+        if self._policy.orientation_names:
+            R_WE, J_w = kinematics.rotation_and_angular_jacobian(q)
+            turning = {"rotation": R_WE, "angular_jacobian": J_w}
+            if self._object_frames:
+                turning["object_rotations"] = quaternion_to_matrix(
+                    self._quaternions.Eval(context).reshape(-1, 4)
+                )
         q_next, _, grip = self._policy.step(
             context.get_time() + self._period,
             q,
@@ -113,6 +134,7 @@ class RelationController(LeafSystem):
             attached=held,
             covariance=False,
             distance_constraints=distances,
+            **turning,
         )
         x = discrete_state.get_mutable_value(self._state)
         x[m : 2 * m] = (q_next - x[:m]) / self._period

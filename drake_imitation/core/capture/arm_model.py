@@ -323,3 +323,11 @@ class ArmModel:
             0.0,
             -self.hand_length,
         ]
+
+    @staticmethod
+    def end_effector_rotation(R_WH):
+        """(3, 3) the tool frame's rotation R_WT: the hand frame turned
+        half a turn about its x axis, so that the tool's +z is the approach
+        direction out of the hand (-z of the hand), as `human_arm.sdf`'s
+        frame `tool`."""
+        return np.asarray(R_WH, dtype=float) * [1.0, -1.0, -1.0]

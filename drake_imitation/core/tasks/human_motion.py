@@ -1,7 +1,12 @@
 """How the simulated person moves the hand in a pick-and-place.
 
 Reach above the object, descend, close the hand, lift, carry, lower onto the
-goal, open, back off, return. Each segment is a minimum-jerk motion whose
+goal, open, back off, return. The hand turns as a person's does: over the
+reach from its rest to a side grasp (the hand's approach axis horizontal,
+pointing away from the person, its x axis up), held so while it works (the
+cup upright, turning only about the vertical to face away from the
+person), and back to rest on the return. A wiping hand holds the sponge
+flat on the board the same way (the approach axis into the board). Each segment is a minimum-jerk motion whose
 phase is warped by a random power (non-uniform speed), long moves bow
 sideways by a random amount (a hand never moves in straight lines), and the
 segment durations vary, so no two demonstrations share a time axis. Pure
@@ -12,6 +17,8 @@ import dataclasses
 
 import numpy as np
 
+from drake_imitation.core.rotations import exp_map, log_map
+
 
 @dataclasses.dataclass
 class HandMotion:
@@ -21,11 +28,50 @@ class HandMotion:
         time: (N,) seconds from 0.
         hand: (N, 3) hand (end-effector) positions, metres.
         gripper: (N,) hand command, 1 closed, 0 open.
+        orientation: (N, 3, 3) the hand's rotation R_WE (its end-effector
+            frame: +z the approach axis, out of the palm).
     """
 
     time: np.ndarray
     hand: np.ndarray
     gripper: np.ndarray
+    orientation: np.ndarray
+
+
+#: The working hand: approach axis (+z) along world +x, x axis up.
+FACING = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+
+
+def facing(azimuth):
+    """(..., 3, 3) the working hand `FACING` turned about the vertical by
+    `azimuth` (radians, from world +x towards +y)."""
+    c, s = np.cos(azimuth), np.sin(azimuth)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    turn = np.stack(
+        [
+            np.stack([c, -s, zero], axis=-1),
+            np.stack([s, c, zero], axis=-1),
+            np.stack([zero, zero, one], axis=-1),
+        ],
+        axis=-2,
+    )
+    return turn @ FACING
+
+
+def _orientations(time, ends, phases, rest, working):
+    """The hand's rotation over the motion: `rest` turning to `working`
+    (N, 3, 3) over the first segment, `working` until the last, and back
+    to `rest` over it."""
+    out = np.array(working, dtype=float)
+    last = len(ends) - 2
+    for k in (0, last):
+        inside = (time >= ends[k]) & (time <= ends[k + 1])
+        s = phases[k] if k == 0 else 1.0 - phases[k]
+        # Geodesic from the rest towards the working rotation there.
+        target = out[inside]
+        turn = log_map(target @ rest.T)
+        out[inside] = exp_map(s[:, None] * turn) @ rest
+    return out
 
 
 def minimum_jerk(tau):
@@ -62,6 +108,8 @@ def pick_and_place_motion(
     lift_height=0.12,
     approach_height=0.08,
     rate=100.0,
+    rest_orientation=FACING,
+    origin=(0.0, 0.0, 0.0),
 ):
     """Plans one human-like pick-and-place hand motion.
 
@@ -77,6 +125,9 @@ def pick_and_place_motion(
         lift_height: Height of the lift and carry above grasp/place, m.
         approach_height: Height above the grasp the reach aims at, m.
         rate: Samples per second of the returned motion.
+        rest_orientation: (3, 3) the hand's rotation at `home`.
+        origin: (3,) where the person stands (the shoulder): the working
+            hand faces away from it.
 
     Returns:
         A `HandMotion`.
@@ -107,6 +158,7 @@ def pick_and_place_motion(
     time = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
     hand = np.empty((len(time), 3))
     gripper = np.zeros(len(time))
+    phases = {}
     for k, (name, _, bow) in enumerate(_SEGMENTS):
         start, end = waypoints[k], waypoints[k + 1]
         t0, t1 = ends[k], ends[k + 1]
@@ -114,6 +166,7 @@ def pick_and_place_motion(
         tau = (time[inside] - t0) / (t1 - t0)
         warped = tau ** np.exp(rng.uniform(-speed_variation, speed_variation))
         s = minimum_jerk(warped)[:, None]
+        phases[k] = s[:, 0]
         offset = (
             bow * rng.normal(0.0, path_deviation) * _sideways(rng, end - start)
         )
@@ -124,7 +177,17 @@ def pick_and_place_motion(
             gripper[time >= 0.5 * (t0 + t1)] = 1.0
         if name == "open":
             gripper[time >= 0.5 * (t0 + t1)] = 0.0
-    return HandMotion(time=time, hand=hand, gripper=gripper)
+    away = hand - np.asarray(origin, dtype=float)
+    orientation = _orientations(
+        time,
+        ends,
+        phases,
+        np.asarray(rest_orientation, dtype=float),
+        facing(np.arctan2(away[:, 1], away[:, 0])),
+    )
+    return HandMotion(
+        time=time, hand=hand, gripper=gripper, orientation=orientation
+    )
 
 
 def _sideways(rng, direction):
@@ -149,6 +212,7 @@ def wiping_motion(
     speed_variation=0.3,
     path_deviation=0.01,
     rate=100.0,
+    rest_orientation=FACING,
 ):
     """Plans one human-like wipe of a board in a zig-zag.
 
@@ -171,6 +235,9 @@ def wiping_motion(
             before touching it, metres.
         speed_variation, path_deviation, rate: as `pick_and_place_motion`
             (the deviations of the legs stay in the board plane).
+        rest_orientation: (3, 3) the hand's rotation at `home`; over the
+            reach the hand turns to face the board (`FACING`: the approach
+            axis into it, the sponge flat on it).
 
     Returns:
         A `HandMotion` (gripper all zeros: nothing is grasped).
@@ -205,6 +272,7 @@ def wiping_motion(
     ends *= duration / ends[-1]
     time = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
     hand = np.empty((len(time), 3))
+    phases = {}
     for k, (name, _, bow) in enumerate(segments):
         start, end = waypoints[k], waypoints[k + 1]
         t0, t1 = ends[k], ends[k + 1]
@@ -212,6 +280,7 @@ def wiping_motion(
         tau = (time[inside] - t0) / (t1 - t0)
         warped = tau ** np.exp(rng.uniform(-speed_variation, speed_variation))
         s = minimum_jerk(warped)[:, None]
+        phases[k] = s[:, 0]
         side = _sideways(rng, end - start)
         if name == "leg":  # stay on the board: bow within its plane
             side -= side.dot(NORMAL) * NORMAL
@@ -220,4 +289,16 @@ def wiping_motion(
         hand[inside] = (
             start + s * (end - start) + np.sin(np.pi * tau)[:, None] * offset
         )
-    return HandMotion(time=time, hand=hand, gripper=np.zeros(len(time)))
+    orientation = _orientations(
+        time,
+        ends,
+        phases,
+        np.asarray(rest_orientation, dtype=float),
+        np.tile(facing(0.0), (len(time), 1, 1)),
+    )
+    return HandMotion(
+        time=time,
+        hand=hand,
+        gripper=np.zeros(len(time)),
+        orientation=orientation,
+    )

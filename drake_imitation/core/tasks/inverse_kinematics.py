@@ -2,13 +2,16 @@
 
 A person moving the hand along a path keeps a comfortable posture; here
 that is the same Gaussian fusion the reproduction uses: a tight task-space
-Gaussian on the hand position and a loose joint-space Gaussian towards a
-natural posture. Pure numpy over any kinematics (`PlantKinematics`).
+Gaussian on the hand position, optionally one on the hand's rotation, and a
+loose joint-space
+Gaussian towards a natural posture. Pure numpy over any kinematics
+(`PlantKinematics`).
 """
 
 import numpy as np
 
 from drake_imitation.core.fusion import fuse, task_information
+from drake_imitation.core.rotations import log_map
 from drake_imitation.errors import ImitationError
 
 
@@ -22,6 +25,8 @@ def solve_path(
     posture_variance=0.5,
     damping=0.05,
     iterations=20,
+    orientations=None,
+    orientation_tolerance=0.03,
 ):
     """Joint configurations that put the end effector on `positions`.
 
@@ -36,13 +41,19 @@ def solve_path(
         posture_variance: rad^2 of the posture Gaussian.
         damping: lambda of the damped least squares.
         iterations: Gauss-Newton iterations per sample at most.
+        orientations: (N, 3, 3) rotations R_WE the end-effector frame
+            should have, or None. Needs `rotation(q)` and
+            `angular_jacobian(q)` of the kinematics.
+        orientation_tolerance: Standard deviation of the rotation's angle
+            about each axis, radians.
 
     Returns:
         (N, m) configurations, each warm-started from the previous one.
 
     Raises:
         ImitationError: if a position cannot be reached within 5 times the
-            tolerance (naming the sample index and the error).
+            tolerance, or a rotation within 5 times its tolerance
+            (naming the sample index and the error).
     """
     positions = np.asarray(positions, dtype=float)
     q = np.array(q_start, dtype=float)
@@ -52,10 +63,16 @@ def solve_path(
     precision = np.full(3, 1.0 / position_tolerance**2)
     joint_precision = np.full(len(q), 1.0 / posture_variance)
     out = np.empty((len(positions), len(q)))
+    turning = np.full(3, 1.0 / orientation_tolerance**2)
     for k, target in enumerate(positions):
+        rotation = None if orientations is None else orientations[k]
         for _ in range(iterations):
             error = target - kinematics.position(q)
-            if np.linalg.norm(error) < 0.1 * position_tolerance:
+            turn = _turn_to(kinematics, q, rotation)
+            if (
+                np.linalg.norm(error) < 0.1 * position_tolerance
+                and np.linalg.norm(turn) < 0.1 * orientation_tolerance
+            ):
                 break
             terms = [
                 task_information(
@@ -66,6 +83,15 @@ def solve_path(
                 ),
                 (np.diag(joint_precision), joint_precision * (posture - q)),
             ]
+            if rotation is not None:
+                terms.append(
+                    task_information(
+                        kinematics.angular_jacobian(q),
+                        turning,
+                        turning * turn,
+                        damping,
+                    )
+                )
             step, _ = fuse(terms)
             q = np.clip(q + step, lower, upper)
         miss = np.linalg.norm(target - kinematics.position(q))
@@ -74,5 +100,19 @@ def solve_path(
                 f"demonstrator cannot reach path sample {k} at "
                 f"{np.round(target, 3).tolist()}: {miss:.3f} m away"
             )
+        angle = np.linalg.norm(_turn_to(kinematics, q, rotation))
+        if angle > 5 * orientation_tolerance:
+            raise ImitationError(
+                f"demonstrator cannot turn the hand as planned at path "
+                f"sample {k}: {np.degrees(angle):.1f} degrees off"
+            )
         out[k] = q
     return out
+
+
+def _turn_to(kinematics, q, rotation):
+    """(3,) the rotation vector (world axes) from the end effector's
+    rotation at q to `rotation` (zeros for None)."""
+    if rotation is None:
+        return np.zeros(3)
+    return log_map(np.asarray(rotation) @ kinematics.rotation(q).T)
