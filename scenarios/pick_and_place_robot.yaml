@@ -28,6 +28,11 @@ imitator:
   file: package://drake_imitation/schunk_arm.sdf
   base_frame: base
   end_effector_frame: tool
+  # A top grasp where the person grasped from the side: the hand whose
+  # rotation is learned is the tool turned so that its approach axis is
+  # the tool's horizontal axis that points forward at the start (the
+  # tool's +z, pointing down, is the hand's -x).
+  end_effector_rpy_deg: [0.0, 90.0, 180.0]
   base_position: [-0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
   kp: 1500.0

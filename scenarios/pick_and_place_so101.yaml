@@ -6,7 +6,9 @@
 # differs from pick_and_place_robot.yaml: the person, the demonstrations and
 # the new situation (source and target swapped) are the same.
 # The arm is small (0.44 m reach), so its base stands 17 cm nearer the
-# objects. Its URDF lists its actuators in reverse joint order (the
+# objects, on a 14 cm riser: from the table it could not hold its tool
+# vertical (the top grasp that keeps the cup upright) at the carry's
+# height. Its URDF lists its actuators in reverse joint order (the
 # station permutes the command), its gripper joint is one more position
 # the controller holds still, and it ships no SRDF: so101.srdf beside it
 # was derived by `drake-imitation import-arm` (see its SOURCE.md).
@@ -19,6 +21,14 @@ directives:
     child: table::table
     X_PC:
       translation: [0.5, 0.0, 0.72]
+- add_model:
+    name: riser
+    file: package://drake_imitation/riser.sdf
+- add_weld:
+    parent: world
+    child: riser::riser
+    X_PC:
+      translation: [0.12, 0.0, 0.72]
 
 objects:
 - {name: cup, file: package://drake_imitation/cup.sdf, free: true}
@@ -35,8 +45,13 @@ imitator:
   file: package://drake_imitation/so101/so101.urdf
   base_frame: base_link
   end_effector_frame: gripper_frame_link
+  # A top grasp where the person grasped from the side: the hand whose
+  # rotation is learned is the tool turned so that its approach axis is
+  # the tool's horizontal axis that points forward at the start (the
+  # tool's +z, pointing down, is the hand's -x).
+  end_effector_rpy_deg: [0.0, 90.0, 180.0]
   srdf: package://drake_imitation/so101/so101.srdf
-  base_position: [0.12, 0.0, 0.72]
+  base_position: [0.12, 0.0, 0.86]
   initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0, 0.0]
   kp: 1500.0
   kd: 80.0

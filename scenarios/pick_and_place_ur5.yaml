@@ -32,6 +32,11 @@ imitator:
   file: package://drake_imitation/ur5/ur5_robot.urdf
   base_frame: base_link
   end_effector_frame: tool0
+  # A top grasp where the person grasped from the side: the hand whose
+  # rotation is learned is the tool turned so that its approach axis is
+  # the tool's horizontal axis that points forward at the start (the
+  # tool's +z, pointing down, is the hand's -x).
+  end_effector_rpy_deg: [0.0, 90.0, -90.0]
   srdf: package://drake_imitation/ur5/ur5.srdf
   base_position: [-0.05, 0.0, 0.72]
   initial_positions: [0.0, -1.2, 1.6, -1.97, -1.57, 0.0]

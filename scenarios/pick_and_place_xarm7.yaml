@@ -32,6 +32,11 @@ imitator:
   file: package://drake_imitation/xarm7/xarm7.urdf
   base_frame: link_base
   end_effector_frame: link_eef
+  # A top grasp where the person grasped from the side: the hand whose
+  # rotation is learned is the tool turned so that its approach axis is
+  # the tool's horizontal axis that points forward at the start (the
+  # tool's +z, pointing down, is the hand's -x).
+  end_effector_rpy_deg: [0.0, 90.0, 0.0]
   srdf: package://drake_imitation/xarm7/xarm7.srdf
   base_position: [-0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0, 1.5708, 0.0]

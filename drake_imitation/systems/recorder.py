@@ -69,6 +69,9 @@ class DemonstrationRecorder(LeafSystem):
             *samples, strict=True
         )
         objects, rotations = np.array(objects), np.array(rotations)
+        # A free body's state quaternion drifts off unit norm in a long
+        # simulation (by about 1e-3 over seconds of contact).
+        rotations /= np.linalg.norm(rotations, axis=2, keepdims=True)
         return Demonstration(
             time=np.asarray(t) - t[0],
             end_effector=np.array(ee),
