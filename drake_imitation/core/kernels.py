@@ -455,7 +455,9 @@ def warmup():
         np.ones(n, dtype=bool),
         Prior(np.zeros(3), np.zeros(3), np.zeros((m, m)), np.zeros(m)),
         Distances(np.ones((1, m)), np.ones(1), np.ones(1)),
-        Orientations(np.ones((k, 3, 3)), np.ones(k, dtype=bool), np.ones((k, 3))),
+        Orientations(
+            np.ones((k, 3, 3)), np.ones(k, dtype=bool), np.ones((k, 3))
+        ),
         StepSettings(0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
         np.ones(m),
         True,

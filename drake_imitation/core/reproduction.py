@@ -34,11 +34,11 @@ from drake_imitation.core.kinematics import Kinematics
 from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
 from drake_imitation.core.relations import TaskModel
 from drake_imitation.core.rotations import matrix_to_quaternion
+from drake_imitation.errors import ImitationError
 
 #: rad^2: an orientation axis whose learned variance never comes below this
 #: (about 18 degrees of sigma) was never tight and does not constrain.
 TIGHT_ORIENTATION_VARIANCE = 0.1
-from drake_imitation.errors import ImitationError
 
 
 class IncrementalPolicy:
@@ -367,7 +367,11 @@ class IncrementalPolicy:
         names, m = self.orientation_names, self.num_positions
         if not names:
             R, J_w = self._no_rotation
-            return R, J_w, Orientations(self._world_frames, free[:0], self._axes)
+            return (
+                R,
+                J_w,
+                Orientations(self._world_frames, free[:0], self._axes),
+            )
         if rotation is None or angular_jacobian is None:
             raise ImitationError(
                 "IncrementalPolicy.step: the orientation tracks "

@@ -207,8 +207,8 @@ def build_station(
       control), `gripper_command` (1: closed).
     - outputs: `<arm>.state` ([q, v]), `<arm>.positions` (q),
       `object_positions` (3n, in `object_names` order),
-      `object_quaternions` (4n, their rotations (w, x, y, z)), `held_objects` (n,
-      1.0 where held), `obstacle_constraints` (the whole-body
+      `object_quaternions` (4n, their rotations (w, x, y, z)),
+      `held_objects` (n, 1.0 where held), `obstacle_constraints` (the whole-body
       `ClearanceConstraints`), `body_poses`, `query_object`, and with
       marker capture `camera.rgb_image`.
 

@@ -19,8 +19,8 @@ from drake_imitation.core.capture.tracking import (
 )
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.rotations import (
-    matrix_to_quaternion,
     geodesic_angle,
+    matrix_to_quaternion,
 )
 from drake_imitation.errors import ImitationError
 from drake_imitation.systems.camera import true_marker_poses

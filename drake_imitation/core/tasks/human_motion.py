@@ -6,11 +6,12 @@ reach from its rest to a side grasp (the hand's approach axis horizontal,
 pointing away from the person, its x axis up), held so while it works (the
 cup upright, turning only about the vertical to face away from the
 person), and back to rest on the return. A wiping hand holds the sponge
-flat on the board the same way (the approach axis into the board). Each segment is a minimum-jerk motion whose
-phase is warped by a random power (non-uniform speed), long moves bow
-sideways by a random amount (a hand never moves in straight lines), and the
-segment durations vary, so no two demonstrations share a time axis. Pure
-numpy; everything random comes from the caller's generator.
+flat on the board the same way (the approach axis into the board).
+
+Each segment is a minimum-jerk motion whose phase is warped by a random
+power (non-uniform speed), long moves bow sideways by a random amount (a
+hand never moves in straight lines), and the segment durations vary, so no
+two demonstrations share a time axis. Pure numpy; everything random comes from the caller's generator.
 """
 
 import dataclasses
