@@ -11,7 +11,8 @@ flat on the board the same way (the approach axis into the board).
 Each segment is a minimum-jerk motion whose phase is warped by a random
 power (non-uniform speed), long moves bow sideways by a random amount (a
 hand never moves in straight lines), and the segment durations vary, so no
-two demonstrations share a time axis. Pure numpy; everything random comes from the caller's generator.
+two demonstrations share a time axis. Pure numpy; everything random comes
+from the caller's generator.
 """
 
 import dataclasses
