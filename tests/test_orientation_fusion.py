@@ -50,9 +50,11 @@ def model_with(orientations, duration=2.0):
     )
 
 
-def rotation_step(policy, R_WE, object_rotation=np.eye(3), m=3):
+def rotation_step(policy, R_WE, object_rotation=None, m=3):
     """One step of a wrist whose 3 joints turn the end effector about the
     world axes (J_w = I) and do not move it (J = 0)."""
+    if object_rotation is None:
+        object_rotation = np.eye(3)
     q_next, _, _ = policy.step(
         1.0,
         np.zeros(m),
