@@ -290,6 +290,8 @@ def _print_metrics(metrics, out):
         "planning_failure",
         "placement_error_m",
         "tilt_deg",
+        "held_tilt_deg",
+        "sponge_angle_deg",
         "grasps",
         "drops",
         "coverage",

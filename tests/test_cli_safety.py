@@ -474,9 +474,9 @@ SCENARIO_CASES = {
         [(REPRODUCTION, REPRODUCTION + "  rest_variance: -1\n")],
         ["reproduction.rest_variance", "outside its range"],
     ),
-    "grasp_stiffness_nan": (
-        [("learning:\n", "grasp:\n  stiffness: .nan\nlearning:\n")],
-        ["grasp.stiffness", "finite"],
+    "grasp_break_distance_nan": (
+        [("learning:\n", "grasp:\n  break_distance: .nan\nlearning:\n")],
+        ["grasp.break_distance", "finite"],
     ),
     "object_that_is_not_a_model": (
         [("package://drake_imitation/cup.sdf", "/etc/passwd")],

@@ -326,7 +326,7 @@ def execute_path(scenario, path, *, extra_time=None):
         config.extra_time if extra_time is None else extra_time
     )
     start = time.perf_counter()
-    advance(simulator, sim_s, "baseline execution")
+    advance(station, simulator, sim_s, "baseline execution")
     return {
         "station": station,
         "context": simulator.get_context(),

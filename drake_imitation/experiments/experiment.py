@@ -139,7 +139,7 @@ def run_reproduction(
         model.duration + config.extra_time if duration is None else (duration)
     )
     start = time.perf_counter()
-    advance(simulator, sim_s, "reproduction")
+    advance(station, simulator, sim_s, "reproduction")
     wall_s = time.perf_counter() - start
     if station.visualizer is not None:
         station.visualizer.StopRecording()

@@ -121,8 +121,8 @@ def _pick_and_place_reason(scenario, run, metrics):
         )
     if metrics.get("drops", 0):
         return (
-            f"the {carried} was dropped (pulled more than "
-            f"{scenario.grasp.break_distance * 100:.0f} cm from the hand)"
+            f"the {carried} was dropped (pushed more than "
+            f"{scenario.grasp.break_distance * 100:.0f} cm out of the grip)"
         )
     if not metrics.get("released", True):
         return f"the {carried} was never released"

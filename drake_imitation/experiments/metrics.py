@@ -4,7 +4,11 @@ to the demonstrations, and the marker capture's accuracy (the names of
 
 import numpy as np
 
-from drake_imitation.core.tasks.whiteboard import in_contact, swept_mask
+from drake_imitation.core.tasks.whiteboard import (
+    NORMAL,
+    in_contact,
+    swept_mask,
+)
 from drake_imitation.station.validation import reproduced_board
 
 
@@ -21,11 +25,7 @@ def placement_metrics(scenario, run):
     cup = X_WC.translation()
     error = float(np.linalg.norm(cup[:2] - goal[:2]))
     height_error = float(abs(cup[2] - goal[2] - demo.place_height))
-    tilt = float(
-        np.degrees(
-            np.arccos(np.clip(X_WC.rotation().matrix()[2, 2], -1.0, 1.0))
-        )
-    )
+    tilt = float(_angle_deg(X_WC.rotation().matrix()[2, 2]))
     grasp_context = station.grasp.GetMyContextFromRoot(context)
     grasps = station.grasp.grasps(grasp_context)
     drops = station.grasp.drops(grasp_context)
@@ -47,6 +47,8 @@ def placement_metrics(scenario, run):
         "placement_error_m": error,
         "placement_height_error_m": height_error,
         "tilt_deg": tilt,
+        "held_tilt_deg": held_tilt_deg(run, demo.carried),
+        "sponge_angle_deg": None,
         "grasps": grasps,
         "drops": drops,
         "released": not held_now,
@@ -66,6 +68,8 @@ def coverage_metrics(scenario, run):
     coverage = float(mask[~blocked].mean())
     metrics = {
         "coverage": coverage,
+        "sponge_angle_deg": sponge_angle_deg(run, board, task),
+        "held_tilt_deg": None,
         "contact_fraction": float(contact.mean()),
         "board_width_m": board.width,
         "board_height_m": board.height,
@@ -77,6 +81,36 @@ def coverage_metrics(scenario, run):
     metrics["success"] = bool(success)
     run["coverage"] = (board, mask, u, v, contact, blocked)
     return metrics
+
+
+def _angle_deg(cosine):
+    return np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+
+
+def held_tilt_deg(run, carried):
+    """The carried object's largest tilt while held, degrees: the angle of
+    its body z axis from world z, over the recorded poses (the station's
+    `FramePoseRecorder`) where the grasp held it; None if never held."""
+    station = run["station"]
+    _, poses, held = station.poses.samples(run["context"])
+    holding = held[:, station.object_names.index(carried)] > 0.5
+    if not holding.any():
+        return None
+    return float(_angle_deg(poses[carried][holding, 2, 2]).max())
+
+
+def sponge_angle_deg(run, board, task):
+    """The largest angle, while the sponge touches the board, between the
+    end effector's +z axis (the tool's approach direction) and the
+    direction into the board (-NORMAL), degrees; None without contact."""
+    _, poses, _ = run["station"].poses.samples(run["context"])
+    X = poses["end_effector"]
+    contact = in_contact(
+        board, X[:, :3, 3], task.sponge_radius, task.contact_tolerance
+    )
+    if not contact.any():
+        return None
+    return float(_angle_deg(X[contact, :3, 2] @ -NORMAL).max())
 
 
 def obstacle_cells(board, obstacles, u, v):

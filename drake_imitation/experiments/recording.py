@@ -4,7 +4,7 @@ For each demonstration the objects (or the board) are placed at random
 within the scenario's ranges, the person plans a hand motion (`human_motion`:
 a pick-and-place or a zig-zag wipe), finds
 joint angles for it (`inverse_kinematics`), and performs it in the
-simulated world, where the grasp latch makes the cup follow the hand. The
+simulated world, where the grasp's weld makes the cup follow the hand. The
 recorder captures what happened at the capture rate.
 """
 
@@ -41,10 +41,12 @@ def sample_placements(rng, placements):
     }
 
 
-def advance(simulator, t, what):
-    """`simulator.AdvanceTo(t)`, a solver failure made a SimulationError."""
+def advance(station, simulator, t, what):
+    """`station.advance(simulator, t)` (`simulator.AdvanceTo(t)` with the
+    grasp welds kept in line with the latch), a solver failure made a
+    SimulationError. Every simulation of a station goes through it."""
     try:
-        simulator.AdvanceTo(t)
+        station.advance(simulator, t)
     except RuntimeError as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise SimulationError(
@@ -153,7 +155,10 @@ def record_demonstrations(scenario, *, captures=None):
         simulator.Initialize()
         start = time.perf_counter()
         advance(
-            simulator, motion.time[-1] + _SETTLE, f"demonstration {len(out)}"
+            station,
+            simulator,
+            motion.time[-1] + _SETTLE,
+            f"demonstration {len(out)}",
         )
         context = simulator.get_context()
         if not markers:

@@ -318,14 +318,10 @@ class GraspConfig:
     # The object is grasped when the gripper closes with the object's
     # origin within this distance of the end effector, metres.
     reach: float = 0.03
-    # The grasp breaks (the object is dropped) beyond this distance, m.
+    # The grasp breaks (the object is dropped) when the object is found
+    # this far from where the grip holds it (the grip is a weld: only a
+    # collision pushing it apart moves it), m.
     break_distance: float = 0.06
-    # Stiffness and damping of the holding spring: N/m, N s/m.
-    stiffness: float = 2000.0
-    damping: float = 40.0
-    # Rotational stiffness and damping: N m/rad, N m s/rad.
-    rotational_stiffness: float = 2.0
-    rotational_damping: float = 0.05
 
 
 @dataclasses.dataclass

@@ -3,16 +3,20 @@ scenario.
 
 Plant (discrete, with contact) + SceneGraph + the static scene from model
 directives + one arm under joint-level position control + the related
-objects + the grasp latch + the obstacle-constraint source + the recorder
-and the clearance monitor, the marker capture when filmed, and Meshcat when
-asked. No commander: the station exports its ports, and `wiring` connects
-the relation controller, the plan follower or the simulated person to
-them (manipulation's `MakeHardwareStation` and Drake's hardware_sim work
-the same way). The arm's kinematics come from a separate controller plant
-holding only the arm, the usual Drake pattern.
+objects + the grasp latch and its welds + the obstacle-constraint source +
+the recorders and the clearance monitor, the marker capture when filmed,
+and Meshcat when asked. No commander: the station exports its ports, and
+`wiring` connects the relation controller, the plan follower or the
+simulated person to them (manipulation's `MakeHardwareStation` and
+Drake's hardware_sim work the same way). The arm's kinematics come from a
+separate controller plant holding only the arm, the usual Drake pattern.
+
+A station is simulated with `Station.advance`, which keeps the plant's
+grasp welds in line with the grasp latch (`grasp.GraspLatch.apply`).
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.geometry import (
@@ -49,10 +53,13 @@ from drake_imitation.station.srdf import disabled_pairs, filter_pairs
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.contact_monitor import ContactMonitor
-from drake_imitation.systems.grasp import GraspLatch
+from drake_imitation.systems.grasp import GraspLatch, add_grasp_welds
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.plant_kinematics import PlantKinematics
-from drake_imitation.systems.recorder import DemonstrationRecorder
+from drake_imitation.systems.recorder import (
+    DemonstrationRecorder,
+    FramePoseRecorder,
+)
 
 
 @dataclasses.dataclass
@@ -68,8 +75,11 @@ class Station:
         object_names: Relation names, in `object_positions` order.
         object_bodies: Body of each object, same order.
         arm_name: The arm's name in the port names (`field`).
-        grasp: The `GraspLatch`.
+        grasp: The `GraspLatch` (with the plant's grasp welds).
         recorder: The `DemonstrationRecorder`.
+        poses: The `FramePoseRecorder` of the end effector (frame
+            "end_effector") and the objects (by name), at the recorder's
+            rate.
         obstacle_source: The `ObstacleConstraintSource`.
         clearance: The `ClearanceMonitor`.
         contacts: The `ContactMonitor` (the arm against the static scene
@@ -90,11 +100,28 @@ class Station:
     arm_name: str
     grasp: GraspLatch
     recorder: DemonstrationRecorder
+    poses: FramePoseRecorder
     obstacle_source: ObstacleConstraintSource
     clearance: ClearanceMonitor
     contacts: ContactMonitor
     visualizer: object = None
     marker_capture: object = None
+
+    def advance(self, simulator, t):
+        """`simulator.AdvanceTo(t)` of a diagram holding this station, in
+        steps of the grasp latch's update period, with the plant's grasp
+        welds brought in line with the latch (`GraspLatch.apply`) before
+        each step: the one way to simulate a station, or a grasp would
+        never hold (and a new Context's welds start active)."""
+        period = self.grasp.update_period
+        context = simulator.get_mutable_context()
+        while True:
+            now = context.get_time()
+            self.grasp.apply(context)
+            if now >= t:
+                return
+            k = math.floor(now / period + 1e-6) + 1
+            simulator.AdvanceTo(min(t, k * period))
 
 
 def object_marker_compounds(capture, object_names, first_id=12):
@@ -271,6 +298,9 @@ def build_station(
             add_board(plant, board),
             add_sponge(plant, tool, scenario.whiteboard.sponge_radius),
         )
+    welds = add_grasp_welds(
+        plant, tool.body(), list(zip(bodies, graspable, strict=True))
+    )
     marker_set = mounts = None
     if capture is not None:
         from drake_imitation.systems.camera import add_markers_to_plant
@@ -321,12 +351,9 @@ def build_station(
         GraspLatch(
             tool.body().index(),
             tool.GetFixedPoseInBodyFrame(),
-            [
-                (b.index(), b.default_mass(), g)
-                for b, g in zip(bodies, graspable, strict=True)
-            ],
+            [(b.index(), g) for b, g in zip(bodies, graspable, strict=True)],
             scenario.grasp,
-            plant.gravity_field().gravity_vector(),
+            welds=welds,
         ),
     )
     object_positions = add_object_positions(
@@ -363,6 +390,24 @@ def build_station(
     recorder = builder.AddNamedSystem(
         "recorder", DemonstrationRecorder(kinematics, names, record_rate)
     )
+    poses = builder.AddNamedSystem(
+        "frame_poses",
+        FramePoseRecorder(
+            [
+                (
+                    "end_effector",
+                    tool.body().index(),
+                    tool.GetFixedPoseInBodyFrame(),
+                )
+            ]
+            + [
+                (n, b.index(), RigidTransform())
+                for n, b in zip(names, bodies, strict=True)
+            ],
+            len(names),
+            record_rate,
+        ),
+    )
 
     filmed = None
     if capture is not None:
@@ -396,17 +441,13 @@ def build_station(
         plant.get_body_poses_output_port(), grasp.GetInputPort("body_poses")
     )
     connect(
-        plant.get_body_spatial_velocities_output_port(),
-        grasp.GetInputPort("body_spatial_velocities"),
+        plant.get_body_poses_output_port(), poses.GetInputPort("body_poses")
     )
-    connect(
-        grasp.GetOutputPort("spatial_forces"),
-        plant.get_applied_spatial_force_input_port(),
-    )
-    connect(
-        grasp.GetOutputPort("held_objects"),
+    for port in (
         obstacle_source.GetInputPort("held_objects"),
-    )
+        poses.GetInputPort("held_objects"),
+    ):
+        connect(grasp.GetOutputPort("held_objects"), port)
     recorders = [recorder] + ([filmed.recorder] if filmed else [])
     for system in recorders:  # the ground truth of both
         connect(demux.get_output_port(0), system.GetInputPort("arm_positions"))
@@ -456,6 +497,7 @@ def build_station(
         object_bodies=bodies,
         grasp=grasp,
         recorder=recorder,
+        poses=poses,
         obstacle_source=obstacle_source,
         clearance=clearance,
         contacts=contacts,

@@ -119,12 +119,6 @@ def validate_scenario(scenario, where):
         _check_vector(p, where, f"reproduction.placements.{name}")
     _validate_obstacles(scenario, where)
     _validate_planner(scenario.reproduction, where)
-    if scenario.grasp.break_distance <= scenario.grasp.reach:
-        raise ScenarioError(
-            f"{where}: grasp.break_distance: {scenario.grasp.break_distance}"
-            f" must exceed grasp.reach ({scenario.grasp.reach}), or every "
-            f"grasp breaks at once"
-        )
     return scenario
 
 

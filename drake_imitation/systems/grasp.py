@@ -1,27 +1,121 @@
-"""When the gripper holds an object, as a Drake system.
+"""When the gripper holds an object, as a Drake system, and the weld that
+holds it.
 
 The grasp rule: an object is grasped when the gripper command closes
 (crosses 0.5 upwards) while the object's origin is within `reach` of the end
 effector; it is held while the command stays closed; it is released when
-the command opens, and dropped if it is ever pulled more than
-`break_distance` away. A held object is pulled onto the end effector by a
-stiff spring-damper, with the object's weight carried and the reaction
-acting on the hand, like a firm grip of fingers that are not simulated
-themselves. The grip keeps the object's orientation as it was when grasped,
-as a person keeps a cup upright whatever the wrist does (the arms' wrists
-are not asked to, since only positions are learned).
+the command opens, and dropped if it is ever found more than
+`break_distance` from where the grip holds it (a weld pushed apart by a
+collision).
+
+A held object is rigidly fixed to the hand, in the pose relative to the
+hand it had when grasped, like a firm grip of fingers that are not
+simulated themselves: it moves and turns with the hand (a tilting wrist
+tilts the cup). The hold is a weld constraint of the plant (SAP): per
+graspable object, a 1 g proxy body without geometry hangs on the hand by a
+locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
+grasp, joins the proxy and the object. At a grasp, the proxy's joint is set
+to the measured hand-to-object pose and the weld activated; at a release or
+a drop it is deactivated. A weld's own poses cannot change after Finalize;
+the proxy's joint can, per Context.
+
+A LeafSystem cannot change the plant's state or parameters from its
+events: `GraspLatch` decides (its discrete state) and `GraspLatch.apply`
+brings a plant Context in line with it, called by the simulation loop
+between steps (`station.Station.advance`).
 """
+
+import dataclasses
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.math import SpatialForce, SpatialVelocity
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import QuaternionFloatingJoint, SpatialInertia
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-# Discrete state layout.
-_HELD, _GRASPS, _DROPS, _PREVIOUS, _QUAT = 0, 1, 2, 3, slice(4, 8)
+# Discrete state layout: the held object (-1: none), the counts, the
+# command at the previous update, and the grip's hand-to-object pose
+# X_HO (position, quaternion wxyz) of the held object.
+_HELD, _GRASPS, _DROPS, _PREVIOUS = 0, 1, 2, 3
+_POSITION, _QUAT = slice(4, 7), slice(7, 11)
+
+#: Mass (kg) and radius (m, of the solid sphere's inertia) of a proxy.
+PROXY_MASS, PROXY_RADIUS = 0.001, 0.01
+
+
+@dataclasses.dataclass
+class GraspWelds:
+    """The plant elements of the grip (see `add_grasp_welds`).
+
+    Attributes:
+        plant: The MultibodyPlant.
+        hand: The hand body.
+        objects: The object bodies, in the latch's order.
+        joints: Per object, the proxy's locked `QuaternionFloatingJoint` on
+            the hand, or None for an object that cannot be grasped.
+        welds: Per object, the ConstraintId of the weld proxy <-> object,
+            or None.
+    """
+
+    plant: object
+    hand: object
+    objects: list
+    joints: list
+    welds: list
+
+
+def add_grasp_welds(plant, hand, objects):
+    """Adds the grip's proxies and weld constraints to a plant (before
+    Finalize; the plant must use the SAP contact solver).
+
+    The proxies are in one model instance, "grasp_proxies", without gravity
+    (the arm's is compensated ideally, and a proxy is part of the hand).
+
+    Args:
+        plant: The MultibodyPlant.
+        hand: The Body the end-effector frame is fixed to.
+        objects: list of (Body, graspable bool), in the latch's order.
+
+    Returns:
+        A `GraspWelds`.
+    """
+    instance = None
+    joints, welds = [], []
+    for body, graspable in objects:
+        if not graspable:
+            joints.append(None)
+            welds.append(None)
+            continue
+        if instance is None:
+            instance = plant.AddModelInstance("grasp_proxies")
+            plant.set_gravity_enabled(instance, False)
+        name = f"{plant.GetModelInstanceName(body.model_instance())}"
+        name = f"{name}_{body.name()}"
+        proxy = plant.AddRigidBody(
+            f"{name}_proxy",
+            instance,
+            SpatialInertia.SolidSphereWithMass(PROXY_MASS, PROXY_RADIUS),
+        )
+        joints.append(
+            plant.AddJoint(
+                QuaternionFloatingJoint(
+                    f"{name}_grip", hand.body_frame(), proxy.body_frame()
+                )
+            )
+        )
+        welds.append(
+            plant.AddWeldConstraint(
+                proxy, RigidTransform(), body, RigidTransform()
+            )
+        )
+    return GraspWelds(
+        plant=plant,
+        hand=hand,
+        objects=[b for b, _ in objects],
+        joints=joints,
+        welds=welds,
+    )
 
 
 class GraspLatch(LeafSystem):
@@ -32,55 +126,45 @@ class GraspLatch(LeafSystem):
         name: GraspLatch
         input_ports:
         - body_poses
-        - body_spatial_velocities
         - gripper_command
         output_ports:
-        - spatial_forces
         - held_objects
 
     `held_objects` has one entry per object (in the given order), 1.0 for
     the object held. The state counts grasps and drops (see `grasps`,
-    `drops`).
+    `drops`) and keeps the grip's hand-to-object pose.
 
     Args:
         hand_body: BodyIndex of the body the end-effector frame is fixed to.
         X_HT: RigidTransform of the end-effector frame in that body.
-        objects: list of (BodyIndex, mass in kg, graspable bool), in the
-            order of the relations.
+        objects: list of (BodyIndex, graspable bool), in the order of the
+            relations.
         config: a `scenario.GraspConfig`.
-        gravity: (3,) gravity vector, m/s^2 (the held object's weight is
-            carried by the grip).
         update_period: seconds between evaluations of the grasp rule.
+        welds: The `GraspWelds` that `apply` sets (None: a latch alone,
+            that only decides).
     """
 
     def __init__(
-        self, hand_body, X_HT, objects, config, gravity, update_period=0.005
+        self, hand_body, X_HT, objects, config, update_period=0.005, welds=None
     ):
         LeafSystem.__init__(self)
         self._hand = hand_body
         self._X_HT = X_HT
         self._objects = list(objects)
         self._config = config
-        self._gravity = np.asarray(gravity, dtype=float)
-        self._grasped = (None, None)  # (state quaternion, its R_WC)
+        self._welds = welds
+        self.update_period = float(update_period)
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
         )
-        self._velocities = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()])
-        )
         self._command = self.DeclareVectorInputPort("gripper_command", 1)
-        initial = np.zeros(8)
+        initial = np.zeros(11)
         initial[_HELD] = -1.0
         initial[_QUAT] = [1.0, 0.0, 0.0, 0.0]
         self._state = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(
             update_period, 0.0, self._Update
-        )
-        self.DeclareAbstractOutputPort(
-            "spatial_forces",
-            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._CalcForces,
         )
         self.DeclareVectorOutputPort(
             "held_objects",
@@ -96,24 +180,20 @@ class GraspLatch(LeafSystem):
         x = context.get_discrete_state(self._state).get_value().copy()
         poses = self._poses.Eval(context)
         closed = self._command.Eval(context)[0] >= 0.5
-        X_WT = self._tool_pose(poses)
         held = int(x[_HELD])
         if held >= 0:
-            body = self._objects[held][0]
-            gap = np.linalg.norm(
-                poses[int(body)].translation() - X_WT.translation()
-            )
             if not closed:
                 held = -1
-            elif gap > self._config.break_distance:
+            elif _offset(x, poses, self._hand, self._objects[held][0]) > (
+                self._config.break_distance
+            ):
                 held = -1
                 x[_DROPS] += 1
         elif closed and x[_PREVIOUS] < 0.5:
+            p_WT = self._tool_pose(poses).translation()
             best = None
-            for i, (body, _, graspable) in enumerate(self._objects):
-                gap = np.linalg.norm(
-                    poses[int(body)].translation() - X_WT.translation()
-                )
+            for i, (body, graspable) in enumerate(self._objects):
+                gap = np.linalg.norm(poses[int(body)].translation() - p_WT)
                 if (
                     graspable
                     and gap <= self._config.reach
@@ -123,77 +203,31 @@ class GraspLatch(LeafSystem):
             if best is not None:
                 held = best[0]
                 x[_GRASPS] += 1
-                x[_QUAT] = (
-                    poses[int(self._objects[held][0])]
-                    .rotation()
-                    .ToQuaternion()
-                    .wxyz()
-                )
+                _set_grip(x, poses, self._hand, self._objects[held][0])
         x[_HELD] = held
         x[_PREVIOUS] = 1.0 if closed else 0.0
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)
 
     def _CalcHeld(self, context, output):
         flags = np.zeros(len(self._objects))
-        held = int(context.get_discrete_state(self._state).get_value()[_HELD])
+        held = self.held(context)
         if held >= 0:
             flags[held] = 1.0
         output.SetFromVector(flags)
 
-    def _CalcForces(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
-        held = int(x[_HELD])
-        if held < 0:
-            output.set_value([])
-            return
-        body, mass, _ = self._objects[held]
-        c = self._config
-        poses = self._poses.Eval(context)
-        velocities = self._velocities.Eval(context)
-        X_WH = poses[int(self._hand)]
-        X_WT = X_WH @ self._X_HT
-        X_WC = poses[int(body)]
-        V_WH, V_WC = velocities[int(self._hand)], velocities[int(body)]
-        p_WT, p_WC = X_WT.translation(), X_WC.translation()
-        # The tool point's velocity: the hand's, shifted to it (this runs at
-        # every plant step while holding; np.cross costs ~30 us here).
-        v_WT = V_WH.Shift(p_WT - X_WH.translation()).translational()
-        force = (
-            c.stiffness * (p_WT - p_WC)
-            + c.damping * (v_WT - V_WC.translational())
-            - mass * self._gravity
-        )
-        error = self._grasped_rotation(x[_QUAT]) @ X_WC.rotation().inverse()
-        angle_axis = error.ToAngleAxis()
-        torque = (
-            c.rotational_stiffness * angle_axis.angle() * angle_axis.axis()
-            - c.rotational_damping * V_WC.rotational()
-        )
-        on_object = ExternallyAppliedSpatialForce()
-        on_object.body_index = body
-        on_object.p_BoBq_B = np.zeros(3)
-        on_object.F_Bq_W = SpatialForce(torque, force)
-        on_hand = ExternallyAppliedSpatialForce()
-        on_hand.body_index = self._hand
-        on_hand.p_BoBq_B = X_WH.inverse() @ p_WC
-        on_hand.F_Bq_W = SpatialForce(-torque, -force)
-        output.set_value([on_object, on_hand])
+    def held(self, context):
+        """Index of the object held in this system's `context`, -1: none."""
+        return int(context.get_discrete_state(self._state).get_value()[_HELD])
 
-    def _grasped_rotation(self, wxyz):
-        """R_WC the object had when grasped, from the state's quaternion
-        (kept for the last one: it changes only at a grasp)."""
-        key = tuple(wxyz)
-        if self._grasped[0] != key:
-            self._grasped = (
-                key,
-                RotationMatrix(Quaternion(wxyz / np.linalg.norm(wxyz))),
-            )
-        return self._grasped[1]
+    def grip_pose(self, context):
+        """The hand-to-object pose X_HO the grip holds (or last held)."""
+        return _grip(context.get_discrete_state(self._state).get_value())
 
     def set_held(self, context, index):
         """Makes object `index` the held one in `context` (-1: none), as
-        if it had been grasped there: to start a run, a test or a benchmark
-        mid-carry. Counts no grasp.
+        if it had been grasped there, in its pose relative to the hand in
+        `body_poses` now: to start a run, a test or a benchmark mid-carry.
+        Counts no grasp. In a simulated diagram, `apply` then welds it.
 
         Raises:
             IndexError: for an index that is not an object's or -1.
@@ -203,12 +237,75 @@ class GraspLatch(LeafSystem):
                 f"object {index} of {len(self._objects)} (or -1 for none)"
             )
         state = context.get_mutable_discrete_state(self._state)
-        state.SetAtIndex(_HELD, float(index))
+        x = state.get_value().copy()
+        x[_HELD] = float(index)
+        if index >= 0:
+            poses = self._poses.Eval(context)
+            _set_grip(x, poses, self._hand, self._objects[index][0])
+        state.SetFromVector(x)
 
     def grasps(self, context):
         """Number of grasps so far in this system's `context`."""
         return int(context.get_discrete_state(self._state).get_value()[_GRASPS])
 
     def drops(self, context):
-        """Number of times a held object was pulled out of the grip."""
+        """Number of times a held object was found out of the grip."""
         return int(context.get_discrete_state(self._state).get_value()[_DROPS])
+
+    def apply(self, root_context):
+        """Brings the plant in `root_context` in line with the latch there:
+        the held object's weld active, with the proxy at the object's pose
+        relative to the hand measured now (also kept as the latch's grip
+        pose), every other weld inactive, the proxies' joints locked.
+
+        Call it between simulation steps (the latch decides at its update
+        events, the plant follows at the next call); `station.Station.
+        advance` does, every `update_period`.
+
+        Raises:
+            RuntimeError: for a latch built without `welds`.
+        """
+        w = self._welds
+        if w is None:
+            raise RuntimeError("this GraspLatch was built without welds")
+        plant = w.plant
+        plant_context = plant.GetMyMutableContextFromRoot(root_context)
+        context = self.GetMyMutableContextFromRoot(root_context)
+        held = self.held(context)
+        for i, (joint, weld) in enumerate(zip(w.joints, w.welds, strict=True)):
+            if joint is None:
+                continue
+            if not joint.is_locked(plant_context):
+                joint.Lock(plant_context)
+            active = plant.GetConstraintActiveStatus(plant_context, weld)
+            if i == held and not active:
+                X_WH = plant.EvalBodyPoseInWorld(plant_context, w.hand)
+                X_WO = plant.EvalBodyPoseInWorld(plant_context, w.objects[i])
+                X_HO = X_WH.InvertAndCompose(X_WO)
+                joint.SetPose(plant_context, X_HO)
+                state = context.get_mutable_discrete_state(self._state)
+                x = state.get_value().copy()
+                x[_POSITION] = X_HO.translation()
+                x[_QUAT] = X_HO.rotation().ToQuaternion().wxyz()
+                state.SetFromVector(x)
+                plant.SetConstraintActiveStatus(plant_context, weld, True)
+            elif i != held and active:
+                plant.SetConstraintActiveStatus(plant_context, weld, False)
+
+
+def _grip(x):
+    q = x[_QUAT]
+    return RigidTransform(Quaternion(q / np.linalg.norm(q)), x[_POSITION])
+
+
+def _set_grip(x, poses, hand, body):
+    """Writes the pose of `body` relative to `hand` into the state `x`."""
+    X_HO = poses[int(hand)].InvertAndCompose(poses[int(body)])
+    x[_POSITION] = X_HO.translation()
+    x[_QUAT] = X_HO.rotation().ToQuaternion().wxyz()
+
+
+def _offset(x, poses, hand, body):
+    """Distance of the object's origin from where the grip holds it, m."""
+    p_WG = (poses[int(hand)] @ _grip(x)).translation()
+    return float(np.linalg.norm(poses[int(body)].translation() - p_WG))

@@ -1,6 +1,9 @@
-"""Capture of demonstrations from the simulated world (ground truth)."""
+"""Capture of demonstrations from the simulated world (ground truth), and
+of the frames' orientations the metrics need."""
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.core.demonstration import Demonstration
@@ -65,4 +68,66 @@ class DemonstrationRecorder(LeafSystem):
             objects={n: objects[:, i] for i, n in enumerate(self._names)},
             joints=np.array(q),
             gripper=np.clip(grip, 0.0, 1.0),
+        )
+
+
+class FramePoseRecorder(LeafSystem):
+    """Samples the world poses of named frames and what the gripper holds.
+
+    The orientations the `DemonstrationRecorder`'s positions leave out: of
+    the end effector (the tool's approach direction) and the objects (a
+    carried cup's tilt), for the metrics.
+
+    .. pydrake_system::
+
+        name: FramePoseRecorder
+        input_ports:
+        - body_poses
+        - held_objects
+
+    Args:
+        frames: list of (name, BodyIndex, X_BF: the frame's RigidTransform
+            in that body).
+        num_objects: Size of `held_objects`.
+        rate: samples per second.
+    """
+
+    def __init__(self, frames, num_objects, rate):
+        LeafSystem.__init__(self)
+        self._frames = [(n, int(b), X) for n, b, X in frames]
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
+        self._held = self.DeclareVectorInputPort("held_objects", num_objects)
+        self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
+        self._samples = ContextLog(self, "frame poses")  # per Context
+
+    def _Sample(self, context):
+        poses = self._poses.Eval(context)
+        self._samples.get(context).append(
+            (
+                context.get_time(),
+                [(poses[b] @ X).GetAsMatrix4() for _, b, X in self._frames],
+                self._held.Eval(context).copy(),
+            )
+        )
+
+    def samples(self, context):
+        """(time (T,), mapping name -> (T, 4, 4) world poses, held (T, n))
+        of the samples so far in `context` (the recorder's or its
+        diagram's)."""
+        samples = self._samples.get(self.GetMyContextFromRoot(context))
+        if not samples:
+            n = self._held.size()
+            return (
+                np.zeros(0),
+                {name: np.zeros((0, 4, 4)) for name, _, _ in self._frames},
+                np.zeros((0, n)),
+            )
+        t, poses, held = zip(*samples, strict=True)
+        poses = np.array(poses)
+        return (
+            np.asarray(t),
+            {name: poses[:, i] for i, (name, _, _) in enumerate(self._frames)},
+            np.array(held),
         )
