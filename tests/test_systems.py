@@ -6,9 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    AddMultibodyPlantSceneGraph,
+    MultibodyPlant,
+)
 from pydrake.multibody.tree import BodyIndex, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -364,25 +367,20 @@ def test_controller_outputs_stay_finite_and_within_limits(kinematics, where):
 # ----------------------------------------------------------- GraspLatch
 
 HAND, CUP, PLATE, PAD = BodyIndex(1), BodyIndex(2), BodyIndex(3), BodyIndex(4)
-MASSES = {CUP: 0.2, PLATE: 0.5, PAD: 1.0}
 X_HT = RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), [0.0, 0.0, -0.08])
 X_WH = RigidTransform(RollPitchYaw(0.3, -0.2, 0.5), [0.3, 0.0, 1.0])
 # Tool point by hand: p_WT = R_WH p_HT + p_WH.
 TOOL = X_WH.rotation().matrix() @ np.array([0.0, 0.0, -0.08]) + [0.3, 0.0, 1.0]
 FAR = np.array([2.0, 2.0, 0.0])
+CUP_TILT = RotationMatrix(RollPitchYaw(0.1, 0.4, -0.7))
 
 
 def make_latch():
     latch = GraspLatch(
         HAND,
         X_HT,
-        [
-            (CUP, MASSES[CUP], True),
-            (PLATE, MASSES[PLATE], True),
-            (PAD, MASSES[PAD], False),
-        ],
+        [(CUP, True), (PLATE, True), (PAD, False)],
         GraspConfig(),
-        GRAVITY,
     )
     return latch, latch.CreateDefaultContext()
 
@@ -394,22 +392,18 @@ def set_world(
     plate=FAR + 1,
     pad=FAR + 2,
     command=0.0,
-    velocities=None,
+    hand=X_WH,
+    cup_rotation=CUP_TILT,
 ):
     poses = [
         RigidTransform(),
-        X_WH,
-        RigidTransform(np.asarray(cup, float)),
+        hand,
+        RigidTransform(cup_rotation, np.asarray(cup, float)),
         RigidTransform(np.asarray(plate, float)),
         RigidTransform(np.asarray(pad, float)),
     ]
-    if velocities is None:
-        velocities = [SpatialVelocity.Zero()] * 5
     latch.GetInputPort("body_poses").FixValue(
         context, AbstractValue.Make(poses)
-    )
-    latch.GetInputPort("body_spatial_velocities").FixValue(
-        context, AbstractValue.Make(velocities)
     )
     latch.GetInputPort("gripper_command").FixValue(context, [command])
 
@@ -423,6 +417,12 @@ def offset(distance, direction=(1.0, 2.0, -0.5)):
     return TOOL + distance * u
 
 
+def assert_same_pose(a, b, atol=1e-12):
+    np.testing.assert_allclose(
+        a.GetAsMatrix4(), b.GetAsMatrix4(), rtol=0, atol=atol
+    )
+
+
 def test_tool_point_by_hand_matches_rigid_transform():
     np.testing.assert_allclose((X_WH @ X_HT).translation(), TOOL, atol=1e-15)
 
@@ -431,23 +431,32 @@ def test_latch_starts_open():
     latch, context = make_latch()
     set_world(latch, context, cup=TOOL)
     np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
+    assert latch.held(context) == -1
     assert latch.grasps(context) == 0 and latch.drops(context) == 0
-    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
+    # Only the grasp rule's ports: no force output any more.
+    assert [
+        latch.get_output_port(i).get_name()
+        for i in range(latch.num_output_ports())
+    ] == ["held_objects"]
 
 
-def test_latch_set_held_starts_mid_carry():
+def test_latch_set_held_starts_mid_carry_in_the_present_pose():
     latch, context = make_latch()
-    set_world(latch, context, cup=TOOL)
+    set_world(latch, context, plate=offset(0.2))
     latch.set_held(context, 1)
     np.testing.assert_array_equal(held(latch, context), [0, 1, 0])
     assert latch.grasps(context) == 0
+    assert_same_pose(
+        latch.grip_pose(context),
+        X_WH.inverse() @ RigidTransform(offset(0.2)),
+    )
     latch.set_held(context, -1)
     np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
     with pytest.raises(IndexError, match="object 3 of 3"):
         latch.set_held(context, 3)
 
 
-def test_closing_within_reach_grasps():
+def test_closing_within_reach_grasps_in_the_measured_pose():
     latch, context = make_latch()
     set_world(latch, context, cup=offset(0.025), command=0.0)
     apply_periodic_update(latch, context)
@@ -456,6 +465,9 @@ def test_closing_within_reach_grasps():
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
     assert latch.grasps(context) == 1
+    # The grip holds the cup where it was, turned as it was, in the hand.
+    X_WC = RigidTransform(CUP_TILT, offset(0.025))
+    assert_same_pose(latch.grip_pose(context), X_WH.inverse() @ X_WC)
 
 
 def test_closing_beyond_reach_does_not_grasp():
@@ -464,7 +476,6 @@ def test_closing_beyond_reach_does_not_grasp():
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
     assert latch.grasps(context) == 0
-    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
 
 
 def test_closest_graspable_object_is_grasped():
@@ -500,9 +511,9 @@ def test_grasp_needs_the_command_to_close():
     assert latch.grasps(context) == 1
 
 
-def grasped_latch():
+def grasped_latch(cup=TOOL):
     latch, context = make_latch()
-    set_world(latch, context, cup=TOOL, command=1.0)
+    set_world(latch, context, cup=cup, command=1.0)
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
     return latch, context
@@ -514,76 +525,194 @@ def test_opening_releases():
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
     assert latch.grasps(context) == 1 and latch.drops(context) == 0
-    assert latch.GetOutputPort("spatial_forces").Eval(context) == []
 
 
-def test_pulled_beyond_break_distance_is_a_drop():
-    latch, context = grasped_latch()
-    # Between reach (0.03) and break_distance (0.06): still held.
-    set_world(latch, context, cup=offset(0.05), command=1.0)
+def test_an_object_moving_with_the_hand_stays_held_wherever_the_hand_goes():
+    latch, context = grasped_latch(cup=offset(0.028))
+    X_HC = X_WH.inverse() @ RigidTransform(CUP_TILT, offset(0.028))
+    # The hand lifts 0.4 m and turns 90 deg; the cup turns with it.
+    hand = RigidTransform([0.1, 0.2, 0.4]) @ X_WH
+    hand = RigidTransform(
+        RotationMatrix.MakeXRotation(np.pi / 2) @ hand.rotation(),
+        hand.translation(),
+    )
+    X_WC = hand @ X_HC
+    for _ in range(3):
+        set_world(
+            latch,
+            context,
+            cup=X_WC.translation(),
+            cup_rotation=X_WC.rotation(),
+            hand=hand,
+            command=1.0,
+        )
+        apply_periodic_update(latch, context)
+    np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
+    assert latch.drops(context) == 0
+
+
+def test_pushed_beyond_break_distance_from_the_grip_is_a_drop():
+    latch, context = grasped_latch(cup=offset(0.02))
+    p_WG = offset(0.02)  # where the grip holds the cup (the hand is still)
+    # 0.05 from the grip (0.07 from the tool point): still held.
+    set_world(latch, context, cup=p_WG + [0.0, 0.05, 0.0], command=1.0)
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [1, 0, 0])
-    set_world(latch, context, cup=offset(0.07), command=1.0)
+    # 0.065 from the grip (break_distance 0.06): dropped.
+    set_world(latch, context, cup=p_WG + [0.0, 0.0, -0.065], command=1.0)
     apply_periodic_update(latch, context)
     np.testing.assert_array_equal(held(latch, context), [0, 0, 0])
     assert latch.drops(context) == 1 and latch.grasps(context) == 1
 
 
-def test_held_object_at_rest_at_tool_point_has_its_weight_carried():
+def test_a_latch_without_welds_cannot_apply():
     latch, context = grasped_latch()
-    forces = latch.GetOutputPort("spatial_forces").Eval(context)
-    assert len(forces) == 2
-    on_object, on_hand = forces
-    weight = MASSES[CUP] * 9.81
-    assert on_object.body_index == CUP
-    np.testing.assert_allclose(
-        on_object.F_Bq_W.translational(),
-        [0.0, 0.0, weight],
-        rtol=1e-12,
-        atol=1e-12,
-    )
-    np.testing.assert_allclose(
-        on_object.F_Bq_W.rotational(), np.zeros(3), atol=1e-12
-    )
-    np.testing.assert_allclose(on_object.p_BoBq_B, np.zeros(3), atol=1e-15)
-    assert on_hand.body_index == HAND
-    np.testing.assert_allclose(
-        on_hand.F_Bq_W.translational(),
-        [0.0, 0.0, -weight],
-        rtol=1e-12,
-        atol=1e-12,
-    )
-    np.testing.assert_allclose(
-        on_hand.F_Bq_W.rotational(), np.zeros(3), atol=1e-12
-    )
-    # The reaction acts on the hand at the object's position.
-    np.testing.assert_allclose(
-        X_WH.rotation().matrix() @ on_hand.p_BoBq_B + X_WH.translation(),
-        TOOL,
-        atol=1e-12,
-    )
+    with pytest.raises(RuntimeError, match="without welds"):
+        latch.apply(context)
 
 
-def test_held_object_spring_and_damper():
-    latch, context = grasped_latch()
-    config = GraspConfig()
-    cup = offset(0.02)
-    v_cup = np.array([0.1, -0.2, 0.05])
-    velocities = [SpatialVelocity.Zero()] * 5
-    velocities[int(CUP)] = SpatialVelocity(w=np.zeros(3), v=v_cup)
-    set_world(latch, context, cup=cup, command=1.0, velocities=velocities)
-    (on_object, on_hand) = latch.GetOutputPort("spatial_forces").Eval(context)
-    expected = (
-        config.stiffness * (TOOL - cup)
-        - config.damping * v_cup
-        + [0.0, 0.0, MASSES[CUP] * 9.81]
+# A hand on a vertical slider and a revolute joint about x, position
+# controlled, above a free box resting on a table (a body welded to the
+# world: geometry on the world body itself and a locked joint crash SAP).
+BOX_SIZE, BOX_MASS, TABLE_TOP = 0.05, 0.2, 0.5
+X_HAND_TOOL = RigidTransform([0.0, 0.0, -0.01])
+
+
+def hand_and_box():
+    from pydrake.geometry import Box
+    from pydrake.multibody.plant import CoulombFriction, MultibodyPlantConfig
+    from pydrake.multibody.tree import PdControllerGains, PrismaticJoint
+
+    from drake_imitation.systems.grasp import add_grasp_welds
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=0.001, discrete_contact_approximation="sap"
+        ),
+        builder,
     )
-    np.testing.assert_allclose(
-        on_object.F_Bq_W.translational(), expected, rtol=1e-12, atol=1e-12
+    friction = CoulombFriction(0.5, 0.5)
+    table = plant.AddRigidBody(
+        "table", SpatialInertia.SolidBoxWithMass(10.0, 0.6, 0.6, 0.1)
     )
-    np.testing.assert_allclose(
-        on_hand.F_Bq_W.translational(), -expected, rtol=1e-12, atol=1e-12
+    plant.WeldFrames(
+        plant.world_frame(),
+        table.body_frame(),
+        RigidTransform([0.0, 0.0, TABLE_TOP - 0.05]),
     )
+    plant.RegisterCollisionGeometry(
+        table, RigidTransform(), Box(0.6, 0.6, 0.1), "table", friction
+    )
+    box = plant.AddRigidBody(
+        "box",
+        SpatialInertia.SolidBoxWithMass(BOX_MASS, BOX_SIZE, BOX_SIZE, BOX_SIZE),
+    )
+    plant.RegisterCollisionGeometry(
+        box, RigidTransform(), Box(*[BOX_SIZE] * 3), "box", friction
+    )
+    arm = plant.AddModelInstance("hand")
+    slider = plant.AddRigidBody(
+        "slider", arm, SpatialInertia.SolidBoxWithMass(1.0, 0.05, 0.05, 0.05)
+    )
+    hand = plant.AddRigidBody(
+        "hand", arm, SpatialInertia.SolidBoxWithMass(1.0, 0.05, 0.05, 0.05)
+    )
+    lift = plant.AddJoint(
+        PrismaticJoint(
+            "lift", plant.world_frame(), slider.body_frame(), [0, 0, 1]
+        )
+    )
+    turn = plant.AddJoint(
+        RevoluteJoint("turn", slider.body_frame(), hand.body_frame(), [1, 0, 0])
+    )
+    for joint in (lift, turn):
+        actuator = plant.AddJointActuator(joint.name(), joint)
+        actuator.set_controller_gains(PdControllerGains(p=5e3, d=200.0))
+    plant.set_gravity_enabled(arm, False)
+    welds = add_grasp_welds(plant, hand, [(box, True)])
+    plant.Finalize()
+    box_center = TABLE_TOP + BOX_SIZE / 2
+    plant.SetDefaultFloatingBaseBodyPose(
+        box, RigidTransform([0.0, 0.0, box_center])
+    )
+    # The tool point 5 mm above the box's origin: within reach.
+    lift.set_default_translation(box_center + 0.015)
+    latch = builder.AddSystem(
+        GraspLatch(
+            hand.index(),
+            X_HAND_TOOL,
+            [(box.index(), True)],
+            GraspConfig(),
+            welds=welds,
+        )
+    )
+    builder.Connect(
+        plant.get_body_poses_output_port(), latch.GetInputPort("body_poses")
+    )
+    builder.ExportInput(latch.GetInputPort("gripper_command"), "command")
+    builder.ExportInput(plant.get_desired_state_input_port(arm), "desired")
+    diagram = builder.Build()
+    return diagram, plant, latch, hand, box, welds, box_center + 0.015
+
+
+def test_a_welded_grasp_lifts_and_turns_the_box_with_the_hand():
+    from drake_imitation.systems.grasp import advance_with_grip
+
+    diagram, plant, latch, hand, box, welds, z0 = hand_and_box()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    command = diagram.GetInputPort("command")
+    desired = diagram.GetInputPort("desired")
+    simulator = Simulator(diagram, context)
+
+    def drive(t, z, angle, dz=0.0, dangle=0.0, gripper=1.0):
+        command.FixValue(context, [gripper])
+        desired.FixValue(context, [z, angle, dz, dangle])
+        advance_with_grip(simulator, latch, t)
+
+    def X_HB():
+        return plant.EvalBodyPoseInWorld(plant_context, hand).InvertAndCompose(
+            plant.EvalBodyPoseInWorld(plant_context, box)
+        )
+
+    drive(0.1, z0, 0.0, gripper=0.0)
+    (weld,) = [w for w in welds.welds if w is not None]
+    assert not plant.GetConstraintActiveStatus(plant_context, weld)
+    assert latch.held(latch.GetMyContextFromRoot(context)) == -1
+    drive(0.2, z0, 0.0)  # closes: grasped, welded
+    assert latch.held(latch.GetMyContextFromRoot(context)) == 0
+    assert plant.GetConstraintActiveStatus(plant_context, weld)
+    X_HB0 = X_HB()
+    # Lift 0.3 m while turning the hand 60 deg about x, in 1 s (a cosine
+    # ramp), then hold still for 0.2 s.
+    duration, lift, turn = 1.0, 0.3, np.radians(60.0)
+    worst_mm, worst_deg = 0.0, 0.0
+    for t in np.arange(0.21, 1.41, 0.01):
+        s = min(max((t - 0.2) / duration, 0.0), 1.0)
+        ramp = 0.5 - 0.5 * np.cos(np.pi * s)
+        rate = 0.5 * np.pi * np.sin(np.pi * s) / duration if s < 1 else 0.0
+        drive(t, z0 + lift * ramp, turn * ramp, lift * rate, turn * rate)
+        error = X_HB0.InvertAndCompose(X_HB())
+        worst_mm = max(worst_mm, 1e3 * np.linalg.norm(error.translation()))
+        worst_deg = max(
+            worst_deg, np.degrees(error.rotation().ToAngleAxis().angle())
+        )
+    assert worst_mm < 0.1 and worst_deg < 0.1, (worst_mm, worst_deg)
+    X_WB = plant.EvalBodyPoseInWorld(plant_context, box)
+    assert X_WB.translation()[2] - (TABLE_TOP + BOX_SIZE / 2) > 0.29
+    # It turned with the hand: its z axis is 60 deg from the world's.
+    tilt = np.degrees(np.arccos(X_WB.rotation().matrix()[2, 2]))
+    assert tilt == pytest.approx(60.0, abs=0.5)
+    # Opening releases it (the weld off) and it falls onto the table.
+    drive(1.5, z0 + lift, turn, gripper=0.0)
+    assert latch.held(latch.GetMyContextFromRoot(context)) == -1
+    assert not plant.GetConstraintActiveStatus(plant_context, weld)
+    drive(2.0, z0 + lift, turn, gripper=0.0)
+    z = plant.EvalBodyPoseInWorld(plant_context, box).translation()[2]
+    assert z < TABLE_TOP + BOX_SIZE  # back on the table, 0.3 m below
+    latch_context = latch.GetMyContextFromRoot(context)
+    assert latch.grasps(latch_context) == 1 and latch.drops(latch_context) == 0
 
 
 # ------------------------------------------------------ object positions

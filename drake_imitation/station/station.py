@@ -16,7 +16,6 @@ grasp welds in line with the grasp latch (`grasp.GraspLatch.apply`).
 """
 
 import dataclasses
-import math
 
 import numpy as np
 from pydrake.geometry import (
@@ -53,7 +52,11 @@ from drake_imitation.station.srdf import disabled_pairs, filter_pairs
 from drake_imitation.systems.body_positions import add_object_positions
 from drake_imitation.systems.clearance import ClearanceMonitor
 from drake_imitation.systems.contact_monitor import ContactMonitor
-from drake_imitation.systems.grasp import GraspLatch, add_grasp_welds
+from drake_imitation.systems.grasp import (
+    GraspLatch,
+    add_grasp_welds,
+    advance_with_grip,
+)
 from drake_imitation.systems.obstacle_source import ObstacleConstraintSource
 from drake_imitation.systems.plant_kinematics import PlantKinematics
 from drake_imitation.systems.recorder import (
@@ -113,15 +116,7 @@ class Station:
         welds brought in line with the latch (`GraspLatch.apply`) before
         each step: the one way to simulate a station, or a grasp would
         never hold (and a new Context's welds start active)."""
-        period = self.grasp.update_period
-        context = simulator.get_mutable_context()
-        while True:
-            now = context.get_time()
-            self.grasp.apply(context)
-            if now >= t:
-                return
-            k = math.floor(now / period + 1e-6) + 1
-            simulator.AdvanceTo(min(t, k * period))
+        advance_with_grip(simulator, self.grasp, t)
 
 
 def object_marker_compounds(capture, object_names, first_id=12):

@@ -16,16 +16,18 @@ graspable object, a 1 g proxy body without geometry hangs on the hand by a
 locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
 grasp, joins the proxy and the object. At a grasp, the proxy's joint is set
 to the measured hand-to-object pose and the weld activated; at a release or
-a drop it is deactivated. A weld's own poses cannot change after Finalize;
-the proxy's joint can, per Context.
+a drop the weld is deactivated. A weld's own poses cannot change after
+Finalize; the proxy's joint can, per Context.
 
 A LeafSystem cannot change the plant's state or parameters from its
 events: `GraspLatch` decides (its discrete state) and `GraspLatch.apply`
 brings a plant Context in line with it, called by the simulation loop
-between steps (`station.Station.advance`).
+between steps: `advance_with_grip` (which `station.Station.advance`
+calls) does.
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -52,8 +54,9 @@ class GraspWelds:
         plant: The MultibodyPlant.
         hand: The hand body.
         objects: The object bodies, in the latch's order.
-        joints: Per object, the proxy's locked `QuaternionFloatingJoint` on
-            the hand, or None for an object that cannot be grasped.
+        joints: Per object, the proxy's `QuaternionFloatingJoint` on the
+            hand (locked by `GraspLatch.apply`), or None for an object that
+            cannot be grasped.
         welds: Per object, the ConstraintId of the weld proxy <-> object,
             or None.
     """
@@ -256,11 +259,13 @@ class GraspLatch(LeafSystem):
         """Brings the plant in `root_context` in line with the latch there:
         the held object's weld active, with the proxy at the object's pose
         relative to the hand measured now (also kept as the latch's grip
-        pose), every other weld inactive, the proxies' joints locked.
+        pose), every other weld inactive, the proxies' joints locked (a
+        locked joint's dofs leave the dynamics: the arm does not see the
+        proxies' tiny inertias).
 
         Call it between simulation steps (the latch decides at its update
-        events, the plant follows at the next call); `station.Station.
-        advance` does, every `update_period`.
+        events, the plant follows at the next call); `advance_with_grip`
+        does, every `update_period`.
 
         Raises:
             RuntimeError: for a latch built without `welds`.
@@ -291,6 +296,23 @@ class GraspLatch(LeafSystem):
                 plant.SetConstraintActiveStatus(plant_context, weld, True)
             elif i != held and active:
                 plant.SetConstraintActiveStatus(plant_context, weld, False)
+
+
+def advance_with_grip(simulator, latch, t):
+    """`simulator.AdvanceTo(t)` in steps of the latch's update period, with
+    `latch.apply` on the simulator's (root) Context before each step and at
+    the end: the plant's welds follow the latch's decisions within one
+    period (and a new Context's welds, active by default, are switched
+    off before the first step)."""
+    period = latch.update_period
+    context = simulator.get_mutable_context()
+    while True:
+        now = context.get_time()
+        latch.apply(context)
+        if now >= t:
+            return
+        k = math.floor(now / period + 1e-6) + 1
+        simulator.AdvanceTo(min(t, k * period))
 
 
 def _grip(x):
