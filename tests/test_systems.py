@@ -628,6 +628,8 @@ def hand_and_box():
     )
     for joint in (lift, turn):
         actuator = plant.AddJointActuator(joint.name(), joint)
+        # (With p=2e4, d=400 SAP 1.51 fails to converge once the hand rests
+        # exactly on its target, with or without the grasp's proxies.)
         actuator.set_controller_gains(PdControllerGains(p=5e3, d=200.0))
     plant.set_gravity_enabled(arm, False)
     welds = add_grasp_welds(plant, hand, [(box, True)])
