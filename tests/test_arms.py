@@ -55,7 +55,7 @@ def test_the_station_holds_each_real_arm_at_its_command(name):
         context, np.concatenate([target, np.zeros_like(q0)])
     )
     diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    Simulator(diagram, context).AdvanceTo(1.0)
+    station.advance(Simulator(diagram, context), 1.0)
     q = diagram.GetOutputPort("imitator.positions").Eval(context)
     np.testing.assert_allclose(q, target, atol=2e-3)
 
@@ -196,7 +196,7 @@ def test_with_its_srdf_the_same_arm_loads_and_holds_its_pose(tmp_path):
         context, np.concatenate([target, np.zeros(2)])
     )
     diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    Simulator(diagram, context).AdvanceTo(1.0)
+    station.advance(Simulator(diagram, context), 1.0)
     # Without the filter the housing's contact with the base (kilonewtons)
     # would hold the joints; with it they go where they are sent.
     q = diagram.GetOutputPort("imitator.positions").Eval(context)

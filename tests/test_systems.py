@@ -870,6 +870,80 @@ def test_recorder_clips_the_gripper_command(kinematics):
     np.testing.assert_array_equal(demo.gripper, np.ones(4))
 
 
+# ---------------------------------------------------- FramePoseRecorder
+
+
+def test_frame_pose_recorder_samples_frames_and_what_is_held():
+    from drake_imitation.systems.recorder import FramePoseRecorder
+
+    X_BF = RigidTransform(RollPitchYaw(0.0, 0.0, 0.5), [0.0, 0.0, 0.1])
+    recorder = FramePoseRecorder(
+        [("tool", HAND, X_BF), ("cup", CUP, RigidTransform())], 3, rate=10.0
+    )
+    context = recorder.CreateDefaultContext()
+    t, poses, held_flags = recorder.samples(context)
+    assert t.shape == (0,) and poses["tool"].shape == (0, 4, 4)
+    assert held_flags.shape == (0, 3)
+    X_WC = RigidTransform(CUP_TILT, [0.1, 0.2, 0.3])
+    body_poses = [RigidTransform(), X_WH, X_WC, RigidTransform()]
+    recorder.GetInputPort("body_poses").FixValue(
+        context, AbstractValue.Make(body_poses)
+    )
+    recorder.GetInputPort("held_objects").FixValue(context, [1.0, 0.0, 0.0])
+    Simulator(recorder, context).AdvanceTo(0.25)
+    t, poses, held_flags = recorder.samples(context)
+    np.testing.assert_allclose(t, [0.0, 0.1, 0.2], atol=1e-12)
+    for k in range(3):
+        np.testing.assert_allclose(
+            poses["tool"][k], (X_WH @ X_BF).GetAsMatrix4(), atol=1e-15
+        )
+        np.testing.assert_allclose(
+            poses["cup"][k], X_WC.GetAsMatrix4(), atol=1e-15
+        )
+    np.testing.assert_array_equal(held_flags, [[1, 0, 0]] * 3)
+
+
+def test_held_tilt_is_the_largest_tilt_while_held_on_a_station():
+    from drake_imitation.experiments.metrics import held_tilt_deg
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.station import build_station
+
+    root = Path(__file__).resolve().parent.parent
+    scenario = load_scenario(root / "scenarios" / "pick_and_place.yaml")
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    diagram, plant = station.diagram, station.plant
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    latch_context = station.grasp.GetMyMutableContextFromRoot(context)
+    cup = station.object_names.index("cup")
+    run = {"station": station, "context": context}
+    assert held_tilt_deg(run, "cup") is None  # nothing recorded
+    # Samples: held at 20 deg, held at 5 deg about another axis, then
+    # released and at 50 deg (not counted).
+    for held_index, rpy in (
+        (cup, (np.radians(20.0), 0.0, 0.0)),
+        (cup, (0.0, np.radians(5.0), 1.0)),
+        (-1, (0.0, np.radians(50.0), 0.0)),
+    ):
+        plant.SetFreeBodyPose(
+            plant_context,
+            station.object_bodies[cup],
+            RigidTransform(RollPitchYaw(*rpy), [0.4, 0.0, 0.9]),
+        )
+        station.grasp.set_held(latch_context, held_index)
+        station.poses.ForcedPublish(station.poses.GetMyContextFromRoot(context))
+    assert held_tilt_deg(run, "cup") == pytest.approx(20.0, abs=1e-9)
+    _, poses, held_flags = station.poses.samples(context)
+    assert held_flags[:, cup].tolist() == [1.0, 1.0, 0.0]
+    assert poses["end_effector"].shape == (3, 4, 4)
+
+
 # ---------------------------------------------- state lives in the Context
 
 
@@ -910,7 +984,7 @@ def test_a_station_simulated_twice_from_fresh_contexts_records_the_same():
     runs = []
     for _ in range(2):
         simulator = Simulator(world.diagram)
-        simulator.AdvanceTo(0.3)
+        station.advance(simulator, 0.3)
         context = simulator.get_context()
         runs.append(
             (
@@ -974,7 +1048,7 @@ def test_the_station_alone_holds_a_fixed_command():
         context, np.concatenate([q0, np.zeros_like(q0)])
     )
     diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    Simulator(diagram, context).AdvanceTo(0.4)
+    station.advance(Simulator(diagram, context), 0.4)
     q = diagram.GetOutputPort("imitator.positions").Eval(context)
     np.testing.assert_allclose(q, q0, atol=1e-3)  # position control holds
     objects = diagram.GetOutputPort("object_positions").Eval(context)

@@ -89,7 +89,7 @@ class FramePoseRecorder(LeafSystem):
         frames: list of (name, BodyIndex, X_BF: the frame's RigidTransform
             in that body).
         num_objects: Size of `held_objects`.
-        rate: samples per second.
+        rate: samples per second (and one at each `ForcedPublish`).
     """
 
     def __init__(self, frames, num_objects, rate):
@@ -100,6 +100,7 @@ class FramePoseRecorder(LeafSystem):
         )
         self._held = self.DeclareVectorInputPort("held_objects", num_objects)
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
+        self.DeclareForcedPublishEvent(self._Sample)  # a sample on demand
         self._samples = ContextLog(self, "frame poses")  # per Context
 
     def _Sample(self, context):
