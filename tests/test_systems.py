@@ -942,6 +942,64 @@ def test_held_tilt_is_the_largest_tilt_while_held_on_a_station():
     _, poses, held_flags = station.poses.samples(context)
     assert held_flags[:, cup].tolist() == [1.0, 1.0, 0.0]
     assert poses["end_effector"].shape == (3, 4, 4)
+    # The grip's proxy: 1 g, no geometry, no gravity, outside the arm's
+    # model instance; the controller plant is the arm alone.
+    proxies = plant.GetModelInstanceByName("grasp_proxies")
+    (proxy,) = [plant.get_body(b) for b in plant.GetBodyIndices(proxies)]
+    assert proxy.default_mass() == pytest.approx(0.001)
+    assert not plant.GetCollisionGeometriesForBody(proxy)
+    assert not plant.is_gravity_enabled(proxies)
+    kinematics_plant = station.kinematics.plant
+    assert kinematics_plant.num_positions() == plant.num_positions(station.arm)
+    assert not kinematics_plant.HasModelInstanceNamed("grasp_proxies")
+
+
+def test_sponge_angle_is_measured_in_contact_only_on_a_station():
+    from drake_imitation.core.tasks.inverse_kinematics import solve_path
+    from drake_imitation.core.tasks.whiteboard import NORMAL
+    from drake_imitation.experiments.experiment import reproduction_placements
+    from drake_imitation.experiments.metrics import sponge_angle_deg
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.station import build_station
+
+    root = Path(__file__).resolve().parent.parent
+    scenario = load_scenario(root / "scenarios" / "whiteboard.yaml")
+    board, placements = reproduction_placements(scenario)
+    task = scenario.whiteboard
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        placements,
+        field="imitator",
+        record_rate=5.0,
+        board=board,
+    )
+    plant, arm = station.plant, station.arm
+    context = station.diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    run = {"station": station, "context": context}
+    q0 = plant.GetPositions(plant_context, arm)
+    # Away from the board (the start): no contact, no angle.
+    station.poses.ForcedPublish(station.poses.GetMyContextFromRoot(context))
+    assert sponge_angle_deg(run, board, task) is None
+    # The sponge on the board's centre, then 2 cm out of it (not counted).
+    touching = board.point(0.5, 0.5, task.sponge_radius)
+    (q_touch, q_out) = solve_path(
+        station.kinematics,
+        np.array([touching, touching + 0.02 * NORMAL]),
+        q0,
+        posture=q0,
+    )
+    tool = plant.GetFrameByName(scenario.imitator.end_effector_frame, arm)
+    angles = []
+    for q in (q_touch, q_out):
+        plant.SetPositions(plant_context, arm, q)
+        station.poses.ForcedPublish(station.poses.GetMyContextFromRoot(context))
+        z = tool.CalcPoseInWorld(plant_context).rotation().col(2)
+        angles.append(np.degrees(np.arccos(np.clip(z @ -NORMAL, -1, 1))))
+    assert sponge_angle_deg(run, board, task) == pytest.approx(
+        angles[0], abs=1e-6
+    )
 
 
 # ---------------------------------------------- state lives in the Context
