@@ -26,9 +26,11 @@ demonstrator:
   file: package://drake_imitation/schunk_arm.sdf
   base_frame: base
   end_effector_frame: tool
-  # The person's side grasp done from above (see pick_and_place_robot.yaml).
+  # The person's side grasp done from above (see pick_and_place_robot.yaml);
+  # the base stands 10 cm nearer the objects than pick_and_place_robot's,
+  # for the tool to reach them held vertical.
   end_effector_rpy_deg: [0.0, 90.0, 180.0]
-  base_position: [-0.05, 0.0, 0.72]
+  base_position: [0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
   kp: 1500.0
   kd: 80.0
@@ -39,7 +41,7 @@ imitator:
   end_effector_frame: tool
   # The person's side grasp done from above (see pick_and_place_robot.yaml).
   end_effector_rpy_deg: [0.0, 90.0, 180.0]
-  base_position: [-0.05, 0.0, 0.72]
+  base_position: [0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
   kp: 1500.0
   kd: 80.0

@@ -18,7 +18,9 @@ demonstrator:
   file: package://drake_imitation/human_arm.sdf
   base_frame: base
   end_effector_frame: tool
-  base_position: [0.0, 0.0, 1.12]
+  # The person stands back from the board (15 cm), slightly to its right,
+  # so that the hand can hold the sponge flat on all of it.
+  base_position: [-0.15, -0.05, 1.12]
   initial_positions: [0.2, 0.15, 0.0, 1.9, 0.0, 0.0, 0.0]
 
 imitator:

@@ -147,6 +147,7 @@ def record_demonstrations(scenario, *, captures=None):
             q_home,
             posture=q_home,
             orientations=motion.orientation,
+            free_roll=motion.free_roll,
         )
         station = build_station(
             scenario,

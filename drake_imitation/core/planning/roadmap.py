@@ -103,9 +103,13 @@ def combined_gaussians(
 
     Args:
         policy: An `IncrementalPolicy` (relations, joints, limits).
-        kinematics: `PlantKinematics` or `PointKinematics` of the imitator.
+        kinematics: `PlantKinematics` or `PointKinematics` of the imitator
+            (with `rotation` and `angular_jacobian` where the policy has
+            orientation tracks).
         q0: (m,) start configuration.
-        objects: mapping name -> (3,) initial object positions.
+        objects: mapping name -> (3,) initial object positions (the objects
+            stand unrotated: their orientation tracks' frames are the
+            world's).
         times: (T + 1,) increasing model times, times[0] the start.
         grasp_reach: An object within this distance of the end effector when
             the gripper command rises through 0.5 is held from then until it
@@ -134,6 +138,7 @@ def combined_gaussians(
         raise ImitationError(
             f"q0 must have shape ({policy.num_positions},), got {q.shape}"
         )
+    unrotated = np.tile(np.eye(3), (len(names), 1, 1))
     closed = False
     out = {
         k: []
@@ -166,6 +171,13 @@ def combined_gaussians(
         ):
             out[key].append(value)
         if i + 1 < len(times):
+            turning = {}
+            if policy.orientation_names:
+                turning = {
+                    "rotation": kinematics.rotation(q),
+                    "angular_jacobian": kinematics.angular_jacobian(q),
+                    "object_rotations": unrotated,
+                }
             # Sigma_hat(t + 1) belongs to the layer of q_hat(t + 1).
             q, sigma, _ = policy.step(
                 times[i + 1],
@@ -175,6 +187,7 @@ def combined_gaussians(
                 positions,
                 attached=held,
                 dt=times[i + 1] - t,
+                **turning,
             )
             out["information"].append(np.linalg.inv(sigma))
     # The start layer is fixed; it takes the first step's information.

@@ -32,12 +32,15 @@ class HandMotion:
         gripper: (N,) hand command, 1 closed, 0 open.
         orientation: (N, 3, 3) the hand's rotation R_WE (its end-effector
             frame: +z the approach axis, out of the palm).
+        free_roll: Whether the turn about the approach axis is free (a
+            round sponge): only where that axis points is planned.
     """
 
     time: np.ndarray
     hand: np.ndarray
     gripper: np.ndarray
     orientation: np.ndarray
+    free_roll: bool = False
 
 
 #: The working hand: approach axis (+z) along world +x, x axis up.
@@ -303,4 +306,5 @@ def wiping_motion(
         hand=hand,
         gripper=np.zeros(len(time)),
         orientation=orientation,
+        free_roll=True,
     )

@@ -27,6 +27,7 @@ def solve_path(
     iterations=20,
     orientations=None,
     orientation_tolerance=0.03,
+    free_roll=False,
 ):
     """Joint configurations that put the end effector on `positions`.
 
@@ -46,6 +47,9 @@ def solve_path(
             `angular_jacobian(q)` of the kinematics.
         orientation_tolerance: Standard deviation of the rotation's angle
             about each axis, radians.
+        free_roll: Leave the turn about the target's approach axis (its
+            +z) free: only where that axis points is asked (a round sponge
+            on a board).
 
     Returns:
         (N, m) configurations, each warm-started from the previous one.
@@ -63,12 +67,23 @@ def solve_path(
     precision = np.full(3, 1.0 / position_tolerance**2)
     joint_precision = np.full(len(q), 1.0 / posture_variance)
     out = np.empty((len(positions), len(q)))
-    turning = np.full(3, 1.0 / orientation_tolerance**2)
     for k, target in enumerate(positions):
         rotation = None if orientations is None else orientations[k]
+        turning = np.eye(3) / orientation_tolerance**2
+        if free_roll and rotation is not None:
+            axis = np.asarray(rotation)[:, 2]
+            turning -= np.outer(axis, axis) / orientation_tolerance**2
+        best = (np.inf, q)
         for _ in range(iterations):
             error = target - kinematics.position(q)
-            turn = _turn_to(kinematics, q, rotation)
+            turn = _turn_to(kinematics, q, rotation, free_roll)
+            # Steps clipped at the joint limits need not descend: keep the
+            # best configuration seen.
+            cost = (error @ error) / position_tolerance**2 + (
+                turn @ turn
+            ) / orientation_tolerance**2
+            if cost < best[0]:
+                best = (cost, q)
             if (
                 np.linalg.norm(error) < 0.1 * position_tolerance
                 and np.linalg.norm(turn) < 0.1 * orientation_tolerance
@@ -88,19 +103,21 @@ def solve_path(
                     task_information(
                         kinematics.angular_jacobian(q),
                         turning,
-                        turning * turn,
+                        turning @ turn,
                         damping,
                     )
                 )
             step, _ = fuse(terms)
             q = np.clip(q + step, lower, upper)
+        else:
+            q = best[1]
         miss = np.linalg.norm(target - kinematics.position(q))
         if miss > 5 * position_tolerance:
             raise ImitationError(
                 f"demonstrator cannot reach path sample {k} at "
                 f"{np.round(target, 3).tolist()}: {miss:.3f} m away"
             )
-        angle = np.linalg.norm(_turn_to(kinematics, q, rotation))
+        angle = np.linalg.norm(_turn_to(kinematics, q, rotation, free_roll))
         if angle > 5 * orientation_tolerance:
             raise ImitationError(
                 f"demonstrator cannot turn the hand as planned at path "
@@ -110,9 +127,18 @@ def solve_path(
     return out
 
 
-def _turn_to(kinematics, q, rotation):
+def _turn_to(kinematics, q, rotation, free_roll=False):
     """(3,) the rotation vector (world axes) from the end effector's
-    rotation at q to `rotation` (zeros for None)."""
+    rotation at q to `rotation` (zeros for None); with `free_roll`, the
+    shortest turn of its +z axis onto the target's."""
     if rotation is None:
         return np.zeros(3)
-    return log_map(np.asarray(rotation) @ kinematics.rotation(q).T)
+    R = kinematics.rotation(q)
+    if not free_roll:
+        return log_map(np.asarray(rotation) @ R.T)
+    z, axis = R[:, 2], np.asarray(rotation)[:, 2]
+    cross = np.cross(z, axis)
+    sine, cosine = np.linalg.norm(cross), float(z @ axis)
+    if sine < 1e-12:
+        return np.zeros(3)  # aligned (or exactly opposite: no direction)
+    return np.arctan2(sine, cosine) * cross / sine
