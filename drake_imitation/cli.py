@@ -308,6 +308,7 @@ def _print_metrics(metrics, out):
         "tilt_deg",
         "held_tilt_deg",
         "sponge_angle_deg",
+        "orientation_error_deg",
         "grasps",
         "drops",
         "coverage",

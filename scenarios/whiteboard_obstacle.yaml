@@ -26,6 +26,10 @@ imitator:
   file: package://drake_imitation/schunk_arm.sdf
   base_frame: base
   end_effector_frame: tool
+  # The Schunk's tool points down at its start: its hand (whose rotation
+  # is learned) faces forward then, so the sponge is wiped with the tool
+  # pointing down (see pick_and_place_robot.yaml).
+  end_effector_rpy_deg: [0.0, 90.0, 180.0]
   base_position: [-0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
   kp: 1500.0

@@ -35,6 +35,10 @@ imitator:
   file: package://drake_imitation/schunk_arm.sdf
   base_frame: base
   end_effector_frame: tool
+  # The Schunk's tool points down at its start: its hand (whose rotation
+  # is learned) faces forward then, so the sponge is wiped with the tool
+  # pointing down (see pick_and_place_robot.yaml).
+  end_effector_rpy_deg: [0.0, 90.0, 180.0]
   base_position: [-0.05, 0.0, 0.72]
   initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]
   kp: 1500.0
@@ -62,6 +66,9 @@ learning:
   bandwidth: 0.1
 
 reproduction:
+  # The larger board's top is out of the Schunk's reach with the hand held
+  # as the person held it (tool down, sponge flat): positions only here.
+  orientation_constraints: false
   joint_constraints: false
   controller_rate: 200.0
 

@@ -177,14 +177,15 @@ def rotation_log(R):
 
 
 @njit(cache=True, error_model="numpy")
-def orientation_arrays(means, variances, frames, free, axes, R_WE):
+def orientation_arrays(means, variances, frames, free, axes, R_WE, turn_cap):
     """The orientation tracks' Gaussians on the end effector's rotation,
     summed in world axes: (P (3, 3), P e (3,)).
 
     Track i asks R_WE to become R_WF R_FE (its mean), with variance
     `variances[i]` in the frame F's axes (left perturbation, R = exp(d)
-    R_mean). In world axes its error is e = log(R_WF R_FE R_WE^T) and its
-    precision R_WF diag(axes / variance) R_WF^T."""
+    R_mean). In world axes its error is e = log(R_WF R_FE R_WE^T), of
+    which a step asks at most `turn_cap` radians, and its precision
+    R_WF diag(axes / variance) R_WF^T."""
     P, w = np.zeros((3, 3)), np.zeros(3)
     for i in range(len(means)):
         if not free[i]:
@@ -192,6 +193,9 @@ def orientation_arrays(means, variances, frames, free, axes, R_WE):
         F = frames[i]
         target = F @ quaternion_matrix(means[i])
         error = rotation_log(target @ R_WE.T)
+        angle = np.sqrt((error * error).sum())
+        if angle > turn_cap:
+            error = error * (turn_cap / angle)
         Pi = (F * (axes[i] / variances[i])) @ F.T
         P += Pi
         w += Pi @ error
@@ -209,6 +213,8 @@ def incremental_step(
     orientations,
     settings,
     reach,
+    displacement_cap,
+    turn_cap,
     covariance,
 ):
     """`reproduction.IncrementalPolicy.step` on arrays (compiled: it runs
@@ -225,6 +231,10 @@ def incremental_step(
         orientations: The orientation tracks' `Orientations`.
         settings: The policy's `StepSettings`.
         reach: (m,) the most each joint may move in this step.
+        displacement_cap: The most the end effector is asked to move in
+            this step, metres (inf: no cap).
+        turn_cap: The most each orientation track asks the end effector
+            to turn in this step, radians (inf: no cap).
         covariance: Whether to compute Sigma_hat.
     """
     q, x_E, J = arm.q, arm.end_effector, arm.jacobian
@@ -266,6 +276,18 @@ def incremental_step(
                 task_weighted[a] += precision * (
                     objects[i, a] - x_E[a] - learned.relation_means[i, a]
                 )
+    # The end effector's wanted displacement (the relations' precision-
+    # weighted mean) is capped: a far target is approached at a bounded
+    # speed, and the step keeps room for the orientation and the joints
+    # (scaling a whole far-reaching step down would scale their
+    # corrections down with it).
+    wanted = 0.0
+    for a in range(3):
+        if task_precision[a] > 0.0:
+            wanted += (task_weighted[a] / task_precision[a]) ** 2
+    wanted = np.sqrt(wanted)
+    if wanted > displacement_cap:
+        task_weighted = task_weighted * (displacement_cap / wanted)
     if n or task_precision.any():  # Eq. 12-13
         L, e = mapped_information(
             J,
@@ -284,6 +306,7 @@ def incremental_step(
             orientations.free,
             orientations.axes,
             arm.rotation,
+            turn_cap,
         )
         if P.any():
             L, e = mapped_information(
@@ -315,12 +338,13 @@ def incremental_step(
     step, sigma, status = cholesky_solve(  # Eq. 15-16
         information, eta, covariance
     )
-    q_next = np.minimum(
-        np.maximum(
-            q + np.minimum(np.maximum(step, -reach), reach), settings.lower
-        ),
-        settings.upper,
-    )
+    # The velocity limit scales the whole step (clipping each joint alone
+    # would turn it: the end effector would leave its path and its
+    # orientation), then the joint limits clip.
+    over = np.max(np.abs(step) / np.maximum(reach, 1e-300))
+    if over > 1.0:
+        step = step / over
+    q_next = np.minimum(np.maximum(q + step, settings.lower), settings.upper)
     return q_next, sigma, status
 
 
@@ -460,6 +484,8 @@ def warmup():
         ),
         StepSettings(0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
         np.ones(m),
+        1.0,
+        1.0,
         True,
     )
     rotation_log(np.eye(3))

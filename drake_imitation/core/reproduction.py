@@ -60,7 +60,8 @@ class IncrementalPolicy:
         position_lower_limits, position_upper_limits: (m,) joint limits the
             step is clipped to (None: unlimited).
         velocity_limits: (m,) rad/s; a step of length dt moves each joint at
-            most velocity_limit * dt (None: unlimited).
+            most velocity_limit * dt, the whole step scaled down so that
+            none exceeds it and its direction is kept (None: unlimited).
         orientation: Use the model's orientation tracks (`TaskModel.
             orientations`): the angular rows of the fusion, through the
             end effector's angular Jacobian. `step` then needs `rotation`
@@ -68,6 +69,15 @@ class IncrementalPolicy:
         tight_variance: rad^2. An orientation axis whose learned variance
             never comes below this was never tight, and does not constrain
             (a loose yaw, say).
+        max_speed: m/s. A step of length dt asks the end effector to move
+            at most max_speed * dt towards where the relations want it
+            (np.inf: as far as they ask).
+        max_turn_rate: rad/s. A step of length dt asks the end effector to
+            turn at most max_turn_rate * dt towards each orientation
+            track's mean (np.inf: all the way). Both caps keep the
+            linearised step short enough to hold, and none of its parts
+            starved by another: a step scaled down to the velocity limit
+            scales all its corrections down together.
     """
 
     def __init__(
@@ -84,6 +94,8 @@ class IncrementalPolicy:
         velocity_limits=None,
         orientation=True,
         tight_variance=TIGHT_ORIENTATION_VARIANCE,
+        max_speed=np.inf,
+        max_turn_rate=np.inf,
     ):
         m = int(num_positions)
         if damping < 0 or not np.isfinite(damping):
@@ -119,6 +131,14 @@ class IncrementalPolicy:
         self.damping = float(damping)
         self.rest_variance = float(rest_variance)
         self.singular_value_floor = float(singular_value_floor)
+        if not max_speed > 0:
+            raise ImitationError(f"max_speed must be > 0, got {max_speed!r}")
+        self.max_speed = float(max_speed)
+        if not max_turn_rate > 0:
+            raise ImitationError(
+                f"max_turn_rate must be > 0, got {max_turn_rate!r}"
+            )
+        self.max_turn_rate = float(max_turn_rate)
         self.duration = float(model.duration)
         self._lower = _limits(position_lower_limits, m, -np.inf)
         self._upper = _limits(position_upper_limits, m, np.inf)
@@ -324,6 +344,8 @@ class IncrementalPolicy:
                 q, x_E, jacobian, objects, free, gradients, variances, k
             )
         reach = self._unlimited if dt is None else self._velocity * dt
+        cap = np.inf if dt is None else self.max_speed * dt
+        turn_cap = np.inf if dt is None else self.max_turn_rate * dt
         n3, joints = 3 * n, m if self.joint_constraints else 0
         k = len(self.orientation_names)
         start = 2 * n3 + 2 * joints
@@ -348,6 +370,8 @@ class IncrementalPolicy:
             orientations,
             self._settings,
             reach,
+            cap,
+            turn_cap,
             bool(covariance),
         )
         check_status(

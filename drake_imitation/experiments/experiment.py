@@ -84,6 +84,8 @@ def make_policy(scenario, model, kinematics):
         position_upper_limits=kinematics.position_upper_limits,
         velocity_limits=kinematics.velocity_limits,
         orientation=config.orientation_constraints,
+        max_speed=config.max_speed,
+        max_turn_rate=config.max_turn_rate,
     )
 
 
@@ -152,6 +154,7 @@ def run_reproduction(
         "context": context,
         "log": station.recorder.demonstration(context),
         "controller": controller,
+        "model": model,
         "wall_s": wall_s,
         "sim_s": sim_s,
     }

@@ -4,6 +4,8 @@ to the demonstrations, and the marker capture's accuracy (the names of
 
 import numpy as np
 
+from drake_imitation.core.reproduction import TIGHT_ORIENTATION_VARIANCE
+from drake_imitation.core.rotations import log_map
 from drake_imitation.core.tasks.whiteboard import (
     NORMAL,
     in_contact,
@@ -48,6 +50,7 @@ def placement_metrics(scenario, run):
         "placement_height_error_m": height_error,
         "tilt_deg": tilt,
         "held_tilt_deg": held_tilt_deg(run, demo.carried),
+        "orientation_error_deg": orientation_error_deg(run, demo.carried),
         "sponge_angle_deg": None,
         "grasps": grasps,
         "drops": drops,
@@ -70,6 +73,7 @@ def coverage_metrics(scenario, run):
         "coverage": coverage,
         "sponge_angle_deg": sponge_angle_deg(run, board, task),
         "held_tilt_deg": None,
+        "orientation_error_deg": None,
         "contact_fraction": float(contact.mean()),
         "board_width_m": board.width,
         "board_height_m": board.height,
@@ -97,6 +101,26 @@ def held_tilt_deg(run, carried):
     if not holding.any():
         return None
     return float(_angle_deg(poses[carried][holding, 2, 2]).max())
+
+
+def orientation_error_deg(run, carried):
+    """At the placement (the first recorded pose after the grasp let the
+    carried object go), the end effector's angle to the learned "world"
+    orientation mean at that time, over the axes the model holds tight
+    there (variance under `TIGHT_ORIENTATION_VARIANCE`), degrees; None
+    without a world orientation track or a release."""
+    track = run["model"].orientations.get("world")
+    station = run["station"]
+    times, poses, held = station.poses.samples(run["context"])
+    holding = held[:, station.object_names.index(carried)] > 0.5
+    released = np.flatnonzero(holding[:-1] & ~holding[1:])
+    if track is None or not released.size:
+        return None
+    k = int(released[0]) + 1
+    R = poses["end_effector"][k, :3, :3]
+    error = log_map(R @ track.mean(times[k]).T)
+    tight = track.variance(times[k]) < TIGHT_ORIENTATION_VARIANCE
+    return float(np.degrees(np.linalg.norm(error[tight])))
 
 
 def sponge_angle_deg(run, board, task):

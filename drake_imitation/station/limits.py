@@ -110,6 +110,8 @@ LIMITS = {
     "reproduction.damping": "[0, 100]",
     "reproduction.rest_variance": "(0, 1e6]",
     "reproduction.controller_rate": "[1, 10000]",
+    "reproduction.max_speed": "(0, 100]",
+    "reproduction.max_turn_rate": "(0, 1000]",
     "reproduction.extra_time": "[0, 60]",
     "reproduction.obstacles[].size[]": "(0, 5]",
     "reproduction.obstacles[].position[]": _WORLD,

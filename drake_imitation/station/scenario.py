@@ -315,6 +315,13 @@ class ReproductionConfig:
     damping: float = 0.1
     # Variance of the per-step stay-put prior per joint, rad^2.
     rest_variance: float = 1.0
+    # The fastest the controller asks the end effector to move towards
+    # where the relations want it, m/s (the orientation and the joints are
+    # corrected in full meanwhile).
+    max_speed: float = 1.0
+    # The fastest it asks the end effector to turn towards each learned
+    # orientation, rad/s.
+    max_turn_rate: float = 3.0
     # Controller update rate, Hz.
     controller_rate: float = 200.0
     # Simulated time after the model's duration, seconds.

@@ -122,6 +122,13 @@ def validate_scenario(scenario, where):
         _check_vector(p, where, f"reproduction.placements.{name}")
     _validate_obstacles(scenario, where)
     _validate_planner(scenario.reproduction, where)
+    if scenario.grasp.break_distance <= scenario.grasp.reach:
+        raise ScenarioError(
+            f"{where}: grasp.break_distance: {scenario.grasp.break_distance}"
+            f" must exceed grasp.reach ({scenario.grasp.reach}): a grasp "
+            f"draws the object in from up to reach away, and would count "
+            f"as a drop"
+        )
     return scenario
 
 

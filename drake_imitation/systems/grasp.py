@@ -8,14 +8,16 @@ the command opens, and dropped if it is ever found more than
 `break_distance` from where the grip holds it (a weld pushed apart by a
 collision).
 
-A held object is rigidly fixed to the hand, in the pose relative to the
-hand it had when grasped, like a firm grip of fingers that are not
-simulated themselves: it moves and turns with the hand (a tilting wrist
-tilts the cup). The hold is a weld constraint of the plant (SAP): per
+A held object is rigidly fixed to the hand, like a firm grip of fingers
+that are not simulated themselves: as they close they draw the object's
+origin onto the end effector's point (at most `reach` away), keeping the
+object's rotation relative to the hand as it was; then it moves and turns
+with the hand (a tilting wrist tilts the cup). The hold is a weld constraint of the plant (SAP): per
 graspable object, a 1 g proxy body without geometry hangs on the hand by a
 locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
 grasp, joins the proxy and the object. At a grasp, the proxy's joint is set
-to the measured hand-to-object pose and the weld activated; at a release or
+to that grip pose (the end effector's point, the measured hand-to-object
+rotation) and the weld activated; at a release or
 a drop the weld is deactivated. A weld's own poses cannot change after
 Finalize; the proxy's joint can, per Context.
 
@@ -257,9 +259,9 @@ class GraspLatch(LeafSystem):
 
     def apply(self, root_context):
         """Brings the plant in `root_context` in line with the latch there:
-        the held object's weld active, with the proxy at the object's pose
-        relative to the hand measured now (also kept as the latch's grip
-        pose), every other weld inactive, the proxies' joints locked (a
+        the held object's weld active, with the proxy at the grip pose (the
+        object's origin on the end effector's point, its rotation relative
+        to the hand measured now; also kept as the latch's grip pose), every other weld inactive, the proxies' joints locked (a
         locked joint's dofs leave the dynamics: the arm does not see the
         proxies' tiny inertias).
 
@@ -286,7 +288,10 @@ class GraspLatch(LeafSystem):
             if i == held and not active:
                 X_WH = plant.EvalBodyPoseInWorld(plant_context, w.hand)
                 X_WO = plant.EvalBodyPoseInWorld(plant_context, w.objects[i])
-                X_HO = X_WH.InvertAndCompose(X_WO)
+                X_HO = RigidTransform(
+                    X_WH.rotation().InvertAndCompose(X_WO.rotation()),
+                    self._X_HT.translation(),
+                )
                 joint.SetPose(plant_context, X_HO)
                 state = context.get_mutable_discrete_state(self._state)
                 x = state.get_value().copy()
