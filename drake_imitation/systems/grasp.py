@@ -12,9 +12,10 @@ A held object is rigidly fixed to the hand, like a firm grip of fingers
 that are not simulated themselves: as they close they draw the object's
 origin onto the end effector's point (at most `reach` away), keeping the
 object's rotation relative to the hand as it was; then it moves and turns
-with the hand (a tilting wrist tilts the cup). The hold is a weld constraint of the plant (SAP): per
-graspable object, a 1 g proxy body without geometry hangs on the hand by a
-locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
+with the hand (a tilting wrist tilts the cup).
+
+The hold is a weld constraint of the plant (SAP): per graspable object, a
+1 g proxy body without geometry hangs on the hand by a locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
 grasp, joins the proxy and the object. At a grasp, the proxy's joint is set
 to that grip pose (the end effector's point, the measured hand-to-object
 rotation) and the weld activated; at a release or
@@ -261,8 +262,9 @@ class GraspLatch(LeafSystem):
         """Brings the plant in `root_context` in line with the latch there:
         the held object's weld active, with the proxy at the grip pose (the
         object's origin on the end effector's point, its rotation relative
-        to the hand measured now; also kept as the latch's grip pose), every other weld inactive, the proxies' joints locked (a
-        locked joint's dofs leave the dynamics: the arm does not see the
+        to the hand measured now; also kept as the latch's grip pose),
+        every other weld inactive, the proxies' joints locked (a locked
+        joint's dofs leave the dynamics: the arm does not see the
         proxies' tiny inertias).
 
         Call it between simulation steps (the latch decides at its update
