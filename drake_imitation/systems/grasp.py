@@ -15,12 +15,13 @@ object's rotation relative to the hand as it was; then it moves and turns
 with the hand (a tilting wrist tilts the cup).
 
 The hold is a weld constraint of the plant (SAP): per graspable object, a
-1 g proxy body without geometry hangs on the hand by a locked `QuaternionFloatingJoint`, and a weld constraint, inactive until a
-grasp, joins the proxy and the object. At a grasp, the proxy's joint is set
-to that grip pose (the end effector's point, the measured hand-to-object
-rotation) and the weld activated; at a release or
-a drop the weld is deactivated. A weld's own poses cannot change after
-Finalize; the proxy's joint can, per Context.
+1 g proxy body without geometry hangs on the hand by a locked
+`QuaternionFloatingJoint`, and a weld constraint, inactive until a grasp,
+joins the proxy and the object. At a grasp, the proxy's joint is set to
+that grip pose (the end effector's point, the measured hand-to-object
+rotation) and the weld activated; at a release or a drop the weld is
+deactivated. A weld's own poses cannot change after Finalize; the proxy's
+joint can, per Context.
 
 A LeafSystem cannot change the plant's state or parameters from its
 events: `GraspLatch` decides (its discrete state) and `GraspLatch.apply`
