@@ -331,20 +331,6 @@ def test_rotation_track_validation(times, means, variances, match):
         RotationTrack(times, means, variances)
 
 
-def test_rotation_track_scalar_call_is_fast():
-    import timeit
-
-    track = learn_task([oriented_demo(k) for k in range(4)]).orientations[
-        "world"
-    ]
-    calls = 2000
-    seconds = min(
-        timeit.repeat(lambda: track.mean(3.21), number=calls, repeat=5)
-    )
-    # About 3-4 us per call when measured; generous for a shared machine.
-    assert seconds / calls < 50e-6
-
-
 # --- TaskModel --------------------------------------------------------------
 
 

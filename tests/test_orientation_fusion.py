@@ -374,3 +374,79 @@ def test_the_wiping_hand_holds_the_sponge_flat_on_the_board():
         np.tile(FACING, (on_board.sum(), 1, 1)),
         atol=1e-9,
     )
+
+
+def test_a_far_target_is_approached_at_max_speed_with_the_turn_in_full():
+    """A target 1 m away and a 0.1 rad turn: with max_speed the step moves
+    the end effector max_speed * dt towards the target and still makes the
+    whole turn (uncapped, the velocity limit would scale the turn down with
+    the 1 m step)."""
+    box = GaussianTrack([0.0, 2.0], np.zeros((2, 3)), np.full((2, 3), 1e-4))
+    model = TaskModel(
+        duration=2.0,
+        relations={"box": box},
+        orientations={
+            "world": constant_rotation_track(about_z(0.1), [1e-3] * 3)
+        },
+    )
+    dt, wrist = 0.01, Wrist()
+    q = np.zeros(6)
+    target = np.array([[1.0, 0.0, 0.0]])
+    for max_speed, velocity in ((0.5, 100.0), (np.inf, 1.0)):
+        policy = IncrementalPolicy(
+            model,
+            6,
+            damping=0.0,
+            joint_constraints=False,
+            rest_variance=np.inf,
+            velocity_limits=np.full(6, velocity),
+            max_speed=max_speed,
+        )
+        q_next, _, _ = policy.step(
+            1.0,
+            q,
+            wrist.position(q),
+            wrist.jacobian(q),
+            target,
+            dt=dt,
+            rotation=wrist.rotation(q),
+            angular_jacobian=wrist.angular_jacobian(q),
+        )
+        moved = np.linalg.norm(q_next[:3])
+        turned = np.linalg.norm(q_next[3:])
+        if np.isfinite(max_speed):
+            assert moved == pytest.approx(max_speed * dt, rel=1e-6)
+            assert turned == pytest.approx(0.1, rel=1e-6)
+        else:  # the whole step scaled down to the velocity limit
+            assert moved == pytest.approx(velocity * dt, rel=1e-6)
+            assert turned == pytest.approx(0.1 * velocity * dt, rel=1e-6)
+
+
+def test_a_turn_is_capped_at_max_turn_rate():
+    model = model_with(
+        {"world": constant_rotation_track(about_z(0.5), [1e-3] * 3)}
+    )
+    policy = IncrementalPolicy(
+        model,
+        3,
+        damping=0.0,
+        joint_constraints=False,
+        rest_variance=np.inf,
+        max_turn_rate=2.0,
+    )
+    q_next, _, _ = policy.step(
+        1.0,
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros((3, 3)),
+        np.zeros((1, 3)),
+        dt=0.01,
+        rotation=np.eye(3),
+        angular_jacobian=np.eye(3),
+        object_rotations=np.eye(3)[None],
+    )
+    np.testing.assert_allclose(q_next, [0.0, 0.0, 0.02], atol=1e-9)
+    with pytest.raises(ImitationError, match="max_turn_rate"):
+        IncrementalPolicy(model, 3, joint_constraints=False, max_turn_rate=0)
+    with pytest.raises(ImitationError, match="max_speed"):
+        IncrementalPolicy(model, 3, joint_constraints=False, max_speed=-1)

@@ -244,8 +244,13 @@ def test_velocity_limits_are_honoured():
     )
     steps = np.abs(np.diff(rep.q, axis=0))
     assert np.all(steps <= limits * DT + 1e-12)
-    # The limit binds at the start (the unlimited step would be ~1 m).
-    np.testing.assert_allclose(steps[0], limits * DT, rtol=1e-12)
+    # The limit binds at the start (the unlimited step would be ~1 m): the
+    # whole step is scaled down until its tightest joint (y) is at its
+    # limit, keeping its direction (x_o - c).
+    direction = np.abs(x_o - c)
+    np.testing.assert_allclose(
+        steps[0], direction * (limits[1] * DT / direction[1]), rtol=1e-9
+    )
     np.testing.assert_allclose(rep.q[-1], x_o - c, atol=1e-6)
 
 
