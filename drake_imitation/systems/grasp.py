@@ -10,16 +10,17 @@ collision).
 
 A held object is rigidly fixed to the hand, like a firm grip of fingers
 that are not simulated themselves: as they close they draw the object's
-origin onto the end effector's point (at most `reach` away), keeping the
-object's rotation relative to the hand as it was; then it moves and turns
+origin onto the end effector's point (at most `reach` away, at
+`DRAW_SPEED`), keeping the object's rotation relative to the hand as it
+was; then it moves and turns
 with the hand (a tilting wrist tilts the cup).
 
 The hold is a weld constraint of the plant (SAP): per graspable object, a
 1 g proxy body without geometry hangs on the hand by a locked
 `QuaternionFloatingJoint`, and a weld constraint, inactive until a grasp,
 joins the proxy and the object. At a grasp, the proxy's joint is set to
-that grip pose (the end effector's point, the measured hand-to-object
-rotation) and the weld activated; at a release or a drop the weld is
+the measured hand-to-object pose and the weld activated, and the grip
+pose then draws the object in; at a release or a drop the weld is
 deactivated. A weld's own poses cannot change after Finalize; the proxy's
 joint can, per Context.
 
@@ -39,6 +40,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import QuaternionFloatingJoint, SpatialInertia
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+#: m/s: how fast a closing grip draws the object onto the end effector's
+#: point (3 cm, the default reach, in 0.15 s).
+DRAW_SPEED = 0.2
 
 # Discrete state layout: the held object (-1: none), the counts, the
 # command at the previous update, and the grip's hand-to-object pose
@@ -261,9 +266,10 @@ class GraspLatch(LeafSystem):
 
     def apply(self, root_context):
         """Brings the plant in `root_context` in line with the latch there:
-        the held object's weld active, with the proxy at the grip pose (the
-        object's origin on the end effector's point, its rotation relative
-        to the hand measured now; also kept as the latch's grip pose),
+        the held object's weld active, with the proxy at the grip pose
+        (also kept as the latch's grip pose: at the grasp the object's pose
+        relative to the hand measured then, its origin then drawn onto the
+        end effector's point at `DRAW_SPEED`),
         every other weld inactive, the proxies' joints locked (a locked
         joint's dofs leave the dynamics: the arm does not see the
         proxies' tiny inertias).
@@ -291,19 +297,31 @@ class GraspLatch(LeafSystem):
             if i == held and not active:
                 X_WH = plant.EvalBodyPoseInWorld(plant_context, w.hand)
                 X_WO = plant.EvalBodyPoseInWorld(plant_context, w.objects[i])
-                X_HO = RigidTransform(
-                    X_WH.rotation().InvertAndCompose(X_WO.rotation()),
-                    self._X_HT.translation(),
+                self._set_grip(
+                    context, joint, plant_context, X_WH.InvertAndCompose(X_WO)
                 )
-                joint.SetPose(plant_context, X_HO)
-                state = context.get_mutable_discrete_state(self._state)
-                x = state.get_value().copy()
-                x[_POSITION] = X_HO.translation()
-                x[_QUAT] = X_HO.rotation().ToQuaternion().wxyz()
-                state.SetFromVector(x)
                 plant.SetConstraintActiveStatus(plant_context, weld, True)
+            elif i == held:
+                # The fingers draw the object onto the end effector's
+                # point, DRAW_SPEED at most.
+                X_HO = self.grip_pose(context)
+                gap = self._X_HT.translation() - X_HO.translation()
+                distance = np.linalg.norm(gap)
+                if distance > 1e-9:
+                    step = min(1.0, DRAW_SPEED * self.update_period / distance)
+                    X_HO.set_translation(X_HO.translation() + step * gap)
+                    self._set_grip(context, joint, plant_context, X_HO)
             elif i != held and active:
                 plant.SetConstraintActiveStatus(plant_context, weld, False)
+
+    def _set_grip(self, context, joint, plant_context, X_HO):
+        """The grip pose X_HO: on the proxy's joint, and in the state."""
+        joint.SetPose(plant_context, X_HO)
+        state = context.get_mutable_discrete_state(self._state)
+        x = state.get_value().copy()
+        x[_POSITION] = X_HO.translation()
+        x[_QUAT] = X_HO.rotation().ToQuaternion().wxyz()
+        state.SetFromVector(x)
 
 
 def advance_with_grip(simulator, latch, t):
