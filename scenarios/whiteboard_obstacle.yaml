@@ -54,6 +54,13 @@ whiteboard:
   sponge_radius: 0.04
 
 reproduction:
+  # With the hand held as the person held it the Schunk's tool points down
+  # and its wrist passes over the marker, whose constraints then keep the
+  # sponge off a wider area (coverage 0.58 of the rest): positions only here.
+  orientation_constraints: false
+  # Wiping strokes are fast: a lagging sponge catches up faster than the
+  # default cap (2 m/s) allows (coverage 0.79 with it).
+  max_speed: 5.0
   joint_constraints: false
   controller_rate: 200.0
   obstacles:
@@ -65,8 +72,10 @@ reproduction:
     # The constraint's variance at contact, m^2: against 4 corner relations
     # of ~1e-5 m^2 each. Measured (beta 1e-6 .. 2e-6, the marker moved by
     # 5-10 mm): clearance 14-20 mm, no wiping in its area, coverage
-    # 0.84-0.88 of the rest; 5e-6 still clears it but wipes its edge.
-    beta: 2.0e-6
+    # 0.84-0.88 of the rest; 5e-6 still clears it but wipes its edge. With
+    # the person standing back and the speed cap (2026-12-17): beta 2e-6
+    # gave coverage 0.78, 3e-6 gives 0.82 at 30 mm clearance.
+    beta: 3.0e-6
     length_scale: 0.03
 
 success:

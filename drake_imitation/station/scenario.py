@@ -318,7 +318,7 @@ class ReproductionConfig:
     # The fastest the controller asks the end effector to move towards
     # where the relations want it, m/s (the orientation and the joints are
     # corrected in full meanwhile).
-    max_speed: float = 1.0
+    max_speed: float = 2.0
     # The fastest it asks the end effector to turn towards each learned
     # orientation, rad/s.
     max_turn_rate: float = 3.0
