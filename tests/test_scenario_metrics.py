@@ -8,6 +8,8 @@ which moved and why; any other move fails here. Marked slow: the nine
 full runs take about 5 minutes.
 """
 
+import json
+
 import pytest
 from scenario_baseline import (
     BASELINE_PATH,
@@ -38,8 +40,23 @@ def test_a_moved_metric_is_named():
     assert compare("s", expected, None) == [f"s: not in {BASELINE_PATH.name}"]
 
 
+# The most a carried cup may tilt (while held and after placement), and the
+# sponge's angle to the board while in contact where the orientation is
+# reproduced, degrees (issue 14).
+UPRIGHT_DEG = 10.0
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
 def test_scenario_matches_the_baseline(path, tmp_path):
+    from drake_imitation.station.loading import load_scenario
+
     got = run_scenario(path, tmp_path / "out")
     assert compare(path.stem, got, load_baseline().get(path.stem)) == []
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    scenario = load_scenario(path)
+    if scenario.task == "pick_and_place":
+        assert metrics["tilt_deg"] <= UPRIGHT_DEG
+        assert metrics["held_tilt_deg"] <= UPRIGHT_DEG
+    elif scenario.reproduction.orientation_constraints:
+        assert metrics["sponge_angle_deg"] <= UPRIGHT_DEG

@@ -990,7 +990,9 @@ def test_sponge_angle_is_measured_in_contact_only_on_a_station():
         q0,
         posture=q0,
     )
-    tool = plant.GetFrameByName(scenario.imitator.end_effector_frame, arm)
+    from drake_imitation.station.models import end_effector_frame
+
+    tool = end_effector_frame(plant, arm)  # the hand (end_effector_rpy_deg)
     angles = []
     for q in (q_touch, q_out):
         plant.SetPositions(plant_context, arm, q)
@@ -1094,6 +1096,7 @@ def test_the_station_alone_holds_a_fixed_command():
     assert outputs == {
         "imitator.state",
         "imitator.positions",
+        "object_quaternions",
         "object_positions",
         "held_objects",
         "obstacle_constraints",

@@ -28,6 +28,9 @@ class DemonstrationRecorder(LeafSystem):
         - object_quaternions
         - gripper_command
 
+    `object_quaternions` (4n, (w, x, y, z) per object) is optional: left
+    unconnected, the demonstration records no object orientations.
+
     Args:
         kinematics: The arm's `PlantKinematics` (end-effector pose).
         object_names: names of the objects, in `object_positions` order.
@@ -60,7 +63,9 @@ class DemonstrationRecorder(LeafSystem):
                 self._objects.Eval(context).reshape(-1, 3).copy(),
                 float(self._grip.Eval(context)[0]),
                 matrix_to_quaternion(self._kinematics.rotation(q)),
-                self._quaternions.Eval(context).reshape(-1, 4).copy(),
+                self._quaternions.Eval(context).reshape(-1, 4).copy()
+                if self._quaternions.HasValue(context)
+                else None,
             )
         )
 
@@ -71,10 +76,16 @@ class DemonstrationRecorder(LeafSystem):
         t, q, ee, objects, grip, rotation, rotations = zip(
             *samples, strict=True
         )
-        objects, rotations = np.array(objects), np.array(rotations)
-        # A free body's state quaternion drifts off unit norm in a long
-        # simulation (by about 1e-3 over seconds of contact).
-        rotations /= np.linalg.norm(rotations, axis=2, keepdims=True)
+        objects = np.array(objects)
+        object_orientations = {}
+        if all(r is not None for r in rotations):
+            # A free body's state quaternion drifts off unit norm in a long
+            # simulation (by about 1e-3 over seconds of contact).
+            rotations = np.array(rotations)
+            rotations /= np.linalg.norm(rotations, axis=2, keepdims=True)
+            object_orientations = {
+                n: rotations[:, i] for i, n in enumerate(self._names)
+            }
         return Demonstration(
             time=np.asarray(t) - t[0],
             end_effector=np.array(ee),
@@ -82,9 +93,7 @@ class DemonstrationRecorder(LeafSystem):
             joints=np.array(q),
             gripper=np.clip(grip, 0.0, 1.0),
             orientation=np.array(rotation),
-            object_orientations={
-                n: rotations[:, i] for i, n in enumerate(self._names)
-            },
+            object_orientations=object_orientations,
         )
 
 
