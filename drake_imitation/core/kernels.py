@@ -156,6 +156,17 @@ def quaternion_matrix(quaternion):
 
 
 @njit(cache=True, error_model="numpy")
+def quaternion_matrices(quaternions):
+    """(n, 3, 3) rotations of (n, 4) quaternions (w, x, y, z), each
+    normalised first (the controller reads the objects' at every
+    update)."""
+    out = np.empty((len(quaternions), 3, 3))
+    for i in range(len(quaternions)):
+        out[i] = quaternion_matrix(quaternions[i])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def rotation_log(R):
     """The rotation vector (3,) of a rotation matrix: axis times angle in
     [0, pi], stable near 0 and near pi."""
@@ -186,19 +197,53 @@ def orientation_arrays(means, variances, frames, free, axes, R_WE, turn_cap):
     R_mean). In world axes its error is e = log(R_WF R_FE R_WE^T), of
     which a step asks at most `turn_cap` radians, and its precision
     R_WF diag(axes / variance) R_WF^T."""
+    # Scalar loops on 3 x 3 blocks: numpy's temporaries cost more than the
+    # arithmetic here (the controller runs this at every update).
     P, w = np.zeros((3, 3)), np.zeros(3)
+    G, E = np.empty((3, 3)), np.empty((3, 3))
     for i in range(len(means)):
         if not free[i]:
             continue
         F = frames[i]
-        target = F @ quaternion_matrix(means[i])
-        error = rotation_log(target @ R_WE.T)
-        angle = np.sqrt((error * error).sum())
+        qw, qx, qy, qz = means[i]
+        norm = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+        # G = R_WF R_FE, the target; E = G R_WE^T.
+        R00 = 1.0 - 2.0 * (qy * qy + qz * qz) * norm
+        R01 = 2.0 * (qx * qy - qw * qz) * norm
+        R02 = 2.0 * (qx * qz + qw * qy) * norm
+        R10 = 2.0 * (qx * qy + qw * qz) * norm
+        R11 = 1.0 - 2.0 * (qx * qx + qz * qz) * norm
+        R12 = 2.0 * (qy * qz - qw * qx) * norm
+        R20 = 2.0 * (qx * qz - qw * qy) * norm
+        R21 = 2.0 * (qy * qz + qw * qx) * norm
+        R22 = 1.0 - 2.0 * (qx * qx + qy * qy) * norm
+        for a in range(3):
+            G[a, 0] = F[a, 0] * R00 + F[a, 1] * R10 + F[a, 2] * R20
+            G[a, 1] = F[a, 0] * R01 + F[a, 1] * R11 + F[a, 2] * R21
+            G[a, 2] = F[a, 0] * R02 + F[a, 1] * R12 + F[a, 2] * R22
+        for a in range(3):
+            for b in range(3):
+                E[a, b] = (
+                    G[a, 0] * R_WE[b, 0]
+                    + G[a, 1] * R_WE[b, 1]
+                    + G[a, 2] * R_WE[b, 2]
+                )
+        error = rotation_log(E)
+        angle = np.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
         if angle > turn_cap:
             error = error * (turn_cap / angle)
-        Pi = (F * (axes[i] / variances[i])) @ F.T
-        P += Pi
-        w += Pi @ error
+        p0 = axes[i, 0] / variances[i, 0]
+        p1 = axes[i, 1] / variances[i, 1]
+        p2 = axes[i, 2] / variances[i, 2]
+        for a in range(3):
+            for b in range(3):
+                s = (
+                    F[a, 0] * p0 * F[b, 0]
+                    + F[a, 1] * p1 * F[b, 1]
+                    + F[a, 2] * p2 * F[b, 2]
+                )
+                P[a, b] += s
+                w[a] += s * error[b]
     return P, w
 
 
@@ -288,16 +333,7 @@ def incremental_step(
     wanted = np.sqrt(wanted)
     if wanted > displacement_cap:
         task_weighted = task_weighted * (displacement_cap / wanted)
-    if n or task_precision.any():  # Eq. 12-13
-        L, e = mapped_information(
-            J,
-            np.diag(task_precision),
-            task_weighted,
-            settings.damping,
-            settings.singular_value_floor,
-        )
-        information = information + L
-        eta = eta + e
+    P = np.zeros((0, 0))
     if len(learned.orientation_means):  # the angular rows
         P, w = orientation_arrays(
             learned.orientation_means,
@@ -308,16 +344,31 @@ def incremental_step(
             arm.rotation,
             turn_cap,
         )
-        if P.any():
-            L, e = mapped_information(
-                arm.angular_jacobian,
-                P,
-                w,
-                settings.damping,
-                settings.singular_value_floor,
-            )
-            information = information + L
-            eta = eta + e
+    if len(P) and P.any():
+        # Eq. 12-13 on the end effector's 6-D task: position and rotation
+        # rows in one damped least squares.
+        J6 = np.empty((6, m))
+        J6[:3], J6[3:] = J, arm.angular_jacobian
+        P6, w6 = np.zeros((6, 6)), np.empty(6)
+        for a in range(3):
+            P6[a, a] = task_precision[a]
+        P6[3:, 3:] = P
+        w6[:3], w6[3:] = task_weighted, w
+        L, e = mapped_information(
+            J6, P6, w6, settings.damping, settings.singular_value_floor
+        )
+        information = information + L
+        eta = eta + e
+    elif n or task_precision.any():  # Eq. 12-13
+        L, e = mapped_information(
+            J,
+            np.diag(task_precision),
+            task_weighted,
+            settings.damping,
+            settings.singular_value_floor,
+        )
+        information = information + L
+        eta = eta + e
     if len(distances.gradients):  # the whole-body obstacle constraints
         L, e = distance_information_arrays(
             distances.gradients,
@@ -489,6 +540,7 @@ def warmup():
         True,
     )
     rotation_log(np.eye(3))
+    quaternion_matrices(np.ones((1, 4)))
     interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
     distance_gaussian_arrays(*np.ones((4, 1)))
     closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))

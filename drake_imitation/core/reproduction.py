@@ -199,6 +199,17 @@ class IncrementalPolicy:
             for n in self.orientation_names
         ]
         self._world_frames = np.tile(np.eye(3), (k, 1, 1))
+        self._all_free = np.ones(k, dtype=bool)
+        # The tracks relative to an object, and those objects' indices.
+        self._object_tracks = (
+            np.array(
+                [j for j, i in enumerate(self._frame_of) if i is not None],
+                dtype=np.int64,
+            ),
+            np.array(
+                [i for i in self._frame_of if i is not None], dtype=np.int64
+            ),
+        )
         self._axes = np.array(
             [np.min(r.variances, axis=0) < tight_variance for r in rotations],
             dtype=float,
@@ -413,9 +424,9 @@ class IncrementalPolicy:
                     f"IncrementalPolicy.step: {name} must have shape {shape}"
                     f", got {value.shape}"
                 )
-        frames = self._world_frames
-        track_free = np.ones(len(names), dtype=bool)
-        if any(i is not None for i in self._frame_of):
+        frames, track_free = self._world_frames, self._all_free
+        tracks, objects_of = self._object_tracks
+        if len(tracks):
             n = len(self.relation_names)
             if objects is None:
                 raise ImitationError(
@@ -428,11 +439,9 @@ class IncrementalPolicy:
                     "IncrementalPolicy.step: object_rotations must have "
                     f"shape ({n}, 3, 3), got {objects.shape}"
                 )
-            frames = frames.copy()
-            for j, i in enumerate(self._frame_of):
-                if i is not None:
-                    frames[j] = objects[i]
-                    track_free[j] = free[i]
+            frames, track_free = frames.copy(), track_free.copy()
+            frames[tracks] = objects[objects_of]
+            track_free[tracks] = free[objects_of]
         return R, J_w, Orientations(frames, track_free, self._axes)
 
     def _shape_error(

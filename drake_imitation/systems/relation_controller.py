@@ -7,7 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_imitation.core.obstacles import ClearanceConstraints
-from drake_imitation.core.rotations import quaternion_to_matrix
+from drake_imitation.core.kernels import quaternion_matrices
 from drake_imitation.systems.context_log import ContextLog
 
 
@@ -120,7 +120,7 @@ class RelationController(LeafSystem):
             R_WE, J_w = kinematics.rotation_and_angular_jacobian(q)
             turning = {"rotation": R_WE, "angular_jacobian": J_w}
             if self._object_frames:
-                turning["object_rotations"] = quaternion_to_matrix(
+                turning["object_rotations"] = quaternion_matrices(
                     self._quaternions.Eval(context).reshape(-1, 4)
                 )
         q_next, _, grip = self._policy.step(
