@@ -6,8 +6,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_imitation.core.obstacles import ClearanceConstraints
 from drake_imitation.core.kernels import quaternion_matrices
+from drake_imitation.core.obstacles import ClearanceConstraints
 from drake_imitation.systems.context_log import ContextLog
 
 
