@@ -225,6 +225,9 @@ def marker_capture_metrics(captures, demos, work):
         "single_marker_position_rmse_m": mean("single_marker_position_rmse_m"),
         "joint_angle_rmse_rad": mean("joint_angle_rmse_rad"),
         "end_effector_rmse_m": mean("end_effector_rmse_m"),
+        "end_effector_rotation_rmse_deg": mean(
+            "end_effector_rotation_rmse_deg"
+        ),
         "object_position_rmse_m": mean("object_position_rmse_m"),
         "compound_lost_fraction": {
             n: float(
