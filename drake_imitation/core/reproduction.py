@@ -198,8 +198,6 @@ class IncrementalPolicy:
             None if n == "world" else self.relation_names.index(n)
             for n in self.orientation_names
         ]
-        self._world_frames = np.tile(np.eye(3), (k, 1, 1))
-        self._all_free = np.ones(k, dtype=bool)
         # The tracks relative to an object, and those objects' indices.
         self._object_tracks = (
             np.array(
@@ -214,7 +212,19 @@ class IncrementalPolicy:
             [np.min(r.variances, axis=0) < tight_variance for r in rotations],
             dtype=float,
         ).reshape(k, 3)
-        self._no_rotation = (np.eye(3), np.zeros((3, m)))
+        # The step's frames and free flags, rewritten in place per step.
+        self._frames = np.tile(np.eye(3), (k, 1, 1))
+        self._track_free = np.ones(k, dtype=bool)
+        self._orientations = Orientations(
+            self._frames, self._track_free, self._axes
+        )
+        self._no_orientation = (
+            np.eye(3),
+            np.zeros((3, m)),
+            Orientations(
+                np.zeros((0, 3, 3)), np.zeros(0, dtype=bool), self._axes
+            ),
+        )
 
     def _lookup(self, t):
         """The table row at time t, linearly interpolated (t clamped)."""
@@ -398,33 +408,29 @@ class IncrementalPolicy:
         )
 
     def _orientation_inputs(self, rotation, angular_jacobian, objects, free):
-        """(R_WE, J_w, `Orientations`) for the compiled step, checked."""
-        names, m = self.orientation_names, self.num_positions
-        if not names:
-            R, J_w = self._no_rotation
-            return (
-                R,
-                J_w,
-                Orientations(self._world_frames, free[:0], self._axes),
-            )
+        """(R_WE, J_w, `Orientations`) for the compiled step, checked (a
+        few microseconds: the controller calls it at every update)."""
+        if not self.orientation_names:
+            return self._no_orientation
         if rotation is None or angular_jacobian is None:
             raise ImitationError(
                 "IncrementalPolicy.step: the orientation tracks "
-                f"{list(names)} need rotation and angular_jacobian (or build "
-                "the policy with orientation=False)"
+                f"{list(self.orientation_names)} need rotation and "
+                "angular_jacobian (or build the policy with orientation="
+                "False)"
             )
         R = np.ascontiguousarray(rotation, dtype=float)
         J_w = np.ascontiguousarray(angular_jacobian, dtype=float)
-        for name, value, shape in (
-            ("rotation", R, (3, 3)),
-            ("angular_jacobian", J_w, (3, m)),
-        ):
-            if value.shape != shape:
-                raise ImitationError(
-                    f"IncrementalPolicy.step: {name} must have shape {shape}"
-                    f", got {value.shape}"
-                )
-        frames, track_free = self._world_frames, self._all_free
+        if R.shape != (3, 3) or J_w.shape != (3, self.num_positions):
+            for name, value, shape in (
+                ("rotation", R, (3, 3)),
+                ("angular_jacobian", J_w, (3, self.num_positions)),
+            ):
+                if value.shape != shape:
+                    raise ImitationError(
+                        f"IncrementalPolicy.step: {name} must have shape "
+                        f"{shape}, got {value.shape}"
+                    )
         tracks, objects_of = self._object_tracks
         if len(tracks):
             n = len(self.relation_names)
@@ -439,10 +445,11 @@ class IncrementalPolicy:
                     "IncrementalPolicy.step: object_rotations must have "
                     f"shape ({n}, 3, 3), got {objects.shape}"
                 )
-            frames, track_free = frames.copy(), track_free.copy()
-            frames[tracks] = objects[objects_of]
-            track_free[tracks] = free[objects_of]
-        return R, J_w, Orientations(frames, track_free, self._axes)
+            # In place: the world's entries never change, the objects'
+            # are rewritten at every step (the step keeps no reference).
+            self._frames[tracks] = objects[objects_of]
+            self._track_free[tracks] = free[objects_of]
+        return R, J_w, self._orientations
 
     def _shape_error(
         self, q, x_E, jacobian, objects, free, gradients, variances, k
