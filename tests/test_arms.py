@@ -150,13 +150,10 @@ def overlapping_scenario(tmp_path, srdf):
     (tmp_path / "arm.urdf").write_text(OVERLAPPING_ARM)
     (tmp_path / "arm.srdf").write_text(SRDF)
     text = (SCENARIOS / "pick_and_place_robot.yaml").read_text()
-    old = """imitator:
-  file: package://drake_imitation/schunk_arm.sdf
-  base_frame: base
-  end_effector_frame: tool
-  base_position: [-0.05, 0.0, 0.72]
-  initial_positions: [0.0, 0.2, 1.8, 0.0, 1.0, 0.0]"""
-    assert old in text
+    start = text.index("imitator:\n")
+    end = text.index("  initial_positions:", start)
+    end = text.index("\n", end)
+    old = text[start:end]
     new = """imitator:
   file: arm.urdf
   base_frame: base
