@@ -68,7 +68,8 @@ def test_nothing_is_compiled_or_imported_at_import():
 
 def test_a_run_compiles_nothing_more_than_warmup():
     # A short reproduction with the whole-body constraints acting from the
-    # start (a ball on the hand) and the cup held, in a fresh process: every
+    # start (a ball on the hand), the cup held, and orientation tracks (the
+    # world's and the cup's), in a fresh process: every
     # compiled function keeps the one signature `kernels.warmup` compiled,
     # so no timed run pays for the compiler.
     code = """
@@ -79,7 +80,8 @@ import drake_imitation.station.station
 import drake_imitation.systems.obstacle_source
 import drake_imitation.systems.plant_kinematics
 from drake_imitation.experiments.experiment import run_reproduction
-from drake_imitation.core.relations import GaussianTrack, TaskModel
+from drake_imitation.core.relations import (
+    GaussianTrack, RotationTrack, TaskModel)
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.models import make_arm_kinematics
 import sys
@@ -99,7 +101,9 @@ ball.position = list(kinematics.position(
     np.array(scenario.imitator.initial_positions)))
 times = [0.0, 1.0]
 track = GaussianTrack(times, np.zeros((2, 3)), np.full((2, 3), 1e-3))
-model = TaskModel(duration=1.0, relations={"cup": track, "target": track})
+turn = RotationTrack(times, np.stack([np.eye(3)] * 2), np.full((2, 3), 1e-3))
+model = TaskModel(duration=1.0, relations={"cup": track, "target": track},
+                  orientations={"world": turn, "cup": turn})
 run = run_reproduction(scenario, model, duration=0.1)
 assert run["controller"].update_seconds(run["context"]), "never ran"
 after = signatures()

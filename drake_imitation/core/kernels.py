@@ -540,7 +540,17 @@ def warmup():
         True,
     )
     rotation_log(np.eye(3))
+    quaternion_matrix(np.array([1.0, 0.0, 0.0, 0.0]))
     quaternion_matrices(np.ones((1, 4)))
+    orientation_arrays(
+        np.ones((1, 4)),
+        np.ones((1, 3)),
+        np.ones((1, 3, 3)),
+        np.ones(1, dtype=bool),
+        np.ones((1, 3)),
+        np.eye(3),
+        1.0,
+    )
     interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
     distance_gaussian_arrays(*np.ones((4, 1)))
     closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
