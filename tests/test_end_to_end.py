@@ -175,6 +175,7 @@ def shifted_joints(model, offset):
         gripper=model.gripper,
         bandwidth=model.bandwidth,
         num_demonstrations=model.num_demonstrations,
+        orientations=dict(model.orientations),
     )
 
 

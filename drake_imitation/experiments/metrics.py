@@ -108,8 +108,9 @@ def orientation_error_deg(run, carried):
     carried object go), the end effector's angle to the learned "world"
     orientation mean at that time, over the axes the model holds tight
     there (variance under `TIGHT_ORIENTATION_VARIANCE`), degrees; None
-    without a world orientation track or a release."""
-    track = run["model"].orientations.get("world")
+    without a task model, a world orientation track or a release."""
+    model = run.get("model")  # a baseline's run has no task model
+    track = None if model is None else model.orientations.get("world")
     station = run["station"]
     times, poses, held = station.poses.samples(run["context"])
     holding = held[:, station.object_names.index(carried)] > 0.5
