@@ -539,14 +539,14 @@ def controller_model(relation_variance=1e-3):
     return TaskModel(duration=3.0, relations={"cup": relation}, gripper=gripper)
 
 
-def controller_policy(kin, relation_variance=1e-3):
+def controller_policy(kin, relation_variance=1e-3, limit_velocity=True):
     return IncrementalPolicy(
         controller_model(relation_variance),
         7,
         joint_constraints=False,
         position_lower_limits=kin.position_lower_limits,
         position_upper_limits=kin.position_upper_limits,
-        velocity_limits=kin.velocity_limits,
+        velocity_limits=kin.velocity_limits if limit_velocity else None,
     )
 
 
@@ -558,10 +558,11 @@ def controller_step(
     t=0.7,
     obstacles=(),
     relation_variance=1e-3,
+    limit_velocity=True,
 ):
     """desired_state after one update of a RelationController at t."""
     controller = RelationController(
-        controller_policy(kin, relation_variance),
+        controller_policy(kin, relation_variance, limit_velocity),
         kin,
         update_rate=1.0 / PERIOD,
         obstacles=obstacles,
@@ -789,10 +790,14 @@ def test_constrained_point_moves_along_the_normal(kinematics):
     # constraint the arm stays; with it the hand's point moves (to first
     # order J_point dq) by about (alpha - d) n, although the tool on the
     # same body is asked to stay (variance 1e-3 against 1e-5).
+    # Without the velocity limit: it would scale the whole step down (by
+    # about 0.6 here), the push with it.
     cup = kinematics.position(Q0) + CUP_MEAN
     constraint = hand_constraint(0.045)
-    free = controller_step(kinematics, [], cup=cup)
-    pushed = controller_step(kinematics, [constraint], cup=cup)
+    free = controller_step(kinematics, [], cup=cup, limit_velocity=False)
+    pushed = controller_step(
+        kinematics, [constraint], cup=cup, limit_velocity=False
+    )
     np.testing.assert_allclose(free[:7], Q0, atol=1e-9)
     kinematics.position(Q0)
     J_point = kinematics.point_jacobian("hand", POINT_IN_HAND)

@@ -42,10 +42,10 @@ SHORT = (
     "demonstration.duration=[2, 2]",
     "reproduction.extra_time=0.1",
 )
-# 1 ms is the scenario's time step; at 10 ms (inside its range) the grasp
-# spring makes the demonstration's simulation fail (SimulationError, a
-# non-finite pose) about a second in.
-GRID = (*SHORT, "time_step=0.001,0.01")
+# 0.12 m is the scenario's lift; a 0.5 m lift (inside its range) is out of
+# the person's reach with the cup held upright, so the demonstration fails
+# (ImitationError from the person's inverse kinematics) before it starts.
+GRID = (*SHORT, "demonstration.lift_height=0.12,0.5")
 SEEDS = 2
 
 
@@ -493,7 +493,7 @@ def test_local_sweep_runs_every_trial_into_its_folder(local_sweep):
     rows = _table(summary)
     assert len(rows) == 4
     ok = [r for r in rows.values() if r["status"] == "ok"]
-    assert [r["time_step"] for r in ok] == ["0.001", "0.001"]
+    assert [r["demonstration.lift_height"] for r in ok] == ["0.12", "0.12"]
     assert sorted(r["seed"] for r in ok) == ["1", "2"]
     for row in ok:
         folder = summary.out_dir / sweep.TRIALS_DIR / row["trial_id"]
@@ -518,9 +518,9 @@ def test_failed_trial_is_a_row_with_its_error(local_sweep):
     assert len(failed) == 2
     for row in failed:
         assert row["status"] == "failed"
-        assert row["time_step"] == "0.01"
+        assert row["demonstration.lift_height"] == "0.5"
         assert row["error"].startswith(
-            "SimulationError: demonstration 0: the simulation failed at t = "
+            "ImitationError: demonstrator cannot reach path sample"
         )
         assert row["placement_error_m"] == ""
         assert not (

@@ -319,8 +319,8 @@ class MarkerRecorder(LeafSystem):
     def _estimates(self, log, smooth):
         smooth = self._smooth if smooth is None else bool(smooth)
         if smooth and log.frames:
-            return self._smoothed_samples(log)
-        return log.samples
+            return _held_with_the_hand(self._smoothed_samples(log))
+        return _held_with_the_hand(log.samples)
 
     def demonstration(self, context, smooth=None):
         """The estimated samples as a `Demonstration` (time from 0).
@@ -408,6 +408,39 @@ class MarkerRecorder(LeafSystem):
             (self._smooth if smooth is None else smooth) and log.frames
         )
         return out
+
+
+#: An object this near the hand when the hand closes is taken as held, m
+#: (the grasp rule's reach).
+HELD_REACH = 0.03
+
+
+def _held_with_the_hand(samples):
+    """The samples with each held object placed by the hand: while the hand
+    is closed on an object (its estimate within `HELD_REACH` of the hand
+    when the hand closed), the object moves rigidly with the hand, at the
+    offset it had then. A held cup is mostly hidden by the hand holding
+    it, and its own markers' estimate drifts (up to 20 cm in a side
+    grasp); the hand's is seen."""
+    out, held, closed = [], None, False
+    for t, q, ee, objects, grip, rotation in samples:
+        now_closed = grip >= 0.5
+        if now_closed and not closed:
+            gaps = np.linalg.norm(objects - ee, axis=1)
+            k = int(np.argmin(gaps)) if len(gaps) else -1
+            held = None
+            if k >= 0 and gaps[k] <= HELD_REACH:
+                offset = np.asarray(rotation).T @ (objects[k] - ee)
+                held = (k, offset)
+        elif not now_closed:
+            held = None
+        closed = now_closed
+        if held is not None:
+            k, offset = held
+            objects = objects.copy()
+            objects[k] = ee + np.asarray(rotation) @ offset
+        out.append((t, q, ee, objects, grip, rotation))
+    return out
 
 
 def _rmse(errors):
