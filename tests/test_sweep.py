@@ -616,7 +616,7 @@ def test_cli_sweep_exit_codes(local_sweep, capsys):
         "drake-imitation sweep: error: --set learning.bogus=1: "
         "unknown field 'learning.bogus' (known in learning: "
         "bandwidth, align, relation_variance_floor, "
-        "joint_variance_floor)"
+        "joint_variance_floor, orientation, orientation_variance_floor)"
     ]
     assert (
         main(
