@@ -1123,3 +1123,69 @@ def test_the_station_alone_holds_a_fixed_command():
     demo = station.recorder.demonstration(context)
     np.testing.assert_allclose(demo.time, [0.0, 0.2, 0.4], atol=1e-9)
     np.testing.assert_allclose(demo.gripper, [0.0, 0.0, 0.0])
+
+
+def test_relation_controller_turns_the_hand_towards_the_orientation_track():
+    """The controller alone: inputs fixed, one update; the world track asks
+    the hand turned 0.1 rad about the vertical, the cup's track (relative
+    to a cup turned with it) the same: the commanded q turns the hand that
+    way, and the cup's quaternion port is what the object track reads."""
+    from drake_imitation.core import rotations
+    from drake_imitation.core.obstacles import ClearanceConstraints
+    from drake_imitation.core.relations import RotationTrack
+    from drake_imitation.station.loading import load_scenario
+
+    root = Path(__file__).resolve().parent.parent
+    scenario = load_scenario(root / "scenarios" / "pick_and_place.yaml")
+    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
+    q0 = np.array(scenario.imitator.initial_positions)
+    R0 = kinematics.rotation(q0)
+    turn = rotations.exp_map([0.0, 0.0, 0.1])
+    times = [0.0, 2.0]
+    loose = GaussianTrack(times, np.zeros((2, 3)), np.full((2, 3), 1e3))
+
+    def track(R):
+        return RotationTrack(times, np.stack([R, R]), np.full((2, 3), 1e-3))
+
+    cup_rotation = rotations.exp_map([0.0, 0.0, 0.4])
+    model = TaskModel(
+        duration=2.0,
+        relations={"cup": loose},
+        orientations={
+            "world": track(turn @ R0),
+            "cup": track(cup_rotation.T @ turn @ R0),
+        },
+    )
+    errors = []
+    for quaternion in (rotations.matrix_to_quaternion(cup_rotation), None):
+        policy = IncrementalPolicy(
+            model,
+            7,
+            joint_constraints=False,
+            position_lower_limits=kinematics.position_lower_limits,
+            position_upper_limits=kinematics.position_upper_limits,
+        )
+        controller = RelationController(policy, kinematics, update_rate=100.0)
+        context = controller.CreateDefaultContext()
+        controller.GetInputPort("arm_positions").FixValue(context, q0)
+        controller.GetInputPort("object_positions").FixValue(
+            context, kinematics.position(q0)
+        )
+        controller.GetInputPort("held_objects").FixValue(context, [0.0])
+        controller.GetInputPort("object_quaternions").FixValue(
+            context, [1.0, 0.0, 0.0, 0.0] if quaternion is None else quaternion
+        )
+        controller.GetInputPort("obstacle_constraints").FixValue(
+            context, AbstractValue.Make(ClearanceConstraints())
+        )
+        context.SetTime(0.5)
+        values = controller.EvalUniquePeriodicDiscreteUpdate(context)
+        q_next = values.get_vector(0).get_value()[:7]
+        errors.append(
+            rotations.geodesic_angle(kinematics.rotation(q_next), turn @ R0)
+        )
+    # Both tracks agree with the cup's frame read from its port: the hand
+    # turns most of the way in one step; with the cup unrotated on the port
+    # the cup's track asks for another rotation and the step stops short.
+    assert errors[0] < 0.02
+    assert errors[1] > 2 * errors[0]
