@@ -682,6 +682,10 @@ def short_scenario(tmp_path):
     return path
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_and_wait_for_work(tmp_path, out):
     """Starts `simulate` on a short scenario; returns the process once its
     temporary output folder exists and it is simulating."""
@@ -696,6 +700,11 @@ def start_and_wait_for_work(tmp_path, out):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # As from a terminal: Ctrl+C's default disposition, whatever this
+        # process inherited (a process started with SIGINT ignored keeps it
+        # ignored, and Python then installs no KeyboardInterrupt; in the
+        # full suite the child was seen to ignore it and finish its run).
+        preexec_fn=_default_sigint,
     )
     deadline = time.monotonic() + 120
     while not list(tmp_path.glob(f".out{TEMPORARY}.*")):
