@@ -684,6 +684,7 @@ def short_scenario(tmp_path):
 
 def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 def start_and_wait_for_work(tmp_path, out):
@@ -700,10 +701,11 @@ def start_and_wait_for_work(tmp_path, out):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        # As from a terminal: Ctrl+C's default disposition, whatever this
-        # process inherited (a process started with SIGINT ignored keeps it
-        # ignored, and Python then installs no KeyboardInterrupt; in the
-        # full suite the child was seen to ignore it and finish its run).
+        # As from a terminal: Ctrl+C's default disposition and the signals
+        # unblocked, whatever this process has (a child keeps an ignored
+        # SIGINT, and Python then installs no KeyboardInterrupt, and a
+        # blocked signal mask; in the full suite the child was seen to
+        # ignore Ctrl+C and finish its run).
         preexec_fn=_default_sigint,
     )
     deadline = time.monotonic() + 120
