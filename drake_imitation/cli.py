@@ -173,7 +173,12 @@ def _learn(args):
 
     check_output_file(args.output, args.overwrite, inputs=args.demos)
     demos = [Demonstration.load(p) for p in args.demos]
-    model = learn_task(demos, bandwidth=args.bandwidth, align=not args.no_align)
+    model = learn_task(
+        demos,
+        bandwidth=args.bandwidth,
+        align=not args.no_align,
+        estimator=args.estimator,
+    )
     model.save(args.output)
     print(f"learned from {len(demos)} demonstrations -> {args.output}")
     print(describe(model))
@@ -524,7 +529,14 @@ def make_parser():
         "--bandwidth",
         type=float,
         default=0.2,
-        help="Parzen window h, seconds (default 0.2)",
+        help="kernel window h, seconds (default 0.2)",
+    )
+    p.add_argument(
+        "--estimator",
+        default="local_linear",
+        help="local_linear (default): a kernel-weighted line at each time, "
+        "no lag where demonstrations still move at their ends; parzen: the "
+        "paper's Eq. 7-9",
     )
     p.add_argument(
         "--no-align", action="store_true", help="skip the DDTW alignment"

@@ -15,6 +15,10 @@ from drake_imitation.core.demonstration import (
     Demonstration,
     check_compatible,
 )
+from drake_imitation.core.local_linear import (
+    local_linear_mean_variance,
+    local_linear_rotation_mean_variance,
+)
 from drake_imitation.core.parzen import (
     check_positive,
     parzen_mean_variance,
@@ -31,6 +35,20 @@ from drake_imitation.errors import (
     DemonstrationError,
     ImitationError,
 )
+
+#: The estimators `learn_task` offers: name -> (vector estimator, rotation
+#: estimator), each with the signature of `parzen.parzen_mean_variance`.
+#: "local_linear", the default, has no lag where a motion is still moving
+#: at the ends of the time axis (`local_linear`); "parzen" is the paper's
+#: Eq. 7-9 exactly.
+ESTIMATORS = {
+    "local_linear": (
+        local_linear_mean_variance,
+        local_linear_rotation_mean_variance,
+    ),
+    "parzen": (parzen_mean_variance, parzen_rotation_mean_variance),
+}
+DEFAULT_ESTIMATOR = "local_linear"
 
 
 def _check_floor(value, name):
@@ -82,6 +100,7 @@ def learn_task(
     grid_step: float | None = None,
     orientation: bool = True,
     orientation_variance_floor: float = 1e-3,
+    estimator: str = DEFAULT_ESTIMATOR,
 ) -> TaskModel:
     """Learns a `TaskModel` from demonstrations (Sec. IV-B and IV-C).
 
@@ -95,13 +114,16 @@ def learn_task(
        `Demonstration.resampled` beforehand if needed). The reference is then
        demonstration 0.
     3. For every object the relation samples l = x_i - x_E, and the joint
-       angles and gripper command, are smoothed into Parzen means and
-       variances (Eq. 7-9) on the grid 0, step, ..., duration of model time
-       (time from the reference's first sample).
+       angles and gripper command, are smoothed into time-indexed means and
+       variances on the grid 0, step, ..., duration of model time (time
+       from the reference's first sample), by the `estimator`: the Parzen
+       weights of Eq. 8 in a local straight-line fit ("local_linear", whose
+       mean has no lag at the two ends of the time axis), or the paper's
+       locally constant Eq. 7-9 ("parzen").
     4. With `orientation=True` and demonstrations that carry an
        end-effector orientation, the rotation tracks (`RotationTrack`) on
-       the same grid, from the same aligned demonstrations
-       (`parzen.parzen_rotation_mean_variance`): "world" of R_WE, and for
+       the same grid, from the same aligned demonstrations, by the same
+       estimator on SO(3): "world" of R_WE, and for
        every object with `object_orientations` that object's track of
        R_OE = R_WO^T R_WE.
     5. Each variance is raised to its floor: variance = max(variance, floor),
@@ -125,6 +147,7 @@ def learn_task(
         orientation_variance_floor: Minimum per-axis rotation variance,
             rad^2; the default 1e-3 rad^2 is a standard deviation of
             1.8 degrees.
+        estimator: "local_linear" (the default) or "parzen" (`ESTIMATORS`).
 
     Returns:
         The `TaskModel`; `duration` is the reference's duration.
@@ -133,10 +156,10 @@ def learn_task(
         DemonstrationError: The demonstrations are incompatible (the message
             names the demonstration index), or with `align=False` their time
             axes differ.
-        ImitationError: bandwidth, grid_step or a floor is invalid; the
-            bandwidth is wider than half the task or too narrow for the
-            sample spacing; the grid would exceed `MAX_GRID_POINTS` or
-            `MAX_KERNEL_ELEMENTS`.
+        ImitationError: bandwidth, grid_step, a floor or the estimator is
+            invalid; the bandwidth is wider than half the task or too
+            narrow for the sample spacing; the grid would exceed
+            `MAX_GRID_POINTS` or `MAX_KERNEL_ELEMENTS`.
     """
     bandwidth = check_positive(bandwidth, "bandwidth", " s")
     floors = {
@@ -150,6 +173,12 @@ def learn_task(
     }
     if grid_step is not None:
         grid_step = check_positive(grid_step, "grid_step", " s")
+    if estimator not in ESTIMATORS:
+        raise ImitationError(
+            f"estimator must be one of {', '.join(ESTIMATORS)}, got "
+            f"{estimator!r}"
+        )
+    vector_estimator, rotation_estimator = ESTIMATORS[estimator]
     demos = check_compatible(demos)
     if align and len(demos) > 1:
         demos = alignment.align(demos)
@@ -184,7 +213,7 @@ def learn_task(
         channels.append(np.stack([d.gripper[:, None] for d in demos]))
     if channels:
         # One kernel matrix for every channel.
-        means, variances = parzen_mean_variance(
+        means, variances = vector_estimator(
             times, np.concatenate(channels, axis=2), grid, bandwidth
         )
     bounds = np.cumsum([0] + [c.shape[2] for c in channels])
@@ -212,6 +241,7 @@ def learn_task(
             grid,
             bandwidth,
             floors["orientation_variance_floor"],
+            rotation_estimator,
         )
     return TaskModel(
         duration=duration,
@@ -224,7 +254,7 @@ def learn_task(
     )
 
 
-def _learn_orientations(demos, times, grid, bandwidth, floor):
+def _learn_orientations(demos, times, grid, bandwidth, floor, estimator):
     """The "world" track of R_WE and, per object with an orientation, the
     track of R_OE = R_WO^T R_WE, from aligned demonstrations.
 
@@ -240,9 +270,7 @@ def _learn_orientations(demos, times, grid, bandwidth, floor):
         frames[name] = np.swapaxes(objects, -1, -2) @ world
     tracks = {}
     for name, rotations in frames.items():
-        means, variances = parzen_rotation_mean_variance(
-            times, rotations, grid, bandwidth
-        )
+        means, variances = estimator(times, rotations, grid, bandwidth)
         tracks[name] = RotationTrack(grid, means, np.maximum(variances, floor))
     return tracks
 

@@ -97,7 +97,84 @@ def kernel_weight_blocks(sample_times, query_times, bandwidth):
         yield order[block], lo, hi, weights
 
 
-def _kernel_sums(sample_times, values, query_times, bandwidth):
+def checked_samples(sample_times, samples, query_times, bandwidth):
+    """The arguments of a vector estimator (`parzen_mean_variance`,
+    `local_linear.local_linear_mean_variance`), as float arrays, validated.
+
+    Raises:
+        ImitationError: Shapes disagree, a value is not finite, the sample
+            times do not increase, or bandwidth <= 0.
+    """
+    bandwidth = check_positive(bandwidth, "bandwidth", " s")
+    sample_times = float_array(sample_times, "sample_times")
+    samples = float_array(samples, "samples")
+    query_times = float_array(query_times, "query_times")
+    if sample_times.ndim != 1 or sample_times.shape[0] < 1:
+        raise ImitationError(
+            f"sample_times must have shape (T,), T >= 1, got "
+            f"{sample_times.shape}"
+        )
+    if samples.ndim != 3:
+        raise ImitationError(
+            f"samples must have shape (D, T, d), got {samples.shape}"
+        )
+    if samples.shape[0] < 1 or samples.shape[2] < 1:
+        raise ImitationError(
+            f"samples must have D >= 1 and d >= 1, got shape {samples.shape}"
+        )
+    if samples.shape[1] != sample_times.shape[0]:
+        raise ImitationError(
+            f"samples has {samples.shape[1]} samples per demonstration but "
+            f"sample_times has {sample_times.shape[0]}"
+        )
+    if query_times.ndim != 1:
+        raise ImitationError(
+            f"query_times must have shape (K,), got {query_times.shape}"
+        )
+    check_finite(sample_times, "sample_times")
+    check_finite(samples, "samples")
+    check_finite(query_times, "query_times")
+    check_increasing(sample_times, "sample_times")
+    return sample_times, samples, query_times, bandwidth
+
+
+def checked_rotations(times, rotations, grid, bandwidth):
+    """The arguments of a rotation estimator
+    (`parzen_rotation_mean_variance`,
+    `local_linear.local_linear_rotation_mean_variance`), validated.
+
+    Raises:
+        ImitationError: Shapes disagree, a value is not finite, the times
+            do not increase, or bandwidth <= 0.
+    """
+    bandwidth = check_positive(bandwidth, "bandwidth", " s")
+    times = float_array(times, "times")
+    rotations = float_array(rotations, "rotations")
+    grid = float_array(grid, "grid")
+    if times.ndim != 1 or times.shape[0] < 1:
+        raise ImitationError(
+            f"times must have shape (T,), T >= 1, got {times.shape}"
+        )
+    if (
+        rotations.ndim != 4
+        or rotations.shape[0] < 1
+        or rotations.shape[1] != times.shape[0]
+        or rotations.shape[2:] != (3, 3)
+    ):
+        raise ImitationError(
+            f"rotations must have shape (D, T, 3, 3) with D >= 1 and "
+            f"T = {times.shape[0]}, got {rotations.shape}"
+        )
+    if grid.ndim != 1:
+        raise ImitationError(f"grid must have shape (K,), got {grid.shape}")
+    check_finite(times, "times")
+    check_finite(rotations, "rotations")
+    check_finite(grid, "grid")
+    check_increasing(times, "times")
+    return times, rotations, grid, bandwidth
+
+
+def kernel_sums(sample_times, values, query_times, bandwidth):
     """Parzen numerator and denominator at every query time.
 
     With the weights w(t', t) of `kernel_weight_blocks`, returns
@@ -149,45 +226,18 @@ def parzen_mean_variance(sample_times, samples, query_times, bandwidth):
         ImitationError: Shapes disagree, a value is not finite, the sample
             times do not increase, or bandwidth <= 0.
     """
-    bandwidth = check_positive(bandwidth, "bandwidth", " s")
-    sample_times = float_array(sample_times, "sample_times")
-    samples = float_array(samples, "samples")
-    query_times = float_array(query_times, "query_times")
-    if sample_times.ndim != 1 or sample_times.shape[0] < 1:
-        raise ImitationError(
-            f"sample_times must have shape (T,), T >= 1, got "
-            f"{sample_times.shape}"
-        )
-    if samples.ndim != 3:
-        raise ImitationError(
-            f"samples must have shape (D, T, d), got {samples.shape}"
-        )
-    if samples.shape[0] < 1 or samples.shape[2] < 1:
-        raise ImitationError(
-            f"samples must have D >= 1 and d >= 1, got shape {samples.shape}"
-        )
-    if samples.shape[1] != sample_times.shape[0]:
-        raise ImitationError(
-            f"samples has {samples.shape[1]} samples per demonstration but "
-            f"sample_times has {sample_times.shape[0]}"
-        )
-    if query_times.ndim != 1:
-        raise ImitationError(
-            f"query_times must have shape (K,), got {query_times.shape}"
-        )
-    check_finite(sample_times, "sample_times")
-    check_finite(samples, "samples")
-    check_finite(query_times, "query_times")
-    check_increasing(sample_times, "sample_times")
+    sample_times, samples, query_times, bandwidth = checked_samples(
+        sample_times, samples, query_times, bandwidth
+    )
     num_demos, _, dim = samples.shape
     # Every demonstration shares the time axis, so the double sums over
     # (d, t) in Eq. 7 and 9 become kernel sums over t of per-time sums
     # over d; the denominator is D times the kernel sum.
     total = samples.sum(axis=0)
-    num, den = _kernel_sums(sample_times, total, sample_times, bandwidth)
+    num, den = kernel_sums(sample_times, total, sample_times, bandwidth)
     mean_at_samples = num / (num_demos * den[:, None])  # Eq. 7 at t
     deviation = ((samples - mean_at_samples) ** 2).sum(axis=0)
-    num, den = _kernel_sums(
+    num, den = kernel_sums(
         sample_times,
         np.concatenate([total, deviation], axis=1),
         query_times,
@@ -197,7 +247,7 @@ def parzen_mean_variance(sample_times, samples, query_times, bandwidth):
     return scaled[:, :dim], scaled[:, dim:]  # Eq. 7, Eq. 9 at t'
 
 
-def _kernel_mean_rotations(sample_times, rotations, query_times, bandwidth):
+def kernel_mean_rotations(sample_times, rotations, query_times, bandwidth):
     """Karcher means (`weighted_mean_rotations`) of all R(t, d), weighted
     w(t', t), at every query time t'.
 
@@ -255,34 +305,13 @@ def parzen_rotation_mean_variance(times, rotations, grid, bandwidth):
         ImitationError: Shapes disagree, a value is not finite, the times
             do not increase, or bandwidth <= 0.
     """
-    bandwidth = check_positive(bandwidth, "bandwidth", " s")
-    times = float_array(times, "times")
-    rotations = float_array(rotations, "rotations")
-    grid = float_array(grid, "grid")
-    if times.ndim != 1 or times.shape[0] < 1:
-        raise ImitationError(
-            f"times must have shape (T,), T >= 1, got {times.shape}"
-        )
-    if (
-        rotations.ndim != 4
-        or rotations.shape[0] < 1
-        or rotations.shape[1] != times.shape[0]
-        or rotations.shape[2:] != (3, 3)
-    ):
-        raise ImitationError(
-            f"rotations must have shape (D, T, 3, 3) with D >= 1 and "
-            f"T = {times.shape[0]}, got {rotations.shape}"
-        )
-    if grid.ndim != 1:
-        raise ImitationError(f"grid must have shape (K,), got {grid.shape}")
-    check_finite(times, "times")
-    check_finite(rotations, "rotations")
-    check_finite(grid, "grid")
-    check_increasing(times, "times")
+    times, rotations, grid, bandwidth = checked_rotations(
+        times, rotations, grid, bandwidth
+    )
     num_demos = rotations.shape[0]
-    at_samples = _kernel_mean_rotations(times, rotations, times, bandwidth)
+    at_samples = kernel_mean_rotations(times, rotations, times, bandwidth)
     delta = log_map(rotations @ np.swapaxes(at_samples, -1, -2)[None])
     squares = (delta * delta).sum(axis=0)  # (T, 3), summed over demos
-    num, den = _kernel_sums(times, squares, grid, bandwidth)
-    means = _kernel_mean_rotations(times, rotations, grid, bandwidth)
+    num, den = kernel_sums(times, squares, grid, bandwidth)
+    means = kernel_mean_rotations(times, rotations, grid, bandwidth)
     return means, num / (num_demos * den[:, None])

@@ -59,6 +59,7 @@ def learn_from_scenario(demos, scenario):
         joint_variance_floor=config.joint_variance_floor,
         orientation=config.orientation,
         orientation_variance_floor=config.orientation_variance_floor,
+        estimator=config.estimator,
     )
 
 

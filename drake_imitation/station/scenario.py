@@ -232,10 +232,15 @@ class WhiteboardConfig:
 
 @dataclasses.dataclass
 class LearningConfig:
-    """Alignment and Parzen estimation (Sec. IV-B, IV-C)."""
+    """Alignment and kernel estimation (Sec. IV-B, IV-C)."""
 
-    # Parzen window h, seconds (Eq. 7-9).
+    # Kernel window h, seconds (Eq. 7-9).
     bandwidth: float = 0.2
+    # How the means and variances are estimated from the aligned samples:
+    # "local_linear", the Parzen weights of Eq. 8 in a local straight-line
+    # fit (no lag where the demonstrations still move at their ends), or
+    # "parzen", the paper's Eq. 7-9 exactly.
+    estimator: str = "local_linear"
     # Align the demonstrations by DDTW first.
     align: bool = True
     # Variance floors: m^2 for relations, rad^2 for joints.

@@ -8,6 +8,7 @@ planner, the whiteboard). It reads the scenario and never changes it.
 
 import numpy as np
 
+from drake_imitation.core.learning import ESTIMATORS
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.station.limits import check_numbers
 from drake_imitation.station.models import directive_files
@@ -65,6 +66,12 @@ def validate_scenario(scenario, where):
                 f"{where}: objects[{i}].name: must be unique and non-empty, "
                 f"got {obj.name!r}"
             )
+    if scenario.learning.estimator not in ESTIMATORS:
+        raise ScenarioError(
+            f"{where}: learning.estimator: unknown estimator "
+            f"{scenario.learning.estimator!r} (known: "
+            f"{', '.join(repr(e) for e in ESTIMATORS)})"
+        )
     demo = scenario.demonstration
     if demo.capture not in CAPTURE_MODES:
         raise ScenarioError(
