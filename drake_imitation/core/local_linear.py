@@ -9,9 +9,9 @@ estimated about velocity x h behind where every demonstration actually
 ends. A weighted line through the same samples has no such lag: its
 intercept is exact for any linear trend, at the ends included, and in the
 interior it equals the Parzen mean to first order (for evenly spaced
-samples the slope term cancels). The variance is Eq. 9 over the residuals
-of that line, so demonstrations that agree at their end, while moving,
-have no spread there.
+samples the slope term cancels). The variance is fitted the same way to
+the squared residuals about that mean, so demonstrations that agree at
+their end, while moving, have no spread there.
 """
 
 import numpy as np
@@ -30,7 +30,7 @@ from drake_imitation.core.rotations import exp_map, log_map
 _MIN_RELATIVE_DETERMINANT = 1e-9
 
 
-def _line_fits(weights, offsets, values):
+def _window_intercepts(weights, offsets, values):
     """Weighted least-squares lines y ~ a + b u, one per row of weights.
 
     Args:
@@ -40,8 +40,7 @@ def _line_fits(weights, offsets, values):
         values: Shape (W, c) (shared by every row) or (n, W, c).
 
     Returns:
-        (intercept (n, c), slope (n, c), sum of weights (n,), and the
-        weighted residual sum of squares sum_w w (y - a - b u)^2 (n, c)).
+        The intercepts a, shape (n, c).
     """
     s0 = weights.sum(axis=1)
     wu = weights * offsets
@@ -49,11 +48,9 @@ def _line_fits(weights, offsets, values):
     s2 = (wu * offsets).sum(axis=1)
     if values.ndim == 2:
         t0, t1 = weights @ values, wu @ values
-        q = weights @ (values * values)
     else:
         t0 = np.einsum("nw,nwc->nc", weights, values)
         t1 = np.einsum("nw,nwc->nc", wu, values)
-        q = np.einsum("nw,nwc->nc", weights, values * values)
     det = s0 * s2 - s1 * s1
     line = det > _MIN_RELATIVE_DETERMINANT * s0 * s2
     safe = np.where(line, det, 1.0)[:, None]
@@ -61,12 +58,7 @@ def _line_fits(weights, offsets, values):
     intercept = np.where(
         line[:, None], (s2[:, None] * t0 - s1[:, None] * t1) / safe, constant
     )
-    slope = np.where(
-        line[:, None], (s0[:, None] * t1 - s1[:, None] * t0) / safe, 0.0
-    )
-    # sum w y^2 - beta^T X^T W y, the normal-equation form of the residual.
-    residual = q - intercept * t0 - slope * t1
-    return intercept, slope, s0, np.maximum(residual, 0.0)
+    return intercept
 
 
 def _offsets(sample_times, query_times, queries, lo, hi, bandwidth):
@@ -75,24 +67,53 @@ def _offsets(sample_times, query_times, queries, lo, hi, bandwidth):
     ) / bandwidth
 
 
+def line_intercepts(sample_times, values, query_times, bandwidth):
+    """The intercepts a(t') of the weighted lines a + b (t - t') fitted to
+    values(t) with the Parzen weights w(t', t) of Eq. 8.
+
+    Args:
+        sample_times: Shape (T,), seconds, strictly increasing.
+        values: Shape (T, c).
+        query_times: Shape (K,), seconds.
+        bandwidth: h, seconds, > 0.
+
+    Returns:
+        Shape (K, c).
+    """
+    # Centred on their mean so the normal equations subtract numbers of
+    # the size of the variation, not of the coordinates.
+    centre = values.mean(axis=0)
+    values = values - centre
+    intercepts = np.empty((query_times.shape[0], values.shape[1]))
+    for queries, lo, hi, weights in kernel_weight_blocks(
+        sample_times, query_times, bandwidth
+    ):
+        offsets = _offsets(
+            sample_times, query_times, queries, lo, hi, bandwidth
+        )
+        intercepts[queries] = _window_intercepts(
+            weights, offsets, values[lo:hi]
+        )
+    return intercepts + centre
+
+
 def local_linear_mean_variance(sample_times, samples, query_times, bandwidth):
     """Local-linear mean and variance of aligned samples.
 
-    With the Parzen weights w(t', t) = K((t - t') / h) of Eq. 8, at every
-    query time t' the line a + b (t - t') minimising
+    Eq. 7 and Eq. 9 are kernel-weighted averages, locally constant fits.
+    Here each is a locally linear fit instead: with the Parzen weights
+    w(t', t) = K((t - t') / h) of Eq. 8, at every query time t' the line
+    a + b (t - t') minimising
 
-        sum_d sum_t w(t', t) (l(t, d) - a - b (t - t'))^2
+        sum_d sum_t w(t', t) (y(t, d) - a - b (t - t'))^2
 
-    gives the mean mu(t') = a, and the variance is Eq. 9 over the residuals
-    of that line:
-
-        sigma^2(t') = sum_d sum_t w(t', t) (l(t, d) - a - b (t - t'))^2
-                      / sum_d sum_t w(t', t).
-
-    Computed per dimension (diagonal covariance), in closed form from the
-    kernel moments. Where the window holds a single sample time the line
-    is undetermined and the fit is the Parzen one (Eq. 7-9 with the mean
-    of the query's own time).
+    has the intercept a = mu(t') for y = l, the samples (the mean), and
+    a = sigma^2(t') for y = (l(t, d) - mu(t))^2, the squared residuals
+    about the mean at each sample's own time as in Eq. 9 (the variance;
+    a negative intercept, possible where the spread falls to zero at an
+    end, is 0). Computed per dimension (diagonal covariance), in closed
+    form from the kernel moments. Where the window holds a single sample
+    time no line is determined and the fit is the constant one, Eq. 7-9.
 
     Args:
         sample_times: Shape (T,), seconds, strictly increasing (the common,
@@ -111,32 +132,44 @@ def local_linear_mean_variance(sample_times, samples, query_times, bandwidth):
     sample_times, samples, query_times, bandwidth = checked_samples(
         sample_times, samples, query_times, bandwidth
     )
-    num_demos, _, dim = samples.shape
-    # Every demonstration shares the time axis, so the sum over d splits
-    # into the per-time spread about the demonstrations' mean m(t) and D
-    # times the line's residual of m(t): the line is fitted to m(t) alone.
-    # m is centred on its overall mean so the normal-equation residual
-    # subtracts numbers of the size of the motion, not of the coordinates.
+    dim = samples.shape[2]
+    # Every demonstration shares the time axis, so the sum over d makes
+    # the fit one of the per-time averages over the demonstrations.
     per_time = samples.mean(axis=0)
-    centre = per_time.mean(axis=0)
-    per_time = per_time - centre
-    spread = ((samples - per_time - centre) ** 2).sum(axis=0)
-    mean = np.empty((query_times.shape[0], dim))
-    variance = np.empty((query_times.shape[0], dim))
+    at_samples = line_intercepts(
+        sample_times, per_time, sample_times, bandwidth
+    )
+    squares = ((samples - at_samples) ** 2).mean(axis=0)
+    fits = line_intercepts(
+        sample_times,
+        np.concatenate([per_time, squares], axis=1),
+        query_times,
+        bandwidth,
+    )
+    return fits[:, :dim], np.maximum(fits[:, dim:], 0.0)
+
+
+def _rotation_intercepts(times, rotations, query_times, bandwidth):
+    """The local-linear mean rotations at the query times: the intercept
+    of the weighted line fit in the tangent space at the Parzen mean."""
+    bases = kernel_mean_rotations(times, rotations, query_times, bandwidth)
+    means = np.empty_like(bases)
     for queries, lo, hi, weights in kernel_weight_blocks(
-        sample_times, query_times, bandwidth
+        times, query_times, bandwidth
     ):
-        offsets = _offsets(
-            sample_times, query_times, queries, lo, hi, bandwidth
+        offsets = _offsets(times, query_times, queries, lo, hi, bandwidth)
+        base_inverse = np.swapaxes(bases[queries], -1, -2)
+        # (n, W, 3): every window time's mean over the demonstrations of
+        # log(R(t, d) M(t')^T), in each query's tangent space.
+        delta = log_map(
+            np.swapaxes(rotations[:, lo:hi], 0, 1)[None]
+            @ base_inverse[:, None, None]
+        ).mean(axis=2)
+        means[queries] = (
+            exp_map(_window_intercepts(weights, offsets, delta))
+            @ (bases[queries])
         )
-        intercept, _, s0, residual = _line_fits(
-            weights, offsets, per_time[lo:hi]
-        )
-        mean[queries] = intercept + centre
-        variance[queries] = (
-            weights @ spread[lo:hi] / num_demos + residual
-        ) / s0[:, None]
-    return mean, variance
+    return means
 
 
 def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
@@ -145,11 +178,11 @@ def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
     At every query time t', in the tangent space at the Parzen (Karcher)
     mean M(t') (`parzen.kernel_mean_rotations`), each sample is
     delta(t, d) = log(R(t, d) M(t')^T) (left perturbation, axes of the
-    reference frame). The local-linear fit of `local_linear_mean_variance`
-    to those vectors gives the intercept a and
-
-        mu(t') = exp(a) M(t'),
-        sigma_a^2(t') = Eq. 9 over the residuals of that line, per axis.
+    reference frame); the intercept a of the weighted line fitted to them
+    as in `local_linear_mean_variance` gives mu(t') = exp(a) M(t'). The
+    variance is the intercept of the line fitted to the squared residuals
+    log(R(t, d) mu(t)^T)^2 per axis, about the mean at each sample's own
+    time (Eq. 9; a negative intercept is 0).
 
     Args:
         times: Shape (T,), seconds, strictly increasing (the common,
@@ -168,24 +201,9 @@ def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
     times, rotations, grid, bandwidth = checked_rotations(
         times, rotations, grid, bandwidth
     )
-    num_demos = rotations.shape[0]
-    bases = kernel_mean_rotations(times, rotations, grid, bandwidth)
-    means = np.empty_like(bases)
-    variances = np.empty((grid.shape[0], 3))
-    for queries, lo, hi, weights in kernel_weight_blocks(
-        times, grid, bandwidth
-    ):
-        offsets = _offsets(times, grid, queries, lo, hi, bandwidth)
-        base_inverse = np.swapaxes(bases[queries], -1, -2)
-        # (n, W, D, 3): every sample of the window in each query's tangent.
-        delta = log_map(
-            np.swapaxes(rotations[:, lo:hi], 0, 1)[None]
-            @ base_inverse[:, None, None]
-        )
-        per_time = delta.mean(axis=2)
-        spread = ((delta - per_time[:, :, None]) ** 2).sum(axis=2)
-        intercept, _, s0, residual = _line_fits(weights, offsets, per_time)
-        means[queries] = exp_map(intercept) @ bases[queries]
-        spread_sum = np.einsum("nw,nwc->nc", weights, spread)
-        variances[queries] = (spread_sum / num_demos + residual) / s0[:, None]
-    return means, variances
+    at_samples = _rotation_intercepts(times, rotations, times, bandwidth)
+    residuals = log_map(rotations @ np.swapaxes(at_samples, -1, -2)[None])
+    squares = (residuals * residuals).mean(axis=0)
+    variances = line_intercepts(times, squares, grid, bandwidth)
+    means = _rotation_intercepts(times, rotations, grid, bandwidth)
+    return means, np.maximum(variances, 0.0)
