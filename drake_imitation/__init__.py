@@ -19,12 +19,18 @@ nothing is compiled at import (`core.kernels.warmup`).
 import importlib
 
 _PUBLIC = {
-    "drake_imitation.core.alignment": ("align", "ddtw", "derivative_estimate"),
+    "drake_imitation.core.alignment": (
+        "align",
+        "ddtw",
+        "derivative_estimate",
+        "normalize_time",
+    ),
     "drake_imitation.core.capture.markers": (
         "MarkerDetection",
         "detect_markers",
     ),
     "drake_imitation.core.demonstration": ("Demonstration",),
+    "drake_imitation.core.io.bags": ("demonstrations_from_bag",),
     "drake_imitation.core.kinematics": ("PointKinematics",),
     "drake_imitation.core.learning": ("learn_task",),
     "drake_imitation.core.obstacles": ("Obstacle", "obstacle_constraint"),

@@ -1,7 +1,8 @@
 """The `drake-imitation` command line: a thin layer over the library.
 
     drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
-    drake-imitation learn DEMO.npz ... -o MODEL.npz [--overwrite]
+    drake-imitation learn DEMO ... -o MODEL.npz [--bag-mapping MAP.yaml]
+                          [--resample RATE_HZ] [--no-align] [--overwrite]
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
     drake-imitation check-arm SCENARIO.yaml
     drake-imitation import-arm MODEL --out DIR [--srdf SRDF] [--no-derive]
@@ -168,12 +169,28 @@ def _sweep(args):
 
 
 def _learn(args):
-    from drake_imitation.core.demonstration import Demonstration
+    from drake_imitation.core.alignment import normalize_time
+    from drake_imitation.core.io.demonstration_files import read_demonstrations
     from drake_imitation.core.learning import learn_task
+    from drake_imitation.errors import DemonstrationError
 
-    check_output_file(args.output, args.overwrite, inputs=args.demos)
-    demos = [Demonstration.load(p) for p in args.demos]
-    model = learn_task(demos, bandwidth=args.bandwidth, align=not args.no_align)
+    inputs = [*args.demos, *([args.bag_mapping] if args.bag_mapping else [])]
+    check_output_file(args.output, args.overwrite, inputs=inputs)
+    demos = [
+        demo
+        for path in args.demos
+        for demo in read_demonstrations(path, args.bag_mapping)
+    ]
+    if args.resample is not None:
+        demos = normalize_time(demos, args.resample)
+    try:
+        model = learn_task(
+            demos, bandwidth=args.bandwidth, align=not args.no_align
+        )
+    except DemonstrationError as e:
+        if args.no_align and args.resample is None and "one time axis" in str(e):
+            raise DemonstrationError(f"{e}; or pass --resample RATE") from None
+        raise
     model.save(args.output)
     print(f"learned from {len(demos)} demonstrations -> {args.output}")
     print(describe(model))
@@ -378,6 +395,21 @@ def _count(text, low=1, high=10_000):
     return value
 
 
+def _rate(text):
+    """An argparse type: a rate in Hz, a finite number > 0 and <= 10 kHz."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a number of Hz, got {text!r}"
+        ) from None
+    if not 0 < value <= 10_000:
+        raise argparse.ArgumentTypeError(
+            f"must be in (0, 10000] Hz, got {text}"
+        )
+    return value
+
+
 def make_parser():
     parser = _Parser(
         prog="drake-imitation",
@@ -517,9 +549,39 @@ def make_parser():
     )
     p.set_defaults(run=_import_arm)
 
-    p = add_command("learn", help="learn a task model from demonstrations")
-    p.add_argument("demos", nargs="+", help="demonstration .npz files")
+    p = add_command(
+        "learn",
+        help="learn a task model from demonstrations",
+        description="Learn a task model from demonstrations: our .npz "
+        "files, CSV recordings (one demonstration each) and ROS 1 or ROS 2 "
+        "bags (one per segment of --bag-mapping). See the README for the "
+        "CSV columns and the mapping.",
+    )
+    p.add_argument(
+        "demos",
+        nargs="+",
+        metavar="DEMO",
+        help="a demonstration: .npz, .csv, a ROS 1 .bag, or a ROS 2 bag "
+        "folder (or its .db3 / .mcap file)",
+    )
     p.add_argument("-o", "--output", required=True, help="task model .npz")
+    p.add_argument(
+        "--bag-mapping",
+        metavar="MAPPING.yaml",
+        help="for bags: which TF frames or topics are the hand, the objects "
+        "and the gripper, the rate and the segments",
+    )
+    p.add_argument(
+        "--resample",
+        type=_rate,
+        metavar="RATE_HZ",
+        help="before learning, resample every demonstration by uniform time "
+        "scaling onto one time axis: RATE_HZ samples per second over the "
+        "mean duration, each demonstration stretched or compressed to it "
+        "(its first sample at 0 s, its last at the mean duration). With "
+        "--no-align this is what makes demonstrations of different lengths "
+        "learnable together",
+    )
     p.add_argument(
         "--bandwidth",
         type=float,
@@ -527,7 +589,10 @@ def make_parser():
         help="Parzen window h, seconds (default 0.2)",
     )
     p.add_argument(
-        "--no-align", action="store_true", help="skip the DDTW alignment"
+        "--no-align",
+        action="store_true",
+        help="skip the DDTW alignment (the demonstrations must then share "
+        "one time axis: see --resample)",
     )
     p.add_argument(
         "--overwrite",

@@ -451,3 +451,44 @@ def align(
             )
         )
     return aligned
+
+
+def normalize_time(
+    demos: Sequence[Demonstration], rate: float
+) -> list[Demonstration]:
+    """Resamples demonstrations onto one common time axis by uniform time
+    scaling (the alignment without DDTW).
+
+    With D the mean duration and N = round(D * rate) + 1 (at least 2),
+    each demonstration is sampled (`Demonstration.resampled`: linear
+    positions, slerp rotations) at N evenly spaced instants from its first
+    to its last sample, and sample k gets the time k D / (N - 1): every
+    demonstration then starts at 0 s, ends at D and shares one time axis,
+    as `learn_task(..., align=False)` needs. A demonstration slower than
+    the mean is sped up uniformly, a faster one slowed down.
+
+    Args:
+        demos: A non-empty sequence of compatible `Demonstration`s.
+        rate: Samples per second of the common axis, Hz, > 0.
+
+    Returns:
+        The resampled demonstrations, in the order of `demos`.
+
+    Raises:
+        DemonstrationError: The demonstrations are not compatible, or
+            `rate` is not a positive number.
+    """
+    demos = check_compatible(demos)
+    if isinstance(rate, bool) or not isinstance(
+        rate, (int, float, np.integer, np.floating)
+    ):
+        raise DemonstrationError(f"rate must be a number, got {rate!r}")
+    if not (np.isfinite(rate) and rate > 0):
+        raise DemonstrationError(f"rate must be > 0 Hz, got {rate}")
+    duration = float(np.mean([d.duration for d in demos]))
+    num_samples = max(2, round(duration * rate) + 1)
+    phase = np.linspace(0.0, 1.0, num_samples)
+    return [
+        d.resampled(d.time[0] + phase * d.duration).retimed(phase * duration)
+        for d in demos
+    ]

@@ -400,6 +400,29 @@ class Demonstration:
             },
         )
 
+    def retimed(self, time: ArrayLike) -> "Demonstration":
+        """Returns the same samples at other times.
+
+        Args:
+            time: The new sample times, shape (T,), seconds, strictly
+                increasing (T is this demonstration's `num_samples`).
+
+        Returns:
+            A new `Demonstration` with every field of this one and `time`.
+
+        Raises:
+            DemonstrationError: `time` is invalid or of another length.
+        """
+        return Demonstration(
+            time,
+            self._end_effector,
+            self._objects,
+            joints=self._joints,
+            gripper=self._gripper,
+            orientation=self._orientation,
+            object_orientations=self._object_orientations,
+        )
+
     def save(self, path: str | os.PathLike) -> None:
         """Writes this demonstration to a `.npz` file, atomically.
 
@@ -473,6 +496,50 @@ class Demonstration:
             )
         except DemonstrationError as e:
             raise DemonstrationError(f"{path}: {e}") from None
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike) -> "Demonstration":
+        """Reads a demonstration recorded elsewhere from a CSV file.
+
+        The columns are `time`, `hand_x/y/z`, optionally `hand_qw/qx/qy/qz`,
+        per object `<object>_x/y/z` and optionally `<object>_qw/qx/qy/qz`,
+        optionally `joint_0 ...` and `gripper` (s, m, rad; see
+        `io.csv_recordings`).
+
+        Args:
+            path: The `.csv` file.
+
+        Returns:
+            The `Demonstration`.
+
+        Raises:
+            DemonstrationError: A column is unknown or missing, a cell is
+                not a finite number, time does not increase, or a value is
+                invalid; the message names the file, line, row and column.
+            OSError: The file cannot be read.
+        """
+        from drake_imitation.core.io.csv_recordings import (
+            read_csv_demonstration,
+        )
+
+        return read_csv_demonstration(path)
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Writes this demonstration as a CSV file that `from_csv` reads
+        back exactly, atomically.
+
+        Args:
+            path: The `.csv` file to write.
+
+        Raises:
+            DemonstrationError: An object's name cannot be a CSV column
+                prefix that reads back as itself (it is "hand").
+        """
+        from drake_imitation.core.io.csv_recordings import (
+            write_csv_demonstration,
+        )
+
+        write_csv_demonstration(self, path)
 
 
 def _count(n, noun):
