@@ -188,7 +188,11 @@ def _learn(args):
             demos, bandwidth=args.bandwidth, align=not args.no_align
         )
     except DemonstrationError as e:
-        if args.no_align and args.resample is None and "one time axis" in str(e):
+        if (
+            args.no_align
+            and args.resample is None
+            and "one time axis" in str(e)
+        ):
             raise DemonstrationError(f"{e}; or pass --resample RATE") from None
         raise
     model.save(args.output)

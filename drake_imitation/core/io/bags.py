@@ -399,7 +399,8 @@ class _BagContent:
             wanted.add(mapping.gripper.topic)
         self.edges = {}  # (parent, child) -> [(ns, position, quaternion)]
         self.static_edges = {}  # (parent, child) -> (position, quaternion)
-        self.samples = {topic: [] for topic in wanted}
+        self.samples = {topic: [] for topic in self.pose_topics}
+        self.gripper_samples = []
         try:
             with AnyReader(
                 [_ros_path(bag_path)],
@@ -486,14 +487,18 @@ class _BagContent:
                     "mapping if that frame is the world)"
                 )
             p = message.pose.position
-            sample = (
-                np.array([p.x, p.y, p.z]),
-                _quaternion_wxyz(message.pose.orientation),
+            self.samples[topic].append(
+                (
+                    ns,
+                    np.array([p.x, p.y, p.z]),
+                    _quaternion_wxyz(message.pose.orientation),
+                )
             )
-        else:  # the gripper
+        gripper = self.mapping.gripper
+        if gripper is not None and topic == gripper.topic:
             label = f"{self.path}: topic {topic} (gripper)"
-            sample = (_field(message, self.mapping.gripper.field, label),)
-        self.samples[topic].append((ns, *sample))
+            value = _field(message, gripper.field, label)
+            self.gripper_samples.append((ns, value))
 
     def _seconds(self, ns, label):
         time = (np.asarray(ns, dtype=np.int64) - self.start_ns) * 1e-9
@@ -518,15 +523,20 @@ class _BagContent:
             rotation=quaternion_to_matrix(np.array(quaternions)),
         ).sorted()
 
-    def topic_stream(self, topic, name):
-        """The stream of a pose topic or of the gripper's topic."""
-        label = f"topic {topic} ({name})"
-        samples = self.samples[topic]
+    def topic_stream(self, source):
+        """The stream of a pose topic."""
+        label = f"topic {source.topic} ({source.name})"
+        samples = self.samples[source.topic]
         if not samples:
             raise DemonstrationError(f"{self.path}: {label} has no messages")
-        if name != "gripper":
-            return self._pose_stream(label, samples)
-        ns, values = zip(*samples, strict=True)
+        return self._pose_stream(label, samples)
+
+    def gripper_stream(self):
+        """The stream of the gripper command."""
+        label = f"topic {self.mapping.gripper.topic} (gripper)"
+        if not self.gripper_samples:
+            raise DemonstrationError(f"{self.path}: {label} has no messages")
+        ns, values = zip(*self.gripper_samples, strict=True)
         return _Stream(
             label, self._seconds(ns, label), value=np.array(values)
         ).sorted()
@@ -654,12 +664,10 @@ def demonstrations_from_bag(
         if source.frame is not None:
             chains[name] = content.tf_chain(source)
         else:
-            chains[name] = [
-                (content.topic_stream(source.topic, source.name), False)
-            ]
+            chains[name] = [(content.topic_stream(source), False)]
     gripper = None
     if mapping.gripper is not None:
-        gripper = content.topic_stream(mapping.gripper.topic, "gripper")
+        gripper = content.gripper_stream()
     streams = {
         id(s): s for chain in chains.values() for s, _ in chain if not s.static
     }
