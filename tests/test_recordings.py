@@ -393,7 +393,8 @@ def test_a_gap_in_a_stream_is_named_with_its_time(tmp_path):
     path = write_bag(tmp_path / "gap", record(gap=(2.0, 3.0)))
     with pytest.raises(
         DemonstrationError,
-        match=r"TF base -> hand has no sample from 2 s to 3 s \(a gap of 1 s",
+        match=r"TF base -> hand \(hand\) has no sample from 2 s to 3 s "
+        r"\(a gap of 1 s",
     ):
         demonstrations_from_bag(path, MAPPING)
     # Outside the segment the gap does not matter; a larger max_gap

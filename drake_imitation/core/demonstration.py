@@ -72,6 +72,12 @@ def _check_finite(array, field, error=DemonstrationError):
         raise error(f"{field}{_format_index(index)} is {what}")
 
 
+def first_non_increasing(time):
+    """The first index k with time[k] <= time[k - 1], or None."""
+    bad = np.flatnonzero(np.diff(time) <= 0)
+    return int(bad[0]) + 1 if bad.size else None
+
+
 def _check_time(time, field="time", error=DemonstrationError):
     """Validates a time axis: 1-D, at least 2 samples, finite, increasing.
 
@@ -94,9 +100,8 @@ def _check_time(time, field="time", error=DemonstrationError):
             f"{field} spans {time[-1] - time[0]:.6g} s; a demonstration "
             f"lasts at most {MAX_DURATION_S:.0f} s"
         )
-    steps = np.diff(time)
-    if (steps <= 0).any():
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
+    k = first_non_increasing(time)
+    if k is not None:
         raise error(
             f"{field}[{k}] = {time[k]} s is not greater than "
             f"{field}[{k - 1}] = {time[k - 1]} s (time must be strictly "

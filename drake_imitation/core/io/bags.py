@@ -580,11 +580,11 @@ class _BagContent:
         frame = source.frame
         while previous[frame] is not None:
             frame, key, inverted = previous[frame]
-            chain.append((self._edge_stream(key), inverted))
+            chain.append((self._edge_stream(key, source.name), inverted))
         return chain[::-1]
 
-    def _edge_stream(self, key):
-        label = f"TF {key[0]} -> {key[1]}"
+    def _edge_stream(self, key, name):
+        label = f"TF {key[0]} -> {key[1]} ({name})"
         if key in self.edges:
             return self._pose_stream(label, self.edges[key])
         position, quaternion = self.static_edges[key]
@@ -657,6 +657,8 @@ def demonstrations_from_bag(
             stream.
     """
     mapping = read_bag_mapping(mapping)
+    if not os.path.exists(bag_path):
+        raise DemonstrationError(f"{bag_path}: no such file or folder")
     content = _BagContent(bag_path, mapping)
     sources = {"hand": mapping.hand, **mapping.objects}
     chains = {}

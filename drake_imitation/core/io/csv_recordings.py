@@ -25,7 +25,10 @@ import re
 
 import numpy as np
 
-from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.demonstration import (
+    Demonstration,
+    first_non_increasing,
+)
 from drake_imitation.core.io.atomic_files import write_text_atomic
 from drake_imitation.errors import DemonstrationError
 
@@ -172,9 +175,8 @@ def read_csv_demonstration(path):
         layout = _columns(path, header)
         cells = _parse_rows(path, header, reader)
     time = cells[:, layout["time"]]
-    steps = np.diff(time)
-    if (steps <= 0).any():
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
+    k = first_non_increasing(time)
+    if k is not None:
         raise DemonstrationError(
             f"{path}, line {k + 2} (row {k}), column time: {time[k]} s is "
             f"not greater than {time[k - 1]} s on the row before (time must "
