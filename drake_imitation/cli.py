@@ -193,7 +193,9 @@ def _learn(args):
             and args.resample is None
             and "one time axis" in str(e)
         ):
-            raise DemonstrationError(f"{e}; or pass --resample RATE") from None
+            raise DemonstrationError(
+                f"{e}; with --no-align, pass --resample RATE_HZ"
+            ) from None
         raise
     model.save(args.output)
     print(f"learned from {len(demos)} demonstrations -> {args.output}")

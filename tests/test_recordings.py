@@ -612,6 +612,8 @@ def test_normalize_time_gives_one_axis_over_the_mean_duration():
     learn_task(normalized, align=False)
     with pytest.raises(DemonstrationError, match="rate must be > 0"):
         normalize_time(demos, rate=-1.0)
+    with pytest.raises(DemonstrationError, match="lower the rate"):
+        normalize_time(demos, rate=1e6)
 
 
 # --- the command line -------------------------------------------------------
@@ -681,7 +683,7 @@ def test_cli_resample_makes_no_align_work_on_different_lengths(
     line = error_line(
         *run(capsys, "learn", *demos, "--no-align", "-o", model)[::2]
     )
-    assert "or pass --resample RATE" in line
+    assert "with --no-align, pass --resample RATE_HZ" in line
     rc, out, err = run(
         capsys, "learn", *demos, "--no-align", "--resample", 10, "-o", model
     )

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike
 from scipy.ndimage import gaussian_filter1d
 
 from drake_imitation.core.demonstration import (
+    MAX_RESAMPLED_SAMPLES,
     Demonstration,
     as_float_array,
     check_compatible,
@@ -476,7 +477,8 @@ def normalize_time(
 
     Raises:
         DemonstrationError: The demonstrations are not compatible, or
-            `rate` is not a positive number.
+            `rate` is not a positive number or asks for more than
+            `MAX_RESAMPLED_SAMPLES` samples.
     """
     demos = check_compatible(demos)
     if isinstance(rate, bool) or not isinstance(
@@ -487,6 +489,11 @@ def normalize_time(
         raise DemonstrationError(f"rate must be > 0 Hz, got {rate}")
     duration = float(np.mean([d.duration for d in demos]))
     num_samples = max(2, round(duration * rate) + 1)
+    if num_samples > MAX_RESAMPLED_SAMPLES:
+        raise DemonstrationError(
+            f"{rate:g} Hz over {duration:.6g} s makes {num_samples} samples; "
+            f"at most {MAX_RESAMPLED_SAMPLES}: lower the rate"
+        )
     phase = np.linspace(0.0, 1.0, num_samples)
     return [
         d.resampled(d.time[0] + phase * d.duration).retimed(phase * duration)

@@ -45,6 +45,9 @@ _OBJECT_ORIENTATION_PREFIX = "object_orientation/"
 #: The longest demonstration accepted, seconds (the learned model's grid
 #: and the reproduction scale with it).
 MAX_DURATION_S = 3600.0
+#: The most samples a demonstration is resampled to (`alignment.
+#: normalize_time`, the bag reader): an hour at about 280 Hz.
+MAX_RESAMPLED_SAMPLES = 1_000_000
 
 
 def _format_index(index):

@@ -43,7 +43,10 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.demonstration import (
+    MAX_RESAMPLED_SAMPLES,
+    Demonstration,
+)
 from drake_imitation.core.rotations import (
     interpolate_rotations,
     matrix_to_quaternion,
@@ -705,6 +708,12 @@ def demonstrations_from_bag(
                 f"{where}: all streams have data only from "
                 f"{data_start:.6g} s to {data_end:.6g} s, which leaves "
                 f"fewer than 2 samples at {mapping.rate:g} Hz"
+            )
+        if num_samples > MAX_RESAMPLED_SAMPLES:
+            raise DemonstrationError(
+                f"{where}: {mapping.rate:g} Hz over {end - start:.6g} s makes "
+                f"{num_samples} samples; at most {MAX_RESAMPLED_SAMPLES}: "
+                "lower the rate"
             )
         for stream in streams:
             _check_gaps(where, stream, start, end, mapping.max_gap)
