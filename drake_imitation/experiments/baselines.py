@@ -1,6 +1,6 @@
-"""Two standard baselines on the same demonstrations: ProMP and GMR.
+"""Three standard baselines on the same demonstrations: DMP, ProMP and GMR.
 
-Both model the end-effector path and the gripper command over the phase
+All model the end-effector path and the gripper command over the phase
 s = (t - t_0) / duration of each demonstration (no DDTW: time
 normalisation is what they do), as a 4-D trajectory (x, y, z, gripper):
 
@@ -14,6 +14,15 @@ normalisation is what they do), as a 4-D trajectory (x, y, z, gripper):
   of the hand from that object at that phase). That is the same
   information the relations of our model carry at those instants. Its
   gripper command is the unconditioned ProMP's.
+  Demonstrations without a gripper command (a reach) have no grasp and
+  release: the ProMP is conditioned on the start and on the hand at the
+  new goal at phase 1.
+- **DMP** (`movement_primitives.dmp.DMP`, Ijspeert et al. 2013): a
+  dynamical movement primitive that imitates the demonstrations' mean over
+  phase (each resampled to a common phase grid, then averaged), run for
+  the mean duration from the new start to the new goal: the goal object's
+  new position plus the mean demonstrated offset of the hand from it at
+  the end. Its gripper command is the mean's, imitated in the same DMP.
 - **GMR** (`gmr.GMM`, Calinon-style): a Gaussian mixture over (s, x, y, z,
   gripper), and Gaussian mixture regression of the rest given s. It is
   told nothing about the new situation: it reproduces the demonstrated
@@ -34,7 +43,16 @@ import numpy as np
 
 from drake_imitation.errors import ImitationError
 
-BASELINES = ("promp", "gmr")
+BASELINES = ("dmp", "promp", "gmr")
+
+#: The packages each baseline needs (the `.[baselines]` extra;
+#: movement_primitives' DMPs import pytransform3d, which it does not
+#: require).
+PACKAGES = {
+    "dmp": ("movement_primitives", "pytransform3d"),
+    "promp": ("movement_primitives",),
+    "gmr": ("gmr",),
+}
 
 # Standard deviation of a ProMP conditioning point, metres (small: the
 # ProMP is asked to pass through it, not to trade it off).
@@ -63,9 +81,10 @@ def _require(module, extra="baselines"):
 
     try:
         return importlib.import_module(module)
-    except ImportError:
+    except ImportError as e:
+        missing = (e.name or module).split(".")[0]
         raise ImitationError(
-            f"the {module.split('.')[0]} package is needed for this "
+            f"the {missing} package is needed for this "
             f"baseline: pip install -e '.[{extra}]'"
         ) from None
 
@@ -144,6 +163,11 @@ class ProMPBaseline:
         self.duration = mean_duration(demos)
         self.promp = promp.ProMP(n_dims=4, n_weights_per_dim=n_weights_per_dim)
         self.promp.imitate([s for s, _ in samples], [y for _, y in samples])
+        #: Whether the demonstrations grasp and release (else: a reach,
+        #: conditioned on the start and the goal at phase 1).
+        self.grasping = all(
+            d.gripper is not None and d.gripper.max() >= 0.5 for d in demos
+        )
 
     def plan(self, start, objects, *, carried="cup", goal="target", rate=50.0):
         """The ProMP conditioned on the new start and via-points.
@@ -152,15 +176,20 @@ class ProMPBaseline:
             start: (3,) the arm's end-effector position at t = 0.
             objects: mapping name -> (3,) new position (the carried object
                 and the goal; others unused).
-            carried, goal: Object names.
+            carried, goal: Object names (`carried` unused for
+                demonstrations without a grasp).
             rate: Samples per second of the returned path.
 
         Returns:
             A `PlannedPath` of the mean of the conditioned ProMP.
         """
-        s_close, s_open = grasp_phases(self.demos)
+        if self.grasping:
+            s_close, s_open = grasp_phases(self.demos)
+            vias = ((carried, s_close), (goal, s_open))
+        else:
+            vias = ((goal, 1.0),)
         points = [(0.0, np.asarray(start, float))]
-        for name, phase in ((carried, s_close), (goal, s_open)):
+        for name, phase in vias:
             offset = mean_offset(self.demos, name, phase)
             points.append((phase, np.asarray(objects[name], float) + offset))
         cov = np.diag([VIA_POINT_SIGMA**2] * 3 + [1e6])  # gripper: free
@@ -178,11 +207,88 @@ class ProMPBaseline:
             time=s * self.duration,
             end_effector=y[:, :3],
             gripper=np.clip(grip, 0.0, 1.0),
-            given=(
-                f"start; hand at the new {carried} at phase "
-                f"{s_close:.2f} and at the new {goal} at phase "
-                f"{s_open:.2f}"
+            given="start; "
+            + " and ".join(
+                f"hand at the new {name} at phase {phase:.2f}"
+                for name, phase in vias
             ),
+        )
+
+
+class DMPBaseline:
+    """A DMP over (x, y, z, gripper) imitating the demonstrations' mean.
+
+    Args:
+        demos: `Demonstration`s (a gripper command is optional).
+        n_weights_per_dim: Basis functions of the forcing term per
+            dimension.
+        num_phases: Samples of the common phase grid the demonstrations
+            are resampled to before they are averaged.
+    """
+
+    def __init__(self, demos, *, n_weights_per_dim=25, num_phases=201):
+        dmp = _require("movement_primitives.dmp")
+        self.demos = list(demos)
+        self.duration = mean_duration(demos)
+        s = np.linspace(0.0, 1.0, num_phases)
+        mean = np.mean(
+            [
+                np.column_stack([np.interp(s, t, y[:, k]) for k in range(4)])
+                for t, y in phase_samples(demos)
+            ],
+            axis=0,
+        )
+        self.dmp = dmp.DMP(
+            n_dims=4,
+            execution_time=self.duration,
+            n_weights_per_dim=n_weights_per_dim,
+        )
+        self.dmp.imitate(s * self.duration, mean)
+        # The mean gripper command at the start and the end.
+        self._grip = (mean[0, 3], mean[-1, 3])
+
+    def plan(
+        self,
+        start,
+        objects,
+        *,
+        carried="cup",
+        goal="target",
+        rate=50.0,
+    ):
+        """The DMP run from the new start to the new goal.
+
+        Args:
+            start: (3,) the arm's end-effector position at t = 0.
+            objects: mapping name -> (3,) new position (only `goal` used).
+            carried: Unused (a DMP has no via-points); accepted so that
+                every baseline plans alike.
+            goal: Name of the goal object: the DMP's goal is its new
+                position plus the mean demonstrated offset of the hand
+                from it at the end.
+            rate: Samples per second of the returned path.
+
+        Returns:
+            A `PlannedPath` of the DMP's rollout over the mean duration.
+        """
+        end = np.asarray(objects[goal], float) + mean_offset(
+            self.demos, goal, 1.0
+        )
+        self.dmp.dt_ = 1.0 / rate
+        self.dmp.configure(
+            start_y=np.append(np.asarray(start, float), self._grip[0]),
+            goal_y=np.append(end, self._grip[1]),
+        )
+        t, y = self.dmp.open_loop()
+        # The rollout's time steps are the DMP's own; put them on the
+        # phase grid the other baselines use.
+        grid = _phase_grid(self.duration, rate) * self.duration
+        path = np.column_stack([np.interp(grid, t, y[:, k]) for k in range(4)])
+        return PlannedPath(
+            time=grid,
+            end_effector=path[:, :3],
+            gripper=np.clip(path[:, 3], 0.0, 1.0),
+            given=f"start; the new {goal} as the goal (end of the motion)",
         )
 
 
@@ -233,12 +339,16 @@ def _phase_grid(duration, rate):
 
 
 def fit_baseline(name, demos, *, seed=0):
-    """Fits baseline `name` ("promp" or "gmr") to the demonstrations.
+    """Fits baseline `name` ("dmp", "promp" or "gmr") to the
+    demonstrations.
 
     Returns:
-        A `ProMPBaseline` or `GMRBaseline`; its `plan(start, objects, *,
-        carried, goal)` gives the `PlannedPath` for a new situation.
+        A `DMPBaseline`, `ProMPBaseline` or `GMRBaseline`; its
+        `plan(start, objects, *, carried, goal)` gives the `PlannedPath`
+        for a new situation.
     """
+    if name == "dmp":
+        return DMPBaseline(demos)
     if name == "promp":
         return ProMPBaseline(demos)
     if name == "gmr":

@@ -293,3 +293,39 @@ def plot_end_effector_traces(logs, path):
     fig.suptitle("Incremental and global reproduction (Fig. 10)")
     fig.tight_layout()
     _save(fig, path)
+
+
+def plot_boundary(study, path):
+    """The learned goal relation against the truth near the end of the
+    time axis, per trend and estimator (`boundary.boundary_study`).
+
+    One panel per trend: the truth's mean (black) and +- sigma (dashed),
+    each estimator's mean and +- sigma band, over the last seconds.
+    """
+    names = list(study)
+    fig, axes = plt.subplots(
+        1, len(names), figsize=(5.5 * len(names), 4), squeeze=False
+    )
+    for ax, name in zip(axes[0], names, strict=True):
+        entry = study[name]
+        t, truth = entry["time"], entry["truth_mean"] * 1000
+        sigma = entry["truth_sigma"] * 1000
+        ax.plot(t, truth, color="k", lw=2, label="truth")
+        for offset in (-sigma, sigma):
+            ax.plot(t, truth + offset, color="k", lw=0.8, ls="--")
+        estimators = [k for k in entry if isinstance(entry[k], dict)]
+        for k, estimator in enumerate(estimators):
+            mean = entry[estimator]["mean"] * 1000
+            band = entry[estimator]["sigma"] * 1000
+            ax.plot(t, mean, color=f"C{k}", lw=1.5, label=estimator)
+            ax.fill_between(
+                t, mean - band, mean + band, color=f"C{k}", alpha=0.2
+            )
+        ax.set_title(f"{name} trend at the end")
+        ax.set_xlabel("model time [s]")
+        ax.set_ylabel("goal - x_E, x [mm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Learned mean +- sigma against the truth (demos still moving)")
+    fig.tight_layout()
+    _save(fig, path)

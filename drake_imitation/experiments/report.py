@@ -11,6 +11,8 @@ end, like `simulate`):
     results.json               every number the tables show, and more
     convergence_runs.csv       one row per (seed, number of demonstrations)
     baseline_runs.csv          one row per (method, seed, placement set)
+    leave_one_out_runs.csv     one row per (method, set, held-out demo)
+    alignment_runs.csv         one row per (set, alignment, held-out demo)
     figures/                   the paper's figures, as PNG
     scenarios/NAME/            each scenario's `simulate` output
 """
@@ -28,6 +30,7 @@ from drake_imitation.core.io.atomic_files import (
     write_text_atomic,
 )
 from drake_imitation.errors import ImitationError
+from drake_imitation.experiments.baselines import BASELINES, PACKAGES
 from drake_imitation.experiments.report_markdown import render_report
 from drake_imitation.station.models import scenario_inputs
 
@@ -62,6 +65,9 @@ PAPER_SCENARIOS = (
     ("whiteboard_obstacle", "Fig. 9", "an obstacle marker on the board"),
 )
 STUDY = "convergence"
+# The leave-one-out comparison with DMP, ProMP and GMR, the alignment
+# comparison and the boundary test (issue 15; no Drake, seconds).
+LEAVE_ONE_OUT = "leave_one_out"
 STUDY_SCENARIO = "convergence"
 # (counts, seeds) of the convergence study: the full one (the paper's
 # question, 8 x 10 reproductions) and the quick one (CI).
@@ -78,11 +84,14 @@ class Plan:
             the file is not shipped).
         study: (`Scenario`, counts, seeds, baselines) or None.
         quick: Whether this is the quick variant.
+        leave_one_out: `leave_one_out.Settings` of the leave-one-out,
+            alignment and boundary studies, or None.
     """
 
     scenarios: list
     study: tuple = None
     quick: bool = False
+    leave_one_out: object = None
 
 
 def plan_experiments(
@@ -92,8 +101,8 @@ def plan_experiments(
 
     Args:
         quick: The quick variant (`QUICK_STUDY` instead of `FULL_STUDY`).
-        only: Names to run (scenario names of `PAPER_SCENARIOS` and/or
-            "convergence"); None for all.
+        only: Names to run (scenario names of `PAPER_SCENARIOS`,
+            "convergence" and/or "leave_one_out"); None for all.
         scenarios_dir: Folder of the scenario files.
         baselines: Baselines compared in the study (`baselines.BASELINES`
             by default; those whose package is not installed are left out
@@ -109,12 +118,13 @@ def plan_experiments(
     from drake_imitation.station.loading import load_scenario
 
     names = [n for n, _, _ in PAPER_SCENARIOS]
-    wanted = set(names) | {STUDY} if only is None else set(only)
-    unknown = sorted(wanted - set(names) - {STUDY})
+    studies = {STUDY, LEAVE_ONE_OUT}
+    wanted = set(names) | studies if only is None else set(only)
+    unknown = sorted(wanted - set(names) - studies)
     if unknown:
         raise ImitationError(
             f"--only: unknown experiment {unknown[0]!r}; choose from "
-            f"{[*names, STUDY]}"
+            f"{[*names, STUDY, LEAVE_ONE_OUT]}"
         )
     scenarios_dir = Path(scenarios_dir)
     entries = []
@@ -139,18 +149,27 @@ def plan_experiments(
 
         check_study(scenario, counts, seeds, methods)
         study = (scenario, counts, seeds, methods)
-    return Plan(scenarios=entries, study=study, quick=quick)
+    leave_one_out = None
+    if LEAVE_ONE_OUT in wanted:
+        from drake_imitation.experiments import leave_one_out as loo
+
+        leave_one_out = loo.QUICK if quick else loo.Settings()
+    return Plan(
+        scenarios=entries,
+        study=study,
+        quick=quick,
+        leave_one_out=leave_one_out,
+    )
 
 
 def available_baselines():
     """The baselines whose packages are installed."""
     import importlib.util
 
-    from drake_imitation.experiments.baselines import BASELINES
-
-    package = {"promp": "movement_primitives", "gmr": "gmr"}
     return tuple(
-        b for b in BASELINES if importlib.util.find_spec(package[b]) is not None
+        b
+        for b in BASELINES
+        if all(importlib.util.find_spec(p) is not None for p in PACKAGES[b])
     )
 
 
@@ -208,11 +227,25 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
         study = None
         if plan.study is not None:
             study = _run_study(plan.study, work, log)
+        leave_one_out = None
+        if plan.leave_one_out is not None:
+            leave_one_out = _run_leave_one_out(plan.leave_one_out, work, log)
+        figures = _collect_figures(work, scenarios, study)
+        if leave_one_out is not None:
+            figures.append(
+                (
+                    leave_one_out["figure"],
+                    "Issue 15",
+                    "learned goal relation against the truth at the end "
+                    "of a linear and a quadratic trend, per estimator",
+                )
+            )
         results = {
             "quick": plan.quick,
             "scenarios": scenarios,
             "study": study,
-            "figures": _collect_figures(work, scenarios, study),
+            "leave_one_out": leave_one_out,
+            "figures": figures,
             # Experiments that raised (not merely failed their task).
             "errors": {
                 s["name"]: s["error"]
@@ -264,7 +297,7 @@ def _run_study(study, work, log):
         "counts": list(result.counts),
         "seeds": list(result.seeds),
         "baselines": list(methods),
-        "missing_baselines": [b for b in ("promp", "gmr") if b not in methods],
+        "missing_baselines": [b for b in BASELINES if b not in methods],
         "summary": result.summary(),
         "runs": result.runs,
         "baseline_runs": result.baseline_runs,
@@ -272,6 +305,35 @@ def _run_study(study, work, log):
         "converged_count": result.converged_count(),
         "timing_s": result.timing_s,
     }
+
+
+def _run_leave_one_out(settings, work, log):
+    from drake_imitation.experiments.boundary import boundary_study
+    from drake_imitation.experiments.leave_one_out import run_study
+    from drake_imitation.experiments.plots import plot_boundary
+
+    log("leave-one-out and alignment comparison (issue 15): running")
+    result = run_study(settings, log=log)
+    boundary = boundary_study()
+    figure = "figures/boundary.png"
+    plot_boundary(boundary, work / figure)
+    _write_csv(work / "leave_one_out_runs.csv", result["method_runs"])
+    _write_csv(work / "alignment_runs.csv", result["alignment_runs"])
+    result["boundary"] = [
+        {
+            "trend": trend,
+            "estimator": estimator,
+            "end_bias_m": entry[estimator]["end_bias_m"],
+            "end_sigma_m": entry[estimator]["end_sigma_m"],
+            "truth_sigma_m": entry["truth_sigma"],
+        }
+        for trend, entry in boundary.items()
+        for estimator in entry
+        if isinstance(entry[estimator], dict)
+    ]
+    result["figure"] = figure
+    log(f"leave-one-out: done ({result['wall_s']:.0f} s)")
+    return result
 
 
 def _cell(value):

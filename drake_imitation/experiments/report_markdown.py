@@ -94,6 +94,8 @@ def render_report(results):
     study = results["study"]
     if study is not None:
         parts += _study_sections(study)
+    if results.get("leave_one_out") is not None:
+        parts += _leave_one_out_sections(results["leave_one_out"])
     parts += ["## Figures", ""]
     for path, figure, caption in results["figures"]:
         if path is None:
@@ -395,4 +397,137 @@ def _study_sections(study):
                 *[f"- {x}" for x in reasons],
                 "",
             ]
+    return parts
+
+
+def _leave_one_out_sections(loo):
+    settings = loo["settings"]
+    rows = [
+        [
+            r["method"],
+            r["runs"],
+            _mm(r["path_error_m"]),
+            _mm(r["max_path_error_m"]),
+            _mm(r["end_error_m"]),
+            _mm(r["max_end_error_m"]),
+            _fmt(r["time_s"], 3),
+            r["failed_runs"],
+        ]
+        for r in loo["methods"]
+    ]
+    by_method = {r["method"]: r for r in loo["methods"]}
+    ours = [r for m, r in by_method.items() if m.startswith("ours")]
+    best = min(ours, key=lambda r: r["path_error_m"]) if ours else None
+    goals = []
+    if best is not None and "dmp" in by_method:
+        dmp = by_method["dmp"]
+        path_met = best["path_error_m"] <= dmp["path_error_m"]
+        end_met = best["end_error_m"] < 0.002
+        goals.append(
+            f"{best['method']}: path error "
+            f"{_mm(best['path_error_m'])} mm against the DMP's "
+            f"{_mm(dmp['path_error_m'])} mm "
+            f"({'met' if path_met else 'not met'}), end error "
+            f"{_mm(best['end_error_m'])} mm (goal < 2 mm: "
+            f"{'met' if end_met else 'not met'})"
+        )
+    parts = [
+        "## Leave-one-out on reaching motions that end moving (issue 15)",
+        "",
+        f"{len(settings['seeds'])} set(s) of {settings['count']} "
+        f"demonstrations of a free hand reaching 0.3-0.5 m from a start "
+        f"marker to a goal object, starts spread by +-4 cm, still moving at "
+        f"5-15 cm/s over the last 0.2 s (`core/tasks/reaching.py`). Each "
+        f"demonstration in turn is held out; every method learns from the "
+        f"others and plans from its start with its objects. Path error: "
+        f"mean distance to the held-out truth over the normalised phase; "
+        f"end error: distance of the plan's end from the truth's (the "
+        f"goal); time: fit and plan. Ours is `learn_task` + `reproduce` on "
+        f"a free point; the baselines' planned paths are compared as "
+        f"they are (no arm).",
+        "",
+        _table(
+            [
+                "method",
+                "runs",
+                "path error [mm]",
+                "max path error [mm]",
+                "end error [mm]",
+                "max end error [mm]",
+                "time [s]",
+                "runs that raised",
+            ],
+            rows,
+        ),
+        "",
+    ]
+    if goals:
+        parts += ["Goals of issue 15: " + "; ".join(goals) + ".", ""]
+    rows = [
+        [
+            r["set"],
+            r["alignment"],
+            r["runs"],
+            _mm(r["path_error_m"]),
+            _mm(r["max_path_error_m"]),
+            _mm(r["end_error_m"]),
+            _mm(r["max_end_error_m"]),
+        ]
+        for r in loo["alignments"]
+    ]
+    method = loo["alignment_runs"][0]["method"] if loo["alignment_runs"] else ""
+    parts += [
+        "### Alignment with one slow or one partial demonstration",
+        "",
+        f"{method}, learned from a set whose last demonstration is twice "
+        f"as slow, or stops at {settings['partial']:.0%} of its duration "
+        f"short of the goal; every other demonstration is held out in "
+        f"turn. `progress (default)`: DDTW of the shape features with the "
+        f"progress channel (`align(demos)`); `plain DDTW`: of the "
+        f"derivative estimates (`align(demos, normalize=False)`).",
+        "",
+        _table(
+            [
+                "set",
+                "alignment",
+                "runs",
+                "path error [mm]",
+                "max path error [mm]",
+                "end error [mm]",
+                "max end error [mm]",
+            ],
+            rows,
+        ),
+        "",
+    ]
+    rows = [
+        [
+            r["trend"],
+            r["estimator"],
+            _mm(r["end_bias_m"]),
+            _mm(r["end_sigma_m"]),
+            _mm(r["truth_sigma_m"]),
+        ]
+        for r in loo["boundary"]
+    ]
+    parts += [
+        "### The boundary test",
+        "",
+        "Demonstrations on one time axis whose goal relation is a linear "
+        "or quadratic trend to the end (10 cm/s at the end) plus an offset "
+        "each (sigma 5 mm): what each estimator learns at the last sample "
+        "(figure below).",
+        "",
+        _table(
+            [
+                "trend",
+                "estimator",
+                "mean - truth at the end [mm]",
+                "sigma at the end [mm]",
+                "true sigma [mm]",
+            ],
+            rows,
+        ),
+        "",
+    ]
     return parts
