@@ -1,4 +1,5 @@
-"""The experiments: convergence study, ProMP/GMR baselines, the report.
+"""The experiments: convergence study, DMP/ProMP/GMR baselines, the
+report.
 
 One small measured run (`experiments` fixture: a 2-demonstration
 pick-and-place and whiteboard, the convergence study on 1..2
@@ -121,6 +122,25 @@ def test_gmr_reproduces_the_demonstrated_mean_from_the_demo_start():
     assert "nothing" in path.given
 
 
+def test_dmp_goes_from_the_start_to_the_new_target_and_grasps():
+    pytest.importorskip("movement_primitives")
+    pytest.importorskip("pytransform3d")
+    from drake_imitation.experiments.baselines import DMPBaseline, mean_offset
+
+    demos = synthetic_demos()
+    start = demos[0].end_effector[0]
+    objects = {"cup": [0.45, -0.4, 0.77], "target": [0.25, 0.6, 0.72]}
+    path = DMPBaseline(demos).plan(start, objects)
+    assert np.all(np.isfinite(path.end_effector))
+    np.testing.assert_allclose(path.end_effector[0], start, atol=1e-9)
+    # The demonstrations return home at rest: the DMP ends within 5 mm of
+    # its goal, the new target plus the mean end offset from it.
+    wanted = np.add(objects["target"], mean_offset(demos, "target", 1.0))
+    assert np.linalg.norm(path.end_effector[-1] - wanted) < 0.005
+    assert path.gripper.max() >= 0.5 > path.gripper[0]
+    assert "target" in path.given
+
+
 def test_baseline_bad_input():
     from drake_imitation.experiments.baselines import (
         grasp_phases,
@@ -128,8 +148,8 @@ def test_baseline_bad_input():
     )
 
     demos = synthetic_demos(2)
-    with pytest.raises(ImitationError, match="unknown baseline 'dmp'"):
-        plan_baseline("dmp", demos, np.zeros(3), {})
+    with pytest.raises(ImitationError, match="unknown baseline 'cnmp'"):
+        plan_baseline("cnmp", demos, np.zeros(3), {})
     never = Demonstration(
         demos[0].time,
         demos[0].end_effector,
@@ -221,13 +241,17 @@ def test_convergence_rows_are_measured(experiments):
 def test_baselines_and_ours_on_the_same_placements(experiments):
     pytest.importorskip("movement_primitives")
     pytest.importorskip("gmr")
+    from drake_imitation.experiments.report import available_baselines
+
     study = experiments[0]["study"]
     rows = study["baseline_summary"]
     methods = {(r["method"], r["placement_set"]) for r in rows}
     from drake_imitation.experiments.convergence import BEYOND, INSIDE
 
     assert methods == {
-        (m, p) for m in ("ours", "promp", "gmr") for p in (INSIDE, BEYOND)
+        (m, p)
+        for m in ("ours", *available_baselines())
+        for p in (INSIDE, BEYOND)
     }
     for row in rows:
         assert row["runs"] == 1 and row["given"]
@@ -363,8 +387,8 @@ def test_study_bad_settings():
         check_study(scenario, (0, 1), (0,), ())
     with pytest.raises(ImitationError, match="seeds"):
         check_study(scenario, (1,), (0, 0), ())
-    with pytest.raises(ImitationError, match="unknown 'dmp'"):
-        check_study(scenario, (1,), (0,), ("dmp",))
+    with pytest.raises(ImitationError, match="unknown 'cnmp'"):
+        check_study(scenario, (1,), (0,), ("cnmp",))
     board = load_scenario(SCENARIOS / "whiteboard.yaml")
     with pytest.raises(ImitationError, match="pick_and_place scenario"):
         check_study(board, (1,), (0,), ())
