@@ -15,7 +15,8 @@ it):
 - time: wall-clock seconds to fit and plan.
 
 Ours is `learn_task` then `reproduce` on a free point (`PointKinematics`,
-joint constraints off), with each estimator `learn_task` offers; the
+joint constraints off), with each estimator `learn_task` offers at the
+paper's h = 0.2 s, and the local linear one at h = 0.1 s (`OURS`); the
 baselines are their `plan` output (`baselines.py`). No arm is simulated:
 every method's planned path is compared.
 
@@ -92,7 +93,7 @@ def estimator_keywords(estimator):
     return {"estimator": estimator}
 
 
-def learn_ours(demos, *, estimator=None, normalize=True):
+def learn_ours(demos, *, estimator=None, normalize=True, bandwidth=BANDWIDTH):
     """`learn_task` on demonstrations aligned by `align(demos, normalize=
     normalize)`.
 
@@ -102,6 +103,7 @@ def learn_ours(demos, *, estimator=None, normalize=True):
             with a `learn_task` that has no `estimator` keyword).
         normalize: `align`'s switch (True: shape features with the
             progress channel, False: plain DDTW).
+        bandwidth: Window h, seconds.
 
     Returns:
         The `TaskModel`.
@@ -109,7 +111,7 @@ def learn_ours(demos, *, estimator=None, normalize=True):
     aligned = align(demos, normalize=normalize) if len(demos) > 1 else demos
     return learn_task(
         aligned,
-        bandwidth=BANDWIDTH,
+        bandwidth=bandwidth,
         align=False,
         **estimator_keywords(estimator),
     )
@@ -156,20 +158,34 @@ def path_error(time_a, path_a, time_b, path_b):
     )
 
 
-def _method_names():
-    return [f"ours ({e})" for e in offered_estimators()] + [
-        "dmp",
-        "promp",
-        "gmr",
-    ]
+#: Our variants: name -> (estimator, bandwidth h in seconds). The
+#: narrower window shows how much of the local linear fit's end error is
+#: its boundary bias from the curvature of the relations (O(h^2)).
+OURS = {
+    "ours (local_linear)": ("local_linear", BANDWIDTH),
+    "ours (parzen)": ("parzen", BANDWIDTH),
+    "ours (local_linear, h = 0.1 s)": ("local_linear", 0.1),
+}
+
+
+def method_names():
+    """Every method of the study that can run: ours with each estimator
+    `learn_task` offers, then "dmp", "promp", "gmr"."""
+    ours = [n for n, (e, _) in OURS.items() if e in offered_estimators()]
+    return [*ours, "dmp", "promp", "gmr"]
 
 
 def _plan(method, train, start, objects, normalize):
     """(time, path) of one method fitted to `train`, planned for a start
     and objects."""
-    if method.startswith("ours"):
-        estimator = method[len("ours (") : -1]
-        model = learn_ours(train, estimator=estimator, normalize=normalize)
+    if method in OURS:
+        estimator, bandwidth = OURS[method]
+        model = learn_ours(
+            train,
+            estimator=estimator,
+            normalize=normalize,
+            bandwidth=bandwidth,
+        )
         return plan_ours(model, start, objects)
     planned = fit_baseline(method, train).plan(
         start, objects, goal=GOAL, rate=RATE
@@ -182,8 +198,8 @@ def evaluate(reaching, methods=None, *, held_out=None, normalize=True):
 
     Args:
         reaching: A `ReachingSet`.
-        methods: Names ("ours (local_linear)", "ours (parzen)", "dmp",
-            "promp", "gmr"); None for every one available.
+        methods: Names (of `OURS`, "dmp", "promp", "gmr"); None for
+            every one available (`method_names`).
         held_out: Indices held out in turn (None: every demonstration).
         normalize: `align`'s switch for ours.
 
@@ -192,7 +208,7 @@ def evaluate(reaching, methods=None, *, held_out=None, normalize=True):
         `path_error_m`, `end_error_m`, `time_s` (NaN errors and the
         message in `error` if the method raised, else "").
     """
-    methods = _method_names() if methods is None else list(methods)
+    methods = method_names() if methods is None else list(methods)
     demos = reaching.demos
     indices = range(len(demos)) if held_out is None else held_out
     rows = []
@@ -300,7 +316,7 @@ def run_study(settings=None, log=None):
         ),
     }
     alignment_runs, alignments = [], []
-    method = _method_names()[0]
+    method = method_names()[0]
     for set_name, reaching in odd_sets.items():
         regular = [k for k in range(settings.count) if k != reaching.odd]
         for name, normalize in ALIGNMENTS.items():
