@@ -416,19 +416,18 @@ def _leave_one_out_sections(loo):
         for r in loo["methods"]
     ]
     by_method = {r["method"]: r for r in loo["methods"]}
-    ours = [r for m, r in by_method.items() if m.startswith("ours")]
-    best = min(ours, key=lambda r: r["path_error_m"]) if ours else None
     goals = []
-    if best is not None and "dmp" in by_method:
-        dmp = by_method["dmp"]
-        path_met = best["path_error_m"] <= dmp["path_error_m"]
-        end_met = best["end_error_m"] < 0.002
+    dmp = by_method.get("dmp")
+    for method, r in by_method.items():
+        if not method.startswith("ours") or dmp is None:
+            continue
+        path_met = r["path_error_m"] <= dmp["path_error_m"]
+        end_met = r["end_error_m"] < 0.002
         goals.append(
-            f"{best['method']}: path error "
-            f"{_mm(best['path_error_m'])} mm against the DMP's "
-            f"{_mm(dmp['path_error_m'])} mm "
+            f"{method}: path error {_mm(r['path_error_m'])} mm against "
+            f"the DMP's {_mm(dmp['path_error_m'])} mm "
             f"({'met' if path_met else 'not met'}), end error "
-            f"{_mm(best['end_error_m'])} mm (goal < 2 mm: "
+            f"{_mm(r['end_error_m'])} mm (< 2 mm: "
             f"{'met' if end_met else 'not met'})"
         )
     parts = [
@@ -462,7 +461,13 @@ def _leave_one_out_sections(loo):
         "",
     ]
     if goals:
-        parts += ["Goals of issue 15: " + "; ".join(goals) + ".", ""]
+        parts += [
+            "Goals of issue 15 (path error at or below the DMP's, end "
+            "error under 2 mm):",
+            "",
+            *[f"- {g}" for g in goals],
+            "",
+        ]
     rows = [
         [
             r["set"],
