@@ -36,6 +36,7 @@ import time
 import numpy as np
 
 from drake_imitation.core.alignment import align
+from drake_imitation.core.kernels import warmup
 from drake_imitation.core.kinematics import PointKinematics
 from drake_imitation.core.learning import learn_task
 from drake_imitation.core.reproduction import reproduce
@@ -304,6 +305,7 @@ def run_study(settings=None, log=None):
     settings = Settings() if settings is None else settings
     log = log or (lambda text: None)
     start = time.perf_counter()
+    warmup()  # numba's compilation is not the first method's time
     method_runs = []
     for seed in settings.seeds:
         rows = evaluate(reaching_set(settings.count, seed))

@@ -400,16 +400,32 @@ def _study_sections(study):
     return parts
 
 
+# The error columns of the leave-one-out tables, and their keys.
+_ERROR_COLUMNS = (
+    "path error [mm]",
+    "max path error [mm]",
+    "end error [mm]",
+    "max end error [mm]",
+)
+_ERROR_KEYS = (
+    "path_error_m",
+    "max_path_error_m",
+    "end_error_m",
+    "max_end_error_m",
+)
+
+
+def _error_cells(row):
+    return [_mm(row[k]) for k in _ERROR_KEYS]
+
+
 def _leave_one_out_sections(loo):
     settings = loo["settings"]
     rows = [
         [
             r["method"],
             r["runs"],
-            _mm(r["path_error_m"]),
-            _mm(r["max_path_error_m"]),
-            _mm(r["end_error_m"]),
-            _mm(r["max_end_error_m"]),
+            *_error_cells(r),
             _fmt(r["time_s"], 3),
             r["failed_runs"],
         ]
@@ -449,10 +465,7 @@ def _leave_one_out_sections(loo):
             [
                 "method",
                 "runs",
-                "path error [mm]",
-                "max path error [mm]",
-                "end error [mm]",
-                "max end error [mm]",
+                *_ERROR_COLUMNS,
                 "time [s]",
                 "runs that raised",
             ],
@@ -473,10 +486,7 @@ def _leave_one_out_sections(loo):
             r["set"],
             r["alignment"],
             r["runs"],
-            _mm(r["path_error_m"]),
-            _mm(r["max_path_error_m"]),
-            _mm(r["end_error_m"]),
-            _mm(r["max_end_error_m"]),
+            *_error_cells(r),
         ]
         for r in loo["alignments"]
     ]
@@ -496,10 +506,7 @@ def _leave_one_out_sections(loo):
                 "set",
                 "alignment",
                 "runs",
-                "path error [mm]",
-                "max path error [mm]",
-                "end error [mm]",
-                "max end error [mm]",
+                *_ERROR_COLUMNS,
             ],
             rows,
         ),
