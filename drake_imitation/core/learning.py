@@ -3,6 +3,7 @@ then every relation, the joints and the gripper smoothed into time-indexed
 Gaussians, and the end effector's orientations into rotation tracks
 (`learn_task`)."""
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -15,9 +16,9 @@ from drake_imitation.core.demonstration import (
     Demonstration,
     check_compatible,
 )
-from drake_imitation.core.local_linear import (
-    local_linear_mean_variance,
-    local_linear_rotation_mean_variance,
+from drake_imitation.core.local_polynomial import (
+    local_polynomial_mean_variance,
+    local_polynomial_rotation_mean_variance,
 )
 from drake_imitation.core.parzen import (
     check_positive,
@@ -36,16 +37,24 @@ from drake_imitation.errors import (
     ImitationError,
 )
 
+
+def _local_polynomial(degree):
+    return (
+        functools.partial(local_polynomial_mean_variance, degree=degree),
+        functools.partial(
+            local_polynomial_rotation_mean_variance, degree=degree
+        ),
+    )
+
+
 #: The estimators `learn_task` offers: name -> (vector estimator, rotation
 #: estimator), each with the signature of `parzen.parzen_mean_variance`.
 #: "local_linear", the default, has no lag where a motion is still moving
-#: at the ends of the time axis (`local_linear`); "parzen" is the paper's
-#: Eq. 7-9 exactly.
+#: at the ends of the time axis; "local_quadratic" has no curvature bias
+#: either (`local_polynomial`); "parzen" is the paper's Eq. 7-9 exactly.
 ESTIMATORS = {
-    "local_linear": (
-        local_linear_mean_variance,
-        local_linear_rotation_mean_variance,
-    ),
+    "local_linear": _local_polynomial(1),
+    "local_quadratic": _local_polynomial(2),
     "parzen": (parzen_mean_variance, parzen_rotation_mean_variance),
 }
 DEFAULT_ESTIMATOR = "local_linear"
@@ -118,8 +127,9 @@ def learn_task(
        variances on the grid 0, step, ..., duration of model time (time
        from the reference's first sample), by the `estimator`: the Parzen
        weights of Eq. 8 in a local straight-line fit ("local_linear", whose
-       mean has no lag at the two ends of the time axis), or the paper's
-       locally constant Eq. 7-9 ("parzen").
+       mean has no lag at the two ends of the time axis), in a local
+       parabola ("local_quadratic", no curvature bias either), or the
+       paper's locally constant Eq. 7-9 ("parzen").
     4. With `orientation=True` and demonstrations that carry an
        end-effector orientation, the rotation tracks (`RotationTrack`) on
        the same grid, from the same aligned demonstrations, by the same
@@ -147,7 +157,8 @@ def learn_task(
         orientation_variance_floor: Minimum per-axis rotation variance,
             rad^2; the default 1e-3 rad^2 is a standard deviation of
             1.8 degrees.
-        estimator: "local_linear" (the default) or "parzen" (`ESTIMATORS`).
+        estimator: "local_linear" (the default), "local_quadratic" or
+            "parzen" (`ESTIMATORS`).
 
     Returns:
         The `TaskModel`; `duration` is the reference's duration.

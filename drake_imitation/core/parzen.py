@@ -99,7 +99,8 @@ def kernel_weight_blocks(sample_times, query_times, bandwidth):
 
 def checked_samples(sample_times, samples, query_times, bandwidth):
     """The arguments of a vector estimator (`parzen_mean_variance`,
-    `local_linear.local_linear_mean_variance`), as float arrays, validated.
+    `local_polynomial.local_polynomial_mean_variance`), as float arrays,
+    validated.
 
     Raises:
         ImitationError: Shapes disagree, a value is not finite, the sample
@@ -141,7 +142,7 @@ def checked_samples(sample_times, samples, query_times, bandwidth):
 def checked_rotations(times, rotations, grid, bandwidth):
     """The arguments of a rotation estimator
     (`parzen_rotation_mean_variance`,
-    `local_linear.local_linear_rotation_mean_variance`), validated.
+    `local_polynomial.local_polynomial_rotation_mean_variance`), validated.
 
     Raises:
         ImitationError: Shapes disagree, a value is not finite, the times

@@ -16,7 +16,9 @@ JSON object with these stable names:
   empty Python periodic update, and one translational Jacobian of the
   controller plant at a new q.
 - `learning_s`: `learn_task` on 8 demonstrations x 1000 samples x 5 objects
-  (with joints, gripper, DDTW alignment). Target < 0.5.
+  (with joints, gripper, DDTW alignment), with the default local-linear
+  estimator. Target < 0.5. `learning_parzen_s`: the same with the paper's
+  Parzen estimator (Eq. 7-9), measured interleaved.
 - `ddtw_ms`, `raw_dtw_ms`, `ddtw_over_raw`: `ddtw` against dtaidistance's
   C DTW path on the raw series of the same demonstrations. Target <= 1.5.
 - `realtime_factor`: simulated over wall-clock time of the closed-loop
@@ -302,9 +304,10 @@ def bench_learning(repeats):
     from drake_imitation.core.learning import learn_task
 
     demos = synthetic_demonstrations()
-    learning = statistics.median(
-        _timed(lambda: learn_task(demos)) for _ in range(repeats)
-    )
+    learning, parzen = [], []
+    for _ in range(repeats):  # interleaved, side by side
+        learning.append(_timed(lambda: learn_task(demos)))
+        parzen.append(_timed(lambda: learn_task(demos, estimator="parzen")))
     a = np.column_stack([demos[0].end_effector, demos[0].gripper])
     b = np.column_stack([demos[1].end_effector, demos[1].gripper])
     ddtw_us, raw_us = [], []
@@ -315,7 +318,8 @@ def bench_learning(repeats):
         )
     ddtw_s, raw_s = statistics.median(ddtw_us), statistics.median(raw_us)
     return {
-        "learning_s": learning,
+        "learning_s": statistics.median(learning),
+        "learning_parzen_s": statistics.median(parzen),
         "ddtw_ms": ddtw_s * 1e3,
         "raw_dtw_ms": raw_s * 1e3,
         "ddtw_over_raw": ddtw_s / raw_s,

@@ -15,11 +15,9 @@ by about speed x h. A local linear fit follows a linear trend to the end.
 import numpy as np
 
 from drake_imitation.core.demonstration import Demonstration
-from drake_imitation.core.learning import learn_task
+from drake_imitation.core.learning import ESTIMATORS, learn_task
 from drake_imitation.experiments.leave_one_out import (
     BANDWIDTH,
-    estimator_keywords,
-    offered_estimators,
 )
 
 #: Speed of the hand at the end, m/s, and the quadratic trend's
@@ -83,12 +81,9 @@ def boundary_study(*, count=6, duration=1.6):
             "truth_mean": trend(duration - t),
             "truth_sigma": OFFSET_SIGMA,
         }
-        for estimator in offered_estimators():
+        for estimator in ESTIMATORS:
             track = learn_task(
-                demos,
-                bandwidth=BANDWIDTH,
-                align=False,
-                **estimator_keywords(estimator),
+                demos, bandwidth=BANDWIDTH, align=False, estimator=estimator
             ).relations["goal"]
             mean = track.mean(t)[:, 0]
             sigma = np.sqrt(track.variance(t)[:, 0])

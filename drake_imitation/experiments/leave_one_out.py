@@ -30,7 +30,6 @@ other one is held out in turn.
 """
 
 import dataclasses
-import inspect
 import time
 
 import numpy as np
@@ -38,7 +37,7 @@ import numpy as np
 from drake_imitation.core.alignment import align
 from drake_imitation.core.kernels import warmup
 from drake_imitation.core.kinematics import PointKinematics
-from drake_imitation.core.learning import learn_task
+from drake_imitation.core.learning import DEFAULT_ESTIMATOR, learn_task
 from drake_imitation.core.reproduction import reproduce
 from drake_imitation.core.tasks.reaching import GOAL, reaching_set
 from drake_imitation.errors import ImitationError
@@ -46,9 +45,6 @@ from drake_imitation.experiments.baselines import fit_baseline
 
 #: Phases at which plan and truth are compared.
 PHASES = np.linspace(0.0, 1.0, 101)
-
-#: Estimators of ours compared (those `learn_task` offers are run).
-ESTIMATORS = ("local_linear", "parzen")
 
 #: The two alignments: name -> `align`'s `normalize`.
 ALIGNMENTS = {"progress (default)": True, "plain DDTW": False}
@@ -60,48 +56,15 @@ RATE = 100.0
 BANDWIDTH = 0.2
 
 
-def offered_estimators():
-    """The estimators of `ESTIMATORS` that `learn_task` accepts: both if
-    it has an `estimator` keyword, else only the Parzen one it always
-    used."""
-    if "estimator" in inspect.signature(learn_task).parameters:
-        return ESTIMATORS
-    return ("parzen",)
-
-
-def estimator_keywords(estimator):
-    """The `learn_task` keywords that select `estimator`.
-
-    Args:
-        estimator: A name of `offered_estimators()`, or None for
-            `learn_task`'s default.
-
-    Returns:
-        {} or {"estimator": estimator}.
-
-    Raises:
-        ImitationError: `learn_task` does not offer it.
-    """
-    if estimator is None:
-        return {}
-    if estimator not in offered_estimators():
-        raise ImitationError(
-            f"learn_task offers no estimator {estimator!r}; it offers "
-            f"{list(offered_estimators())}"
-        )
-    if offered_estimators() == ("parzen",):
-        return {}  # a learn_task without the keyword: Parzen's
-    return {"estimator": estimator}
-
-
-def learn_ours(demos, *, estimator=None, normalize=True, bandwidth=BANDWIDTH):
+def learn_ours(
+    demos, *, estimator=DEFAULT_ESTIMATOR, normalize=True, bandwidth=BANDWIDTH
+):
     """`learn_task` on demonstrations aligned by `align(demos, normalize=
     normalize)`.
 
     Args:
         demos: `Demonstration`s.
-        estimator: Name passed to `learn_task` (None: its default; "parzen"
-            with a `learn_task` that has no `estimator` keyword).
+        estimator: Name passed to `learn_task` (`learning.ESTIMATORS`).
         normalize: `align`'s switch (True: shape features with the
             progress channel, False: plain DDTW).
         bandwidth: Window h, seconds.
@@ -114,7 +77,7 @@ def learn_ours(demos, *, estimator=None, normalize=True, bandwidth=BANDWIDTH):
         aligned,
         bandwidth=bandwidth,
         align=False,
-        **estimator_keywords(estimator),
+        estimator=estimator,
     )
 
 
@@ -166,14 +129,14 @@ OURS = {
     "ours (local_linear)": ("local_linear", BANDWIDTH),
     "ours (parzen)": ("parzen", BANDWIDTH),
     "ours (local_linear, h = 0.1 s)": ("local_linear", 0.1),
+    "ours (local_quadratic)": ("local_quadratic", BANDWIDTH),
 }
 
 
 def method_names():
-    """Every method of the study that can run: ours with each estimator
-    `learn_task` offers, then "dmp", "promp", "gmr"."""
-    ours = [n for n, (e, _) in OURS.items() if e in offered_estimators()]
-    return [*ours, "dmp", "promp", "gmr"]
+    """Every method of the study: ours (`OURS`), then "dmp", "promp",
+    "gmr"."""
+    return [*OURS, "dmp", "promp", "gmr"]
 
 
 def _plan(method, train, start, objects, normalize):

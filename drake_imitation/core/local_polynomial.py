@@ -1,6 +1,6 @@
-"""Local-linear kernel regression: the Parzen weights of Eq. 8 in a
-weighted straight-line fit at every query time, of vectors and of
-rotations on SO(3).
+"""Local polynomial kernel regression: the Parzen weights of Eq. 8 in a
+weighted straight-line (degree 1) or parabola (degree 2) fit at every
+query time, of vectors and of rotations on SO(3).
 
 The Parzen mean of Eq. 7 is a locally *constant* fit. Where the window is
 one-sided, at the two ends of the time axis, it averages only samples
@@ -12,6 +12,13 @@ interior it equals the Parzen mean to first order (for evenly spaced
 samples the slope term cancels). The variance is fitted the same way to
 the squared residuals about that mean, so demonstrations that agree at
 their end, while moving, have no spread there.
+
+What a line leaves is the curvature bias that every kernel smoother of
+width h has, about h^2 f''/2: in the interior it rounds the path as the
+Parzen mean does, and at an end it is -0.4 h^2 f'' for a one-sided
+Gaussian window, so a hand decelerating into its goal is estimated a
+little past it. A parabola (degree 2) removes that term too, at the cost
+of a larger variance of the estimate where the samples are noisy.
 """
 
 import numpy as np
@@ -24,41 +31,47 @@ from drake_imitation.core.parzen import (
 )
 from drake_imitation.core.rotations import exp_map, log_map
 
-# Below this relative determinant, det / (S0 S2) = 1 - S1^2 / (S0 S2), the
-# window holds (numerically) one sample time and no slope can be fitted;
-# there the fit is the locally constant one, Eq. 7 itself.
-_MIN_RELATIVE_DETERMINANT = 1e-9
+# Below this ratio of the moment matrix's determinant to the product of
+# its diagonal (1 for orthogonal powers, 0 for dependent ones), the window
+# holds (numerically) too few sample times for a polynomial of the degree
+# asked: there the fit drops a degree, down to the constant one of Eq. 7-9.
+_MIN_DETERMINANT_RATIO = 1e-9
 
 
-def _window_intercepts(weights, offsets, values):
-    """Weighted least-squares lines y ~ a + b u, one per row of weights.
+def _window_intercepts(weights, offsets, values, degree):
+    """Weighted least-squares polynomials y ~ a + b u + c u^2 ... of
+    `degree`, one per row of weights; their intercepts a.
 
     Args:
         weights: Shape (n, W), >= 0, each row with a positive sum.
         offsets: Shape (n, W), u: sample time minus query time, in
             bandwidths.
         values: Shape (W, c) (shared by every row) or (n, W, c).
+        degree: 0 (the weighted mean), 1 (a line) or 2.
 
     Returns:
         The intercepts a, shape (n, c).
     """
-    s0 = weights.sum(axis=1)
-    wu = weights * offsets
-    s1 = wu.sum(axis=1)
-    s2 = (wu * offsets).sum(axis=1)
-    if values.ndim == 2:
-        t0, t1 = weights @ values, wu @ values
-    else:
-        t0 = np.einsum("nw,nwc->nc", weights, values)
-        t1 = np.einsum("nw,nwc->nc", wu, values)
-    det = s0 * s2 - s1 * s1
-    line = det > _MIN_RELATIVE_DETERMINANT * s0 * s2
-    safe = np.where(line, det, 1.0)[:, None]
-    constant = t0 / s0[:, None]
-    intercept = np.where(
-        line[:, None], (s2[:, None] * t0 - s1[:, None] * t1) / safe, constant
-    )
-    return intercept
+    powers = offsets[..., None] ** np.arange(degree + 1)  # (n, W, p)
+    weighted = np.swapaxes(weights[..., None] * powers, 1, 2)  # (n, p, W)
+    moments = weighted @ powers  # (n, p, p)
+    right = weighted @ values  # (n, p, c), values shared or per row
+    if degree == 0:
+        return right[:, 0] / moments[:, 0]
+    diagonal = np.prod(np.diagonal(moments, axis1=1, axis2=2), axis=1)
+    solvable = np.linalg.det(moments) > _MIN_DETERMINANT_RATIO * diagonal
+    intercepts = np.empty((weights.shape[0], right.shape[2]))
+    safe = np.where(solvable[:, None, None], moments, np.eye(degree + 1))
+    intercepts[:] = np.linalg.solve(safe, right)[:, 0]
+    if not solvable.all():
+        rows = ~solvable
+        intercepts[rows] = _window_intercepts(
+            weights[rows],
+            offsets[rows],
+            values if values.ndim == 2 else values[rows],
+            degree - 1,
+        )
+    return intercepts
 
 
 def _offsets(sample_times, query_times, queries, lo, hi, bandwidth):
@@ -67,15 +80,17 @@ def _offsets(sample_times, query_times, queries, lo, hi, bandwidth):
     ) / bandwidth
 
 
-def line_intercepts(sample_times, values, query_times, bandwidth):
-    """The intercepts a(t') of the weighted lines a + b (t - t') fitted to
-    values(t) with the Parzen weights w(t', t) of Eq. 8.
+def polynomial_intercepts(sample_times, values, query_times, bandwidth, degree):
+    """The intercepts a(t') of the weighted polynomials a + b (t - t') + ...
+    of `degree` fitted to values(t) with the Parzen weights w(t', t) of
+    Eq. 8.
 
     Args:
         sample_times: Shape (T,), seconds, strictly increasing.
         values: Shape (T, c).
         query_times: Shape (K,), seconds.
         bandwidth: h, seconds, > 0.
+        degree: 1 (a line) or 2 (a parabola).
 
     Returns:
         Shape (K, c).
@@ -92,28 +107,31 @@ def line_intercepts(sample_times, values, query_times, bandwidth):
             sample_times, query_times, queries, lo, hi, bandwidth
         )
         intercepts[queries] = _window_intercepts(
-            weights, offsets, values[lo:hi]
+            weights, offsets, values[lo:hi], degree
         )
     return intercepts + centre
 
 
-def local_linear_mean_variance(sample_times, samples, query_times, bandwidth):
-    """Local-linear mean and variance of aligned samples.
+def local_polynomial_mean_variance(
+    sample_times, samples, query_times, bandwidth, degree=1
+):
+    """Local-linear (or local-quadratic) mean and variance of aligned
+    samples.
 
     Eq. 7 and Eq. 9 are kernel-weighted averages, locally constant fits.
-    Here each is a locally linear fit instead: with the Parzen weights
-    w(t', t) = K((t - t') / h) of Eq. 8, at every query time t' the line
-    a + b (t - t') minimising
+    Here each is a local polynomial fit instead: with the Parzen weights
+    w(t', t) = K((t - t') / h) of Eq. 8, at every query time t' the
+    polynomial a + b (t - t') (+ c (t - t')^2 for degree 2) minimising
 
-        sum_d sum_t w(t', t) (y(t, d) - a - b (t - t'))^2
+        sum_d sum_t w(t', t) (y(t, d) - a - b (t - t') - ...)^2
 
     has the intercept a = mu(t') for y = l, the samples (the mean), and
     a = sigma^2(t') for y = (l(t, d) - mu(t))^2, the squared residuals
     about the mean at each sample's own time as in Eq. 9 (the variance;
     a negative intercept, possible where the spread falls to zero at an
-    end, is 0). Computed per dimension (diagonal covariance), in closed
-    form from the kernel moments. Where the window holds a single sample
-    time no line is determined and the fit is the constant one, Eq. 7-9.
+    end, is 0). Computed per dimension (diagonal covariance), from the
+    kernel moments. Where the window holds too few sample times for the
+    degree the fit drops a degree, down to the constant one of Eq. 7-9.
 
     Args:
         sample_times: Shape (T,), seconds, strictly increasing (the common,
@@ -121,6 +139,7 @@ def local_linear_mean_variance(sample_times, samples, query_times, bandwidth):
         samples: Shape (D, T, d): D demonstrations, d dimensions.
         query_times: Shape (K,), seconds, the times t' to evaluate at.
         bandwidth: Kernel width h, seconds, > 0.
+        degree: 1 (local-linear) or 2 (local-quadratic).
 
     Returns:
         (mean, variance), each shape (K, d).
@@ -136,22 +155,24 @@ def local_linear_mean_variance(sample_times, samples, query_times, bandwidth):
     # Every demonstration shares the time axis, so the sum over d makes
     # the fit one of the per-time averages over the demonstrations.
     per_time = samples.mean(axis=0)
-    at_samples = line_intercepts(
-        sample_times, per_time, sample_times, bandwidth
+    at_samples = polynomial_intercepts(
+        sample_times, per_time, sample_times, bandwidth, degree
     )
     squares = ((samples - at_samples) ** 2).mean(axis=0)
-    fits = line_intercepts(
+    fits = polynomial_intercepts(
         sample_times,
         np.concatenate([per_time, squares], axis=1),
         query_times,
         bandwidth,
+        degree,
     )
     return fits[:, :dim], np.maximum(fits[:, dim:], 0.0)
 
 
-def _rotation_intercepts(times, rotations, query_times, bandwidth):
-    """The local-linear mean rotations at the query times: the intercept
-    of the weighted line fit in the tangent space at the Parzen mean."""
+def _rotation_intercepts(times, rotations, query_times, bandwidth, degree):
+    """The local polynomial mean rotations at the query times: the
+    intercept of the weighted fit in the tangent space at the Parzen
+    mean."""
     bases = kernel_mean_rotations(times, rotations, query_times, bandwidth)
     means = np.empty_like(bases)
     for queries, lo, hi, weights in kernel_weight_blocks(
@@ -166,21 +187,25 @@ def _rotation_intercepts(times, rotations, query_times, bandwidth):
             @ base_inverse[:, None, None]
         ).mean(axis=2)
         means[queries] = (
-            exp_map(_window_intercepts(weights, offsets, delta))
+            exp_map(_window_intercepts(weights, offsets, delta, degree))
             @ (bases[queries])
         )
     return means
 
 
-def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
-    """Local-linear mean and variance of aligned rotations on SO(3).
+def local_polynomial_rotation_mean_variance(
+    times, rotations, grid, bandwidth, degree=1
+):
+    """Local-linear (or local-quadratic) mean and variance of aligned
+    rotations on SO(3).
 
     At every query time t', in the tangent space at the Parzen (Karcher)
     mean M(t') (`parzen.kernel_mean_rotations`), each sample is
     delta(t, d) = log(R(t, d) M(t')^T) (left perturbation, axes of the
-    reference frame); the intercept a of the weighted line fitted to them
-    as in `local_linear_mean_variance` gives mu(t') = exp(a) M(t'). The
-    variance is the intercept of the line fitted to the squared residuals
+    reference frame); the intercept a of the weighted polynomial fitted to
+    them as in `local_polynomial_mean_variance` gives mu(t') =
+    exp(a) M(t'). The variance is the intercept of the polynomial fitted
+    to the squared residuals
     log(R(t, d) mu(t)^T)^2 per axis, about the mean at each sample's own
     time (Eq. 9; a negative intercept is 0).
 
@@ -190,6 +215,7 @@ def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
         rotations: Shape (D, T, 3, 3): D demonstrations' rotation matrices.
         grid: Shape (K,), seconds, the times t' to evaluate at.
         bandwidth: Kernel width h, seconds, > 0.
+        degree: 1 (local-linear) or 2 (local-quadratic).
 
     Returns:
         (means, variances): shape (K, 3, 3) rotations and (K, 3) rad^2.
@@ -201,9 +227,11 @@ def local_linear_rotation_mean_variance(times, rotations, grid, bandwidth):
     times, rotations, grid, bandwidth = checked_rotations(
         times, rotations, grid, bandwidth
     )
-    at_samples = _rotation_intercepts(times, rotations, times, bandwidth)
+    at_samples = _rotation_intercepts(
+        times, rotations, times, bandwidth, degree
+    )
     residuals = log_map(rotations @ np.swapaxes(at_samples, -1, -2)[None])
     squares = (residuals * residuals).mean(axis=0)
-    variances = line_intercepts(times, squares, grid, bandwidth)
-    means = _rotation_intercepts(times, rotations, grid, bandwidth)
+    variances = polynomial_intercepts(times, squares, grid, bandwidth, degree)
+    means = _rotation_intercepts(times, rotations, grid, bandwidth, degree)
     return means, np.maximum(variances, 0.0)

@@ -1,5 +1,5 @@
-"""Tests of the local-linear estimator (core.local_linear) against known
-truth, beside the paper's Parzen estimator, and of `learn_task`'s
+"""Tests of the local polynomial estimators (core.local_polynomial)
+against known truth, beside the paper's Parzen estimator, and of `learn_task`'s
 `estimator` switch on demonstrations that still move at their ends."""
 
 import numpy as np
@@ -8,9 +8,9 @@ import pytest
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.kinematics import PointKinematics
 from drake_imitation.core.learning import ESTIMATORS, learn_task
-from drake_imitation.core.local_linear import (
-    local_linear_mean_variance,
-    local_linear_rotation_mean_variance,
+from drake_imitation.core.local_polynomial import (
+    local_polynomial_mean_variance,
+    local_polynomial_rotation_mean_variance,
 )
 from drake_imitation.core.parzen import (
     parzen_mean_variance,
@@ -33,7 +33,7 @@ def _trend(values, num_demos=4):
     return np.stack([x] * num_demos)
 
 
-def naive_local_linear(times, samples, queries, h):
+def naive_local_polynomial(times, samples, queries, h, degree):
     """The weighted line fits, one `np.linalg.lstsq` per query and
     dimension (reference implementation): the intercept for the samples,
     then for their squared residuals about the mean at their own time."""
@@ -43,9 +43,7 @@ def naive_local_linear(times, samples, queries, h):
         out = []
         for tq in at:
             w = np.tile(np.exp(-0.5 * ((times - tq) / h) ** 2), num_demos)
-            x = np.column_stack(
-                [np.ones(w.size), np.tile(times - tq, num_demos)]
-            )
+            x = np.tile(times - tq, num_demos)[:, None] ** np.arange(degree + 1)
             root = np.sqrt(w)[:, None]
             out.append(
                 [
@@ -64,15 +62,20 @@ def naive_local_linear(times, samples, queries, h):
     return intercepts(samples, queries), variances
 
 
-def test_local_linear_matches_the_weighted_least_squares_definition():
+@pytest.mark.parametrize("degree", [1, 2])
+def test_local_polynomial_matches_the_weighted_least_squares_definition(
+    degree,
+):
     rng = np.random.default_rng(3)
     times = np.sort(rng.uniform(0.0, 3.0, 50))
     samples = rng.normal(size=(3, 50, 2)) + np.sin(times)[None, :, None]
     queries = np.array([0.0, 0.03, 1.2, 2.9, 3.0])
     for h in (0.1, 0.3, 1.0):
-        mean, var = local_linear_mean_variance(times, samples, queries, h)
-        expected_mean, expected_var = naive_local_linear(
-            times, samples, queries, h
+        mean, var = local_polynomial_mean_variance(
+            times, samples, queries, h, degree
+        )
+        expected_mean, expected_var = naive_local_polynomial(
+            times, samples, queries, h, degree
         )
         np.testing.assert_allclose(mean, expected_mean, rtol=0, atol=1e-10)
         np.testing.assert_allclose(var, expected_var, rtol=0, atol=1e-10)
@@ -80,7 +83,7 @@ def test_local_linear_matches_the_weighted_least_squares_definition():
 
 def test_linear_trend_is_exact_at_both_ends_with_no_spread():
     samples = _trend(0.3 + 0.12 * TIMES)
-    mean, var = local_linear_mean_variance(TIMES, samples, TIMES, H)
+    mean, var = local_polynomial_mean_variance(TIMES, samples, TIMES, H)
     np.testing.assert_allclose(mean, samples[0], rtol=0, atol=1e-12)
     assert np.max(var) < 1e-14
     # Parzen lags by velocity x END_LAG at the ends.
@@ -94,7 +97,7 @@ def test_linear_trend_is_exact_at_both_ends_with_no_spread():
 def test_quadratic_boundary_bias_is_under_a_tenth_of_parzens():
     values = 0.05 * TIMES**2 - 0.2 * TIMES
     samples = _trend(values)
-    mean, _ = local_linear_mean_variance(TIMES, samples, TIMES, H)
+    mean, _ = local_polynomial_mean_variance(TIMES, samples, TIMES, H)
     parzen, _ = parzen_mean_variance(TIMES, samples, TIMES, H)
     for end in (0, -1):
         ours = abs(mean[end, 0] - values[end])
@@ -107,6 +110,28 @@ def test_quadratic_boundary_bias_is_under_a_tenth_of_parzens():
     assert parzen[middle, 0] - values[middle] == pytest.approx(curvature, 1e-3)
 
 
+def test_local_quadratic_is_exact_for_a_quadratic_trend():
+    values = 0.05 * TIMES**2 - 0.2 * TIMES
+    samples = _trend(values)
+    mean, var = local_polynomial_mean_variance(TIMES, samples, TIMES, H, 2)
+    np.testing.assert_allclose(mean, samples[0], rtol=0, atol=1e-12)
+    assert np.max(var) < 1e-14
+
+
+def test_too_few_sample_times_fall_back_to_a_lower_degree():
+    # Two sample times: a line through them, no parabola.
+    times = np.array([0.0, 1.0])
+    samples = np.array([[[0.0], [1.0]], [[0.2], [1.2]]])
+    mean, _ = local_polynomial_mean_variance(times, samples, [0.0, 0.5], 0.4, 2)
+    np.testing.assert_allclose(mean[:, 0], [0.1, 0.6], atol=1e-12)
+    # One: the constant.
+    mean, var = local_polynomial_mean_variance(
+        times[:1], samples[:, :1], [0.0, 0.3], 0.4, 2
+    )
+    np.testing.assert_allclose(mean[:, 0], [0.1, 0.1], atol=1e-12)
+    np.testing.assert_allclose(var[:, 0], [0.01, 0.01], atol=1e-12)
+
+
 def test_demonstrations_agreeing_at_their_end_have_no_spread_there():
     # Four demonstrations fan out from one end point, still moving there.
     slopes = np.array([0.05, 0.08, 0.11, 0.15])
@@ -117,7 +142,7 @@ def test_demonstrations_agreeing_at_their_end_have_no_spread_there():
             for s in slopes
         ]
     )
-    _, var = local_linear_mean_variance(TIMES, samples, TIMES, H)
+    _, var = local_polynomial_mean_variance(TIMES, samples, TIMES, H)
     _, parzen_var = parzen_mean_variance(TIMES, samples, TIMES, H)
     assert np.max(var[-1]) < 1e-12
     assert np.max(parzen_var[-1]) > 1e-5
@@ -132,7 +157,7 @@ def test_constant_angular_velocity_is_exact_at_both_ends():
         [exp_map(np.outer(0.6 * TIMES + o, axis)) for o in offsets]
     )
     truth = exp_map(np.outer(0.6 * TIMES + offsets.mean(), axis))
-    means, variances = local_linear_rotation_mean_variance(
+    means, variances = local_polynomial_rotation_mean_variance(
         TIMES, rotations, TIMES, H
     )
     assert np.max(geodesic_angle(means, truth)) < 1e-9
