@@ -601,8 +601,9 @@ def make_parser():
         "--estimator",
         default="local_linear",
         help="local_linear (default): a kernel-weighted line at each time, "
-        "no lag where demonstrations still move at their ends; parzen: the "
-        "paper's Eq. 7-9",
+        "no lag where demonstrations still move at their ends; "
+        "local_quadratic: a parabola, no curvature bias at the ends either; "
+        "parzen: the paper's Eq. 7-9",
     )
     p.add_argument(
         "--no-align",
@@ -652,8 +653,8 @@ def make_parser():
     )
     p.add_argument(
         "--only",
-        help="comma-separated scenario names and/or "
-        "'convergence' (default: all)",
+        help="comma-separated scenario names and/or 'convergence', "
+        "'leave_one_out' (default: all)",
     )
     p.add_argument(
         "--overwrite",
