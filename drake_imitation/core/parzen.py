@@ -97,6 +97,25 @@ def kernel_weight_blocks(sample_times, query_times, bandwidth):
         yield order[block], lo, hi, weights
 
 
+def _checked_axes(times, times_name, queries, queries_name):
+    """Sample times (T,), T >= 1, finite and strictly increasing, and query
+    times (K,), finite, as float arrays."""
+    times = float_array(times, times_name)
+    queries = float_array(queries, queries_name)
+    if times.ndim != 1 or times.shape[0] < 1:
+        raise ImitationError(
+            f"{times_name} must have shape (T,), T >= 1, got {times.shape}"
+        )
+    if queries.ndim != 1:
+        raise ImitationError(
+            f"{queries_name} must have shape (K,), got {queries.shape}"
+        )
+    check_finite(times, times_name)
+    check_finite(queries, queries_name)
+    check_increasing(times, times_name)
+    return times, queries
+
+
 def checked_samples(sample_times, samples, query_times, bandwidth):
     """The arguments of a vector estimator (`parzen_mean_variance`,
     `local_polynomial.local_polynomial_mean_variance`), as float arrays,
@@ -107,14 +126,10 @@ def checked_samples(sample_times, samples, query_times, bandwidth):
             times do not increase, or bandwidth <= 0.
     """
     bandwidth = check_positive(bandwidth, "bandwidth", " s")
-    sample_times = float_array(sample_times, "sample_times")
+    sample_times, query_times = _checked_axes(
+        sample_times, "sample_times", query_times, "query_times"
+    )
     samples = float_array(samples, "samples")
-    query_times = float_array(query_times, "query_times")
-    if sample_times.ndim != 1 or sample_times.shape[0] < 1:
-        raise ImitationError(
-            f"sample_times must have shape (T,), T >= 1, got "
-            f"{sample_times.shape}"
-        )
     if samples.ndim != 3:
         raise ImitationError(
             f"samples must have shape (D, T, d), got {samples.shape}"
@@ -128,14 +143,7 @@ def checked_samples(sample_times, samples, query_times, bandwidth):
             f"samples has {samples.shape[1]} samples per demonstration but "
             f"sample_times has {sample_times.shape[0]}"
         )
-    if query_times.ndim != 1:
-        raise ImitationError(
-            f"query_times must have shape (K,), got {query_times.shape}"
-        )
-    check_finite(sample_times, "sample_times")
     check_finite(samples, "samples")
-    check_finite(query_times, "query_times")
-    check_increasing(sample_times, "sample_times")
     return sample_times, samples, query_times, bandwidth
 
 
@@ -149,13 +157,8 @@ def checked_rotations(times, rotations, grid, bandwidth):
             do not increase, or bandwidth <= 0.
     """
     bandwidth = check_positive(bandwidth, "bandwidth", " s")
-    times = float_array(times, "times")
+    times, grid = _checked_axes(times, "times", grid, "grid")
     rotations = float_array(rotations, "rotations")
-    grid = float_array(grid, "grid")
-    if times.ndim != 1 or times.shape[0] < 1:
-        raise ImitationError(
-            f"times must have shape (T,), T >= 1, got {times.shape}"
-        )
     if (
         rotations.ndim != 4
         or rotations.shape[0] < 1
@@ -166,12 +169,7 @@ def checked_rotations(times, rotations, grid, bandwidth):
             f"rotations must have shape (D, T, 3, 3) with D >= 1 and "
             f"T = {times.shape[0]}, got {rotations.shape}"
         )
-    if grid.ndim != 1:
-        raise ImitationError(f"grid must have shape (K,), got {grid.shape}")
-    check_finite(times, "times")
     check_finite(rotations, "rotations")
-    check_finite(grid, "grid")
-    check_increasing(times, "times")
     return times, rotations, grid, bandwidth
 
 
