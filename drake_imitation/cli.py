@@ -599,11 +599,11 @@ def make_parser():
     )
     p.add_argument(
         "--estimator",
-        default="local_linear",
-        help="local_linear (default): a kernel-weighted line at each time, "
-        "no lag where demonstrations still move at their ends; "
-        "local_quadratic: a parabola, no curvature bias at the ends either; "
-        "parzen: the paper's Eq. 7-9",
+        default="local_quadratic",
+        help="local_quadratic (default): a kernel-weighted parabola at each "
+        "time, no lag and no curvature bias where demonstrations still move "
+        "at their ends; local_linear: a line, no lag; parzen: the paper's "
+        "Eq. 7-9",
     )
     p.add_argument(
         "--no-align",

@@ -111,10 +111,11 @@ def test_parzen_lags_at_the_end_of_moving_demonstrations():
 
 
 def test_local_quadratic_ends_near_the_goal_on_the_moving_end_set():
-    """Issue 15's goal (2 mm) at the paper's bandwidth: the local-linear
-    default overshoots the decelerating end by its curvature bias (about
-    9 mm, measured); the local parabola removes it (2.1 mm measured, the
-    rest the pull of the start relation through the variance floor)."""
+    """Issue 15's goal (2 mm) at the paper's bandwidth, with the default:
+    a local line overshoots the decelerating end by its curvature bias
+    (about 9 mm, measured); the local parabola removes it (2.1 mm
+    measured, the rest the pull of the start relation through the
+    variance floor; not under 2 mm)."""
     reaching = reaching_set(6, seed=0)
     rows = loo.evaluate(reaching, ["ours (local_quadratic)"])
     errors = [r["end_error_m"] for r in rows]

@@ -34,12 +34,13 @@ def _trend(values, num_demos=4):
 
 
 def naive_local_polynomial(times, samples, queries, h, degree):
-    """The weighted line fits, one `np.linalg.lstsq` per query and
+    """The weighted polynomial fits, one `np.linalg.lstsq` per query and
     dimension (reference implementation): the intercept for the samples,
-    then for their squared residuals about the mean at their own time."""
+    then a line's for their squared residuals about the mean at their own
+    time."""
     num_demos = samples.shape[0]
 
-    def intercepts(values, at):  # values (D, T, c)
+    def intercepts(values, at, degree=degree):  # values (D, T, c)
         out = []
         for tq in at:
             w = np.tile(np.exp(-0.5 * ((times - tq) / h) ** 2), num_demos)
@@ -58,7 +59,7 @@ def naive_local_polynomial(times, samples, queries, h, degree):
         return np.array(out)
 
     residuals = samples - intercepts(samples, times)[None]
-    variances = np.maximum(intercepts(residuals**2, queries), 0.0)
+    variances = np.maximum(intercepts(residuals**2, queries, 1), 0.0)
     return intercepts(samples, queries), variances
 
 
@@ -214,11 +215,18 @@ def test_reproduction_ends_where_demonstrations_end_while_moving():
             np.linalg.norm(end_mean),
             np.linalg.norm(run.end_effector[-1] - goal),
         )
-    # Under 2 mm: what is left is the line's curvature bias at the end
-    # (about 0.4 f'' h^2 one-sided), the hand decelerating into the goal.
-    relation_end, reached = errors["local_linear"]
-    assert relation_end < 2e-3
-    assert reached < 2e-3
+    # Both end within 2 mm; what the line leaves is its curvature bias at
+    # the end (about 0.4 f'' h^2 one-sided), the hand decelerating into the
+    # goal, which the parabola does not have.
+    for estimator in ("local_linear", "local_quadratic"):
+        relation_end, reached = errors[estimator]
+        assert relation_end < 2e-3 and reached < 2e-3, estimator
+    assert errors["local_quadratic"][0] < 0.5 * errors["local_linear"][0]
+    assert learn_task(demos).relations["goal"].mean(0.0) == pytest.approx(
+        learn_task(demos, estimator="local_quadratic")
+        .relations["goal"]
+        .mean(0.0)
+    )
     # The paper's estimator stops short by about velocity x h.
     assert errors["parzen"][0] > 5e-3
 

@@ -49,15 +49,19 @@ def _local_polynomial(degree):
 
 #: The estimators `learn_task` offers: name -> (vector estimator, rotation
 #: estimator), each with the signature of `parzen.parzen_mean_variance`.
-#: "local_linear", the default, has no lag where a motion is still moving
-#: at the ends of the time axis; "local_quadratic" has no curvature bias
-#: either (`local_polynomial`); "parzen" is the paper's Eq. 7-9 exactly.
+#: "local_linear" has no lag where a motion is still moving at the ends of
+#: the time axis; "local_quadratic", the default, has no curvature bias
+#: there either (`local_polynomial`); "parzen" is the paper's Eq. 7-9
+#: exactly. The default was measured against the others: the leave-one-out
+#: study of `experiments.leave_one_out` (end errors 2.2, 9.2 and 19 mm)
+#: and every shipped scenario (coverage of the whiteboards up 0.01-0.02,
+#: every other metric within 0.6 mm).
 ESTIMATORS = {
     "local_linear": _local_polynomial(1),
     "local_quadratic": _local_polynomial(2),
     "parzen": (parzen_mean_variance, parzen_rotation_mean_variance),
 }
-DEFAULT_ESTIMATOR = "local_linear"
+DEFAULT_ESTIMATOR = "local_quadratic"
 
 
 def _check_floor(value, name):
@@ -126,9 +130,9 @@ def learn_task(
        angles and gripper command, are smoothed into time-indexed means and
        variances on the grid 0, step, ..., duration of model time (time
        from the reference's first sample), by the `estimator`: the Parzen
-       weights of Eq. 8 in a local straight-line fit ("local_linear", whose
-       mean has no lag at the two ends of the time axis), in a local
-       parabola ("local_quadratic", no curvature bias either), or the
+       weights of Eq. 8 in a local parabola ("local_quadratic", the
+       default: no lag and no curvature bias at the two ends of the time
+       axis), in a local straight line ("local_linear": no lag), or the
        paper's locally constant Eq. 7-9 ("parzen").
     4. With `orientation=True` and demonstrations that carry an
        end-effector orientation, the rotation tracks (`RotationTrack`) on
@@ -157,7 +161,7 @@ def learn_task(
         orientation_variance_floor: Minimum per-axis rotation variance,
             rad^2; the default 1e-3 rad^2 is a standard deviation of
             1.8 degrees.
-        estimator: "local_linear" (the default), "local_quadratic" or
+        estimator: "local_quadratic" (the default), "local_linear" or
             "parzen" (`ESTIMATORS`).
 
     Returns:

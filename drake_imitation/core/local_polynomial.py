@@ -38,6 +38,10 @@ from drake_imitation.core.rotations import exp_map, log_map
 _MIN_DETERMINANT_RATIO = 1e-9
 
 
+# The degree of the variance's fit, whatever the mean's.
+_VARIANCE_DEGREE = 1
+
+
 def _window_intercepts(weights, offsets, values, degree):
     """Weighted least-squares polynomials y ~ a + b u + c u^2 ... of
     `degree`, one per row of weights; their intercepts a.
@@ -125,12 +129,15 @@ def local_polynomial_mean_variance(
 
         sum_d sum_t w(t', t) (y(t, d) - a - b (t - t') - ...)^2
 
-    has the intercept a = mu(t') for y = l, the samples (the mean), and
-    a = sigma^2(t') for y = (l(t, d) - mu(t))^2, the squared residuals
-    about the mean at each sample's own time as in Eq. 9 (the variance;
-    a negative intercept, possible where the spread falls to zero at an
-    end, is 0). Computed per dimension (diagonal covariance), from the
-    kernel moments. Where the window holds too few sample times for the
+    has the intercept a = mu(t') for y = l, the samples (the mean). The
+    variance sigma^2(t') is the intercept of the same fit, always a line
+    (degree 1), to y = (l(t, d) - mu(t))^2, the squared residuals about
+    the mean at each sample's own time as in Eq. 9: a line has no lag at
+    the ends, and a parabola would follow the noise of squared residuals
+    (the local-linear variance function of Fan and Yao, 1998). A negative
+    intercept, possible where the spread falls to zero at an end, is 0.
+    Computed per dimension (diagonal covariance), from the kernel
+    moments. Where the window holds too few sample times for the
     degree the fit drops a degree, down to the constant one of Eq. 7-9.
 
     Args:
@@ -159,14 +166,23 @@ def local_polynomial_mean_variance(
         sample_times, per_time, sample_times, bandwidth, degree
     )
     squares = ((samples - at_samples) ** 2).mean(axis=0)
-    fits = polynomial_intercepts(
-        sample_times,
-        np.concatenate([per_time, squares], axis=1),
-        query_times,
-        bandwidth,
-        degree,
-    )
-    return fits[:, :dim], np.maximum(fits[:, dim:], 0.0)
+    if degree == _VARIANCE_DEGREE:  # one kernel pass for both
+        fits = polynomial_intercepts(
+            sample_times,
+            np.concatenate([per_time, squares], axis=1),
+            query_times,
+            bandwidth,
+            degree,
+        )
+        mean, variance = fits[:, :dim], fits[:, dim:]
+    else:
+        mean = polynomial_intercepts(
+            sample_times, per_time, query_times, bandwidth, degree
+        )
+        variance = polynomial_intercepts(
+            sample_times, squares, query_times, bandwidth, _VARIANCE_DEGREE
+        )
+    return mean, np.maximum(variance, 0.0)
 
 
 def _rotation_intercepts(times, rotations, query_times, bandwidth, degree):
@@ -204,8 +220,8 @@ def local_polynomial_rotation_mean_variance(
     delta(t, d) = log(R(t, d) M(t')^T) (left perturbation, axes of the
     reference frame); the intercept a of the weighted polynomial fitted to
     them as in `local_polynomial_mean_variance` gives mu(t') =
-    exp(a) M(t'). The variance is the intercept of the polynomial fitted
-    to the squared residuals
+    exp(a) M(t'). The variance is the intercept of the line (degree 1, as
+    in `local_polynomial_mean_variance`) fitted to the squared residuals
     log(R(t, d) mu(t)^T)^2 per axis, about the mean at each sample's own
     time (Eq. 9; a negative intercept is 0).
 
@@ -232,6 +248,8 @@ def local_polynomial_rotation_mean_variance(
     )
     residuals = log_map(rotations @ np.swapaxes(at_samples, -1, -2)[None])
     squares = (residuals * residuals).mean(axis=0)
-    variances = polynomial_intercepts(times, squares, grid, bandwidth, degree)
+    variances = polynomial_intercepts(
+        times, squares, grid, bandwidth, _VARIANCE_DEGREE
+    )
     means = _rotation_intercepts(times, rotations, grid, bandwidth, degree)
     return means, np.maximum(variances, 0.0)

@@ -16,7 +16,7 @@ JSON object with these stable names:
   empty Python periodic update, and one translational Jacobian of the
   controller plant at a new q.
 - `learning_s`: `learn_task` on 8 demonstrations x 1000 samples x 5 objects
-  (with joints, gripper, DDTW alignment), with the default local-linear
+  (with joints, gripper, DDTW alignment), with the default local-quadratic
   estimator. Target < 0.5. `learning_parzen_s`: the same with the paper's
   Parzen estimator (Eq. 7-9), measured interleaved.
 - `ddtw_ms`, `raw_dtw_ms`, `ddtw_over_raw`: `ddtw` against dtaidistance's

@@ -126,10 +126,10 @@ def path_error(time_a, path_a, time_b, path_b):
 #: narrower window shows how much of the local linear fit's end error is
 #: its boundary bias from the curvature of the relations (O(h^2)).
 OURS = {
-    "ours (local_linear)": ("local_linear", BANDWIDTH),
-    "ours (parzen)": ("parzen", BANDWIDTH),
-    "ours (local_linear, h = 0.1 s)": ("local_linear", 0.1),
     "ours (local_quadratic)": ("local_quadratic", BANDWIDTH),
+    "ours (local_linear)": ("local_linear", BANDWIDTH),
+    "ours (local_linear, h = 0.1 s)": ("local_linear", 0.1),
+    "ours (parzen)": ("parzen", BANDWIDTH),
 }
 
 
