@@ -265,7 +265,8 @@ def describe(model):
 
     lines = [
         f"duration {model.duration:.2f} s, {model.num_demonstrations} "
-        f"demonstrations, bandwidth {model.bandwidth:.3f} s",
+        f"demonstrations, bandwidth {model.bandwidth:.3f} s"
+        + (f", estimator {model.estimator}" if model.estimator else ""),
     ]
     for name in model.relation_names:
         track = model.relations[name]

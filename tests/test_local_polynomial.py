@@ -7,7 +7,11 @@ import pytest
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.kinematics import PointKinematics
-from drake_imitation.core.learning import ESTIMATORS, learn_task
+from drake_imitation.core.learning import (
+    DEFAULT_ESTIMATOR,
+    ESTIMATORS,
+    learn_task,
+)
 from drake_imitation.core.local_polynomial import (
     local_polynomial_mean_variance,
     local_polynomial_rotation_mean_variance,
@@ -16,6 +20,7 @@ from drake_imitation.core.parzen import (
     parzen_mean_variance,
     parzen_rotation_mean_variance,
 )
+from drake_imitation.core.relations import TaskModel
 from drake_imitation.core.reproduction import reproduce
 from drake_imitation.core.rotations import exp_map, geodesic_angle
 from drake_imitation.errors import ImitationError
@@ -249,3 +254,19 @@ def test_parzen_estimator_is_the_papers_equations():
     np.testing.assert_allclose(
         model.relations["goal"].variances, np.maximum(var, 1e-5)
     )
+
+
+def test_the_model_records_its_estimator(tmp_path):
+    demos, _ = _moving_end_demos(2)
+    for estimator in ESTIMATORS:
+        model = learn_task(demos, estimator=estimator)
+        assert model.estimator == estimator
+        model.save(tmp_path / "model.npz")
+        assert TaskModel.load(tmp_path / "model.npz").estimator == estimator
+    assert learn_task(demos).estimator == DEFAULT_ESTIMATOR
+    # A model built by hand (or saved before) records none.
+    bare = TaskModel(duration=1.0, relations=model.relations)
+    bare.save(tmp_path / "bare.npz")
+    assert TaskModel.load(tmp_path / "bare.npz").estimator is None
+    with pytest.raises(ImitationError, match="estimator must be"):
+        TaskModel(duration=1.0, relations=model.relations, estimator=3)

@@ -266,6 +266,7 @@ def learn_task(
         bandwidth=bandwidth,
         num_demonstrations=len(demos),
         orientations=orientations,
+        estimator=estimator,
     )
 
 

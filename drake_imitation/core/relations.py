@@ -449,6 +449,8 @@ class TaskModel:
             effector's rotation relative to that frame: "world" for R_WE,
             an object name (one of `relations`) for R_OE = R_WO^T R_WE.
             Empty (the default) without orientations. Stored read-only.
+        estimator: The name of the estimator it was learned with
+            (`learning.ESTIMATORS`), or None where that is not recorded.
     """
 
     duration: float
@@ -458,6 +460,7 @@ class TaskModel:
     bandwidth: float = 0.2
     num_demonstrations: int = 1
     orientations: Mapping = dataclasses.field(default_factory=dict)
+    estimator: str | None = None
 
     def __post_init__(self):
         duration = check_positive(self.duration, "duration", " s")
@@ -502,6 +505,13 @@ class TaskModel:
             raise ImitationError(
                 f"num_demonstrations must be an int >= 1, got {count!r}"
             )
+        if self.estimator is not None and not (
+            isinstance(self.estimator, str) and self.estimator
+        ):
+            raise ImitationError(
+                f"estimator must be a non-empty name or None, got "
+                f"{self.estimator!r}"
+            )
         object.__setattr__(self, "duration", duration)
         object.__setattr__(self, "bandwidth", bandwidth)
         object.__setattr__(self, "num_demonstrations", int(count))
@@ -544,8 +554,8 @@ class TaskModel:
 
         The archive holds `kind` ("drake_imitation.TaskModel"),
         `format_version` (2), `duration`, `bandwidth`, `num_demonstrations`,
-        and `<track>/times`, `<track>/means`, `<track>/variances` for every
-        track: `relation/<name>`, `joints`, `gripper`; and
+        `estimator` (a string, where known), and `<track>/times`,
+        `<track>/means`, `<track>/variances` for every track: `relation/<name>`, `joints`, `gripper`; and
         `orientation/<name>/times`, `orientation/<name>/quaternions` (K, 4)
         (w, x, y, z), `orientation/<name>/variances` (K, 3) for every
         orientation track.
@@ -560,6 +570,8 @@ class TaskModel:
                 self.num_demonstrations, dtype=np.int64
             ),
         }
+        if self.estimator is not None:
+            arrays["estimator"] = np.array(self.estimator)
         tracks = {f"relation/{n}": t for n, t in self.relations.items()}
         tracks["joints"] = self.joints
         tracks["gripper"] = self.gripper
@@ -604,6 +616,11 @@ class TaskModel:
             scalars[key] = value.item()
         if not float(scalars["num_demonstrations"]).is_integer():
             raise ModelFileError(f"{path}: 'num_demonstrations' is not an int")
+        estimator = arrays.pop("estimator", None)
+        if estimator is not None:
+            if estimator.shape != () or estimator.dtype.kind != "U":
+                raise ModelFileError(f"{path}: 'estimator' is not a name")
+            estimator = str(estimator)
         fields = {}
         rotation_fields = {}
         for key in arrays:
@@ -649,6 +666,7 @@ class TaskModel:
                 bandwidth=scalars["bandwidth"],
                 num_demonstrations=int(scalars["num_demonstrations"]),
                 orientations=orientations,
+                estimator=estimator,
             )
         except ImitationError as e:
             raise ModelFileError(f"{path}: {e}") from None
