@@ -555,7 +555,8 @@ class TaskModel:
         The archive holds `kind` ("drake_imitation.TaskModel"),
         `format_version` (2), `duration`, `bandwidth`, `num_demonstrations`,
         `estimator` (a string, where known), and `<track>/times`,
-        `<track>/means`, `<track>/variances` for every track: `relation/<name>`, `joints`, `gripper`; and
+        `<track>/means`, `<track>/variances` for every track:
+        `relation/<name>`, `joints`, `gripper`; and
         `orientation/<name>/times`, `orientation/<name>/quaternions` (K, 4)
         (w, x, y, z), `orientation/<name>/variances` (K, 3) for every
         orientation track.
