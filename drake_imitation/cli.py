@@ -93,7 +93,10 @@ def _reproduce(args):
 
 def _check_arm(args):
     from drake_imitation.station.loading import load_scenario
-    from drake_imitation.station.models import arm_joints
+    from drake_imitation.station.models import (
+        arm_joints,
+        fixed_joint_positions,
+    )
     from drake_imitation.station.reach import refuse_unreached, task_reach
 
     scenario = load_scenario(args.scenario)
@@ -108,6 +111,8 @@ def _check_arm(args):
             f"  {name}: [{low:.4g}, {high:.4g}] rad, velocity "
             f"{velocity:.4g} rad/s, effort {effort:.4g} N m"
         )
+    for name, position in fixed_joint_positions(arm, "imitator").items():
+        print(f"  {name}: fixed at {position:.4g} (not commanded)")
     found = task_reach(scenario)
     for r in found:
         state = "reached" if r.reached else "NOT reached"

@@ -9,9 +9,10 @@
 # objects, on a 14 cm riser: from the table it could not hold its tool
 # vertical (the top grasp that keeps the cup upright) at the carry's
 # height. Its URDF lists its actuators in reverse joint order (the
-# station permutes the command), its gripper joint is one more position
-# the controller holds still, and it ships no SRDF: so101.srdf beside it
-# was derived by `drake-imitation import-arm` (see its SOURCE.md).
+# station permutes the command), its gripper joint (the moving jaw; the
+# grasp here is the rigid grasp of `grasp`) is fixed closed, so the arm
+# has 5 positions, and it ships no SRDF: so101.srdf beside it was derived
+# by `drake-imitation import-arm` (see its SOURCE.md).
 directives:
 - add_model:
     name: table
@@ -52,7 +53,8 @@ imitator:
   end_effector_rpy_deg: [0.0, 90.0, 180.0]
   srdf: package://drake_imitation/so101/so101.srdf
   base_position: [0.12, 0.0, 0.86]
-  initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0, 0.0]
+  fixed_joints: {gripper: 0.0}
+  initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0]
   kp: 1500.0
   kd: 80.0
 

@@ -209,6 +209,124 @@ def test_an_srdf_naming_an_unknown_link_is_refused(tmp_path):
         load_scenario(path)
 
 
+def mjcf_scenario(tmp_path):
+    """pick_and_place_robot.yaml with the MJCF arm of tests/data as the
+    imitator (two of its four joints without an actuator)."""
+    text = (SCENARIOS / "pick_and_place_robot.yaml").read_text()
+    new = f"""imitator:
+  file: {ROOT / "tests" / "data" / "mjcf_arm.xml"}
+  base_frame: base
+  end_effector_frame: link4
+  base_position: [0.0, 0.0, 0.72]
+  effort_limit: 60.0
+  initial_positions: [0.0, -0.6, 1.2, 0.4]"""
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text.replace(imitator_block(text), new))
+    return path
+
+
+def test_an_mjcf_arm_loads_gets_its_missing_actuators_and_holds_a_pose(
+    tmp_path,
+):
+    scenario = load_scenario(mjcf_scenario(tmp_path))
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        scenario.reproduction.placements,
+        field="imitator",
+        record_rate=5.0,
+    )
+    plant, arm = station.plant, station.arm
+    efforts = {
+        plant.get_joint_actuator(i).joint().name(): plant.get_joint_actuator(
+            i
+        ).effort_limit()
+        for i in plant.GetJointActuatorIndices(arm)
+    }
+    # The MJCF's <motor>s keep their ctrlrange; the other two get the
+    # scenario's effort_limit.
+    assert efforts == {
+        "yaw": 50.0,
+        "shoulder": 80.0,
+        "elbow": 60.0,
+        "wrist": 60.0,
+    }
+    diagram = station.diagram
+    context = diagram.CreateDefaultContext()
+    target = np.array([0.3, -0.4, 1.0, 0.6])
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([target, np.zeros(4)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    station.advance(Simulator(diagram, context), 1.0)
+    q = diagram.GetOutputPort("imitator.positions").Eval(context)
+    np.testing.assert_allclose(q, target, atol=2e-3)
+
+
+def so101_config(**changes):
+    config = arm_scenario("so101").imitator
+    for key, value in changes.items():
+        setattr(config, key, value)
+    return config
+
+
+def test_a_fixed_joint_is_welded_at_its_position_and_leaves_the_arm():
+    from drake_imitation.station.models import make_arm_kinematics
+
+    # The SO-101 with its jaw free (6 positions) against the shipped one,
+    # whose jaw is fixed: the same hand wherever the jaw is fixed.
+    free = make_arm_kinematics(so101_config(fixed_joints={}), "imitator")
+    assert free.num_positions == 6
+    q = np.array([0.1, -0.3, 0.4, 1.2, 0.5])
+    for jaw in (0.0, 0.7):
+        fixed = make_arm_kinematics(
+            so101_config(fixed_joints={"gripper": jaw}), "imitator"
+        )
+        assert fixed.num_positions == 5
+        np.testing.assert_allclose(
+            fixed.position(q), free.position(np.append(q, jaw)), atol=1e-12
+        )
+        np.testing.assert_allclose(
+            fixed.rotation(q), free.rotation(np.append(q, jaw)), atol=1e-12
+        )
+
+
+@pytest.mark.parametrize(
+    "fixed, needle",
+    [
+        ({"jaw": 0.0}, "fixed_joints.jaw: the arm has no joint 'jaw'"),
+        ({"gripper": 3.0}, "fixed_joints.gripper: 3.0 is outside"),
+        ({"gripper_frame_joint": 0.0}, "a weld joint cannot be fixed"),
+    ],
+)
+def test_a_bad_fixed_joint_is_refused_naming_it(fixed, needle):
+    from drake_imitation.station.models import make_arm_kinematics
+
+    with pytest.raises(ScenarioError, match=re.escape(needle)):
+        make_arm_kinematics(so101_config(fixed_joints=fixed), "imitator")
+
+
+def test_an_srdfs_passive_joint_is_fixed(tmp_path):
+    from drake_imitation.station.models import (
+        fixed_joint_positions,
+        make_arm_kinematics,
+    )
+
+    shipped = Path(arm_scenario("so101").imitator.srdf).read_text()
+    srdf = tmp_path / "so101.srdf"
+    srdf.write_text(
+        shipped.replace(
+            "</robot>", '  <passive_joint name="gripper"/>\n</robot>'
+        )
+    )
+    config = so101_config(fixed_joints={}, srdf=str(srdf))
+    assert fixed_joint_positions(config, "imitator") == {"gripper": 0.0}
+    assert make_arm_kinematics(config, "imitator").num_positions == 5
+    # The scenario's position wins over the SRDF's default 0.
+    config.fixed_joints = {"gripper": 0.5}
+    assert fixed_joint_positions(config, "imitator") == {"gripper": 0.5}
+
+
 # -------------------------------------------------- every task, every arm
 
 # Each arm as the imitator block of a scenario (its file, frames, SRDF,

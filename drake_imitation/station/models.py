@@ -13,6 +13,7 @@ Drake's `package://drake_models` downloads at run time and is refused.
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.geometry import (
     Box,
     Sphere,
@@ -41,6 +42,7 @@ from drake_imitation.errors import ScenarioError
 from drake_imitation.station.srdf import (
     disabled_pairs,
     filter_pairs,
+    passive_joints,
     self_contacts,
 )
 from drake_imitation.systems.collision_checking import ArmCollisionChecker
@@ -115,6 +117,7 @@ def add_arm(plant, arm_config, field):
             f"{field}.base_frame: cannot weld {arm_config.base_frame!r} to "
             f"the world: {e}"
         ) from None
+    fix_joints(plant, arm, fixed_joint_positions(arm_config, field), field)
     add_missing_actuators(plant, arm, arm_config.effort_limit)
     plant.AddFrame(
         FixedOffsetFrame(
@@ -139,6 +142,71 @@ HAND_FRAME = "drake_imitation_end_effector"
 def end_effector_frame(plant, arm):
     """The end-effector frame `add_arm` added to model instance `arm`."""
     return plant.GetFrameByName(HAND_FRAME, arm)
+
+
+def fixed_joint_positions(arm_config, field):
+    """The joints `add_arm` fixes, name -> position: the SRDF's passive
+    joints at 0, then the scenario's `fixed_joints` (which win)."""
+    passive = (
+        passive_joints(arm_config.srdf, f"{field}.srdf")
+        if arm_config.srdf
+        else ()
+    )
+    return dict.fromkeys(passive, 0.0) | {
+        name: float(q) for name, q in arm_config.fixed_joints.items()
+    }
+
+
+def fix_joints(plant, arm, positions, field):
+    """Welds each named one-degree-of-freedom joint of `arm` at its
+    position, with its actuator removed: the joint's frames on parent and
+    child are welded by the joint's own transform there (a rotation about
+    a revolute joint's axis, a shift along a prismatic joint's). Call
+    after parsing and before `Finalize`.
+
+    Args:
+        positions: mapping joint name -> position, rad or m.
+        field: The arm's scenario field, for messages.
+
+    Raises:
+        ScenarioError: naming `<field>.fixed_joints.<name>`: no such joint,
+            not revolute or prismatic, or a position that is not finite or
+            outside the joint's limits.
+    """
+    for name, position in positions.items():
+        where = f"{field}.fixed_joints.{name}"
+        if not plant.HasJointNamed(name, arm):
+            raise ScenarioError(f"{where}: the arm has no joint {name!r}")
+        joint = plant.GetJointByName(name, arm)
+        kind = joint.type_name()
+        if kind not in ("revolute", "prismatic"):
+            raise ScenarioError(
+                f"{where}: a {kind} joint cannot be fixed (revolute or "
+                f"prismatic only)"
+            )
+        position = float(position)
+        low = float(joint.position_lower_limits()[0])
+        high = float(joint.position_upper_limits()[0])
+        if not (np.isfinite(position) and low <= position <= high):
+            raise ScenarioError(
+                f"{where}: {position} is outside the joint's limits "
+                f"[{low:.6g}, {high:.6g}]"
+            )
+        if kind == "revolute":
+            pose = RigidTransform(
+                RotationMatrix(AngleAxis(position, joint.revolute_axis()))
+            )
+        else:
+            pose = RigidTransform(position * joint.translation_axis())
+        # (every actuator: Drake lists them by model instance only after
+        # Finalize)
+        for index in plant.GetJointActuatorIndices():
+            actuator = plant.get_joint_actuator(index)
+            if actuator.joint().index() == joint.index():
+                plant.RemoveJointActuator(actuator)
+        parent, child = joint.frame_on_parent(), joint.frame_on_child()
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(parent, child, pose)
 
 
 def add_missing_actuators(plant, arm, effort_limit):

@@ -54,9 +54,16 @@ class ArmConfig:
     # (a URDF without <transmission>s), N m or N.
     effort_limit: float = 1000.0
     # The model's SRDF (as MoveIt uses): its disable_collisions pairs of
-    # the arm's own links are filtered ("" for none; a path relative to
-    # the scenario, or package://).
+    # the arm's own links are filtered, and its passive joints are fixed
+    # (see fixed_joints) ("" for none; a path relative to the scenario, or
+    # package://).
     srdf: str = ""
+    # Joints held at a position (rad, or m for a prismatic joint) and taken
+    # out of the arm: welded there, without an actuator, and not among the
+    # positions the controller commands (initial_positions leaves them
+    # out). For fingers the task does not use, and passive joints; the
+    # SRDF's <passive_joint>s are fixed at 0 unless named here.
+    fixed_joints: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass

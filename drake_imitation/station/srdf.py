@@ -1,5 +1,6 @@
-"""Self-collision as robot descriptions mean it: an SRDF's pairs, and a
-check of the arm's own contacts at its initial pose.
+"""What robot descriptions' SRDFs say about an arm: self-collision (the
+pairs, and a check of the arm's own contacts at its initial pose), and
+the passive joints.
 
 Robot descriptions ship an SRDF beside the URDF (as MoveIt expects) whose
 `disable_collisions` pairs name the links that touch by construction (a
@@ -38,6 +39,26 @@ def disabled_pairs(path, field):
             )
         pairs.append((a, b))
     return pairs
+
+
+def passive_joints(path, field):
+    """The joint names of an SRDF's `passive_joint` elements: joints no
+    actuator drives (MoveIt leaves them out of planning).
+
+    Raises:
+        ScenarioError: a file that is not SRDF XML, or an element without
+            a name, naming `field`.
+    """
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError) as e:
+        raise ScenarioError(f"{field}: {path}: not an SRDF file: {e}") from None
+    names = [element.get("name") for element in root.iter("passive_joint")]
+    if not all(names):
+        raise ScenarioError(
+            f"{field}: {path}: a passive_joint element lacks its name"
+        )
+    return names
 
 
 def filter_pairs(plant, scene_graph, arm, pairs, field, context=None):

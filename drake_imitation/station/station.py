@@ -30,7 +30,6 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import (
-    JointActuatorIndex,
     PdControllerGains,
 )
 from pydrake.systems.framework import DiagramBuilder
@@ -268,8 +267,8 @@ def build_station(
     parser = add_directives(plant, scenario.directives)
     arm = add_arm(plant, arm_config, field)
     plant.set_gravity_enabled(arm, False)  # ideal gravity compensation
-    for i in range(plant.num_actuators()):
-        actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(i))
+    for i in plant.GetJointActuatorIndices():  # (a fixed joint's removed)
+        actuator = plant.get_mutable_joint_actuator(i)
         if actuator.model_instance() == arm:
             actuator.set_controller_gains(
                 PdControllerGains(p=arm_config.kp, d=arm_config.kd)
