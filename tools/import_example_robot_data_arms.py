@@ -6,7 +6,7 @@ robot descriptions of the PyPI package `example-robot-data` (installed in
 the same environment), so that where these files came from, and what was
 changed in them, can be checked and redone:
 
-    pip install example-robot-data==6.0.0 trimesh pycollada fast_simplification
+    pip install -e '.[arms]'
     python tools/import_example_robot_data_arms.py
 
 For each arm the script:
@@ -15,7 +15,9 @@ For each arm the script:
   the URDF, so Drake resolves them offline with any package map) and adding
   one comment that says so;
 * converts each mesh to what Drake 1.51 can load with a SceneGraph
-  (Drake refuses .stl and .dae there):
+  (Drake refuses .stl and .dae there), with `import-arm`'s own converters
+  (`drake_imitation.station.arm_import.meshes`) at this script's per-arm
+  settings:
   - visual meshes: simplified (vertex clustering on a sub-millimetre grid,
     then quadric edge collapse) to as few faces as keep them within
     VISUAL_TOLERANCE of the original, written as .obj with vertex normals
@@ -27,7 +29,9 @@ For each arm the script:
     distance anyway, so this is what it would compute from the full mesh,
     at a fraction of the size;
 * copies the SRDF where the package ships one (its `disable_collisions`
-  pairs are not applied by Drake's parser; the project applies them);
+  pairs are not applied by Drake's parser; the project applies them), and
+  where it ships none (the SO-101) derives one with `import-arm` (seed 0,
+  1000 random configurations);
 * copies the package's LICENSE and writes SOURCE.md (package version,
   original paths, each robot's licence, what was changed).
 
@@ -45,12 +49,17 @@ import importlib.metadata
 import re
 import shutil
 import sys
+import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import numpy as np
-import trimesh
-from scipy.spatial import cKDTree
+from drake_imitation.station.arm_import import import_arm
+from drake_imitation.station.arm_import.meshes import (
+    HULL_TOLERANCE,
+    VISUAL_TOLERANCE,
+    convert_collision_mesh,
+    convert_visual_mesh,
+)
 
 #: The package version these folders were made from; another version may
 #: change the models, so the script stops unless --any-version is given.
@@ -64,34 +73,6 @@ ROBOTS_IN_DIST = "cmeel.prefix/share/example-robot-data/robots"
 
 #: Default output folder: models/ at the root of this repository.
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-
-#: Faces meeting at more than this angle are shaded as a crease (their
-#: vertices are split so each side gets its own normal).
-CREASE_ANGLE = np.radians(30.0)
-
-#: Decimal places written for vertex coordinates (metres: 1 micrometre)
-#: and for unit normals.
-COORD_DECIMALS = 6
-NORMAL_DECIMALS = 3
-
-#: Aggressiveness of fast_simplification's quadric decimation (0 to 10;
-#: its default, 7, leaves errors of several millimetres on the SO-101's
-#: meshes, 3 keeps them near 0.3 mm at the same face count).
-DECIMATION_AGGRESSION = 3
-
-#: How far a simplified visual mesh may deviate from the original (see
-#: `deviation`), as a fraction of the original's bounding-box diagonal.
-VISUAL_TOLERANCE = 0.005
-
-#: A simplified visual mesh that deviates more is made again with this
-#: many times more faces.
-FACES_GROWTH = 1.5
-
-#: Points sampled on each surface to measure a deviation.
-DEVIATION_SAMPLES = 200_000
-
-#: How far (m) a simplified collision hull may lie inside the exact one.
-HULL_TOLERANCE = 0.0005
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,220 +190,6 @@ def package_path(uri, package):
 
 
 # --------------------------------------------------------------------------
-# Meshes
-# --------------------------------------------------------------------------
-
-
-@dataclasses.dataclass
-class Part:
-    """A triangle mesh with one colour (RGBA in [0, 1], or None)."""
-
-    mesh: trimesh.Trimesh
-    rgba: tuple | None = None
-
-
-def plain_mesh(vertices, faces):
-    """A bare mesh (no colours, no texture coordinates) with its coincident
-    vertices merged, so decimation sees one connected surface."""
-    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh.update_faces(mesh.nondegenerate_faces())
-    mesh.remove_unreferenced_vertices()
-    return mesh
-
-
-def load_parts(path):
-    """Loads a mesh file as parts of one colour each, and the number of
-    triangles in the file.
-
-    An STL has no colour: it is one part. A COLLADA (.dae) file is a scene
-    of coloured meshes: they are placed by the scene's transforms and
-    merged by colour.
-    """
-    if path.suffix.lower() != ".dae":
-        mesh = trimesh.load(path, force="mesh")
-        return [Part(plain_mesh(mesh.vertices, mesh.faces))], len(mesh.faces)
-    by_colour = {}
-    geometries = trimesh.load(path, force="scene").dump()
-    for geometry in geometries:
-        material = getattr(geometry.visual, "material", None)
-        colour = None
-        if material is not None:
-            colour = tuple(int(c) for c in material.main_color)
-        by_colour.setdefault(colour, []).append(geometry)
-    parts = []
-    for colour in sorted(by_colour, key=lambda c: (c is None, c or ())):
-        merged = trimesh.util.concatenate(by_colour[colour])
-        rgba = None if colour is None else tuple(c / 255 for c in colour)
-        parts.append(Part(plain_mesh(merged.vertices, merged.faces), rgba))
-    return parts, sum(len(g.faces) for g in geometries)
-
-
-def cluster_vertices(mesh, cell):
-    """Merges the vertices in each cell of a grid of size `cell` (m) into
-    their mean, dropping the faces that collapse.
-
-    CAD exports are full of sliver triangles (long and thin, fanning out
-    from holes and fillets) that quadric decimation refuses to collapse, as
-    each collapse would make a degenerate face: on the SO-101 it stalls at
-    a third of the faces. Clustering first removes them and moves no vertex
-    by more than the cell's diagonal.
-    """
-    cells = np.floor(mesh.vertices / cell).astype(np.int64)
-    _, index = np.unique(cells, axis=0, return_inverse=True)
-    index = index.ravel()
-    counts = np.bincount(index)
-    means = np.zeros((len(counts), 3))
-    np.add.at(means, index, mesh.vertices)
-    means /= counts[:, None]
-    faces = index[mesh.faces]
-    # Drop faces that collapsed to an edge or a point, and duplicates (two
-    # faces on the same three vertices, of either winding).
-    keep = (
-        (faces[:, 0] != faces[:, 1])
-        & (faces[:, 1] != faces[:, 2])
-        & (faces[:, 2] != faces[:, 0])
-    )
-    faces = faces[keep]
-    _, first = np.unique(np.sort(faces, axis=1), axis=0, return_index=True)
-    return plain_mesh(means, faces[np.sort(first)])
-
-
-def deviation(a, b, samples=DEVIATION_SAMPLES):
-    """How far apart two surfaces are (m): the 95th percentile of the
-    distances from points sampled on each surface to the nearest point
-    sampled on the other. It counts filled holes and lost edges alike, and
-    includes the sampling's spacing (well under a millimetre here)."""
-    points_a = trimesh.sample.sample_surface(a, samples, seed=1)[0]
-    points_b = trimesh.sample.sample_surface(b, samples, seed=2)[0]
-    a_to_b = cKDTree(points_b).query(points_a)[0]
-    b_to_a = cKDTree(points_a).query(points_b)[0]
-    return float(np.percentile(np.concatenate([a_to_b, b_to_a]), 95))
-
-
-def decimate(mesh, keep, cell, min_faces, tolerance):
-    """Simplifies a mesh to within `tolerance` (m, see `deviation`).
-
-    Clusters the vertices on a grid of size `cell`, then collapses edges
-    (quadric decimation) down to `keep` of the faces, but not fewer than
-    `min_faces`; while the result deviates by more than `tolerance`, does
-    so again with FACES_GROWTH times more faces. Returns the mesh (the
-    original if nothing fewer will do) and its deviation.
-    """
-    clustered = cluster_vertices(mesh, cell)
-    target = max(min_faces, round(keep * len(mesh.faces)))
-    while target < len(mesh.faces):
-        simple = clustered
-        if target < len(clustered.faces):
-            simple = clustered.simplify_quadric_decimation(
-                face_count=target, aggression=DECIMATION_AGGRESSION
-            )
-            simple = plain_mesh(simple.vertices, simple.faces)
-        error = deviation(mesh, simple)
-        if error <= tolerance:
-            return simple, error
-        target = round(target * FACES_GROWTH)
-    return mesh, 0.0
-
-
-def simplified_hull(mesh, tolerance=HULL_TOLERANCE):
-    """The convex hull of `mesh`, simplified to within `tolerance` (m).
-
-    Takes a subset of the exact hull's vertices, adding the one farthest
-    outside the current hull until none is farther than `tolerance`: the
-    result is convex, lies inside the exact hull, and its surface is within
-    `tolerance` of it. Returns the hull and that largest distance (m).
-    """
-    points = mesh.convex_hull.vertices
-    # Start from the points extreme along the axes and the diagonals.
-    directions = np.array(
-        [
-            [1, 0, 0],
-            [0, 1, 0],
-            [0, 0, 1],
-            [1, 1, 1],
-            [1, 1, -1],
-            [1, -1, 1],
-            [-1, 1, 1],
-        ],
-        float,
-    )
-    projections = points @ directions.T
-    chosen = sorted(
-        set(projections.argmax(axis=0)) | set(projections.argmin(axis=0))
-    )
-    while True:
-        hull = trimesh.convex.convex_hull(points[chosen])
-        normals = hull.face_normals
-        offsets = np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
-        outside = (points @ normals.T - offsets).max(axis=1)
-        farthest = int(outside.argmax())
-        # (A chosen point can only be "outside" by rounding error.)
-        if outside[farthest] <= tolerance or farthest in chosen:
-            return hull, max(0.0, float(outside[farthest]))
-        chosen.append(farthest)
-
-
-def number(x, decimals):
-    """`x` in plain decimal notation, without trailing zeros."""
-    text = f"{x:.{decimals}f}".rstrip("0").rstrip(".")
-    return "0" if text in ("", "-0") else text
-
-
-def write_visual_obj(path, parts, header):
-    """Writes coloured parts as one .obj with vertex normals.
-
-    Faces meeting at a sharp angle get their own vertices so that edges
-    render crisp. Parts with a colour get a material each, in a .mtl
-    beside the .obj; without colours no .mtl is written, so the URDF's
-    `<material>` applies.
-    """
-    lines = [f"# {header}"]
-    coloured = [p for p in parts if p.rgba is not None]
-    mtl = path.with_suffix(".mtl")
-    if coloured:
-        lines.append(f"mtllib {mtl.name}")
-        mtl_lines = [f"# {header}"]
-        for i, part in enumerate(coloured):
-            r, g, b, a = (number(c, 4) for c in part.rgba)
-            mtl_lines += [f"newmtl material_{i}", f"Kd {r} {g} {b}", f"d {a}"]
-        mtl.write_text("\n".join(mtl_lines) + "\n")
-    offset = 0
-    material = 0
-    for part in parts:
-        shaded = trimesh.graph.smooth_shade(
-            part.mesh, angle=CREASE_ANGLE, facet_minarea=None
-        )
-        normals = shaded.vertex_normals
-        lines += [
-            f"v {' '.join(number(c, COORD_DECIMALS) for c in v)}"
-            for v in shaded.vertices
-        ]
-        lines += [
-            f"vn {' '.join(number(c, NORMAL_DECIMALS) for c in n)}"
-            for n in normals
-        ]
-        if part.rgba is not None:
-            lines.append(f"usemtl material_{material}")
-            material += 1
-        faces = shaded.faces + 1 + offset
-        lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in faces]
-        offset += len(shaded.vertices)
-    path.write_text("\n".join(lines) + "\n")
-
-
-def write_hull_obj(path, hull, header):
-    """Writes a convex hull as a bare .obj (vertices and faces)."""
-    lines = [f"# {header}"]
-    lines += [
-        f"v {' '.join(number(c, COORD_DECIMALS) for c in v)}"
-        for v in hull.vertices
-    ]
-    lines += [f"f {a} {b} {c}" for a, b, c in hull.faces + 1]
-    path.write_text("\n".join(lines) + "\n")
-
-
-# --------------------------------------------------------------------------
 # One arm
 # --------------------------------------------------------------------------
 
@@ -459,50 +226,30 @@ class ArmImport:
         key = (role, source)
         if key in self.converted:
             return self.converted[key]
-        parts, faces_in = load_parts(source)
         stem = source.stem
         if role == "visual":
             relative = f"meshes/visual/{stem}.obj"
-            # One tolerance for all the colours of a mesh, from its size.
-            extents = np.ptp(
-                np.vstack([p.mesh.vertices for p in parts]), axis=0
+            conversion = convert_visual_mesh(
+                source,
+                self.out_dir / relative,
+                header=self.header(source),
+                keep=self.arm.visual_keep,
+                cell=self.arm.visual_cell,
+                min_faces=self.arm.visual_min_faces,
             )
-            tolerance = VISUAL_TOLERANCE * float(np.linalg.norm(extents))
-            errors = []
-            for part in parts:
-                part.mesh, error = decimate(
-                    part.mesh,
-                    self.arm.visual_keep,
-                    self.arm.visual_cell,
-                    self.arm.visual_min_faces,
-                    tolerance,
-                )
-                errors.append(error)
-            write_visual_obj(
-                self.out_dir / relative, parts, self.header(source)
-            )
-            faces_out = sum(len(p.mesh.faces) for p in parts)
-            note = (
-                f"deviation {max(errors) * 1000:.2f} mm "
-                f"(at most {tolerance * 1000:.2f})"
-            )
-            if parts[0].rgba is not None:
-                note += f", {len(parts)} colours"
         else:
             relative = f"meshes/collision/{stem}_hull.obj"
-            whole = trimesh.util.concatenate([p.mesh for p in parts])
-            hull, error = simplified_hull(whole)
-            write_hull_obj(self.out_dir / relative, hull, self.header(source))
-            faces_out = len(hull.faces)
-            note = f"within {error * 1000:.2f} mm of the exact hull"
+            conversion = convert_collision_mesh(
+                source, self.out_dir / relative, header=self.header(source)
+            )
         self.mesh_rows.append(
             (
                 relative,
                 source.relative_to(self.package.robots_dir),
-                faces_in,
-                faces_out,
+                conversion.faces_in,
+                conversion.faces_out,
                 (self.out_dir / relative).stat().st_size,
-                note,
+                conversion.note,
             )
         )
         self.converted[key] = relative
@@ -565,9 +312,20 @@ class ArmImport:
             shutil.copyfile(
                 self.source_dir / arm.srdf, self.out_dir / Path(arm.srdf).name
             )
+        else:
+            self.derive_srdf(urdf_path)
         shutil.copyfile(self.package.license_file, self.out_dir / "LICENSE")
         self.write_source_md(urdf_path.name)
         return self.mesh_rows
+
+    def derive_srdf(self, urdf_path):
+        """The SRDF the package does not ship, derived by `import-arm`
+        (its default seed and samples) from the written URDF."""
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "copy"
+            import_arm(urdf_path, out)
+            name = f"{urdf_path.stem}.srdf"
+            shutil.copyfile(out / name, self.out_dir / name)
 
     def write_source_md(self, urdf_name):
         arm, package = self.arm, self.package
@@ -642,6 +400,20 @@ class ArmImport:
                 f"{faces_out} | {size} | {note} |"
             )
         lines += ["", f"Converted with {versions}.", ""]
+        if not arm.srdf:
+            stem = Path(arm.urdf).stem
+            lines += [
+                f"## {stem}.srdf (derived here)",
+                "",
+                f"The package ships no SRDF for this robot. `{stem}.srdf` was "
+                f"derived by `drake-imitation import-arm` from `{urdf_name}` "
+                "(seed 0, 1000 random configurations within the joint "
+                "limits), as MoveIt's setup assistant derives one: links "
+                "adjacent in the kinematic chain, and links in collision in "
+                'all ("Always") or none ("Never") of the samples. It is a '
+                "sampling result, not the manufacturer's.",
+                "",
+            ]
         (self.out_dir / "SOURCE.md").write_text("\n".join(lines))
 
 
