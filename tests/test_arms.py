@@ -8,6 +8,7 @@ baseline (tests/test_scenario_metrics.py): each succeeds there.
 """
 
 import re
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -103,8 +104,22 @@ def test_a_urdf_without_transmissions_gets_actuators(tmp_path):
         "wrist_2_joint",
         "wrist_3_joint",
     ]
-    assert {a.effort_limit() for a in actuators} == {150.0}
+    # Each from the URDF's <limit effort> (the scenario's 150 N m is for
+    # joints whose model gives none).
+    assert [a.effort_limit() for a in actuators] == [150.0] * 3 + [28.0] * 3
     assert plant.num_actuated_dofs(arm) == plant.num_positions(arm) == 6
+
+
+def test_a_joint_without_an_effort_in_its_model_gets_the_scenarios():
+    from drake_imitation.station.models import urdf_effort_limits
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = stripped_ur5(folder)
+        assert urdf_effort_limits(path)["wrist_1_joint"] == 28.0
+        path.write_text(path.read_text().replace('effort="28.0"', 'effort="0"'))
+        limits = urdf_effort_limits(path)
+    assert "wrist_1_joint" not in limits
+    assert limits["elbow_joint"] == 150.0
 
 
 OVERLAPPING_ARM = """<?xml version="1.0"?>

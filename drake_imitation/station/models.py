@@ -10,6 +10,7 @@ resolve offline through `package://drake_imitation` (models/package.xml);
 Drake's `package://drake_models` downloads at run time and is refused.
 """
 
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
@@ -118,7 +119,9 @@ def add_arm(plant, arm_config, field):
             f"the world: {e}"
         ) from None
     fix_joints(plant, arm, fixed_joint_positions(arm_config, field), field)
-    add_missing_actuators(plant, arm, arm_config.effort_limit)
+    add_missing_actuators(
+        plant, arm, urdf_effort_limits(arm_config.file), arm_config.effort_limit
+    )
     plant.AddFrame(
         FixedOffsetFrame(
             HAND_FRAME,
@@ -209,13 +212,36 @@ def fix_joints(plant, arm, positions, field):
         plant.WeldFrames(parent, child, pose)
 
 
-def add_missing_actuators(plant, arm, effort_limit):
+def urdf_effort_limits(path):
+    """Joint name -> the `<limit effort>` of a URDF file's joints (N m or
+    N), where positive; {} for other formats. Drake's parser keeps a
+    joint's effort only on the actuator of a `<transmission>`."""
+    if not str(path).lower().endswith(".urdf"):
+        return {}
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError):
+        return {}  # the parser, which read it, has said what is wrong
+    limits = {}
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        try:
+            effort = float(limit.get("effort", "0")) if limit is not None else 0
+        except ValueError:
+            continue
+        if effort > 0 and joint.get("name"):
+            limits[joint.get("name")] = effort
+    return limits
+
+
+def add_missing_actuators(plant, arm, model_limits, effort_limit):
     """Gives every joint of `arm` that moves and has no actuator one, for
     joint-level position control. Drake makes actuators only from a URDF's
-    `<transmission>` elements, and robot descriptions often have none; the
-    joint's own effort limit is not kept by Drake's parser, so the
-    scenario's `effort_limit` (N m or N; inf: none) is the actuator's.
-    Call after parsing and before `Finalize`."""
+    `<transmission>` elements, and robot descriptions often have none. The
+    actuator's effort limit is the model's (`model_limits`, joint name ->
+    N m or N: a URDF's `<limit effort>`), else the scenario's
+    `effort_limit` (inf: none). Call after parsing and before
+    `Finalize`."""
     actuated = {  # (by model instance, Drake lists them after Finalize)
         int(plant.get_joint_actuator(i).joint().index())
         for i in plant.GetJointActuatorIndices()
@@ -224,7 +250,9 @@ def add_missing_actuators(plant, arm, effort_limit):
         joint = plant.get_joint(index)
         if joint.num_velocities() == 1 and int(index) not in actuated:
             plant.AddJointActuator(
-                f"{joint.name()}_actuator", joint, float(effort_limit)
+                f"{joint.name()}_actuator",
+                joint,
+                float(model_limits.get(joint.name(), effort_limit)),
             )
 
 

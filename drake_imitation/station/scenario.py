@@ -51,7 +51,8 @@ class ArmConfig:
     kp: float = 800.0
     kd: float = 60.0
     # Effort limit of the actuators added to joints the model gives none
-    # (a URDF without <transmission>s), N m or N.
+    # (a URDF without <transmission>s takes each joint's <limit effort>
+    # where it is positive; an MJCF joint without a <motor>), N m or N.
     effort_limit: float = 1000.0
     # The model's SRDF (as MoveIt uses): its disable_collisions pairs of
     # the arm's own links are filtered, and its passive joints are fixed

@@ -287,7 +287,7 @@ def _load_copy(copy, model):
     for body in roots:  # a floating base: welded where the station will
         plant.WeldFrames(plant.world_frame(), body.body_frame())
     before = {int(i) for i in plant.GetJointActuatorIndices()}
-    add_missing_actuators(plant, arm, float("inf"))
+    add_missing_actuators(plant, arm, {}, float("inf"))
     missing = [
         plant.get_joint_actuator(i).joint().name()
         for i in plant.GetJointActuatorIndices()
