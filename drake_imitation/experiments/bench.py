@@ -3,12 +3,14 @@
 `drake-imitation bench` prints them; `--json` gives the same figures as one
 JSON object with these stable names:
 
-- `controller_update_us`: one `RelationController` update (the Python
-  callback: ports, kinematics, policy step) for the 7-DoF human-like arm
-  with 5 relations and the joint relation. Target <= 50.
+- `relation_update_us`: one `RelationController` update in isolation (the
+  Python callback: ports, kinematics, policy step) for the 7-DoF
+  human-like arm with 5 relations and the joint relation. Target <= 50.
+  (`metrics.json`'s `controller_update_us` is the same update measured
+  inside a run, the closed loop; `closed_loop_update_us` here.)
 - `controller_update_orientation_us`: the same update with orientation
   tracks (the world's and one per object, 6 in all) fused as well, and
-  `orientation_update_ratio`, it over `controller_update_us` (measured
+  `orientation_update_ratio`, it over `relation_update_us` (measured
   interleaved). Target <= 1.3.
 - `controller_update_call_us`: the same update evaluated through Drake
   (`EvalUniquePeriodicDiscreteUpdate`), including the framework's dispatch.
@@ -22,7 +24,15 @@ JSON object with these stable names:
 - `ddtw_ms`, `raw_dtw_ms`, `ddtw_over_raw`: `ddtw` against dtaidistance's
   C DTW path on the raw series of the same demonstrations. Target <= 1.5.
 - `realtime_factor`: simulated over wall-clock time of the closed-loop
-  pick-and-place reproduction with the controller at 1 kHz. Target >= 10.
+  reproduction of `pick_and_place_robot.yaml` at its own controller rate
+  and time step. Target >= 10. `plant_floor_rtf`: the same station, scene
+  and time step with the controller replaced by a constant command (the
+  arm held at its start; what Drake's plant alone allows), measured
+  interleaved with it; `rtf_over_floor`, their ratio, target >= 0.7.
+  `closed_loop_update_us`: the controller's update inside that run.
+- `trial_wall_s`: one whole warm `simulate` of `pick_and_place_robot.yaml`
+  (demonstrations, learning, reproduction, metrics, plots, replay), wall
+  clock. Target <= 4.
 - `obstacle_source_us`: the `ObstacleConstraintSource` (SceneGraph
   distances for every link against 3 obstacles) at a new arm state;
   `controller_update_obstacles_us`: the controller update with 5 relations
@@ -62,6 +72,38 @@ import time
 import numpy as np
 
 _SCENARIO = "pick_and_place.yaml"
+#: The trial `trial_wall_s` and `realtime_factor` measure.
+_TRIAL_SCENARIO = "pick_and_place_robot.yaml"
+
+#: Each figure's target, name -> (comparison, value): printed beside the
+#: figure by `drake-imitation bench` (never in `--json`).
+TARGETS = {
+    "relation_update_us": ("<=", 50.0),
+    "orientation_update_ratio": ("<=", 1.3),
+    "learning_s": ("<", 0.5),
+    "ddtw_over_raw": ("<=", 1.5),
+    "realtime_factor": (">=", 10.0),
+    "rtf_over_floor": (">=", 0.7),
+    "trial_wall_s": ("<=", 4.0),
+    "controller_with_obstacles_us": ("<=", 150.0),
+    "planning_over_incremental": ("<=", 20.0),
+    "tracker_fps": (">=", 60.0),
+    "cli_help_s": ("<=", 0.5),
+}
+
+
+def verdict(name, value):
+    """ "target <= 50: met" (or "NOT met") for a figure with a target,
+    else ""."""
+    if name not in TARGETS:
+        return ""
+    comparison, target = TARGETS[name]
+    met = {
+        "<=": value <= target,
+        "<": value < target,
+        ">=": value >= target,
+    }[comparison]
+    return f"target {comparison} {target:g}: {'met' if met else 'NOT met'}"
 
 
 def _median_us(function, repeats):
@@ -287,7 +329,7 @@ def bench_controller(repeats):
         lambda: kinematics.jacobian(next(qs)), 200 * max(repeats, 1)
     )
     return {
-        "controller_update_us": float(inner),
+        "relation_update_us": float(inner),
         "controller_update_orientation_us": float(with_orientation),
         "orientation_update_ratio": float(with_orientation / inner),
         "controller_update_call_us": float(np.median(calls) * 1e6),
@@ -326,30 +368,90 @@ def bench_learning(repeats):
     }
 
 
+def _trial_scenario():
+    from drake_imitation.station.loading import load_scenario
+    from drake_imitation.station.models import MODELS_DIR
+
+    return load_scenario(MODELS_DIR.parent / "scenarios" / _TRIAL_SCENARIO)
+
+
+def _floor_rtf(scenario, duration):
+    """Real-time factor of the reproduction's station alone: the same
+    plant, scene and time step, the arm commanded to hold its start."""
+    from pydrake.systems.analysis import Simulator
+
+    from drake_imitation.experiments.experiment import (
+        LOG_RATE,
+        reproduction_placements,
+    )
+    from drake_imitation.station.station import build_station
+
+    board, placements = reproduction_placements(scenario)
+    station = build_station(
+        scenario,
+        scenario.imitator,
+        placements,
+        field="imitator",
+        record_rate=LOG_RATE,
+        board=board,
+    )
+    diagram = station.diagram
+    context = diagram.CreateDefaultContext()
+    q0 = np.asarray(scenario.imitator.initial_positions, dtype=float)
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([q0, np.zeros_like(q0)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    start = time.perf_counter()
+    station.advance(simulator, duration)
+    return duration / (time.perf_counter() - start)
+
+
 def bench_closed_loop(repeats):
-    """Real-time factor of the pick-and-place reproduction at 1 kHz."""
+    """Real-time factor of the pick-and-place reproduction at its own
+    controller rate and time step, against the plant's floor."""
     from drake_imitation.experiments.experiment import (
         learn_from_scenario,
         run_reproduction,
     )
     from drake_imitation.experiments.recording import record_demonstrations
-    from drake_imitation.station.loading import load_scenario
-    from drake_imitation.station.models import MODELS_DIR
 
-    scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
-    scenario.reproduction.controller_rate = 1000.0
+    scenario = _trial_scenario()
     demos = [d for d, _ in record_demonstrations(scenario)]
     model = learn_from_scenario(demos, scenario)
-    factors, updates = [], []
-    for _ in range(max(1, repeats // 2)):
+    factors, floors, updates = [], [], []
+    for _ in range(max(1, repeats // 2)):  # interleaved, side by side
         run = run_reproduction(scenario, model)
         factors.append(run["sim_s"] / run["wall_s"])
         seconds = run["controller"].update_seconds(run["context"])
         updates.append(np.median(seconds) * 1e6)
+        floors.append(_floor_rtf(scenario, run["sim_s"]))
+    factor, floor = statistics.median(factors), statistics.median(floors)
     return {
-        "realtime_factor": statistics.median(factors),
-        "closed_loop_controller_update_us": float(statistics.median(updates)),
+        "realtime_factor": factor,
+        "plant_floor_rtf": floor,
+        "rtf_over_floor": factor / floor,
+        "closed_loop_update_us": float(statistics.median(updates)),
     }
+
+
+def bench_trial(repeats):
+    """One whole warm `simulate` of the trial scenario, wall clock."""
+    import tempfile
+    from pathlib import Path
+
+    from drake_imitation.experiments.experiment import simulate
+
+    scenario = _trial_scenario()
+    walls = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(max(1, repeats // 2)):
+            walls.append(
+                _timed(lambda k=k: simulate(scenario, Path(tmp) / str(k)))
+            )
+    return {"trial_wall_s": statistics.median(walls)}
 
 
 def bench_obstacles(repeats):
@@ -654,6 +756,7 @@ def run_benchmarks(repeats=5, log=print):
         ("obstacles", bench_obstacles),
         ("learning", bench_learning),
         ("closed loop", bench_closed_loop),
+        ("trial", bench_trial),
         ("global planning", bench_global_planning),
         ("marker tracker", bench_tracker),
         ("marker capture", bench_capture),
@@ -665,5 +768,9 @@ def run_benchmarks(repeats=5, log=print):
         if log is not None:
             log(f"[{name}]")
             for key, value in result.items():
-                log(f"  {key}: {value:.4g}")
+                target = verdict(key, value)
+                log(
+                    f"  {key}: {value:.4g}"
+                    + (f"  ({target})" if target else "")
+                )
     return figures
