@@ -8,11 +8,11 @@ JSON object with these stable names:
   human-like arm with 5 relations and the joint relation. Target <= 50.
   (`metrics.json`'s `controller_update_us` is the same update measured
   inside a run, the closed loop; `closed_loop_update_us` here.)
-- `controller_update_orientation_us`: the same update with orientation
+- `relation_update_orientation_us`: the same update with orientation
   tracks (the world's and one per object, 6 in all) fused as well, and
   `orientation_update_ratio`, it over `relation_update_us` (measured
   interleaved). Target <= 1.3.
-- `controller_update_call_us`: the same update evaluated through Drake
+- `relation_update_call_us`: the same update evaluated through Drake
   (`EvalUniquePeriodicDiscreteUpdate`), including the framework's dispatch.
 - `drake_python_event_us`, `drake_jacobian_us`: the floors this sits on: an
   empty Python periodic update, and one translational Jacobian of the
@@ -330,9 +330,9 @@ def bench_controller(repeats):
     )
     return {
         "relation_update_us": float(inner),
-        "controller_update_orientation_us": float(with_orientation),
+        "relation_update_orientation_us": float(with_orientation),
         "orientation_update_ratio": float(with_orientation / inner),
-        "controller_update_call_us": float(np.median(calls) * 1e6),
+        "relation_update_call_us": float(np.median(calls) * 1e6),
         "drake_python_event_us": float(event_us),
         "drake_jacobian_us": float(jacobian_us),
     }
