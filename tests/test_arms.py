@@ -30,21 +30,36 @@ def arm_scenario(name):
     return load_scenario(SCENARIOS / f"pick_and_place_{name}.yaml")
 
 
-@pytest.mark.parametrize("name", ARMS)
-def test_the_station_holds_each_real_arm_at_its_command(name):
-    """The station's <arm>.desired_state is in the arm's position order
-    whatever order the URDF lists its actuators in (the SO-101's are
-    reversed): a fixed command holds each joint where it was sent."""
-    scenario = arm_scenario(name)
-    station = build_station(
+def imitator_station(scenario):
+    return build_station(
         scenario,
         scenario.imitator,
         scenario.reproduction.placements,
         field="imitator",
         record_rate=5.0,
     )
+
+
+def held_positions(station, target, seconds=1.0):
+    """The arm's positions after `seconds` of a fixed command to hold
+    `target` (zero velocity, gripper open)."""
     diagram = station.diagram
     context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([target, np.zeros_like(target)])
+    )
+    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    station.advance(Simulator(diagram, context), seconds)
+    return diagram.GetOutputPort("imitator.positions").Eval(context)
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_the_station_holds_each_real_arm_at_its_command(name):
+    """The station's <arm>.desired_state is in the arm's position order
+    whatever order the URDF lists its actuators in (the SO-101's are
+    reversed): a fixed command holds each joint where it was sent."""
+    scenario = arm_scenario(name)
+    station = imitator_station(scenario)
     q0 = np.array(scenario.imitator.initial_positions)
     kinematics = station.kinematics
     target = np.clip(  # a different move for each joint, inside its limits
@@ -52,13 +67,9 @@ def test_the_station_holds_each_real_arm_at_its_command(name):
         kinematics.position_lower_limits + 0.05,
         kinematics.position_upper_limits - 0.05,
     )
-    diagram.GetInputPort("imitator.desired_state").FixValue(
-        context, np.concatenate([target, np.zeros_like(q0)])
+    np.testing.assert_allclose(
+        held_positions(station, target), target, atol=2e-3
     )
-    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    station.advance(Simulator(diagram, context), 1.0)
-    q = diagram.GetOutputPort("imitator.positions").Eval(context)
-    np.testing.assert_allclose(q, target, atol=2e-3)
 
 
 def stripped_ur5(folder):
@@ -85,13 +96,7 @@ def test_a_urdf_without_transmissions_gets_actuators(tmp_path):
     path = tmp_path / "scenario.yaml"
     path.write_text(text)
     scenario = load_scenario(path)
-    station = build_station(
-        scenario,
-        scenario.imitator,
-        scenario.reproduction.placements,
-        field="imitator",
-        record_rate=5.0,
-    )
+    station = imitator_station(scenario)
     plant, arm = station.plant, station.arm
     actuators = [
         plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(arm)
@@ -194,25 +199,13 @@ def test_an_arm_touching_itself_is_refused_without_its_srdf(tmp_path):
 def test_with_its_srdf_the_same_arm_loads_and_holds_its_pose(tmp_path):
     scenario = load_scenario(overlapping_scenario(tmp_path, srdf=True))
     assert Path(scenario.imitator.srdf) == tmp_path / "arm.srdf"
-    station = build_station(
-        scenario,
-        scenario.imitator,
-        scenario.reproduction.placements,
-        field="imitator",
-        record_rate=5.0,
-    )
-    diagram = station.diagram
-    context = diagram.CreateDefaultContext()
+    station = imitator_station(scenario)
     target = np.array([0.3, 0.8])
-    diagram.GetInputPort("imitator.desired_state").FixValue(
-        context, np.concatenate([target, np.zeros(2)])
-    )
-    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    station.advance(Simulator(diagram, context), 1.0)
     # Without the filter the housing's contact with the base (kilonewtons)
     # would hold the joints; with it they go where they are sent.
-    q = diagram.GetOutputPort("imitator.positions").Eval(context)
-    np.testing.assert_allclose(q, target, atol=1e-2)
+    np.testing.assert_allclose(
+        held_positions(station, target), target, atol=1e-2
+    )
 
 
 def test_an_srdf_naming_an_unknown_link_is_refused(tmp_path):
@@ -244,13 +237,7 @@ def test_an_mjcf_arm_loads_gets_its_missing_actuators_and_holds_a_pose(
     tmp_path,
 ):
     scenario = load_scenario(mjcf_scenario(tmp_path))
-    station = build_station(
-        scenario,
-        scenario.imitator,
-        scenario.reproduction.placements,
-        field="imitator",
-        record_rate=5.0,
-    )
+    station = imitator_station(scenario)
     plant, arm = station.plant, station.arm
     efforts = {
         plant.get_joint_actuator(i).joint().name(): plant.get_joint_actuator(
@@ -266,16 +253,10 @@ def test_an_mjcf_arm_loads_gets_its_missing_actuators_and_holds_a_pose(
         "elbow": 60.0,
         "wrist": 60.0,
     }
-    diagram = station.diagram
-    context = diagram.CreateDefaultContext()
     target = np.array([0.3, -0.4, 1.0, 0.6])
-    diagram.GetInputPort("imitator.desired_state").FixValue(
-        context, np.concatenate([target, np.zeros(4)])
+    np.testing.assert_allclose(
+        held_positions(station, target), target, atol=2e-3
     )
-    diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
-    station.advance(Simulator(diagram, context), 1.0)
-    q = diagram.GetOutputPort("imitator.positions").Eval(context)
-    np.testing.assert_allclose(q, target, atol=2e-3)
 
 
 def so101_config(**changes):
