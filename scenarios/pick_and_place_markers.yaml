@@ -88,3 +88,9 @@ capture:
     # about 60 deg from its normal errs in depth by up to 2.6 cm at 7 cm,
     # under 1 mm at 10 cm (measured).
     target: {top_height: 0.002, top_length: 0.10, cuff_length: 0.0}
+
+# The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
+# and the manipulation course run, keeps every metric of this scenario
+# within the baseline's tolerances of the 1 ms default and simulates
+# about 1.7 times as fast (tools/scenario_metrics.py, bench).
+time_step: 0.005

@@ -59,3 +59,9 @@ reproduction:
     position: [0.33, 0.02, 0.815]
     alpha: 0.05
     beta: 1.0e-5
+
+# The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
+# and the manipulation course run, keeps every metric of this scenario
+# within the baseline's tolerances of the 1 ms default and simulates
+# about 1.7 times as fast (tools/scenario_metrics.py, bench).
+time_step: 0.005

@@ -65,3 +65,9 @@ reproduction:
     cup: [0.33, 0.14, 0.77]
     target: [0.33, -0.16, 0.72]
   controller_rate: 200.0
+
+# The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
+# and the manipulation course run, keeps every metric of this scenario
+# within the baseline's tolerances of the 1 ms default and simulates
+# about 1.7 times as fast (tools/scenario_metrics.py, bench).
+time_step: 0.005

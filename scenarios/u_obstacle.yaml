@@ -70,3 +70,8 @@ reproduction:
      position: [0.49, 0.01, 0.97], alpha: 0.05, beta: 1.0e-5}
   - {name: u_bottom, shape: box, size: [0.18, 0.12, 0.02],
      position: [0.49, 0.01, 0.73], alpha: 0.05, beta: 1.0e-5}
+
+# The plant's step stays at the 1 ms default: at 5 ms the incremental
+# twin's placement error moved from 0.32 to 0.20 m (it fails either way),
+# beyond the baseline's tolerance (tools/scenario_metrics.py).
+time_step: 0.001

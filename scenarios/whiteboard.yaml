@@ -60,3 +60,9 @@ reproduction:
 
 success:
   min_coverage: 0.9
+
+# The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
+# and the manipulation course run, keeps every metric of this scenario
+# within the baseline's tolerances of the 1 ms default and simulates
+# about 1.7 times as fast (tools/scenario_metrics.py, bench).
+time_step: 0.005

@@ -80,3 +80,8 @@ reproduction:
 
 success:
   min_coverage: 0.8
+
+# The plant's step stays at the 1 ms default: at 5 ms the smallest
+# clearance to the marker fell from 30.3 to 28.9 mm, beyond the
+# baseline's 1 mm tolerance (tools/scenario_metrics.py).
+time_step: 0.001
