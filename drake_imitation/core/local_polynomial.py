@@ -9,16 +9,18 @@ estimated about velocity x h behind where every demonstration actually
 ends. A weighted line through the same samples has no such lag: its
 intercept is exact for any linear trend, at the ends included, and in the
 interior it equals the Parzen mean to first order (for evenly spaced
-samples the slope term cancels). The variance is fitted the same way to
-the squared residuals about that mean, so demonstrations that agree at
-their end, while moving, have no spread there.
+samples the slope term cancels). The variance is a line fitted the same
+way to the squared residuals about the mean, so demonstrations that agree
+at their end, while moving, have no spread there.
 
 What a line leaves is the curvature bias that every kernel smoother of
 width h has, about h^2 f''/2: in the interior it rounds the path as the
 Parzen mean does, and at an end it is -0.4 h^2 f'' for a one-sided
 Gaussian window, so a hand decelerating into its goal is estimated a
 little past it. A parabola (degree 2) removes that term too, at the cost
-of a larger variance of the estimate where the samples are noisy.
+of a larger variance of the estimate where the samples are noisy; the
+variance's own fit stays a line (a parabola there follows the noise of
+the squared residuals). `learning.ESTIMATORS` names both.
 """
 
 import numpy as np
