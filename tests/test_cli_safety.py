@@ -402,7 +402,7 @@ SCENARIO_CASES = {
         ["reproduction.controller_rate", "outside its range"],
     ),
     "time_step_tiny": (
-        [("directives:\n", "time_step: 1e-300\ndirectives:\n")],
+        [("time_step: 0.005\n", "time_step: 1e-300\n")],
         ["time_step", "1e-300", "outside its range"],
     ),
     "placement_tolerance_nan": (
