@@ -69,8 +69,6 @@ reproduction:
     target: [0.28, 0.58, 0.72]
   controller_rate: 200.0
 
-# The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
-# and the manipulation course run, keeps every metric of this scenario
-# within the baseline's tolerances of the 1 ms default and simulates
-# about 1.7 times as fast (tools/scenario_metrics.py, bench).
-time_step: 0.005
+# The plant's step stays at the 1 ms default: at 5 ms the cup tilted up
+# to 14.6 degrees in the hand (the suite asks for at most 10).
+time_step: 0.001

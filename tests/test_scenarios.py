@@ -165,13 +165,21 @@ def test_relative_model_path_is_relative_to_the_scenario_file(tmp_path):
 # ---------------------------------------------------------- shortened runs
 
 
+def short_run_demonstrations(scenario):
+    return 2 if scenario.reproduction.mode == "global" else 1
+
+
 @pytest.fixture(scope="module", params=SCENARIO_FILES, ids=lambda p: p.stem)
 def short_run(request, tmp_path_factory):
     scenario = load_scenario(request.param)
     config = scenario.demonstration
     assert isinstance(config.num_demonstrations, int)
     assert isinstance(config.duration, list) and len(config.duration) == 2
-    config.num_demonstrations = 1
+    # One demonstration, but two for a global plan: the planner samples
+    # within the relations' spread, and one demonstration has none (every
+    # relation at its variance floor), so no detour around the U is found
+    # (measured: "no plan" with one, success with two).
+    config.num_demonstrations = short_run_demonstrations(scenario)
     config.duration = [4.0, 4.0]
     out = tmp_path_factory.mktemp(request.param.stem) / "out"
     metrics = simulate(scenario, out)
@@ -179,13 +187,15 @@ def short_run(request, tmp_path_factory):
 
 
 def test_short_run_writes_every_output(short_run):
-    _, out, _ = short_run
-    assert sorted(p.name for p in (out / "demos").iterdir()) == ["demo_000.npz"]
+    scenario, out, _ = short_run
+    count = short_run_demonstrations(scenario)
+    names = [f"demo_{k:03d}.npz" for k in range(count)]
+    assert sorted(p.name for p in (out / "demos").iterdir()) == names
     demo = Demonstration.load(out / "demos" / "demo_000.npz")
     # 4 s of motion (+ settling) at the 5 Hz capture rate.
     assert 4.0 <= demo.duration <= 5.0
     model = TaskModel.load(out / "task_model.npz")
-    assert model.num_demonstrations == 1
+    assert model.num_demonstrations == count
     Demonstration.load(out / "reproduction.npz")
     for name in ("relations.png", "paths.png"):
         assert (out / name).read_bytes()[:8] == PNG_SIGNATURE, name
@@ -198,7 +208,7 @@ def test_short_run_writes_every_output(short_run):
 
 
 def test_short_run_metrics_are_complete_and_finite(short_run):
-    _, out, metrics = short_run
+    scenario, out, metrics = short_run
     on_disk = json.loads((out / "metrics.json").read_text())
     assert on_disk == metrics
     task_metric = (
@@ -209,7 +219,7 @@ def test_short_run_metrics_are_complete_and_finite(short_run):
     for name in (*REQUIRED_METRICS, task_metric):
         assert name in on_disk, name
     assert isinstance(on_disk["success"], bool)
-    assert on_disk["num_demonstrations"] == 1
+    assert on_disk["num_demonstrations"] == short_run_demonstrations(scenario)
     assert on_disk["learning_s"] > 0
     assert on_disk["controller_update_us"] > 0
     assert on_disk["realtime_factor"] > 0

@@ -244,14 +244,14 @@ class LearningConfig:
 
     # Kernel window h, seconds (Eq. 7-9).
     bandwidth: float = 0.2
+    # Align the demonstrations by DDTW first.
+    align: bool = True
     # How the means and variances are estimated from the aligned samples:
     # "local_quadratic", the Parzen weights of Eq. 8 in a local parabola
     # (no lag and no curvature bias where the demonstrations still move at
     # their ends), "local_linear", in a local straight line (no lag), or
     # "parzen", the paper's Eq. 7-9 exactly.
     estimator: str = "local_quadratic"
-    # Align the demonstrations by DDTW first.
-    align: bool = True
     # Variance floors: m^2 for relations, rad^2 for joints.
     relation_variance_floor: float = 1e-5
     joint_variance_floor: float = 1e-4
