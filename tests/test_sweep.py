@@ -615,7 +615,7 @@ def test_cli_sweep_exit_codes(local_sweep, capsys):
     assert err == [
         "drake-imitation sweep: error: --set learning.bogus=1: "
         "unknown field 'learning.bogus' (known in learning: "
-        "bandwidth, align, relation_variance_floor, "
+        "bandwidth, align, estimator, relation_variance_floor, "
         "joint_variance_floor, orientation, orientation_variance_floor)"
     ]
     assert (
