@@ -356,6 +356,13 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
     # one waits for the trials in flight (an interrupted pool used to hang
     # in its shutdown).
     out = tmp_path / "sweep"
+    # Ctrl+C as a terminal delivers it: Python's own handler, the signal
+    # not blocked (in a full suite run the process was once seen to
+    # ignore it; the test that leaves it so is not found).
+    mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    # (shown if the test fails: what the suite left this process with)
+    print(f"inherited: SIGINT handler {handler}, blocked {sorted(mask)}")
     timer = threading.Timer(8.0, os.kill, (os.getpid(), signal.SIGINT))
     start = time.monotonic()
     timer.start()
@@ -371,6 +378,8 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
             )
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     assert time.monotonic() - start < 40
     assert [r["status"] for r in read(out)] == ["ok"]
     assert multiprocessing.active_children() == []
