@@ -332,9 +332,10 @@ def _study_sections(study):
     parts += [
         "## Baselines on the same demonstrations",
         "",
-        f"ProMP (`movement_primitives`) and GMR (`gmr`) fitted to the "
-        f"same {max(counts)} demonstrations of every seed (end-effector "
-        f"path and gripper command over the phase t / duration), "
+        f"DMP and ProMP (`movement_primitives`) and GMR (`gmr`) fitted "
+        f"to the same {max(counts)} demonstrations of every seed "
+        f"(end-effector path and gripper command over the phase "
+        f"t / duration), "
         f"executed by the same arm (inverse kinematics of the path, "
         f"the same PD position control, the same grasp rule), on the "
         f"seed's new placement and on the scenario's own placement "
