@@ -115,7 +115,7 @@ def test_a_urdf_without_transmissions_gets_actuators(tmp_path):
     assert plant.num_actuated_dofs(arm) == plant.num_positions(arm) == 6
 
 
-def test_a_joint_without_an_effort_in_its_model_gets_the_scenarios():
+def test_urdf_effort_limits_leave_out_a_joint_whose_effort_is_zero():
     from drake_imitation.station.models import urdf_effort_limits
 
     with tempfile.TemporaryDirectory() as folder:

@@ -8,6 +8,7 @@ import numpy as np
 
 from drake_imitation.core.demonstration import (
     as_float_array,
+    first_non_increasing,
 )
 from drake_imitation.core.rotations import log_map, weighted_mean_rotations
 from drake_imitation.errors import (
@@ -37,9 +38,8 @@ def check_finite(array, name):
 
 
 def check_increasing(times, name):
-    steps = np.diff(times)
-    if (steps <= 0).any():
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
+    k = first_non_increasing(times)
+    if k is not None:
         raise ImitationError(
             f"{name}[{k}] = {times[k]} s is not greater than "
             f"{name}[{k - 1}] = {times[k - 1]} s"

@@ -377,24 +377,13 @@ def _trial_scenario():
 
 def _floor_rtf(scenario, duration):
     """Real-time factor of the reproduction's station alone: the same
-    plant, scene and time step, the arm commanded to hold its start."""
+    plant, scene (obstacles included) and time step, the arm commanded to
+    hold its start."""
     from pydrake.systems.analysis import Simulator
 
-    from drake_imitation.experiments.experiment import (
-        LOG_RATE,
-        reproduction_placements,
-    )
-    from drake_imitation.station.station import build_station
+    from drake_imitation.experiments.experiment import reproduction_station
 
-    board, placements = reproduction_placements(scenario)
-    station = build_station(
-        scenario,
-        scenario.imitator,
-        placements,
-        field="imitator",
-        record_rate=LOG_RATE,
-        board=board,
-    )
+    station = reproduction_station(scenario)
     diagram = station.diagram
     context = diagram.CreateDefaultContext()
     q0 = np.asarray(scenario.imitator.initial_positions, dtype=float)

@@ -90,6 +90,24 @@ def make_policy(scenario, model, kinematics):
     )
 
 
+def reproduction_station(scenario, meshcat=None):
+    """The imitator's station in the new situation (placements or board,
+    obstacles), as the reproduction runs it; no controller wired."""
+    config = scenario.reproduction
+    board, placements = reproduction_placements(scenario)
+    return build_station(
+        scenario,
+        scenario.imitator,
+        placements,
+        field="imitator",
+        record_rate=LOG_RATE,
+        meshcat=meshcat,
+        obstacles=config.obstacles,
+        obstacle_constraints=config.obstacle_constraints,
+        board=board,
+    )
+
+
 def run_reproduction(
     scenario, model, *, meshcat=None, duration=None, live=False, plan=None
 ):
@@ -113,18 +131,7 @@ def run_reproduction(
     kernels.warmup()  # compile (or load) before anything is timed
     config = scenario.reproduction
     check_model_fits(scenario, model)
-    board, placements = reproduction_placements(scenario)
-    station = build_station(
-        scenario,
-        scenario.imitator,
-        placements,
-        field="imitator",
-        record_rate=LOG_RATE,
-        meshcat=meshcat,
-        obstacles=config.obstacles,
-        obstacle_constraints=config.obstacle_constraints,
-        board=board,
-    )
+    station = reproduction_station(scenario, meshcat=meshcat)
     controller = None
     if plan is not None:
         world = with_plan_follower(station, PlanFollower(*plan))
