@@ -104,6 +104,10 @@ SCENARIO_CASES = {
         [("carried: cup", "carried: mug")],
         ["demonstration.carried", "mug"],
     ),
+    "unknown_person": (
+        [("carried: cup", "person: puppet\n  carried: cup")],
+        ["demonstration.person", "puppet", "kinematic", "dynamic"],
+    ),
     "unknown_estimator": (
         [("  bandwidth: 0.2\n", "  bandwidth: 0.2\n  estimator: gaussian\n")],
         ["learning.estimator", "gaussian", "local_linear", "parzen"],

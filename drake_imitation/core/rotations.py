@@ -22,6 +22,8 @@ Conventions (every function of this module):
 Everything is vectorised over leading axes ("...").
 """
 
+import math
+
 import numpy as np
 
 #: The Karcher mean stops when its step is below this, radians.
@@ -75,6 +77,8 @@ def matrix_to_quaternion(rotations):
         Shape (..., 4).
     """
     m = np.asarray(rotations, dtype=np.float64)
+    if m.shape == (3, 3):  # one matrix (a solver's step): floats are faster
+        return _one_matrix_to_quaternion(m.tolist())
     m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
     # 4 q_i^2 for i = w, x, y, z.
     squares = np.stack(
@@ -108,6 +112,30 @@ def matrix_to_quaternion(rotations):
     ]
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     return np.where(q[..., :1] < 0, -q, q)
+
+
+def _one_matrix_to_quaternion(m):
+    """`matrix_to_quaternion` of one matrix (nested lists), the same
+    formulas in Python floats."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    squares = (
+        1 + m00 + m11 + m22,
+        1 + m00 - m11 - m22,
+        1 - m00 + m11 - m22,
+        1 - m00 - m11 + m22,
+    )
+    zyx, xzy, yxz = m21 - m12, m02 - m20, m10 - m01
+    xy, xz, yz = m01 + m10, m02 + m20, m12 + m21
+    best = max(range(4), key=squares.__getitem__)
+    q = (
+        (squares[0], zyx, xzy, yxz),
+        (zyx, squares[1], xy, xz),
+        (xzy, xy, squares[2], yz),
+        (yxz, xz, yz, squares[3]),
+    )[best]
+    norm = math.sqrt(sum(c * c for c in q))
+    sign = -1.0 if q[0] < 0 else 1.0
+    return np.array([sign * c / norm for c in q])
 
 
 def unit_quaternions(quaternions):
@@ -187,6 +215,8 @@ def quaternion_log(quaternions):
     Returns:
         Shape (..., 3), radians.
     """
+    if np.shape(quaternions) == (4,):  # one (a solver's step)
+        return _one_quaternion_log(np.asarray(quaternions, float).tolist())
     q = canonical_quaternions(quaternions)
     w, v = q[..., 0], q[..., 1:]
     s = np.linalg.norm(v, axis=-1)
@@ -200,6 +230,23 @@ def quaternion_log(quaternions):
         2.0 * np.arctan2(s, w) / safe,
     )
     return ratio[..., None] * v
+
+
+def _one_quaternion_log(q):
+    """`quaternion_log` of one quaternion (a list), the same formulas in
+    Python floats."""
+    norm = math.sqrt(sum(c * c for c in q))
+    if abs(norm - 1.0) > _UNIT_TOLERANCE:
+        q = [c / norm for c in q]
+    if q[0] < 0:
+        q = [-c for c in q]
+    w, v = q[0], q[1:]
+    s = math.sqrt(sum(c * c for c in v))
+    if s < _SMALL_ANGLE:
+        ratio = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
+    else:
+        ratio = 2.0 * math.atan2(s, w) / s
+    return np.array([ratio * c for c in v])
 
 
 def log_map(rotations):

@@ -3,9 +3,14 @@
 For each demonstration the objects (or the board) are placed at random
 within the scenario's ranges, the person plans a hand motion (`human_motion`:
 a pick-and-place or a zig-zag wipe), finds
-joint angles for it (`inverse_kinematics`), and performs it in the
-simulated world, where the grasp's weld makes the cup follow the hand. The
-recorder captures what happened at the capture rate.
+joint angles for it (`inverse_kinematics`), and performs it.
+
+`demonstration.person: kinematic` (the default) plays the planned joints
+and the grasp rule without physics (`core.tasks.carrying`): the arm is
+exactly where the plan puts it and the carried object moves with the hand.
+`dynamic` performs it in the simulated world (position-controlled arm,
+SAP contact, the grasp's weld), and so does marker capture, which films
+that world. Either way the capture rate's samples are what is recorded.
 """
 
 import time
@@ -13,6 +18,9 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from drake_imitation.core.demonstration import Demonstration
+from drake_imitation.core.rotations import matrix_to_quaternion
+from drake_imitation.core.tasks.carrying import DRAW_SPEED, carry
 from drake_imitation.core.tasks.human_motion import (
     pick_and_place_motion,
     wiping_motion,
@@ -27,7 +35,11 @@ from drake_imitation.station.models import (
 from drake_imitation.station.scenario import CORNERS
 from drake_imitation.station.station import build_station
 from drake_imitation.station.wiring import with_person
-from drake_imitation.systems.person import SimulatedDemonstrator
+from drake_imitation.systems.grasp import GraspLatch
+from drake_imitation.systems.person import (
+    SimulatedDemonstrator,
+    person_trajectories,
+)
 
 # Extra time recorded after the motion ends, seconds.
 _SETTLE = 0.4
@@ -149,6 +161,16 @@ def record_demonstrations(scenario, *, captures=None):
             orientations=motion.orientation,
             free_roll=motion.free_roll,
         )
+        if not markers and config.person == "kinematic":
+            out.append(
+                (
+                    perform_kinematically(
+                        scenario, kinematics, motion, joints, placements
+                    ),
+                    placements,
+                )
+            )
+            continue
         station = build_station(
             scenario,
             arm,
@@ -192,3 +214,54 @@ def record_demonstrations(scenario, *, captures=None):
             )
         out.append((demo, placements))
     return out
+
+
+def perform_kinematically(scenario, kinematics, motion, joints, placements):
+    """A demonstration performed without physics: the planned joints, the
+    hand where they put it, and the objects moved by the grasp rule
+    (`carrying.carry`, stepped at the grasp latch's period), sampled at the
+    capture rate from time 0 to the motion's end plus the settling time,
+    as the simulated world's recorder samples it.
+
+    Args:
+        scenario: The `Scenario`.
+        kinematics: The demonstrator's `PlantKinematics`.
+        motion: The planned `human_motion` (time, hand command).
+        joints: (N, m) joint positions at `motion.time`.
+        placements: mapping object name -> (3,) starting position.
+
+    Returns:
+        A `Demonstration`.
+    """
+    q_of, grip_of = person_trajectories(motion.time, joints, motion.gripper)
+    step = GraspLatch.DEFAULT_UPDATE_PERIOD
+    end = motion.time[-1] + _SETTLE
+    fine = np.arange(int(np.floor(end / step + 1e-9)) + 1) * step
+    q = q_of.vector_values(fine).T
+    tool = [kinematics.pose(qk) for qk in q]
+    names = [obj.name for obj in scenario.objects]
+    positions, rotations, _ = carry(
+        np.array([p for p, _ in tool]),
+        np.array([R for _, R in tool]),
+        grip_of.vector_values(fine)[0] >= 0.5,
+        np.array([placements[n] for n in names]),
+        np.array([obj.free for obj in scenario.objects]),
+        reach=scenario.grasp.reach,
+        draw_speed=DRAW_SPEED,
+        step=step,
+    )
+    rate = scenario.demonstration.sample_rate
+    times = np.arange(int(np.floor(end * rate + 1e-9)) + 1) * (1.0 / rate)
+    k = np.round(times / step).astype(int)  # the grasp steps sampled
+    return Demonstration(
+        time=times,
+        end_effector=np.array([tool[i][0] for i in k]),
+        objects={n: positions[k, i] for i, n in enumerate(names)},
+        joints=q[k],
+        gripper=np.clip(grip_of.vector_values(times)[0], 0.0, 1.0),
+        orientation=matrix_to_quaternion(np.array([tool[i][1] for i in k])),
+        object_orientations={
+            n: matrix_to_quaternion(rotations[k, i])
+            for i, n in enumerate(names)
+        },
+    )

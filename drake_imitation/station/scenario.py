@@ -16,6 +16,7 @@ from drake_imitation.core.planning.roadmap import PlannerSettings
 
 TASKS = ("pick_and_place", "whiteboard")
 CAPTURE_MODES = ("ground_truth", "markers")
+PERSON_MODES = ("kinematic", "dynamic")
 REPRODUCTION_MODES = ("incremental", "global")
 CORNERS = tuple(f"corner_{i}" for i in range(4))
 
@@ -101,6 +102,13 @@ class DemonstrationConfig:
     # or "markers" (camera images -> marker tracker -> arm model; the
     # camera and markers are set in the scenario's `capture` section).
     capture: str = "ground_truth"
+    # How the person performs: "kinematic" (the planned joints and the
+    # grasp rule, no physics: the carried object moves with the hand, a
+    # released one falls back to the height it started at) or "dynamic"
+    # (a position-controlled arm in the simulated world, SAP contact, the
+    # grasp's weld). Marker capture films the simulated world, so it is
+    # always dynamic.
+    person: str = "kinematic"
     # Object positions (body origin, world) per demonstration, by name.
     placements: dict[str, Box] = dataclasses.field(default_factory=dict)
     # The object carried and the object it is placed at.

@@ -15,6 +15,7 @@ from drake_imitation.station.models import directive_files
 from drake_imitation.station.scenario import (
     CAPTURE_MODES,
     CORNERS,
+    PERSON_MODES,
     REPRODUCTION_MODES,
     TASKS,
 )
@@ -66,19 +67,22 @@ def validate_scenario(scenario, where):
                 f"{where}: objects[{i}].name: must be unique and non-empty, "
                 f"got {obj.name!r}"
             )
-    if scenario.learning.estimator not in ESTIMATORS:
-        raise ScenarioError(
-            f"{where}: learning.estimator: unknown estimator "
-            f"{scenario.learning.estimator!r} (known: "
-            f"{', '.join(repr(e) for e in ESTIMATORS)})"
-        )
     demo = scenario.demonstration
-    if demo.capture not in CAPTURE_MODES:
-        raise ScenarioError(
-            f"{where}: demonstration.capture: unknown mode "
-            f"{demo.capture!r} (known: "
-            f"{', '.join(repr(m) for m in CAPTURE_MODES)})"
-        )
+    for field, value, what, known in (
+        (
+            "learning.estimator",
+            scenario.learning.estimator,
+            "estimator",
+            ESTIMATORS,
+        ),
+        ("demonstration.capture", demo.capture, "mode", CAPTURE_MODES),
+        ("demonstration.person", demo.person, "person", PERSON_MODES),
+    ):
+        if value not in known:
+            raise ScenarioError(
+                f"{where}: {field}: unknown {what} {value!r} (known: "
+                f"{', '.join(repr(k) for k in known)})"
+            )
     if demo.capture == "markers":
         _validate_capture(scenario, where, names)
     for role in ("carried", "goal"):

@@ -41,9 +41,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import QuaternionFloatingJoint, SpatialInertia
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-#: m/s: how fast a closing grip draws the object onto the end effector's
-#: point (3 cm, the default reach, in 0.15 s).
-DRAW_SPEED = 0.2
+from drake_imitation.core.tasks.carrying import DRAW_SPEED, choose_grasped
 
 # Discrete state layout: the held object (-1: none), the counts, the
 # command at the previous update, and the grip's hand-to-object pose
@@ -157,8 +155,17 @@ class GraspLatch(LeafSystem):
             that only decides).
     """
 
+    #: Seconds between evaluations of the grasp rule, unless given.
+    DEFAULT_UPDATE_PERIOD = 0.005
+
     def __init__(
-        self, hand_body, X_HT, objects, config, update_period=0.005, welds=None
+        self,
+        hand_body,
+        X_HT,
+        objects,
+        config,
+        update_period=DEFAULT_UPDATE_PERIOD,
+        welds=None,
     ):
         LeafSystem.__init__(self)
         self._hand = hand_body
@@ -202,18 +209,13 @@ class GraspLatch(LeafSystem):
                 held = -1
                 x[_DROPS] += 1
         elif closed and x[_PREVIOUS] < 0.5:
-            p_WT = self._tool_pose(poses).translation()
-            best = None
-            for i, (body, graspable) in enumerate(self._objects):
-                gap = np.linalg.norm(poses[int(body)].translation() - p_WT)
-                if (
-                    graspable
-                    and gap <= self._config.reach
-                    and (best is None or gap < best[1])
-                ):
-                    best = (i, gap)
-            if best is not None:
-                held = best[0]
+            held = choose_grasped(
+                self._tool_pose(poses).translation(),
+                [poses[int(body)].translation() for body, _ in self._objects],
+                [graspable for _, graspable in self._objects],
+                self._config.reach,
+            )
+            if held >= 0:
                 x[_GRASPS] += 1
                 _set_grip(x, poses, self._hand, self._objects[held][0])
         x[_HELD] = held

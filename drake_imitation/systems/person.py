@@ -23,20 +23,9 @@ class SimulatedDemonstrator(LeafSystem):
 
     def __init__(self, time, joints, gripper):
         LeafSystem.__init__(self)
-        time = np.asarray(time, dtype=float)
-        joints = np.asarray(joints, dtype=float)
-        self._q = PiecewisePolynomial.CubicShapePreserving(
-            time, joints.T, zero_end_point_derivatives=True
-        )
+        self._q, self._grip = person_trajectories(time, joints, gripper)
         self._v = self._q.derivative(1)
-        # A zero-order hold holds sample i on [t_i, t_i+1): repeat the last
-        # sample one second on so that it is held from its own time on.
-        gripper = np.asarray(gripper, dtype=float)
-        self._grip = PiecewisePolynomial.ZeroOrderHold(
-            np.append(time, time[-1] + 1.0),
-            np.append(gripper, gripper[-1])[None, :],
-        )
-        m = joints.shape[1]
+        m = self._q.rows()
         self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * m), self._CalcState
         )
@@ -51,3 +40,28 @@ class SimulatedDemonstrator(LeafSystem):
         output.SetFromVector(
             np.concatenate([self._q.value(t)[:, 0], self._v.value(t)[:, 0]])
         )
+
+
+def person_trajectories(time, joints, gripper):
+    """The person's motion as trajectories of time: the joint positions
+    (a shape-preserving cubic through the planned samples, at rest at both
+    ends) and the hand command (each sample held from its own time on).
+
+    Args: as `SimulatedDemonstrator`.
+
+    Returns:
+        (joints, gripper) `PiecewisePolynomial`s, (m, 1) and (1, 1) valued.
+    """
+    time = np.asarray(time, dtype=float)
+    joints = np.asarray(joints, dtype=float)
+    q = PiecewisePolynomial.CubicShapePreserving(
+        time, joints.T, zero_end_point_derivatives=True
+    )
+    # A zero-order hold holds sample i on [t_i, t_i+1): repeat the last
+    # sample one second on so that it is held from its own time on.
+    gripper = np.asarray(gripper, dtype=float)
+    grip = PiecewisePolynomial.ZeroOrderHold(
+        np.append(time, time[-1] + 1.0),
+        np.append(gripper, gripper[-1])[None, :],
+    )
+    return q, grip

@@ -66,6 +66,13 @@ class PlantKinematics:
         self._set(q)
         return self.frame.CalcPoseInWorld(self._context).translation()
 
+    def pose(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """(p_WE (3,), R_WE (3, 3)): the frame's world position and
+        rotation at configuration q, without the Jacobians."""
+        self._set(q)
+        X_WE = self.frame.CalcPoseInWorld(self._context)
+        return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
+
     def jacobian(self, q: ArrayLike) -> np.ndarray:
         """(3, m) translational Jacobian of the frame origin w.r.t. q."""
         self._set(q)

@@ -1,0 +1,62 @@
+"""The kinematic person (`demonstration.person: kinematic`, the default)
+records what the dynamic one (a position-controlled arm in the simulated
+world) records, to the arm's tracking error."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_imitation.core.rotations import geodesic_angle, quaternion_to_matrix
+from drake_imitation.experiments.recording import record_demonstrations
+from drake_imitation.station.loading import load_scenario
+
+pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _both(name):
+    scenario = load_scenario(SCENARIOS / name)
+    scenario.demonstration.num_demonstrations = 1
+    demos = {}
+    for person in ("kinematic", "dynamic"):
+        s = dataclasses.replace(
+            scenario,
+            demonstration=dataclasses.replace(
+                scenario.demonstration, person=person
+            ),
+        )
+        ((demos[person], _),) = record_demonstrations(s)
+    return demos["kinematic"], demos["dynamic"]
+
+
+def _angles(a, b):
+    return np.degrees(
+        geodesic_angle(quaternion_to_matrix(a), quaternion_to_matrix(b))
+    )
+
+
+@pytest.mark.parametrize(
+    "name, hand_mm", [("pick_and_place.yaml", 3.0), ("whiteboard.yaml", 3.0)]
+)
+def test_kinematic_and_dynamic_people_record_the_same(name, hand_mm):
+    kinematic, dynamic = _both(name)
+    assert np.array_equal(kinematic.time, dynamic.time)
+    hand = np.linalg.norm(kinematic.end_effector - dynamic.end_effector, axis=1)
+    assert hand.max() < hand_mm / 1000
+    assert np.abs(kinematic.joints - dynamic.joints).max() < 0.02
+    assert np.array_equal(kinematic.gripper, dynamic.gripper)
+    assert _angles(kinematic.orientation, dynamic.orientation).max() < 1.0
+    for name_, track in kinematic.objects.items():
+        gap = np.linalg.norm(track - dynamic.objects[name_], axis=1)
+        # While carried it follows the hand (to the arm's tracking error);
+        # where it rests at the end, within a millimetre.
+        assert gap.max() < hand_mm / 1000, name_
+        assert gap[-1] < 0.001, name_
+        angles = _angles(
+            kinematic.object_orientations[name_],
+            dynamic.object_orientations[name_],
+        )
+        assert angles.max() < 1.0, name_
