@@ -8,6 +8,8 @@
     drake-imitation import-arm MODEL --out DIR [--srdf SRDF] [--no-derive]
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
+    drake-imitation calibrate IMAGES... --board SPEC -o CAMERA.yaml
+                              [--free-k3] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
 
@@ -228,6 +230,63 @@ def _inspect(args):
         plot_relations(model, args.plot)
         print(f"plot: {args.plot}")
     return 0
+
+
+def _calibrate(args):
+    from drake_imitation.core.capture.calibration import (
+        calibrate,
+        image_paths,
+        read_images,
+    )
+    from drake_imitation.core.capture.camera_file import save_camera
+
+    if not args.output.lower().endswith((".yaml", ".yml")):
+        raise ImitationError(
+            f"-o {args.output}: the camera file is OpenCV FileStorage YAML; "
+            f"name it .yaml or .yml"
+        )
+    paths = image_paths(args.images)
+    check_output_file(args.output, args.overwrite, inputs=paths)
+    result = calibrate(read_images(paths), args.board, fix_k3=not args.free_k3)
+    camera = result.camera
+    total = len(result.views) + len(result.skipped)
+    print(f"board {args.board} found in {len(result.views)} of {total} images")
+    for name, reason in result.skipped.items():
+        print(f"  skipped {name}: {reason}")
+    worst = int(result.view_errors_px.argmax())
+    print(
+        f"RMS reprojection error {camera.reprojection_error_px:.3f} px over "
+        f"{camera.views} views (worst {result.views[worst].name}: "
+        f"{result.view_errors_px[worst]:.3f} px)"
+    )
+    print(
+        f"fx {camera.fx:.2f}  fy {camera.fy:.2f}  cx {camera.cx:.2f}  "
+        f"cy {camera.cy:.2f} px ({camera.width}x{camera.height})"
+    )
+    coefficients = " ".join(f"{c:.5g}" for c in camera.distortion)
+    print(
+        f"distortion k1 k2 p1 p2 k3: {coefficients}"
+        + ("" if args.free_k3 else " (k3 held at 0)")
+    )
+    if camera.reprojection_error_px > 1.0:
+        print(
+            "note: an RMS over 1 px usually means blurred images, a board "
+            "that is not flat, or images taken at other zoom or focus "
+            "settings; the views above the RMS are the ones to retake"
+        )
+    save_camera(args.output, camera)
+    print(f"camera file: {args.output}")
+    return 0
+
+
+def _board_spec(text):
+    """An argparse type: a ChArUco board spec."""
+    from drake_imitation.core.capture.charuco import CharucoBoardSpec
+
+    try:
+        return CharucoBoardSpec.parse(text)
+    except ImitationError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _bench(args):
@@ -631,6 +690,47 @@ def make_parser():
         "--overwrite", action="store_true", help="replace an existing plot file"
     )
     p.set_defaults(run=_inspect)
+
+    p = add_command(
+        "calibrate",
+        help="calibrate a camera from images of a ChArUco board",
+        description="Calibrate a camera from images of a ChArUco board "
+        "(OpenCV): writes its intrinsics and lens distortion as an OpenCV "
+        "FileStorage YAML camera file, which capture --camera reads.",
+    )
+    p.add_argument(
+        "images",
+        nargs="+",
+        help="images of the board (files, or folders of .png/.jpg/... "
+        "files), all from the camera at one resolution",
+    )
+    p.add_argument(
+        "--board",
+        required=True,
+        type=_board_spec,
+        help="the board: charuco:SXxSY:SQUARE_M:MARKER_M:DICTIONARY, e.g. "
+        "charuco:5x7:0.04:0.03:DICT_5X5_100 (5 squares across, 7 down, "
+        "squares 4 cm, markers 3 cm, OpenCV's DICT_5X5_100)",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="camera file to write (.yaml)",
+    )
+    p.add_argument(
+        "--free-k3",
+        action="store_true",
+        help="also fit the radial coefficient k3 (wide-angle lenses; by "
+        "default it is held at 0, which keeps the principal point from "
+        "overfitting on a few views)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing camera file",
+    )
+    p.set_defaults(run=_calibrate)
 
     p = add_command("bench", help="print performance figures")
     p.add_argument(
