@@ -263,7 +263,7 @@ def _calibrate(args):
         f"fx {camera.fx:.2f}  fy {camera.fy:.2f}  cx {camera.cx:.2f}  "
         f"cy {camera.cy:.2f} px ({camera.width}x{camera.height})"
     )
-    coefficients = " ".join(f"{c:.5g}" for c in camera.distortion)
+    coefficients = " ".join(f"{c:.4g}" for c in camera.distortion)
     print(
         f"distortion k1 k2 p1 p2 k3: {coefficients}"
         + ("" if args.free_k3 else " (k3 held at 0)")

@@ -314,6 +314,11 @@ def test_board_spec_round_trips_and_cli_names_it(tmp_path):
     )
     assert result.returncode == 2
     assert "--board" in result.stderr and "3 parts" in result.stderr
+    result = run_cli(
+        "calibrate", tmp_path, "--board", SPEC_TEXT, "-o", tmp_path / "c.xml"
+    )
+    assert result.returncode == 2
+    assert "name it .yaml or .yml" in result.stderr
 
 
 def test_image_paths_expand_folders(tmp_path):

@@ -34,6 +34,7 @@ SUBCOMMANDS = (
     "bench",
     "check-arm",
     "import-arm",
+    "calibrate",
 )
 
 
