@@ -331,3 +331,19 @@ def test_image_paths_expand_folders(tmp_path):
         image_paths([empty])
     with pytest.raises(ImitationError, match="cannot be read"):
         list(read_images([tmp_path / "b.png"]))
+
+
+def test_corners_on_one_line_are_no_view():
+    """A strip of the printed board that shows one row of corners fixes no
+    homography: refused with the reason, whatever the count."""
+    spec = CharucoBoardSpec.parse("charuco:8x5:0.04:0.03:DICT_5X5_100")
+    image = spec.image(pixels_per_square=100, margin_squares=0.5)
+    full, reason = detect_board(image, spec)
+    assert reason is None and len(full.ids) == spec.num_corners
+    # Square rows 0 and 1 (y 50..250 px): their markers, and the 7 corners
+    # between them at y = 150.
+    strip = np.full((260, image.shape[1]), 255, np.uint8)
+    strip[20:220] = image[50:250]
+    view, reason = detect_board(strip, spec, "strip")
+    assert view is None
+    assert reason == "the 7 board corners found lie on one line"
