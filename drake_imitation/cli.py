@@ -27,13 +27,6 @@ from drake_imitation.core.io.atomic_files import (
 )
 from drake_imitation.errors import ImitationError, PlanningError, Terminated
 
-# Relations whose standard deviation stays below this are reported as
-# "tight" by `inspect`, metres.
-TIGHT_SIGMA = 0.01
-# Orientation axes whose standard deviation stays below this are reported
-# as "tight" by `inspect`, degrees.
-TIGHT_SIGMA_DEG = 10.0
-
 
 def _simulate(args):
     from drake_imitation.experiments.experiment import simulate
@@ -223,9 +216,11 @@ def _inspect(args):
     model = TaskModel.load(args.model)
     print(describe(model))
     if args.plot:
+        from pathlib import Path
+
         from drake_imitation.experiments.plots import plot_relations
 
-        plot_relations(model, args.plot)
+        plot_relations(model, args.plot, name=Path(args.model).name)
         print(f"plot: {args.plot}")
     return 0
 
@@ -265,8 +260,18 @@ def _experiments(args):
 
 def describe(model):
     """A text summary of a task model: where each relation and each axis
-    of each orientation track is tight."""
+    of each orientation track is tight (`core.tightness`: the rule
+    `relations.png` shades)."""
     import numpy as np  # on first use: the CLI starts without numpy
+
+    from drake_imitation.core.tightness import (
+        TIGHT_SIGMA_DEG,
+        TIGHT_SIGMA_M,
+        spans,
+    )
+
+    def listed(found):
+        return ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in found) or "never"
 
     lines = [
         f"duration {model.duration:.2f} s, {model.num_demonstrations} "
@@ -283,10 +288,9 @@ def describe(model):
             f"{sigma.max() * 100:.1f} cm, tightest at t = {t[k]:.2f} s "
             f"(mean {np.round(track.mean(t[k]), 3).tolist()} m)"
         )
-        spans = _spans(t, sigma < TIGHT_SIGMA)
         lines.append(
-            f"  tight (sigma < {TIGHT_SIGMA * 100:.0f} cm): "
-            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
+            f"  tight (sigma < {TIGHT_SIGMA_M * 100:.0f} cm): "
+            + listed(spans(t, sigma < TIGHT_SIGMA_M))
         )
     for name, track in model.orientations.items():
         t = track.times
@@ -294,41 +298,26 @@ def describe(model):
         frame = "world" if name == "world" else f"object {name}"
         lines.append(f"orientation in {frame} (sigma per axis of that frame):")
         for axis, column in zip("xyz", sigma.T, strict=True):
-            spans = _spans(t, column < TIGHT_SIGMA_DEG)
             lines.append(
                 f"  {axis}: sigma {column.min():.1f} .. {column.max():.1f}"
                 f" deg; tight (< {TIGHT_SIGMA_DEG:.0f} deg): "
-                + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
+                + listed(spans(t, column < TIGHT_SIGMA_DEG))
             )
     if model.joints is not None:
         t = model.joints.times
         sigma = np.sqrt(model.joints.variance(t))
+        largest = np.degrees(sigma.max(axis=1))
         lines.append(
             f"joints ({model.joints.dim}): sigma {sigma.min():.3f} .. "
-            f"{sigma.max():.3f} rad"
+            f"{sigma.max():.3f} rad; tight (every joint < "
+            f"{TIGHT_SIGMA_DEG:.0f} deg): "
+            + listed(spans(t, largest < TIGHT_SIGMA_DEG))
         )
     if model.gripper is not None:
         t = model.gripper.times
         closed = model.gripper.mean(t)[:, 0] >= 0.5
-        spans = _spans(t, closed)
-        lines.append(
-            "gripper closed: "
-            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
-        )
+        lines.append("gripper closed: " + listed(spans(t, closed)))
     return "\n".join(lines)
-
-
-def _spans(t, mask):
-    spans, start = [], None
-    for ti, on in zip(t, mask, strict=True):
-        if on and start is None:
-            start = ti
-        if not on and start is not None:
-            spans.append((start, ti))
-            start = None
-    if start is not None:
-        spans.append((start, t[-1]))
-    return spans
 
 
 def _print_metrics(metrics, out):

@@ -703,7 +703,7 @@ def test_crash_late_keeps_old_results_with_overwrite(monkeypatch, occupied):
     """A crash after most outputs are written, with --overwrite: the old
     folder is replaced only by a complete new one, so it survives."""
 
-    def crash(model, path):
+    def crash(model, path, **titles):
         raise RuntimeError("simulated crash while plotting")
 
     monkeypatch.setattr(plots, "plot_relations", crash)

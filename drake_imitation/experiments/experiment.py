@@ -7,6 +7,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -46,6 +47,16 @@ from drake_imitation.systems.relation_controller import RelationController
 
 # Rate of the reproduction log used for the metrics and plots, Hz.
 LOG_RATE = 50.0
+
+
+def scenario_name(scenario):
+    """The scenario's name in figure titles: its file's stem
+    (`u_obstacle` for scenarios/u_obstacle.yaml), or "scenario" for one
+    read from text."""
+    path = scenario.source_path
+    if not path or path.startswith("<"):
+        return "scenario"
+    return Path(path).stem
 
 
 def learn_from_scenario(demos, scenario):
@@ -248,6 +259,7 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
     plots.plot_end_effector_traces(
         {"global": run["log"], "incremental": inc_run["log"]},
         work / "global_vs_incremental.png",
+        name=scenario_name(scenario),
     )
     if free_log is not None:
         (times, q, _), _ = global_plan(scenario, model, obstacles=[])
@@ -273,6 +285,7 @@ def _reproduce_and_measure(
     """
     from drake_imitation.experiments import plots
 
+    name = scenario_name(scenario)
     live = meshcat is not None
     meshcat = meshcat or _replay_meshcat()
     plan = None
@@ -287,7 +300,7 @@ def _reproduce_and_measure(
             plan, found = global_plan(scenario, model)
         except PlanningError as e:
             # The task failed before any motion: the metrics say why.
-            plots.plot_relations(model, work / "relations.png")
+            plots.plot_relations(model, work / "relations.png", name=name)
             return {
                 "success": False,
                 "planning_failure": str(e),
@@ -316,6 +329,7 @@ def _reproduce_and_measure(
             _shown_relation(scenario),
             {"with obstacle": run["log"], "without obstacle": free_log},
             work / "obstacle_relation.png",
+            scenario=name,
         )
     if plan is not None:
         metrics.update(
@@ -329,15 +343,24 @@ def _reproduce_and_measure(
         distances = path_distance_to_demos(run["log"], align(demos))
         metrics["path_distance_to_demos_m"] = distances
         metrics["min_path_distance_to_demos_m"] = min(distances)
-        plots.plot_reproduction(demos, run["log"], work / "paths.png")
+        plots.plot_reproduction(
+            demos,
+            run["log"],
+            work / "paths.png",
+            name=name,
+            obstacles=scenario.reproduction.obstacles,
+        )
     if truths:
         draw_capture(meshcat, demos, truths)
     write_text_atomic(work / "replay.html", meshcat.StaticHtml())
     if "coverage" in run:
         plots.plot_board(
-            *run["coverage"], run["log"].end_effector, work / "board.png"
+            *run["coverage"],
+            run["log"].end_effector,
+            work / "board.png",
+            name=name,
         )
-    plots.plot_relations(model, work / "relations.png")
+    plots.plot_relations(model, work / "relations.png", name=name)
     run["log"].save(work / "reproduction.npz")
     return metrics
 
@@ -426,7 +449,9 @@ def simulate(
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         capture_metrics = None
         if captures is not None:
-            capture_metrics = marker_capture_metrics(captures, demos, work)
+            capture_metrics = marker_capture_metrics(
+                captures, demos, work, name=scenario_name(scenario)
+            )
         start = time.perf_counter()
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start

@@ -202,13 +202,13 @@ def measure(scenario, run):
     return metrics
 
 
-def marker_capture_metrics(captures, demos, work):
+def marker_capture_metrics(captures, demos, work, *, name):
     """Accuracy of the marker capture against the logged ground truth.
 
     Means over the demonstrations of `MarkerRecorder.accuracy`; writes
     the ground-truth demonstrations to `demos_truth/` and `capture.png`
     (estimated vs true end-effector path and joint angles of the first
-    demonstration).
+    demonstration; `name`, the scenario's, in its title).
     """
     from drake_imitation.experiments import plots
 
@@ -265,5 +265,7 @@ def marker_capture_metrics(captures, demos, work):
             for a in accuracies
         ],
     }
-    plots.plot_capture(demos[0], captures[0]["truth"], work / "capture.png")
+    plots.plot_capture(
+        demos[0], captures[0]["truth"], work / "capture.png", name=name
+    )
     return out

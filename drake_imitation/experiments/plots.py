@@ -5,59 +5,231 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator  # noqa: E402
 
 from drake_imitation.core.io.atomic_files import atomic_path  # noqa: E402
+from drake_imitation.core.tightness import (  # noqa: E402
+    TIGHT_SIGMA_DEG,
+    TIGHT_SIGMA_M,
+    sigma_profiles,
+)
 
 _AXES = "xyz"
+# Shading of the tight spans (`core.tightness`) on every panel.
+_TIGHT = {"color": "tab:green", "alpha": 0.15, "lw": 0}
+_OBSTACLE = {"facecolor": "tab:orange", "edgecolor": "saddlebrown"}
+# An object whose position in the reproduction moves less than this is
+# static in `paths.png` (one legend entry), metres.
+_STATIC_M = 0.005
 
 
-def plot_relations(model, path):
-    """Mean +- sigma over time of every relation (and the gripper).
+def _tight_rule():
+    return (
+        f"tight: every axis's sigma < {TIGHT_SIGMA_M * 100:.0f} cm "
+        f"(positions), < {TIGHT_SIGMA_DEG:.0f} deg (orientations, joints)"
+    )
 
-    Where the band is narrow the demonstrator enforced the relation: the
-    paper's key idea, shown per object and axis.
+
+def _shade_spans(ax, spans, label="tight"):
+    """An axvspan per (start, end) span; the first carries `label`."""
+    for k, (a, b) in enumerate(spans):
+        ax.axvspan(a, b, label=label if k == 0 else None, gid="tight", **_TIGHT)
+
+
+def gripper_changes(model):
+    """True where the model has a gripper track whose mean crosses 0.5
+    (the gripper closes or opens during the task)."""
+    if model.gripper is None:
+        return False
+    closed = model.gripper.mean(model.gripper.times)[:, 0] >= 0.5
+    return bool(closed.any() and not closed.all())
+
+
+def _outside_legend(ax):
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+
+
+def _sigma_panel(ax, profiles, unit, scale, threshold):
+    """One log-scale panel: each profile's sigma over time (scaled into
+    `unit`, a line in its colour), the threshold dashed, and where it is
+    tight the area between its line and the threshold shaded in its
+    colour (one PolyCollection per profile, gid "tight <name>"; fainter
+    the more profiles share the panel, so that overlaps stay readable)."""
+    for k, profile in enumerate(profiles):
+        sigma = profile.sigma * scale
+        colour = f"C{k % 10}"
+        ax.plot(profile.times, sigma, color=colour, lw=1.5, label=profile.name)
+        shade = ax.fill_between(
+            profile.times,
+            sigma,
+            threshold,
+            where=profile.tight,
+            interpolate=True,
+            color=colour,
+            alpha=0.5 / len(profiles),
+            lw=0,
+        )
+        shade.set_gid(f"tight {profile.name}")
+    ax.axhline(
+        threshold,
+        color="k",
+        ls="--",
+        lw=0.8,
+        label=f"tight below {threshold:g} {unit}",
+    )
+    ax.set_yscale("log")
+    ax.yaxis.set_minor_locator(LogLocator(subs=(2.0, 3.0, 5.0)))
+    plain = FuncFormatter(lambda value, _: f"{value:g}")
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(plain)
+    ax.set_ylabel(f"largest sigma [{unit}]")
+    _outside_legend(ax)
+    ax.grid(alpha=0.3, which="both")
+
+
+def relations_figure(model, name):
+    """The learned task's relations (Eq. 7-9), the paper's key idea.
+
+    Panels, over model time: the largest per-axis sigma of every position
+    relation (cm), and of every orientation track and the joint relation
+    (deg), on log scales with each relation's tight spans shaded
+    (`core.tightness`); then mean +- sigma of each position relation and
+    of the joints with the same spans shaded; then the gripper command
+    where it changes.
+
+    Args:
+        model: A `TaskModel`.
+        name: What the figure is of (the scenario's or the model file's
+            name), in its title.
+
+    Returns:
+        The matplotlib `Figure`.
     """
+    profiles = sigma_profiles(model)
+    by_name = {p.name: p for p in profiles}
+    positions = [p for p in profiles if p.kind == "position"]
+    angles = [p for p in profiles if p.kind == "angle"]
     names = list(model.relation_names)
-    rows = len(names) + (model.gripper is not None)
+    gripper = gripper_changes(model)
+    rows = (
+        bool(positions)
+        + bool(angles)
+        + len(names)
+        + (model.joints is not None)
+        + gripper
+    )
     fig, axes = plt.subplots(
-        rows, 1, figsize=(8, 2.4 * rows), sharex=True, squeeze=False
+        rows,
+        1,
+        figsize=(10.5, 2.5 * rows + 0.6),
+        sharex=True,
+        squeeze=False,
+        layout="constrained",
     )
-    t = (
-        model.relations[names[0]].times
-        if names
-        else np.linspace(0, model.duration, 100)
-    )
-    for ax, name in zip(axes[:, 0], names, strict=False):
-        track = model.relations[name]
+    panels = iter(axes[:, 0])
+    if positions:
+        ax = next(panels)
+        _sigma_panel(ax, positions, "cm", 100.0, TIGHT_SIGMA_M * 100)
+        ax.set_title("sigma of the position relations (object - x_E)")
+    if angles:
+        ax = next(panels)
+        _sigma_panel(ax, angles, "deg", np.degrees(1.0), TIGHT_SIGMA_DEG)
+        ax.set_title("sigma of the orientation tracks and the joints")
+    for relation in names:
+        ax = next(panels)
+        track = model.relations[relation]
+        t = track.times
         mean, sigma = track.mean(t), np.sqrt(track.variance(t))
+        _shade_spans(ax, by_name[relation].spans)
         for k in range(mean.shape[1]):
-            ax.plot(t, mean[:, k], label=_AXES[k])
+            ax.plot(t, mean[:, k], color=f"C{k}", label=_AXES[k])
             ax.fill_between(
                 t,
                 mean[:, k] - sigma[:, k],
                 mean[:, k] + sigma[:, k],
+                color=f"C{k}",
                 alpha=0.25,
             )
-        ax.set_ylabel(f"{name} - x_E [m]")
-        ax.legend(loc="upper right", ncol=3, fontsize=8)
+        ax.set_title(f"{relation} - x_E: mean ± sigma")
+        ax.set_ylabel("[m]")
+        _outside_legend(ax)
         ax.grid(alpha=0.3)
-    if model.gripper is not None:
-        ax = axes[-1, 0]
+    if model.joints is not None:
+        ax = next(panels)
+        t = model.joints.times
+        mean = model.joints.mean(t)
+        sigma = np.sqrt(model.joints.variance(t))
+        _shade_spans(ax, by_name["joints"].spans)
+        for k in range(mean.shape[1]):
+            ax.plot(t, mean[:, k], color=f"C{k % 10}", lw=1, label=f"q{k}")
+            ax.fill_between(
+                t,
+                mean[:, k] - sigma[:, k],
+                mean[:, k] + sigma[:, k],
+                color=f"C{k % 10}",
+                alpha=0.25,
+            )
+        ax.set_title("joints: mean ± sigma")
+        ax.set_ylabel("[rad]")
+        _outside_legend(ax)
+        ax.grid(alpha=0.3)
+    if gripper:
+        ax = next(panels)
+        t = model.gripper.times
         mean = model.gripper.mean(t)[:, 0]
         sigma = np.sqrt(model.gripper.variance(t)[:, 0])
         ax.plot(t, mean, color="k")
         ax.fill_between(t, mean - sigma, mean + sigma, color="k", alpha=0.2)
-        ax.axhline(0.5, color="r", lw=0.8, ls="--")
-        ax.set_ylabel("gripper")
+        ax.axhline(0.5, color="r", lw=0.8, ls="--", label="closes above 0.5")
+        ax.set_title("gripper command: mean ± sigma")
+        ax.set_ylabel("command")
+        _outside_legend(ax)
+        ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("model time [s]")
-    fig.suptitle("Learned relations: mean +- sigma (Eq. 7-9)")
-    fig.tight_layout()
-    _save(fig, path)
+    fig.suptitle(
+        f"{name}: learned relations (Eq. 7-9)\nshaded where {_tight_rule()}"
+    )
+    return fig
 
 
-def plot_reproduction(demos, log, path):
-    """Top and side views of the demonstrated and reproduced hand paths."""
-    fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
+def plot_relations(model, path, *, name):
+    """Writes `relations_figure(model, name)` to the PNG `path`."""
+    _save(relations_figure(model, name), path)
+
+
+def _obstacle_patches(config, plane):
+    """The obstacle's outline in a plane of two world axes (0 x, 1 y,
+    2 z), to scale: a rectangle for a box, a circle for a sphere."""
+    centre = np.asarray(config.position, dtype=float)[list(plane)]
+    size = np.asarray(config.size, dtype=float)
+    if config.shape == "sphere":
+        return Circle(tuple(centre), float(size[0]), **_OBSTACLE)
+    edges = size[list(plane)]
+    return Rectangle(tuple(centre - edges / 2), *map(float, edges), **_OBSTACLE)
+
+
+def paths_figure(demos, log, name, obstacles=()):
+    """The demonstrated and reproduced hand paths: top view (x-y), side
+    view (y-z) and height over time.
+
+    The hand's start is starred; an object that stays put in the
+    reproduction is one square (one legend entry), one that moves has its
+    start (circle) and end (cross); every obstacle is drawn to scale in
+    both views.
+
+    Args:
+        demos: The demonstrations (`Demonstration`s).
+        log: The reproduction (a `Demonstration`).
+        name: The scenario's name, in the title.
+        obstacles: The reproduction's obstacles (`ObstacleConfig`s: name,
+            shape "box" or "sphere", size, position).
+
+    Returns:
+        The matplotlib `Figure`.
+    """
+    fig, (top, side, height) = plt.subplots(1, 3, figsize=(15, 5))
+    views = ((top, (0, 1)), (side, (1, 2)))
     for i, demo in enumerate(demos):
         ee = demo.end_effector
         kw = {
@@ -65,41 +237,85 @@ def plot_reproduction(demos, log, path):
             "lw": 1,
             "label": "demonstrations" if i == 0 else None,
         }
-        top.plot(ee[:, 0], ee[:, 1], **kw)
-        side.plot(demo.time, ee[:, 2], **kw)
+        for ax, (a, b) in views:
+            ax.plot(ee[:, a], ee[:, b], **kw)
+        height.plot(demo.time, ee[:, 2], **kw)
     ee = log.end_effector
-    top.plot(ee[:, 0], ee[:, 1], color="C3", lw=2, label="reproduction")
-    side.plot(log.time, ee[:, 2], color="C3", lw=2)
-    for name, positions in log.objects.items():
-        top.plot(positions[0, 0], positions[0, 1], "o", label=f"{name} start")
-        top.plot(positions[-1, 0], positions[-1, 1], "x", label=f"{name} end")
-    top.set_xlabel("x [m]")
-    top.set_ylabel("y [m]")
-    top.axis("equal")
-    top.legend(fontsize=8)
-    side.set_xlabel("time [s]")
-    side.set_ylabel("end-effector z [m]")
-    for ax in (top, side):
+    for ax, (a, b) in views:
+        ax.plot(ee[:, a], ee[:, b], color="C3", lw=2, label="reproduction")
+        ax.plot(ee[0, a], ee[0, b], "*", color="k", ms=13, label="hand start")
+    height.plot(log.time, ee[:, 2], color="C3", lw=2, label="reproduction")
+    height.plot(
+        log.time[0], ee[0, 2], "*", color="k", ms=13, label="hand start"
+    )
+    for k, (obj, positions) in enumerate(log.objects.items()):
+        colour = f"C{k % 10}"
+        moved = np.linalg.norm(positions - positions[0], axis=1).max()
+        for ax, (a, b) in views:
+            if moved < _STATIC_M:
+                ax.plot(*positions[0, [a, b]], "s", color=colour, label=obj)
+                continue
+            ax.plot(
+                *positions[0, [a, b]], "o", color=colour, label=f"{obj} start"
+            )
+            ax.plot(
+                *positions[-1, [a, b]],
+                "x",
+                color=colour,
+                mew=2,
+                label=f"{obj} end",
+            )
+    for k, config in enumerate(obstacles):
+        for ax, plane in views:
+            patch = _obstacle_patches(config, plane)
+            patch.set_alpha(0.45)
+            patch.set_gid(f"obstacle {config.name}")
+            patch.set_label("obstacles (to scale)" if k == 0 else None)
+            ax.add_patch(patch)
+    for ax, title, (a, b) in (
+        (top, "top view", (0, 1)),
+        (side, "side view, seen along x", (1, 2)),
+    ):
+        ax.set_title(f"{title} ({_AXES[a]}-{_AXES[b]})")
+        ax.set_xlabel(f"{_AXES[a]} [m]")
+        ax.set_ylabel(f"{_AXES[b]} [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+    height.set_title("hand height over time")
+    height.set_xlabel("time [s]")
+    height.set_ylabel("end-effector z [m]")
+    top.legend(fontsize=7, loc="best")
+    for ax in (top, side, height):
         ax.grid(alpha=0.3)
+    fig.suptitle(f"{name}: demonstrated and reproduced hand paths")
     fig.tight_layout()
-    _save(fig, path)
+    return fig
 
 
-def plot_relation_with_obstacle(model, name, logs, path):
+def plot_reproduction(demos, log, path, *, name, obstacles=()):
+    """Writes `paths_figure(demos, log, name, obstacles)` to the PNG
+    `path`."""
+    _save(paths_figure(demos, log, name, obstacles), path)
+
+
+def plot_relation_with_obstacle(model, name, logs, path, *, scenario):
     """The paper's Fig. 7: one relation's mean +- sigma over time, with the
-    relation as reproduced with and without the obstacle.
+    relation as reproduced with and without the obstacle, and the
+    relation's tight spans shaded (`core.tightness`).
 
     Args:
         model: The `TaskModel`.
         name: The relation (object name) to show.
         logs: mapping label -> reproduction log (a `Demonstration`).
         path: PNG file.
+        scenario: The scenario's name, in the title.
     """
     track = model.relations[name]
     t = track.times
     mean, sigma = track.mean(t), np.sqrt(track.variance(t))
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    (profile,) = [p for p in sigma_profiles(model) if p.name == name]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for k, ax in enumerate(axes):
+        _shade_spans(ax, profile.spans)
         ax.plot(t, mean[:, k], color="k", label="learned mean")
         ax.fill_between(
             t,
@@ -113,17 +329,23 @@ def plot_relation_with_obstacle(model, name, logs, path):
             relation = log.objects[name] - log.end_effector
             ax.plot(log.time, relation[:, k], color=f"C{i}", label=label)
         ax.set_ylabel(f"{name} - x_E, {_AXES[k]} [m]")
+        ax.set_title(f"{_AXES[k]} axis")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"Relation '{name}': learned and reproduced (Fig. 7)")
+    fig.suptitle(
+        f"{scenario}: relation '{name}', learned and reproduced (Fig. 7)\n"
+        f"shaded where tight (every axis's sigma < {TIGHT_SIGMA_M * 100:.0f}"
+        " cm)"
+    )
     fig.tight_layout()
     _save(fig, path)
 
 
-def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
+def plot_board(board, mask, u, v, contact, blocked, path_3d, path, *, name):
     """The board seen from the front: swept area, obstacle outline, and the
-    sponge path (solid where in contact). Fig. 8 and 9."""
+    sponge path (solid where in contact). Fig. 8 and 9. `name`, the
+    scenario's, is in the title."""
     fig, ax = plt.subplots(figsize=(7, 7 * board.height / board.width + 1))
     extent = [0, board.width, 0, board.height]
     ax.imshow(
@@ -157,7 +379,7 @@ def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
     ax.set_xlabel("along the board [m]")
     ax.set_ylabel("up the board [m]")
     ax.set_title(
-        f"swept in contact: {mask[~blocked].mean():.0%} of the "
+        f"{name}: swept in contact: {mask[~blocked].mean():.0%} of the "
         f"board" + (" (obstacle in red)" if blocked.any() else "")
     )
     ax.legend(fontsize=8, loc="upper right")
@@ -165,10 +387,11 @@ def plot_board(board, mask, u, v, contact, blocked, path_3d, path):
     _save(fig, path)
 
 
-def plot_capture(estimated, truth, path):
+def plot_capture(estimated, truth, path, *, name):
     """Marker capture vs ground truth for one demonstration: the
     end-effector path (top view and height over time) and every joint
-    angle over time, estimated (solid) and true (dashed)."""
+    angle over time, estimated (solid) and true (dashed). `name`, the
+    scenario's, is in the title."""
     joints = 0 if estimated.joints is None else estimated.joints.shape[1]
     rows = 1 + (joints + 1) // 2
     fig = plt.figure(figsize=(11, 3.2 * rows))
@@ -208,14 +431,23 @@ def plot_capture(estimated, truth, path):
         axes[2].legend(fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("Marker capture: estimated vs true")
+    side.set_title("end-effector height over time")
+    fig.suptitle(f"{name}: marker capture, estimated vs true")
     fig.tight_layout()
     _save(fig, path)
 
 
+def figure_title(fig):
+    """The figure's title: its suptitle, else its first panel's title."""
+    return fig.get_suptitle() or (fig.axes[0].get_title() if fig.axes else "")
+
+
 def _save(fig, path):
+    """Writes the PNG atomically, its title also in the file's `Title`
+    text chunk, and closes the figure."""
+    metadata = {"Title": " ".join(figure_title(fig).split())}
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format="png", metadata=metadata)
     plt.close(fig)
 
 
@@ -272,9 +504,10 @@ def plot_convergence(counts, runs, profiles, phases, path):
     _save(fig, path)
 
 
-def plot_end_effector_traces(logs, path):
+def plot_end_effector_traces(logs, path, *, name):
     """The paper's Fig. 10: end-effector position over time, one line per
-    method (x, y, z in three panels)."""
+    method (x, y, z in three panels). `name`, the scenario's, is in the
+    title."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for i, (label, log) in enumerate(logs.items()):
         for k, ax in enumerate(axes):
@@ -290,7 +523,7 @@ def plot_end_effector_traces(logs, path):
         ax.grid(alpha=0.3)
     axes[0].legend()
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle("Incremental and global reproduction (Fig. 10)")
+    fig.suptitle(f"{name}: incremental and global reproduction (Fig. 10)")
     fig.tight_layout()
     _save(fig, path)
 
