@@ -615,7 +615,12 @@ def make_parser():
 
     p = add_command("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")
-    p.add_argument("--plot", help="write mean +- sigma plots to this PNG")
+    p.add_argument(
+        "--plot",
+        help="write the relations figure to this PNG (as a run's "
+        "relations.png: every relation's sigma on a log scale and its mean "
+        "+- sigma, the tight spans shaded)",
+    )
     p.add_argument(
         "--overwrite", action="store_true", help="replace an existing plot file"
     )

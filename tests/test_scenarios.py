@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.io.atomic_files import MARKER
@@ -199,6 +200,12 @@ def test_short_run_writes_every_output(short_run):
     Demonstration.load(out / "reproduction.npz")
     for name in ("relations.png", "paths.png"):
         assert (out / name).read_bytes()[:8] == PNG_SIGNATURE, name
+    # Every figure the run wrote carries the scenario's name in its title
+    # (the PNG's Title chunk holds the figure's title).
+    stem = Path(scenario.source_path).stem
+    for png in out.glob("*.png"):
+        title = Image.open(png).text.get("Title", "")
+        assert title.startswith(f"{stem}: "), (png.name, title)
     html = (out / "replay.html").read_text()
     assert len(html) > 100_000
     assert "meshcat" in html

@@ -40,7 +40,7 @@ class SigmaProfile:
         name: The relation: an object name (position relation),
             "orientation in world" / "orientation to <object>", or
             "joints".
-        kind: "position" (metres) or "angle" (radians).
+        kind: "position" (metres), "orientation" or "joints" (radians).
         times: (K,) model times, seconds (the track's own grid).
         sigma: (K,) the largest sigma over the relation's axes at each
             time, metres or radians.
@@ -84,11 +84,11 @@ def sigma_profiles(model):
         for name in model.relation_names
     ]
     profiles += [
-        _profile(orientation_label(frame), "angle", track, angle)
+        _profile(orientation_label(frame), "orientation", track, angle)
         for frame, track in model.orientations.items()
     ]
     if model.joints is not None:
-        profiles.append(_profile("joints", "angle", model.joints, angle))
+        profiles.append(_profile("joints", "joints", model.joints, angle))
     return profiles
 
 

@@ -107,25 +107,21 @@ def relations_figure(model, name):
         The matplotlib `Figure`.
     """
     profiles = sigma_profiles(model)
-    by_name = {p.name: p for p in profiles}
     positions = [p for p in profiles if p.kind == "position"]
-    angles = [p for p in profiles if p.kind == "angle"]
+    angles = [p for p in profiles if p.kind != "position"]
     names = list(model.relation_names)
     gripper = gripper_changes(model)
-    rows = (
+    rows = max(
+        1,
         bool(positions)
         + bool(angles)
         + len(names)
         + (model.joints is not None)
-        + gripper
+        + gripper,
     )
+    height = 2.5 * rows + 0.7
     fig, axes = plt.subplots(
-        rows,
-        1,
-        figsize=(10.5, 2.5 * rows + 0.6),
-        sharex=True,
-        squeeze=False,
-        layout="constrained",
+        rows, 1, figsize=(10.5, height), sharex=True, squeeze=False
     )
     panels = iter(axes[:, 0])
     if positions:
@@ -135,13 +131,21 @@ def relations_figure(model, name):
     if angles:
         ax = next(panels)
         _sigma_panel(ax, angles, "deg", np.degrees(1.0), TIGHT_SIGMA_DEG)
-        ax.set_title("sigma of the orientation tracks and the joints")
-    for relation in names:
+        shown = [
+            what
+            for what, kind in (
+                ("the orientation tracks", "orientation"),
+                ("the joints", "joints"),
+            )
+            if any(p.kind == kind for p in angles)
+        ]
+        ax.set_title("sigma of " + " and ".join(shown))
+    for relation, profile in zip(names, positions, strict=True):
         ax = next(panels)
         track = model.relations[relation]
         t = track.times
         mean, sigma = track.mean(t), np.sqrt(track.variance(t))
-        _shade_spans(ax, by_name[relation].spans)
+        _shade_spans(ax, profile.spans)
         for k in range(mean.shape[1]):
             ax.plot(t, mean[:, k], color=f"C{k}", label=_AXES[k])
             ax.fill_between(
@@ -160,7 +164,7 @@ def relations_figure(model, name):
         t = model.joints.times
         mean = model.joints.mean(t)
         sigma = np.sqrt(model.joints.variance(t))
-        _shade_spans(ax, by_name["joints"].spans)
+        _shade_spans(ax, angles[-1].spans)
         for k in range(mean.shape[1]):
             ax.plot(t, mean[:, k], color=f"C{k % 10}", lw=1, label=f"q{k}")
             ax.fill_between(
@@ -186,10 +190,15 @@ def relations_figure(model, name):
         ax.set_ylabel("command")
         _outside_legend(ax)
         ax.grid(alpha=0.3)
+    for ax in panels:  # a model with no relation at all
+        ax.set_title("no relation learned")
+        ax.set_axis_off()
     axes[-1, 0].set_xlabel("model time [s]")
     fig.suptitle(
         f"{name}: learned relations (Eq. 7-9)\nshaded where {_tight_rule()}"
     )
+    # Room for the two-line title (constrained layout takes twice as long).
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.6 / height))
     return fig
 
 
@@ -312,7 +321,11 @@ def plot_relation_with_obstacle(model, name, logs, path, *, scenario):
     track = model.relations[name]
     t = track.times
     mean, sigma = track.mean(t), np.sqrt(track.variance(t))
-    (profile,) = [p for p in sigma_profiles(model) if p.name == name]
+    (profile,) = [
+        p
+        for p in sigma_profiles(model)
+        if p.kind == "position" and p.name == name
+    ]
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for k, ax in enumerate(axes):
         _shade_spans(ax, profile.spans)

@@ -377,7 +377,8 @@ _FIGURES = (
         "Fig. 7",
         "pick_and_place_obstacle",
         "relations.png",
-        "the learned relations, mean +- sigma",
+        "the learned relations: each one's sigma (log scale) and mean +- "
+        "sigma, shaded where it is tight",
     ),
     (
         "fig07_obstacle_relation.png",
