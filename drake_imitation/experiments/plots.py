@@ -283,7 +283,7 @@ def paths_figure(demos, log, name, obstacles=()):
             ax.add_patch(patch)
     for ax, title, (a, b) in (
         (top, "top view", (0, 1)),
-        (side, "side view, seen along x", (1, 2)),
+        (side, "side view", (1, 2)),
     ):
         ax.set_title(f"{title} ({_AXES[a]}-{_AXES[b]})")
         ax.set_xlabel(f"{_AXES[a]} [m]")
