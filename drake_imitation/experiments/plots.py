@@ -195,10 +195,14 @@ def relations_figure(model, name):
         ax.set_axis_off()
     axes[-1, 0].set_xlabel("model time [s]")
     fig.suptitle(
-        f"{name}: learned relations (Eq. 7-9)\nshaded where {_tight_rule()}"
+        f"{name}: learned relations (Eq. 7-9)\nshaded where {_tight_rule()}",
+        y=1.0 - 0.05 / height,
+        va="top",
     )
-    # Room for the two-line title (constrained layout takes twice as long).
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.6 / height))
+    fig.tight_layout()
+    # The two-line title's room, 0.5 in, and the first panel's title's
+    # (constrained layout would do it but takes twice as long to draw).
+    fig.subplots_adjust(top=1.0 - 0.8 / height)
     return fig
 
 
