@@ -207,3 +207,36 @@ def check_status(status, inputs):
         )
     if status == NOT_FINITE:
         raise ImitationError(f"{inputs}: not finite (NaN or inf)")
+
+
+def relations_hand_path(model, times, objects):
+    """The hand path the learned relations ask for, in task space.
+
+    Each relation l_i = x_i - x_E puts the end effector at x_i(t) -
+    mean_i(t) with variance var_i(t) (diagonal); their product, per time
+    and axis, is the information-weighted mean of those positions: the
+    relations' own answer, before any arm, joint relation or obstacle.
+
+    Args:
+        model: A `TaskModel`.
+        times: (T,) model times, seconds.
+        objects: mapping relation name -> (T, 3) object positions at
+            `times` (an object carried by the hand moves with it).
+
+    Returns:
+        (T, 3) end-effector positions, metres.
+    """
+    times = np.asarray(times, dtype=float)
+    information = np.zeros((len(times), 3))
+    weighted = np.zeros((len(times), 3))
+    for name, track in model.relations.items():
+        positions = np.asarray(objects[name], dtype=float)
+        if positions.shape != (len(times), 3):
+            raise ImitationError(
+                f"objects[{name!r}] must have shape ({len(times)}, 3), got "
+                f"{positions.shape}"
+            )
+        precision = 1.0 / np.maximum(track.variance(times), 1e-12)
+        information += precision
+        weighted += precision * (positions - track.mean(times))
+    return weighted / information

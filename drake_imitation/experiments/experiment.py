@@ -33,6 +33,14 @@ from drake_imitation.experiments.recording import (
     corner_placements,
     record_demonstrations,
 )
+from drake_imitation.experiments.replay import (
+    DemonstrationReplay,
+    draw_mean_path,
+    frame_camera,
+    run_points,
+    situation_points,
+    write_replay,
+)
 from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
 from drake_imitation.station.scenario import CORNERS, Scenario
 from drake_imitation.station.station import build_station
@@ -132,6 +140,8 @@ def run_reproduction(
     config = scenario.reproduction
     check_model_fits(scenario, model)
     station = reproduction_station(scenario, meshcat=meshcat)
+    if meshcat is not None:
+        frame_camera(meshcat, _reproduction_points(scenario))
     controller = None
     if plan is not None:
         world = with_plan_follower(station, PlanFollower(*plan))
@@ -166,6 +176,17 @@ def run_reproduction(
         "wall_s": wall_s,
         "sim_s": sim_s,
     }
+
+
+def _reproduction_points(scenario, log=None):
+    """The work area of the reproduction (`replay.situation_points`), and
+    of its recorded run `log` where given."""
+    points = situation_points(
+        scenario.imitator,
+        reproduction_placements(scenario)[1],
+        scenario.reproduction.obstacles,
+    )
+    return points if log is None else np.vstack([points, run_points(log)])
 
 
 def check_model_fits(
@@ -332,7 +353,9 @@ def _reproduce_and_measure(
         plots.plot_reproduction(demos, run["log"], work / "paths.png")
     if truths:
         draw_capture(meshcat, demos, truths)
-    write_text_atomic(work / "replay.html", meshcat.StaticHtml())
+    draw_mean_path(meshcat, model, run["log"])
+    frame_camera(meshcat, _reproduction_points(scenario, run["log"]))
+    write_replay(meshcat, work / "replay.html")
     if "coverage" in run:
         plots.plot_board(
             *run["coverage"], run["log"].end_effector, work / "board.png"
@@ -365,6 +388,7 @@ def _replay_meshcat():
     meshcat = _REPLAY_MESHCAT[0]
     meshcat.Delete()
     meshcat.DeleteAddedControls()
+    meshcat.DeleteRecording()
     return meshcat
 
 
@@ -397,7 +421,9 @@ def simulate(
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
     `reproduction.npz` (the reproduced motion), `metrics.json`,
-    `replay.html` (a self-contained Meshcat recording) and PNG plots.
+    `replay.html` (a self-contained Meshcat recording of the
+    reproduction), `replay_demos.html` (every demonstration, one after
+    another) and PNG plots.
     Everything is written into a temporary folder first and moved into
     place at the end, so a failed run leaves nothing behind.
 
@@ -419,9 +445,14 @@ def simulate(
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (None)
+        replay = DemonstrationReplay(_replay_meshcat())
         demos = [
-            d for d, _ in record_demonstrations(scenario, captures=captures)
+            d
+            for d, _ in record_demonstrations(
+                scenario, captures=captures, replay=replay
+            )
         ]
+        replay.write(work / "replay_demos.html")
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         capture_metrics = None

@@ -20,6 +20,7 @@ from drake_imitation.core.tasks.human_motion import (
 from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
+from drake_imitation.experiments.replay import situation_points
 from drake_imitation.station.models import (
     initial_positions,
     make_arm_kinematics,
@@ -112,7 +113,7 @@ def _plan_wiping(rng, scenario, home, rest):
 _PLANNERS = {"pick_and_place": _plan_pick_and_place, "whiteboard": _plan_wiping}
 
 
-def record_demonstrations(scenario, *, captures=None):
+def record_demonstrations(scenario, *, captures=None, replay=None):
     """Runs the scenario's demonstrations.
 
     With `demonstration.capture: markers` each demonstration's world is
@@ -125,6 +126,8 @@ def record_demonstrations(scenario, *, captures=None):
             `accuracy` (`MarkerRecorder.accuracy`), `truth` (the
             ground-truth `Demonstration`), `wall_s`; only with marker
             capture. None: not collected.
+        replay: A `replay.DemonstrationReplay` to record every
+            demonstration's world into, or None.
 
     Returns:
         list of (`Demonstration`, placements dict) pairs.
@@ -158,20 +161,28 @@ def record_demonstrations(scenario, *, captures=None):
             board=board,
             capture=scenario.capture if markers else None,
             capture_seed_offset=len(out),
+            meshcat=None if replay is None else replay.meshcat,
+            meshcat_prefix="visualizer"
+            if replay is None
+            else replay.prefix(len(out)),
         )
         world = with_person(
             station, SimulatedDemonstrator(motion.time, joints, motion.gripper)
         )
         simulator = Simulator(world.diagram)
+        if replay is not None:
+            replay.begin()
         simulator.Initialize()
         start = time.perf_counter()
-        advance(
-            station,
-            simulator,
-            motion.time[-1] + _SETTLE,
-            f"demonstration {len(out)}",
-        )
+        duration = motion.time[-1] + _SETTLE
+        advance(station, simulator, duration, f"demonstration {len(out)}")
         context = simulator.get_context()
+        if replay is not None:
+            replay.end(
+                duration,
+                station.recorder.demonstration(context),
+                situation_points(arm, placements),
+            )
         if not markers:
             out.append((station.recorder.demonstration(context), placements))
             continue

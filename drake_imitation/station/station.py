@@ -211,6 +211,7 @@ def build_station(
     field,
     record_rate,
     meshcat=None,
+    meshcat_prefix="visualizer",
     obstacles=(),
     obstacle_constraints=True,
     board=None,
@@ -241,6 +242,8 @@ def build_station(
             names, and in error messages.
         record_rate: Hz of the `DemonstrationRecorder`.
         meshcat: A Meshcat to visualise in, or None.
+        meshcat_prefix: The visualizer's path in the Meshcat scene (under
+            /drake), so several worlds can share one scene.
         obstacles: `scenario.ObstacleConfig`s in this world.
         obstacle_constraints: Whether the robot sees the obstacles (else
             they are only in the world, and measured).
@@ -487,7 +490,10 @@ def build_station(
     visualizer = None
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat, MeshcatVisualizerParams()
+            builder,
+            scene_graph,
+            meshcat,
+            MeshcatVisualizerParams(prefix=meshcat_prefix),
         )
     diagram = builder.Build()
     diagram.set_name("drake_imitation_station")
