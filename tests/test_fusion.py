@@ -9,6 +9,7 @@ from drake_imitation.core.fusion import (
     damped_least_squares,
     fuse,
     joint_gaussian,
+    relations_hand_path,
     task_information,
 )
 from drake_imitation.core.obstacles import (
@@ -16,6 +17,7 @@ from drake_imitation.core.obstacles import (
     clearance_constraint,
     obstacle_constraint,
 )
+from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.errors import ImitationError
 
 
@@ -377,3 +379,31 @@ def test_bad_obstacle_raises(kwargs):
     arguments = {"position": (0.0, 0.0, 1.0), **kwargs}
     with pytest.raises(ImitationError):
         Obstacle(**arguments)
+
+
+def test_relations_hand_path_weights_each_relation_by_its_precision():
+    """Two relations place the hand: the tight one (variance 1e-4) wins
+    per axis by its precision; a carried object moves with the hand."""
+    times = np.array([0.0, 1.0, 2.0])
+    tight, loose = np.full((3, 3), 1e-4), np.full((3, 3), 1e-2)
+    loose[:, 2] = 1e-4  # on z both are as tight
+    model = TaskModel(
+        duration=2.0,
+        relations={
+            "cup": GaussianTrack(times, np.zeros((3, 3)), tight),
+            "target": GaussianTrack(times, np.full((3, 3), 0.1), loose),
+        },
+    )
+    cup = np.array([[0.3, 0.0, 0.8], [0.4, 0.1, 0.9], [0.5, 0.2, 0.9]])
+    target = np.tile([0.6, 0.3, 0.8], (3, 1))
+    path = relations_hand_path(model, times, {"cup": cup, "target": target})
+    w = np.array([1e4, 1e2])
+    for k in range(3):
+        for j in range(3):
+            weights = w if j < 2 else np.array([1e4, 1e4])
+            expected = (
+                weights @ [cup[k, j], target[k, j] - 0.1]
+            ) / weights.sum()
+            assert path[k, j] == pytest.approx(expected, abs=1e-12)
+    with pytest.raises(ImitationError, match=r"objects\['cup'\]"):
+        relations_hand_path(model, times, {"cup": cup[:2], "target": target})

@@ -22,7 +22,11 @@ import pytest
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
-from drake_imitation.experiments.replay import DEMO_GAP_S, MEAN_PATH
+from drake_imitation.experiments.replay import (
+    DEMO_GAP_S,
+    MEAN_PATH,
+    camera_pose,
+)
 from drake_imitation.station.loading import load_scenario
 
 pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
@@ -186,16 +190,15 @@ def coloured(image, panel):
     return mask
 
 
-def arm_mask(page, arm_path):
-    """Pixels the arm's moving links cover at the current time: those that
-    change when every link but the base (the person's torso, the robot's
-    pedestal) is hidden."""
+def arm_mask(page, arm_path, shown):
+    """Pixels the arm's moving links cover in the screenshot `shown`: those
+    that change when every link but the base (the person's torso, the
+    robot's pedestal) is hidden."""
     links = page.js(
         f"return Object.keys(viewer.scene_tree.find({json.dumps(arm_path)})"
         ".children).filter(name => name !== 'base')"
     )
     assert links, f"no links under {arm_path}"
-    shown = page.screenshot()
     for link in links:
         page.set_visible([*arm_path, link], False)
     hidden = page.screenshot()
@@ -213,7 +216,7 @@ def check_replay(page, arm_path, times):
         page.seek(t)
         shots.append(page.screenshot())
         fractions.append(coloured(shots[-1], panel).mean())
-        masks.append(arm_mask(page, arm_path))
+        masks.append(arm_mask(page, arm_path, shots[-1]))
     arm = masks[0] | masks[1]
     moved = np.abs(shots[0].astype(int) - shots[1].astype(int)).max(axis=2)
     changed = (moved[arm] > 30).mean()
@@ -225,6 +228,22 @@ def check_replay(page, arm_path, times):
     assert changed > 0.3, f"{changed:.2f} of the arm's pixels changed"
     assert page.errors() == [], page.errors()
     return fractions, arm.mean(), changed
+
+
+def test_camera_sees_every_point_of_the_work_area():
+    """Every point is within 31.9 degrees of the view axis (their bounding
+    sphere fills 85% of the 75 degree view of Meshcat's camera), and the
+    camera is outside that sphere."""
+    rng = np.random.default_rng(0)
+    points = rng.uniform([-0.1, -0.4, 0.7], [0.6, 0.3, 1.2], size=(200, 3))
+    camera, target = camera_pose(points)
+    assert np.allclose(target, 0.5 * (points.min(0) + points.max(0)))
+    axis = (target - camera) / np.linalg.norm(target - camera)
+    rays = points - camera
+    cosines = rays @ axis / np.linalg.norm(rays, axis=1)
+    assert np.degrees(np.arccos(cosines.min())) <= 0.5 * 75 * 0.85 + 1e-9
+    radius = np.linalg.norm(points - target, axis=1).max()
+    assert np.linalg.norm(camera - target) > radius
 
 
 def test_replay_shows_the_moving_arm_framed(run, browser):

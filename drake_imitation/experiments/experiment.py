@@ -141,7 +141,7 @@ def run_reproduction(
     check_model_fits(scenario, model)
     station = reproduction_station(scenario, meshcat=meshcat)
     if meshcat is not None:
-        frame_camera(meshcat, _reproduction_points(scenario))
+        frame_camera(meshcat, _reproduction_points(scenario), scenario.task)
     controller = None
     if plan is not None:
         world = with_plan_follower(station, PlanFollower(*plan))
@@ -178,15 +178,17 @@ def run_reproduction(
     }
 
 
-def _reproduction_points(scenario, log=None):
+def _reproduction_points(scenario, run=None):
     """The work area of the reproduction (`replay.situation_points`), and
-    of its recorded run `log` where given."""
+    of its `run` (`run_reproduction`'s result) where given."""
     points = situation_points(
         scenario.imitator,
         reproduction_placements(scenario)[1],
         scenario.reproduction.obstacles,
     )
-    return points if log is None else np.vstack([points, run_points(log)])
+    if run is None:
+        return points
+    return np.vstack([points, run_points(run["log"], run["station"])])
 
 
 def check_model_fits(
@@ -354,7 +356,7 @@ def _reproduce_and_measure(
     if truths:
         draw_capture(meshcat, demos, truths)
     draw_mean_path(meshcat, model, run["log"])
-    frame_camera(meshcat, _reproduction_points(scenario, run["log"]))
+    frame_camera(meshcat, _reproduction_points(scenario, run), scenario.task)
     write_replay(meshcat, work / "replay.html")
     if "coverage" in run:
         plots.plot_board(
@@ -445,7 +447,7 @@ def simulate(
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (None)
-        replay = DemonstrationReplay(_replay_meshcat())
+        replay = DemonstrationReplay(_replay_meshcat(), scenario.task)
         demos = [
             d
             for d, _ in record_demonstrations(

@@ -182,6 +182,7 @@ def record_demonstrations(scenario, *, captures=None, replay=None):
                 duration,
                 station.recorder.demonstration(context),
                 situation_points(arm, placements),
+                station,
             )
         if not markers:
             out.append((station.recorder.demonstration(context), placements))

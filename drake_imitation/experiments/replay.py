@@ -23,8 +23,12 @@ from drake_imitation.core.io.atomic_files import write_text_atomic
 _FIELD_OF_VIEW_DEG = 75.0
 # From the work area's centre toward the camera: in front of the arm (the
 # arms reach along +x), to its right and above, so the arm, the table top
-# and the objects are all seen.
-_VIEW_DIRECTION = np.array([1.0, -0.6, 0.6]) / np.linalg.norm([1, -0.6, 0.6])
+# and the objects are all seen. A board stands in front of the arm, its
+# wiped face toward it: it is seen from the arm's right, on that side.
+_VIEW_DIRECTIONS = {
+    "pick_and_place": np.array([1.0, -0.6, 0.6]),
+    "whiteboard": np.array([-0.5, -1.0, 0.6]),
+}
 # The work area's bounding sphere fills this fraction of the view height.
 _FILL = 0.85
 # At least this radius (m), so one point (a lone arm base) is still framed.
@@ -45,11 +49,12 @@ _DEMO_PATH_COLOUR = Rgba(0.95, 0.55, 0.1, 1.0)
 _OPEN_CONTROLS = "<script>viewer.gui.open();</script>\n"
 
 
-def camera_pose(points):
+def camera_pose(points, task="pick_and_place"):
     """(camera position, target) framing `points`, (k, 3) metres: the
     target is the centre of their bounding box, the camera looks at it
-    along `_VIEW_DIRECTION` from where their bounding sphere fills
-    `_FILL` of the view's height."""
+    from the `task`'s side (`_VIEW_DIRECTIONS`), from where their bounding
+    sphere fills `_FILL` of the view's height."""
+    direction = _VIEW_DIRECTIONS[task] / np.linalg.norm(_VIEW_DIRECTIONS[task])
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     points = points[np.isfinite(points).all(axis=1)]
     low, high = points.min(axis=0), points.max(axis=0)
@@ -57,12 +62,13 @@ def camera_pose(points):
     radius = max(0.5 * np.linalg.norm(high - low), _MIN_RADIUS)
     half_angle = 0.5 * np.radians(_FIELD_OF_VIEW_DEG) * _FILL
     distance = radius / np.sin(half_angle)
-    return centre + distance * _VIEW_DIRECTION, centre
+    return centre + distance * direction, centre
 
 
-def frame_camera(meshcat, points):
-    """Points Meshcat's camera at the work area spanned by `points`."""
-    camera, target = camera_pose(points)
+def frame_camera(meshcat, points, task="pick_and_place"):
+    """Points Meshcat's camera at the work area spanned by `points`, from
+    the `task`'s side."""
+    camera, target = camera_pose(points, task)
     meshcat.SetCameraPose(camera, target)
 
 
@@ -92,10 +98,25 @@ def situation_points(arm, placements, obstacles=()):
     )
 
 
-def run_points(log):
+def run_points(log, station=None, samples=20):
     """The hand's and the objects' positions over a recorded run (a
-    `Demonstration`)."""
-    return np.vstack([log.end_effector, *log.objects.values()])
+    `Demonstration`), and with the run's `station` the origins of all the
+    arm's bodies (its joints) at `samples` times."""
+    points = [log.end_effector, *log.objects.values()]
+    if station is not None and log.joints is not None:
+        plant = station.plant
+        context = plant.CreateDefaultContext()
+        bodies = [plant.get_body(b) for b in plant.GetBodyIndices(station.arm)]
+        count = min(samples, len(log.time))
+        for k in np.linspace(0, len(log.time) - 1, count).astype(int):
+            plant.SetPositions(context, station.arm, log.joints[k])
+            points.append(
+                [
+                    plant.EvalBodyPoseInWorld(context, b).translation()
+                    for b in bodies
+                ]
+            )
+    return np.vstack(points)
 
 
 def draw_mean_path(meshcat, model, log):
@@ -132,10 +153,12 @@ class DemonstrationReplay:
 
     Args:
         meshcat: An empty Meshcat, used for this replay only.
+        task: The scenario's task (the camera's side, `frame_camera`).
     """
 
-    def __init__(self, meshcat):
+    def __init__(self, meshcat, task="pick_and_place"):
         self.meshcat = meshcat
+        self.task = task
         # (prefix, start s, end s) of each recorded demonstration.
         self.windows = []
         self._points = []
@@ -155,13 +178,14 @@ class DemonstrationReplay:
             self._start = self.windows[-1][2] + DEMO_GAP_S
         self.meshcat.get_mutable_recording().set_start_time(-self._start)
 
-    def end(self, duration, demo, situation):
+    def end(self, duration, demo, situation, station):
         """Closes the window of the demonstration just simulated.
 
         Args:
             duration: Its simulated seconds.
             demo: Its recorded `Demonstration` (its hand path is drawn).
             situation: Its `situation_points`.
+            station: Its `Station` (the arm's bodies frame the camera).
         """
         prefix = self.prefix(len(self.windows))
         self.windows.append((prefix, self._start, self._start + duration))
@@ -171,7 +195,7 @@ class DemonstrationReplay:
             2.0,
             _DEMO_PATH_COLOUR,
         )
-        self._points.extend([situation, run_points(demo)])
+        self._points.extend([situation, run_points(demo, station)])
 
     def write(self, path):
         """Publishes the animation (each world visible in its window only),
@@ -189,5 +213,5 @@ class DemonstrationReplay:
         self.meshcat.StopRecording()
         self.meshcat.PublishRecording()
         if self._points:
-            frame_camera(self.meshcat, np.vstack(self._points))
+            frame_camera(self.meshcat, np.vstack(self._points), self.task)
         write_replay(self.meshcat, path)
