@@ -51,6 +51,9 @@ FLAGS = [
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    # WebGL in software (SwiftShader) without a GPU: Chromium 150 falls
+    # back to it by itself but warns that the fallback is deprecated.
+    "--enable-unsafe-swiftshader",
     f"--window-size={WIDTH},{HEIGHT}",
 ]
 # Every uncaught error and unhandled rejection of the page, from its start.
@@ -246,7 +249,7 @@ def test_camera_sees_every_point_of_the_work_area():
     assert np.linalg.norm(camera - target) > radius
 
 
-def test_replay_shows_the_moving_arm_framed(run, browser):
+def test_replay_shows_the_moving_arm_framed(browser, run):
     scenario, out, metrics = run
     assert metrics["success"] is True, metrics
     page = Page(browser, out / "replay.html")
@@ -263,7 +266,7 @@ def test_replay_shows_the_moving_arm_framed(run, browser):
     print(f"replay: coloured {fractions}, arm {arm:.3f}, changed {changed}")
 
 
-def test_demonstrations_replay_one_after_another(run, browser):
+def test_demonstrations_replay_one_after_another(browser, run):
     _, out, _ = run
     page = Page(browser, out / "replay_demos.html")
     first = Demonstration.load(out / "demos" / "demo_000.npz")
