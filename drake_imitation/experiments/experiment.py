@@ -34,6 +34,14 @@ from drake_imitation.experiments.recording import (
     corner_placements,
     record_demonstrations,
 )
+from drake_imitation.experiments.replay import (
+    DemonstrationReplay,
+    draw_mean_path,
+    frame_camera,
+    run_points,
+    situation_points,
+    write_replay,
+)
 from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
 from drake_imitation.station.scenario import CORNERS, Scenario
 from drake_imitation.station.station import build_station
@@ -143,6 +151,8 @@ def run_reproduction(
     config = scenario.reproduction
     check_model_fits(scenario, model)
     station = reproduction_station(scenario, meshcat=meshcat)
+    if meshcat is not None:
+        frame_camera(meshcat, _reproduction_points(scenario), scenario.task)
     controller = None
     if plan is not None:
         world = with_plan_follower(station, PlanFollower(*plan))
@@ -177,6 +187,19 @@ def run_reproduction(
         "wall_s": wall_s,
         "sim_s": sim_s,
     }
+
+
+def _reproduction_points(scenario, run=None):
+    """The work area of the reproduction (`replay.situation_points`), and
+    of its `run` (`run_reproduction`'s result) where given."""
+    points = situation_points(
+        scenario.imitator,
+        reproduction_placements(scenario)[1],
+        scenario.reproduction.obstacles,
+    )
+    if run is None:
+        return points
+    return np.vstack([points, run_points(run["log"], run["station"])])
 
 
 def check_model_fits(
@@ -352,7 +375,9 @@ def _reproduce_and_measure(
         )
     if truths:
         draw_capture(meshcat, demos, truths)
-    write_text_atomic(work / "replay.html", meshcat.StaticHtml())
+    draw_mean_path(meshcat, model, run["log"])
+    frame_camera(meshcat, _reproduction_points(scenario, run), scenario.task)
+    write_replay(meshcat, work / "replay.html")
     if "coverage" in run:
         plots.plot_board(
             *run["coverage"],
@@ -388,6 +413,7 @@ def _replay_meshcat():
     meshcat = _REPLAY_MESHCAT[0]
     meshcat.Delete()
     meshcat.DeleteAddedControls()
+    meshcat.DeleteRecording()
     return meshcat
 
 
@@ -420,7 +446,9 @@ def simulate(
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
     `reproduction.npz` (the reproduced motion), `metrics.json`,
-    `replay.html` (a self-contained Meshcat recording) and PNG plots.
+    `replay.html` (a self-contained Meshcat recording of the
+    reproduction), `replay_demos.html` (every demonstration, one after
+    another) and PNG plots.
     Everything is written into a temporary folder first and moved into
     place at the end, so a failed run leaves nothing behind.
 
@@ -442,9 +470,14 @@ def simulate(
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (None)
+        replay = DemonstrationReplay(_replay_meshcat(), scenario.task)
         demos = [
-            d for d, _ in record_demonstrations(scenario, captures=captures)
+            d
+            for d, _ in record_demonstrations(
+                scenario, captures=captures, replay=replay
+            )
         ]
+        replay.write(work / "replay_demos.html")
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         capture_metrics = None

@@ -16,6 +16,7 @@ that world. Either way the capture rate's samples are what is recorded.
 import time
 
 import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
 from drake_imitation.core.demonstration import Demonstration
@@ -28,6 +29,10 @@ from drake_imitation.core.tasks.human_motion import (
 from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
+from drake_imitation.experiments.replay import (
+    FRAMES_PER_SECOND,
+    situation_points,
+)
 from drake_imitation.station.models import (
     initial_positions,
     make_arm_kinematics,
@@ -124,7 +129,7 @@ def _plan_wiping(rng, scenario, home, rest):
 _PLANNERS = {"pick_and_place": _plan_pick_and_place, "whiteboard": _plan_wiping}
 
 
-def record_demonstrations(scenario, *, captures=None):
+def record_demonstrations(scenario, *, captures=None, replay=None):
     """Runs the scenario's demonstrations.
 
     With `demonstration.capture: markers` each demonstration's world is
@@ -137,6 +142,8 @@ def record_demonstrations(scenario, *, captures=None):
             `accuracy` (`MarkerRecorder.accuracy`), `truth` (the
             ground-truth `Demonstration`), `wall_s`; only with marker
             capture. None: not collected.
+        replay: A `replay.DemonstrationReplay` to record every
+            demonstration's world into, or None.
 
     Returns:
         list of (`Demonstration`, placements dict) pairs.
@@ -162,14 +169,14 @@ def record_demonstrations(scenario, *, captures=None):
             free_roll=motion.free_roll,
         )
         if not markers and config.person == "kinematic":
-            out.append(
-                (
-                    perform_kinematically(
-                        scenario, kinematics, motion, joints, placements
-                    ),
-                    placements,
-                )
+            demo, frames = perform_kinematically(
+                scenario, kinematics, motion, joints, placements
             )
+            if replay is not None:
+                _replay_kinematic(
+                    replay, scenario, placements, board, demo, frames
+                )
+            out.append((demo, placements))
             continue
         station = build_station(
             scenario,
@@ -180,20 +187,29 @@ def record_demonstrations(scenario, *, captures=None):
             board=board,
             capture=scenario.capture if markers else None,
             capture_seed_offset=len(out),
+            meshcat=None if replay is None else replay.meshcat,
+            meshcat_prefix="visualizer"
+            if replay is None
+            else replay.prefix(len(out)),
         )
         world = with_person(
             station, SimulatedDemonstrator(motion.time, joints, motion.gripper)
         )
         simulator = Simulator(world.diagram)
+        if replay is not None:
+            replay.begin()
         simulator.Initialize()
         start = time.perf_counter()
-        advance(
-            station,
-            simulator,
-            motion.time[-1] + _SETTLE,
-            f"demonstration {len(out)}",
-        )
+        duration = motion.time[-1] + _SETTLE
+        advance(station, simulator, duration, f"demonstration {len(out)}")
         context = simulator.get_context()
+        if replay is not None:
+            replay.end(
+                duration,
+                station.recorder.demonstration(context),
+                situation_points(arm, placements),
+                station,
+            )
         if not markers:
             out.append((station.recorder.demonstration(context), placements))
             continue
@@ -231,7 +247,9 @@ def perform_kinematically(scenario, kinematics, motion, joints, placements):
         placements: mapping object name -> (3,) starting position.
 
     Returns:
-        A `Demonstration`.
+        (`Demonstration`, frames): frames are (time (K,), joints (K, m),
+        object positions (K, n, 3), object rotations (K, n, 3, 3)) at
+        every grasp step, in `scenario.objects` order.
     """
     q_of, grip_of = person_trajectories(motion.time, joints, motion.gripper)
     step = GraspLatch.DEFAULT_UPDATE_PERIOD
@@ -253,7 +271,7 @@ def perform_kinematically(scenario, kinematics, motion, joints, placements):
     rate = scenario.demonstration.sample_rate
     times = np.arange(int(np.floor(end * rate + 1e-9)) + 1) * (1.0 / rate)
     k = np.round(times / step).astype(int)  # the grasp steps sampled
-    return Demonstration(
+    demo = Demonstration(
         time=times,
         end_effector=np.array([tool[i][0] for i in k]),
         objects={n: positions[k, i] for i, n in enumerate(names)},
@@ -264,4 +282,52 @@ def perform_kinematically(scenario, kinematics, motion, joints, placements):
             n: matrix_to_quaternion(rotations[k, i])
             for i, n in enumerate(names)
         },
+    )
+    return demo, (fine, q, positions, rotations)
+
+
+def _replay_kinematic(replay, scenario, placements, board, demo, frames):
+    """Records a kinematic demonstration into `replay`: its world (the
+    demonstrator's station, not simulated) posed at each replay frame."""
+    fine, q, positions, rotations = frames
+    station = build_station(
+        scenario,
+        scenario.demonstrator,
+        placements,
+        field="demonstrator",
+        record_rate=scenario.demonstration.sample_rate,
+        board=board,
+        meshcat=replay.meshcat,
+        meshcat_prefix=replay.prefix(len(replay.windows)),
+    )
+    plant = station.plant
+    context = station.diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    visualizer_context = station.visualizer.GetMyContextFromRoot(context)
+    free = [
+        (i, body)
+        for i, (obj, body) in enumerate(
+            zip(scenario.objects, station.object_bodies, strict=True)
+        )
+        if obj.free
+    ]
+    replay.begin()
+    stride = max(1, round(1.0 / (FRAMES_PER_SECOND * (fine[1] - fine[0]))))
+    for k in range(0, len(fine), stride):
+        context.SetTime(fine[k])
+        plant.SetPositions(plant_context, station.arm, q[k])
+        for i, body in free:
+            plant.SetFreeBodyPose(
+                plant_context,
+                body,
+                RigidTransform(
+                    RotationMatrix(rotations[k, i]), positions[k, i]
+                ),
+            )
+        station.visualizer.ForcedPublish(visualizer_context)
+    replay.end(
+        fine[-1],
+        demo,
+        situation_points(scenario.demonstrator, placements),
+        station,
     )
