@@ -1,6 +1,6 @@
 """The `drake-imitation` command line: a thin layer over the library.
 
-    drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat]
+    drake-imitation simulate SCENARIO.yaml --out DIR [--meshcat] [--no-page]
     drake-imitation learn DEMO ... -o MODEL.npz [--bag-mapping MAP.yaml]
                           [--resample RATE_HZ] [--no-align] [--overwrite]
     drake-imitation reproduce SCENARIO.yaml --model MODEL.npz --out DIR
@@ -10,6 +10,7 @@
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
+    drake-imitation report OUT
 
 Errors in the user's input print one line naming what is wrong and where,
 and exit with status 2; nothing half-written is left behind.
@@ -26,13 +27,12 @@ from drake_imitation.core.io.atomic_files import (
     check_output_folder,
 )
 from drake_imitation.errors import ImitationError, PlanningError, Terminated
+from drake_imitation.experiments.model_summary import describe
 
-# Relations whose standard deviation stays below this are reported as
-# "tight" by `inspect`, metres.
-TIGHT_SIGMA = 0.01
-# Orientation axes whose standard deviation stays below this are reported
-# as "tight" by `inspect`, degrees.
-TIGHT_SIGMA_DEG = 10.0
+NO_PAGE = (
+    "do not write index.html, the run's self-contained page (metrics "
+    "against the success rule, provenance, figures, relations, replay)"
+)
 
 
 def _simulate(args):
@@ -49,7 +49,11 @@ def _simulate(args):
     check_reach(scenario)  # an arm that cannot do the task says so now
     meshcat = _live_meshcat() if args.meshcat else None
     metrics = simulate(
-        scenario, args.out, meshcat=meshcat, overwrite=args.overwrite
+        scenario,
+        args.out,
+        meshcat=meshcat,
+        overwrite=args.overwrite,
+        page=not args.no_page,
     )
     _print_metrics(metrics, args.out)
     if meshcat is not None:
@@ -84,6 +88,8 @@ def _reproduce(args):
         meshcat=meshcat,
         overwrite=args.overwrite,
         inputs=inputs,
+        model_file=args.model,
+        page=not args.no_page,
     )
     _print_metrics(metrics, args.out)
     if meshcat is not None:
@@ -241,6 +247,13 @@ def _bench(args):
     return 0
 
 
+def _report(args):
+    from drake_imitation.experiments.pages import regenerate
+
+    print(f"page: {regenerate(args.out)}")
+    return 0
+
+
 def _experiments(args):
     from drake_imitation.experiments.report import (
         plan_experiments,
@@ -261,74 +274,6 @@ def _experiments(args):
     for name, error in results["errors"].items():
         print(f"{name}: error: {error}")
     return 1 if results["errors"] else 0
-
-
-def describe(model):
-    """A text summary of a task model: where each relation and each axis
-    of each orientation track is tight."""
-    import numpy as np  # on first use: the CLI starts without numpy
-
-    lines = [
-        f"duration {model.duration:.2f} s, {model.num_demonstrations} "
-        f"demonstrations, bandwidth {model.bandwidth:.3f} s"
-        + (f", estimator {model.estimator}" if model.estimator else ""),
-    ]
-    for name in model.relation_names:
-        track = model.relations[name]
-        t = track.times
-        sigma = np.sqrt(track.variance(t)).max(axis=1)
-        k = int(np.argmin(sigma))
-        lines.append(
-            f"relation {name} - x_E: sigma {sigma.min() * 100:.1f} cm .. "
-            f"{sigma.max() * 100:.1f} cm, tightest at t = {t[k]:.2f} s "
-            f"(mean {np.round(track.mean(t[k]), 3).tolist()} m)"
-        )
-        spans = _spans(t, sigma < TIGHT_SIGMA)
-        lines.append(
-            f"  tight (sigma < {TIGHT_SIGMA * 100:.0f} cm): "
-            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
-        )
-    for name, track in model.orientations.items():
-        t = track.times
-        sigma = np.degrees(np.sqrt(track.variance(t)))
-        frame = "world" if name == "world" else f"object {name}"
-        lines.append(f"orientation in {frame} (sigma per axis of that frame):")
-        for axis, column in zip("xyz", sigma.T, strict=True):
-            spans = _spans(t, column < TIGHT_SIGMA_DEG)
-            lines.append(
-                f"  {axis}: sigma {column.min():.1f} .. {column.max():.1f}"
-                f" deg; tight (< {TIGHT_SIGMA_DEG:.0f} deg): "
-                + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
-            )
-    if model.joints is not None:
-        t = model.joints.times
-        sigma = np.sqrt(model.joints.variance(t))
-        lines.append(
-            f"joints ({model.joints.dim}): sigma {sigma.min():.3f} .. "
-            f"{sigma.max():.3f} rad"
-        )
-    if model.gripper is not None:
-        t = model.gripper.times
-        closed = model.gripper.mean(t)[:, 0] >= 0.5
-        spans = _spans(t, closed)
-        lines.append(
-            "gripper closed: "
-            + (", ".join(f"{a:.2f}-{b:.2f} s" for a, b in spans) or "never")
-        )
-    return "\n".join(lines)
-
-
-def _spans(t, mask):
-    spans, start = [], None
-    for ti, on in zip(t, mask, strict=True):
-        if on and start is None:
-            start = ti
-        if not on and start is not None:
-            spans.append((start, ti))
-            start = None
-    if start is not None:
-        spans.append((start, t[-1]))
-    return spans
 
 
 def _print_metrics(metrics, out):
@@ -460,6 +405,7 @@ def make_parser():
         action="store_true",
         help="replace an output folder an earlier run wrote",
     )
+    p.add_argument("--no-page", action="store_true", help=NO_PAGE)
     p.set_defaults(run=_simulate)
 
     p = add_command(
@@ -479,6 +425,7 @@ def make_parser():
         action="store_true",
         help="replace an output folder an earlier run wrote",
     )
+    p.add_argument("--no-page", action="store_true", help=NO_PAGE)
     p.set_defaults(run=_reproduce)
 
     p = add_command(
@@ -668,6 +615,17 @@ def make_parser():
         help="replace an output folder an earlier run wrote",
     )
     p.set_defaults(run=_experiments)
+
+    p = add_command(
+        "report",
+        help="(re)write the self-contained HTML page of an output folder: "
+        "index.html of a simulate or reproduce run, report.html of "
+        "experiments",
+    )
+    p.add_argument(
+        "out", metavar="OUT", help="an output folder drake-imitation wrote"
+    )
+    p.set_defaults(run=_report)
     return parser
 
 

@@ -34,6 +34,7 @@ SUBCOMMANDS = (
     "bench",
     "check-arm",
     "import-arm",
+    "report",
 )
 
 
@@ -197,6 +198,7 @@ def test_reproduce_saved_model_on_the_robot(simulated, tmp_path):
     assert (out / "replay.html").stat().st_size > 100_000
     assert sorted(p.name for p in out.iterdir()) == [
         MARKER,
+        "index.html",
         "metrics.json",
         "relations.png",
         "replay.html",

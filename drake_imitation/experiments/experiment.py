@@ -27,7 +27,11 @@ from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
     measure,
     path_distance_to_demos,
+    success_criteria,
 )
+from drake_imitation.experiments.model_summary import describe
+from drake_imitation.experiments.pages import write_run_page
+from drake_imitation.experiments.provenance import provenance
 from drake_imitation.experiments.recording import (
     advance,
     corner_placements,
@@ -385,6 +389,18 @@ def _write_metrics(work, metrics):
     return metrics
 
 
+def _write_outputs(work, metrics, scenario, model, about, page):
+    """`_write_metrics` with `success_criteria` and `provenance` (`about`)
+    added, then with `page` the run's index.html; returns the metrics as
+    written."""
+    metrics["success_criteria"] = success_criteria(scenario, metrics)
+    metrics["provenance"] = about
+    metrics = _write_metrics(work, metrics)
+    if page:
+        write_run_page(work, metrics, describe(model))
+    return metrics
+
+
 def simulate(
     scenario: Scenario,
     out_dir: str | os.PathLike,
@@ -392,14 +408,16 @@ def simulate(
     meshcat: Meshcat | None = None,
     overwrite: bool = False,
     inputs: Sequence[str | os.PathLike] = (),
+    page: bool = True,
 ) -> dict:
     """Runs demonstrate -> learn -> reproduce -> measure.
 
     Writes into `out_dir`: `demos/demo_NNN.npz`, `task_model.npz`,
     `reproduction.npz` (the reproduced motion), `metrics.json`,
-    `replay.html` (a self-contained Meshcat recording) and PNG plots.
-    Everything is written into a temporary folder first and moved into
-    place at the end, so a failed run leaves nothing behind.
+    `replay.html` (a self-contained Meshcat recording), PNG plots and
+    `index.html` (the run's page, `pages.run_page`). Everything is
+    written into a temporary folder first and moved into place at the
+    end, so a failed run leaves nothing behind.
 
     Args:
         scenario: A `Scenario`.
@@ -411,11 +429,13 @@ def simulate(
             run wrote.
         inputs: Files the run reads besides the scenario's own
             (`scenario_inputs`); `out_dir` must hold none of them.
+        page: Write `index.html`.
 
     Returns:
         The metrics dict.
     """
     inputs = [*scenario_inputs(scenario), *inputs]
+    about = provenance(scenario)  # the scenario file as it is loaded
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (None)
@@ -444,7 +464,7 @@ def simulate(
         )
         if capture_metrics is not None:
             metrics.update(capture_metrics)
-        metrics = _write_metrics(work, metrics)
+        metrics = _write_outputs(work, metrics, scenario, model, about, page)
     return metrics
 
 
@@ -467,17 +487,27 @@ def draw_capture(meshcat, demos, truths):
 
 
 def reproduce_saved(
-    scenario, model, out_dir, *, meshcat=None, overwrite=False, inputs=()
+    scenario,
+    model,
+    out_dir,
+    *,
+    meshcat=None,
+    overwrite=False,
+    inputs=(),
+    model_file=None,
+    page=True,
 ):
     """Reproduces a saved `TaskModel` in the scenario's new situation.
 
-    Writes `metrics.json`, `reproduction.npz`, `replay.html` and plots into
-    `out_dir` (atomically and safely, as `simulate`: `inputs` names the
-    model's file). Returns the metrics.
+    Writes `metrics.json`, `reproduction.npz`, `replay.html`, plots and
+    `index.html` into `out_dir` (atomically and safely, as `simulate`:
+    `inputs` names the model's file; `model_file`, the model's file, goes
+    into the provenance). Returns the metrics.
     """
     inputs = [*scenario_inputs(scenario), *inputs]
+    about = provenance(scenario, model_file)
     with output_folder(out_dir, overwrite, inputs) as work:
         metrics = _reproduce_and_measure(scenario, model, work, meshcat)
         metrics["num_demonstrations"] = model.num_demonstrations
-        metrics = _write_metrics(work, metrics)
+        metrics = _write_outputs(work, metrics, scenario, model, about, page)
     return metrics

@@ -13,6 +13,10 @@ from drake_imitation.core.tasks.whiteboard import (
 )
 from drake_imitation.station.validation import reproduced_board
 
+# Largest height of a placed object above (or below) its goal's place
+# height, m: a part of a pick-and-place's success.
+PLACE_HEIGHT_TOLERANCE = 0.01
+
 
 def placement_metrics(scenario, run):
     """Success of a pick-and-place, measured on the simulated plant."""
@@ -40,7 +44,7 @@ def placement_metrics(scenario, run):
         and drops == 0
         and not held_now
         and error <= scenario.success.placement_tolerance
-        and height_error <= 0.01
+        and height_error <= PLACE_HEIGHT_TOLERANCE
         and tilt <= scenario.success.upright_tolerance_deg
         and np.all(np.isfinite(cup))
     )
@@ -200,6 +204,60 @@ def measure(scenario, run):
             metrics["success"] and metrics["min_clearance_m"] > 0
         )
     return metrics
+
+
+def success_criteria(scenario, metrics):
+    """Each part of the success rule the metrics were judged by (as
+    `placement_metrics`, `coverage_metrics` and `measure` apply it), for the
+    run's page and `metrics.json`'s `success_criteria`.
+
+    Returns:
+        A list of {"metric", "value", "rule", "threshold", "passed"}
+        ("rule" one of ">=", "<=", "==", ">", or "absent" for a global
+        run that found no plan: its one criterion, `planning_failure`);
+        `success` is true exactly when every one passed.
+    """
+    config = scenario.success
+    if "planning_failure" in metrics:
+        rules = [("planning_failure", "absent", None)]
+    elif scenario.task == "whiteboard":
+        rules = [("coverage", ">=", config.min_coverage)]
+        if "obstacle_area_contact_fraction" in metrics:
+            rules.append(("obstacle_area_contact_fraction", "==", 0.0))
+    else:
+        rules = [
+            ("grasps", ">=", 1),
+            ("drops", "==", 0),
+            ("released", "==", True),
+            ("placement_error_m", "<=", config.placement_tolerance),
+            ("placement_height_error_m", "<=", PLACE_HEIGHT_TOLERANCE),
+            ("tilt_deg", "<=", config.upright_tolerance_deg),
+        ]
+    if "min_clearance_m" in metrics and scenario.reproduction.obstacles:
+        rules.append(("min_clearance_m", ">", 0.0))
+    tests = {
+        ">=": lambda a, b: a >= b,
+        "<=": lambda a, b: a <= b,
+        "==": lambda a, b: a == b,
+        ">": lambda a, b: a > b,
+    }
+    out = []
+    for metric, rule, threshold in rules:
+        value = metrics.get(metric)
+        if rule == "absent":
+            passed = value is None
+        else:  # not measured or not finite (NaN compares false): failed
+            passed = value is not None and bool(tests[rule](value, threshold))
+        out.append(
+            {
+                "metric": metric,
+                "value": value,
+                "rule": rule,
+                "threshold": threshold,
+                "passed": passed,
+            }
+        )
+    return out
 
 
 def marker_capture_metrics(captures, demos, work):

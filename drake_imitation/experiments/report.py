@@ -8,6 +8,7 @@ Layout of DIR (written in a temporary folder, moved into place at the
 end, like `simulate`):
 
     report.md                  the tables and the figures, all measured
+    report.html                report.md as one self-contained page
     results.json               every number the tables show, and more
     convergence_runs.csv       one row per (seed, number of demonstrations)
     baseline_runs.csv          one row per (method, seed, placement set)
@@ -31,6 +32,8 @@ from drake_imitation.core.io.atomic_files import (
 )
 from drake_imitation.errors import ImitationError
 from drake_imitation.experiments.baselines import BASELINES, PACKAGES
+from drake_imitation.experiments.pages import write_report_page
+from drake_imitation.experiments.provenance import code_provenance
 from drake_imitation.experiments.report_markdown import render_report
 from drake_imitation.station.models import scenario_inputs
 
@@ -253,11 +256,14 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
                 if "error" in s and s.get("available", True)
             },
             "wall_s": time.perf_counter() - start,
+            "provenance": code_provenance(),
         }
         write_text_atomic(
             work / "results.json", strict_json.dumps(results, indent=2) + "\n"
         )
-        write_text_atomic(work / "report.md", render_report(results))
+        markdown = render_report(results)
+        write_text_atomic(work / "report.md", markdown)
+        write_report_page(work, markdown)
     return results
 
 

@@ -53,6 +53,8 @@ def render_report(results):
         f"{results['wall_s'] / 60:.1f} min.",
         "",
     ]
+    if results.get("provenance"):
+        parts += [_provenance_line(results["provenance"]), ""]
     scenarios = results["scenarios"]
     picks = [s for s in scenarios if not s["name"].startswith("whiteboard")]
     boards = [s for s in scenarios if s["name"].startswith("whiteboard")]
@@ -108,6 +110,21 @@ def render_report(results):
                 "",
             ]
     return "\n".join(parts).rstrip() + "\n"
+
+
+def _provenance_line(about):
+    commit = about.get("git_commit")
+    where = (
+        f"commit `{commit}`"
+        + (" with local changes" if about["git_dirty"] else "")
+        if commit
+        else "not from a git checkout"
+    )
+    return (
+        f"Provenance: drake-imitation {about.get('drake_imitation_version')}"
+        f" ({where}), Drake {about.get('drake_version')}; each scenario's "
+        f"`metrics.json` has its own (scenario hash, seed)."
+    )
 
 
 def _outcome(entry):
