@@ -319,6 +319,14 @@ def test_report_fills_every_table(experiments):
             assert f"]({path})" in text and (out / path).exists()
     assert any("seed 0, 2 demonstrations" in line for line in log)
     assert not list(out.parent.glob(".report.*")), "temporary folder left"
+    # report.html: the same report on one page, every figure embedded.
+    page = (out / "report.html").read_text()
+    shown = [p for p, _, _ in results["figures"] if p is not None]
+    assert page.count('<img src="data:image/png;base64,') == len(shown) > 0
+    assert 'src="figures/' not in page
+    separators = [ln for ln in text.splitlines() if ln.startswith("| --- |")]
+    assert page.count("<table>") == len(separators)
+    assert results["provenance"]["drake_version"] in page
 
 
 def test_report_refuses_to_overwrite(experiments, tmp_path):

@@ -18,6 +18,7 @@ from html.parser import HTMLParser
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
 import pytest
 from cli_contract import edit, error_line, listing, run_main
 
@@ -116,7 +117,15 @@ def reproduced(short_run, tmp_path_factory):
 
     model = out / "task_model.npz"
     rc = main(
-        ["reproduce", str(scenario), "--model", str(model), "--out", str(again)]
+        [
+            "reproduce",
+            str(scenario),
+            "--model",
+            str(model),
+            "--out",
+            str(again),
+            "--no-page",
+        ]
     )
     return again, rc
 
@@ -206,6 +215,49 @@ def test_page_needs_no_other_file_and_no_network(short_run):
     assert Page(alone.read_text()).frames == page.frames
 
 
+def test_page_opens_in_a_browser_with_the_replay_drawn(short_run, tmp_path):
+    """Headless Chromium shows the page; the replay, the page's last
+    element, draws Meshcat's scene (its grey background and the coloured
+    arm, table and cup) and no script raises."""
+    import matplotlib.image
+
+    names = ("chromium", "chromium-browser", "google-chrome")
+    browser = next(filter(None, map(shutil.which, names)), None)
+    if browser is None:
+        pytest.skip("no Chromium here (.ci/run installs Debian's chromium)")
+    _, out, _ = short_run
+    shot = tmp_path / "page.png"
+    result = subprocess.run(
+        [
+            browser,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-unsafe-swiftshader",
+            "--enable-logging=stderr",
+            "--v=0",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=1280,6000",
+            "--virtual-time-budget=8000",
+            f"--screenshot={shot}",
+            (out / "index.html").as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert shot.is_file(), result.stderr[-3000:]
+    console = [ln for ln in result.stderr.splitlines() if "CONSOLE" in ln]
+    assert not [ln for ln in console if "Uncaught" in ln], console
+    pixels = matplotlib.image.imread(shot)[..., :3]
+    drawn = np.flatnonzero((pixels < 0.96).any(axis=2).any(axis=1))
+    assert drawn[-1] < len(pixels) - 20, "the page is taller than the window"
+    replay = pixels[drawn[-1] - 600 : drawn[-1]]  # the iframe, 640 px high
+    assert (replay < 0.96).any(axis=2).mean() > 0.5  # the scene's background
+    spread = replay.max(axis=2) - replay.min(axis=2)
+    assert (spread > 0.25).mean() > 0.002  # coloured bodies drawn
+
+
 def test_metrics_json_and_page_carry_the_provenance(short_run):
     scenario, out, _ = short_run
     provenance = metrics_of(out)["provenance"]
@@ -262,13 +314,17 @@ def test_report_rewrites_the_same_page(short_run, tmp_path, capsys):
     assert not [p for p in copy.iterdir() if p.name.startswith(".index")]
 
 
-def test_reproduce_writes_its_page_and_report_finds_its_model(
-    short_run, reproduced, tmp_path, capsys
+def test_reproduce_no_page_then_report_finds_its_model(
+    short_run, reproduced, capsys
 ):
-    scenario, out, _ = short_run
+    """`reproduce --no-page` writes no index.html (`test_cli` checks the
+    default); `report` writes it, the relations summary from the model
+    file the provenance names."""
+    _, out, _ = short_run
     again, rc = reproduced
     metrics = metrics_of(again)
     assert rc == (0 if metrics["success"] else 1)
+    assert not (again / "index.html").exists()
     provenance = metrics["provenance"]
     assert set(provenance) == PROVENANCE_KEYS | {
         "task_model_file",
@@ -279,15 +335,16 @@ def test_reproduce_writes_its_page_and_report_finds_its_model(
         provenance["task_model_sha256"]
         == hashlib.sha256(model.read_bytes()).hexdigest()
     )
-    summary = describe(TaskModel.load(model))
-    assert summary in Page((again / "index.html").read_text()).pres
-    # `report` finds the model by the recorded path while it is unchanged.
     rc, _, err = run_main(capsys, ["report", again])
     assert rc == 0, err
-    assert summary in Page((again / "index.html").read_text()).pres
+    page = Page((again / "index.html").read_text())
+    assert describe(TaskModel.load(model)) in page.pres
+    assert page.row("provenance", "task_model_file")[1][1] == str(model)
 
 
-@pytest.mark.parametrize("kind", ["not ours", "no outputs", "missing", "file"])
+@pytest.mark.parametrize(
+    "kind", ["not ours", "no outputs", "missing", "file", "link"]
+)
 def test_report_refuses_a_folder_it_did_not_write(kind, tmp_path, capsys):
     folder = tmp_path / "out"
     if kind == "not ours":
@@ -298,6 +355,11 @@ def test_report_refuses_a_folder_it_did_not_write(kind, tmp_path, capsys):
         (folder / MARKER).write_text("{}\n")
     elif kind == "file":
         folder.write_text("a file\n")
+    elif kind == "link":  # to a folder of ours: a link is never followed
+        (tmp_path / "real").mkdir()
+        (tmp_path / "real" / MARKER).write_text("{}\n")
+        (tmp_path / "real" / "metrics.json").write_text("{}\n")
+        folder.symlink_to(tmp_path / "real")
     before = listing(tmp_path)
     rc, stdout, err = run_main(capsys, ["report", folder])
     message = error_line(rc, err, "report")
@@ -309,6 +371,7 @@ def test_report_refuses_a_folder_it_did_not_write(kind, tmp_path, capsys):
         "no outputs": "holds neither metrics.json",
         "missing": "does not exist",
         "file": "is not a folder",
+        "link": "is a symbolic link",
     }[kind]
     assert expected in message
 

@@ -260,11 +260,10 @@ def regenerate(folder):
             neither output.
     """
     folder = Path(folder)
+    if not folder.exists() and not folder.is_symlink():
+        raise ImitationError(f"{folder}: does not exist")
     if folder.is_symlink() or not folder.is_dir():
         what = "a symbolic link" if folder.is_symlink() else "not a folder"
-        if not folder.exists() and not folder.is_symlink():
-            what = "does not exist"
-            raise ImitationError(f"{folder}: {what}")
         raise ImitationError(f"{folder} is {what}; name an output folder")
     if not (folder / MARKER).is_file():
         raise ImitationError(
