@@ -275,7 +275,9 @@ def test_metrics_json_and_page_carry_the_provenance(short_run):
         capture_output=True,
         text=True,
     )
-    if head.returncode == 0:
+    from drake_imitation.experiments.provenance import PACKAGE_DIR
+
+    if head.returncode == 0 and PACKAGE_DIR.parent == ROOT:  # this checkout
         assert provenance["git_commit"] == head.stdout.strip()
         assert isinstance(provenance["git_dirty"], bool)
     else:
@@ -489,3 +491,14 @@ def test_experiments_report_html_embeds_its_figures(tmp_path):
     (tmp_path / "report.md").write_text(markdown)
     assert regenerate(tmp_path) == tmp_path / "report.html"
     assert Page((tmp_path / "report.html").read_text()).images == page.images
+
+
+def test_git_state_is_none_outside_a_checkout_or_without_git(
+    tmp_path, monkeypatch
+):
+    from drake_imitation.experiments.provenance import PACKAGE_DIR, git_state
+
+    (tmp_path / "drake_imitation").mkdir()
+    assert git_state(tmp_path / "drake_imitation") == (None, None)
+    monkeypatch.setenv("PATH", str(tmp_path))  # no git on it
+    assert git_state(PACKAGE_DIR) == (None, None)

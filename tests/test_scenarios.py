@@ -202,6 +202,10 @@ def test_short_run_writes_every_output(short_run):
     html = (out / "replay.html").read_text()
     assert len(html) > 100_000
     assert "meshcat" in html
+    from html import escape
+
+    page = (out / "index.html").read_text()  # the run's page embeds it
+    assert f'srcdoc="{escape(html)}"' in page
     assert (out / MARKER).is_file()  # what --overwrite may replace
     leftovers = [p.name for p in out.rglob(".*") if p.name != MARKER]
     assert leftovers == [], f"temporary files left: {leftovers}"
@@ -219,6 +223,10 @@ def test_short_run_metrics_are_complete_and_finite(short_run):
     for name in (*REQUIRED_METRICS, task_metric):
         assert name in on_disk, name
     assert isinstance(on_disk["success"], bool)
+    # The rule the page shows is the one the run was judged by.
+    criteria = on_disk["success_criteria"]
+    assert criteria and all(c["passed"] for c in criteria) == on_disk["success"]
+    assert on_disk["provenance"]["seed"] == scenario.demonstration.seed
     assert on_disk["num_demonstrations"] == short_run_demonstrations(scenario)
     assert on_disk["learning_s"] > 0
     assert on_disk["controller_update_us"] > 0
