@@ -35,6 +35,7 @@ SUBCOMMANDS = (
     "check-arm",
     "import-arm",
     "calibrate",
+    "report",
 )
 
 
@@ -198,6 +199,7 @@ def test_reproduce_saved_model_on_the_robot(simulated, tmp_path):
     assert (out / "replay.html").stat().st_size > 100_000
     assert sorted(p.name for p in out.iterdir()) == [
         MARKER,
+        "index.html",
         "metrics.json",
         "relations.png",
         "replay.html",
