@@ -12,7 +12,10 @@
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
 
 Errors in the user's input print one line naming what is wrong and where,
-and exit with status 2; nothing half-written is left behind.
+and exit with status 2; nothing half-written is left behind. Stdout is the
+command's result (the metrics); what a long command is doing goes to
+stderr (`experiments.progress`; `--quiet` silences it), and Drake's INFO
+lines only with `--verbose`.
 """
 
 import argparse
@@ -26,6 +29,7 @@ from drake_imitation.core.io.atomic_files import (
     check_output_folder,
 )
 from drake_imitation.errors import ImitationError, PlanningError, Terminated
+from drake_imitation.experiments import progress
 
 # Relations whose standard deviation stays below this are reported as
 # "tight" by `inspect`, metres.
@@ -156,6 +160,7 @@ def _sweep(args):
             workers=args.workers,
             dask=args.dask,
             retry_failed=args.retry_failed,
+            progress=not args.quiet,
         )
     except KeyboardInterrupt as e:
         what = "terminated" if isinstance(e, Terminated) else "interrupted"
@@ -189,12 +194,13 @@ def _learn(args):
     if args.resample is not None:
         demos = normalize_time(demos, args.resample)
     try:
-        model = learn_task(
-            demos,
-            bandwidth=args.bandwidth,
-            align=not args.no_align,
-            estimator=args.estimator,
-        )
+        with progress.if_slow(f"learning from {len(demos)} demonstrations"):
+            model = learn_task(
+                demos,
+                bandwidth=args.bandwidth,
+                align=not args.no_align,
+                estimator=args.estimator,
+            )
     except DemonstrationError as e:
         if (
             args.no_align
@@ -234,7 +240,7 @@ def _bench(args):
     from drake_imitation.experiments.bench import run_benchmarks
 
     figures = run_benchmarks(
-        repeats=args.repeats, log=None if args.json else print
+        repeats=args.repeats, log=None if args.json else progress.echo
     )
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -255,7 +261,7 @@ def _experiments(args):
     )
     plan = plan_experiments(quick=args.quick, only=only)
     results = run_experiments(
-        plan, args.out, overwrite=args.overwrite, log=print
+        plan, args.out, overwrite=args.overwrite, log=progress.echo
     )
     print(f"report: {args.out}/report.md ({results['wall_s']:.0f} s)")
     for name, error in results["errors"].items():
@@ -435,9 +441,19 @@ def make_parser():
         action="store_true",
         help="on an error, also print the traceback (for developers)",
     )
-    parser.add_argument("--debug", **debug)
+    quiet = dict(
+        action="store_true",
+        help="do not say on stderr what a long command is doing",
+    )
+    verbose = dict(action="store_true", help="also show Drake's INFO log lines")
     common = _Parser(add_help=False)
-    common.add_argument("--debug", default=argparse.SUPPRESS, **debug)
+    for flag, kwargs in (
+        ("--debug", debug),
+        ("--quiet", quiet),
+        ("--verbose", verbose),
+    ):
+        parser.add_argument(flag, **kwargs)
+        common.add_argument(flag, default=argparse.SUPPRESS, **kwargs)
     commands = parser.add_subparsers(
         dest="command", required=True, parser_class=_Parser
     )
@@ -711,7 +727,11 @@ def main(argv=None):
     args = make_parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
-        return args.run(args)
+        with (
+            progress.drake_info(args.verbose),
+            progress.reporting(enabled=not args.quiet),
+        ):
+            return args.run(args)
     except BaseException as e:  # noqa: BLE001 - the CLI's error boundary
         if isinstance(e, SystemExit):
             raise

@@ -71,6 +71,8 @@ import time
 
 import numpy as np
 
+from drake_imitation.experiments import progress
+
 _SCENARIO = "pick_and_place.yaml"
 #: The trial `trial_wall_s` and `realtime_factor` measure.
 _TRIAL_SCENARIO = "pick_and_place_robot.yaml"
@@ -735,12 +737,13 @@ def _timed(function):
 
 
 def run_benchmarks(repeats=5, log=print):
-    """Runs every benchmark; returns the figures (and prints them)."""
-    from drake_imitation.core import kernels
+    """Runs every benchmark; returns the figures (and prints them with
+    `log`). Each benchmark is a `progress` stage."""
+    from drake_imitation.experiments.experiment import warmup
 
-    kernels.warmup()  # no figure times the compiler
+    warmup()  # no figure times the compiler
     figures = {}
-    for name, bench in (
+    benches = (
         ("controller", bench_controller),
         ("obstacles", bench_obstacles),
         ("learning", bench_learning),
@@ -751,8 +754,10 @@ def run_benchmarks(repeats=5, log=print):
         ("marker capture", bench_capture),
         ("command line", bench_cli_help),
         ("arms", bench_arms),
-    ):
-        result = bench(repeats)
+    )
+    for k, (name, bench) in enumerate(benches, 1):
+        with progress.stage(f"bench {name} ({k} of {len(benches)})"):
+            result = bench(repeats)
         figures.update(result)
         if log is not None:
             log(f"[{name}]")

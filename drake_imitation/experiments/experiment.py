@@ -4,7 +4,6 @@ measure, with every output written atomically into one folder."""
 import copy
 import logging
 import os
-import sys
 import time
 from collections.abc import Sequence
 
@@ -22,6 +21,7 @@ from drake_imitation.core.io.atomic_files import (
 from drake_imitation.core.learning import learn_task
 from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ImitationError, PlanningError
+from drake_imitation.experiments import progress
 from drake_imitation.experiments.failure import failure_reason
 from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
@@ -109,7 +109,14 @@ def reproduction_station(scenario, meshcat=None):
 
 
 def run_reproduction(
-    scenario, model, *, meshcat=None, duration=None, live=False, plan=None
+    scenario,
+    model,
+    *,
+    meshcat=None,
+    duration=None,
+    live=False,
+    plan=None,
+    shown="reproducing",
 ):
     """Reproduces the learned task in the scenario's new situation.
 
@@ -122,15 +129,17 @@ def run_reproduction(
             only the recording is published, at the end).
         plan: None for the incremental `RelationController`; else
             (times, q, gripper) of a global plan for a `PlanFollower`.
+        shown: The phase the run reports (`progress`).
 
     Returns:
         dict with `station`, `context` (final), `log` (a `Demonstration` of
         the reproduction at LOG_RATE), `controller` (None for a plan),
         `wall_s`, `sim_s`.
     """
-    kernels.warmup()  # compile (or load) before anything is timed
+    warmup()  # compile (or load) before anything is timed
     config = scenario.reproduction
     check_model_fits(scenario, model)
+    progress.phase(shown)
     station = reproduction_station(scenario, meshcat=meshcat)
     controller = None
     if plan is not None:
@@ -152,7 +161,7 @@ def run_reproduction(
         model.duration + config.extra_time if duration is None else (duration)
     )
     start = time.perf_counter()
-    advance(station, simulator, sim_s, "reproduction")
+    advance(station, simulator, sim_s, "reproduction", shown=shown)
     wall_s = time.perf_counter() - start
     if station.visualizer is not None:
         station.visualizer.StopRecording()
@@ -183,7 +192,9 @@ def check_model_fits(
         )
 
 
-def global_plan(scenario, model, *, obstacles=None):
+def global_plan(
+    scenario, model, *, obstacles=None, shown="planning the reproduction"
+):
     """Plans the scenario's reproduction globally (Sec. V-C).
 
     Returns:
@@ -200,7 +211,7 @@ def global_plan(scenario, model, *, obstacles=None):
         kinematics,
         reproduction_placements(scenario)[1],
         obstacles=obstacles,
-        progress=sys.stderr.isatty(),
+        shown=shown,
     )
     return (plan.time, plan.q, gaussians.gripper), plan
 
@@ -225,7 +236,9 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
 
     incremental = copy.deepcopy(scenario)
     incremental.reproduction.mode = "incremental"
-    inc_run = run_reproduction(incremental, model)
+    inc_run = run_reproduction(
+        incremental, model, shown="reproducing incrementally, to compare"
+    )
     inc = measure(incremental, inc_run)
     inc_run["log"].save(work / "reproduction_incremental.npz")
     out = {
@@ -250,7 +263,12 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
         work / "global_vs_incremental.png",
     )
     if free_log is not None:
-        (times, q, _), _ = global_plan(scenario, model, obstacles=[])
+        (times, q, _), _ = global_plan(
+            scenario,
+            model,
+            obstacles=[],
+            shown="planning without obstacles, to compare",
+        )
         q_inc = np.column_stack(
             [
                 np.interp(times, free_log.time, free_log.joints[:, j])
@@ -286,6 +304,7 @@ def _reproduce_and_measure(
         try:
             plan, found = global_plan(scenario, model)
         except PlanningError as e:
+            progress.phase("writing the outputs")
             # The task failed before any motion: the metrics say why.
             plots.plot_relations(model, work / "relations.png")
             return {
@@ -309,7 +328,9 @@ def _reproduce_and_measure(
         free = copy.deepcopy(scenario)
         free.reproduction.obstacles = []
         free.reproduction.mode = "incremental"
-        free_log = run_reproduction(free, model)["log"]
+        free_log = run_reproduction(
+            free, model, shown="reproducing without obstacles (Fig. 7)"
+        )["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
             model,
@@ -325,6 +346,7 @@ def _reproduce_and_measure(
         updates = np.asarray(run["controller"].update_seconds(run["context"]))
         metrics["controller_update_us"] = float(np.median(updates) * 1e6)
     metrics.update(realtime_factor=run["sim_s"] / run["wall_s"], **about)
+    progress.phase("writing the outputs")
     if demos:
         distances = path_distance_to_demos(run["log"], align(demos))
         metrics["path_distance_to_demos_m"] = distances
@@ -416,7 +438,7 @@ def simulate(
         The metrics dict.
     """
     inputs = [*scenario_inputs(scenario), *inputs]
-    kernels.warmup()  # compile (or load) before anything is timed
+    warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
         captures = [] if scenario.demonstration.capture == "markers" else (None)
         demos = [
@@ -427,6 +449,7 @@ def simulate(
         capture_metrics = None
         if captures is not None:
             capture_metrics = marker_capture_metrics(captures, demos, work)
+        progress.phase(f"learning the task from {_count(demos)}")
         start = time.perf_counter()
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start
@@ -445,7 +468,21 @@ def simulate(
         if capture_metrics is not None:
             metrics.update(capture_metrics)
         metrics = _write_metrics(work, metrics)
+    progress.clear()
     return metrics
+
+
+def _count(demos):
+    return f"{len(demos)} demonstration" + ("s" if len(demos) != 1 else "")
+
+
+def warmup():
+    """`kernels.warmup()`, reported when it takes a while: numba compiles
+    the kernels on their first use (a minute; cached afterwards)."""
+    with progress.if_slow(
+        "compiling the numba kernels (first use only; they are cached)"
+    ):
+        kernels.warmup()
 
 
 def draw_capture(meshcat, demos, truths):
@@ -480,4 +517,5 @@ def reproduce_saved(
         metrics = _reproduce_and_measure(scenario, model, work, meshcat)
         metrics["num_demonstrations"] = model.num_demonstrations
         metrics = _write_metrics(work, metrics)
+    progress.clear()
     return metrics

@@ -8,14 +8,13 @@ carried object as a sphere where the rollout holds it), the search, and
 the QP refinement of the found plan (`plan_refinement`).
 """
 
-import sys
-
 import numpy as np
 
 from drake_imitation.core.planning.roadmap import (
     combined_gaussians,
     plan_global,
 )
+from drake_imitation.experiments import progress
 from drake_imitation.station.models import (
     arm_collision_checker,
     initial_positions,
@@ -24,7 +23,13 @@ from drake_imitation.systems.plan_refinement import refine_plan
 
 
 def plan_scenario(
-    scenario, policy, kinematics, placements, *, obstacles=None, progress=False
+    scenario,
+    policy,
+    kinematics,
+    placements,
+    *,
+    obstacles=None,
+    shown="planning the reproduction",
 ):
     """Plans the whole reproduction of a scenario at once.
 
@@ -36,7 +41,8 @@ def plan_scenario(
             situation.
         obstacles: `ObstacleConfig`s to plan around (the scenario's by
             default; [] for the obstacle-free plan).
-        progress: Draw a progress bar on stderr while searching.
+        shown: The phase the search reports (`progress`), with how much
+            of the task's time it has covered.
 
     Returns:
         (`GlobalPlan`, `TaskGaussians`).
@@ -44,6 +50,7 @@ def plan_scenario(
     Raises:
         errors.PlanningError: no plan (see `plan_global`).
     """
+    progress.phase(shown)
     config = scenario.reproduction
     planner = config.planner
     obstacles = config.obstacles if obstacles is None else obstacles
@@ -66,22 +73,19 @@ def plan_scenario(
         carried_radius=planner.carried_radius,
         padding=planner.padding,
     )
-    bar = _ProgressBar() if progress else None
-    try:
-        plan = plan_global(
-            gaussians,
-            checker,
-            planner,
-            position_lower_limits=kinematics.position_lower_limits,
-            position_upper_limits=kinematics.position_upper_limits,
-            velocity_limits=kinematics.velocity_limits,
-            obstacles=[(o.alpha, o.beta, o.length_scale) for o in obstacles],
-            on_progress=bar,
-        )
-    finally:
-        if bar is not None:
-            bar.close()
+    progress.phase(shown, 100, "% of the task")
+    plan = plan_global(
+        gaussians,
+        checker,
+        planner,
+        position_lower_limits=kinematics.position_lower_limits,
+        position_upper_limits=kinematics.position_upper_limits,
+        velocity_limits=kinematics.velocity_limits,
+        obstacles=[(o.alpha, o.beta, o.length_scale) for o in obstacles],
+        on_progress=lambda fraction: progress.update(int(fraction * 100)),
+    )
     if planner.refine:
+        progress.phase(f"{shown}: refining the plan")
         plan = refine_plan(
             plan,
             gaussians,
@@ -93,28 +97,6 @@ def plan_scenario(
             trust_radius=planner.trust_radius,
         )
     return plan, gaussians
-
-
-class _ProgressBar:
-    """`planning [#####-----]  50% of the task` on stderr."""
-
-    def __init__(self, width=30, stream=sys.stderr):
-        self._width, self._stream = width, stream
-        self._shown = -1
-
-    def __call__(self, fraction):
-        filled = int(round(fraction * self._width))
-        if filled == self._shown:
-            return
-        self._shown = filled
-        bar = "#" * filled + "-" * (self._width - filled)
-        self._stream.write(f"\rplanning [{bar}] {fraction:4.0%} of the task")
-        self._stream.flush()
-
-    def close(self):
-        if self._shown >= 0:
-            self._stream.write("\n")
-            self._stream.flush()
 
 
 __all__ = ["plan_scenario"]

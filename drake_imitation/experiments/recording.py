@@ -20,6 +20,7 @@ from drake_imitation.core.tasks.human_motion import (
 from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
+from drake_imitation.experiments import progress
 from drake_imitation.station.models import (
     initial_positions,
     make_arm_kinematics,
@@ -41,12 +42,15 @@ def sample_placements(rng, placements):
     }
 
 
-def advance(station, simulator, t, what):
+def advance(station, simulator, t, what, *, shown=None):
     """`station.advance(simulator, t)` (`simulator.AdvanceTo(t)` with the
     grasp welds kept in line with the latch), a solver failure made a
-    SimulationError. Every simulation of a station goes through it."""
+    SimulationError naming `what`. Every simulation of a station goes
+    through it, and reports the phase `shown` (`what` by default) with its
+    simulated time (`progress`)."""
+    on_time = progress.simulated_time(shown or what, t)
     try:
-        station.advance(simulator, t)
+        station.advance(simulator, t, on_time)
     except RuntimeError as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise SimulationError(
@@ -140,6 +144,11 @@ def record_demonstrations(scenario, *, captures=None):
     markers = config.capture == "markers"
     out = []
     for _ in range(config.num_demonstrations):
+        shown = (
+            f"recording demonstration {len(out) + 1} of "
+            f"{config.num_demonstrations}"
+        )
+        progress.phase(shown)  # planning the person's motion first
         placements, motion, board = plan(rng, scenario, home, rest)
         joints = solve_path(
             kinematics,
@@ -170,6 +179,7 @@ def record_demonstrations(scenario, *, captures=None):
             simulator,
             motion.time[-1] + _SETTLE,
             f"demonstration {len(out)}",
+            shown=shown,
         )
         context = simulator.get_context()
         if not markers:

@@ -113,13 +113,14 @@ class Station:
     visualizer: object = None
     marker_capture: object = None
 
-    def advance(self, simulator, t):
+    def advance(self, simulator, t, on_time=None):
         """`simulator.AdvanceTo(t)` of a diagram holding this station, in
         steps of the grasp latch's update period, with the plant's grasp
         welds brought in line with the latch (`GraspLatch.apply`) before
         each step: the one way to simulate a station, or a grasp would
-        never hold (and a new Context's welds start active)."""
-        advance_with_grip(simulator, self.grasp, t)
+        never hold (and a new Context's welds start active). `on_time`
+        is called with the simulated time after each step (progress)."""
+        advance_with_grip(simulator, self.grasp, t, on_time)
 
 
 def object_marker_compounds(capture, object_names, first_id=12):

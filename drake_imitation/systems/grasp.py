@@ -324,12 +324,14 @@ class GraspLatch(LeafSystem):
         state.SetFromVector(x)
 
 
-def advance_with_grip(simulator, latch, t):
+def advance_with_grip(simulator, latch, t, on_time=None):
     """`simulator.AdvanceTo(t)` in steps of the latch's update period, with
     `latch.apply` on the simulator's (root) Context before each step and at
     the end: the plant's welds follow the latch's decisions within one
     period (and a new Context's welds, active by default, are switched
-    off before the first step)."""
+    off before the first step). `on_time`, if given, is called with the
+    simulated time after each step (progress; it does not touch the
+    simulation)."""
     period = latch.update_period
     context = simulator.get_mutable_context()
     while True:
@@ -339,6 +341,8 @@ def advance_with_grip(simulator, latch, t):
             return
         k = math.floor(now / period + 1e-6) + 1
         simulator.AdvanceTo(min(t, k * period))
+        if on_time is not None:
+            on_time(context.get_time())
 
 
 def _grip(x):

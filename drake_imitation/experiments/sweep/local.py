@@ -10,6 +10,7 @@ import signal
 import sys
 
 from drake_imitation.errors import Terminated
+from drake_imitation.experiments import progress
 from drake_imitation.experiments.sweep.grid import error_text
 
 # A trial whose local worker process dies is run again, alone, until it
@@ -56,6 +57,7 @@ def run_local(specs, trial_function, workers, record):
                 mp_context=context,
                 max_tasks_per_child=TRIALS_PER_WORKER,
                 initializer=_worker_signals,
+                initargs=(progress.drake_info_shown(),),
             )
             budget = len(queue) + len(suspects)
         else:
@@ -63,6 +65,7 @@ def run_local(specs, trial_function, workers, record):
                 max_workers=workers,
                 mp_context=context,
                 initializer=_worker_signals,
+                initargs=(progress.drake_info_shown(),),
             )
             budget = TRIALS_PER_WORKER * workers
         running = {}
@@ -132,10 +135,13 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
-def _worker_signals():
+def _worker_signals(drake_info=True):
     """In each worker: Ctrl+C is the parent's to handle (it stops the
     workers), and SIGTERM raises `Terminated`, so that a trial's output
-    folder is cleaned up as for Ctrl+C in the CLI."""
+    folder is cleaned up as for Ctrl+C in the CLI; Drake's INFO lines are
+    shown as in the parent (`progress.drake_info`)."""
+    if not drake_info:
+        progress.hide_drake_info()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _raise_terminated)
 

@@ -96,7 +96,8 @@ def run_sweep(
         dask: Address of a Dask scheduler (`tcp://host:8786`) to run the
             trials on instead.
         retry_failed: Run the trials recorded as failed again.
-        progress: Show a progress bar on stderr.
+        progress: Show the progress on stderr: a bar on a terminal, a
+            line per finished trial elsewhere.
         trial_function: Runs one trial spec and returns its result dict
             (`run_trial`; tests substitute their own). Must be importable
             by the workers.
@@ -221,13 +222,17 @@ def _write_manifest(out, path, text):
 
 
 class _Progress:
-    """A tqdm bar on stderr, or a one-line counter without tqdm."""
+    """On a terminal, a tqdm bar on stderr (a one-line counter without
+    tqdm); elsewhere (a pipe, CI) a plain line per finished trial."""
 
-    def __init__(self, total, enabled=True):
+    def __init__(self, total, enabled=True, tty=None):
         self.total, self.done, self.failed = total, 0, 0
         self.enabled = enabled and total > 0
+        self.tty = sys.stderr.isatty() if tty is None else tty
         self.bar = None
-        if self.enabled:
+        if self.enabled and not self.tty:
+            self._print()
+        elif self.enabled:
             try:
                 from tqdm import tqdm
             except ImportError:
@@ -254,8 +259,9 @@ class _Progress:
 
     def _print(self):
         print(
-            f"\rsweep: {self.done}/{self.total} trials, {self.failed} failed",
-            end="",
+            ("\r" if self.tty else "")
+            + f"sweep: {self.done}/{self.total} trials, {self.failed} failed",
+            end="" if self.tty else "\n",
             file=sys.stderr,
             flush=True,
         )
@@ -263,5 +269,5 @@ class _Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
-        elif self.enabled:
+        elif self.enabled and self.tty:
             print(file=sys.stderr)
