@@ -1,8 +1,8 @@
 """The CLI's error contract, as the bad-input and safety tests check it.
 
 A refused input prints one line `drake-imitation COMMAND: error: ...` on
-stderr (Drake's own INFO lines aside), exits with status 2 and shows no
-traceback.
+stderr and nothing else (no progress line before it, no Drake INFO line
+without --verbose), exits with status 2 and shows no traceback.
 """
 
 from pathlib import Path
@@ -27,19 +27,11 @@ def error_line(rc, err, command):
     """Checks the CLI's error contract; returns the message line."""
     assert rc == 2, f"exit status {rc}, stderr: {err!r}"
     assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    errors = [line for line in lines if line.startswith("drake-imitation")]
-    assert len(errors) == 1, lines
-    # Nothing else but Drake's own log lines (Meshcat's "listening").
-    others = [
-        line
-        for line in lines
-        if line not in errors and not line.startswith("INFO:drake:")
-    ]
-    assert others == [], others
+    lines = err.splitlines()
+    assert len(lines) == 1, lines
     prefix = f"drake-imitation {command}: error: "
-    assert errors[0].startswith(prefix), errors[0]
-    return errors[0][len(prefix) :]
+    assert lines[0].startswith(prefix), lines[0]
+    return lines[0][len(prefix) :]
 
 
 def run_main(capsys, args):

@@ -730,10 +730,13 @@ def test_a_signal_ends_the_run_cleanly(signum, status, word, tmp_path):
     _, err = process.communicate(timeout=120)
     assert process.returncode == status, err
     assert "Traceback" not in err
-    lines = [ln for ln in err.splitlines() if not ln.startswith("INFO:drake")]
-    assert lines == [
-        f"drake-imitation simulate: {word}" + lines[0].partition(word)[2]
-    ], lines
+    # The run's progress lines (a pipe: plain lines), then the one line
+    # saying how it ended; no Drake INFO line.
+    *said, last = err.splitlines()
+    assert last.startswith(f"drake-imitation simulate: {word}"), last
+    assert said and not any(
+        line.startswith(("drake-imitation", "INFO:drake")) for line in said
+    ), said
     assert listing(tmp_path) == ["short.yaml"]
 
 

@@ -169,8 +169,9 @@ def _without_timings(stdout, out):
 def test_simulate_through_a_pipe_says_its_phases_on_stderr(tmp_path):
     loud = _simulate(tmp_path, "loud")
     quiet = _simulate(tmp_path, "quiet", "--quiet")
-    assert loud.returncode == 0, loud.stderr
-    assert quiet.returncode == 0, quiet.stderr
+    # One short demonstration: the task may fail (1), the run may not.
+    assert loud.returncode in (0, 1), loud.stderr
+    assert quiet.returncode == loud.returncode, quiet.stderr
     assert quiet.stderr == ""
     lines = loud.stderr.splitlines()
     assert not any(line.startswith("INFO:drake") for line in lines), lines
@@ -182,16 +183,19 @@ def test_simulate_through_a_pipe_says_its_phases_on_stderr(tmp_path):
         "writing the outputs",
     ]
     assert [line for line in lines if line in phases] == phases, lines
-    # Every other line counts a long reproduction's simulated time.
+    # Every other line counts a long phase's simulated time, or is the
+    # numba kernels' loading (when it takes over a second).
     for line in lines:
         if line not in phases:
-            assert re.fullmatch(
-                r"(recording demonstration 1 of 1|reproducing): "
-                r"\d+\.\d / \d+\.\d s simulated",
-                line,
+            assert line.startswith("loading the numba kernels") or (
+                re.fullmatch(
+                    r"(recording demonstration 1 of 1|reproducing): "
+                    r"\d+\.\d / \d+\.\d s simulated",
+                    line,
+                )
             ), line
     # Stdout is the metrics alone, the same with and without progress.
     assert _without_timings(loud.stdout, tmp_path / "loud") == (
         _without_timings(quiet.stdout, tmp_path / "quiet")
     )
-    assert "success: True" in loud.stdout
+    assert "placement_error_m: " in loud.stdout

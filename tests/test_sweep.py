@@ -814,13 +814,25 @@ def test_results_table_without_rows_has_the_set_columns(tmp_path):
 
 def test_progress_without_tqdm_is_a_one_line_counter(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "tqdm", None)
-    bar = sweep.run._Progress(3)
+    bar = sweep.run._Progress(3, tty=True)
     for failed in (False, True, False):
         bar.update(failed)
     bar.close()
     err = capsys.readouterr().err
     assert err.endswith("\rsweep: 3/3 trials, 1 failed\n")
     assert "\n" not in err[:-1]
+
+
+def test_progress_off_a_terminal_is_a_line_per_trial(capsys):
+    bar = sweep.run._Progress(2, tty=False)
+    for failed in (True, False):
+        bar.update(failed)
+    bar.close()
+    assert capsys.readouterr().err.splitlines() == [
+        "sweep: 0/2 trials, 0 failed",
+        "sweep: 1/2 trials, 1 failed",
+        "sweep: 2/2 trials, 1 failed",
+    ]
 
 
 def pid_trial(spec):

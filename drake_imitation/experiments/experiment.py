@@ -477,10 +477,12 @@ def _count(demos):
 
 
 def warmup():
-    """`kernels.warmup()`, reported when it takes a while: numba compiles
-    the kernels on their first use (a minute; cached afterwards)."""
+    """`kernels.warmup()`, reported when it takes over a second: numba
+    compiles the kernels on their first use (about a minute), and loads
+    them from its cache after (a fraction of a second to a few)."""
     with progress.if_slow(
-        "compiling the numba kernels (first use only; they are cached)"
+        "loading the numba kernels (the first run compiles them: about a "
+        "minute, once)"
     ):
         kernels.warmup()
 
