@@ -231,7 +231,8 @@ def _inspect(args):
     if args.plot:
         from drake_imitation.experiments.plots import plot_relations
 
-        plot_relations(model, args.plot)
+        with progress.if_slow(f"plotting {args.plot}"):
+            plot_relations(model, args.plot)
         print(f"plot: {args.plot}")
     return 0
 

@@ -438,8 +438,10 @@ def simulate(
         The metrics dict.
     """
     inputs = [*scenario_inputs(scenario), *inputs]
-    warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
+        # Compile (or load) before anything is timed; once the output
+        # folder is accepted, so a refused one is its error line alone.
+        warmup()
         captures = [] if scenario.demonstration.capture == "markers" else (None)
         demos = [
             d for d, _ in record_demonstrations(scenario, captures=captures)
