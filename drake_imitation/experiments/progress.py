@@ -19,11 +19,12 @@ to a user; `drake_info` keeps them off stderr unless asked (`--verbose`).
 """
 
 import contextlib
-import logging
-import shutil
 import sys
 import threading
 import time
+
+# logging and shutil are imported on first use: the CLI imports this
+# module, and `drake-imitation --help` starts in well under a second.
 
 #: Seconds between the count lines of a long phase in plain output.
 PLAIN_EVERY = 10.0
@@ -123,6 +124,8 @@ class Reporter:
             text += f" [{bar}]" + _amount(
                 self._done or 0, self._total, self._unit
             )
+        import shutil
+
         width = shutil.get_terminal_size().columns - 1
         self.stream.write("\r\033[K" + text[:width])
         self.stream.flush()
@@ -233,13 +236,13 @@ def echo(text):
         _current.echo(text)
 
 
-class _BelowWarning(logging.Filter):
-    """Drops the records under WARNING (pydrake sets the "drake" logger's
-    level to INFO when it is imported, so a level set before would not
-    hold; a filter does)."""
+class _BelowWarning:
+    """A `logging` filter dropping the records under WARNING (pydrake sets
+    the "drake" logger's level to INFO when it is imported, so a level set
+    before would not hold; a filter does)."""
 
     def filter(self, record):
-        return record.levelno >= logging.WARNING
+        return record.levelno >= 30  # logging.WARNING
 
 
 _QUIET_DRAKE = _BelowWarning()
@@ -249,6 +252,8 @@ _QUIET_DRAKE = _BelowWarning()
 def drake_info(shown):
     """Context manager: Drake's INFO lines (its Python logger "drake") are
     shown inside only if `shown`; warnings and errors always are."""
+    import logging
+
     drake = logging.getLogger("drake")
     if shown:
         yield
@@ -262,12 +267,16 @@ def drake_info(shown):
 
 def drake_info_shown():
     """Whether Drake's INFO lines are shown here (see `drake_info`)."""
+    import logging
+
     return _QUIET_DRAKE not in logging.getLogger("drake").filters
 
 
 def hide_drake_info():
     """Keeps Drake's INFO lines off stderr for the rest of the process (a
     sweep's worker, as its parent)."""
+    import logging
+
     logging.getLogger("drake").addFilter(_QUIET_DRAKE)
 
 
