@@ -199,3 +199,29 @@ def test_simulate_through_a_pipe_says_its_phases_on_stderr(tmp_path):
         _without_timings(quiet.stdout, tmp_path / "quiet")
     )
     assert "placement_error_m: " in loud.stdout
+
+
+def test_a_refused_out_is_its_error_line_alone_through_a_pipe(tmp_path):
+    """No progress line (nor Drake INFO line) comes before the refusal."""
+    taken = tmp_path / "taken"
+    taken.write_text("mine")
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "drake_imitation.cli",
+            "simulate",
+            os.path.join(ROOT, "scenarios", "pick_and_place.yaml"),
+            "--out",
+            str(taken),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 2, result.stderr
+    assert result.stdout == ""
+    (line,) = result.stderr.splitlines()
+    assert line.startswith("drake-imitation simulate: error: ")
+    assert str(taken) in line
+    assert taken.read_text() == "mine"
