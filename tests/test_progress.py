@@ -52,6 +52,19 @@ def test_plain_lines_name_each_phase_once_and_count_a_long_one(
     ]
 
 
+def test_the_planners_share_of_the_task_is_a_percentage(monkeypatch):
+    stream = io.StringIO()
+    monkeypatch.setattr(progress, "PLAIN_EVERY", 0.0)
+    with progress.reporting(stream=stream):
+        progress.phase("planning the reproduction")
+        progress.phase("planning the reproduction", 100, "% of the task")
+        progress.update(50)
+    assert stream.getvalue().splitlines() == [
+        "planning the reproduction",
+        "planning the reproduction: 50% of the task",
+    ]
+
+
 def test_a_terminal_gets_one_line_redrawn_with_a_bar_then_cleared(capsys):
     stream = _Terminal()
     with progress.reporting(stream=stream):
