@@ -283,8 +283,9 @@ def hide_drake_info():
 @contextlib.contextmanager
 def if_slow(text, after=1.0):
     """Context manager: reports the phase `text` only if what it wraps
-    runs for more than `after` seconds (numba compiling on first use,
-    which is instant once cached)."""
+    runs for more than `after` seconds (loading the numba kernels: a
+    minute when numba compiles them, well under a second once cached, on
+    an idle machine)."""
     if _current is None:
         yield
         return
