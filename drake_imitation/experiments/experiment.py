@@ -4,7 +4,6 @@ measure, with every output written atomically into one folder."""
 import copy
 import logging
 import os
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ from drake_imitation.core.io.atomic_files import (
 from drake_imitation.core.learning import learn_task
 from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ImitationError, PlanningError
+from drake_imitation.experiments import progress
 from drake_imitation.experiments.failure import failure_reason
 from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
@@ -132,7 +132,14 @@ def reproduction_station(scenario, meshcat=None):
 
 
 def run_reproduction(
-    scenario, model, *, meshcat=None, duration=None, live=False, plan=None
+    scenario,
+    model,
+    *,
+    meshcat=None,
+    duration=None,
+    live=False,
+    plan=None,
+    shown="reproducing",
 ):
     """Reproduces the learned task in the scenario's new situation.
 
@@ -145,15 +152,17 @@ def run_reproduction(
             only the recording is published, at the end).
         plan: None for the incremental `RelationController`; else
             (times, q, gripper) of a global plan for a `PlanFollower`.
+        shown: The phase the run reports (`progress`).
 
     Returns:
         dict with `station`, `context` (final), `log` (a `Demonstration` of
         the reproduction at LOG_RATE), `controller` (None for a plan),
         `wall_s`, `sim_s`.
     """
-    kernels.warmup()  # compile (or load) before anything is timed
+    warmup()  # compile (or load) before anything is timed
     config = scenario.reproduction
     check_model_fits(scenario, model)
+    progress.phase(shown)
     station = reproduction_station(scenario, meshcat=meshcat)
     if meshcat is not None:
         frame_camera(meshcat, _reproduction_points(scenario), scenario.task)
@@ -177,7 +186,7 @@ def run_reproduction(
         model.duration + config.extra_time if duration is None else (duration)
     )
     start = time.perf_counter()
-    advance(station, simulator, sim_s, "reproduction")
+    advance(station, simulator, sim_s, "reproduction", shown=shown)
     wall_s = time.perf_counter() - start
     if station.visualizer is not None:
         station.visualizer.StopRecording()
@@ -221,7 +230,9 @@ def check_model_fits(
         )
 
 
-def global_plan(scenario, model, *, obstacles=None):
+def global_plan(
+    scenario, model, *, obstacles=None, shown="planning the reproduction"
+):
     """Plans the scenario's reproduction globally (Sec. V-C).
 
     Returns:
@@ -238,7 +249,7 @@ def global_plan(scenario, model, *, obstacles=None):
         kinematics,
         reproduction_placements(scenario)[1],
         obstacles=obstacles,
-        progress=sys.stderr.isatty(),
+        shown=shown,
     )
     return (plan.time, plan.q, gaussians.gripper), plan
 
@@ -263,7 +274,9 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
 
     incremental = copy.deepcopy(scenario)
     incremental.reproduction.mode = "incremental"
-    inc_run = run_reproduction(incremental, model)
+    inc_run = run_reproduction(
+        incremental, model, shown="reproducing incrementally, to compare"
+    )
     inc = measure(incremental, inc_run)
     inc_run["log"].save(work / "reproduction_incremental.npz")
     out = {
@@ -289,7 +302,12 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
         name=scenario_name(scenario),
     )
     if free_log is not None:
-        (times, q, _), _ = global_plan(scenario, model, obstacles=[])
+        (times, q, _), _ = global_plan(
+            scenario,
+            model,
+            obstacles=[],
+            shown="planning without obstacles, to compare",
+        )
         q_inc = np.column_stack(
             [
                 np.interp(times, free_log.time, free_log.joints[:, j])
@@ -326,6 +344,7 @@ def _reproduce_and_measure(
         try:
             plan, found = global_plan(scenario, model)
         except PlanningError as e:
+            progress.phase("writing the outputs")
             # The task failed before any motion: the metrics say why.
             plots.plot_relations(model, work / "relations.png", name=name)
             return {
@@ -349,7 +368,9 @@ def _reproduce_and_measure(
         free = copy.deepcopy(scenario)
         free.reproduction.obstacles = []
         free.reproduction.mode = "incremental"
-        free_log = run_reproduction(free, model)["log"]
+        free_log = run_reproduction(
+            free, model, shown="reproducing without obstacles (Fig. 7)"
+        )["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
             model,
@@ -366,6 +387,7 @@ def _reproduce_and_measure(
         updates = np.asarray(run["controller"].update_seconds(run["context"]))
         metrics["controller_update_us"] = float(np.median(updates) * 1e6)
     metrics.update(realtime_factor=run["sim_s"] / run["wall_s"], **about)
+    progress.phase("writing the outputs")
     if demos:
         distances = path_distance_to_demos(run["log"], align(demos))
         metrics["path_distance_to_demos_m"] = distances
@@ -487,8 +509,10 @@ def simulate(
     """
     inputs = [*scenario_inputs(scenario), *inputs]
     about = provenance(scenario)  # the scenario file as it is loaded
-    kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
+        # Compile (or load) before anything is timed; once the output
+        # folder is accepted, so a refused one is its error line alone.
+        warmup()
         captures = [] if scenario.demonstration.capture == "markers" else (None)
         replay = DemonstrationReplay(_replay_meshcat(), scenario.task)
         demos = [
@@ -505,6 +529,7 @@ def simulate(
             capture_metrics = marker_capture_metrics(
                 captures, demos, work, name=scenario_name(scenario)
             )
+        progress.phase(f"learning the task from {_count(demos)}")
         start = time.perf_counter()
         model = learn_from_scenario(demos, scenario)
         learning_s = time.perf_counter() - start
@@ -523,7 +548,23 @@ def simulate(
         if capture_metrics is not None:
             metrics.update(capture_metrics)
         metrics = _write_outputs(work, metrics, scenario, model, about, page)
+    progress.clear()
     return metrics
+
+
+def _count(demos):
+    return f"{len(demos)} demonstration" + ("s" if len(demos) != 1 else "")
+
+
+def warmup():
+    """`kernels.warmup()`, reported when it takes over a second: numba
+    compiles the kernels on their first use (about a minute), and loads
+    them from its cache after (a fraction of a second to a few)."""
+    with progress.if_slow(
+        "loading the numba kernels (the first run compiles them: about a "
+        "minute, once)"
+    ):
+        kernels.warmup()
 
 
 def draw_capture(meshcat, demos, truths):
@@ -568,4 +609,5 @@ def reproduce_saved(
         metrics = _reproduce_and_measure(scenario, model, work, meshcat)
         metrics["num_demonstrations"] = model.num_demonstrations
         metrics = _write_outputs(work, metrics, scenario, model, about, page)
+    progress.clear()
     return metrics

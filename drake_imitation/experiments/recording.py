@@ -29,6 +29,7 @@ from drake_imitation.core.tasks.human_motion import (
 from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
+from drake_imitation.experiments import progress
 from drake_imitation.experiments.replay import (
     FRAMES_PER_SECOND,
     situation_points,
@@ -58,12 +59,15 @@ def sample_placements(rng, placements):
     }
 
 
-def advance(station, simulator, t, what):
+def advance(station, simulator, t, what, *, shown=None):
     """`station.advance(simulator, t)` (`simulator.AdvanceTo(t)` with the
     grasp welds kept in line with the latch), a solver failure made a
-    SimulationError. Every simulation of a station goes through it."""
+    SimulationError naming `what`. Every simulation of a station goes
+    through it, and reports the phase `shown` (`what` by default) with its
+    simulated time (`progress`)."""
+    on_time = progress.simulated_time(shown or what, t)
     try:
-        station.advance(simulator, t)
+        station.advance(simulator, t, on_time)
     except RuntimeError as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise SimulationError(
@@ -159,6 +163,11 @@ def record_demonstrations(scenario, *, captures=None, replay=None):
     markers = config.capture == "markers"
     out = []
     for _ in range(config.num_demonstrations):
+        shown = (
+            f"recording demonstration {len(out) + 1} of "
+            f"{config.num_demonstrations}"
+        )
+        progress.phase(shown)  # planning the person's motion first
         placements, motion, board = plan(rng, scenario, home, rest)
         joints = solve_path(
             kinematics,
@@ -201,7 +210,13 @@ def record_demonstrations(scenario, *, captures=None, replay=None):
         simulator.Initialize()
         start = time.perf_counter()
         duration = motion.time[-1] + _SETTLE
-        advance(station, simulator, duration, f"demonstration {len(out)}")
+        advance(
+            station,
+            simulator,
+            duration,
+            f"demonstration {len(out)}",
+            shown=shown,
+        )
         context = simulator.get_context()
         if replay is not None:
             replay.end(
