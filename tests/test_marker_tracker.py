@@ -333,3 +333,99 @@ def test_joint_chain_learns_the_forearm_and_steadies_the_hand(tmp_path):
         MarkerTracker.from_camera(
             scene.marker_set, scene.camera, joints={"hand": "elbow"}
         )
+
+
+def outputs(tracker, context):
+    """The tracker's four outputs, as comparable numbers."""
+    markers = tracker.GetOutputPort("marker_poses").Eval(context)
+    compounds = tracker.GetOutputPort("compound_poses").Eval(context)
+    filtered = tracker.GetOutputPort("filtered_positions").Eval(context)
+    stats = tracker.GetOutputPort("tracking_stats").Eval(context)
+    return (
+        {i: (m.X_WM, m.X_WM_single, m.used) for i, m in markers.items()},
+        {n: (c.X_WS, c.seen, c.marker_ids) for n, c in compounds.items()},
+        filtered,
+        {k: v for k, v in stats.items() if k != "processing_s"},
+    )
+
+
+@pytest.fixture(scope="module")
+def moving_frames(scene):
+    """2 s of the reaching arm at 30 Hz, rendered once."""
+    return [
+        (k / 30, scene.render(moving_arm(k / 30), k / 30)) for k in range(60)
+    ]
+
+
+def test_without_regions_the_outputs_are_the_whole_image_trackers(
+    scene, moving_frames
+):
+    """The no-ROI mode is the tracker as it was: a `RegionPolicy` that
+    searches every whole image gives exactly the default's outputs, frame
+    by frame (the whole-image path is the one untouched)."""
+    from drake_imitation.core.capture.regions import RegionPolicy
+
+    default = MarkerTracker.from_camera(scene.marker_set, scene.camera)
+    every = MarkerTracker.from_camera(
+        scene.marker_set, scene.camera, regions=RegionPolicy(full_frame_every=1)
+    )
+    c_default, c_every = (t.CreateDefaultContext() for t in (default, every))
+    for t, image in moving_frames[:20]:
+        step(default, c_default, image, t)
+        step(every, c_every, image, t)
+        a, b = outputs(default, c_default), outputs(every, c_every)
+        for i in a[0]:
+            for x, y in zip(a[0][i], b[0][i], strict=True):
+                np.testing.assert_array_equal(x, y)
+        assert a[0].keys() == b[0].keys()
+        for n in a[1]:
+            np.testing.assert_array_equal(a[1][n][0], b[1][n][0])
+            assert a[1][n][1:] == b[1][n][1:]
+            np.testing.assert_array_equal(a[2][n][0], b[2][n][0])
+            np.testing.assert_array_equal(a[2][n][1], b[2][n][1])
+        extra = {"full_frames"}
+        assert {k: v for k, v in b[3].items() if k not in extra} == a[3]
+    assert b[3]["full_frames"] == 20
+
+
+def test_regions_track_the_moving_arm_like_the_whole_image(
+    scene, moving_frames
+):
+    """With regions of interest most frames are searched in the predicted
+    regions only, and every compound's track stays where the whole-image
+    tracker's is (the same markers found, corners alike)."""
+    from drake_imitation.core.capture.regions import RegionPolicy
+
+    default = MarkerTracker.from_camera(scene.marker_set, scene.camera)
+    roi = MarkerTracker.from_camera(
+        scene.marker_set, scene.camera, regions=RegionPolicy()
+    )
+    c_default, c_roi = (t.CreateDefaultContext() for t in (default, roi))
+    worst = 0.0
+    for t, image in moving_frames:
+        step(default, c_default, image, t)
+        step(roi, c_roi, image, t)
+        a, b = outputs(default, c_default), outputs(roi, c_roi)
+        for n in a[1]:
+            assert a[1][n][1:] == b[1][n][1:], (t, n)
+            worst = max(worst, np.linalg.norm(a[2][n][0] - b[2][n][0]))
+    stats = b[3]
+    print("worst filtered position difference (m):", worst, stats)
+    assert worst < 1e-4
+    assert stats["full_frames"] <= 10  # the first, then every 30th or lost
+    assert stats["region_pixels"] < 0.6 * 640 * 480 * (
+        60 - stats["full_frames"]
+    )
+
+
+def test_region_settings_are_checked(scene):
+    with pytest.raises(ImitationError, match="second_pass_scale"):
+        MarkerTracker.from_camera(
+            scene.marker_set, scene.camera, second_pass_scale=0.0
+        )
+    with pytest.raises(ImitationError, match="not one of OpenCV"):
+        MarkerTracker.from_camera(
+            scene.marker_set,
+            scene.camera,
+            detector_parameters={"adaptiveThreshWinSize": 5},
+        )

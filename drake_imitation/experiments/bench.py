@@ -51,12 +51,22 @@ JSON object with these stable names:
   incremental reproduction of the same scenario (wall clock);
   `planning_over_incremental`: their ratio, target <= 20;
   `collision_checks_per_s`: configurations checked per second of planning.
-- `tracker_fps`: `MarkerTracker` frames per second (detection, compound
-  fits, Kalman filters) on one Drake-rendered 640x480 frame showing
-  `tracker_markers` markers (16: four compounds of 4). Target >= 60.
-- `capture_over_duration`: wall-clock time of one marker-captured
-  pick-and-place demonstration (simulate the person, render 640x480 at
-  30 Hz, track, smooth, fit the arm model) over its duration.
+- `tracker_fps`: the whole marker tracker (`CompoundTracker.process`:
+  detection, compound fits, Kalman filters, the arm's joint chain) in
+  frames per second on a moving sequence: the `tracker_sequence_frames`
+  640x480 frames of one demonstration of `pick_and_place_markers.yaml`,
+  rendered once by its Drake camera and kept in memory. Target >= 60.
+  `marker_detector_fps`: bare `cv2.aruco` detection (grey conversion and
+  `ArucoDetector.detectMarkers` with the tracker's own
+  `DetectorParameters`) on the same frames, interleaved pass by pass;
+  `tracker_over_detector`, the tracker's rate over the detector's, target
+  >= 0.8. `tracker_regions_frames_per_s` and
+  `tracker_regions_over_detector`: the same with the tracker's regions of
+  interest (`RegionPolicy()`: detection only where the Kalman filters
+  predict the compounds).
+- `capture_over_duration`: wall-clock time of that marker-captured
+  demonstration (simulate the person, render 640x480 at 30 Hz, track,
+  smooth, fit the arm model) over its duration.
 - `arm_update_us_<arm>`: the controller update on each shipped arm
   (human_arm, schunk_arm, ur5, xarm7, so101) with 2 relations and no
   joint relation.
@@ -88,6 +98,7 @@ TARGETS = {
     "controller_with_obstacles_us": ("<=", 150.0),
     "planning_over_incremental": ("<=", 20.0),
     "tracker_fps": (">=", 60.0),
+    "tracker_over_detector": (">=", 0.8),
     "cli_help_s": ("<=", 0.5),
 }
 
@@ -649,82 +660,142 @@ def bench_global_planning(repeats):
     }
 
 
-def bench_tracker(repeats):
-    """The marker tracker on a rendered 640x480 frame with 16 markers."""
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
+#: The marker-captured demonstration the tracker and capture figures use,
+#: rendered once per process: (scenario, frames, captures) of
+#: `record_demonstrations`.
+_SEQUENCE = {}
 
-    from drake_imitation.core.capture.compounds import MarkerCompound, transform
-    from drake_imitation.core.capture.rig import MarkerSet
-    from drake_imitation.systems.camera import (
-        add_camera,
-        add_markers_to_plant,
-        look_at,
-    )
-    from drake_imitation.systems.marker_tracker import MarkerTracker
 
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    camera_position, centre = (
-        np.array([1.3, -1.0, 1.5]),
-        np.array([0.25, -0.05, 0.95]),
-    )
-    # A board facing the camera: 4 compounds of 2 x 2 markers (5 cm).
-    X_WB = look_at(centre, camera_position)  # its z towards the camera
-    compounds, bodies = {}, {}
-    for k in range(4):
-        corner = np.array([(k % 2 - 0.5) * 0.2, (k // 2 - 0.5) * 0.2, 0.0])
-        X_SM = {
-            4 * k + j: X_WB
-            @ transform(
-                p=corner + [(j % 2 - 0.5) * 0.08, (j // 2 - 0.5) * 0.08, 0.0]
-            )
-            for j in range(4)
-        }
-        compounds[f"c{k}"] = MarkerCompound(
-            f"c{k}", X_SM, {i: 0.05 for i in X_SM}
+def rendered_sequence():
+    """One demonstration of `pick_and_place_markers.yaml`, simulated and
+    filmed by its Drake camera: (scenario, frames, capture), `frames` the
+    (time, RGBA pixels, true marker poses) of every camera frame and
+    `capture` the `record_demonstrations` capture (accuracy, wall_s,
+    truth, and `tracker`: the station's `CompoundTracker`). Kept in memory
+    for the rest of the process."""
+    if not _SEQUENCE:
+        from drake_imitation.experiments.recording import record_demonstrations
+        from drake_imitation.station.loading import load_scenario
+        from drake_imitation.station.models import MODELS_DIR
+
+        scenario = load_scenario(
+            MODELS_DIR.parent / "scenarios" / "pick_and_place_markers.yaml"
         )
-        bodies[f"c{k}"] = (None, "world")
-    marker_set = MarkerSet("DICT_4X4_50", compounds, bodies)
-    add_markers_to_plant(plant, marker_set)
-    plant.Finalize()
-    camera = add_camera(builder, scene_graph)
-    tracker = MarkerTracker.from_camera(marker_set, camera)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    image = camera.image_output.Eval(
-        camera.imperfections.GetMyContextFromRoot(context)
-    )
-    tracking = tracker.tracking
-    pixels = np.asarray(image.data)
+        scenario.demonstration.num_demonstrations = 1
+        captures, frames = [], []
+        record_demonstrations(scenario, captures=captures, frames=frames)
+        _SEQUENCE.update(
+            scenario=scenario, frames=frames[0], capture=captures[0]
+        )
+    return _SEQUENCE["scenario"], _SEQUENCE["frames"], _SEQUENCE["capture"]
+
+
+def sequence_tracker(**settings):
+    """The `CompoundTracker` of `rendered_sequence`'s station, with
+    `settings` changed (`CompoundTracker.with_settings`)."""
+    return rendered_sequence()[2]["tracker"].with_settings(**settings)
+
+
+def track_sequence(tracking, frames):
+    """Runs `tracking` (a `CompoundTracker`) over `frames` from a fresh
+    state and measures it against the truth.
+
+    Returns:
+        dict: marker_position_rmse_m (every marker the tracker used, its
+        compound's fit, against its true position), compound_position_rmse_m
+        (the Kalman filters' positions against the true body origins, every
+        frame after the compound's first sighting), compound_seen_fraction
+        (frames in which each compound was measured), seconds (processing,
+        wall clock), stats (the final `TrackerState.stats`).
+    """
     state = tracking.initial_state()
-    tracking.process(state, pixels, 0.0)
-    frames = 30 * repeats
-    start = time.perf_counter()
-    for k in range(1, frames + 1):
-        tracking.process(state, pixels, k / 30.0)
-    elapsed = time.perf_counter() - start
+    compounds = tracking.marker_set.compounds
+    marker, body, seen = (
+        [],
+        {n: [] for n in compounds},
+        dict.fromkeys(compounds, 0),
+    )
+    seconds = 0.0
+    for t, pixels, truth in frames:
+        start = time.perf_counter()
+        tracking.process(state, pixels, t)
+        seconds += time.perf_counter() - start
+        for i, m in state.markers.items():
+            if m.used and i in truth:
+                marker.append(np.linalg.norm(m.X_WM[:3, 3] - truth[i][:3, 3]))
+        for n, compound in compounds.items():
+            f = state.filters[n]
+            ids = [i for i in compound.ids if i in truth]
+            if not f.initialized or not ids:
+                continue
+            X_WS = truth[ids[0]] @ np.linalg.inv(compound.X_SM[ids[0]])
+            body[n].append(np.linalg.norm(f.position - X_WS[:3, 3]))
+            seen[n] += bool(state.compounds.get(n, {}).get("seen"))
+
+    def rmse(errors):
+        return float(np.sqrt(np.mean(np.square(errors)))) if errors else np.nan
+
     return {
-        "tracker_fps": frames / elapsed,
-        "tracker_markers": float(len(state.markers)),
+        "marker_position_rmse_m": rmse(marker),
+        "compound_position_rmse_m": {n: rmse(e) for n, e in body.items()},
+        "compound_seen_fraction": {
+            n: seen[n] / max(1, len(frames)) for n in compounds
+        },
+        "seconds": seconds,
+        "stats": dict(state.stats),
+    }
+
+
+def bench_tracker(repeats):
+    """The marker tracker against bare OpenCV detection on a moving
+    sequence (`rendered_sequence`), interleaved pass by pass."""
+    import cv2
+
+    from drake_imitation.core.capture.dictionaries import get_dictionary
+    from drake_imitation.core.capture.regions import RegionPolicy
+
+    _, frames, _ = rendered_sequence()
+    whole = sequence_tracker()
+    regions = sequence_tracker(regions=RegionPolicy())
+    detector = whole.detector
+    bare = cv2.aruco.ArucoDetector(
+        get_dictionary(whole.marker_set.dictionary),
+        detector.parameters,
+    )
+
+    def detect_all():
+        start = time.perf_counter()
+        for _, pixels, _ in frames:
+            bare.detectMarkers(cv2.cvtColor(pixels, cv2.COLOR_RGBA2GRAY))
+        return time.perf_counter() - start
+
+    tracked, with_regions, detected = [], [], []
+    for _ in range(max(1, repeats // 2)):  # interleaved, side by side
+        tracked.append(track_sequence(whole, frames)["seconds"])
+        detected.append(detect_all())
+        with_regions.append(track_sequence(regions, frames)["seconds"])
+    n = len(frames)
+    tracker_s = statistics.median(tracked)
+    detector_s = statistics.median(detected)
+    regions_s = statistics.median(with_regions)
+    return {
+        "tracker_fps": n / tracker_s,
+        "marker_detector_fps": n / detector_s,
+        "tracker_over_detector": detector_s / tracker_s,
+        "tracker_regions_frames_per_s": n / regions_s,
+        "tracker_regions_over_detector": detector_s / regions_s,
+        "tracker_sequence_frames": float(n),
     }
 
 
 def bench_capture(repeats):
-    """One marker-captured demonstration of pick_and_place_markers.yaml."""
-    from drake_imitation.experiments.recording import record_demonstrations
-    from drake_imitation.station.loading import load_scenario
-    from drake_imitation.station.models import MODELS_DIR
-
-    scenario = load_scenario(
-        MODELS_DIR.parent / "scenarios" / "pick_and_place_markers.yaml"
-    )
-    scenario.demonstration.num_demonstrations = 1
-    captures = []
-    ((demo, _),) = record_demonstrations(scenario, captures=captures)
+    """One marker-captured demonstration of pick_and_place_markers.yaml
+    (`rendered_sequence`)."""
+    _, _, capture = rendered_sequence()
+    duration = capture["truth"].duration
     return {
-        "capture_over_duration": captures[0]["wall_s"] / demo.duration,
-        "capture_demo_duration_s": demo.duration,
+        "capture_over_duration": capture["wall_s"] / duration,
+        "capture_demo_duration_s": duration,
     }
 
 

@@ -55,6 +55,40 @@ def advance(station, simulator, t, what):
         ) from None
 
 
+def _keep_frames(simulator, station, kept):
+    """Appends (t, RGBA pixels, true marker poses) to `kept` once per
+    camera period, from a monitor (called after every simulator step)."""
+    from pydrake.systems.framework import EventStatus
+
+    from drake_imitation.systems.camera import true_marker_poses
+
+    camera = station.marker_capture.camera
+    mounts = station.marker_capture.recorder.mounts
+    period = 1.0 / camera.config.rate
+    imperfections = camera.imperfections
+    plant = station.plant
+
+    def monitor(context):
+        t = context.get_time()
+        if t + 1e-9 >= len(kept) * period:
+            image = camera.image_output.Eval(
+                imperfections.GetMyContextFromRoot(context)
+            )
+            poses = plant.get_body_poses_output_port().Eval(
+                plant.GetMyContextFromRoot(context)
+            )
+            kept.append(
+                (
+                    t,
+                    np.array(image.data, copy=True),
+                    true_marker_poses(poses, mounts),
+                )
+            )
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+
+
 def sample_board(rng, span):
     """A board of the demonstrations (`scenario.BoardRange`), uniform."""
     return Board(
@@ -112,7 +146,7 @@ def _plan_wiping(rng, scenario, home, rest):
 _PLANNERS = {"pick_and_place": _plan_pick_and_place, "whiteboard": _plan_wiping}
 
 
-def record_demonstrations(scenario, *, captures=None):
+def record_demonstrations(scenario, *, captures=None, frames=None):
     """Runs the scenario's demonstrations.
 
     With `demonstration.capture: markers` each demonstration's world is
@@ -123,8 +157,16 @@ def record_demonstrations(scenario, *, captures=None):
         scenario: A `Scenario`.
         captures: A list to append, per demonstration, a dict with
             `accuracy` (`MarkerRecorder.accuracy`), `truth` (the
-            ground-truth `Demonstration`), `wall_s`; only with marker
+            ground-truth `Demonstration`), `wall_s`, `tracker` (the
+            station's `CompoundTracker`); only with marker
             capture. None: not collected.
+        frames: A list to append, per demonstration, the camera's images
+            as it filmed them: a list of (time s, (H, W, 4) uint8 RGBA
+            array, mapping marker id -> its true (4, 4) X_WM), one per
+            camera period (taken after the simulator step that ends at
+            the frame's time: the image the tracker gets); only with
+            marker capture. None: not kept (they are large: 1.2 MB a
+            frame at 640x480).
 
     Returns:
         list of (`Demonstration`, placements dict) pairs.
@@ -163,6 +205,9 @@ def record_demonstrations(scenario, *, captures=None):
             station, SimulatedDemonstrator(motion.time, joints, motion.gripper)
         )
         simulator = Simulator(world.diagram)
+        if markers and frames is not None:
+            frames.append([])
+            _keep_frames(simulator, station, frames[-1])
         simulator.Initialize()
         start = time.perf_counter()
         advance(
@@ -188,6 +233,7 @@ def record_demonstrations(scenario, *, captures=None):
                     "accuracy": recorder.accuracy(context),
                     "truth": station.recorder.demonstration(context),
                     "wall_s": time.perf_counter() - start,
+                    "tracker": station.marker_capture.tracker.tracking,
                 }
             )
         out.append((demo, placements))

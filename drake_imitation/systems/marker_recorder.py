@@ -140,6 +140,12 @@ class MarkerRecorder(LeafSystem):
         # Everything recorded, and the arm model's calibration, per Context.
         self._log = ContextLog(self, "capture log", self._empty_log)
 
+    @property
+    def mounts(self):
+        """The marker mounts it takes the true marker poses from (or
+        None)."""
+        return self._mounts
+
     def _empty_log(self):
         return types.SimpleNamespace(
             samples=[],

@@ -172,26 +172,32 @@ def projection_jacobian(K, R, t, object_points):
     `object_points` (n, 3) are in the frame whose pose in the camera is
     (R, t); the perturbation is (exp([w]) R, t + dp), camera frame.
     """
-    object_points = np.asarray(object_points, dtype=float)
-    J = np.empty((2 * len(object_points), 6))
-    for i, c in enumerate(object_points):
-        r = R @ c
-        x, y, z = r + t
-        fx, fy = K[0, 0], K[1, 1]
-        P = np.array(
-            [[fx / z, 0.0, -fx * x / z**2], [0.0, fy / z, -fy * y / z**2]]
-        )
-        skew = np.array(
-            [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
-        )
-        J[2 * i : 2 * i + 2, :3] = -P @ skew
-        J[2 * i : 2 * i + 2, 3:] = P
-    return J
+    c = np.asarray(object_points, dtype=float).reshape(-1, 3)
+    r = c @ np.asarray(R, dtype=float).T  # (n, 3) rotated points
+    x, y, z = (r + np.asarray(t, dtype=float).reshape(3)).T
+    fx, fy = K[0, 0], K[1, 1]
+    n = len(c)
+    P = np.zeros((n, 2, 3))
+    P[:, 0, 0] = fx / z
+    P[:, 0, 2] = -fx * x / z**2
+    P[:, 1, 1] = fy / z
+    P[:, 1, 2] = -fy * y / z**2
+    # -P [r]x = P applied to the columns of -[r]x: d(R c)/dw = -[R c]x.
+    skew = np.zeros((n, 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2] = -r[:, 2], r[:, 1]
+    skew[:, 1, 0], skew[:, 1, 2] = r[:, 2], -r[:, 0]
+    skew[:, 2, 0], skew[:, 2, 1] = -r[:, 1], r[:, 0]
+    J = np.empty((n, 2, 6))
+    J[:, :, :3] = -(P @ skew)
+    J[:, :, 3:] = P
+    return J.reshape(2 * n, 6)
 
 
 def _quad_area(corners):
     x, y = corners[:, 0], corners[:, 1]
-    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return 0.5 * abs(
+        (x[0] - x[2]) * (y[1] - y[3]) - (x[1] - x[3]) * (y[0] - y[2])
+    )
 
 
 class MarkerDetector:
@@ -210,6 +216,9 @@ class MarkerDetector:
         sigma_px: Corner noise (pixels) assumed for the covariance; the RMS
             reprojection error is used instead where it is larger.
         full_area_px: Apparent area of a fully resolved marker (pixels^2).
+        parameters: mapping of `cv2.aruco.DetectorParameters` field ->
+            value set over the defaults (`detector_parameters`), e.g.
+            `WEBCAM_PARAMETERS`; None: the defaults.
     """
 
     def __init__(
@@ -219,37 +228,125 @@ class MarkerDetector:
         edge_refinement=True,
         sigma_px=DEFAULT_SIGMA_PX,
         full_area_px=FULL_AREA_PX,
+        parameters=None,
     ):
         self.dictionary = dictionary
-        params = cv2.aruco.DetectorParameters()
-        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        params.cornerRefinementWinSize = 3
-        params.cornerRefinementMaxIterations = 50
-        params.cornerRefinementMinAccuracy = 0.01
+        self._params = detector_parameters(parameters)
         self._detector = cv2.aruco.ArucoDetector(
-            get_dictionary(dictionary), params
+            get_dictionary(dictionary), self._params
+        )
+        self._crop_params = cv2.aruco.DetectorParameters()
+        _copy_parameters(self._params, self._crop_params)
+        self._crop_detector = cv2.aruco.ArucoDetector(
+            get_dictionary(dictionary), self._crop_params
         )
         self._inner_cells = texture_cells(dictionary)[0]
         self.edge_refinement = bool(edge_refinement)
         self.sigma_px = float(sigma_px)
         self.full_area_px = float(full_area_px)
 
-    def detect_corners(self, image):
+    @property
+    def parameters(self):
+        """The `cv2.aruco.DetectorParameters` it detects with."""
+        return self._params
+
+    def detect_corners(self, image, *, regions=None, scale=1.0, ids=None):
         """Finds the markers' ids and refined corners.
 
         Args:
             image: Any image `to_grey_uint8` accepts.
+            regions: None (the whole image) or an iterable of
+                `regions.Region` pixel boxes to search, each on its own
+                (a marker is found where it lies wholly inside one; one
+                found in two keeps the first).
+            scale: Each searched image (or region) is resized by this
+                factor (bicubic) before detection, for markers too small
+                to decode at their own size; corners are mapped back to
+                the image's pixels.
+            ids: None, or the only marker ids to report (a pass that
+                looks for given markers ignores the rest).
 
         Returns:
             (ids (n,) int, corners (n, 4, 2) float pixels, grey image).
         """
         grey = to_grey_uint8(image)
-        corners, ids, _ = self._detector.detectMarkers(grey)
-        if ids is None or len(ids) == 0:
+        if regions is None and scale == 1.0:
+            found = [self._detect_in(grey, 0, 0, 1.0, whole=True)]
+        else:
+            height, width = grey.shape
+            boxes = (
+                [(0, 0, width, height)]
+                if regions is None
+                else [
+                    (
+                        max(0, r.x0),
+                        max(0, r.y0),
+                        min(width, r.x1),
+                        min(height, r.y1),
+                    )
+                    for r in regions
+                ]
+            )
+            found = []
+            for x0, y0, x1, y1 in boxes:
+                if x1 - x0 < 8 or y1 - y0 < 8:
+                    continue
+                crop = grey[y0:y1, x0:x1]
+                found.append(
+                    self._detect_in(
+                        crop,
+                        x0,
+                        y0,
+                        float(scale),
+                        whole=(x1 - x0, y1 - y0) == (width, height),
+                        full_size=max(width, height),
+                    )
+                )
+        out_ids, out_corners, seen = [], [], set()
+        wanted = None if ids is None else {int(i) for i in ids}
+        for found_ids, found_corners in found:
+            for i, c in zip(found_ids, found_corners, strict=True):
+                if i in seen or (wanted is not None and i not in wanted):
+                    continue
+                seen.add(i)
+                out_ids.append(i)
+                out_corners.append(c)
+        if not out_ids:
             return np.zeros(0, dtype=int), np.zeros((0, 4, 2)), grey
-        ids = np.asarray(ids, dtype=int).ravel()
-        corners = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
-        return ids, corners, grey
+        return np.array(out_ids, dtype=int), np.array(out_corners), grey
+
+    def _detect_in(self, grey, x0, y0, scale, *, whole, full_size=None):
+        """(ids list, corners list) of one image or crop, in the pixels of
+        the image it was cut from (offset x0, y0; resized by `scale`)."""
+        if scale != 1.0:
+            grey = cv2.resize(
+                grey, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC
+            )
+        if whole and scale == 1.0:
+            detector = self._detector
+        else:
+            # Perimeter limits are relative to the searched image's larger
+            # side: keep them those of the whole image at its own scale.
+            size = max(grey.shape)
+            ratio = scale * (full_size or size) / size
+            self._crop_params.minMarkerPerimeterRate = (
+                self._params.minMarkerPerimeterRate * ratio
+            )
+            self._crop_params.maxMarkerPerimeterRate = (
+                self._params.maxMarkerPerimeterRate * ratio
+            )
+            self._crop_detector.setDetectorParameters(self._crop_params)
+            detector = self._crop_detector
+        corners, ids, _ = detector.detectMarkers(grey)
+        if ids is None or len(ids) == 0:
+            return [], []
+        ids = [int(i) for i in np.asarray(ids).ravel()]
+        c = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
+        if scale != 1.0:
+            # Pixel centres: u_scaled + 0.5 = scale (u + 0.5).
+            c = (c + 0.5) / scale - 0.5
+        c = c + np.array([x0, y0], dtype=float)
+        return ids, list(c)
 
     def refine_edges(self, grey, corners, iterations=1):
         """Edge-line refinement of (n, 4, 2) corners (see the class).
@@ -407,6 +504,9 @@ class MarkerDetector:
         marker_length,
         *,
         return_unknown=False,
+        regions=None,
+        scale=1.0,
+        ids=None,
     ):
         """Detects markers and estimates their poses.
 
@@ -417,13 +517,20 @@ class MarkerDetector:
             marker_length: Side (metres) of every marker's black square, or
                 a mapping id -> side; ids absent from the mapping are not
                 reported (their size, hence their pose, is unknown).
+            return_unknown: Also return the ids without a length.
+            regions, scale, ids: As for `detect_corners` (where to look,
+                at what magnification, for which markers).
 
         Returns:
-            A list of `MarkerDetection`, sorted by id.
+            A list of `MarkerDetection`, sorted by id (and, with
+            `return_unknown`, the list of ids seen without a length).
         """
         K, D = _check_camera(camera_matrix, dist_coeffs)
         lengths = _check_lengths(marker_length)
-        ids, corners, grey = self.detect_corners(image)
+        wanted = ids
+        ids, corners, grey = self.detect_corners(
+            image, regions=regions, scale=scale, ids=wanted
+        )
         if ids.size and self.edge_refinement and not D.any():
             corners = self.refine_edges(grey, corners)
         out, unknown = [], []
@@ -471,6 +578,66 @@ class MarkerDetector:
             cos_view_angle=cos_view,
             marker_length=float(L),
         )
+
+
+#: DetectorParameters for webcam-like images (issue 18), over the house's
+#: (`detector_parameters`). Measured with tools/detection_recall.py on
+#: degraded renders (low light, noise, motion blur, JPEG 50, markers 15-40
+#: px wide; the table is in the README): bits read from 8 x 8 pixels a
+#: cell with a quarter of each cell's border ignored (blurred cell edges),
+#: and seven adaptive-threshold windows of 3-33 px instead of three of
+#: 3-23 (dim, low-contrast markers); about twice the detection time, no
+#: wrong id. Looser error correction, a larger polygon tolerance or a
+#: lower threshold constant were no better or read wrong ids; OpenCV's
+#: AprilTag corner method found fewer markers at 10 times the cost.
+WEBCAM_PARAMETERS = {
+    "perspectiveRemovePixelPerCell": 8,
+    "perspectiveRemoveIgnoredMarginPerCell": 0.25,
+    "adaptiveThreshWinSizeMin": 3,
+    "adaptiveThreshWinSizeMax": 33,
+    "adaptiveThreshWinSizeStep": 5,
+}
+
+
+def _copy_parameters(source, target):
+    for name in _PARAMETER_NAMES:
+        setattr(target, name, getattr(source, name))
+
+
+_PARAMETER_NAMES = tuple(
+    n
+    for n in dir(cv2.aruco.DetectorParameters())
+    if not n.startswith("_")
+    and not callable(getattr(cv2.aruco.DetectorParameters(), n))
+)
+
+
+def detector_parameters(overrides=None):
+    """`cv2.aruco.DetectorParameters`: the house's (sub-pixel corner
+    search, window 3, 50 iterations, 0.01 px), with `overrides` (mapping
+    field name -> value) set over them.
+
+    Raises:
+        ImitationError: An unknown field name, or a value OpenCV rejects.
+    """
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementWinSize = 3
+    params.cornerRefinementMaxIterations = 50
+    params.cornerRefinementMinAccuracy = 0.01
+    for name, value in dict(overrides or {}).items():
+        if name not in _PARAMETER_NAMES:
+            raise ImitationError(
+                f"detector parameter {name!r} is not one of OpenCV's "
+                f"DetectorParameters ({', '.join(_PARAMETER_NAMES)})"
+            )
+        try:
+            setattr(params, name, value)
+        except (TypeError, cv2.error) as e:
+            raise ImitationError(
+                f"detector parameter {name!r}: bad value {value!r} ({e})"
+            ) from None
+    return params
 
 
 def _check_lengths(marker_length):

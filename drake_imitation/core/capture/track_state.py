@@ -80,6 +80,8 @@ class TrackerState:
         self.markers = {}
         self.last_time = None
         self.joints = {}  # child compound -> recent joint points in parent
+        self.frames_since_full = 0  # frames since a whole-image search
+        self.detections = []  # the last image's `MarkerDetection`s
         self.stats = dict(
             frames=0,
             frames_dropped=0,
@@ -100,4 +102,6 @@ class TrackerState:
         new.last_time = self.last_time
         new.stats = dict(self.stats)
         new.joints = {n: list(v) for n, v in self.joints.items()}
+        new.frames_since_full = self.frames_since_full
+        new.detections = list(self.detections)
         return new

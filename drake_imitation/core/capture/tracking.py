@@ -14,12 +14,18 @@ import numpy as np
 from drake_imitation.core.capture.compounds import (
     MarkerObservation,
     assign_observations,
+    compound_corner_points,
     fit_compound_pose,
     fuse_compound,
     invert,
     rotation_angle,
 )
-from drake_imitation.core.capture.markers import MarkerDetector
+from drake_imitation.core.capture.markers import MarkerDetector, to_grey_uint8
+from drake_imitation.core.capture.regions import (
+    Prediction,
+    RegionPolicy,
+    plan_regions,
+)
 from drake_imitation.core.capture.track_state import (
     MarkerEstimate,
     TrackedCompound,
@@ -113,6 +119,18 @@ class CompoundTracker:
             uses it as a prior when it chooses between a single marker's
             two poses (`_fit`): the mirrored pose of a hand marker puts the
             wrist 10 cm off the forearm's end.
+        regions: A `regions.RegionPolicy` to detect only where the Kalman
+            filters predict the compounds (`regions.plan_regions`: the
+            whole image when a track is lost or never seen, and
+            periodically), or None to search every whole image.
+        detector_parameters: mapping of `cv2.aruco.DetectorParameters`
+            field -> value over the house's defaults
+            (`markers.detector_parameters`; `markers.WEBCAM_PARAMETERS`
+            for real cameras' images), or None.
+        second_pass_scale: None, or a magnification (e.g. 2) at which a
+            second detection pass searches the predicted region of each
+            compound in view none of whose markers the first pass found
+            (small, blurred markers), for that compound's ids only.
     """
 
     def __init__(
@@ -129,8 +147,37 @@ class CompoundTracker:
         position_floor_m=0.002,
         static_compounds=(),
         joints=None,
+        regions=None,
+        detector_parameters=None,
+        second_pass_scale=None,
     ):
+        self._arguments = (marker_set, camera_matrix, X_WC, rate)
+        self._settings = dict(
+            dist_coeffs=dist_coeffs,
+            acceleration_psd=acceleration_psd,
+            min_visibility=min_visibility,
+            sigma_px=sigma_px,
+            position_floor_m=position_floor_m,
+            static_compounds=tuple(static_compounds),
+            joints=joints,
+            regions=regions,
+            detector_parameters=detector_parameters,
+            second_pass_scale=second_pass_scale,
+        )
         self._set = marker_set
+        self._policy = regions
+        self._second_scale = (
+            None if second_pass_scale is None else float(second_pass_scale)
+        )
+        if self._second_scale is not None and not self._second_scale > 0:
+            raise ImitationError(
+                f"MarkerTracker: second_pass_scale must be positive, got "
+                f"{second_pass_scale}"
+            )
+        self._points = {
+            n: compound_corner_points(c, c.ids)
+            for n, c in marker_set.compounds.items()
+        }
         self._joints = dict(joints or {})
         for child, parent in self._joints.items():
             if (
@@ -149,8 +196,11 @@ class CompoundTracker:
         self._owners = marker_set.owners
         self._lengths = marker_set.lengths
         self._detector = MarkerDetector(
-            marker_set.dictionary, sigma_px=sigma_px
+            marker_set.dictionary,
+            sigma_px=sigma_px,
+            parameters=detector_parameters,
         )
+        self._X_CW = invert(self._X_WC)
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
         self._names = list(marker_set.compounds)
@@ -162,6 +212,46 @@ class CompoundTracker:
                 f"MarkerTracker: static compounds {sorted(unknown)} are not "
                 f"in the marker set ({self._names})"
             )
+
+    @property
+    def marker_set(self):
+        """The `MarkerSet` it tracks."""
+        return self._set
+
+    @property
+    def camera_matrix(self):
+        """(3, 3) K of its images."""
+        return self._K.copy()
+
+    @property
+    def X_WC(self):
+        """(4, 4) the camera's pose in the world."""
+        return self._X_WC.copy()
+
+    @property
+    def detector(self):
+        """Its `MarkerDetector`."""
+        return self._detector
+
+    def with_settings(self, **changes):
+        """A new `CompoundTracker` with the same rig, camera and settings
+        but for `changes`: its arguments by name (e.g. `regions=`, or
+        `camera_matrix=` for resized images)."""
+        arguments = dict(
+            zip(
+                ("marker_set", "camera_matrix", "X_WC", "rate"),
+                self._arguments,
+                strict=True,
+            )
+        )
+        unknown = set(changes) - set(self._settings) - set(arguments)
+        if unknown:
+            raise ImitationError(
+                f"CompoundTracker: no setting {sorted(unknown)} (settings: "
+                f"{sorted([*arguments, *self._settings])})"
+            )
+        merged = {**arguments, **self._settings, **changes}
+        return CompoundTracker(**merged)
 
     @property
     def names(self):
@@ -228,9 +318,7 @@ class CompoundTracker:
         if pixels.size == 0:
             state.stats["frames_dropped"] += 1
         else:
-            detections, unknown = self._detector.detect(
-                pixels, self._K, self._D, self._lengths, return_unknown=True
-            )
+            detections, unknown = self._detect(state, pixels)
             state.stats["unknown_markers"] += len(unknown)
             for d in detections:
                 observations.append(
@@ -241,6 +329,7 @@ class CompoundTracker:
                         covariance=self._to_world(d.covariance),
                     )
                 )
+        state.detections = detections
         by_id = {d.id: d for d in detections}
         single = {o.id: o for o in observations}
         state.markers = {}
@@ -261,6 +350,96 @@ class CompoundTracker:
         state.markers = dict(sorted(state.markers.items()))
         state.stats["processing_s"] += time.perf_counter() - start
         return state
+
+    def regions(self, state, image_size):
+        """`regions.plan_regions` for the next image of `image_size`
+        (width, height) from `state`'s predictions: (regions or None for
+        the whole image, mapping compound -> its own `Region` or None).
+        With no `RegionPolicy`, the whole image and the regions of a
+        default one (where the second pass looks)."""
+        policy = self._policy or RegionPolicy(full_frame_every=1)
+        predictions = {}
+        for n, f in state.filters.items():
+            last = state.compounds.get(n)
+            if not f.initialized or last is None:
+                predictions[n] = None
+                continue
+            now = state.last_time if state.last_time is not None else 0.0
+            predictions[n] = Prediction(
+                f.position,
+                f.position_covariance,
+                self._points[n],
+                rotation=last["X_WS"][:3, :3],
+                # A static compound does not turn.
+                frames_unseen=0.0
+                if n in self._static
+                else max(1.0, (now - last.get("time", now)) * self._rate),
+            )
+        return plan_regions(
+            policy,
+            predictions,
+            self._X_CW,
+            self._K,
+            image_size,
+            state.frames_since_full,
+        )
+
+    def _detect(self, state, pixels):
+        """Detections (and unknown ids) of one image: the whole image or
+        the predicted regions, then the second pass where a compound in
+        view was not found."""
+        grey = to_grey_uint8(pixels)
+        size = (grey.shape[1], grey.shape[0])
+        if self._policy is None and self._second_scale is None:
+            return self._detector.detect(
+                grey, self._K, self._D, self._lengths, return_unknown=True
+            )
+        regions, per_body = self.regions(state, size)
+        detections, unknown = self._detector.detect(
+            grey,
+            self._K,
+            self._D,
+            self._lengths,
+            return_unknown=True,
+            regions=regions,
+        )
+        if self._policy is not None:
+            stats = state.stats
+            if regions is None:
+                state.frames_since_full = 0
+                stats["full_frames"] = stats.get("full_frames", 0) + 1
+            else:
+                state.frames_since_full += 1
+                stats["region_pixels"] = stats.get("region_pixels", 0) + sum(
+                    r.area for r in regions
+                )
+        if self._second_scale is None:
+            return detections, unknown
+        found = {d.id for d in detections}
+        for n, f in state.filters.items():
+            ids = self._set.compounds[n].ids
+            region = per_body.get(n)
+            if not f.initialized or found.intersection(ids):
+                continue
+            if region is None or region.area == 0:
+                continue
+            more = self._detector.detect(
+                grey,
+                self._K,
+                self._D,
+                self._lengths,
+                regions=[region],
+                scale=self._second_scale,
+                ids=ids,
+            )
+            if more:
+                state.stats["second_pass_markers"] = state.stats.get(
+                    "second_pass_markers", 0
+                ) + len(more)
+                detections.extend(more)
+                found.update(d.id for d in more)
+        detections.sort(key=lambda d: d.id)
+        return detections, unknown
 
     def _track_compound(self, state, n, t, observations, by_id, single):
         """One compound in one frame: fuse, fit, chain, filter."""
