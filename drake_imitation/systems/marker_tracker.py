@@ -51,7 +51,11 @@ class MarkerTracker(LeafSystem):
         image_size: (width, height) of the images, for the input's model.
         **settings: The `CompoundTracker`'s keywords (dist_coeffs,
             acceleration_psd, min_visibility, sigma_px, position_floor_m,
-            static_compounds, joints).
+            static_compounds, joints, regions, detector_parameters,
+            second_pass_scale). With `regions` (a
+            `core.capture.regions.RegionPolicy`) tracking_stats also
+            counts full_frames (whole-image searches) and region_pixels;
+            with `second_pass_scale`, second_pass_markers.
 
     Attributes:
         tracking: The `CompoundTracker`.

@@ -122,22 +122,17 @@ class PositionKalmanFilter:
         if not self.initialized or dt == 0:
             self.time_since_update += dt
             return
-        F = np.eye(6)
-        F[:3, 3:] = dt * np.eye(3)
-        I3 = np.eye(3)
-        Q = self.q * np.block(
-            [
-                [dt**3 / 3 * I3, dt**2 / 2 * I3],
-                [dt**2 / 2 * I3, dt * I3],
-            ]
-        )
+        F, Q = transition(dt)
         self.x = F @ self.x
-        P = F @ self.P @ F.T + Q
+        P = F @ self.P @ F.T + self.q * Q
         # Cap the position variance, scaling the correlations alike.
         d = np.sqrt(np.maximum(np.diag(P)[:3], 1e-300))
         s = np.minimum(1.0, np.sqrt(self.max_position_variance) / d)
-        S = np.diag(np.concatenate([s, np.ones(3)]))
-        self.P = S @ (0.5 * (P + P.T)) @ S
+        P = 0.5 * (P + P.T)
+        if (s < 1.0).any():
+            S = np.diag(np.concatenate([s, np.ones(3)]))
+            P = S @ P @ S
+        self.P = P
         self.time_since_update += dt
 
     def update(self, z, R):
@@ -182,7 +177,22 @@ class PositionKalmanFilter:
 
 def transition(dt):
     """(6, 6) F and Q of the constant-velocity model over dt seconds (Q for
-    a unit q)."""
+    a unit q); the last few are kept (a camera's dt repeats)."""
+    key = float(dt)
+    cached = _TRANSITIONS.get(key)
+    if cached is None:
+        if len(_TRANSITIONS) > 64:
+            _TRANSITIONS.clear()
+        cached = _TRANSITIONS[key] = _transition(key)
+        for a in cached:
+            a.flags.writeable = False
+    return cached
+
+
+_TRANSITIONS = {}
+
+
+def _transition(dt):
     F = np.eye(6)
     F[:3, 3:] = dt * np.eye(3)
     I3 = np.eye(3)

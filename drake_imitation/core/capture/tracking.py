@@ -129,8 +129,9 @@ class CompoundTracker:
             for real cameras' images), or None.
         second_pass_scale: None, or a magnification (e.g. 2) at which a
             second detection pass searches the predicted region of each
-            compound in view none of whose markers the first pass found
-            (small, blurred markers), for that compound's ids only.
+            compound in view whose markers the first pass missed (small,
+            blurred markers): all of its markers if none was found, else
+            those its last measurement used; for those ids only.
     """
 
     def __init__(
@@ -417,11 +418,11 @@ class CompoundTracker:
             return detections, unknown
         found = {d.id for d in detections}
         for n, f in state.filters.items():
-            ids = self._set.compounds[n].ids
             region = per_body.get(n)
-            if not f.initialized or found.intersection(ids):
+            if not f.initialized or region is None or region.area == 0:
                 continue
-            if region is None or region.area == 0:
+            missing = self._missing(state, n, found)
+            if not missing:
                 continue
             more = self._detector.detect(
                 grey,
@@ -430,7 +431,7 @@ class CompoundTracker:
                 self._lengths,
                 regions=[region],
                 scale=self._second_scale,
-                ids=ids,
+                ids=missing,
             )
             if more:
                 state.stats["second_pass_markers"] = state.stats.get(
@@ -441,6 +442,16 @@ class CompoundTracker:
         detections.sort(key=lambda d: d.id)
         return detections, unknown
 
+    def _missing(self, state, name, found):
+        """The compound's markers predicted in view but not in `found`:
+        those its last measurement used (seen then, so facing the camera
+        now unless it turned), or all of them if none was found now."""
+        ids = set(self._set.compounds[name].ids)
+        if not found & ids:
+            return sorted(ids)
+        last = state.compounds.get(name) or {}
+        return sorted(set(last.get("marker_ids", ())) - found)
+
     def _track_compound(self, state, n, t, observations, by_id, single):
         """One compound in one frame: fuse, fit, chain, filter."""
         compound = self._set.compounds[n]
@@ -449,9 +460,16 @@ class CompoundTracker:
         )
         last = state.compounds.get(n)
         fit = None
+        # Once per compound and frame (the fit needs it in the camera frame).
+        joint = self._joint_prior_world(state, n, t)
         if estimate is not None:
             fit = self._fit(
-                state, n, estimate, [by_id[i] for i in estimate.marker_ids], t
+                state,
+                n,
+                estimate,
+                [by_id[i] for i in estimate.marker_ids],
+                t,
+                joint=self._in_camera(joint),
             )
             if fit is not None and fit.rms_px > REJECT_PX:
                 # Corners no pose explains (a marker half hidden): no
@@ -460,7 +478,6 @@ class CompoundTracker:
                     state.stats.get("rejected_" + n, 0) + 1
                 )
                 estimate = None
-        joint = self._joint_prior_world(state, n, t)
         if estimate is None:
             state.stats["lost_" + n] = state.stats.get("lost_" + n, 0) + 1
             if last is None:
@@ -564,9 +581,9 @@ class CompoundTracker:
         )
         return r + X_WP[:3, 3], 0.5 * (P + P.T)
 
-    def _joint_prior(self, state, name, t):
-        """`_joint_prior_world` in the camera frame, or None."""
-        joint = self._joint_prior_world(state, name, t)
+    def _in_camera(self, joint):
+        """A `_joint_prior_world` result in the camera frame (None stays
+        None)."""
         if joint is None:
             return None
         R_CW = self._X_WC[:3, :3].T
@@ -578,7 +595,7 @@ class CompoundTracker:
         A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3]
         return A @ covariance @ A.T
 
-    def _fit(self, state, name, estimate, detections, t):
+    def _fit(self, state, name, estimate, detections, t, *, joint=None):
         """The compound's pose fitted to all its seen markers' corners
         (`fit_compound_pose`), or None if no start converged.
 
@@ -642,7 +659,6 @@ class CompoundTracker:
             fits = [f for f in fits if f.marker_ids == fits[0].marker_ids]
         last = state.compounds.get(name)
         track = state.filters[name]
-        joint = self._joint_prior(state, name, t)
         if (
             len(fits) > 1
             and joint is not None
