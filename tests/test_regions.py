@@ -98,8 +98,9 @@ def test_every_corner_the_prediction_allows_is_inside():
         p_true = p + 3 * sigma * rng.uniform() * d / np.linalg.norm(d)
         R_true = rotation_about(rng.normal(size=3), turn) @ R
         corners = p_true + points @ R_true.T
-        # The big image keeps the box unclipped (offset the principal
-        # point's place: only containment matters).
+        # The 10000 px image keeps the box unclipped on the right and
+        # below; on the left and above clipping at 0 keeps every corner
+        # that is in the image.
         assert region.contains(project(corners)).all()
 
 
