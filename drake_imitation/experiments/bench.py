@@ -67,7 +67,7 @@ JSON object with these stable names:
 - `capture_over_duration`: wall-clock time of that marker-captured
   demonstration (simulate the person, render 640x480 at 30 Hz, track,
   smooth, fit the arm model; and copy each frame and its true marker
-  poses for the tracker figures, about 1 % of it) over its duration.
+  poses for the tracker figures) over its duration.
 - `arm_update_us_<arm>`: the controller update on each shipped arm
   (human_arm, schunk_arm, ur5, xarm7, so101) with 2 relations and no
   joint relation.
