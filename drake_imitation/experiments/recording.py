@@ -220,12 +220,12 @@ def record_demonstrations(scenario, *, captures=None, replay=None, frames=None):
             free_roll=motion.free_roll,
         )
         if not markers and config.person == "kinematic":
-            demo, frames = perform_kinematically(
+            demo, poses = perform_kinematically(
                 scenario, kinematics, motion, joints, placements
             )
             if replay is not None:
                 _replay_kinematic(
-                    replay, scenario, placements, board, demo, frames
+                    replay, scenario, placements, board, demo, poses
                 )
             out.append((demo, placements))
             continue
@@ -308,7 +308,7 @@ def perform_kinematically(scenario, kinematics, motion, joints, placements):
         placements: mapping object name -> (3,) starting position.
 
     Returns:
-        (`Demonstration`, frames): frames are (time (K,), joints (K, m),
+        (`Demonstration`, poses): poses are (time (K,), joints (K, m),
         object positions (K, n, 3), object rotations (K, n, 3, 3)) at
         every grasp step, in `scenario.objects` order.
     """
@@ -347,10 +347,11 @@ def perform_kinematically(scenario, kinematics, motion, joints, placements):
     return demo, (fine, q, positions, rotations)
 
 
-def _replay_kinematic(replay, scenario, placements, board, demo, frames):
+def _replay_kinematic(replay, scenario, placements, board, demo, poses):
     """Records a kinematic demonstration into `replay`: its world (the
-    demonstrator's station, not simulated) posed at each replay frame."""
-    fine, q, positions, rotations = frames
+    demonstrator's station, not simulated) posed at each replay frame
+    (`poses` as `perform_kinematically` returns them)."""
+    fine, q, positions, rotations = poses
     station = build_station(
         scenario,
         scenario.demonstrator,
