@@ -23,6 +23,13 @@ class ScenarioError(ImitationError):
     or frame that does not exist."""
 
 
+class CaptureError(ImitationError):
+    """Capture from a video cannot proceed: a video that cannot be opened,
+    a rig file with a bad field, a camera file of another image size, a
+    marker never or only once seen; the message names the file, the frame
+    and the marker."""
+
+
 class SimulationError(ImitationError):
     """The simulation itself failed (for instance the contact solver did not
     converge); the message says when and why. Usually a scenario asks for
