@@ -33,7 +33,6 @@ import numpy as np
 from drake_imitation.core.capture.arm_model import ArmModel
 from drake_imitation.core.capture.compounds import invert, slerp
 from drake_imitation.core.capture.held_objects import (
-    HELD_REACH,
     held_with_the_hand,
 )
 from drake_imitation.core.capture.kalman import rts_smooth
@@ -118,15 +117,11 @@ class CaptureResult:
 
 
 def check_camera_fits(camera, video):
-    """Raises CaptureError unless the camera file's image size is the
-    video's (naming both files)."""
-    if (camera.width, camera.height) != (video.width, video.height):
-        raise CaptureError(
-            f"{getattr(camera, 'source', None) or 'the camera file'}: "
-            f"calibrated for {camera.width}x{camera.height} images, but "
-            f"{video.path} has {video.width}x{video.height} (frame 0); "
-            "calibrate at the video's size"
-        )
+    """Raises unless the camera file's image size is the video's (naming
+    both files)."""
+    camera.check_image_size(
+        video.width, video.height, f"the frames of {video.path}"
+    )
 
 
 def world_camera_pose(video, rig, K, D, *, max_frames=30, progress=None):
@@ -265,7 +260,9 @@ def track_frames(video, tracker, start=0, stop=None, *, progress=None):
         times=np.array(times),
         z={n: np.array(v).reshape(-1, 3) for n, v in z.items()},
         R={n: np.array(v).reshape(-1, 3, 3) for n, v in R.items()},
-        rotation={n: np.array(v).reshape(-1, 3, 3) for n, v in rotation.items()},
+        rotation={
+            n: np.array(v).reshape(-1, 3, 3) for n, v in rotation.items()
+        },
         sightings=sightings,
         stats=dict(state.stats),
         processing_s=busy,
@@ -304,7 +301,9 @@ def rotation_at(times, rotations, t):
     if j >= len(k):
         return rotations[k[-1]]
     a, b = k[j - 1], k[j]
-    return slerp(rotations[a], rotations[b], (t - times[a]) / (times[b] - times[a]))
+    return slerp(
+        rotations[a], rotations[b], (t - times[a]) / (times[b] - times[a])
+    )
 
 
 def find_pauses(times, hand, *, speed=0.03, duration=0.8):
@@ -347,7 +346,7 @@ def segments_between(pauses, t0, t1, *, margin=0.3):
             continue
         out.append((a, b))
     widened = []
-    for k, (a, b) in enumerate(out):
+    for a, b in out:
         before = next((p for p in pauses if abs(p[1] - a) < 1e-9), None)
         after = next((p for p in pauses if abs(p[0] - b) < 1e-9), None)
         if before is not None:
@@ -410,28 +409,44 @@ def gripper_from_annotations(events, times):
 
 #: `derived_gripper`: an object has moved when this far from where it
 #: rested (m); it is moving above this speed (m/s); the hand must be this
-#: near it when it starts to move (m).
+#: near it when it starts to move (m); the hand carries it to its new place
+#: while the cup it would hold is within this of there (m).
 MOVED_M = 0.03
 MOVING_SPEED = 0.04
 NEAR_HAND_M = 0.10
+PLACED_M = 0.02
 
 
-def derived_gripper(times, hand, objects, movable):
+def derived_gripper(times, hand, rotations, objects, movable):
     """(n,) gripper from the objects' own motion (module docstring).
 
     For each movable object: where it rests at the start and at the end
-    (medians of the first and last 0.3 s); if it ends more than `MOVED_M`
-    from where it began, the grasp is the last time before it left its
-    start that it was slower than `MOVING_SPEED` (with the hand within
-    `NEAR_HAND_M`), the release the first time after it reached its end
-    that it was slower again.
+    (medians of the first and last 0.3 s). If it ends more than `MOVED_M`
+    from where it began, it was grasped at the last sample before it left
+    its start that it was slower than `MOVING_SPEED` (the hand within
+    `NEAR_HAND_M` of it). From there it is where the hand would hold it
+    (its offset at the grasp, in the hand's frame: `held_objects`); it was
+    released at the last sample at which that held position is within
+    `PLACED_M` of where it ends and the hand was slower than
+    `MOVING_SPEED` (the hand rests while it lets go, then leaves). The
+    object's own estimate decides the grasp (it is seen until the hand
+    closes on it); the hand decides the release (the object's markers,
+    hidden by the hand, lag behind).
 
     Args:
-        times: (n,) s. hand: (n, 3) end effector (m). objects: name ->
-            (n, 3) smoothed positions. movable: names that can be carried.
+        times: (n,) s. hand: (n, 3) end effector (m). rotations: (n, 3, 3)
+            its rotation. objects: name -> (n, 3) smoothed positions.
+            movable: names that can be carried.
     """
     times = np.asarray(times, dtype=float)
+    hand = np.asarray(hand, dtype=float)
     g = np.zeros(len(times))
+    if len(times) < 3:
+        return g
+    hand_speed = np.zeros(len(times))
+    hand_speed[1:-1] = np.linalg.norm(hand[2:] - hand[:-2], axis=1) / (
+        times[2:] - times[:-2]
+    )
     for name in movable:
         p = objects[name]
         if not np.isfinite(p).all():
@@ -446,15 +461,20 @@ def derived_gripper(times, hand, objects, movable):
             times[2:] - times[:-2]
         )
         left = np.flatnonzero(np.linalg.norm(p - start, axis=1) > MOVED_M)
-        there = np.flatnonzero(np.linalg.norm(p - end, axis=1) > MOVED_M)
-        k0, k1 = int(left[0]), int(there[-1])
+        k0 = int(left[0])
         while k0 > 0 and speed[k0] > MOVING_SPEED:
             k0 -= 1
-        while k1 < len(times) - 1 and speed[k1] > MOVING_SPEED:
-            k1 += 1
         if np.linalg.norm(hand[k0] - p[k0]) > NEAR_HAND_M:
             continue  # moved, but not by this hand
-        g[k0:k1] = 1.0
+        offset = rotations[k0].T @ (p[k0] - hand[k0])
+        held = hand + np.einsum("nij,j->ni", rotations, offset)
+        placed = np.flatnonzero(np.linalg.norm(held - end, axis=1) <= PLACED_M)
+        placed = placed[placed > k0]
+        still = placed[hand_speed[placed] < MOVING_SPEED]
+        if still.size:
+            placed = still  # the hand rests while it lets go
+        k1 = int(placed[-1]) if placed.size else len(times) - 1
+        g[k0 : k1 + 1] = 1.0
     return g
 
 
@@ -510,6 +530,7 @@ def demonstration_from_log(log, rig, settings, *, events=None):
         grip = derived_gripper(
             sample_t,
             ee,
+            np.array(rot),
             objects,
             [n for n in rig.object_names if n not in static],
         )
@@ -632,7 +653,7 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
                     f"{video.path}: no demonstration found between the "
                     f"pauses {pauses}; give --segments"
                 )
-    demos, logs, report = [], [], []
+    logs = []
     for k, (a, b) in enumerate(spans):
         inside = np.flatnonzero((times >= a - 1e-9) & (times <= b + 1e-9))
         if len(inside) < 2:
@@ -642,20 +663,23 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
                 f"{times[0]:g}-{times[-1]:g} s)"
             )
         if whole is not None and len(spans) == 1 and not settings.pauses:
-            log = whole
-        else:
-            log = track_frames(
+            logs.append(whole)
+            continue
+        logs.append(
+            track_frames(
                 video,
                 tracker,
                 int(inside[0]),
                 int(inside[-1]) + 1,
                 progress=progress,
             )
-        if whole is None and k == 0:
-            _check_sightings(log, rig, video)
+        )
+    if whole is None:
+        _check_sightings(_merged(logs), rig, video)
+    demos, report = [], []
+    for k, log in enumerate(logs):
         demo = demonstration_from_log(log, rig, settings, events=events)
         demos.append(demo)
-        logs.append(log)
         frames = len(log.times)
         report.append(
             {
@@ -680,9 +704,9 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
         segments=[(r["video_start_s"], r["video_end_s"]) for r in report],
         report={
             "video": str(video.path),
-            "timestamps": None if video.timestamps is None else str(
-                video.timestamps
-            ),
+            "timestamps": None
+            if video.timestamps is None
+            else str(video.timestamps),
             "rig": rig.source,
             "frames": int(video.num_frames),
             "frames_lost": int(np.sum(~video.arrived)),
@@ -696,6 +720,20 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
             "frames_processed": int(processed),
             "frames_per_s": float(processed / wall) if wall > 0 else None,
         },
+    )
+
+
+def _merged(logs):
+    """A `FrameLog` whose sightings are those of all `logs` together."""
+    sightings = {}
+    for log in logs:
+        for i, (n, first) in log.sightings.items():
+            m, f = sightings.get(i, (0, first))
+            sightings[i] = (m + n, min(f, first))
+    return dataclasses.replace(
+        logs[-1],
+        index=np.concatenate([g.index for g in logs]),
+        sightings=sightings,
     )
 
 
@@ -727,7 +765,10 @@ def capture_accuracy(demo, truth, offset=0.0):
     def at(values):
         values = np.asarray(values, dtype=float).reshape(len(truth.time), -1)
         return np.column_stack(
-            [np.interp(t, truth.time, values[:, j]) for j in range(values.shape[1])]
+            [
+                np.interp(t, truth.time, values[:, j])
+                for j in range(values.shape[1])
+            ]
         )
 
     out = {
