@@ -7,6 +7,8 @@
     drake-imitation check-arm SCENARIO.yaml
     drake-imitation import-arm MODEL --out DIR [--srdf SRDF] [--no-derive]
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
+    drake-imitation capture VIDEO --camera CAMERA.yaml --rig RIG.yaml -o DIR
+                            [--segments A:B,...] [--grasps CSV] [--rate HZ]
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
@@ -17,6 +19,7 @@ and exit with status 2; nothing half-written is left behind.
 
 import argparse
 import json
+import math
 import signal
 import sys
 import traceback
@@ -89,6 +92,108 @@ def _reproduce(args):
     if meshcat is not None:
         _serve(meshcat)
     return 0 if metrics["success"] else 1
+
+
+def _capture(args):
+    from drake_imitation.core.capture.video_capture import (
+        CaptureSettings,
+        capture_to_folder,
+    )
+
+    gripper = "annotations" if args.grasps else args.gripper
+    settings = CaptureSettings(
+        rate=args.rate,
+        segments=args.segments,
+        pauses=not args.whole,
+        pause_s=args.pause,
+        gripper=gripper,
+        grasps=args.grasps,
+    )
+    bar = _FrameProgress()
+    try:
+        result = capture_to_folder(
+            args.video,
+            args.camera,
+            args.rig,
+            args.output,
+            settings,
+            timestamps=args.timestamps,
+            fps=args.fps,
+            overwrite=args.overwrite,
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    report = result.report
+    for r in report["demonstrations"]:
+        lost = ", ".join(
+            f"{n} {f:.0%}" for n, f in r["compound_lost_fraction"].items()
+        )
+        print(
+            f"{r['file']}: video {r['video_start_s']:.2f}-"
+            f"{r['video_end_s']:.2f} s, {r['frames']} frames "
+            f"({r['frames_lost']} lost), gripper closed "
+            f"{r['grasped_s']:.1f} s; not seen: {lost}"
+        )
+    pose = report["camera_pose"]
+    print(
+        f"camera pose from world markers {pose['marker_ids']} "
+        f"({pose['rms_px']:.2f} px); {report['frames_per_s']:.1f} frames/s"
+    )
+    print(f"outputs: {args.output}")
+    return 0
+
+
+class _FrameProgress:
+    """callable(stage, done, total): a tqdm bar on stderr (a line every
+    10 % without tqdm or a terminal)."""
+
+    def __init__(self):
+        self.stage, self.bar, self.shown = None, None, -1
+
+    def __call__(self, stage, done, total):
+        if stage != self.stage:
+            self.close()
+            self.stage, self.shown = stage, -1
+            if sys.stderr.isatty():
+                try:
+                    from tqdm import tqdm
+
+                    self.bar = tqdm(
+                        total=total, desc=stage, unit="frame", file=sys.stderr
+                    )
+                except ImportError:
+                    self.bar = None
+        if self.bar is not None:
+            self.bar.update(done - self.bar.n)
+            return
+        tenth = (10 * done) // max(total, 1)
+        if tenth > self.shown:
+            self.shown = tenth
+            print(f"{stage}: {done}/{total} frames", file=sys.stderr)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _segments(text):
+    """An argparse type: START:END,START:END,... seconds."""
+    out = []
+    for part in text.split(","):
+        try:
+            a, b = (float(x) for x in part.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected START:END seconds, got {part!r}"
+            ) from None
+        if not (math.isfinite(a) and math.isfinite(b) and b > a):
+            raise argparse.ArgumentTypeError(
+                f"segment {part!r}: END must be after START"
+            )
+        out.append((a, b))
+    return out
 
 
 def _check_arm(args):
@@ -623,6 +728,78 @@ def make_parser():
         help="replace an existing model file",
     )
     p.set_defaults(run=_learn)
+
+    p = add_command(
+        "capture",
+        help="demonstrations from a video of a person wearing the markers",
+        description="Track the marker rig in a video (or a folder of "
+        "images) and write one demonstration per segment, plus "
+        "capture.json. The camera must stand still; its pose comes from "
+        "the rig's world markers on the table.",
+    )
+    p.add_argument(
+        "video", help="video file (mp4, avi, ...) or a folder of images"
+    )
+    p.add_argument(
+        "--camera", required=True, help="camera file (OpenCV or ROS YAML)"
+    )
+    p.add_argument("--rig", required=True, help="marker rig YAML")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument(
+        "--segments",
+        type=_segments,
+        metavar="START:END,...",
+        help="the demonstrations' spans in the video, seconds (default: "
+        "cut where the hand rests)",
+    )
+    p.add_argument(
+        "--whole",
+        action="store_true",
+        help="the whole video is one demonstration (no cut at pauses)",
+    )
+    p.add_argument(
+        "--pause",
+        type=float,
+        default=0.8,
+        help="a rest of the hand this long (s) separates demonstrations "
+        "(default 0.8)",
+    )
+    p.add_argument(
+        "--rate",
+        type=_rate,
+        default=5.0,
+        help="samples per second of the demonstrations (default 5)",
+    )
+    p.add_argument(
+        "--gripper",
+        choices=("derived", "none"),
+        default="derived",
+        help="derived (default): grasp and release from the objects' "
+        "motion; none: always open",
+    )
+    p.add_argument(
+        "--grasps",
+        metavar="CSV",
+        help="annotation file of grasp and release times (header "
+        "time_s,event) instead of --gripper",
+    )
+    p.add_argument(
+        "--timestamps",
+        metavar="CSV",
+        help="frame times (header frame,time_s); default: "
+        "VIDEO.timestamps.csv if it exists, else the video's frame rate",
+    )
+    p.add_argument(
+        "--fps",
+        type=_rate,
+        help="frame rate of an image folder without timestamps",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an output folder an earlier run wrote",
+    )
+    p.set_defaults(run=_capture)
 
     p = add_command("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")

@@ -54,6 +54,10 @@ JSON object with these stable names:
 - `tracker_fps`: `MarkerTracker` frames per second (detection, compound
   fits, Kalman filters) on one Drake-rendered 640x480 frame showing
   `tracker_markers` markers (16: four compounds of 4). Target >= 60.
+- `video_capture_frames_per_s`: `drake-imitation capture`'s video path:
+  frames per second decoded from scenarios/capture/demo.mp4 (OpenCV) and
+  tracked (the person's 12 arm markers, the cup's 5, the pad's), the
+  first 30 x repeats frames. No target.
 - `capture_over_duration`: wall-clock time of one marker-captured
   pick-and-place demonstration (simulate the person, render 640x480 at
   30 Hz, track, smooth, fit the arm model) over its duration.
@@ -728,6 +732,43 @@ def bench_capture(repeats):
     }
 
 
+def bench_video_capture(repeats):
+    """Decoding and tracking the shipped example video (the first
+    30 x repeats frames)."""
+    from drake_imitation.core.capture.camera_file import load_camera
+    from drake_imitation.core.capture.rig_file import load_rig
+    from drake_imitation.core.capture.tracking import CompoundTracker
+    from drake_imitation.core.capture.video_capture import (
+        ARM_CHAIN,
+        track_frames,
+        world_camera_pose,
+    )
+    from drake_imitation.core.capture.video_frames import VideoFrames
+    from drake_imitation.station.models import MODELS_DIR
+
+    folder = MODELS_DIR.parent / "scenarios" / "capture"
+    video = VideoFrames(folder / "demo.mp4")
+    camera = load_camera(folder / "camera.yaml")
+    rig = load_rig(folder / "rig.yaml")
+    K, D = camera.matrix, camera.distortion
+    X_WC, _ = world_camera_pose(video, rig, K, D, max_frames=5)
+    tracker = CompoundTracker(
+        rig.marker_set,
+        K,
+        X_WC,
+        video.rate,
+        dist_coeffs=D,
+        static_compounds=rig.static_objects,
+        joints=ARM_CHAIN,
+    )
+    frames = min(30 * repeats, video.num_frames)
+    start = time.perf_counter()
+    track_frames(video, tracker, 0, frames)
+    return {
+        "video_capture_frames_per_s": frames / (time.perf_counter() - start)
+    }
+
+
 def _timed(function):
     start = time.perf_counter()
     function()
@@ -749,6 +790,7 @@ def run_benchmarks(repeats=5, log=print):
         ("global planning", bench_global_planning),
         ("marker tracker", bench_tracker),
         ("marker capture", bench_capture),
+        ("video capture", bench_video_capture),
         ("command line", bench_cli_help),
         ("arms", bench_arms),
     ):

@@ -418,13 +418,17 @@ def simulate(
     inputs = [*scenario_inputs(scenario), *inputs]
     kernels.warmup()  # compile (or load) before anything is timed
     with output_folder(out_dir, overwrite, inputs) as work:
-        captures = [] if scenario.demonstration.capture == "markers" else (None)
-        demos = [
-            d for d, _ in record_demonstrations(scenario, captures=captures)
-        ]
+        mode = scenario.demonstration.capture
+        captures = [] if mode == "markers" else (None)
+        capture_metrics = None
+        if mode == "video":
+            demos, capture_metrics = video_demonstrations(scenario, work)
+        else:
+            demos = [
+                d for d, _ in record_demonstrations(scenario, captures=captures)
+            ]
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
-        capture_metrics = None
         if captures is not None:
             capture_metrics = marker_capture_metrics(captures, demos, work)
         start = time.perf_counter()
@@ -446,6 +450,62 @@ def simulate(
             metrics.update(capture_metrics)
         metrics = _write_metrics(work, metrics)
     return metrics
+
+
+def video_demonstrations(scenario, work=None):
+    """The demonstrations of `demonstration.capture: video`: the scenario's
+    video captured (`video_capture.capture_video`), at most
+    `num_demonstrations` segments, at `sample_rate`.
+
+    Returns:
+        (demonstrations, metrics): the capture's report as metrics
+        (`capture_frames`, `capture_frames_per_s`, segment times) and,
+        with `video.ground_truth`, the accuracy against it (means over
+        the demonstrations of `end_effector_rmse_m`,
+        `joint_angle_rmse_rad`, `object_position_rmse_m`,
+        `gripper_agreement`). `capture.json` is written into `work`.
+    """
+    from drake_imitation.core.capture.camera_file import load_camera
+    from drake_imitation.core.capture.rig_file import load_rig
+    from drake_imitation.core.capture.video_capture import (
+        CaptureSettings,
+        capture_video,
+        truth_accuracy,
+    )
+    from drake_imitation.core.capture.video_frames import VideoFrames
+
+    config, video = scenario.demonstration, scenario.video
+    settings = CaptureSettings(
+        rate=config.sample_rate,
+        segments=[tuple(s) for s in video.segments] or None,
+        gripper=video.gripper,
+        grasps=video.grasps or None,
+    )
+    result = capture_video(
+        VideoFrames(video.file),
+        load_camera(video.camera),
+        load_rig(video.rig),
+        settings,
+    )
+    demos = result.demonstrations[: config.num_demonstrations]
+    segments = result.segments[: len(demos)]
+    report = result.report
+    if work is not None:
+        write_text_atomic(
+            work / "capture.json",
+            strict_json.dumps(
+                strict_json.with_non_finite_noted(report), indent=2
+            )
+            + "\n",
+        )
+    metrics = {
+        "capture_frames": report["frames_processed"],
+        "capture_frames_per_s": report["frames_per_s"],
+        "capture_segments_s": [list(s) for s in segments],
+    }
+    if video.ground_truth:
+        metrics.update(truth_accuracy(demos, segments, video.ground_truth))
+    return demos, metrics
 
 
 def draw_capture(meshcat, demos, truths):

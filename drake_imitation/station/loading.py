@@ -281,7 +281,28 @@ def complete_scenario(scenario, where, base=None):
         obj.file = resolve_model_file(
             obj.file, where, f"objects[{i}].file", base
         )
+    if scenario.demonstration.capture == "video":
+        _resolve_video_files(scenario.video, where, base)
     return scenario
+
+
+def _resolve_video_files(video, where, base):
+    """Makes the `video` section's paths absolute (against `base`) and
+    checks that they exist."""
+    base = Path.cwd() if base is None else Path(base)
+    for key in ("file", "camera", "rig", "grasps", "ground_truth"):
+        value = getattr(video, key)
+        if not value:
+            if key in ("file", "camera", "rig"):
+                raise ScenarioError(
+                    f"{where}: video.{key}: needed for demonstration.capture:"
+                    f" video"
+                )
+            continue
+        path = (base / value).resolve()
+        if not path.exists():
+            raise ScenarioError(f"{where}: video.{key}: {value!r} not found")
+        setattr(video, key, str(path))
 
 
 _KEY_TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+)\]")

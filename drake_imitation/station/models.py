@@ -590,4 +590,13 @@ def scenario_inputs(scenario):
     for arm in (scenario.demonstrator, scenario.imitator):
         files += [arm.file] + ([arm.srdf] if arm.srdf else [])
     files += [o.file for o in scenario.objects]
+    if scenario.demonstration.capture == "video":
+        video = scenario.video
+        files += [
+            f for f in (video.file, video.camera, video.rig, video.grasps) if f
+        ]
+        sidecar = Path(video.file + ".timestamps.csv")
+        files += [str(sidecar)] if sidecar.is_file() else []
+        if video.ground_truth:
+            files.append(video.ground_truth)
     return files + directive_files(scenario.directives, scenario.source_path)

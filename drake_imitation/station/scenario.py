@@ -15,7 +15,7 @@ from pydrake.multibody.parsing import (
 from drake_imitation.core.planning.roadmap import PlannerSettings
 
 TASKS = ("pick_and_place", "whiteboard")
-CAPTURE_MODES = ("ground_truth", "markers")
+CAPTURE_MODES = ("ground_truth", "markers", "video")
 REPRODUCTION_MODES = ("incremental", "global")
 CORNERS = tuple(f"corner_{i}" for i in range(4))
 
@@ -97,9 +97,12 @@ class DemonstrationConfig:
     seed: int = 0
     # Capture rate, Hz (the paper: 5 Hz).
     sample_rate: float = 5.0
-    # How demonstrations are captured: "ground_truth" (the simulated state)
-    # or "markers" (camera images -> marker tracker -> arm model; the
-    # camera and markers are set in the scenario's `capture` section).
+    # How demonstrations are captured: "ground_truth" (the simulated state),
+    # "markers" (camera images -> marker tracker -> arm model; the camera
+    # and markers are set in the scenario's `capture` section) or "video"
+    # (a recorded video of a person wearing the marker rig, the scenario's
+    # `video` section: nothing is simulated, num_demonstrations is the most
+    # segments used and sample_rate their rate).
     capture: str = "ground_truth"
     # Object positions (body origin, world) per demonstration, by name.
     placements: dict[str, Box] = dataclasses.field(default_factory=dict)
@@ -190,6 +193,32 @@ class CaptureConfig:
     # Folder for the generated marker meshes and textures ("" for a
     # temporary folder).
     cache_dir: str = ""
+
+
+@dataclasses.dataclass
+class VideoConfig:
+    """Demonstrations from a video (`demonstration.capture: video`): what
+    `drake-imitation capture` does, inside `simulate`. Paths are relative
+    to the scenario file."""
+
+    # The video (mp4, avi, ...; its `<video>.timestamps.csv` is read if it
+    # exists) or a folder of images with a timestamps.csv.
+    file: str = ""
+    # Its camera file (OpenCV FileStorage or ROS camera_info YAML).
+    camera: str = ""
+    # The marker rig (YAML): its objects must be the scenario's, in order.
+    rig: str = ""
+    # The demonstrations' [start, end] spans in the video, seconds; empty:
+    # cut where the hand rests.
+    segments: list[list[float]] = dataclasses.field(default_factory=list)
+    # The gripper signal: "derived" (from the objects' motion),
+    # "annotations" (the `grasps` file of grasp and release times) or
+    # "none".
+    gripper: str = "derived"
+    grasps: str = ""
+    # A folder of the video's true demonstrations (`Demonstration` files
+    # on the video's clock) to measure the capture against; "" for none.
+    ground_truth: str = ""
 
 
 @dataclasses.dataclass
@@ -399,6 +428,8 @@ class Scenario:
     success: SuccessConfig = dataclasses.field(default_factory=SuccessConfig)
     # Camera and markers of `demonstration.capture: markers`.
     capture: CaptureConfig = dataclasses.field(default_factory=CaptureConfig)
+    # The video of `demonstration.capture: video`.
+    video: VideoConfig = dataclasses.field(default_factory=VideoConfig)
     # Time step of the discrete MultibodyPlant, seconds.
     time_step: float = 0.001
     # Where the scenario was read from (set by `load_scenario`).

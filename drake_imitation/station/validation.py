@@ -81,6 +81,8 @@ def validate_scenario(scenario, where):
         )
     if demo.capture == "markers":
         _validate_capture(scenario, where, names)
+    if demo.capture == "video":
+        _validate_video(scenario, where, names)
     for role in ("carried", "goal"):
         if (
             scenario.task == "pick_and_place"
@@ -107,6 +109,8 @@ def validate_scenario(scenario, where):
     ):
         if scenario.task == "whiteboard":
             continue  # the corners' positions come from the boards
+        if section == "demonstration" and demo.capture == "video":
+            continue  # the video shows where they were
         for name in names:
             if name not in placements:
                 raise ScenarioError(
@@ -137,6 +141,45 @@ def validate_scenario(scenario, where):
             f"as a drop"
         )
     return scenario
+
+
+def _validate_video(scenario, where, names):
+    """Checks the `video` section (only when capture is video): the rig
+    reads and has the scenario's objects, the segments and gripper."""
+    from drake_imitation.core.capture.rig_file import load_rig
+    from drake_imitation.core.capture.video_capture import GRIPPER_MODES
+
+    video = scenario.video
+    if scenario.task != "pick_and_place":
+        raise ScenarioError(
+            f"{where}: demonstration.capture: 'video' is supported for "
+            f"pick_and_place only"
+        )
+    try:
+        rig = load_rig(video.rig)
+    except ImitationError as e:
+        raise ScenarioError(f"{where}: video.rig: {e}") from None
+    if rig.object_names != names:
+        raise ScenarioError(
+            f"{where}: video.rig: {video.rig} has objects "
+            f"{rig.object_names}, the scenario {names}; they must be the "
+            f"same, in the same order"
+        )
+    for k, span in enumerate(video.segments):
+        if len(span) != 2 or not span[0] < span[1]:
+            raise ScenarioError(
+                f"{where}: video.segments[{k}]: must be [start, end] "
+                f"seconds with start < end, got {span}"
+            )
+    if video.gripper not in GRIPPER_MODES:
+        raise ScenarioError(
+            f"{where}: video.gripper: unknown {video.gripper!r} (known: "
+            f"{', '.join(repr(m) for m in GRIPPER_MODES)})"
+        )
+    if video.gripper == "annotations" and not video.grasps:
+        raise ScenarioError(
+            f"{where}: video.grasps: needed for video.gripper: annotations"
+        )
 
 
 def _validate_capture(scenario, where, names):

@@ -145,8 +145,6 @@ def world_camera_pose(video, rig, K, D, *, max_frames=30, progress=None):
     corners, poses, used, last = {}, {}, 0, -1
     for k, _, pixels in video.frames():
         last = k
-        if progress is not None:
-            progress("camera pose", k + 1, video.num_frames)
         if pixels is None:
             continue
         found = detector.detect(pixels, K, D, dict(world.lengths))
@@ -156,6 +154,8 @@ def world_camera_pose(video, rig, K, D, *, max_frames=30, progress=None):
             corners.setdefault(d.id, []).append(d.corners)
             poses.setdefault(d.id, []).append(d)
         used += 1
+        if progress is not None:
+            progress("camera pose", used, max_frames)
         if used >= max_frames:
             break
     if not corners:
@@ -214,8 +214,11 @@ class FrameLog:
     processing_s: float
 
 
-def track_frames(video, tracker, start=0, stop=None, *, progress=None):
-    """Runs a fresh `CompoundTracker` state over frames start..stop-1.
+def track_frames(
+    video, tracker, start=0, stop=None, *, progress=None, stage="tracking"
+):
+    """Runs a fresh `CompoundTracker` state over frames start..stop-1
+    (`progress(stage, frames done, frames)` after each).
 
     Returns:
         A `FrameLog`.
@@ -227,7 +230,7 @@ def track_frames(video, tracker, start=0, stop=None, *, progress=None):
     R = {n: [] for n in names}
     rotation = {n: [] for n in names}
     nan3, nan33 = np.full(3, np.nan), np.full((3, 3), np.nan)
-    total = video.num_frames if stop is None else stop
+    stop = video.num_frames if stop is None else stop
     busy = 0.0
     for k, t, pixels in video.frames(start, stop):
         begin = time.perf_counter()
@@ -254,7 +257,7 @@ def track_frames(video, tracker, start=0, stop=None, *, progress=None):
                 else nan33
             )
         if progress is not None:
-            progress("tracking", k + 1, total)
+            progress(stage, k + 1 - start, stop - start)
     return FrameLog(
         index=np.array(index),
         times=np.array(times),
@@ -628,7 +631,12 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
     spans = settings.segments
     whole = None
     if spans is None:
-        whole = track_frames(video, tracker, progress=progress)
+        whole = track_frames(
+            video,
+            tracker,
+            progress=progress,
+            stage="tracking" if not settings.pauses else "finding pauses",
+        )
         _check_sightings(whole, rig, video)
         spans = [(float(times[0]), float(times[-1]))]
         if settings.pauses:
@@ -672,6 +680,7 @@ def capture_video(video, camera, rig, settings=None, *, progress=None):
                 int(inside[0]),
                 int(inside[-1]) + 1,
                 progress=progress,
+                stage=f"demonstration {k}",
             )
         )
     if whole is None:
@@ -802,6 +811,49 @@ def capture_accuracy(demo, truth, offset=0.0):
     return out
 
 
+def truth_accuracy(demos, segments, folder):
+    """Means of `capture_accuracy` over captured demonstrations, each
+    against the truth file of `folder` (`*.npz`, the video's clock) that
+    overlaps its segment most.
+
+    Returns:
+        dict: end_effector_rmse_m, joint_angle_rmse_rad,
+        object_position_rmse_m, gripper_agreement (means), and
+        capture_per_demo (each demonstration's).
+
+    Raises:
+        CaptureError: The folder holds no truth for a segment.
+    """
+    truths = [
+        (p.name, Demonstration.load(p))
+        for p in sorted(Path(folder).glob("*.npz"))
+    ]
+    per_demo = []
+    for demo, (a, b) in zip(demos, segments, strict=True):
+        overlap = [
+            (min(b, t.time[-1]) - max(a, t.time[0]), name, t)
+            for name, t in truths
+        ]
+        best = max(overlap, key=lambda x: x[0], default=None)
+        if best is None or best[0] <= 0:
+            raise CaptureError(
+                f"{folder}: no true demonstration covers the segment "
+                f"{a:.2f}-{b:.2f} s"
+            )
+        per_demo.append(
+            {"truth": best[1], **capture_accuracy(demo, best[2], a)}
+        )
+    keys = (
+        "end_effector_rmse_m",
+        "joint_angle_rmse_rad",
+        "object_position_rmse_m",
+        "gripper_agreement",
+    )
+    out = {k: float(np.mean([d[k] for d in per_demo])) for k in keys}
+    out["capture_per_demo"] = per_demo
+    return out
+
+
 def _rmse(d, per_row=True):
     d = np.asarray(d, dtype=float)
     if d.size == 0:
@@ -809,3 +861,67 @@ def _rmse(d, per_row=True):
     if per_row:
         return float(np.sqrt(np.mean(np.sum(d**2, axis=1))))
     return float(np.sqrt(np.mean(d**2)))
+
+
+def capture_to_folder(
+    video_path,
+    camera_path,
+    rig_path,
+    out_dir,
+    settings=None,
+    *,
+    timestamps=None,
+    fps=None,
+    overwrite=False,
+    progress=None,
+):
+    """`capture_video` from files into `out_dir`: `demo_NNN.npz` per
+    segment and `capture.json` (the `CaptureResult.report`), written
+    atomically (a failed capture leaves nothing; `atomic_files`).
+
+    Args:
+        video_path: A video file or an image folder (`VideoFrames`).
+        camera_path: A camera file (`camera_file.load_camera`).
+        rig_path: A rig file (`rig_file.load_rig`).
+        out_dir: Output folder (must not exist or be empty, unless
+            `overwrite` and an earlier run wrote it).
+        settings: `CaptureSettings`.
+        timestamps: A timestamp CSV instead of the video's sidecar.
+        fps: Frame rate of an image folder without timestamps.
+        overwrite: See `out_dir`.
+        progress: As for `capture_video`.
+
+    Returns:
+        The `CaptureResult`.
+    """
+    from drake_imitation.core.capture.camera_file import load_camera
+    from drake_imitation.core.capture.rig_file import load_rig
+    from drake_imitation.core.capture.video_frames import VideoFrames
+    from drake_imitation.core.io import strict_json
+    from drake_imitation.core.io.atomic_files import (
+        check_output_folder,
+        output_folder,
+        write_text_atomic,
+    )
+
+    settings = settings or CaptureSettings()
+    inputs = [video_path, camera_path, rig_path]
+    inputs += [p for p in (timestamps, settings.grasps) if p]
+    check_output_folder(out_dir, overwrite, inputs)
+    camera = load_camera(camera_path)
+    rig = load_rig(rig_path)
+    video = VideoFrames(video_path, timestamps=timestamps, rate=fps)
+    if video.timestamps is not None:
+        inputs.append(video.timestamps)
+    result = capture_video(video, camera, rig, settings, progress=progress)
+    with output_folder(out_dir, overwrite, inputs) as work:
+        for k, demo in enumerate(result.demonstrations):
+            demo.save(Path(work) / f"demo_{k:03d}.npz")
+        write_text_atomic(
+            Path(work) / "capture.json",
+            strict_json.dumps(
+                strict_json.with_non_finite_noted(result.report), indent=2
+            )
+            + "\n",
+        )
+    return result
