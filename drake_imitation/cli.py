@@ -9,6 +9,7 @@
     drake-imitation sweep SCENARIO.yaml --set KEY=V1,V2 --seeds N --out DIR
     drake-imitation capture VIDEO --camera CAMERA.yaml --rig RIG.yaml -o DIR
                             [--segments A:B,...] [--grasps CSV] [--rate HZ]
+    drake-imitation markers --rig RIG.yaml -o SHEET.pdf
     drake-imitation inspect MODEL.npz [--plot PNG] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
     drake-imitation experiments --out DIR [--quick] [--only NAMES]
@@ -141,6 +142,20 @@ def _capture(args):
         f"({pose['rms_px']:.2f} px); {report['frames_per_s']:.1f} frames/s"
     )
     print(f"outputs: {args.output}")
+    return 0
+
+
+def _markers(args):
+    from drake_imitation.core.capture.rig_file import load_rig
+    from drake_imitation.experiments.marker_sheet import write_marker_sheet
+
+    check_output_file(args.output, args.overwrite, inputs=[args.rig])
+    rig = load_rig(args.rig)
+    pages = write_marker_sheet(rig, args.output)
+    print(
+        f"{args.output}: {len(rig.all_ids)} markers on {pages} A4 page(s); "
+        "print at 100 % and check the 10 cm scale bar"
+    )
     return 0
 
 
@@ -800,6 +815,16 @@ def make_parser():
         help="replace an output folder an earlier run wrote",
     )
     p.set_defaults(run=_capture)
+
+    p = add_command(
+        "markers", help="print a rig's markers to scale on A4 pages (PDF)"
+    )
+    p.add_argument("--rig", required=True, help="marker rig YAML")
+    p.add_argument("-o", "--output", required=True, help="PDF file")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing PDF"
+    )
+    p.set_defaults(run=_markers)
 
     p = add_command("inspect", help="summarise a task model")
     p.add_argument("model", help="task model .npz")

@@ -302,3 +302,35 @@ def test_a_marker_seen_in_one_frame_only(tmp_path, capsys):
     rig.write_text(yaml.safe_dump(data))
     line = _capture_error(capsys, _clip(tmp_path, paste=(7, 30)), rig=rig)
     assert "frame 7: marker 30 (objects.box) is seen in this frame only" in line
+
+
+# ---------------------------------------------------------- marker sheets
+
+
+def test_markers_prints_every_marker_of_the_rig_on_a4(tmp_path, capsys):
+    from drake_imitation.experiments.marker_sheet import layout, rig_markers
+
+    sheet = tmp_path / "sheet.pdf"
+    assert main(["markers", "--rig", str(RIG), "-o", str(sheet)]) == 0
+    assert "21 markers" in capsys.readouterr().out
+    data = sheet.read_bytes()
+    assert data.startswith(b"%PDF")
+    markers = [(*m, 8 / 6) for m in rig_markers(load_rig(RIG))]
+    pages = layout(markers)
+    assert data.count(b"/Type /Page\n") + data.count(b"/Type /Page ") >= 1
+    placed = [m for page in pages for m in page]
+    assert sorted(m[0] for m in placed) == load_rig(RIG).all_ids
+    for page in pages:  # on the page, and no two overlap
+        for i, a in enumerate(page):
+            assert 0 <= a[3] and a[3] + a[5] <= 210 and 0 <= a[4] <= 297
+            for b in page[i + 1 :]:
+                apart = (
+                    a[3] + a[5] <= b[3]
+                    or b[3] + b[5] <= a[3]
+                    or a[4] + a[5] <= b[4]
+                    or b[4] + b[5] <= a[4]
+                )
+                assert apart, (a, b)
+    # The black square is the marker's size: 6 cm -> 60 mm.
+    hand = next(m for m in placed if m[0] == 8)
+    assert hand[5] == pytest.approx(60 * 8 / 6)
