@@ -68,6 +68,13 @@ def test_scenario_loads(path):
         # The four corner markers, placed by the boards.
         assert names == list(CORNERS)
         assert not scenario.demonstration.placements
+    elif scenario.demonstration.capture == "video":
+        # The video shows where the objects were; its files resolved.
+        assert not scenario.demonstration.placements
+        for key in ("file", "camera", "rig"):
+            path = Path(getattr(scenario.video, key))
+            assert path.is_absolute() and path.is_file(), key
+        assert set(scenario.reproduction.placements) == set(names)
     else:
         assert set(scenario.demonstration.placements) == set(names)
         assert set(scenario.reproduction.placements) == set(names)
@@ -104,6 +111,9 @@ def test_defaults_plus_shipped_objects_validate(path):
     )
     scenario.demonstration.placements = dict(shipped.demonstration.placements)
     scenario.reproduction.placements = dict(shipped.reproduction.placements)
+    if shipped.demonstration.capture == "video":  # no placements: its video
+        scenario.demonstration.capture = "video"
+        scenario.video = dataclasses.replace(shipped.video)
     complete_scenario(scenario, "defaults")
     before = copy.deepcopy(scenario)
     validate_scenario(scenario, "defaults")
@@ -181,6 +191,8 @@ def short_run(request, tmp_path_factory):
     # (measured: "no plan" with one, success with two).
     config.num_demonstrations = short_run_demonstrations(scenario)
     config.duration = [4.0, 4.0]
+    if config.capture == "video":  # 4.6 s of the video, its first frames
+        scenario.video.segments = [[1.0, 5.6]]
     out = tmp_path_factory.mktemp(request.param.stem) / "out"
     metrics = simulate(scenario, out)
     return scenario, out, metrics

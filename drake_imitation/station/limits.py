@@ -89,6 +89,8 @@ LIMITS = {
     "capture.objects.*.cuff_length": "[0, 1]",
     "capture.hand_length": "(0, 0.5]",
     "capture.calibration_frames": "[1, 1000]",
+    # Spans of a video, seconds from its start (a day at most).
+    "video.segments[][]": "[0, 86400]",
     "whiteboard.demonstrated.center.low[]": _WORLD,
     "whiteboard.demonstrated.center.high[]": _WORLD,
     "whiteboard.demonstrated.width[]": "(0, 5]",
