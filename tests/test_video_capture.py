@@ -334,3 +334,27 @@ def test_markers_prints_every_marker_of_the_rig_on_a4(tmp_path, capsys):
     # The black square is the marker's size: 6 cm -> 60 mm.
     hand = next(m for m in placed if m[0] == 8)
     assert hand[5] == pytest.approx(60 * 8 / 6)
+
+
+# ------------------------------------------- learning from the video, drake
+
+
+@pytest.mark.slow
+@pytest.mark.drake
+def test_learning_from_the_video_reproduces_the_task(tmp_path):
+    """scenarios/pick_and_place_from_video.yaml: simulate captures the
+    shipped video itself, learns, and the 6-DoF arm places the cup within
+    2 cm of the target; the capture's accuracy is in the metrics."""
+    from drake_imitation.experiments.experiment import simulate
+    from drake_imitation.station.loading import load_scenario
+
+    scenario = load_scenario(
+        ROOT / "scenarios" / "pick_and_place_from_video.yaml"
+    )
+    metrics = simulate(scenario, tmp_path / "out")
+    assert metrics["success"], metrics.get("failure_reason")
+    assert metrics["placement_error_m"] < 0.02
+    assert metrics["num_demonstrations"] == 4
+    assert metrics["end_effector_rmse_m"] <= 0.005
+    assert metrics["joint_angle_rmse_rad"] <= 0.05
+    assert (tmp_path / "out" / "capture.json").is_file()
