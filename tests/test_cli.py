@@ -34,6 +34,8 @@ SUBCOMMANDS = (
     "bench",
     "check-arm",
     "import-arm",
+    "capture",
+    "markers",
 )
 
 
