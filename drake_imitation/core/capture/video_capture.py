@@ -92,6 +92,10 @@ class CaptureSettings:
     def __post_init__(self):
         if not self.rate > 0:
             raise CaptureError(f"rate must be > 0 Hz, got {self.rate}")
+        for name in ("pause_speed", "pause_s", "min_segment_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise CaptureError(f"{name} must be > 0, got {value}")
         if self.gripper not in GRIPPER_MODES:
             raise CaptureError(
                 f"gripper must be one of {GRIPPER_MODES}, got {self.gripper!r}"
