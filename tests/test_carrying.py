@@ -35,10 +35,10 @@ def test_upright_keeps_the_heading_and_removes_the_tilt():
     assert np.allclose(upright(heading), heading)
 
 
-def _straight_motion(n, start, velocity, rotation=np.eye(3)):
+def _straight_motion(n, start, velocity):
     t = np.arange(n) * STEP
     positions = np.asarray(start) + t[:, None] * np.asarray(velocity)
-    return t, positions, np.tile(rotation, (n, 1, 1))
+    return t, positions, np.tile(np.eye(3), (n, 1, 1))
 
 
 def test_a_grasped_object_is_drawn_in_then_moves_and_turns_with_the_hand():

@@ -36,6 +36,8 @@ SUBCOMMANDS = (
     "import-arm",
     "calibrate",
     "report",
+    "capture",
+    "markers",
 )
 
 
