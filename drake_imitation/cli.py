@@ -957,6 +957,7 @@ def make_parser():
 
 def _exit_status(error):
     """(status, one-line message) of an exception that ended a command."""
+    error = _signal_behind(error) or error
     if isinstance(error, Terminated):
         return 143, "terminated (SIGTERM); nothing of the run was kept"
     if isinstance(error, KeyboardInterrupt):
@@ -978,6 +979,20 @@ def _exit_status(error):
         f"internal error: {type(error).__name__}: {text} (a bug; "
         f"--debug shows the traceback)"
     )
+
+
+def _signal_behind(error):
+    """The KeyboardInterrupt or Terminated behind an exception, or None: a
+    signal that arrives while an extension module initialises ends as that
+    module's ImportError ('initialization failed', pybind11), raised from
+    the signal's exception."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, (KeyboardInterrupt, Terminated)):
+            return error
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return None
 
 
 def _raise_terminated(signum, frame):

@@ -8,9 +8,11 @@ Tiers (markers registered in pyproject.toml):
 
 - `drake`: a test file that needs pydrake declares
   `pytestmark = pytest.mark.drake`. `pytest --without-pydrake -m "not
-  drake"` makes pydrake unimportable and runs the rest: the core, which
-  must work without Drake (`.ci/run` runs this tier first).
-- `slow`: full runs of every shipped scenario against the metrics baseline.
+  drake and not slow"` makes pydrake unimportable and runs the rest: the
+  core, which must work without Drake (`.ci/run` runs this tier first).
+- `slow`: minutes of simulation each (full scenario runs against the
+  metrics baseline, end-to-end tasks, the browser). `pytest` alone leaves
+  them out (pyproject's addopts); `pytest -m slow` runs them.
 """
 
 import os

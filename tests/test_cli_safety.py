@@ -740,6 +740,27 @@ def test_a_signal_ends_the_run_cleanly(signum, status, word, tmp_path):
     assert listing(tmp_path) == ["short.yaml"]
 
 
+def test_a_signal_during_an_import_is_still_the_signal():
+    """A Ctrl+C while an extension module initialises reaches the CLI as
+    the module's ImportError raised from the KeyboardInterrupt (pybind11's
+    'initialization failed'): it still ends as an interruption."""
+    from drake_imitation.cli import _exit_status
+    from drake_imitation.errors import Terminated
+
+    for signal_error, status in (
+        (KeyboardInterrupt(), 130),
+        (Terminated(), 143),
+    ):
+        try:
+            try:
+                raise signal_error
+            except BaseException as e:
+                raise ImportError("initialization failed") from e
+        except ImportError as error:
+            assert _exit_status(error)[0] == status
+    assert _exit_status(ImportError("no module named x"))[0] == 1
+
+
 def test_after_sigkill_the_next_run_into_the_same_place_cleans_up(tmp_path):
     out = tmp_path / "out"
     process = start_and_wait_for_work(tmp_path, out)

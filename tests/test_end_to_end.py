@@ -24,7 +24,10 @@ from drake_imitation.core.relations import GaussianTrack, TaskModel
 from drake_imitation.experiments.experiment import run_reproduction, simulate
 from drake_imitation.station.loading import load_scenario
 
-pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+pytestmark = [
+    pytest.mark.drake,  # needs pydrake (see conftest.py)
+    pytest.mark.slow,  # minutes of simulation: the slow tier
+]
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 HUMAN = SCENARIOS_DIR / "pick_and_place.yaml"

@@ -214,6 +214,7 @@ def experiments(tmp_path_factory):
     return results, out, log
 
 
+@pytest.mark.slow
 def test_convergence_rows_are_measured(experiments):
     results, _, _ = experiments
     study = results["study"]
@@ -238,6 +239,7 @@ def test_convergence_rows_are_measured(experiments):
     assert timing["total"] >= timing["demonstrations"] > 0
 
 
+@pytest.mark.slow
 def test_baselines_and_ours_on_the_same_placements(experiments):
     pytest.importorskip("movement_primitives")
     pytest.importorskip("gmr")
@@ -269,6 +271,7 @@ def test_baselines_and_ours_on_the_same_placements(experiments):
     assert inside["mean_error_m"] == ours["placement_error_m"]
 
 
+@pytest.mark.slow
 def test_report_fills_every_table(experiments):
     results, out, log = experiments
     text = (out / "report.md").read_text()
@@ -329,6 +332,7 @@ def test_report_fills_every_table(experiments):
     assert results["provenance"]["drake_version"] in page
 
 
+@pytest.mark.slow
 def test_report_refuses_to_overwrite(experiments, tmp_path):
     from drake_imitation.experiments.report import Plan, run_experiments
 

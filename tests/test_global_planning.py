@@ -20,7 +20,10 @@ from drake_imitation.station.models import (
 from drake_imitation.station.scenario import ObstacleConfig
 from drake_imitation.systems.plan_follower import PlanFollower
 
-pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+pytestmark = [
+    pytest.mark.drake,  # needs pydrake (see conftest.py)
+    pytest.mark.slow,  # minutes of simulation: the slow tier
+]
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 U_OBSTACLE = SCENARIOS / "u_obstacle.yaml"

@@ -29,7 +29,10 @@ from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
 from drake_imitation.station.loading import load_scenario
 
-pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
+pytestmark = [
+    pytest.mark.drake,  # needs pydrake (see conftest.py)
+    pytest.mark.slow,  # minutes of simulation: the slow tier
+]
 
 SCENARIO = (
     Path(__file__).resolve().parent.parent

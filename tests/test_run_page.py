@@ -134,6 +134,7 @@ def metrics_of(out):
     return json.loads((out / "metrics.json").read_text())
 
 
+@pytest.mark.slow
 def test_simulate_writes_a_page_with_the_success_rule(short_run):
     _, out, rc = short_run
     metrics = metrics_of(out)
@@ -180,6 +181,7 @@ def test_simulate_writes_a_page_with_the_success_rule(short_run):
         assert detail in page.text
 
 
+@pytest.mark.slow
 def test_page_embeds_every_figure_the_replay_and_the_relations(short_run):
     _, out, _ = short_run
     page = Page((out / "index.html").read_text())
@@ -197,6 +199,7 @@ def test_page_embeds_every_figure_the_replay_and_the_relations(short_run):
     assert "relation cup - x_E: sigma" in summary
 
 
+@pytest.mark.slow
 def test_page_needs_no_other_file_and_no_network(short_run):
     _, out, _ = short_run
     text = (out / "index.html").read_text()
@@ -215,6 +218,7 @@ def test_page_needs_no_other_file_and_no_network(short_run):
     assert Page(alone.read_text()).frames == page.frames
 
 
+@pytest.mark.slow
 def test_page_opens_in_a_browser_with_the_replay_drawn(short_run, tmp_path):
     """Headless Chromium shows the page; the replay, the page's last
     element, draws Meshcat's scene (its grey background and the coloured
@@ -258,6 +262,7 @@ def test_page_opens_in_a_browser_with_the_replay_drawn(short_run, tmp_path):
     assert (spread > 0.25).mean() > 0.002  # coloured bodies drawn
 
 
+@pytest.mark.slow
 def test_metrics_json_and_page_carry_the_provenance(short_run):
     scenario, out, _ = short_run
     provenance = metrics_of(out)["provenance"]
@@ -304,6 +309,7 @@ def test_resolved_hash_follows_the_settings_not_the_checkout():
     assert resolved_scenario_sha256(a) != resolved_scenario_sha256(c)
 
 
+@pytest.mark.slow
 def test_report_rewrites_the_same_page(short_run, tmp_path, capsys):
     _, out, _ = short_run
     copy = tmp_path / "copy"
@@ -316,6 +322,7 @@ def test_report_rewrites_the_same_page(short_run, tmp_path, capsys):
     assert not [p for p in copy.iterdir() if p.name.startswith(".index")]
 
 
+@pytest.mark.slow
 def test_reproduce_no_page_then_report_finds_its_model(
     short_run, reproduced, capsys
 ):

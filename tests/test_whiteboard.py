@@ -100,6 +100,7 @@ def runs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_whiteboard_covers_the_board(runs):
     metrics, folder = runs["whiteboard"]
     assert metrics["success"]
@@ -107,6 +108,7 @@ def test_whiteboard_covers_the_board(runs):
     assert (folder / "board.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_resized_board_is_wiped_but_less_well(runs):
     """The paper: on a board much larger than demonstrated "there might be
     parts that will not be covered by the sponge". Measured, not hidden."""
@@ -116,6 +118,7 @@ def test_resized_board_is_wiped_but_less_well(runs):
     assert 0.5 < metrics["coverage"] < small["coverage"]
 
 
+@pytest.mark.slow
 def test_resized_board_coverage_target(runs):
     # A board 1.5 times the largest demonstrated (demonstrations over a
     # wider range of smaller sizes, Parzen window 0.1 s): measured 0.89;
@@ -131,6 +134,7 @@ def test_resized_board_coverage_target(runs):
     assert metrics["coverage"] >= 0.8
 
 
+@pytest.mark.slow
 def test_obstacle_area_is_not_wiped(runs):
     metrics, folder = runs["whiteboard_obstacle"]
     assert metrics["obstacle_area_contact_fraction"] == 0.0
@@ -138,6 +142,7 @@ def test_obstacle_area_is_not_wiped(runs):
     assert (folder / "obstacle_relation.png").exists()
 
 
+@pytest.mark.slow
 def test_obstacle_is_never_touched(runs):
     # Measured 17.8 mm (14-20 mm with the marker moved by 5-10 mm, 13-14 mm
     # with other demonstrations): the sponge lifts off, with a margin.
