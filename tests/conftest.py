@@ -16,12 +16,15 @@ Tiers (markers registered in pyproject.toml):
 """
 
 import os
+import re
 import sys
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-DRAKE_MARK = "pytestmark = pytest.mark.drake"
+# A file marked drake: `pytestmark = pytest.mark.drake` or a list of marks
+# that starts with it.
+DRAKE_MARK = re.compile(r"^pytestmark = \[?\s*pytest\.mark\.drake\b", re.M)
 
 
 def pytest_addoption(parser):
@@ -43,4 +46,4 @@ def pytest_ignore_collect(collection_path, config):
     path = Path(collection_path)
     if not config.getoption("--without-pydrake") or path.suffix != ".py":
         return None
-    return True if DRAKE_MARK in path.read_text() else None
+    return True if DRAKE_MARK.search(path.read_text()) else None
