@@ -359,16 +359,7 @@ def _fs_matrix(fs, path, key, shape):
             f"camera file {path}: {key} must be a 2-D matrix, got shape "
             f"{m.shape}"
         )
-    if shape is not None and m.shape != shape:
-        raise ModelFileError(
-            f"camera file {path}: {key} must be {shape[0]}x{shape[1]}, got "
-            f"{m.shape[0]}x{m.shape[1]}"
-        )
-    if not np.isfinite(m).all():
-        raise ModelFileError(
-            f"camera file {path}: {key} holds a non-finite number"
-        )
-    return m
+    return _checked_matrix(path, key, m, shape)
 
 
 def _cv_message(error):
@@ -485,6 +476,11 @@ def _ros_matrix(path, key, value, shape):
                 f"{shape[0] * shape[1]} numbers, got {m.size}"
             )
         m = m.reshape(shape)
+    return _checked_matrix(path, key, m, shape)
+
+
+def _checked_matrix(path, key, m, shape):
+    """`m` (2-D) if it has `shape` (None: any) and only finite numbers."""
     if shape is not None and m.shape != shape:
         raise ModelFileError(
             f"camera file {path}: {key} must be {shape[0]}x{shape[1]}, got "

@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from drake_imitation.core.capture.dictionaries import get_dictionary
+from drake_imitation.core.capture.textured_plate import write_textured_plate
 from drake_imitation.errors import ImitationError
 
 #: Thickness (m) of the rendered board plate.
@@ -203,51 +204,16 @@ def write_board_mesh(folder, spec, pixels_per_square=100, margin_squares=0.5):
         f"{int(round(spec.marker_length * 1e5))}_{spec.dictionary}_"
         f"{int(pixels_per_square)}_{int(round(margin_squares * 100))}"
     )
-    png, mtl, obj = (folder / f"{stem}.{x}" for x in ("png", "mtl", "obj"))
-    cv2.imwrite(str(png), image)
-    mtl.write_text(
-        f"newmtl board\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\n"
-        f"map_Kd {png.name}\n"
-    )
     pps = int(pixels_per_square)
     m = int(round(margin_squares * pps)) * spec.square_length / pps
     w, h = spec.size
-    x0, x1, y0, y1, t = -m, w + m, -m, h + m, BOARD_THICKNESS
+    x0, x1, y0, y1 = -m, w + m, -m, h + m
     # Front (z = 0) seen from -z: the image's top row at y0 (v = 1 in OBJ).
-    v = [
-        (x0, y1, 0),
-        (x1, y1, 0),
-        (x1, y0, 0),
-        (x0, y0, 0),
-        (x0, y1, t),
-        (x1, y1, t),
-        (x1, y0, t),
-        (x0, y0, t),
-    ]
-    white = 0.5 * margin_squares * pps / max(image.shape)
-    lines = [f"mtllib {mtl.name}", "usemtl board"]
-    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
-    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", f"vt {white} {white}"]
-    lines += [
-        "vn 0 0 -1",
-        "vn 0 0 1",
-        "vn 1 0 0",
-        "vn -1 0 0",
-        "vn 0 1 0",
-        "vn 0 -1 0",
-    ]
-    # Counter-clockwise seen from outside: the front from -z.
-    lines.append("f 1/1/1 2/2/1 3/3/1 4/4/1")
-    faces = [
-        ((8, 7, 6, 5), 2),
-        ((6, 7, 3, 2), 3),
-        ((4, 8, 5, 1), 4),
-        ((5, 6, 2, 1), 5),
-        ((3, 7, 8, 4), 6),
-    ]
-    for f, n in faces:
-        lines.append("f " + " ".join(f"{i}/5/{n}" for i in f))
-    tmp = obj.with_suffix(".obj.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(obj)
-    return obj
+    return write_textured_plate(
+        folder / f"{stem}.obj",
+        image,
+        front=[(x0, y1, 0.0), (x1, y1, 0.0), (x1, y0, 0.0), (x0, y0, 0.0)],
+        back_offset=(0.0, 0.0, BOARD_THICKNESS),
+        material="board",
+        white_uv=0.5 * margin_squares * pps / max(image.shape),
+    )

@@ -6,8 +6,6 @@ import dataclasses
 import tempfile
 from pathlib import Path
 
-import cv2
-
 from drake_imitation.core.capture.compounds import (
     MarkerCompound,
     cuff_compound,
@@ -19,6 +17,7 @@ from drake_imitation.core.capture.dictionaries import (
     marker_texture,
     texture_cells,
 )
+from drake_imitation.core.capture.textured_plate import write_textured_plate
 from drake_imitation.errors import ScenarioError
 
 #: Default marker dictionary (the issue: a 4x4 ArUco dictionary).
@@ -135,52 +134,18 @@ def write_marker_mesh(folder, dictionary, marker_id, length):
         dictionary, marker_id, total * TEXTURE_PIXELS_PER_CELL
     )
     stem = f"{dictionary}_{marker_id}_{int(round(length * 1e5))}"
-    png, mtl, obj = (folder / f"{stem}.{x}" for x in ("png", "mtl", "obj"))
+    obj = folder / f"{stem}.obj"
     if obj.exists():
         return obj
-    cv2.imwrite(str(png), image)
-    mtl.write_text(
-        f"newmtl marker\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\n"
-        f"map_Kd {png.name}\n"
-    )
     h = 0.5 * length * total / inner
-    t = PLATE_THICKNESS
-    v = [
-        (-h, -h, 0),
-        (h, -h, 0),
-        (h, h, 0),
-        (-h, h, 0),
-        (-h, -h, -t),
-        (h, -h, -t),
-        (h, h, -t),
-        (-h, h, -t),
-    ]
-    white = 0.5 / total  # inside the quiet zone
-    lines = [f"mtllib {mtl.name}", "usemtl marker"]
-    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
-    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", f"vt {white} {white}"]
-    lines += [
-        "vn 0 0 1",
-        "vn 0 0 -1",
-        "vn 1 0 0",
-        "vn -1 0 0",
-        "vn 0 1 0",
-        "vn 0 -1 0",
-    ]
-    lines.append("f 1/1/1 2/2/1 3/3/1 4/4/1")
-    faces = [
-        ((8, 7, 6, 5), 2),
-        ((2, 6, 7, 3), 3),
-        ((1, 4, 8, 5), 4),
-        ((4, 3, 7, 8), 5),
-        ((1, 5, 6, 2), 6),
-    ]
-    for f, n in faces:
-        lines.append("f " + " ".join(f"{i}/5/{n}" for i in f))
-    tmp = obj.with_suffix(".obj.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(obj)
-    return obj
+    return write_textured_plate(
+        obj,
+        image,
+        front=[(-h, -h, 0.0), (h, -h, 0.0), (h, h, 0.0), (-h, h, 0.0)],
+        back_offset=(0.0, 0.0, -PLATE_THICKNESS),
+        material="marker",
+        white_uv=0.5 / total,  # inside the quiet zone
+    )
 
 
 _PROCESS_CACHE = []  # this process's temporary marker folder, if made

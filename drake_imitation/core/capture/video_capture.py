@@ -23,7 +23,6 @@ that moves away from where it rested was grasped when it started to move
 with the hand near it, and released when it came to rest again.
 """
 
-import csv
 import dataclasses
 import time
 from pathlib import Path
@@ -43,6 +42,7 @@ from drake_imitation.core.capture.tracking import (
     STATIC_VELOCITY_STD,
     CompoundTracker,
 )
+from drake_imitation.core.capture.video_frames import csv_rows
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.core.rotations import matrix_to_quaternion
 from drake_imitation.errors import CaptureError
@@ -372,17 +372,8 @@ def read_grasp_annotations(path):
         CaptureError: naming the file and the row.
     """
     path = Path(path)
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
-    except OSError as e:
-        raise CaptureError(f"{path}: cannot read ({e.strerror})") from None
-    if not rows or [c.strip() for c in rows[0]] != ["time_s", "event"]:
-        raise CaptureError(f"{path}: the header must be 'time_s,event'")
     out = []
-    for k, row in enumerate(rows[1:], start=2):
-        if not row or not "".join(row).strip():
-            continue
+    for k, row in csv_rows(path, ("time_s", "event")):
         try:
             t, event = float(row[0]), row[1].strip()
         except (ValueError, IndexError):

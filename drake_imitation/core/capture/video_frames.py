@@ -41,6 +41,28 @@ def sidecar_path(path):
     return path.with_name(path.name + ".timestamps.csv")
 
 
+def csv_rows(path, header):
+    """(line number, row) of each non-blank row of a CSV file after its
+    header, which must be `header` (column names).
+
+    Raises:
+        CaptureError: naming the file, for a file that cannot be read or
+            another header.
+    """
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except OSError as e:
+        raise CaptureError(f"{path}: cannot read ({e.strerror})") from None
+    if not rows or [c.strip() for c in rows[0]] != list(header):
+        raise CaptureError(f"{path}: the header must be '{','.join(header)}'")
+    return [
+        (k, row)
+        for k, row in enumerate(rows[1:], start=2)
+        if row and "".join(row).strip()
+    ]
+
+
 def read_timestamps(path, num_frames=None):
     """mapping frame index -> time (s) of a timestamp CSV (module doc).
 
@@ -48,17 +70,8 @@ def read_timestamps(path, num_frames=None):
         CaptureError: naming the file and the row.
     """
     path = Path(path)
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
-    except OSError as e:
-        raise CaptureError(f"{path}: cannot read ({e.strerror})") from None
-    if not rows or [c.strip() for c in rows[0]] != ["frame", "time_s"]:
-        raise CaptureError(f"{path}: the header must be 'frame,time_s'")
     out, last = {}, None
-    for k, row in enumerate(rows[1:], start=2):
-        if not row or not "".join(row).strip():
-            continue
+    for k, row in csv_rows(path, ("frame", "time_s")):
         try:
             frame, t = int(row[0]), float(row[1])
         except (ValueError, IndexError):
