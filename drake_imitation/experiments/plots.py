@@ -468,7 +468,7 @@ def _save(fig, path):
     plt.close(fig)
 
 
-def plot_convergence(counts, runs, profiles, phases, path):
+def plot_convergence(counts, runs, profiles, phases, path, *, name):
     """The paper's Fig. 6: the task as demonstrations are added.
 
     Args:
@@ -478,6 +478,7 @@ def plot_convergence(counts, runs, profiles, phases, path):
         profiles: count -> relation name -> (len(phases),) RMS sigma, m.
         phases: (P,) model time / model duration.
         path: PNG file.
+        name: The scenario's name, in the title.
     """
     names = sorted({n for p in profiles.values() for n in p})
     fig, axes = plt.subplots(
@@ -516,7 +517,7 @@ def plot_convergence(counts, runs, profiles, phases, path):
         ax.legend(title="demos", fontsize=7, ncol=2)
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("Convergence over demonstrations (Fig. 6)")
+    fig.suptitle(f"{name}: convergence over demonstrations (Fig. 6)")
     fig.tight_layout()
     _save(fig, path)
 
@@ -576,6 +577,9 @@ def plot_boundary(study, path):
         ax.set_ylabel("goal - x_E, x [mm]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle("Learned mean +- sigma against the truth (demos still moving)")
+    fig.suptitle(
+        "synthetic trends: learned mean +- sigma against the truth "
+        "(demonstrations still moving)"
+    )
     fig.tight_layout()
     _save(fig, path)

@@ -288,6 +288,7 @@ def _run_study(study, work, log):
         result.profiles,
         PROFILE_PHASES,
         work / "figures" / "fig06_convergence.png",
+        name=Path(result.scenario).stem,
     )
     _write_csv(
         work / "convergence_runs.csv",
