@@ -854,6 +854,7 @@ def test_controller_finite_at_contact_and_inside(kinematics, distance, body):
     assert np.all(np.abs(desired[7:]) <= kinematics.velocity_limits + 1e-9)
 
 
+@pytest.mark.slow
 def test_a_blind_run_says_it_collided(obstacle_run):
     reason, _ = obstacle_run.blind_failure
     assert reason.startswith("collision: ") and "mm deep" in reason

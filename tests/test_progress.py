@@ -179,6 +179,7 @@ def _without_timings(stdout, out):
     return [line for line in lines[:-1] if line.split(":")[0] not in TIMINGS]
 
 
+@pytest.mark.slow
 def test_simulate_through_a_pipe_says_its_phases_on_stderr(tmp_path):
     loud = _simulate(tmp_path, "loud")
     quiet = _simulate(tmp_path, "quiet", "--quiet")

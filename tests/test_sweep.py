@@ -351,6 +351,7 @@ def sleeping_trial(spec):
     return quick_ok(spec)
 
 
+@pytest.mark.slow
 def test_interrupted_local_sweep_stops_at_once(tmp_path):
     # Ctrl+C: the workers are stopped, the finished trial is kept, and no
     # one waits for the trials in flight (an interrupted pool used to hang
@@ -545,6 +546,7 @@ def test_progress_bar_counts_the_trials(local_sweep):
     assert "4/4" in stderr
 
 
+@pytest.mark.slow
 def test_dask_sweep_gives_the_local_table(local_sweep, dask_sweep):
     local, dask = _table(local_sweep[0]), _table(dask_sweep)
     assert dask_sweep.failed == 2
@@ -717,6 +719,7 @@ def _check_killed_sweep(summary, out, lost_error):
     assert lost_error in rows[1]["error"]
 
 
+@pytest.mark.slow
 def test_killed_local_worker_loses_no_finished_trial(tmp_path):
     out = tmp_path / "sweep"
     summary = sweep.run_sweep(
@@ -739,6 +742,7 @@ def test_killed_local_worker_loses_no_finished_trial(tmp_path):
     assert marker.read_text() in ("2", "3")
 
 
+@pytest.mark.slow
 def test_killed_dask_worker_loses_no_finished_trial(tmp_path, dask_cluster):
     out = tmp_path / "sweep"
     summary = sweep.run_sweep(
@@ -846,6 +850,7 @@ def pid_trial(spec):
 @pytest.mark.parametrize(
     "per_child", [True, False], ids=["max_tasks_per_child", "pool_budget"]
 )
+@pytest.mark.slow
 def test_local_workers_are_replaced_every_few_trials(
     tmp_path, monkeypatch, per_child
 ):
