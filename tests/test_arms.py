@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_imitation.errors import ScenarioError
+from drake_imitation.errors import ScenarioError, SimulationError
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.station import build_station
 
@@ -346,9 +346,28 @@ def imitator_block(text):
     return text[start:end]
 
 
+# Known not to work yet, so marked (strict: a fix makes the test fail
+# until the mark goes): the SO-101 wiping the board from the kinematic
+# person's demonstration rests at its shoulder's limit (-1.745 rad) after
+# the wipe, and Drake's SAP solver stops converging there at t = 9.26 s
+# (at a 5 ms and at a 1 ms step alike; from the dynamic person's
+# demonstration it runs and fails on coverage, 52 %).
+KNOWN_FAILURES = {
+    ("so101", "whiteboard"): pytest.mark.xfail(
+        raises=SimulationError,
+        strict=True,
+        reason="SAP does not converge with the SO-101 at its shoulder limit",
+    ),
+}
+ARM_TASKS = [
+    pytest.param(arm, task, marks=KNOWN_FAILURES.get((arm, task), ()))
+    for arm in sorted(ARM_SOURCES)
+    for task in sorted(TASKS)
+]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("task", sorted(TASKS))
-@pytest.mark.parametrize("arm", sorted(ARM_SOURCES))
+@pytest.mark.parametrize("arm, task", ARM_TASKS)
 def test_every_task_on_every_arm_runs_or_says_why_not(arm, task, tmp_path):
     """A short run (one 4 s demonstration) of each task on each arm: it
     completes with finite metrics and, if it failed, a reason; or the arm

@@ -12,13 +12,12 @@ is installed (`.ci/run` installs it).
 
 import io
 import json
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import chromium, page_errors
 
 from drake_imitation.core.demonstration import Demonstration
 from drake_imitation.experiments.experiment import simulate
@@ -45,70 +44,12 @@ WIDTH, HEIGHT = 1280, 800
 # A pixel is coloured where its channels differ by this much (of 255):
 # Meshcat's background, its grid and the dark control panel are grey.
 CHROMA = 40
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    # WebGL in software (SwiftShader) without a GPU: Chromium 150 falls
-    # back to it by itself but warns that the fallback is deprecated.
-    "--enable-unsafe-swiftshader",
-    f"--window-size={WIDTH},{HEIGHT}",
-]
-# Every uncaught error and unhandled rejection of the page, from its start.
-CATCH_ERRORS = """
-window.__errors = [];
-window.addEventListener('error', e => window.__errors.push(String(e.message)));
-window.addEventListener('unhandledrejection',
-    e => window.__errors.push('unhandled rejection: ' + String(e.reason)));
-"""
-
-
-def _executable(name):
-    found = shutil.which(name) or f"/usr/bin/{name}"
-    return found if Path(found).is_file() else None
 
 
 @pytest.fixture(scope="module")
 def browser():
-    chromium, driver_path = _executable("chromium"), _executable("chromedriver")
-    if chromium is None or driver_path is None:
-        pytest.skip(
-            "no chromium/chromedriver installed (Debian: apt-get install "
-            "chromium chromium-driver); the replay is not tested in a browser"
-        )
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = chromium
-    for flag in FLAGS:
-        options.add_argument(flag)
-    profile = tempfile.mkdtemp(prefix="chromium-profile-")
-    options.add_argument(f"--user-data-dir={profile}")
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(options=options, service=Service(driver_path))
-    try:
-        driver.execute_cdp_cmd(
-            "Emulation.setDeviceMetricsOverride",
-            {
-                "width": WIDTH,
-                "height": HEIGHT,
-                "deviceScaleFactor": 1,
-                "mobile": False,
-            },
-        )
-        driver.execute_cdp_cmd(
-            "Page.addScriptToEvaluateOnNewDocument", {"source": CATCH_ERRORS}
-        )
+    with chromium(WIDTH, HEIGHT) as driver:
         yield driver
-    finally:
-        driver.quit()
-        shutil.rmtree(profile, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -178,12 +119,7 @@ class Page:
 
     def errors(self):
         """The page's uncaught errors and the browser's SEVERE log lines."""
-        logged = [
-            e["message"]
-            for e in self.driver.get_log("browser")
-            if e["level"] == "SEVERE"
-        ]
-        return self.js("return window.__errors") + logged
+        return page_errors(self.driver)
 
 
 def coloured(image, panel):

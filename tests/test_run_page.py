@@ -14,12 +14,14 @@ import json
 import re
 import shutil
 import subprocess
+import time
 from html.parser import HTMLParser
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import chromium, page_errors
 from cli_contract import edit, error_line, listing, run_main
 
 from drake_imitation.cli import make_parser
@@ -219,44 +221,38 @@ def test_page_needs_no_other_file_and_no_network(short_run):
 
 
 @pytest.mark.slow
-def test_page_opens_in_a_browser_with_the_replay_drawn(short_run, tmp_path):
-    """Headless Chromium shows the page; the replay, the page's last
-    element, draws Meshcat's scene (its grey background and the coloured
-    arm, table and cup) and no script raises."""
-    import matplotlib.image
+def test_page_opens_in_a_browser_with_the_replay_drawn(short_run):
+    """Headless Chromium shows the page; the replay, embedded in it, draws
+    Meshcat's scene (its grey background and the coloured arm, table and
+    cup) and no script raises."""
+    import io
 
-    names = ("chromium", "chromium-browser", "google-chrome")
-    browser = next(filter(None, map(shutil.which, names)), None)
-    if browser is None:
-        pytest.skip("no Chromium here (.ci/run installs Debian's chromium)")
+    from PIL import Image
+    from selenium.webdriver.common.by import By
+
     _, out, _ = short_run
-    shot = tmp_path / "page.png"
-    result = subprocess.run(
-        [
-            browser,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--enable-logging=stderr",
-            "--v=0",
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--window-size=1280,6000",
-            "--virtual-time-budget=8000",
-            f"--screenshot={shot}",
-            (out / "index.html").as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert shot.is_file(), result.stderr[-3000:]
-    console = [ln for ln in result.stderr.splitlines() if "CONSOLE" in ln]
-    assert not [ln for ln in console if "Uncaught" in ln], console
-    pixels = matplotlib.image.imread(shot)[..., :3]
-    drawn = np.flatnonzero((pixels < 0.96).any(axis=2).any(axis=1))
-    assert drawn[-1] < len(pixels) - 20, "the page is taller than the window"
-    replay = pixels[drawn[-1] - 600 : drawn[-1]]  # the iframe, 640 px high
+    with chromium(1280, 900) as driver:
+        driver.get((out / "index.html").as_uri())
+        frame = driver.find_element(By.TAG_NAME, "iframe")
+        driver.execute_script("arguments[0].scrollIntoView()", frame)
+        driver.switch_to.frame(frame)
+        deadline = time.monotonic() + 120
+        while not driver.execute_script(
+            "return typeof viewer !== 'undefined' && "
+            "viewer.animator.actions.length > 0"
+        ):
+            assert time.monotonic() < deadline, "the replay never loaded"
+            time.sleep(0.2)
+        driver.execute_async_script(
+            "const done = arguments[0]; viewer.set_dirty();"
+            "requestAnimationFrame(() => requestAnimationFrame(done));"
+        )
+        errors = page_errors(driver)
+        driver.switch_to.default_content()
+        errors += page_errors(driver)
+        png = frame.screenshot_as_png
+    assert not errors, errors
+    replay = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")) / 255.0
     assert (replay < 0.96).any(axis=2).mean() > 0.5  # the scene's background
     spread = replay.max(axis=2) - replay.min(axis=2)
     assert (spread > 0.25).mean() > 0.002  # coloured bodies drawn
