@@ -5,10 +5,13 @@ here and not a single wrong id, for the webcam parameters and for the
 tracker's upscaled second pass. The full table is tools/detection_recall.py.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from marker_scene import Q0, Scene
 
+from drake_imitation.core.capture.degradation import WEBCAM as RENDERED_WEBCAM
 from drake_imitation.core.capture.degradation import (
     Degradation,
     degrade,
@@ -28,15 +31,8 @@ pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
 
 Q1 = np.array([0.7, 0.35, 0.3, 1.2, 0.4, 0.2, 0.1])
 
-WEBCAM = Degradation(
-    "webcam",
-    gain=0.45,
-    gamma=1.2,
-    noise_sigma=5.0,
-    blur_px=4.0,
-    blur_deg=20.0,
-    jpeg_quality=50,
-)
+# The webcam's degradations at the render's own scale.
+WEBCAM = dataclasses.replace(RENDERED_WEBCAM, scale=1.0)
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +94,7 @@ def test_webcam_parameters_find_degraded_markers_without_a_wrong_id(
     frames, scale
 ):
     scene, frames = frames
-    g = Degradation(**{**WEBCAM.__dict__, "scale": scale})
+    g = dataclasses.replace(WEBCAM, scale=scale)
     default = recall(MarkerDetector(scene.marker_set.dictionary), frames, g)
     webcam = recall(
         MarkerDetector(
@@ -117,7 +113,7 @@ def test_webcam_parameters_find_degraded_markers_without_a_wrong_id(
 
 def test_second_pass_finds_markers_the_first_misses(frames):
     scene, frames = frames
-    g = Degradation(**{**WEBCAM.__dict__, "scale": 0.7})
+    g = dataclasses.replace(WEBCAM, scale=0.7)
     K = scale_camera_matrix(scene.camera.camera_matrix, g.scale)
     results = {}
     for label, second in (("first pass only", None), ("second pass", 2.0)):

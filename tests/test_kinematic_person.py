@@ -38,14 +38,17 @@ def _angles(a, b):
     )
 
 
-@pytest.mark.parametrize(
-    "name, hand_mm", [("pick_and_place.yaml", 3.0), ("whiteboard.yaml", 3.0)]
-)
-def test_kinematic_and_dynamic_people_record_the_same(name, hand_mm):
+# The arm's tracking error bounds how far the two people's hands (and a
+# carried object) differ, m.
+TRACKING = 0.003
+
+
+@pytest.mark.parametrize("name", ["pick_and_place.yaml", "whiteboard.yaml"])
+def test_kinematic_and_dynamic_people_record_the_same(name):
     kinematic, dynamic = _both(name)
     assert np.array_equal(kinematic.time, dynamic.time)
     hand = np.linalg.norm(kinematic.end_effector - dynamic.end_effector, axis=1)
-    assert hand.max() < hand_mm / 1000
+    assert hand.max() < TRACKING
     assert np.abs(kinematic.joints - dynamic.joints).max() < 0.02
     assert np.array_equal(kinematic.gripper, dynamic.gripper)
     assert _angles(kinematic.orientation, dynamic.orientation).max() < 1.0
@@ -53,7 +56,7 @@ def test_kinematic_and_dynamic_people_record_the_same(name, hand_mm):
         gap = np.linalg.norm(track - dynamic.objects[name_], axis=1)
         # While carried it follows the hand (to the arm's tracking error);
         # where it rests at the end, within a millimetre.
-        assert gap.max() < hand_mm / 1000, name_
+        assert gap.max() < TRACKING, name_
         assert gap[-1] < 0.001, name_
         angles = _angles(
             kinematic.object_orientations[name_],

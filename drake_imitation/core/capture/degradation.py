@@ -152,32 +152,27 @@ def scale_camera_matrix(camera_matrix, scale):
 #: pick_and_place_markers.yaml's camera), then all of them together at
 #: the sizes a webcam gives the markers: 22-40 px at 0.68 of the render,
 #: 15-27 px at 0.46.
+#: Low light, sensor noise, motion blur and JPEG 50 at once, markers
+#: 22-40 px wide in our renders.
+WEBCAM = Degradation(
+    "webcam",
+    scale=0.68,
+    gain=0.45,
+    gamma=1.2,
+    noise_sigma=5.0,
+    blur_px=4.0,
+    blur_deg=20.0,
+    jpeg_quality=50,
+)
+
 WEBCAM_DEGRADATIONS = (
     Degradation("render"),
     Degradation("low light", gain=0.3, gamma=1.3, noise_sigma=2.0),
     Degradation("noise", noise_sigma=8.0),
     Degradation("motion blur", blur_px=7.0, blur_deg=20.0),
     Degradation("jpeg 50", jpeg_quality=50),
-    Degradation(
-        "webcam",
-        scale=0.68,
-        gain=0.45,
-        gamma=1.2,
-        noise_sigma=5.0,
-        blur_px=4.0,
-        blur_deg=20.0,
-        jpeg_quality=50,
-    ),
-    Degradation(
-        "webcam, small",
-        scale=0.46,
-        gain=0.45,
-        gamma=1.2,
-        noise_sigma=5.0,
-        blur_px=3.0,
-        blur_deg=20.0,
-        jpeg_quality=50,
-    ),
+    WEBCAM,
+    dataclasses.replace(WEBCAM, name="webcam, small", scale=0.46, blur_px=3.0),
 )
 
 

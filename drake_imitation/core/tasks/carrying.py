@@ -92,7 +92,8 @@ def carry(
     n, samples = len(position), len(tool_positions)
     rotation = np.tile(np.eye(3), (n, 1, 1))
     rest_height = position[:, 2].copy()
-    fall_speed = np.zeros(n)  # m/s downwards; > 0 while falling
+    falling = np.zeros(n, dtype=bool)
+    fall_speed = np.zeros(n)  # m/s downwards
     positions = np.empty((samples, n, 3))
     rotations = np.empty((samples, n, 3, 3))
     held, was_closed, grasps = -1, False, 0
@@ -101,12 +102,13 @@ def carry(
         p_WT, R_WT = tool_positions[k], tool_rotations[k]
         if held >= 0 and not closed[k]:
             rotation[held] = upright(rotation[held])
-            fall_speed[held] = 1e-12  # starts to fall
+            falling[held] = True
             held = -1
         elif held < 0 and closed[k] and not was_closed:
             held = choose_grasped(p_WT, position, graspable, reach)
             if held >= 0:
                 grasps += 1
+                falling[held] = False
                 fall_speed[held] = 0.0
                 p_TO = R_WT.T @ (position[held] - p_WT)
                 R_TO = R_WT.T @ rotation[held]
@@ -117,11 +119,12 @@ def carry(
                 p_TO = p_TO * max(0.0, 1.0 - draw_speed * step / gap)
             position[held] = p_WT + R_WT @ p_TO
             rotation[held] = R_WT @ R_TO
-        for i in np.flatnonzero(fall_speed > 0.0):
+        for i in np.flatnonzero(falling):
             fall_speed[i] += GRAVITY * step
             position[i, 2] -= fall_speed[i] * step
             if position[i, 2] <= rest_height[i]:
                 position[i, 2] = rest_height[i]
+                falling[i] = False
                 fall_speed[i] = 0.0
         positions[k] = position
         rotations[k] = rotation
