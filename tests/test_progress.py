@@ -239,3 +239,37 @@ def test_a_refused_out_is_its_error_line_alone_through_a_pipe(tmp_path):
     assert line.startswith("drake-imitation simulate: error: ")
     assert str(taken) in line
     assert taken.read_text() == "mine"
+
+
+def test_each_kind_of_parser_warning_is_said_once():
+    """A URDF parsed for every plant of a run warns for each joint each
+    time: one line per (file, text) is left, and other warnings pass."""
+
+    def record(message):
+        return logging.LogRecord(
+            "drake", logging.WARNING, "", 0, message, (), None
+        )
+
+    friction = "warning: A joint has specified a non-zero value for friction."
+    reduction = "warning: A 'actuator' element contains a mechanicalReduction."
+    messages = [
+        f"/m/arm.urdf:180: {friction}",
+        f"/m/arm.urdf:208: {friction}",
+        f"/m/arm.urdf:363: {reduction}",
+        f"/m/other.urdf:12: {friction}",
+        f"/m/arm.urdf:180: {friction}",
+        "a warning",
+        "a warning",
+    ]
+    drake = logging.getLogger("drake")
+    with progress.drake_info(False):
+        records = [record(m) for m in messages]
+        passed = [r.getMessage() for r in records if drake.filter(r)]
+    assert [m.split(": warning")[0] for m in passed] == [
+        "/m/arm.urdf:180",
+        "/m/arm.urdf:363",
+        "/m/other.urdf:12",
+        "a warning",
+        "a warning",
+    ]
+    assert all("not repeated" in m for m in passed[:3])

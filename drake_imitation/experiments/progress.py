@@ -248,21 +248,61 @@ class _BelowWarning:
 _QUIET_DRAKE = _BelowWarning()
 
 
+class _OncePerKind:
+    """A `logging` filter passing each kind of Drake parser warning once:
+    "FILE:LINE: warning: TEXT" is a kind per (FILE, TEXT), so an imported
+    URDF's seven joints with friction, parsed again for every plant a run
+    builds, say it once (with a note that the rest are not repeated) and
+    not 35 times. Other records pass unchanged."""
+
+    _PARSER_WARNING = None
+
+    def __init__(self):
+        self._seen = set()
+
+    def filter(self, record):
+        import re
+
+        if record.levelno < 30:  # logging.WARNING
+            return True
+        if _OncePerKind._PARSER_WARNING is None:
+            _OncePerKind._PARSER_WARNING = re.compile(
+                r"^(?P<file>.+?):\d+: warning: (?P<text>.*)$", re.DOTALL
+            )
+        match = _OncePerKind._PARSER_WARNING.match(record.getMessage())
+        if match is None:
+            return True
+        kind = (match["file"], match["text"])
+        if kind in self._seen:
+            return False
+        self._seen.add(kind)
+        record.msg = (
+            f"{record.getMessage()} (said once: the same warning for other "
+            "lines of this file is not repeated)"
+        )
+        record.args = ()
+        return True
+
+
+_ONCE_PER_KIND = _OncePerKind()
+
+
 @contextlib.contextmanager
 def drake_info(shown):
     """Context manager: Drake's INFO lines (its Python logger "drake") are
-    shown inside only if `shown`; warnings and errors always are."""
+    shown inside only if `shown`; warnings and errors always are, each
+    kind of model parser warning once (`_OncePerKind`)."""
     import logging
 
     drake = logging.getLogger("drake")
-    if shown:
-        yield
-        return
-    drake.addFilter(_QUIET_DRAKE)
+    drake.addFilter(_ONCE_PER_KIND)
+    if not shown:
+        drake.addFilter(_QUIET_DRAKE)
     try:
         yield
     finally:
         drake.removeFilter(_QUIET_DRAKE)
+        drake.removeFilter(_ONCE_PER_KIND)
 
 
 def drake_info_shown():
@@ -272,12 +312,16 @@ def drake_info_shown():
     return _QUIET_DRAKE not in logging.getLogger("drake").filters
 
 
-def hide_drake_info():
-    """Keeps Drake's INFO lines off stderr for the rest of the process (a
-    sweep's worker, as its parent)."""
+def drake_info_in_worker(shown):
+    """For the rest of the process (a sweep's worker, as its parent):
+    Drake's INFO lines shown only if `shown`, each kind of model parser
+    warning once (see `drake_info`)."""
     import logging
 
-    logging.getLogger("drake").addFilter(_QUIET_DRAKE)
+    drake = logging.getLogger("drake")
+    drake.addFilter(_ONCE_PER_KIND)
+    if not shown:
+        drake.addFilter(_QUIET_DRAKE)
 
 
 @contextlib.contextmanager
@@ -310,9 +354,9 @@ __all__ = [
     "Reporter",
     "clear",
     "drake_info",
+    "drake_info_in_worker",
     "drake_info_shown",
     "echo",
-    "hide_drake_info",
     "if_slow",
     "phase",
     "reporting",

@@ -140,8 +140,7 @@ def _worker_signals(drake_info=True):
     workers), and SIGTERM raises `Terminated`, so that a trial's output
     folder is cleaned up as for Ctrl+C in the CLI; Drake's INFO lines are
     shown as in the parent (`progress.drake_info`)."""
-    if not drake_info:
-        progress.hide_drake_info()
+    progress.drake_info_in_worker(drake_info)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _raise_terminated)
 
