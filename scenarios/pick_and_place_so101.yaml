@@ -55,8 +55,15 @@ imitator:
   base_position: [0.12, 0.0, 0.86]
   fixed_joints: {gripper: 0.0}
   initial_positions: [0.0, 0.0, 0.0, 1.5708, 0.0]
-  kp: 1500.0
-  kd: 80.0
+  # Gains for a 0.6 kg arm whose links' rotational inertias are 2e-5 to
+  # 2e-4 kg m^2 (its URDF). At the 6-DoF arm's 1500 and 80, Drake's SAP
+  # solver failed to converge when this arm, at rest in the whiteboard's
+  # scene after the last stroke, was commanded a step of 2e-8 to 2e-4 rad;
+  # it converged at kp 50-100 (kd 2-5) and failed from kp 200 up
+  # (tests/test_arms.py holds the case). Here they place the cup 2.2 mm
+  # from the target, against 1.2 mm at 1500 and 80.
+  kp: 100.0
+  kd: 5.0
 
 demonstration:
   num_demonstrations: 4

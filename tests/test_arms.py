@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_imitation.errors import ScenarioError, SimulationError
+from drake_imitation.errors import ScenarioError
 from drake_imitation.station.loading import load_scenario
 from drake_imitation.station.station import build_station
 
@@ -346,23 +346,8 @@ def imitator_block(text):
     return text[start:end]
 
 
-# Known not to work yet, so marked (strict: a fix makes the test fail
-# until the mark goes): the SO-101 wiping the board from the kinematic
-# person's demonstration rests at its shoulder's limit (-1.745 rad) after
-# the wipe, and Drake's SAP solver stops converging there at t = 9.26 s
-# (at a 5 ms and at a 1 ms step alike; from the dynamic person's
-# demonstration it runs and fails on coverage, 52 %).
-KNOWN_FAILURES = {
-    ("so101", "whiteboard"): pytest.mark.xfail(
-        raises=SimulationError,
-        strict=True,
-        reason="SAP does not converge with the SO-101 at its shoulder limit",
-    ),
-}
 ARM_TASKS = [
-    pytest.param(arm, task, marks=KNOWN_FAILURES.get((arm, task), ()))
-    for arm in sorted(ARM_SOURCES)
-    for task in sorted(TASKS)
+    (arm, task) for arm in sorted(ARM_SOURCES) for task in sorted(TASKS)
 ]
 
 
@@ -480,3 +465,58 @@ def test_a_hand_in_the_table_is_the_reason(tmp_path):
     assert metrics["success"] is False
     reason = metrics["failure_reason"]
     assert reason.startswith("collision: ") and "table" in reason, reason
+
+
+# Where the SO-101 came to rest after wiping the board, its shoulder lift
+# and elbow moved off their limits (-1.745 and 1.658 rad).
+SO101_AT_REST = [
+    0.6577664821513548,
+    -1.7,
+    0.7508848199266406,
+    1.6,
+    0.634254313345995,
+]
+
+
+def _so101_small_step_from_rest(kp, kd):
+    """The SO-101's whiteboard station, its arm at rest and commanded a
+    2e-4 rad step of the wrist roll (what the controller asks after the
+    whiteboard's last stroke): the wrist roll's position after 1 s."""
+    from drake_imitation.experiments.experiment import reproduction_station
+
+    text = (SCENARIOS / TASKS["whiteboard"]).read_text()
+    arm_text = (SCENARIOS / ARM_SOURCES["so101"]).read_text()
+    text = text.replace(imitator_block(text), imitator_block(arm_text))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "whiteboard_so101.yaml"
+        path.write_text(text)
+        scenario = load_scenario(path)
+    scenario.imitator.kp, scenario.imitator.kd = kp, kd
+    station = reproduction_station(scenario)
+    context = station.diagram.CreateDefaultContext()
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    arm = plant.GetModelInstanceByName("so101_new_calib")
+    q = np.array(SO101_AT_REST)
+    plant.SetPositions(plant_context, arm, q)
+    desired = q.copy()
+    desired[4] += 2e-4
+    station.diagram.GetInputPort("imitator.desired_state").FixValue(
+        context, np.concatenate([desired, np.zeros(5)])
+    )
+    station.diagram.GetInputPort("gripper_command").FixValue(context, [0.0])
+    simulator = Simulator(station.diagram, context)
+    simulator.Initialize()
+    station.advance(simulator, 1.0)
+    return plant.GetPositions(plant_context, arm)[4]
+
+
+def test_the_so101s_gains_let_sap_converge_near_rest():
+    """At the shipped gains the small step is simulated and reached; at
+    the 6-DoF arm's gains (1500, 80), which the SO-101 had before, SAP
+    fails to converge (the SO-101 could not finish the whiteboard)."""
+    shipped = arm_scenario("so101").imitator
+    reached = _so101_small_step_from_rest(shipped.kp, shipped.kd)
+    assert reached == pytest.approx(SO101_AT_REST[4] + 2e-4, abs=2e-5)
+    with pytest.raises(RuntimeError, match="SAP solver failed to converge"):
+        _so101_small_step_from_rest(1500.0, 80.0)
