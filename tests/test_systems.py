@@ -301,7 +301,8 @@ def test_controller_velocity_uses_previous_desired(kinematics):
     cup = np.array([0.4, -0.1, 0.8])
     fix_controller_inputs(controller, context, Q0, cup)
     q_prev = Q0 + 0.01
-    context.SetDiscreteState(np.concatenate([q_prev, np.zeros(8)]))
+    # The desired state [q_hat, velocity] is the first discrete state.
+    context.SetDiscreteState(0, np.concatenate([q_prev, np.zeros(7)]))
     context.SetTime(0.2)
     apply_periodic_update(controller, context)
     desired = controller.GetOutputPort("desired_state").Eval(context)

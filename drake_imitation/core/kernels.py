@@ -4,11 +4,13 @@ The formulas that run at every controller update (1 kHz) are compiled:
 the incremental step of Eq. 11-16 with the distance constraints
 (`incremental_step`, which calls `mapped_information`,
 `distance_information_arrays` and `cholesky_solve`), the learned table's
-row at a time (`interpolate_row`), Eq. 18's Gaussians
-(`distance_gaussian_arrays`), the obstacle source's choice and arrays of
-constraints (`closest_in_reach`, `constraint_arrays`) and the whole-body
-distance gradients (`gradients_along_normals`). On 3 x 7 arrays numpy's
-per-call overhead was most of each update. The functions that take any
+row at a time (`interpolate_row`, `interpolate_row_into`), the objects'
+frames of the orientation tracks (`quaternion_matrices`,
+`select_frames`), Eq. 18's Gaussians (`distance_gaussian_arrays`), the
+obstacle source's choice and arrays of constraints (`closest_in_reach`,
+`constraint_arrays`) and the whole-body distance gradients
+(`gradients_along_normals`). On 3 x 7 arrays numpy's per-call overhead
+was most of each update. The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
@@ -167,6 +169,17 @@ def quaternion_matrices(quaternions):
 
 
 @njit(cache=True, error_model="numpy")
+def select_frames(rotations, free, tracks, objects_of, frames, track_free):
+    """frames[tracks[j]] = rotations[objects_of[j]] and track_free[tracks[j]]
+    = free[objects_of[j]], in place: the orientation tracks relative to an
+    object take its rotation and whether it is free (the policy's step, at
+    every update)."""
+    for j in range(len(tracks)):
+        frames[tracks[j]] = rotations[objects_of[j]]
+        track_free[tracks[j]] = free[objects_of[j]]
+
+
+@njit(cache=True, error_model="numpy")
 def rotation_log(R):
     """The rotation vector (3,) of a rotation matrix: axis times angle in
     [0, pi], stable near 0 and near pi."""
@@ -281,7 +294,14 @@ def incremental_step(
         turn_cap: The most each orientation track asks the end effector
             to turn in this step, radians (inf: no cap).
         covariance: Whether to compute Sigma_hat.
+
+    The groups may come as plain tuples in their named types' order, as
+    the policy passes them: numba's dispatcher types a tuple of arrays in
+    C, a namedtuple in Python (some 10 us of every call).
     """
+    learned, arm, prior = Learned(*learned), Arm(*arm), Prior(*prior)
+    distances, settings = Distances(*distances), StepSettings(*settings)
+    orientations = Orientations(*orientations)
     q, x_E, J = arm.q, arm.end_effector, arm.jacobian
     n, m = len(objects), len(q)
     if not (
@@ -411,9 +431,19 @@ def distance_gaussian_arrays(d, alphas, betas, length_scales):
 def interpolate_row(grid, table, t):
     """The row of `table` (one per time of `grid`) at time t, linearly
     interpolated, t clamped to the grid."""
+    out = np.empty(table.shape[1])
+    interpolate_row_into(grid, table, t, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def interpolate_row_into(grid, table, t, out):
+    """`interpolate_row` written into `out` (the policy's step keeps one
+    row and views of it, instead of slicing a new row at every update)."""
     i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
     w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
-    return (1.0 - w) * table[i - 1] + w * table[i]
+    for j in range(table.shape[1]):
+        out[j] = (1.0 - w) * table[i - 1, j] + w * table[i, j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -516,8 +546,8 @@ def warmup():
     cholesky_solve(np.eye(m), np.ones(m), True)
     k = 1
     row = np.ones(6 * n + 2 * m + 7 * k)  # as IncrementalPolicy slices it
-    incremental_step(
-        Learned(
+    incremental_step(  # plain tuples, as `IncrementalPolicy` passes
+        (
             row[: 3 * n].reshape(n, 3),
             row[3 * n : 6 * n].reshape(n, 3),
             row[6 * n : 6 * n + m],
@@ -525,21 +555,27 @@ def warmup():
             row[6 * n + 2 * m : 6 * n + 2 * m + 4 * k].reshape(k, 4),
             row[6 * n + 2 * m + 4 * k :].reshape(k, 3),
         ),
-        Arm(np.zeros(m), np.zeros(3), J, np.eye(3), J.copy()),
+        (np.zeros(m), np.zeros(3), J, np.eye(3), J.copy()),
         np.zeros((n, 3)),
         np.ones(n, dtype=bool),
-        Prior(np.zeros(3), np.zeros(3), np.zeros((m, m)), np.zeros(m)),
-        Distances(np.ones((1, m)), np.ones(1), np.ones(1)),
-        Orientations(
-            np.ones((k, 3, 3)), np.ones(k, dtype=bool), np.ones((k, 3))
-        ),
-        StepSettings(0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
+        (np.zeros(3), np.zeros(3), np.zeros((m, m)), np.zeros(m)),
+        (np.ones((1, m)), np.ones(1), np.ones(1)),
+        (np.ones((k, 3, 3)), np.ones(k, dtype=bool), np.ones((k, 3))),
+        (0.1, 1e-3, 1.0, True, -np.ones(m), np.ones(m)),
         np.ones(m),
         1.0,
         1.0,
         True,
     )
     rotation_log(np.eye(3))
+    select_frames(
+        np.ones((1, 3, 3)),
+        np.ones(1, dtype=bool),
+        np.zeros(1, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+        np.ones((1, 3, 3)),
+        np.ones(1, dtype=bool),
+    )
     quaternion_matrix(np.array([1.0, 0.0, 0.0, 0.0]))
     quaternion_matrices(np.ones((1, 4)))
     orientation_arrays(
@@ -552,6 +588,7 @@ def warmup():
         1.0,
     )
     interpolate_row(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5)
+    interpolate_row_into(np.array([0.0, 1.0]), np.ones((2, 3)), 0.5, w)
     distance_gaussian_arrays(*np.ones((4, 1)))
     closest_in_reach(np.ones(1), np.zeros(1, dtype=np.int64), np.ones(1))
     constraint_arrays(

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from drake_imitation.core.fusion import check_status, task_information
 from drake_imitation.core.kernels import (
-    Arm,
+    SOLVED,
     Distances,
     Learned,
     Orientations,
@@ -29,6 +29,8 @@ from drake_imitation.core.kernels import (
     StepSettings,
     incremental_step,
     interpolate_row,
+    interpolate_row_into,
+    select_frames,
 )
 from drake_imitation.core.kinematics import Kinematics
 from drake_imitation.core.obstacles import Obstacle, obstacle_constraint
@@ -181,19 +183,46 @@ class IncrementalPolicy:
         self._rest_precision = (
             1.0 / self.rest_variance if np.isfinite(self.rest_variance) else 0.0
         )
-        self._settings = StepSettings(
-            self.damping,
-            self.singular_value_floor,
-            self._rest_precision,
-            self.joint_constraints,
-            self._lower,
-            self._upper,
+        # The compiled step's groups are kept as plain tuples (see
+        # `kernels.incremental_step`), built by their named types.
+        self._settings = tuple(
+            StepSettings(
+                self.damping,
+                self.singular_value_floor,
+                self._rest_precision,
+                self.joint_constraints,
+                self._lower,
+                self._upper,
+            )
         )
-        self._no_distances = (np.zeros((0, m)), np.zeros(0), np.zeros(0))
+        self._no_distances = tuple(
+            Distances(np.zeros((0, m)), np.zeros(0), np.zeros(0))
+        )
         self._no_task_gaussian = (np.zeros(3), np.zeros(3))
         self._no_joint_gaussian = (np.zeros((m, m)), np.zeros(m))
+        # The prior of a step without obstacles or point constraints (the
+        # compiled step copies what it adds to: shared zeros will do).
+        self._no_prior = tuple(
+            Prior(*self._no_task_gaussian, *self._no_joint_gaussian)
+        )
         self._unlimited = np.full(m, np.inf)
+        self._reach = (None, self._unlimited)  # (dt, velocity * dt)
         k = len(rotations)
+        # The row `step` reads, rewritten in place at every step, and the
+        # table's columns as named views of it (see above).
+        n3, joints = 3 * len(relations), m if self.joint_constraints else 0
+        start = 2 * n3 + 2 * joints
+        self._row = np.empty(self._table.shape[1])
+        self._learned = tuple(
+            Learned(
+                self._row[:n3].reshape(-1, 3),
+                self._row[n3 : 2 * n3].reshape(-1, 3),
+                self._row[2 * n3 : 2 * n3 + joints],
+                self._row[2 * n3 + joints : start],
+                self._row[start : start + 4 * k].reshape(k, 4),
+                self._row[start + 4 * k : start + 7 * k].reshape(k, 3),
+            )
+        )
         self._frame_of = [
             None if n == "world" else self.relation_names.index(n)
             for n in self.orientation_names
@@ -215,14 +244,16 @@ class IncrementalPolicy:
         # The step's frames and free flags, rewritten in place per step.
         self._frames = np.tile(np.eye(3), (k, 1, 1))
         self._track_free = np.ones(k, dtype=bool)
-        self._orientations = Orientations(
-            self._frames, self._track_free, self._axes
+        self._orientations = tuple(
+            Orientations(self._frames, self._track_free, self._axes)
         )
         self._no_orientation = (
             np.eye(3),
             np.zeros((3, m)),
-            Orientations(
-                np.zeros((0, 3, 3)), np.zeros(0, dtype=bool), self._axes
+            tuple(
+                Orientations(
+                    np.zeros((0, 3, 3)), np.zeros(0, dtype=bool), self._axes
+                )
             ),
         )
 
@@ -309,7 +340,12 @@ class IncrementalPolicy:
             command or None). q_next is Eq. 15 clipped to the joint and
             velocity limits.
         """
-        row = self._lookup(t_next)
+        # The controller calls this at every update: what is the same from
+        # step to step (the row's views, the empty constraints, the reach
+        # at one dt) is kept, and arrays already of the compiled types
+        # pass through unconverted.
+        row = self._row
+        interpolate_row_into(self._grid, self._table, float(t_next), row)
         m, n = self.num_positions, len(self.relation_names)
         x_E = np.array(end_effector, dtype=float)  # Drake's is read-only
         free = (
@@ -317,9 +353,75 @@ class IncrementalPolicy:
             if attached is None
             else ~np.asarray(attached, dtype=bool)
         )
-        # The paper's obstacles at the end effector join the relations in
-        # task space; other robot points' Gaussians enter in joint space.
-        # (The compiled step copies what it adds to: shared zeros will do.)
+        prior = self._no_prior
+        if obstacles or point_constraints:
+            prior = self._prior(x_E, obstacles, point_constraints)
+        distances = self._no_distances
+        if distance_constraints is not None:
+            # C-ordered float arrays (writable ones, as the package
+            # passes, share one compiled signature).
+            distances = tuple(
+                np.ascontiguousarray(a, dtype=float)
+                for a in distance_constraints
+            )
+        q = np.asarray(q, dtype=float)
+        jacobian = np.ascontiguousarray(jacobian, dtype=float)
+        objects = np.ascontiguousarray(objects, dtype=float)
+        gradients, pushes, variances = distances
+        k = len(pushes)
+        if (
+            q.shape != (m,)
+            or x_E.shape != (3,)
+            or jacobian.shape != (3, m)
+            or objects.shape != (n, 3)
+            or free.shape != (n,)
+            or gradients.shape != (k, m)
+            or variances.shape != (k,)
+        ):
+            self._shape_error(
+                q, x_E, jacobian, objects, free, gradients, variances, k
+            )
+        if dt is None:
+            reach, cap, turn_cap = self._unlimited, np.inf, np.inf
+        else:
+            if self._reach[0] != dt:
+                self._reach = (dt, self._velocity * dt)
+            reach = self._reach[1]
+            cap, turn_cap = self.max_speed * dt, self.max_turn_rate * dt
+        rotation, angular_jacobian, orientations = self._orientation_inputs(
+            rotation, angular_jacobian, object_rotations, free
+        )
+        q_next, sigma, status = incremental_step(
+            self._learned,
+            (q, x_E, jacobian, rotation, angular_jacobian),  # an `Arm`
+            objects,
+            free,
+            prior,
+            distances,
+            orientations,
+            self._settings,
+            reach,
+            cap,
+            turn_cap,
+            bool(covariance),
+        )
+        if status != SOLVED:
+            check_status(
+                status,
+                "IncrementalPolicy.step: q, end_effector, "
+                "jacobian, objects, the constraints or the precision "
+                "of a learned variance of 0",
+            )
+        return (
+            q_next,
+            sigma if covariance else None,
+            (float(row[self._gripper_column]) if self._has_gripper else None),
+        )
+
+    def _prior(self, x_E, obstacles, point_constraints):
+        """The `Prior` of the paper's obstacles at the end effector (in
+        task space, with the relations) and other robot points' Gaussians
+        (in joint space)."""
         task_precision, task_weighted = self._no_task_gaussian
         for obstacle in obstacles:
             # Only within alpha (Eq. 17 pushes, never holds): beyond it the
@@ -341,71 +443,7 @@ class IncrementalPolicy:
             )
             information = information + L
             eta = eta + e
-        if distance_constraints is None:
-            distance_constraints = self._no_distances
-        # C-ordered float arrays (writable ones, as the package passes,
-        # share one compiled signature).
-        q = np.asarray(q, dtype=float)
-        jacobian = np.ascontiguousarray(jacobian, dtype=float)
-        objects = np.ascontiguousarray(objects, dtype=float)
-        gradients, pushes, variances = (
-            np.ascontiguousarray(a, dtype=float) for a in distance_constraints
-        )
-        k = len(pushes)
-        if (
-            q.shape != (m,)
-            or x_E.shape != (3,)
-            or jacobian.shape != (3, m)
-            or objects.shape != (n, 3)
-            or free.shape != (n,)
-            or gradients.shape != (k, m)
-            or variances.shape != (k,)
-        ):
-            self._shape_error(
-                q, x_E, jacobian, objects, free, gradients, variances, k
-            )
-        reach = self._unlimited if dt is None else self._velocity * dt
-        cap = np.inf if dt is None else self.max_speed * dt
-        turn_cap = np.inf if dt is None else self.max_turn_rate * dt
-        n3, joints = 3 * n, m if self.joint_constraints else 0
-        k = len(self.orientation_names)
-        start = 2 * n3 + 2 * joints
-        learned = Learned(  # the table's columns, named (see __init__)
-            row[:n3].reshape(n, 3),
-            row[n3 : 2 * n3].reshape(n, 3),
-            row[2 * n3 : 2 * n3 + joints],
-            row[2 * n3 + joints : start],
-            row[start : start + 4 * k].reshape(k, 4),
-            row[start + 4 * k : start + 7 * k].reshape(k, 3),
-        )
-        rotation, angular_jacobian, orientations = self._orientation_inputs(
-            rotation, angular_jacobian, object_rotations, free
-        )
-        q_next, sigma, status = incremental_step(
-            learned,
-            Arm(q, x_E, jacobian, rotation, angular_jacobian),
-            objects,
-            free,
-            Prior(task_precision, task_weighted, information, eta),
-            Distances(gradients, pushes, variances),
-            orientations,
-            self._settings,
-            reach,
-            cap,
-            turn_cap,
-            bool(covariance),
-        )
-        check_status(
-            status,
-            "IncrementalPolicy.step: q, end_effector, "
-            "jacobian, objects, the constraints or the precision "
-            "of a learned variance of 0",
-        )
-        return (
-            q_next,
-            sigma if covariance else None,
-            (float(row[self._gripper_column]) if self._has_gripper else None),
-        )
+        return tuple(Prior(task_precision, task_weighted, information, eta))
 
     def _orientation_inputs(self, rotation, angular_jacobian, objects, free):
         """(R_WE, J_w, `Orientations`) for the compiled step, checked (a
@@ -447,8 +485,14 @@ class IncrementalPolicy:
                 )
             # In place: the world's entries never change, the objects'
             # are rewritten at every step (the step keeps no reference).
-            self._frames[tracks] = objects[objects_of]
-            self._track_free[tracks] = free[objects_of]
+            select_frames(
+                np.ascontiguousarray(objects),
+                free,
+                tracks,
+                objects_of,
+                self._frames,
+                self._track_free,
+            )
         return R, J_w, self._orientations
 
     def _shape_error(

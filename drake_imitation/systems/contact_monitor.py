@@ -39,26 +39,34 @@ class ContactMonitor(LeafSystem):
         self._plant = plant
         self._arm = {int(b) for b in plant.GetBodyIndices(arm)}
         self._deepest = ContextLog(self, "contacts", dict)  # per Context
+        # Geometry -> (body name, on the arm, anchored), read once per
+        # geometry: the geometries do not change during a simulation.
+        self._bodies = {}
         self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._Sample)
 
     def _body(self, inspector, geometry):
-        return self._plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+        body = self._bodies.get(geometry)
+        if body is None:
+            b = self._plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+            body = self._bodies[geometry] = (
+                b.name(),
+                int(b.index()) in self._arm,
+                self._plant.IsAnchored(b),
+            )
+        return body
 
     def _Sample(self, context):
         query = self._query.Eval(context)
         inspector = query.inspector()
         deepest = self._deepest.get(context)
         for pair in query.ComputePointPairPenetration():
-            a = self._body(inspector, pair.id_A)
-            b = self._body(inspector, pair.id_B)
-            ours = (int(a.index()) in self._arm, int(b.index()) in self._arm)
-            if not any(ours):
+            a, ours_a, anchored_a = self._body(inspector, pair.id_A)
+            b, ours_b, anchored_b = self._body(inspector, pair.id_B)
+            if not (ours_a or ours_b):
                 continue
-            if not all(ours) and not (
-                self._plant.IsAnchored(a) or self._plant.IsAnchored(b)
-            ):
+            if not (ours_a and ours_b) and not (anchored_a or anchored_b):
                 continue  # a free object (the cup) is the task's to touch
-            key = tuple(sorted((a.name(), b.name())))
+            key = tuple(sorted((a, b)))
             depth = float(pair.depth)
             if depth > deepest.get(key, (0.0, 0.0))[0]:
                 deepest[key] = (depth, context.get_time())

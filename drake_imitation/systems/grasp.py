@@ -39,7 +39,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import QuaternionFloatingJoint, SpatialInertia
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.core.tasks.carrying import DRAW_SPEED, choose_grasped
 
@@ -141,8 +141,9 @@ class GraspLatch(LeafSystem):
         - held_objects
 
     `held_objects` has one entry per object (in the given order), 1.0 for
-    the object held. The state counts grasps and drops (see `grasps`,
-    `drops`) and keeps the grip's hand-to-object pose.
+    the object held: a discrete state of its own, output as it is (no
+    Python call per evaluation). The state counts grasps and drops (see
+    `grasps`, `drops`) and keeps the grip's hand-to-object pose.
 
     Args:
         hand_body: BodyIndex of the body the end-effector frame is fixed to.
@@ -170,6 +171,8 @@ class GraspLatch(LeafSystem):
         LeafSystem.__init__(self)
         self._hand = hand_body
         self._X_HT = X_HT
+        self._p_HT = np.array(X_HT.translation())
+        self._last_grip = (None, None)  # (state bytes, X_HO): `_kept_grip`
         self._objects = list(objects)
         self._config = config
         self._welds = welds
@@ -182,33 +185,37 @@ class GraspLatch(LeafSystem):
         initial[_HELD] = -1.0
         initial[_QUAT] = [1.0, 0.0, 0.0, 0.0]
         self._state = self.DeclareDiscreteState(initial)
+        # `held_objects` is a state of its own, kept in line with _HELD,
+        # and output as it is (no Python call per evaluation).
+        self._flags = self.DeclareDiscreteState(len(self._objects))
         self.DeclarePeriodicDiscreteUpdateEvent(
             update_period, 0.0, self._Update
         )
-        self.DeclareVectorOutputPort(
-            "held_objects",
-            BasicVector(len(self._objects)),
-            self._CalcHeld,
-            {self.discrete_state_ticket(self._state)},
-        )
+        self.DeclareStateOutputPort("held_objects", self._flags)
 
     def _tool_pose(self, poses):
         return poses[int(self._hand)] @ self._X_HT
 
     def _Update(self, context, discrete_state):
-        x = context.get_discrete_state(self._state).get_value().copy()
-        poses = self._poses.Eval(context)
+        # `discrete_state` starts as a copy of the state, changed in place;
+        # the body poses are read only when the rule needs them (while
+        # holding, or as the command closes).
+        x = discrete_state.get_mutable_value(self._state)
         closed = self._command.Eval(context)[0] >= 0.5
-        held = int(x[_HELD])
+        before = held = int(x[_HELD])
         if held >= 0:
             if not closed:
                 held = -1
-            elif _offset(x, poses, self._hand, self._objects[held][0]) > (
-                self._config.break_distance
-            ):
+            elif _offset(
+                self._kept_grip(x),
+                self._poses.Eval(context),
+                self._hand,
+                self._objects[held][0],
+            ) > (self._config.break_distance):
                 held = -1
                 x[_DROPS] += 1
         elif closed and x[_PREVIOUS] < 0.5:
+            poses = self._poses.Eval(context)
             held = choose_grasped(
                 self._tool_pose(poses).translation(),
                 [poses[int(body)].translation() for body, _ in self._objects],
@@ -220,14 +227,25 @@ class GraspLatch(LeafSystem):
                 _set_grip(x, poses, self._hand, self._objects[held][0])
         x[_HELD] = held
         x[_PREVIOUS] = 1.0 if closed else 0.0
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        if held != before:
+            discrete_state.get_mutable_vector(self._flags).SetFromVector(
+                self._flags_of(held)
+            )
 
-    def _CalcHeld(self, context, output):
+    def _kept_grip(self, x):
+        """`_grip(x)`, kept while the grip in the state stays the same (it
+        changes only at a grasp and while the fingers draw the object in;
+        the break check reads it at every update). Read only."""
+        key = x[_POSITION.start : _QUAT.stop].tobytes()
+        if self._last_grip[0] != key:
+            self._last_grip = (key, _grip(x))
+        return self._last_grip[1]
+
+    def _flags_of(self, held):
         flags = np.zeros(len(self._objects))
-        held = self.held(context)
         if held >= 0:
             flags[held] = 1.0
-        output.SetFromVector(flags)
+        return flags
 
     def held(self, context):
         """Index of the object held in this system's `context`, -1: none."""
@@ -257,6 +275,9 @@ class GraspLatch(LeafSystem):
             poses = self._poses.Eval(context)
             _set_grip(x, poses, self._hand, self._objects[index][0])
         state.SetFromVector(x)
+        context.get_mutable_discrete_state(self._flags).SetFromVector(
+            self._flags_of(index)
+        )
 
     def grasps(self, context):
         """Number of grasps so far in this system's `context`."""
@@ -305,11 +326,13 @@ class GraspLatch(LeafSystem):
                 plant.SetConstraintActiveStatus(plant_context, weld, True)
             elif i == held:
                 # The fingers draw the object onto the end effector's
-                # point, DRAW_SPEED at most.
-                X_HO = self.grip_pose(context)
-                gap = self._X_HT.translation() - X_HO.translation()
+                # point, DRAW_SPEED at most (the grip's translation is
+                # the state's: the pose is built only while drawing).
+                x = context.get_discrete_state(self._state).get_value()
+                gap = self._p_HT - x[_POSITION]
                 distance = np.linalg.norm(gap)
                 if distance > 1e-9:
+                    X_HO = _grip(x)
                     step = min(1.0, DRAW_SPEED * self.update_period / distance)
                     X_HO.set_translation(X_HO.translation() + step * gap)
                     self._set_grip(context, joint, plant_context, X_HO)
@@ -359,7 +382,8 @@ def _set_grip(x, poses, hand, body):
     x[_QUAT] = X_HO.rotation().ToQuaternion().wxyz()
 
 
-def _offset(x, poses, hand, body):
-    """Distance of the object's origin from where the grip holds it, m."""
-    p_WG = (poses[int(hand)] @ _grip(x)).translation()
+def _offset(X_HO, poses, hand, body):
+    """Distance of the object's origin from where the grip X_HO holds it,
+    m."""
+    p_WG = (poses[int(hand)] @ X_HO).translation()
     return float(np.linalg.norm(poses[int(body)].translation() - p_WG))

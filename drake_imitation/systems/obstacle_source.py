@@ -44,7 +44,8 @@ class ObstacleConstraintSource(LeafSystem):
     context that needs it and kept: which robot-obstacle pairs SceneGraph
     filters, and the poses of obstacles welded to the world; so is the list
     of pairs to ask for each combination of seen obstacles and held
-    objects.
+    objects. Without obstacles the output depends on nothing: it is
+    computed once per Context, not at every evaluation.
 
     The distances are asked pair by pair, robot geometry against obstacle:
     SceneGraph's all-pairs query would also return everything else near
@@ -69,12 +70,19 @@ class ObstacleConstraintSource(LeafSystem):
         self._held = self.DeclareVectorInputPort(
             "held_objects", len(held_bodies)
         )
+        self._obstacles = list(obstacles)
         self.DeclareAbstractOutputPort(
             "obstacle_constraints",
             lambda: AbstractValue.Make(ClearanceConstraints()),
             self._Calc,
+            # Without obstacles the output never changes: computed once
+            # per Context, not at every controller update.
+            {
+                self.all_sources_ticket()
+                if self._obstacles
+                else self.nothing_ticket()
+            },
         )
-        self._obstacles = list(obstacles)
         self._first_appearance = min(
             (c.appear_time for _, c in self._obstacles), default=np.inf
         )

@@ -51,7 +51,7 @@ class PlantKinematics:
         }
         self._branches = set(moved_by) - set(self._masks)
         self._mask_rows = ((), np.zeros((0, plant.num_positions())))
-        self._end_effector = None  # (p_WE, J_v, spatial J) at the last q
+        self._end_effector = None  # `_end_effector_at`'s, at the last q
 
     @property
     def num_positions(self) -> int:
@@ -70,8 +70,8 @@ class PlantKinematics:
         """(p_WE (3,), R_WE (3, 3)): the frame's world position and
         rotation at configuration q, without the Jacobians."""
         self._set(q)
-        X_WE = self.frame.CalcPoseInWorld(self._context)
-        return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
+        X_WE = self.frame.CalcPoseInWorld(self._context).GetAsMatrix34()
+        return X_WE[:, 3].copy(), X_WE[:, :3].copy()
 
     def jacobian(self, q: ArrayLike) -> np.ndarray:
         """(3, m) translational Jacobian of the frame origin w.r.t. q."""
@@ -83,7 +83,7 @@ class PlantKinematics:
         Also keeps the frame's spatial Jacobian at this q, which
         `distance_gradients` at the same q reuses."""
         q = np.array(q, dtype=float)
-        self._set(q)
+        self.plant.SetPositions(self._context, q)
         spatial = self.plant.CalcJacobianSpatialVelocity(
             self._context,
             JacobianWrtVariable.kQDot,
@@ -94,33 +94,60 @@ class PlantKinematics:
         )
         # Writable C-ordered copies (Drake's are read-only, column-major):
         # the compiled functions have one signature. The angular part is
-        # copied only when `distance_gradients` needs it.
-        X_WE = self.frame.CalcPoseInWorld(self._context)
-        p_WE = X_WE.translation().copy()
+        # copied only when `distance_gradients` needs it, the rotation
+        # only when asked (X_WE as one [R p] array: one call to Drake).
+        X_WE = self.frame.CalcPoseInWorld(self._context).GetAsMatrix34()
+        p_WE = X_WE[:, 3].copy()
         J_v = np.ascontiguousarray(spatial[3:])
         self._end_effector = (q, p_WE, J_v, spatial, X_WE)
         return p_WE, J_v
+
+    def pose_and_jacobians(self, q):
+        """(p_WE (3,), J_v (3, m), R_WE (3, 3), J_w (3, m)): the frame's
+        world position, translational Jacobian, rotation and angular
+        Jacobian at q, setting q once (what a controller update with
+        orientation tracks needs). Keeps the spatial Jacobian, like
+        `position_and_jacobian`."""
+        p_WE, J_v = self.position_and_jacobian(q)
+        _, _, _, spatial, X_WE = self._end_effector
+        return (
+            p_WE,
+            J_v,
+            np.ascontiguousarray(X_WE[:, :3]),
+            np.ascontiguousarray(spatial[:3]),
+        )
+
+    def _end_effector_at(self, q):
+        """The kept (q, p_WE, J_v, spatial J, X_WE as a (3, 4) [R p]),
+        computed at q unless
+        the last call was at exactly this q."""
+        q = np.asarray(q, dtype=float)
+        cached = self._end_effector
+        if (
+            cached is None
+            or cached[0].shape != q.shape
+            or cached[0].tobytes() != q.tobytes()
+        ):
+            self.position_and_jacobian(q)
+        return self._end_effector
 
     def rotation_and_angular_jacobian(self, q):
         """(R_WE (3, 3), J_w (3, m)): the frame's world rotation and its
         angular velocity per q-dot, at q. After `position_and_jacobian(q)`
         at the same q (a controller update) it reuses that call's work."""
-        cached = self._end_effector
-        if cached is None or not np.array_equal(cached[0], q):
-            self.position_and_jacobian(q)
-        _, _, _, spatial, X_WE = self._end_effector
+        _, _, _, spatial, X_WE = self._end_effector_at(q)
         return (
-            np.ascontiguousarray(X_WE.rotation().matrix()),
+            np.ascontiguousarray(X_WE[:, :3]),
             np.ascontiguousarray(spatial[:3]),
         )
 
     def rotation(self, q: ArrayLike) -> np.ndarray:
         """(3, 3) world rotation R_WE of the frame at configuration q."""
-        return self.rotation_and_angular_jacobian(np.asarray(q, float))[0]
+        return self.rotation_and_angular_jacobian(q)[0]
 
     def angular_jacobian(self, q: ArrayLike) -> np.ndarray:
         """(3, m) angular Jacobian J_w of the frame w.r.t. q-dot, at q."""
-        return self.rotation_and_angular_jacobian(np.asarray(q, float))[1]
+        return self.rotation_and_angular_jacobian(q)[1]
 
     def distance_gradients(self, q, bodies, points, normals):
         """(k, m) gradients n_i^T J_i(q) of k points' distances along their
@@ -146,10 +173,7 @@ class PlantKinematics:
             ValueError: for a body that a joint moves which does not move
                 the end effector (a branch off the chain).
         """
-        cached = self._end_effector
-        if cached is None or not np.array_equal(cached[0], q):
-            self.position_and_jacobian(q)
-        _, p_WE, J_v, spatial, _ = self._end_effector
+        _, p_WE, J_v, spatial, _ = self._end_effector_at(q)
         bodies = tuple(bodies)
         if bodies != self._mask_rows[0]:  # else the last call's masks
             self._mask_rows = (

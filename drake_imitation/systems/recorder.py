@@ -54,16 +54,17 @@ class DemonstrationRecorder(LeafSystem):
         self._samples = ContextLog(self, "samples")  # per Context
 
     def _Sample(self, context):
-        q = self._q.Eval(context).copy()
+        q = self._q.Eval(context)  # Eval's results are copies
+        p_WE, R_WE = self._kinematics.pose(q)  # no Jacobian
         self._samples.get(context).append(
             (
                 context.get_time(),
                 q,
-                self._kinematics.position(q).copy(),
-                self._objects.Eval(context).reshape(-1, 3).copy(),
+                p_WE,
+                self._objects.Eval(context).reshape(-1, 3),
                 float(self._grip.Eval(context)[0]),
-                matrix_to_quaternion(self._kinematics.rotation(q)),
-                self._quaternions.Eval(context).reshape(-1, 4).copy()
+                matrix_to_quaternion(R_WE),
+                self._quaternions.Eval(context).reshape(-1, 4)
                 if self._quaternions.HasValue(context)
                 else None,
             )

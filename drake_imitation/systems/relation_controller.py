@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from drake_imitation.core.kernels import quaternion_matrices
 from drake_imitation.core.obstacles import ClearanceConstraints
@@ -45,7 +45,9 @@ class RelationController(LeafSystem):
     `IncrementalPolicy` step towards the learned Gaussians at t + period
     and holds the result: `desired_state` = [q_hat, (q_hat - q_prev) /
     period] for joint-level position control, `gripper_command` 1.0 where
-    the learned mean gripper command passes 0.5 (closed), else 0.0.
+    the learned mean gripper command passes 0.5 (closed), else 0.0. Both
+    outputs are the controller's discrete states (the first and second),
+    output as they are: the plant reads them without a Python call.
 
     Args:
         policy: An `IncrementalPolicy`.
@@ -74,91 +76,81 @@ class RelationController(LeafSystem):
         self._clearances = self.DeclareAbstractInputPort(
             "obstacle_constraints", AbstractValue.Make(ClearanceConstraints())
         )
-        self._state = self.DeclareDiscreteState(2 * m + 1)
+        # The outputs are the state itself (state output ports, computed
+        # without a Python call): [q_hat, q_hat velocity] and the command.
+        self._desired = self.DeclareDiscreteState(2 * m)
+        self._grip = self.DeclareDiscreteState(1)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._Update)
-        ticket = {self.discrete_state_ticket(self._state)}
-        self.DeclareVectorOutputPort(
-            "desired_state",
-            BasicVector(2 * m),
-            lambda c, o: o.SetFromVector(self._x(c)[: 2 * m]),
-            ticket,
-        )
-        self.DeclareVectorOutputPort(
-            "gripper_command",
-            BasicVector(1),
-            lambda c, o: o.SetFromVector(self._x(c)[2 * m :]),
-            ticket,
-        )
-        # Wall-clock duration of every update (instrumentation), per Context.
-        self._timings = ContextLog(self, "update_seconds")
-        # (time, measured q, q_hat) of every update, per Context.
-        self._commands = ContextLog(self, "commands")
-
-    def _x(self, context):
-        return context.get_discrete_state(self._state).get_value()
+        self.DeclareStateOutputPort("desired_state", self._desired)
+        self.DeclareStateOutputPort("gripper_command", self._grip)
+        # Per Context: (time, measured q, q_hat, wall-clock seconds) of
+        # every update (`commands`, and `update_seconds`: instrumentation).
+        self._log = ContextLog(self, "updates")
 
     def _Initialize(self, context, discrete_state):
         m = self._policy.num_positions
-        x = np.zeros(2 * m + 1)
+        x = np.zeros(2 * m)
         x[:m] = self._q.Eval(context)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._desired).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._grip).SetFromVector([0.0])
 
     def _Update(self, context, discrete_state):
         start = time.perf_counter()
-        m = self._policy.num_positions
-        q = self._q.Eval(context)
-        objects = self._objects.Eval(context).reshape(-1, 3)
-        held = self._held.Eval(context) > 0.5
+        t = context.get_time()
+        policy = self._policy
+        q = self._q.Eval(context)  # Drake's copy: kept in the log as is
         kinematics = self._kinematics
-        x_E, J = kinematics.position_and_jacobian(q)
-        distances = _distance_constraints(
-            kinematics, q, self._clearances.Eval(context)
-        )
         turning = {}
-        if self._policy.orientation_names:
-            R_WE, J_w = kinematics.rotation_and_angular_jacobian(q)
+        if policy.orientation_names:
+            x_E, J, R_WE, J_w = kinematics.pose_and_jacobians(q)
             turning = {"rotation": R_WE, "angular_jacobian": J_w}
             if self._object_frames:
                 turning["object_rotations"] = quaternion_matrices(
                     self._quaternions.Eval(context).reshape(-1, 4)
                 )
-        q_next, _, grip = self._policy.step(
-            context.get_time() + self._period,
+        else:
+            x_E, J = kinematics.position_and_jacobian(q)
+        q_next, _, grip = policy.step(
+            t + self._period,
             q,
             x_E,
             J,
-            objects,
+            self._objects.Eval(context).reshape(-1, 3),
             self._obstacles,
             dt=self._period,
-            attached=held,
+            attached=self._held.Eval(context) > 0.5,
             covariance=False,
-            distance_constraints=distances,
+            distance_constraints=_distance_constraints(
+                kinematics, q, self._clearances.Eval(context)
+            ),
             **turning,
         )
-        x = discrete_state.get_mutable_value(self._state)
-        x[m : 2 * m] = (q_next - x[:m]) / self._period
+        m = policy.num_positions
+        x = discrete_state.get_mutable_value(self._desired)
+        x[m:] = (q_next - x[:m]) / self._period
         x[:m] = q_next
-        x[2 * m] = 1.0 if grip is not None and grip >= 0.5 else 0.0
-        self._timings.get(context).append(time.perf_counter() - start)
-        self._commands.get(context).append(
-            (context.get_time(), np.array(q), q_next.copy())
+        discrete_state.get_mutable_value(self._grip)[0] = (
+            1.0 if grip is not None and grip >= 0.5 else 0.0
         )
+        log = self._log.get(context)
+        log.append((t, q, q_next, time.perf_counter() - start))
 
     def commands(self, context):
         """(times (N,), measured q (N, m), commanded q_hat (N, m)) of every
         update so far in `context` (the controller's or its diagram's)."""
-        log = self._commands.get(self.GetMyContextFromRoot(context))
+        log = self._log.get(self.GetMyContextFromRoot(context))
         if not log:
             m = self._policy.num_positions
             return np.zeros(0), np.zeros((0, m)), np.zeros((0, m))
-        times, measured, commanded = zip(*log, strict=True)
+        times, measured, commanded, _ = zip(*log, strict=True)
         return np.array(times), np.array(measured), np.array(commanded)
 
     def update_seconds(self, context):
         """Wall-clock seconds of every update so far in `context` (the
         controller's or its diagram's): instrumentation, not state."""
-        return list(self._timings.get(self.GetMyContextFromRoot(context)))
+        log = self._log.get(self.GetMyContextFromRoot(context))
+        return [seconds for _, _, _, seconds in log]
 
 
 def _distance_constraints(kinematics, q, clearances):
