@@ -10,6 +10,7 @@ resolve offline through `package://drake_imitation` (models/package.xml);
 Drake's `package://drake_models` downloads at run time and is refused.
 """
 
+import re
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -63,6 +64,49 @@ def make_parser(plant):
     return parser
 
 
+# An SDFormat file's references to other files: <uri> elements and
+# `filename` attributes.
+_SDF_REFERENCES = re.compile(r"<uri>\s*([^<]*?)\s*</uri>|filename\s*=")
+
+
+def add_model_file(parser, file):
+    """`parser.AddModels(file)`, an SDFormat file parsed from its text.
+
+    Drake's SDFormat parser rebuilds SDFormat's whole element description
+    (`sdf::init`) for every file it reads, about 30 ms, and not for a
+    string (1-2 ms); a run builds a plant (or a controller plant) about
+    thirty times. So an `.sdf` file whose every reference is a URL
+    (`package://...`, `file://...`; none relative to the file, which a
+    string cannot resolve) is read here and given to the parser as text:
+    the same model. Any other file, and any file whose text the parser
+    rejects, goes to `parser.AddModels(file)`, so an error names the file
+    as before.
+
+    Returns:
+        The added model instances.
+    """
+    path = Path(file)
+    if path.suffix.lower() == ".sdf":
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError):
+            text = None
+        if text is not None and all(
+            m.group(1) is not None and "://" in m.group(1)
+            for m in _SDF_REFERENCES.finditer(text)
+        ):
+            try:
+                return parser.AddModelsFromString(text, "sdf")
+            except (RuntimeError, ValueError):
+                # The file's own error, named after the file; a plant of
+                # its own, since the failed parse may have added to this
+                # one.
+                scratch = make_parser(MultibodyPlant(0.0))
+                scratch.AddModels(file)
+                raise
+    return parser.AddModels(file)
+
+
 def add_directives(plant, directives):
     """Adds the static scene of model directives; returns the parser.
 
@@ -91,7 +135,7 @@ def add_arm(plant, arm_config, field):
     """Adds and welds an arm; checks its frames. Returns the instance."""
     parser = make_parser(plant)
     try:
-        (arm,) = parser.AddModels(arm_config.file)
+        (arm,) = add_model_file(parser, arm_config.file)
     except (RuntimeError, ValueError) as e:
         raise ScenarioError(f"{field}.file: cannot load: {e}") from None
     for key in ("base_frame", "end_effector_frame"):
@@ -372,7 +416,7 @@ def initial_positions(arm_config, num_positions, field):
 
 def add_object_model(parser, file, field):
     try:
-        models = parser.AddModels(file)
+        models = add_model_file(parser, file)
     except (RuntimeError, ValueError) as e:
         raise ScenarioError(f"{field}: cannot load {file}: {e}") from None
     if len(models) != 1:
