@@ -6,22 +6,17 @@ a pick-and-place or a zig-zag wipe), finds
 joint angles for it (`inverse_kinematics`), and performs it.
 
 `demonstration.person: kinematic` (the default) plays the planned joints
-and the grasp rule without physics (`core.tasks.carrying`): the arm is
-exactly where the plan puts it and the carried object moves with the hand.
-`dynamic` performs it in the simulated world (position-controlled arm,
-SAP contact, the grasp's weld), and so does marker capture, which films
-that world. Either way the capture rate's samples are what is recorded.
+and the grasp rule without physics (`kinematic_person`). `dynamic`
+performs it in the simulated world (position-controlled arm, SAP contact,
+the grasp's weld), and so does marker capture, which films that world.
+Either way the capture rate's samples are what is recorded.
 """
 
 import time
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
-from drake_imitation.core.demonstration import Demonstration
-from drake_imitation.core.rotations import matrix_to_quaternion
-from drake_imitation.core.tasks.carrying import DRAW_SPEED, carry
 from drake_imitation.core.tasks.human_motion import (
     pick_and_place_motion,
     wiping_motion,
@@ -30,10 +25,11 @@ from drake_imitation.core.tasks.inverse_kinematics import solve_path
 from drake_imitation.core.tasks.whiteboard import Board
 from drake_imitation.errors import ImitationError, SimulationError
 from drake_imitation.experiments import progress
-from drake_imitation.experiments.replay import (
-    FRAMES_PER_SECOND,
-    situation_points,
+from drake_imitation.experiments.kinematic_person import (
+    perform_kinematically,
+    replay_kinematic,
 )
+from drake_imitation.experiments.replay import situation_points
 from drake_imitation.station.models import (
     initial_positions,
     make_arm_kinematics,
@@ -41,11 +37,7 @@ from drake_imitation.station.models import (
 from drake_imitation.station.scenario import CORNERS
 from drake_imitation.station.station import build_station
 from drake_imitation.station.wiring import with_person
-from drake_imitation.systems.grasp import GraspLatch
-from drake_imitation.systems.person import (
-    SimulatedDemonstrator,
-    person_trajectories,
-)
+from drake_imitation.systems.person import SimulatedDemonstrator
 
 # Extra time recorded after the motion ends, seconds.
 _SETTLE = 0.4
@@ -221,10 +213,15 @@ def record_demonstrations(scenario, *, captures=None, replay=None, frames=None):
         )
         if not markers and config.person == "kinematic":
             demo, poses = perform_kinematically(
-                scenario, kinematics, motion, joints, placements
+                scenario,
+                kinematics,
+                motion,
+                joints,
+                placements,
+                motion.time[-1] + _SETTLE,
             )
             if replay is not None:
-                _replay_kinematic(
+                replay_kinematic(
                     replay, scenario, placements, board, demo, poses
                 )
             out.append((demo, placements))
@@ -291,105 +288,3 @@ def record_demonstrations(scenario, *, captures=None, replay=None, frames=None):
             )
         out.append((demo, placements))
     return out
-
-
-def perform_kinematically(scenario, kinematics, motion, joints, placements):
-    """A demonstration performed without physics: the planned joints, the
-    hand where they put it, and the objects moved by the grasp rule
-    (`carrying.carry`, stepped at the grasp latch's period), sampled at the
-    capture rate from time 0 to the motion's end plus the settling time,
-    as the simulated world's recorder samples it.
-
-    Args:
-        scenario: The `Scenario`.
-        kinematics: The demonstrator's `PlantKinematics`.
-        motion: The planned `human_motion` (time, hand command).
-        joints: (N, m) joint positions at `motion.time`.
-        placements: mapping object name -> (3,) starting position.
-
-    Returns:
-        (`Demonstration`, poses): poses are (time (K,), joints (K, m),
-        object positions (K, n, 3), object rotations (K, n, 3, 3)) at
-        every grasp step, in `scenario.objects` order.
-    """
-    q_of, grip_of = person_trajectories(motion.time, joints, motion.gripper)
-    step = GraspLatch.DEFAULT_UPDATE_PERIOD
-    end = motion.time[-1] + _SETTLE
-    fine = np.arange(int(np.floor(end / step + 1e-9)) + 1) * step
-    q = q_of.vector_values(fine).T
-    tool = [kinematics.pose(qk) for qk in q]
-    names = [obj.name for obj in scenario.objects]
-    positions, rotations, _ = carry(
-        np.array([p for p, _ in tool]),
-        np.array([R for _, R in tool]),
-        grip_of.vector_values(fine)[0] >= 0.5,
-        np.array([placements[n] for n in names]),
-        np.array([obj.free for obj in scenario.objects]),
-        reach=scenario.grasp.reach,
-        draw_speed=DRAW_SPEED,
-        step=step,
-    )
-    rate = scenario.demonstration.sample_rate
-    times = np.arange(int(np.floor(end * rate + 1e-9)) + 1) * (1.0 / rate)
-    k = np.round(times / step).astype(int)  # the grasp steps sampled
-    demo = Demonstration(
-        time=times,
-        end_effector=np.array([tool[i][0] for i in k]),
-        objects={n: positions[k, i] for i, n in enumerate(names)},
-        joints=q[k],
-        gripper=np.clip(grip_of.vector_values(times)[0], 0.0, 1.0),
-        orientation=matrix_to_quaternion(np.array([tool[i][1] for i in k])),
-        object_orientations={
-            n: matrix_to_quaternion(rotations[k, i])
-            for i, n in enumerate(names)
-        },
-    )
-    return demo, (fine, q, positions, rotations)
-
-
-def _replay_kinematic(replay, scenario, placements, board, demo, poses):
-    """Records a kinematic demonstration into `replay`: its world (the
-    demonstrator's station, not simulated) posed at each replay frame
-    (`poses` as `perform_kinematically` returns them)."""
-    fine, q, positions, rotations = poses
-    station = build_station(
-        scenario,
-        scenario.demonstrator,
-        placements,
-        field="demonstrator",
-        record_rate=scenario.demonstration.sample_rate,
-        board=board,
-        meshcat=replay.meshcat,
-        meshcat_prefix=replay.prefix(len(replay.windows)),
-    )
-    plant = station.plant
-    context = station.diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    visualizer_context = station.visualizer.GetMyContextFromRoot(context)
-    free = [
-        (i, body)
-        for i, (obj, body) in enumerate(
-            zip(scenario.objects, station.object_bodies, strict=True)
-        )
-        if obj.free
-    ]
-    replay.begin()
-    stride = max(1, round(1.0 / (FRAMES_PER_SECOND * (fine[1] - fine[0]))))
-    for k in range(0, len(fine), stride):
-        context.SetTime(fine[k])
-        plant.SetPositions(plant_context, station.arm, q[k])
-        for i, body in free:
-            plant.SetFreeBodyPose(
-                plant_context,
-                body,
-                RigidTransform(
-                    RotationMatrix(rotations[k, i]), positions[k, i]
-                ),
-            )
-        station.visualizer.ForcedPublish(visualizer_context)
-    replay.end(
-        fine[-1],
-        demo,
-        situation_points(scenario.demonstrator, placements),
-        station,
-    )

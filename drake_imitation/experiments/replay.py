@@ -100,8 +100,9 @@ def situation_points(arm, placements, obstacles=()):
 
 def run_points(log, station=None, samples=20):
     """The hand's and the objects' positions over a recorded run (a
-    `Demonstration`), and with the run's `station` the origins of all the
-    arm's bodies (its joints) at `samples` times."""
+    `Demonstration`), and with the run's `station` (a `Station` or a
+    `VisualWorld`: its `plant` and `arm`) the origins of all the arm's
+    bodies (its joints) at `samples` times."""
     points = [log.end_effector, *log.objects.values()]
     if station is not None and log.joints is not None:
         plant = station.plant
@@ -185,7 +186,8 @@ class DemonstrationReplay:
             duration: Its simulated seconds.
             demo: Its recorded `Demonstration` (its hand path is drawn).
             situation: Its `situation_points`.
-            station: Its `Station` (the arm's bodies frame the camera).
+            station: Its `Station`, or the `VisualWorld` it was drawn
+                in (the arm's bodies frame the camera).
         """
         prefix = self.prefix(len(self.windows))
         self.windows.append((prefix, self._start, self._start + duration))

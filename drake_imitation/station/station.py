@@ -268,8 +268,18 @@ def build_station(
         ),
         builder,
     )
-    parser = add_directives(plant, scenario.directives)
-    arm = add_arm(plant, arm_config, field)
+    scene = add_scene(
+        plant,
+        scenario,
+        arm_config,
+        placements,
+        field=field,
+        obstacles=obstacles,
+        board=board,
+    )
+    arm, tool, bodies = scene.arm, scene.tool, scene.object_bodies
+    graspable = [obj.free for obj in scenario.objects]
+    obstacle_geometries, wiping = scene.obstacle_geometries, scene.wiping
     plant.set_gravity_enabled(arm, False)  # ideal gravity compensation
     for i in plant.GetJointActuatorIndices():  # (a fixed joint's removed)
         actuator = plant.get_mutable_joint_actuator(i)
@@ -277,30 +287,6 @@ def build_station(
             actuator.set_controller_gains(
                 PdControllerGains(p=arm_config.kp, d=arm_config.kd)
             )
-    bodies, graspable = [], []
-    for i, obj in enumerate(scenario.objects):
-        object_field = f"objects[{i}].file"
-        (body_index,) = single_body(
-            plant,
-            add_object_model(parser, obj.file, object_field),
-            object_field,
-        )
-        body = plant.get_body(body_index)
-        X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
-        if obj.free:
-            plant.SetDefaultFloatingBaseBodyPose(body, X)
-        else:
-            plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
-        bodies.append(body)
-        graspable.append(obj.free)
-    obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
-    tool = end_effector_frame(plant, arm)
-    wiping = None
-    if board is not None:
-        wiping = (
-            add_board(plant, board),
-            add_sponge(plant, tool, scenario.whiteboard.sponge_radius),
-        )
     welds = add_grasp_welds(
         plant, tool.body(), list(zip(bodies, graspable, strict=True))
     )
@@ -515,6 +501,127 @@ def build_station(
         contacts=contacts,
         visualizer=visualizer,
         marker_capture=filmed,
+    )
+
+
+@dataclasses.dataclass
+class Scene:
+    """The models of a world on its plant (`add_scene`).
+
+    Attributes:
+        arm: The arm's model instance.
+        tool: The arm's end-effector frame (`models.end_effector_frame`).
+        object_bodies: The body of each of `scenario.objects`, in order.
+        obstacle_geometries: The collision GeometryId of each obstacle.
+        wiping: (the board's, the sponge's collision GeometryId) with a
+            board, else None.
+    """
+
+    arm: object
+    tool: object
+    object_bodies: list
+    obstacle_geometries: list
+    wiping: tuple | None
+
+
+def add_scene(
+    plant, scenario, arm_config, placements, *, field, obstacles=(), board=None
+):
+    """Adds a world's models to `plant` (before Finalize): the static scene
+    of the directives, the arm (welded at its base, its frames checked),
+    the objects at `placements` (each free object floating from there,
+    the others welded), the obstacles, and with a board the whiteboard and
+    the sponge on the end effector. `build_station` and
+    `build_visual_world` build their worlds with it, so a replay shows
+    the world that was simulated.
+
+    Returns:
+        A `Scene`.
+    """
+    parser = add_directives(plant, scenario.directives)
+    arm = add_arm(plant, arm_config, field)
+    bodies = []
+    for i, obj in enumerate(scenario.objects):
+        object_field = f"objects[{i}].file"
+        (body_index,) = single_body(
+            plant,
+            add_object_model(parser, obj.file, object_field),
+            object_field,
+        )
+        body = plant.get_body(body_index)
+        X = RigidTransform(np.asarray(placements[obj.name], dtype=float))
+        if obj.free:
+            plant.SetDefaultFloatingBaseBodyPose(body, X)
+        else:
+            plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
+        bodies.append(body)
+    obstacle_geometries = [add_obstacle(plant, o) for o in obstacles]
+    tool = end_effector_frame(plant, arm)
+    wiping = None
+    if board is not None:
+        wiping = (
+            add_board(plant, board),
+            add_sponge(plant, tool, scenario.whiteboard.sponge_radius),
+        )
+    return Scene(arm, tool, bodies, obstacle_geometries, wiping)
+
+
+@dataclasses.dataclass
+class VisualWorld:
+    """A world built to be drawn, not simulated (`build_visual_world`).
+
+    Attributes:
+        diagram: The Diagram (plant, SceneGraph, MeshcatVisualizer).
+        plant: Its MultibodyPlant (continuous: nothing steps it).
+        arm: The arm's model instance.
+        object_bodies: The body of each of `scenario.objects`, in order.
+        visualizer: The MeshcatVisualizer.
+    """
+
+    diagram: object
+    plant: object
+    arm: object
+    object_bodies: list
+    visualizer: object
+
+
+def build_visual_world(
+    scenario,
+    arm_config,
+    placements,
+    *,
+    field,
+    meshcat,
+    meshcat_prefix,
+    board=None,
+):
+    """The world of `build_station` (same arguments, `add_scene`) as a
+    plant, a SceneGraph and a MeshcatVisualizer only: no controller
+    plant, grasp, recorders or monitors. A world whose motion is known
+    (the kinematic person's) is drawn by setting the plant's positions in
+    a Context and publishing the visualizer.
+
+    Returns:
+        A `VisualWorld`.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.0), builder
+    )
+    scene = add_scene(
+        plant, scenario, arm_config, placements, field=field, board=board
+    )
+    plant.Finalize()
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder,
+        scene_graph,
+        meshcat,
+        MeshcatVisualizerParams(prefix=meshcat_prefix),
+    )
+    diagram = builder.Build()
+    diagram.set_name("drake_imitation_visual_world")
+    return VisualWorld(
+        diagram, plant, scene.arm, scene.object_bodies, visualizer
     )
 
 
