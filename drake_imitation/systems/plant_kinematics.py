@@ -23,6 +23,12 @@ class PlantKinematics:
         plant: A finalized MultibodyPlant.
         frame: A Frame of `plant` (the end effector, e.g. the tool frame).
         context: Optional plant context to work in; a new one by default.
+
+    With its own Context (the default), the calls at one q share their
+    work: the positions are set once, and the pose and each Jacobian are
+    computed once (the inverse kinematics asks for the position, the
+    rotation and both Jacobians at every iterate). A Context given here
+    may be changed by others, so every call sets q in it again.
     """
 
     def __init__(
@@ -33,7 +39,11 @@ class PlantKinematics:
     ) -> None:
         self.plant = plant
         self.frame = frame
+        self._own_context = context is None
         self._context = context or plant.CreateDefaultContext()
+        self._q = None  # the q set in the Context, with its own Context
+        self._pose = None  # X_WE at that q, once computed
+        self._translational = None  # J_v of `jacobian` at that q
         self.position_lower_limits = plant.GetPositionLowerLimits()
         self.position_upper_limits = plant.GetPositionUpperLimits()
         self.velocity_limits = plant.GetVelocityUpperLimits()
@@ -58,25 +68,40 @@ class PlantKinematics:
         return self.plant.num_positions()
 
     def _set(self, q):
+        if self._own_context:
+            q = np.asarray(q, dtype=float)
+            if self._q is not None and np.array_equal(self._q, q):
+                return  # the same q: what was computed at it holds
+            self._q = q.copy()
         self.plant.SetPositions(self._context, q)
         self._end_effector = None
+        self._pose = None
+        self._translational = None
+
+    def _X_WE(self):
+        """The frame's world pose at the q set."""
+        if self._pose is None:
+            self._pose = self.frame.CalcPoseInWorld(self._context)
+        return self._pose
 
     def position(self, q: ArrayLike) -> np.ndarray:
         """World position (3,) of the frame's origin at configuration q."""
         self._set(q)
-        return self.frame.CalcPoseInWorld(self._context).translation()
+        return self._X_WE().translation()
 
     def pose(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(p_WE (3,), R_WE (3, 3)): the frame's world position and
         rotation at configuration q, without the Jacobians."""
         self._set(q)
-        X_WE = self.frame.CalcPoseInWorld(self._context)
+        X_WE = self._X_WE()
         return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
 
     def jacobian(self, q: ArrayLike) -> np.ndarray:
         """(3, m) translational Jacobian of the frame origin w.r.t. q."""
         self._set(q)
-        return self._jacobian()
+        if self._translational is None:
+            self._translational = self._jacobian()
+        return self._translational.copy()
 
     def position_and_jacobian(self, q):
         """Both at once, setting q once (what a controller update needs).
@@ -95,7 +120,7 @@ class PlantKinematics:
         # Writable C-ordered copies (Drake's are read-only, column-major):
         # the compiled functions have one signature. The angular part is
         # copied only when `distance_gradients` needs it.
-        X_WE = self.frame.CalcPoseInWorld(self._context)
+        X_WE = self._X_WE()
         p_WE = X_WE.translation().copy()
         J_v = np.ascontiguousarray(spatial[3:])
         self._end_effector = (q, p_WE, J_v, spatial, X_WE)
