@@ -463,6 +463,10 @@ def _save(fig, path):
     """Writes the PNG atomically, its title also in the file's `Title`
     text chunk, and closes the figure."""
     metadata = {"Title": " ".join(figure_title(fig).split())}
+    # `tight_layout` leaves a placeholder layout engine on the figure, for
+    # which `savefig` draws the whole figure once more before drawing it:
+    # the layout is done, so no engine (None: "none" keeps the placeholder).
+    fig.set_layout_engine(None)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png", metadata=metadata)
     plt.close(fig)
