@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 from pydrake.geometry import Role, Sphere
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-from pydrake.multibody.tree import RevoluteJoint
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    CoulombFriction,
+)
+from pydrake.multibody.tree import (
+    BodyIndex,
+    ModelInstanceIndex,
+    RevoluteJoint,
+)
 from pydrake.systems.framework import DiagramBuilder
 
 pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
@@ -287,4 +294,155 @@ def test_target_pad_is_visual_only():
     assert geometries == []
     assert plant.GetBodyByName("target_pad").default_mass() == pytest.approx(
         0.01
+    )
+
+
+# ------------------------------------------- add_model_file (parsed as text)
+
+
+def _model_digest(name, parse):
+    """Everything a world takes from one model file: bodies (mass,
+    inertia), joints (type, limits, damping), frames, and every geometry
+    (name, role, shape, pose, its illustration colour and proximity
+    properties), parsed with `parse(parser, path)` into a new plant."""
+    from drake_imitation.station.models import make_parser
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
+    parse(make_parser(plant), str(MODELS_DIR / f"{name}.sdf"))
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    digest = []
+    for i in range(1, plant.num_bodies()):  # the world's mass is NaN
+        body = plant.get_body(BodyIndex(i))
+        inertia = body.default_spatial_inertia()
+        digest.append(
+            (
+                body.name(),
+                body.default_mass(),
+                tuple(inertia.get_com().tolist()),
+                inertia.CalcRotationalInertia().get_moments().tolist(),
+            )
+        )
+        frame = plant.GetBodyFrameIdOrThrow(body.index())
+        for role in (Role.kIllustration, Role.kProximity):
+            for g in inspector.GetGeometries(frame, role):
+                properties = inspector.GetProperties(g, role)
+                digest.append(
+                    (
+                        inspector.GetName(g),
+                        str(role),
+                        repr(inspector.GetShape(g)),
+                        inspector.GetPoseInFrame(g).GetAsMatrix4().tolist(),
+                        _properties(properties),
+                    )
+                )
+    for j in plant.GetJointIndices():
+        joint = plant.get_joint(j)
+        digest.append(
+            (
+                joint.name(),
+                joint.type_name(),
+                joint.position_lower_limits().tolist(),
+                joint.position_upper_limits().tolist(),
+                joint.velocity_upper_limits().tolist(),
+                joint.default_damping_vector().tolist(),
+            )
+        )
+    digest += sorted(
+        (plant.get_frame(f).name(), plant.get_frame(f).body().name())
+        for m in range(plant.num_model_instances())
+        for f in plant.GetFrameIndices(ModelInstanceIndex(m))
+    )
+    return digest
+
+
+def _properties(properties):
+    """A geometry's properties as sorted (group, name, value)."""
+
+    def plain(value):
+        if isinstance(value, CoulombFriction):
+            return (value.static_friction(), value.dynamic_friction())
+        return repr(value)
+
+    return sorted(
+        (group, name, plain(value.get_value()))
+        for group in properties.GetGroupNames()
+        for name, value in properties.GetPropertiesInGroup(group).items()
+    )
+
+
+@pytest.mark.parametrize(
+    "name", sorted(p.stem for p in MODELS_DIR.glob("*.sdf"))
+)
+def test_add_model_file_gives_the_model_of_the_file(name):
+    from drake_imitation.station.models import add_model_file
+
+    by_file = _model_digest(name, lambda parser, f: parser.AddModels(f))
+    assert _model_digest(name, add_model_file) == by_file
+
+
+MESH_SDF = """<?xml version="1.0"?>
+<sdf version="1.9">
+  <model name="meshed">
+    <link name="body">
+      <visual name="v">
+        <geometry><mesh><uri>{uri}</uri></mesh></geometry>
+      </visual>
+    </link>
+  </model>
+</sdf>
+"""
+
+
+def test_add_model_file_reads_a_mesh_relative_to_the_file(tmp_path):
+    """A reference relative to the file cannot be resolved from a string:
+    such a file goes to Drake's file parser, and its mesh is found."""
+    from drake_imitation.station.models import add_model_file, make_parser
+
+    (tmp_path / "meshes").mkdir()
+    mesh = tmp_path / "meshes" / "tri.obj"
+    mesh.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n")
+    sdf = tmp_path / "meshed.sdf"
+    sdf.write_text(MESH_SDF.format(uri="meshes/tri.obj"))
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    (model,) = add_model_file(make_parser(plant), str(sdf))
+    plant.Finalize()
+    assert plant.GetModelInstanceName(model) == "meshed"
+    inspector = scene_graph.model_inspector()
+    body = plant.GetBodyByName("body", model)
+    (visual,) = inspector.GetGeometries(
+        plant.GetBodyFrameIdOrThrow(body.index()), Role.kIllustration
+    )
+    assert Path(inspector.GetShape(visual).source().path()) == mesh
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '<sdf version="1.9"><model name="broken"',  # not XML
+        '<sdf version="1.9"><model name="broken"><link name="a"/>'
+        '<joint name="j" type="revolute"><parent>a</parent>'
+        "<child>nowhere</child></joint></model></sdf>",
+    ],
+)
+def test_a_broken_model_file_is_the_error_of_the_file(tmp_path, text):
+    """The error of a file that does not parse is Drake's for the file
+    (an XML error names the file), not the text's."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_imitation.errors import ScenarioError
+    from drake_imitation.station.models import add_object_model, make_parser
+
+    sdf = tmp_path / "broken.sdf"
+    sdf.write_text(text)
+    plant = MultibodyPlant(0.0)  # (a parser does not keep it alive)
+    with pytest.raises(RuntimeError) as drake:
+        make_parser(plant).AddModels(str(sdf))
+    plant = MultibodyPlant(0.0)
+    with pytest.raises(ScenarioError) as error:
+        add_object_model(make_parser(plant), str(sdf), "objects[0].file")
+    assert str(error.value) == (
+        f"objects[0].file: cannot load {sdf}: {drake.value}"
     )

@@ -98,11 +98,11 @@ def add_model_file(parser, file):
             try:
                 return parser.AddModelsFromString(text, "sdf")
             except (RuntimeError, ValueError):
-                # The file's own error, named after the file; a plant of
-                # its own, since the failed parse may have added to this
-                # one.
-                scratch = make_parser(MultibodyPlant(0.0))
-                scratch.AddModels(file)
+                # The file's own error, which names the file, from a plant
+                # of its own (the failed parse may have added to this
+                # one; the parser does not keep its plant alive).
+                scratch = MultibodyPlant(0.0)
+                make_parser(scratch).AddModels(file)
                 raise
     return parser.AddModels(file)
 
