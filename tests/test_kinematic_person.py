@@ -63,3 +63,83 @@ def test_kinematic_and_dynamic_people_record_the_same(name):
             dynamic.object_orientations[name_],
         )
         assert angles.max() < 1.0, name_
+
+
+# One Meshcat for the visual worlds (each holds a server port).
+_MESHCAT = {}
+
+
+def _illustration(plant, scene_graph, context):
+    """(frame name, geometry name, shape, world pose) of every
+    illustration geometry, sorted: what a Meshcat replay draws."""
+    from pydrake.geometry import Role
+
+    inspector = scene_graph.model_inspector()
+    query = scene_graph.get_query_output_port().Eval(
+        scene_graph.GetMyContextFromRoot(context)
+    )
+    return sorted(
+        (
+            inspector.GetName(inspector.GetFrameId(g)),
+            inspector.GetName(g),
+            repr(inspector.GetShape(g)),
+            np.round(query.GetPoseInWorld(g).GetAsMatrix4(), 12).tolist(),
+        )
+        for g in inspector.GetAllGeometryIds(Role.kIllustration)
+    )
+
+
+@pytest.mark.parametrize("name", ["pick_and_place.yaml", "whiteboard.yaml"])
+def test_the_replay_draws_the_world_the_station_simulates(name):
+    """The kinematic person's replay poses a `build_visual_world`; it
+    draws what the demonstrator's station holds, where it holds it."""
+    from drake_imitation.experiments.recording import (
+        corner_placements,
+        sample_board,
+        sample_placements,
+    )
+    from drake_imitation.station.station import (
+        build_station,
+        build_visual_world,
+    )
+
+    scenario = load_scenario(SCENARIOS / name)
+    rng = np.random.default_rng(0)
+    board = None
+    if scenario.task == "whiteboard":
+        board = sample_board(rng, scenario.whiteboard.demonstrated)
+        placements = corner_placements(board)
+    else:
+        placements = sample_placements(rng, scenario.demonstration.placements)
+    worlds = []
+    for build in ("station", "visual"):
+        common = dict(field="demonstrator", board=board)
+        if build == "station":
+            world = build_station(
+                scenario,
+                scenario.demonstrator,
+                placements,
+                record_rate=5.0,
+                **common,
+            )
+        else:
+            from pydrake.geometry import Meshcat
+
+            world = build_visual_world(
+                scenario,
+                scenario.demonstrator,
+                placements,
+                meshcat=_MESHCAT.setdefault("m", Meshcat()),
+                meshcat_prefix="test",
+                **common,
+            )
+        context = world.diagram.CreateDefaultContext()
+        plant = world.plant
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        q = np.linspace(-0.4, 0.6, plant.num_positions(world.arm))
+        plant.SetPositions(plant_context, world.arm, q)
+        scene_graph = world.diagram.GetSubsystemByName("scene_graph")
+        worlds.append(_illustration(plant, scene_graph, context))
+    station, visual = worlds
+    assert len(station) > 5
+    assert visual == station
