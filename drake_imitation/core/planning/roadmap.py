@@ -39,7 +39,6 @@ import dataclasses
 import time
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from drake_imitation.core.fusion import damped_least_squares
 from drake_imitation.core.obstacles import clearance_constraint
@@ -332,6 +331,10 @@ class LayeredRoadmap:
     ):
         self.gaussians = gaussians
         self.settings = settings
+        # Imported here: every scenario load imports this module (for
+        # `PlannerSettings`), and only a global plan needs scipy.spatial.
+        from scipy.spatial import cKDTree
+
         self.offsets = settings.offsets()
         tree = cKDTree(self.offsets)
         self.neighbours = [

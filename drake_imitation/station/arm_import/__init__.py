@@ -23,25 +23,37 @@ that Drake loads with an empty package map:
 writes it beside the copy (`import_report.json`). `convert_visual_mesh`
 and `convert_collision_mesh` are the conversion of
 tools/import_example_robot_data_arms.py, with its settings as arguments.
+
+The names below load on first use: a scenario load imports `cache` (to
+find an arm's Drake-ready copy) and needs the importer only for an arm
+not imported yet.
 """
 
-from drake_imitation.station.arm_import.importer import import_arm
-from drake_imitation.station.arm_import.meshes import (
-    convert_collision_mesh,
-    convert_visual_mesh,
-)
-from drake_imitation.station.arm_import.report import (
-    DisabledPair,
-    ImportReport,
-    MeshChange,
-)
+import importlib
 
-__all__ = [
-    "Conversion",
-    "DisabledPair",
-    "ImportReport",
-    "MeshChange",
-    "convert_collision_mesh",
-    "convert_visual_mesh",
-    "import_arm",
-]
+_MODULE_OF = {
+    "import_arm": "drake_imitation.station.arm_import.importer",
+    "Conversion": "drake_imitation.station.arm_import.meshes",
+    "convert_collision_mesh": "drake_imitation.station.arm_import.meshes",
+    "convert_visual_mesh": "drake_imitation.station.arm_import.meshes",
+    "DisabledPair": "drake_imitation.station.arm_import.report",
+    "ImportReport": "drake_imitation.station.arm_import.report",
+    "MeshChange": "drake_imitation.station.arm_import.report",
+}
+
+
+def __getattr__(name):
+    if name in _MODULE_OF:
+        value = getattr(importlib.import_module(_MODULE_OF[name]), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
+    raise AttributeError(
+        f"module 'drake_imitation.station.arm_import' has no attribute {name!r}"
+    )
+
+
+def __dir__():
+    return sorted([*globals(), *_MODULE_OF])
+
+
+__all__ = sorted(_MODULE_OF)

@@ -15,8 +15,6 @@ import re
 import sys
 from pathlib import Path
 
-from drake_imitation.station.arm_import.importer import import_arm
-
 # A mesh reference whose format Drake 1.51 does not load with a SceneGraph.
 _UNLOADABLE_MESH = re.compile(
     r"""(?:filename\s*=\s*["']|<uri>\s*)[^"'<]*\.(?:stl|dae)\s*["'<]""",
@@ -54,6 +52,11 @@ def drake_ready(path, srdf=""):
     folder = cache_root() / f"{path.stem}-{digest.hexdigest()[:16]}"
     copy = folder / path.name
     if not copy.is_file():
+        # Imported here: a scenario whose arms load as they are (every
+        # shipped one) does not need the importer (trimesh, the SRDF
+        # derivation).
+        from drake_imitation.station.arm_import.importer import import_arm
+
         print(
             f"drake-imitation: importing {path} (its meshes are STL or "
             f"COLLADA) into {folder}, once",
