@@ -10,7 +10,7 @@ Gaussian towards a natural posture. Pure numpy over any kinematics
 
 import numpy as np
 
-from drake_imitation.core.fusion import fuse, task_information
+from drake_imitation.core.fusion import solve_information, task_information
 from drake_imitation.core.rotations import log_map
 from drake_imitation.errors import ImitationError
 
@@ -66,6 +66,7 @@ def solve_path(
     upper = getattr(kinematics, "position_upper_limits", np.inf)
     precision = np.full(3, 1.0 / position_tolerance**2)
     joint_precision = np.full(len(q), 1.0 / posture_variance)
+    joint_information = np.diag(joint_precision)
     out = np.empty((len(positions), len(q)))
     for k, target in enumerate(positions):
         rotation = None if orientations is None else orientations[k]
@@ -84,11 +85,12 @@ def solve_path(
             ) / orientation_tolerance**2
             if cost < best[0]:
                 best = (cost, q)
+            miss, angle = np.linalg.norm(error), np.linalg.norm(turn)
             if (
-                np.linalg.norm(error) < 0.1 * position_tolerance
-                and np.linalg.norm(turn) < 0.1 * orientation_tolerance
+                miss < 0.1 * position_tolerance
+                and angle < 0.1 * orientation_tolerance
             ):
-                break
+                break  # (miss and angle are q's)
             terms = [
                 task_information(
                     kinematics.jacobian(q),
@@ -96,7 +98,7 @@ def solve_path(
                     precision * error,
                     damping,
                 ),
-                (np.diag(joint_precision), joint_precision * (posture - q)),
+                (joint_information, joint_precision * (posture - q)),
             ]
             if rotation is not None:
                 terms.append(
@@ -107,17 +109,22 @@ def solve_path(
                         damping,
                     )
                 )
-            step, _ = fuse(terms)
+            # Eq. 15's mean (`fusion.fuse` without the covariance).
+            step, _ = solve_information(
+                sum(L for L, _ in terms),
+                sum(e for _, e in terms),
+                covariance=False,
+            )
             q = np.clip(q + step, lower, upper)
         else:
             q = best[1]
-        miss = np.linalg.norm(target - kinematics.position(q))
+            miss = np.linalg.norm(target - kinematics.position(q))
+            angle = np.linalg.norm(_turn_to(kinematics, q, rotation, free_roll))
         if miss > 5 * position_tolerance:
             raise ImitationError(
                 f"demonstrator cannot reach path sample {k} at "
                 f"{np.round(target, 3).tolist()}: {miss:.3f} m away"
             )
-        angle = np.linalg.norm(_turn_to(kinematics, q, rotation, free_roll))
         if angle > 5 * orientation_tolerance:
             raise ImitationError(
                 f"demonstrator cannot turn the hand as planned at path "
