@@ -446,3 +446,26 @@ def test_a_broken_model_file_is_the_error_of_the_file(tmp_path, text):
     assert str(error.value) == (
         f"objects[0].file: cannot load {sdf}: {drake.value}"
     )
+
+
+def test_a_warning_about_a_model_file_names_the_file(tmp_path, caplog):
+    """Drake calls a string `<literal-string>.sdf` in its warnings: those
+    of a file parsed from its text name the file."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_imitation.station.models import add_model_file, make_parser
+
+    sdf = tmp_path / "sensed.sdf"
+    sdf.write_text(
+        '<?xml version="1.0"?>\n<sdf version="1.9"><model name="sensed">'
+        '<link name="a"><sensor name="s" type="camera"/></link>'
+        "</model></sdf>\n"
+    )
+    plant = MultibodyPlant(0.0)  # (a parser does not keep it alive)
+    with caplog.at_level("WARNING", logger="drake"):
+        add_model_file(make_parser(plant), str(sdf))
+    (warning,) = [
+        r.getMessage() for r in caplog.records if "sensor" in r.getMessage()
+    ]
+    assert warning.startswith(f"{sdf}:2: warning: ")
+    assert "<literal-string>" not in warning

@@ -10,6 +10,7 @@ resolve offline through `package://drake_imitation` (models/package.xml);
 Drake's `package://drake_models` downloads at run time and is refused.
 """
 
+import logging
 import re
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
@@ -80,7 +81,8 @@ def add_model_file(parser, file):
     string cannot resolve) is read here and given to the parser as text:
     the same model. Any other file, and any file whose text the parser
     rejects, goes to `parser.AddModels(file)`, so an error names the file
-    as before.
+    as before; a warning of the text's parse names the file too
+    (`_NamedAs`).
 
     Returns:
         The added model instances.
@@ -95,6 +97,9 @@ def add_model_file(parser, file):
             m.group(1) is not None and "://" in m.group(1)
             for m in _SDF_REFERENCES.finditer(text)
         ):
+            log = logging.getLogger("drake")
+            named = _NamedAs(str(path))
+            log.addFilter(named)
             try:
                 return parser.AddModelsFromString(text, "sdf")
             except (RuntimeError, ValueError):
@@ -104,7 +109,27 @@ def add_model_file(parser, file):
                 scratch = MultibodyPlant(0.0)
                 make_parser(scratch).AddModels(file)
                 raise
+            finally:
+                log.removeFilter(named)
     return parser.AddModels(file)
+
+
+class _NamedAs(logging.Filter):
+    """Names `path` in Drake's messages about a string it parses (which
+    it calls `<literal-string>.sdf`)."""
+
+    def __init__(self, path):
+        super().__init__()
+        self.path = path
+
+    def filter(self, record):
+        message = record.getMessage()
+        if _LITERAL in message:
+            record.msg, record.args = message.replace(_LITERAL, self.path), ()
+        return True
+
+
+_LITERAL = "<literal-string>.sdf"
 
 
 def add_directives(plant, directives):
