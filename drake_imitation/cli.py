@@ -455,8 +455,14 @@ def _experiments(args):
         else [n.strip() for n in args.only.split(",") if n.strip()]
     )
     plan = plan_experiments(quick=args.quick, only=only)
+    from drake_imitation.experiments.sweep.local import cores
+
     results = run_experiments(
-        plan, args.out, overwrite=args.overwrite, log=progress.echo
+        plan,
+        args.out,
+        overwrite=args.overwrite,
+        log=progress.echo,
+        workers=args.workers or cores(),
     )
     print(f"report: {args.out}/report.md ({results['wall_s']:.0f} s)")
     for name, error in results["errors"].items():
@@ -928,12 +934,20 @@ def make_parser():
     p.add_argument(
         "--quick",
         action="store_true",
-        help="fewer seeds and demonstrations (CI, < 10 min)",
+        help="the study on 1..4 demonstrations x 1 seed, the leave-one-out "
+        "on one set (CI: about 2 min on 2 cores)",
     )
     p.add_argument(
         "--only",
         help="comma-separated scenario names and/or 'convergence', "
         "'leave_one_out' (default: all)",
+    )
+    p.add_argument(
+        "--workers",
+        type=_count,
+        help="worker processes running the jobs side by side (groups of "
+        "scenarios, seeds of the study; default: the cores; 1: all in "
+        "this process)",
     )
     p.add_argument(
         "--overwrite",

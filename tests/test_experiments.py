@@ -175,6 +175,15 @@ def test_baselines_module_imports_no_pydrake():
 # --- the measured run -------------------------------------------------------
 
 
+def small_scenario(name):
+    """A shipped scenario with 2 demonstrations."""
+    from drake_imitation.station.loading import load_scenario
+
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    scenario.demonstration.num_demonstrations = 2
+    return scenario
+
+
 @pytest.fixture(scope="module")
 def experiments(tmp_path_factory):
     from drake_imitation.experiments.report import (
@@ -184,21 +193,27 @@ def experiments(tmp_path_factory):
     )
     from drake_imitation.station.loading import load_scenario
 
-    def small(name):
-        scenario = load_scenario(SCENARIOS / f"{name}.yaml")
-        scenario.demonstration.num_demonstrations = 2
-        return scenario
-
     plan = Plan(
         scenarios=[
             (
                 "pick_and_place",
                 "Fig. 4",
                 "the pick-and-place, 2 demos",
-                small("pick_and_place"),
+                small_scenario("pick_and_place"),
+            ),
+            (
+                "pick_and_place_obstacle",
+                "Fig. 7",
+                "the ball, 2 demos",
+                small_scenario("pick_and_place_obstacle"),
             ),
             ("not_shipped", "Fig. 99", "a scenario that is not there", None),
-            ("whiteboard", "Fig. 8", "wiping, 2 demos", small("whiteboard")),
+            (
+                "whiteboard",
+                "Fig. 8",
+                "wiping, 2 demos",
+                small_scenario("whiteboard"),
+            ),
         ],
         study=(
             load_scenario(SCENARIOS / "convergence.yaml"),
@@ -210,8 +225,59 @@ def experiments(tmp_path_factory):
     )
     out = tmp_path_factory.mktemp("experiments") / "report"
     log = []
-    results = run_experiments(plan, out, log=log.append)
+    # On two worker processes, as the CLI runs it on this machine.
+    results = run_experiments(plan, out, log=log.append, workers=2)
     return results, out, log
+
+
+@pytest.mark.slow
+def test_work_the_definitions_make_the_same_is_shared(experiments):
+    """pick_and_place_obstacle demonstrates as pick_and_place does, and its
+    obstacle-free twin is pick_and_place: both are taken from it, and are
+    what recomputing them gives."""
+    from drake_imitation.core.demonstration import Demonstration
+    from drake_imitation.core.relations import TaskModel
+    from drake_imitation.experiments.experiment import run_reproduction
+
+    results, out, _ = experiments
+    assert results["workers"] == 2
+    plain, ball = (
+        str(SCENARIOS / f"{n}.yaml")
+        for n in ("pick_and_place", "pick_and_place_obstacle")
+    )
+    assert results["shared"] == [
+        f"{ball}: demonstrations of {plain}",
+        f"{ball}: reproduction of {plain}",
+    ]
+    jobs = [j["job"] for j in results["jobs"]]
+    assert "pick_and_place, pick_and_place_obstacle" in jobs
+    assert "convergence seed 0" in jobs and "whiteboard" in jobs
+    assert all(j["cpu_s"] > 0 and j["wall_s"] > 0 for j in results["jobs"])
+    a = out / "scenarios" / "pick_and_place"
+    b = out / "scenarios" / "pick_and_place_obstacle"
+
+    def same(x, y):
+        x, y = np.load(x), np.load(y)
+        assert sorted(x.files) == sorted(y.files)
+        for key in x.files:
+            np.testing.assert_array_equal(x[key], y[key], err_msg=key)
+
+    for k in range(2):
+        same(
+            a / "demos" / f"demo_{k:03d}.npz", b / "demos" / f"demo_{k:03d}.npz"
+        )
+    same(a / "task_model.npz", b / "task_model.npz")
+    same(a / "reproduction.npz", b / "reproduction_without_obstacles.npz")
+    scenario = small_scenario("pick_and_place_obstacle")
+    scenario.reproduction.obstacles = []
+    model = TaskModel.load(b / "task_model.npz")
+    again = run_reproduction(scenario, model)["log"]
+    shared = Demonstration.load(b / "reproduction_without_obstacles.npz")
+    np.testing.assert_array_equal(again.joints, shared.joints)
+    np.testing.assert_array_equal(again.end_effector, shared.end_effector)
+    assert (b / "replay_demos.html").stat().st_size == (
+        a / "replay_demos.html"
+    ).stat().st_size
 
 
 @pytest.mark.slow

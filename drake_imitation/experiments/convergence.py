@@ -69,8 +69,9 @@ class StudyResult:
             `method` ("ours", "promp", "gmr"), `seed`, `placement_set`,
             `success`, `placement_error_m`, `grasps`, `drops`, `given`,
             `error`.
-        timing_s: Wall-clock seconds: `demonstrations`, `learning`,
-            `reproductions`, `baselines`, `total`.
+        timing_s: Wall-clock seconds, summed over the seeds:
+            `demonstrations`, `learning`, `reproductions`, `baselines`,
+            `total`.
     """
 
     scenario: str
@@ -263,50 +264,74 @@ def run_study(
             seed's demonstrations cannot be recorded.
     """
     counts, seeds = check_study(scenario, counts, seeds, baselines)
+    per_seed = [
+        run_seed(scenario, seed, counts=counts, baselines=baselines, log=log)
+        for seed in seeds
+    ]
+    return combine(scenario, counts, seeds, per_seed)
+
+
+def run_seed(scenario, seed, *, counts, baselines, log=None):
+    """One seed of the study: its demonstrations recorded once, the task
+    learned from the first 1, 2, ... of them and reproduced on the seed's
+    new placement, and the baselines fitted and executed (`run_study`;
+    the seeds are independent, so `experiments` runs them side by side).
+
+    Args:
+        scenario: A pick-and-place `Scenario` checked by `check_study`.
+        seed: The seed (added to `demonstration.seed`).
+        counts: Numbers of demonstrations to learn from, increasing.
+        baselines: Baselines to compare.
+        log: callable(str) for progress, or None.
+
+    Returns:
+        dict: `runs` and `baseline_runs` (the seed's rows of
+        `StudyResult`), `profiles` (count -> relation -> RMS sigma on
+        PROFILE_PHASES), `timing_s` (as `StudyResult.timing_s`, this
+        seed's).
+    """
     log = log or (lambda text: None)
     demo_config = scenario.demonstration
     timing = dict.fromkeys(
         ("demonstrations", "learning", "reproductions", "baselines"), 0.0
     )
     start_all = time.perf_counter()
-    runs, baseline_runs, profiles = [], [], {n: [] for n in counts}
+    runs, baseline_runs, profiles = [], [], {}
     start_position = imitator_start(scenario) if baselines else None
-    for seed in seeds:
-        recorded = copy.deepcopy(scenario)
-        recorded.demonstration.seed = demo_config.seed + seed
-        recorded.demonstration.num_demonstrations = max(counts)
+    recorded = copy.deepcopy(scenario)
+    recorded.demonstration.seed = demo_config.seed + seed
+    recorded.demonstration.num_demonstrations = max(counts)
+    t0 = time.perf_counter()
+    demos = [d for d, _ in record_demonstrations(recorded)]
+    timing["demonstrations"] += time.perf_counter() - t0
+    placements = new_placements(scenario, seed)
+    inside = with_placements(scenario, placements)
+    model = None
+    for n in counts:
         t0 = time.perf_counter()
-        demos = [d for d, _ in record_demonstrations(recorded)]
-        timing["demonstrations"] += time.perf_counter() - t0
-        placements = new_placements(scenario, seed)
-        inside = with_placements(scenario, placements)
-        model = None
-        for n in counts:
-            t0 = time.perf_counter()
-            model = learn_from_scenario(demos[:n], scenario)
-            timing["learning"] += time.perf_counter() - t0
-            profile = sigma_profile(model)
-            profiles[n].append(profile)
-            t0 = time.perf_counter()
-            row = _measure(inside, run_reproduction, inside, model)
-            timing["reproductions"] += time.perf_counter() - t0
-            row.update(
-                {
-                    "seed": seed,
-                    "count": n,
-                    "placements": placements,
-                    "sigma_m": {k: float(v.mean()) for k, v in profile.items()},
-                }
-            )
-            runs.append(row)
-            log(
-                f"seed {seed}, {n} demonstrations: "
-                f"{'success' if row['success'] else 'failure'}, "
-                f"placement error {row['placement_error_m']:.4f} m"
-                + (f" ({row['error']})" if row["error"] else "")
-            )
-        if not baselines:
-            continue
+        model = learn_from_scenario(demos[:n], scenario)
+        timing["learning"] += time.perf_counter() - t0
+        profile = sigma_profile(model)
+        profiles[n] = profile
+        t0 = time.perf_counter()
+        row = _measure(inside, run_reproduction, inside, model)
+        timing["reproductions"] += time.perf_counter() - t0
+        row.update(
+            {
+                "seed": seed,
+                "count": n,
+                "placements": placements,
+                "sigma_m": {k: float(v.mean()) for k, v in profile.items()},
+            }
+        )
+        runs.append(row)
+        log(
+            f"seed {seed}, {n} demonstrations: "
+            f"{'success' if row['success'] else 'failure'}, "
+            f"placement error {row['placement_error_m']:.4f} m"
+            + (f" ({row['error']})" if row["error"] else "")
+        )
+    if baselines:
         n = max(counts)
         ours_inside = runs[-1]
         baseline_runs.append(
@@ -331,48 +356,66 @@ def run_study(
                 f"the new object positions, seen all along ({n} demos)",
             )
         )
-        for method in baselines:
+    for method in baselines:
+        t0 = time.perf_counter()
+        try:
+            fitted, fit_error = fit_baseline(method, demos, seed=seed), ""
+        except ImitationError as e:
+            fitted, fit_error = None, f"fit: {e}"
+        timing["baselines"] += time.perf_counter() - t0
+        for placement_set, world in ((INSIDE, inside), (BEYOND, beyond)):
             t0 = time.perf_counter()
-            try:
-                fitted, fit_error = fit_baseline(method, demos, seed=seed), ""
-            except ImitationError as e:
-                fitted, fit_error = None, f"fit: {e}"
+            planned = []
+            row = _measure(
+                world,
+                _plan_and_execute,
+                fitted,
+                start_position,
+                world,
+                planned,
+                fit_error,
+            )
+            given = planned[0].given if planned else ""
             timing["baselines"] += time.perf_counter() - t0
-            for placement_set, world in ((INSIDE, inside), (BEYOND, beyond)):
-                t0 = time.perf_counter()
-                planned = []
-                row = _measure(
-                    world,
-                    _plan_and_execute,
-                    fitted,
-                    start_position,
-                    world,
-                    planned,
-                    fit_error,
-                )
-                given = planned[0].given if planned else ""
-                timing["baselines"] += time.perf_counter() - t0
-                baseline_runs.append(
-                    _baseline_row(method, seed, placement_set, row, given)
-                )
-                log(
-                    f"seed {seed}, {method}, {placement_set}: "
-                    f"{'success' if row['success'] else 'failure'}, "
-                    f"placement error {row['placement_error_m']:.4f} m"
-                    + (f" ({row['error']})" if row["error"] else "")
-                )
+            baseline_runs.append(
+                _baseline_row(method, seed, placement_set, row, given)
+            )
+            log(
+                f"seed {seed}, {method}, {placement_set}: "
+                f"{'success' if row['success'] else 'failure'}, "
+                f"placement error {row['placement_error_m']:.4f} m"
+                + (f" ({row['error']})" if row["error"] else "")
+            )
     timing["total"] = time.perf_counter() - start_all
+    return {
+        "runs": runs,
+        "baseline_runs": baseline_runs,
+        "profiles": profiles,
+        "timing_s": timing,
+    }
+
+
+def combine(scenario, counts, seeds, per_seed):
+    """The `StudyResult` of `run_seed`'s results, one per seed in `seeds`
+    order; its `timing_s` sums the seeds' (the seconds each seed's work
+    took, whether the seeds ran one after another or side by side)."""
+    runs = [r for s in per_seed for r in s["runs"]]
+    baseline_runs = [r for s in per_seed for r in s["baseline_runs"]]
+    timing = {
+        k: float(sum(s["timing_s"][k] for s in per_seed))
+        for k in per_seed[0]["timing_s"]
+    }
     mean_profiles = {
         n: {
-            name: np.mean([p[name] for p in profiles[n]], axis=0)
-            for name in profiles[n][0]
+            name: np.mean([s["profiles"][n][name] for s in per_seed], axis=0)
+            for name in per_seed[0]["profiles"][n]
         }
         for n in counts
     }
     return StudyResult(
         scenario=scenario.source_path,
-        counts=counts,
-        seeds=seeds,
+        counts=tuple(counts),
+        seeds=tuple(seeds),
         runs=runs,
         profiles=mean_profiles,
         baseline_runs=baseline_runs,

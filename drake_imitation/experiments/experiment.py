@@ -46,6 +46,7 @@ from drake_imitation.experiments.replay import (
     situation_points,
     write_replay,
 )
+from drake_imitation.experiments.shared_work import SharedWork
 from drake_imitation.station.models import make_arm_kinematics, scenario_inputs
 from drake_imitation.station.scenario import CORNERS, Scenario
 from drake_imitation.station.station import build_station
@@ -321,12 +322,15 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
 
 
 def _reproduce_and_measure(
-    scenario, model, work, meshcat, demos=None, truths=None
+    scenario, model, work, meshcat, demos=None, truths=None, shared=None
 ):
     """Runs the reproduction, writes replay and plots, returns metrics.
 
     With `truths` (the ground truth of marker-captured `demos`), the replay
     also shows every demonstration's captured hand path beside the true one.
+    With `shared` (a `SharedWork`; only for a model learned from the
+    scenario's own demonstrations), an incremental reproduction is kept
+    for, and the obstacle-free one taken from, the other runs.
     """
     from drake_imitation.experiments import plots
 
@@ -357,6 +361,8 @@ def _reproduce_and_measure(
     run = run_reproduction(
         scenario, model, meshcat=meshcat, live=live, plan=plan
     )
+    if shared is not None and plan is None:
+        shared.keep_reproduction(scenario, run["log"])
     metrics = {**measure(scenario, run), **metrics}
     reason, details = failure_reason(scenario, run, metrics, model)
     if reason is not None:
@@ -368,9 +374,11 @@ def _reproduce_and_measure(
         free = copy.deepcopy(scenario)
         free.reproduction.obstacles = []
         free.reproduction.mode = "incremental"
-        free_log = run_reproduction(
-            free, model, shown="reproducing without obstacles (Fig. 7)"
-        )["log"]
+        free_log = shared.reproduction(free) if shared is not None else None
+        if free_log is None:
+            free_log = run_reproduction(
+                free, model, shown="reproducing without obstacles (Fig. 7)"
+            )["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
         plots.plot_relation_with_obstacle(
             model,
@@ -480,6 +488,7 @@ def simulate(
     overwrite: bool = False,
     inputs: Sequence[str | os.PathLike] = (),
     page: bool = True,
+    shared: SharedWork | None = None,
 ) -> dict:
     """Runs demonstrate -> learn -> reproduce -> measure.
 
@@ -503,6 +512,12 @@ def simulate(
         inputs: Files the run reads besides the scenario's own
             (`scenario_inputs`); `out_dir` must hold none of them.
         page: Write `index.html`.
+        shared: Work shared with the other runs of this process
+            (`shared_work.SharedWork`): demonstrations recorded for a
+            scenario that demonstrates alike, and an earlier run's
+            reproduction where this one repeats it, are taken from it
+            (the outputs are the same), and this run's are kept in it.
+            None: everything computed here.
 
     Returns:
         The metrics dict.
@@ -519,14 +534,27 @@ def simulate(
         if mode == "video":
             demos, capture_metrics = video_demonstrations(scenario, work)
         else:
-            replay = DemonstrationReplay(_replay_meshcat(), scenario.task)
-            demos = [
-                d
-                for d, _ in record_demonstrations(
-                    scenario, captures=captures, replay=replay
-                )
-            ]
-            replay.write(work / "replay_demos.html")
+            recorded = None
+            if shared is not None and captures is None:
+                recorded = shared.demonstrations(scenario)
+            if recorded is not None:
+                demos, replay_page = recorded
+                (work / "replay_demos.html").write_bytes(replay_page)
+            else:
+                replay = DemonstrationReplay(_replay_meshcat(), scenario.task)
+                demos = [
+                    d
+                    for d, _ in record_demonstrations(
+                        scenario, captures=captures, replay=replay
+                    )
+                ]
+                replay.write(work / "replay_demos.html")
+                if shared is not None and captures is None:
+                    shared.keep_demonstrations(
+                        scenario,
+                        demos,
+                        (work / "replay_demos.html").read_bytes(),
+                    )
         for i, demo in enumerate(demos):
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         if captures is not None:
@@ -545,6 +573,7 @@ def simulate(
             meshcat,
             demos,
             truths=[c["truth"] for c in captures] if captures else None,
+            shared=shared,
         )
         metrics.update(
             {"num_demonstrations": len(demos), "learning_s": learning_s}

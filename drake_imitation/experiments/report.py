@@ -73,9 +73,11 @@ STUDY = "convergence"
 LEAVE_ONE_OUT = "leave_one_out"
 STUDY_SCENARIO = "convergence"
 # (counts, seeds) of the convergence study: the full one (the paper's
-# question, 8 x 10 reproductions) and the quick one (CI).
+# question, 8 x 10 reproductions) and the quick one (CI: every part of the
+# study, each count and baseline once; a second seed would only repeat
+# them, and took 45 s of the quick run's 2-minute budget).
 FULL_STUDY = (tuple(range(1, 9)), tuple(range(10)))
-QUICK_STUDY = (tuple(range(1, 5)), (0, 1))
+QUICK_STUDY = (tuple(range(1, 5)), (0,))
 
 
 @dataclasses.dataclass
@@ -176,23 +178,32 @@ def available_baselines():
     )
 
 
-def run_experiments(plan, out_dir, *, overwrite=False, log=None):
+def run_experiments(plan, out_dir, *, overwrite=False, log=None, workers=1):
     """Runs a `Plan` and writes the report folder (see the module doc).
 
     A scenario whose run raises an `ImitationError` (for instance a
     simulation failure) is a row with its message, not a lost report.
 
+    The work is split into jobs: each group of scenarios that share work
+    (`shared_work`: the same demonstrations, or one's reproduction the
+    other's obstacle-free twin), each seed of the convergence study, and
+    the leave-one-out studies. With `workers` > 1 the jobs run on that
+    many spawned worker processes (`sweep.local.run_local`), the longest
+    expected first; every number is measured inside its own job, as in a
+    run on one process.
+
     Returns:
         The results dict (also written as results.json): `scenarios`,
         `study`, `figures`, `errors` (name -> message of each experiment
-        that raised), `wall_s`.
+        that raised), `workers`, `shared` (the work reused between
+        scenarios, one line each), `jobs` (each job's `wall_s` and
+        `cpu_s`), `wall_s`.
 
     Raises:
         ImitationError: if `out_dir` exists and is not empty, unless
-            `overwrite` (checked before anything runs).
+            `overwrite` (checked before anything runs), or if a seed's
+            demonstrations of the study cannot be recorded.
     """
-    from drake_imitation.experiments.experiment import simulate
-
     log = log or (lambda text: None)
     start = time.perf_counter()
     inputs = [  # the scenarios and models the experiments read
@@ -202,37 +213,51 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
         for file in scenario_inputs(scenario)
     ]
     with output_folder(out_dir, overwrite, inputs) as work:
+        jobs = _jobs(plan, work)
+        if plan.study is not None:
+            _, counts, seeds, methods = plan.study
+            log(
+                f"convergence study: counts {list(counts)}, seeds "
+                f"{list(seeds)}, baselines {list(methods)}"
+            )
+        outcomes = _run_jobs(jobs, workers, log)
+        by_name, per_seed, leave_one_out, shared = {}, {}, None, []
+        for job, outcome in zip(jobs, outcomes, strict=True):
+            if job["kind"] == "scenarios":
+                for entry in outcome.get("entries") or _lost_entries(
+                    job, outcome
+                ):
+                    by_name[entry["name"]] = entry
+                shared += outcome.get("shared", [])
+            elif job["kind"] == "seed":
+                if "error" in outcome:
+                    raise ImitationError(
+                        f"convergence study, seed {job['seed']}: "
+                        f"{outcome['error']}"
+                    )
+                per_seed[job["seed"]] = outcome["result"]
+            elif "error" in outcome:
+                raise ImitationError(f"leave-one-out: {outcome['error']}")
+            else:
+                leave_one_out = outcome["result"]
         scenarios = []
         for name, figure, what, scenario in plan.scenarios:
-            entry = {"name": name, "figure": figure, "what": what}
             if scenario is None:
-                entry["error"] = "not available (no scenario file shipped)"
-                entry["available"] = False
-                scenarios.append(entry)
-                log(f"{name}: not available")
-                continue
-            log(f"{name} ({figure}): running")
-            t0 = time.perf_counter()
-            try:
-                entry["metrics"] = simulate(scenario, work / "scenarios" / name)
-            except ImitationError as e:
-                entry["error"] = str(e)
-            entry["wall_s"] = time.perf_counter() - t0
-            scenarios.append(entry)
-            log(
-                f"{name}: "
-                + (
-                    entry.get("error")
-                    or ("success" if entry["metrics"]["success"] else "failure")
+                scenarios.append(
+                    {
+                        "name": name,
+                        "figure": figure,
+                        "what": what,
+                        "error": "not available (no scenario file shipped)",
+                        "available": False,
+                    }
                 )
-                + f" ({entry['wall_s']:.0f} s)"
-            )
+                log(f"{name}: not available")
+            else:
+                scenarios.append(by_name[name])
         study = None
         if plan.study is not None:
-            study = _run_study(plan.study, work, log)
-        leave_one_out = None
-        if plan.leave_one_out is not None:
-            leave_one_out = _run_leave_one_out(plan.leave_one_out, work, log)
+            study = _run_study(plan.study, per_seed, work)
         figures = _collect_figures(work, scenarios, study)
         if leave_one_out is not None:
             figures.append(
@@ -255,6 +280,17 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
                 for s in scenarios
                 if "error" in s and s.get("available", True)
             },
+            "workers": int(workers),
+            "shared": shared,
+            # Each job's seconds: what the run's time went to.
+            "jobs": [
+                {
+                    "job": _job_name(job),
+                    "wall_s": outcome.get("wall_s", float("nan")),
+                    "cpu_s": outcome.get("cpu_s", float("nan")),
+                }
+                for job, outcome in zip(jobs, outcomes, strict=True)
+            ],
             "wall_s": time.perf_counter() - start,
             "provenance": code_provenance(),
         }
@@ -267,20 +303,259 @@ def run_experiments(plan, out_dir, *, overwrite=False, log=None):
     return results
 
 
-def _run_study(study, work, log):
+# Rough seconds of each kind of work on the 2-core machine (measured
+# 2026-12-17): only the order in which the jobs start comes from them
+# (the longest first, so that no long job starts last).
+_EXPECTED_S = {
+    "markers": 60.0,
+    "video": 30.0,
+    "global": 35.0,
+    "whiteboard": 20.0,
+    "pick_and_place": 12.0,
+    "obstacles": 10.0,
+    "demonstration": 2.0,
+    "reproduction": 5.0,
+    "leave_one_out": 10.0,
+}
+
+
+def _scenario_expected_s(scenario):
+    config = scenario.demonstration
+    if config.capture in ("markers", "video"):
+        return _EXPECTED_S[config.capture]
+    if scenario.reproduction.mode == "global":
+        return _EXPECTED_S["global"]
+    base = _EXPECTED_S[scenario.task]
+    return base + _EXPECTED_S["obstacles"] * bool(
+        scenario.reproduction.obstacles
+    )
+
+
+def _jobs(plan, work):
+    """The plan's jobs (dicts with `kind`), in the plan's order, each
+    with its `expected_s`."""
+    from drake_imitation.experiments.shared_work import demonstration_key
+
+    groups = {}
+    for name, figure, what, scenario in plan.scenarios:
+        if scenario is None:
+            continue
+        key = demonstration_key(scenario)
+        group = groups.setdefault(name if key is None else key, [])
+        group.append((name, figure, what, scenario))
+    jobs = [
+        {
+            "kind": "scenarios",
+            "entries": entries,
+            "work": str(work),
+            "expected_s": sum(_scenario_expected_s(e[3]) for e in entries),
+        }
+        for entries in groups.values()
+    ]
+    if plan.study is not None:
+        scenario, counts, seeds, methods = plan.study
+        per_seed = _EXPECTED_S["demonstration"] * max(counts) + _EXPECTED_S[
+            "reproduction"
+        ] * (len(counts) + (1 + 2 * len(methods)) * bool(methods))
+        jobs += [
+            {
+                "kind": "seed",
+                "scenario": scenario,
+                "counts": counts,
+                "seed": seed,
+                "methods": methods,
+                "expected_s": per_seed,
+            }
+            for seed in seeds
+        ]
+    if plan.leave_one_out is not None:
+        jobs.append(
+            {
+                "kind": "leave_one_out",
+                "settings": plan.leave_one_out,
+                "work": str(work),
+                "expected_s": _EXPECTED_S["leave_one_out"],
+            }
+        )
+    return jobs
+
+
+def _run_jobs(jobs, workers, log):
+    """Each job's outcome (`_run_job`), in the order of `jobs`: here one
+    after another, or on `workers` worker processes, the longest expected
+    first, its log lines shown when it ends."""
+    if workers <= 1 or len(jobs) <= 1:
+        return [_run_job(job, log) for job in jobs]
+    from drake_imitation.experiments.sweep.local import run_local
+
+    order = sorted(range(len(jobs)), key=lambda i: -jobs[i]["expected_s"])
+    specs = {i: _portable_job(jobs[i]) for i in order}
+    outcomes = {}
+
+    def record(i, outcome):
+        if outcome.get("status") == "failed":  # the worker died
+            outcome = {"error": outcome["error"]}
+        for line in outcome.get("log", []):
+            log(line)
+        outcomes[i] = outcome
+
+    log(
+        f"{len(jobs)} jobs on {min(workers, len(jobs))} worker processes; "
+        f"each job's lines come when it ends"
+    )
+    run_local(specs, _worker_job, min(workers, len(jobs)), record)
+    return [outcomes[i] for i in range(len(jobs))]
+
+
+def _worker_job(spec):
+    """A job in a worker process: its scenarios restored from their
+    typed YAML, its log lines returned with its outcome."""
+    lines = []
+    job = dict(spec)
+    if job["kind"] == "scenarios":
+        job["entries"] = [
+            (name, figure, what, _restored(text, path))
+            for name, figure, what, (text, path) in job["entries"]
+        ]
+    elif job["kind"] == "seed":
+        job["scenario"] = _restored(*job["scenario"])
+    outcome = _run_job(job, lines.append)
+    outcome["log"] = lines
+    return outcome
+
+
+def _portable_job(job):
+    """`job` with its scenarios as (typed YAML, source path): a Scenario
+    holds Drake objects that do not pickle."""
+    job = dict(job)
+    if job["kind"] == "scenarios":
+        job["entries"] = [
+            (name, figure, what, _portable(scenario))
+            for name, figure, what, scenario in job["entries"]
+        ]
+    elif job["kind"] == "seed":
+        job["scenario"] = _portable(job["scenario"])
+    return job
+
+
+def _portable(scenario):
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario), scenario.source_path
+
+
+def _restored(text, path):
+    from pydrake.common.yaml import yaml_load_typed
+
+    from drake_imitation.station.scenario import Scenario
+
+    scenario = yaml_load_typed(schema=Scenario, data=text)
+    scenario.source_path = path
+    return scenario
+
+
+def _run_job(job, log):
+    """Runs one job (`_jobs`); returns its outcome: `entries` (scenario
+    rows) and `shared`, or `result`; or `error`, the message of an
+    ImitationError of a study; with `wall_s` and `cpu_s`, the wall-clock
+    and processor seconds of its process it took."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    outcome = _run_job_here(job, log)
+    outcome["wall_s"] = time.perf_counter() - wall
+    outcome["cpu_s"] = time.process_time() - cpu
+    return outcome
+
+
+def _job_name(job):
+    if job["kind"] == "scenarios":
+        return ", ".join(name for name, *_ in job["entries"])
+    if job["kind"] == "seed":
+        return f"convergence seed {job['seed']}"
+    return "leave_one_out"
+
+
+def _run_job_here(job, log):
+    kind = job["kind"]
+    if kind == "scenarios":
+        return _run_scenarios(job["entries"], Path(job["work"]), log)
+    try:
+        if kind == "seed":
+            from drake_imitation.experiments.convergence import run_seed
+
+            return {
+                "result": run_seed(
+                    job["scenario"],
+                    job["seed"],
+                    counts=job["counts"],
+                    baselines=job["methods"],
+                    log=log,
+                )
+            }
+        return {
+            "result": _run_leave_one_out(
+                job["settings"], Path(job["work"]), log
+            )
+        }
+    except ImitationError as e:
+        return {"error": str(e)}
+
+
+def _run_scenarios(entries, work, log):
+    """`simulate` of each scenario of a group, in order, sharing their
+    work (`shared_work.SharedWork`)."""
+    from drake_imitation.experiments.experiment import simulate
+    from drake_imitation.experiments.shared_work import SharedWork
+
+    shared = SharedWork()
+    rows = []
+    for name, figure, what, scenario in entries:
+        entry = {"name": name, "figure": figure, "what": what}
+        log(f"{name} ({figure}): running")
+        t0 = time.perf_counter()
+        try:
+            entry["metrics"] = simulate(
+                scenario, work / "scenarios" / name, shared=shared
+            )
+        except ImitationError as e:
+            entry["error"] = str(e)
+        entry["wall_s"] = time.perf_counter() - t0
+        rows.append(entry)
+        log(
+            f"{name}: "
+            + (
+                entry.get("error")
+                or ("success" if entry["metrics"]["success"] else "failure")
+            )
+            + f" ({entry['wall_s']:.0f} s)"
+        )
+    return {"entries": rows, "shared": shared.reused}
+
+
+def _lost_entries(job, outcome):
+    """The rows of a group of scenarios whose worker died."""
+    return [
+        {
+            "name": name,
+            "figure": figure,
+            "what": what,
+            "error": outcome["error"],
+        }
+        for name, figure, what, _ in job["entries"]
+    ]
+
+
+def _run_study(study, per_seed, work):
+    """The study's `StudyResult` from its seeds' results, its figure and
+    CSV files written; returns its part of the results."""
     from drake_imitation.experiments.convergence import (
         PROFILE_PHASES,
-        run_study,
+        combine,
     )
     from drake_imitation.experiments.plots import plot_convergence
 
     scenario, counts, seeds, methods = study
-    log(
-        f"convergence study: counts {list(counts)}, seeds {list(seeds)}, "
-        f"baselines {list(methods)}"
-    )
-    result = run_study(
-        scenario, counts=counts, seeds=seeds, baselines=methods, log=log
+    result = combine(
+        scenario, counts, seeds, [per_seed[seed] for seed in seeds]
     )
     plot_convergence(
         result.counts,
@@ -315,6 +590,8 @@ def _run_study(study, work, log):
 
 
 def _run_leave_one_out(settings, work, log):
+    """The leave-one-out, alignment and boundary studies, their CSV files
+    and figure written into `work`; returns their part of the results."""
     from drake_imitation.experiments.boundary import boundary_study
     from drake_imitation.experiments.leave_one_out import run_study
     from drake_imitation.experiments.plots import plot_boundary

@@ -53,6 +53,23 @@ def render_report(results):
         f"{results['wall_s'] / 60:.1f} min.",
         "",
     ]
+    workers = results.get("workers", 1)
+    if workers > 1:
+        parts += [
+            f"The experiments ran as jobs on {workers} worker processes "
+            f"side by side (a group of scenarios, a seed of the study, the "
+            f"leave-one-out studies each); every time below was measured "
+            f"inside its job.",
+            "",
+        ]
+    if results.get("shared"):
+        parts += [
+            "Work the scenarios' definitions make the same was done once "
+            "and reused (the outputs are those a recomputation gives): "
+            + "; ".join(results["shared"])
+            + ".",
+            "",
+        ]
     if results.get("provenance"):
         parts += [_provenance_line(results["provenance"]), ""]
     scenarios = results["scenarios"]
