@@ -934,7 +934,7 @@ def make_parser():
     p.add_argument(
         "--quick",
         action="store_true",
-        help="the study on 1..4 demonstrations x 1 seed, the leave-one-out "
+        help="the study on 1..3 demonstrations x 1 seed, the leave-one-out "
         "on one set (CI: about 2 min on 2 cores)",
     )
     p.add_argument(

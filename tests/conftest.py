@@ -15,10 +15,13 @@ Tiers (markers registered in pyproject.toml):
   them out (pyproject's addopts); `pytest -m slow` runs them.
 """
 
+import copy
 import os
 import re
 import sys
 from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -47,3 +50,22 @@ def pytest_ignore_collect(collection_path, config):
     if not config.getoption("--without-pydrake") or path.suffix != ".py":
         return None
     return True if DRAKE_MARK.search(path.read_text()) else None
+
+
+@pytest.fixture(scope="session")
+def shipped_scenario():
+    """`load_scenario` of a scenario file, done once per session and
+    copied to each caller: a load takes about a second (its arm checks
+    parse the models), and the fast tier loads each shipped scenario in
+    several files. Only for files nobody changes during the session."""
+    from drake_imitation.station.loading import load_scenario
+
+    loaded = {}
+
+    def load(path):
+        key = str(path)  # the source_path a fresh load would give
+        if key not in loaded:
+            loaded[key] = load_scenario(path)
+        return copy.deepcopy(loaded[key])
+
+    return load

@@ -564,14 +564,15 @@ def test_floats_are_read_as_yaml_1_2_like_drake_does():
         )
 
 
-def test_the_limits_are_documented_for_every_number():
+def test_the_limits_are_documented_for_every_number(shipped_scenario):
     from drake_imitation.station.limits import LIMITS, numbers
     from drake_imitation.station.scenario import Scenario
 
     patterns = {p for _, p, _ in numbers(Scenario())}
     assert patterns - set(LIMITS) == set()
     for path in sorted(SCENARIOS.glob("*.yaml")):
-        load_scenario(path)  # every shipped scenario is inside them
+        # Every shipped scenario is inside them (loading checks them).
+        shipped_scenario(path)
 
 
 # ------------------------------------------------ bad demonstrations, npz

@@ -59,8 +59,8 @@ def test_there_are_shipped_scenarios():
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
-def test_scenario_loads(path):
-    scenario = load_scenario(path)
+def test_scenario_loads(path, shipped_scenario):
+    scenario = shipped_scenario(path)
     assert isinstance(scenario, Scenario)
     assert scenario.source_path == str(path)
     names = [o.name for o in scenario.objects]
@@ -99,8 +99,8 @@ def test_default_scenario_without_objects_is_rejected_naming_the_field():
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
-def test_defaults_plus_shipped_objects_validate(path):
-    shipped = load_scenario(path)
+def test_defaults_plus_shipped_objects_validate(path, shipped_scenario):
+    shipped = shipped_scenario(path)
     if shipped.task == "whiteboard":
         # The task's own defaults (board ranges, corners) are valid.
         scenario = complete_scenario(Scenario(task="whiteboard"), "defaults")
@@ -181,8 +181,8 @@ def short_run_demonstrations(scenario):
 
 
 @pytest.fixture(scope="module", params=SCENARIO_FILES, ids=lambda p: p.stem)
-def short_run(request, tmp_path_factory):
-    scenario = load_scenario(request.param)
+def short_run(request, tmp_path_factory, shipped_scenario):
+    scenario = shipped_scenario(request.param)
     config = scenario.demonstration
     assert isinstance(config.num_demonstrations, int)
     assert isinstance(config.duration, list) and len(config.duration) == 2
@@ -192,6 +192,12 @@ def short_run(request, tmp_path_factory):
     # (measured: "no plan" with one, success with two).
     config.num_demonstrations = short_run_demonstrations(scenario)
     config.duration = [4.0, 4.0]
+    if scenario.reproduction.mode == "global":
+        # 40 plan steps over the short task (0.1 s each; the scenario's
+        # 100 are for its 7 s one): the same stages, a smaller roadmap
+        # (measured: 12.6 s of processor time for the run instead of
+        # 17.9 s, the plan found either way).
+        scenario.reproduction.planner.time_steps = 40
     if config.capture == "video":  # 4.6 s of the video, its first frames
         scenario.video.segments = [[1.0, 5.6]]
     out = tmp_path_factory.mktemp(request.param.stem) / "out"

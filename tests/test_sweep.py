@@ -29,7 +29,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from drake_imitation.cli import main
 from drake_imitation.errors import ImitationError, ScenarioError
 from drake_imitation.experiments import sweep
-from drake_imitation.station.loading import load_scenario, scenario_from_data
+from drake_imitation.station.loading import scenario_from_data
 
 pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
 
@@ -202,10 +202,12 @@ def test_a_value_given_twice_is_an_error(raw):
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
-def test_build_scenario_without_overrides_is_load_scenario(path):
+def test_build_scenario_without_overrides_is_load_scenario(
+    path, shipped_scenario
+):
     data, _ = sweep.read_scenario_yaml(path)
     built = scenario_from_data(data, path)
-    assert yaml_dump_typed(built) == yaml_dump_typed(load_scenario(path))
+    assert yaml_dump_typed(built) == yaml_dump_typed(shipped_scenario(path))
 
 
 def test_build_scenario_applies_overrides(raw):
@@ -402,7 +404,13 @@ def test_invalid_combination_stops_the_sweep_before_any_trial(tmp_path):
     assert not out.exists()
 
 
-def test_unreachable_dask_scheduler_is_an_error_before_any_trial(tmp_path):
+def test_unreachable_dask_scheduler_is_an_error_before_any_trial(
+    tmp_path, monkeypatch
+):
+    from drake_imitation.experiments.sweep import dask_cluster
+
+    # The refusal is the same after 1 s as after the 5 s a user waits.
+    monkeypatch.setattr(dask_cluster, "DASK_CONNECT_TIMEOUT_S", 1.0)
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

@@ -73,11 +73,12 @@ STUDY = "convergence"
 LEAVE_ONE_OUT = "leave_one_out"
 STUDY_SCENARIO = "convergence"
 # (counts, seeds) of the convergence study: the full one (the paper's
-# question, 8 x 10 reproductions) and the quick one (CI: every part of the
-# study, each count and baseline once; a second seed would only repeat
-# them, and took 45 s of the quick run's 2-minute budget).
+# question, 8 x 10 reproductions) and the quick one (CI, in a 2-minute
+# budget: every part of the study once, on the counts around where the
+# full study converges; each further count costs about 7 s, a second seed
+# about 55 s, and only repeats what these exercise).
 FULL_STUDY = (tuple(range(1, 9)), tuple(range(10)))
-QUICK_STUDY = (tuple(range(1, 5)), (0,))
+QUICK_STUDY = (tuple(range(1, 4)), (0,))
 
 
 @dataclasses.dataclass
