@@ -241,13 +241,9 @@ def test_work_the_definitions_make_the_same_is_shared(experiments):
 
     results, out, _ = experiments
     assert results["workers"] == 2
-    plain, ball = (
-        str(SCENARIOS / f"{n}.yaml")
-        for n in ("pick_and_place", "pick_and_place_obstacle")
-    )
     assert results["shared"] == [
-        f"{ball}: demonstrations of {plain}",
-        f"{ball}: reproduction of {plain}",
+        "pick_and_place_obstacle: demonstrations of pick_and_place",
+        "pick_and_place_obstacle: reproduction of pick_and_place",
     ]
     jobs = [j["job"] for j in results["jobs"]]
     assert "pick_and_place, pick_and_place_obstacle" in jobs

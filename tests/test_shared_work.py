@@ -115,4 +115,7 @@ def test_shared_work_hands_back_only_what_it_was_given():
     assert shared.reproduction(free) == "log"
     assert shared.reproduction(obstacle) is None
     assert len(shared.reused) == 2
-    assert all("pick_and_place.yaml" in line for line in shared.reused)
+    assert shared.reused == [
+        "pick_and_place_obstacle: demonstrations of pick_and_place",
+        "pick_and_place_obstacle: reproduction of pick_and_place",
+    ]

@@ -303,14 +303,18 @@ def _study_sections(study):
         "## Convergence over demonstrations (Fig. 6)",
         "",
         f"The cup is picked up and placed about 1 m away "
-        f"(`scenarios/{Path(study['scenario']).name}`). For each of "
-        f"{len(seeds)} seeds the "
-        f"person demonstrates {max(counts)} times; the task is learned from "
+        f"(`scenarios/{Path(study['scenario']).name}`). "
+        + (
+            f"For each of {len(seeds)} seeds the "
+            if len(seeds) != 1
+            else f"For one seed ({seeds[0]}) the "
+        )
+        + f"person demonstrates {max(counts)} times; the task is learned from "
         f"the first 1 .. {max(counts)} of them and reproduced on a new "
         f"placement of cup and target drawn inside the demonstrated ranges "
         f"(the same for every count of a seed). Finding: {finding}; the "
-        f"paper converged after 4. The study took "
-        f"{timing['total'] / 60:.1f} min (demonstrations "
+        f"paper converged after 4. The study's seeds took "
+        f"{timing['total'] / 60:.1f} min in all (demonstrations "
         f"{timing['demonstrations']:.0f} s, reproductions "
         f"{timing['reproductions']:.0f} s, baselines "
         f"{timing['baselines']:.0f} s).",

@@ -20,6 +20,7 @@ differs in the Meshcat objects' random ids).
 """
 
 import dataclasses
+from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump_typed
 
@@ -69,8 +70,8 @@ class SharedWork:
             their `replay_demos.html`).
         reproduced: `reproduction_key` -> the reproduction's log (a
             `Demonstration`).
-        reused: One line per piece of work reused (what, and from which
-            scenario), for the report.
+        reused: One line per piece of work reused (which scenario took
+            what from which, by their files' stems), for the report.
     """
 
     def __init__(self):
@@ -111,5 +112,10 @@ class SharedWork:
     def _note(self, what, key, scenario):
         source = self._sources.get((what, key), "")
         self.reused.append(
-            f"{scenario.source_path or 'a scenario'}: {what} of {source}"
+            f"{_name(scenario.source_path)}: {what} of {_name(source)}"
         )
+
+
+def _name(source_path):
+    """A scenario's name in the report: its file's stem."""
+    return Path(source_path).stem if source_path else "a scenario"
