@@ -14,7 +14,7 @@
     drake-imitation calibrate IMAGES... --board SPEC -o CAMERA.yaml
                               [--free-k3] [--overwrite]
     drake-imitation bench [--json] [--repeats N]
-    drake-imitation experiments --out DIR [--quick] [--only NAMES]
+    drake-imitation experiments --out DIR [--quick] [--only NAMES] [--workers N]
     drake-imitation report OUT
 
 Errors in the user's input print one line naming what is wrong and where,

@@ -2,7 +2,7 @@
 the convergence study (Fig. 6) and the baseline comparison, into one
 folder with `report.md`, the figures and the measured tables.
 
-    drake-imitation experiments --out DIR [--quick] [--only NAMES]
+    drake-imitation experiments --out DIR [--quick] [--only NAMES] [--workers N]
 
 Layout of DIR (written in a temporary folder, moved into place at the
 end, like `simulate`):
