@@ -4,7 +4,6 @@ definitions make the same is shared, and a scenario arrives in a worker
 as it was loaded."""
 
 import copy
-import functools
 from pathlib import Path
 
 import numpy as np
@@ -15,19 +14,13 @@ pytestmark = pytest.mark.drake  # needs pydrake (see conftest.py)
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
-@functools.cache
-def _loaded(name):
-    from drake_imitation.station.loading import load_scenario
-
-    return load_scenario(SCENARIOS / f"{name}.yaml")
-
-
-def load(name):
-    """A shipped scenario, loaded once for the module (about 1 s each)."""
-    return copy.deepcopy(_loaded(name))
+@pytest.fixture
+def load(shipped_scenario):
+    """A copy of a shipped scenario by name, loaded once per session."""
+    return lambda name: shipped_scenario(SCENARIOS / f"{name}.yaml")
 
 
-def test_scenarios_that_demonstrate_alike_share_their_demonstrations():
+def test_scenarios_that_demonstrate_alike_share_their_demonstrations(load):
     from drake_imitation.experiments.shared_work import demonstration_key
 
     key = {
@@ -62,7 +55,7 @@ def test_scenarios_that_demonstrate_alike_share_their_demonstrations():
     assert demonstration_key(dynamic) != demonstration_key(finer)
 
 
-def test_the_kinematic_person_does_not_step_the_plant():
+def test_the_kinematic_person_does_not_step_the_plant(load):
     """The premise of leaving the time step out of the key: one
     demonstration recorded at two steps is the same, array for array."""
     from drake_imitation.experiments.recording import record_demonstrations
@@ -78,7 +71,7 @@ def test_the_kinematic_person_does_not_step_the_plant():
         np.testing.assert_array_equal(a.objects[name], b.objects[name])
 
 
-def test_a_scenario_reaches_a_worker_as_it_was_loaded():
+def test_a_scenario_reaches_a_worker_as_it_was_loaded(load):
     from pydrake.common.yaml import yaml_dump_typed
 
     from drake_imitation.experiments.report import (
@@ -97,7 +90,7 @@ def test_a_scenario_reaches_a_worker_as_it_was_loaded():
         ]
 
 
-def test_shared_work_hands_back_only_what_it_was_given():
+def test_shared_work_hands_back_only_what_it_was_given(load):
     from drake_imitation.experiments.shared_work import SharedWork
 
     shared = SharedWork()
