@@ -388,6 +388,34 @@ def test_interrupted_local_sweep_stops_at_once(tmp_path):
     assert multiprocessing.active_children() == []
 
 
+def sleep_for(seconds):
+    time.sleep(seconds)
+    return {"status": "ok"}
+
+
+def test_stopped_local_workers_print_no_traceback(capfd):
+    """Ctrl+C while one worker runs a trial and the other waits for one:
+    both end, and neither prints a traceback (the waiting one printed the
+    pool's, from its queue's read)."""
+    from drake_imitation.experiments.sweep.local import run_local
+
+    mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(8.0, os.kill, (os.getpid(), signal.SIGINT))
+    recorded = {}
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_local({0: 0.1, 1: 60.0}, sleep_for, 2, recorded.__setitem__)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    assert recorded == {0: {"status": "ok"}}
+    assert multiprocessing.active_children() == []
+    assert "Traceback" not in capfd.readouterr().err
+
+
 def test_invalid_combination_stops_the_sweep_before_any_trial(tmp_path):
     out = tmp_path / "sweep"
     with pytest.raises(

@@ -131,7 +131,27 @@ def run_local(specs, trial_function, workers, record):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+# Whether this worker process is running a trial now (`_in_trial`).
+_running_trial = False
+
+
+def _in_trial(function, spec):
+    """`function(spec)` in a worker, marked as running a trial."""
+    global _running_trial
+    _running_trial = True
+    try:
+        return function(spec)
+    finally:
+        _running_trial = False
+
+
 def _raise_terminated(signum, frame):
+    """SIGTERM in a worker: a trial running raises `Terminated` (its
+    folder is cleaned up, and the pool hands the exception back); an idle
+    worker, waiting for its next trial, has nothing to clean up and ends
+    at once with 143 (raising there would print the pool's traceback)."""
+    if not _running_trial:
+        os._exit(128 + signal.SIGTERM)
     raise Terminated()
 
 
@@ -164,7 +184,7 @@ def _stop_workers(pool, grace_s=10.0):
 def _submit(pool, function, spec):
     """`pool.submit`, or a lost future if the pool broke meanwhile."""
     try:
-        return pool.submit(function, spec)
+        return pool.submit(_in_trial, function, spec)
     except concurrent.futures.process.BrokenProcessPool as e:
         future = concurrent.futures.Future()
         future.set_exception(e)
