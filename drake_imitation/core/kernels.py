@@ -504,6 +504,109 @@ def gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
     return out
 
 
+@njit(cache=True, error_model="numpy")
+def pinhole_rms(K, R, t, points, pixels):
+    """RMS distance (pixels) of `pixels` (n, 2) from the projections of
+    `points` (n, 3) at the pose (R, t) through K without distortion
+    (`cv2.projectPoints` with zero distortion; compiled: the marker
+    tracker's fits call it for every pose)."""
+    total = 0.0
+    n = points.shape[0]
+    for i in range(n):
+        X = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        X += R[0, 2] * points[i, 2] + t[0]
+        Y = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        Y += R[1, 2] * points[i, 2] + t[1]
+        Z = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        Z += R[2, 2] * points[i, 2] + t[2]
+        z = 1.0 / Z if Z != 0.0 else 1.0
+        du = K[0, 0] * (X * z) + K[0, 2] - pixels[i, 0]
+        dv = K[1, 1] * (Y * z) + K[1, 2] - pixels[i, 1]
+        total += du * du + dv * dv
+    return np.sqrt(total / n)
+
+
+@njit(cache=True, error_model="numpy")
+def pose_covariance(K, R, t, points, sigma):
+    """(6, 6) covariance of (rotation, translation) of the pose (R, t) of
+    `points` (n, 3) from an isotropic pixel noise `sigma`: sigma^2
+    (J^T J + 1e-12 I)^-1, symmetrised, J = `markers.projection_jacobian`
+    (compiled: every marker detection and compound fit has one)."""
+    n = points.shape[0]
+    fx, fy = K[0, 0], K[1, 1]
+    J = np.empty((2 * n, 6))
+    for i in range(n):
+        r0 = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        r0 += R[0, 2] * points[i, 2]
+        r1 = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        r1 += R[1, 2] * points[i, 2]
+        r2 = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        r2 += R[2, 2] * points[i, 2]
+        x, y, z = r0 + t[0], r1 + t[1], r2 + t[2]
+        a, b = fx / z, -fx * x / z**2  # d(u) / d(x, z)
+        c, d = fy / z, -fy * y / z**2  # d(v) / d(y, z)
+        # d(R c)/dw = -[R c]x: columns (0, r2, -r1), (-r2, 0, r0), (r1, -r0, 0)
+        J[2 * i, 0] = -(b * -r1)
+        J[2 * i, 1] = -(a * -r2 + b * r0)
+        J[2 * i, 2] = -(a * r1)
+        J[2 * i, 3], J[2 * i, 4], J[2 * i, 5] = a, 0.0, b
+        J[2 * i + 1, 0] = -(c * r2 + d * -r1)
+        J[2 * i + 1, 1] = -(d * r0)
+        J[2 * i + 1, 2] = -(c * -r0)
+        J[2 * i + 1, 3], J[2 * i + 1, 4], J[2 * i + 1, 5] = 0.0, c, d
+    info = J.T @ J
+    for k in range(6):
+        info[k, k] += 1e-12
+    cov = sigma**2 * np.linalg.inv(info)
+    return 0.5 * (cov + cov.T)
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_predict(x, P, F, Q, q, max_position_variance):
+    """`PositionKalmanFilter.predict`'s arithmetic: (F x, F P F^T + q Q)
+    with the position variances capped (compiled)."""
+    x_new = F @ x
+    P_new = F @ P @ F.T + q * Q
+    s = np.ones(6)
+    capped = False
+    for k in range(3):
+        d = np.sqrt(max(P_new[k, k], 1e-300))
+        s[k] = min(1.0, np.sqrt(max_position_variance) / d)
+        capped = capped or s[k] < 1.0
+    P_new = 0.5 * (P_new + P_new.T)
+    if capped:
+        for i in range(6):
+            for j in range(6):
+                P_new[i, j] = s[i] * P_new[i, j] * s[j]
+    return x_new, P_new
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_update(x, P, z, R, max_gain):
+    """`PositionKalmanFilter.update`'s arithmetic, ungated: the gain
+    (its largest eigenvalue limited to `max_gain`) and the Joseph form
+    (compiled). Returns (x, P)."""
+    innovation = z - x[:3]
+    S = P[:3, :3] + R
+    S = 0.5 * (S + S.T)
+    K = np.linalg.solve(S, np.ascontiguousarray(P[:, :3].T)).T.copy()
+    eigenvalues = np.linalg.eigvals(K[:3].astype(np.complex128))
+    largest = np.max(np.abs(eigenvalues))
+    if largest > max_gain:
+        K *= max_gain / largest
+    x_new = x + K @ innovation
+    A = np.eye(6)
+    A[:, :3] -= K
+    P_new = A @ P @ A.T + K @ R @ K.T
+    return x_new, 0.5 * (P_new + P_new.T)
+
+
+@njit(cache=True, error_model="numpy")
+def smallest_eigenvalue(R):
+    """The smallest eigenvalue of a symmetric matrix (compiled)."""
+    return np.linalg.eigvalsh(R).min()
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -573,3 +676,12 @@ def warmup():
         np.ones((1, 3)),
         np.ones((1, 2)),
     )
+    K, R, t = np.eye(3), np.eye(3), np.ones(3)
+    pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
+    pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
+    F, P = np.eye(6), np.eye(6)
+    kalman_predict(np.zeros(6), P, F, F.copy(), 1.0, 1.0)
+    F.flags.writeable = False  # `kalman.transition` caches them read-only
+    kalman_predict(np.zeros(6), P, F, F, 1.0, 1.0)
+    kalman_update(np.zeros(6), P, np.zeros(3), np.eye(3), 0.8)
+    smallest_eigenvalue(np.eye(3))

@@ -33,7 +33,13 @@ from collections.abc import Mapping
 import cv2
 import numpy as np
 
+from drake_imitation.core.kernels import pinhole_rms, pose_covariance
 from drake_imitation.errors import ImitationError
+
+#: Largest difference of any entry of two initial poses (4 x 4: rotation,
+#: metres) by which `fit_compound_pose` takes them for one: LM converges
+#: from both to the same minimum.
+SAME_START = 1e-9
 
 
 def rotation_about(axis, angle):
@@ -388,11 +394,13 @@ def fit_compound_pose(
     *,
     sigma_px=0.3,
     max_distance=50.0,
+    object_points=None,
 ):
     """Joint PnP of one compound over all corners of its seen markers.
 
     Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
-    pose; distinct converged poses are returned, best first. A single
+    pose (once: a start within `SAME_START` of an earlier one is not
+    solved again); distinct converged poses are returned, best first. A single
     marker has two nearly equal minima (IPPE's mirrored tilts): pass both
     as initial poses and let the caller choose (history).
 
@@ -404,6 +412,9 @@ def fit_compound_pose(
         sigma_px: Corner noise (pixels) for the covariance.
         max_distance: Fits farther than this (m) or behind the camera are
             discarded (diverged).
+        object_points: mapping marker id -> (4, 3) its corners in S
+            (`compound_corner_points` of that marker alone, which a caller
+            fitting every frame keeps), or None to compute them.
 
     Returns:
         list of `CompoundFit`, lowest `rms_px` first (empty if none
@@ -412,8 +423,6 @@ def fit_compound_pose(
     Raises:
         ImitationError: A marker id of `corners` is not in the compound.
     """
-    from drake_imitation.core.capture.markers import projection_jacobian
-
     ids = sorted(int(i) for i in corners)
     for i in ids:
         if i not in compound.X_SM:
@@ -423,7 +432,11 @@ def fit_compound_pose(
             )
     if not ids:
         return []
-    obj = compound_corner_points(compound, ids)
+    obj = (
+        compound_corner_points(compound, ids)
+        if object_points is None
+        else np.concatenate([object_points[i] for i in ids])
+    )
     img = np.concatenate(
         [np.asarray(corners[i], dtype=float).reshape(4, 2) for i in ids]
     )
@@ -433,9 +446,15 @@ def fit_compound_pose(
         if dist_coeffs is None
         else np.asarray(dist_coeffs, dtype=float).ravel()
     )
-    fits = []
+    pinhole = not D.any()
+    fits, tried = [], []
     for X0 in initial_poses:
         X0 = np.asarray(X0, dtype=float)
+        if any(np.abs(X0 - X).max() < SAME_START for X in tried):
+            # The same start again (a lone marker's pose reached two ways):
+            # the same minimum, which the duplicate test below would drop.
+            continue
+        tried.append(X0)
         rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
         tvec = X0[:3, 3].reshape(3, 1).copy()
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
@@ -453,15 +472,16 @@ def fit_compound_pose(
             for f in fits
         ):
             continue
-        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-        rms = float(
-            np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1)))
-        )
-        J = projection_jacobian(K, R, t, obj)
-        info = J.T @ J + 1e-12 * np.eye(6)
-        cov = max(float(sigma_px), rms) ** 2 * np.linalg.inv(info)
-        fits.append(
-            CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T), tuple(ids))
-        )
+        if pinhole:
+            rms = float(pinhole_rms(K, R, t, obj, img))
+        else:
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+            rms = float(
+                np.sqrt(
+                    np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1))
+                )
+            )
+        cov = pose_covariance(K, R, t, obj, max(float(sigma_px), rms))
+        fits.append(CompoundFit(transform(R, t), rms, cov, tuple(ids)))
     fits.sort(key=lambda f: f.rms_px)
     return fits

@@ -49,6 +49,7 @@ from drake_imitation.core.capture.dictionaries import (
     get_dictionary,
     texture_cells,
 )
+from drake_imitation.core.kernels import pinhole_rms, pose_covariance
 from drake_imitation.errors import ImitationError
 
 #: Apparent area (pixels^2) from which a marker counts as fully resolved.
@@ -468,10 +469,12 @@ class MarkerDetector:
             solution, or None.
         """
         obj = marker_object_points(marker_length)
+        corners = np.ascontiguousarray(corners, dtype=float)
         n, rvecs, tvecs, errors = cv2.solvePnPGeneric(
             obj, corners.reshape(4, 1, 2), K, D, flags=cv2.SOLVEPNP_IPPE_SQUARE
         )
         poses = []
+        pinhole = not D.any()
         for k in range(n):
             rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
             if (
@@ -479,15 +482,21 @@ class MarkerDetector:
                 or tvec[2] <= 0
             ):
                 continue
-            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-            rms = float(
-                np.sqrt(
-                    np.mean(np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))
-                )
-            )
+            R = cv2.Rodrigues(rvec)[0]
             X = np.eye(4)
-            X[:3, :3] = cv2.Rodrigues(rvec)[0]
+            X[:3, :3] = R
             X[:3, 3] = tvec
+            if pinhole:
+                rms = float(pinhole_rms(K, R, tvec, obj, corners))
+            else:
+                proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+                rms = float(
+                    np.sqrt(
+                        np.mean(
+                            np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1)
+                        )
+                    )
+                )
             poses.append((rms, rvec, tvec, X))
         if not poses:
             return None
@@ -560,11 +569,10 @@ class MarkerDetector:
         cos_view = float(np.dot(R[:, 2], to_camera))
         area = _quad_area(quad)
         visibility = min(1.0, area / self.full_area_px) * max(0.0, cos_view)
-        J = projection_jacobian(K, R, tvec, marker_object_points(L))
         sigma = max(self.sigma_px, rms)
-        info = J.T @ J + 1e-12 * np.eye(6)
-        cov = sigma**2 * np.linalg.inv(info)
-        cov = 0.5 * (cov + cov.T)
+        cov = pose_covariance(
+            K, np.ascontiguousarray(R), tvec, marker_object_points(L), sigma
+        )
         return MarkerDetection(
             id=marker_id,
             corners=quad.copy(),

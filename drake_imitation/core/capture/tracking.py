@@ -179,6 +179,18 @@ class CompoundTracker:
             n: compound_corner_points(c, c.ids)
             for n, c in marker_set.compounds.items()
         }
+        # Constants of every frame's fits: each marker's corners and
+        # X_MS = X_SM^-1.
+        self._marker_points = {
+            i: compound_corner_points(c, [i])
+            for c in marker_set.compounds.values()
+            for i in c.ids
+        }
+        self._X_MS = {
+            i: invert(np.asarray(X, dtype=float))
+            for c in marker_set.compounds.values()
+            for i, X in c.X_SM.items()
+        }
         self._joints = dict(joints or {})
         for child, parent in self._joints.items():
             if (
@@ -202,6 +214,10 @@ class CompoundTracker:
             parameters=detector_parameters,
         )
         self._X_CW = invert(self._X_WC)
+        self._R_CW = self._X_WC[:3, :3].T.copy()
+        # (6, 6) rotating a pose covariance from the camera to the world.
+        self._A_WC = np.zeros((6, 6))
+        self._A_WC[:3, :3] = self._A_WC[3:, 3:] = self._X_WC[:3, :3]
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
         self._names = list(marker_set.compounds)
@@ -586,13 +602,12 @@ class CompoundTracker:
         None)."""
         if joint is None:
             return None
-        R_CW = self._X_WC[:3, :3].T
+        R_CW = self._R_CW
         return (R_CW @ (joint[0] - self._X_WC[:3, 3]), R_CW @ joint[1] @ R_CW.T)
 
     def _to_world(self, covariance):
         """A (6, 6) camera-frame pose covariance in the world frame."""
-        A = np.zeros((6, 6))
-        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3]
+        A = self._A_WC
         return A @ covariance @ A.T
 
     def _fit(self, state, name, estimate, detections, t, *, joint=None):
@@ -613,19 +628,19 @@ class CompoundTracker:
         two-fold IPPE ambiguity, whose mirrored pose can fit slightly-off
         corners better. Otherwise the best fit.
         """
-        compound = self._set.compounds[name]
-        X_CW = invert(self._X_WC)
+        X_CW = self._X_CW
         starts = [X_CW @ estimate.X_WS]
         # Several markers: their joint fit has one clear minimum, found
         # from the interpolated pose or the most visible marker's; one
         # marker: both of its IPPE poses.
         best = max(detections, key=lambda d: d.visibility)
         for d in detections if len(detections) == 1 else [best]:
-            X_MS = invert(compound.X_SM[d.id])
+            X_MS = self._X_MS[d.id]
             starts.append(d.X_CM @ X_MS)
             if d.X_CM_alternative is not None and len(detections) == 1:
                 starts.append(d.X_CM_alternative @ X_MS)
         corners = {d.id: d.corners for d in detections}
+        compound = self._set.compounds[name]
         fits = fit_compound_pose(
             compound,
             corners,
@@ -633,6 +648,7 @@ class CompoundTracker:
             self._D,
             starts,
             sigma_px=self._detector.sigma_px,
+            object_points=self._marker_points,
         )
         if not fits:
             return None
@@ -648,6 +664,7 @@ class CompoundTracker:
                     self._D,
                     starts,
                     sigma_px=self._detector.sigma_px,
+                    object_points=self._marker_points,
                 )
             fits.sort(
                 key=lambda f: (
@@ -727,7 +744,7 @@ class CompoundTracker:
         if last is None or t - last.get("time", -np.inf) > HISTORY_S:
             return X
         X_alt = self._X_WC @ detection.X_CM_alternative
-        X_MS = invert(self._set.compounds[name].X_SM[detection.id])
+        X_MS = self._X_MS[detection.id]
         R_last = last["X_WS"][:3, :3]
         angle = rotation_angle(R_last.T @ (X @ X_MS)[:3, :3])
         angle_alt = rotation_angle(R_last.T @ (X_alt @ X_MS)[:3, :3])
