@@ -607,6 +607,148 @@ def smallest_eigenvalue(R):
     return np.linalg.eigvalsh(R).min()
 
 
+@njit(cache=True, error_model="numpy")
+def rodrigues_matrix(rvec):
+    """(3, 3) rotation of a Rodrigues vector, as `cv2.Rodrigues` computes
+    it (compiled)."""
+    theta = np.sqrt(rvec[0] ** 2 + rvec[1] ** 2 + rvec[2] ** 2)
+    R = np.eye(3)
+    if theta < 2.220446049250313e-16:
+        return R
+    c, s = np.cos(theta), np.sin(theta)
+    c1 = 1.0 - c
+    itheta = 1.0 / theta
+    x, y, z = rvec[0] * itheta, rvec[1] * itheta, rvec[2] * itheta
+    # c I + (1 - c) r r^T + s [r]x, summed in OpenCV's order.
+    R[0, 0] = (c + c1 * (x * x)) + s * 0.0
+    R[0, 1] = (0.0 + c1 * (x * y)) + s * -z
+    R[0, 2] = (0.0 + c1 * (x * z)) + s * y
+    R[1, 0] = (0.0 + c1 * (x * y)) + s * z
+    R[1, 1] = (c + c1 * (y * y)) + s * 0.0
+    R[1, 2] = (0.0 + c1 * (y * z)) + s * -x
+    R[2, 0] = (0.0 + c1 * (x * z)) + s * -y
+    R[2, 1] = (0.0 + c1 * (y * z)) + s * x
+    R[2, 2] = (c + c1 * (z * z)) + s * 0.0
+    return R
+
+
+#: What `refined_pose` found of a refined pose.
+DIVERGED, DUPLICATE, NEW = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def refined_pose(K, rvec, tvec, points, pixels, sigma, max_distance, fitted):
+    """A refined pose (rvec, tvec) of `points` (n, 3) seen at `pixels`
+    (n, 2) through K without distortion, checked and measured (compiled:
+    `compounds.fit_compound_pose` calls it for every start).
+
+    Returns (status, X (4, 4), rms px, covariance (6, 6)): status DIVERGED
+    (not finite, behind the camera or farther than `max_distance`),
+    DUPLICATE (within 1e-3 rad and 1e-4 m of a pose of `fitted`
+    (k, 4, 4)) or NEW, with its RMS reprojection error (`pinhole_rms`)
+    and the `pose_covariance` of noise max(sigma, rms)."""
+    R = rodrigues_matrix(rvec)
+    X = np.eye(4)
+    X[:3, :3] = R
+    X[:3, 3] = tvec
+    none = np.zeros((6, 6))
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tvec))):
+        return DIVERGED, X, np.inf, none
+    distance = np.sqrt(tvec[0] ** 2 + tvec[1] ** 2 + tvec[2] ** 2)
+    if tvec[2] <= 0 or distance > max_distance:
+        return DIVERGED, X, np.inf, none
+    for k in range(fitted.shape[0]):
+        trace = 0.0
+        for i in range(3):
+            for j in range(3):
+                trace += R[i, j] * fitted[k, i, j]
+        cosine = min(1.0, max(-1.0, (trace - 1.0) / 2.0))
+        d0 = tvec[0] - fitted[k, 0, 3]
+        d1 = tvec[1] - fitted[k, 1, 3]
+        d2 = tvec[2] - fitted[k, 2, 3]
+        if np.arccos(cosine) < 1e-3 and np.sqrt(d0**2 + d1**2 + d2**2) < 1e-4:
+            return DUPLICATE, X, np.inf, none
+    rms = pinhole_rms(K, R, tvec, points, pixels)
+    return NEW, X, rms, pose_covariance(K, R, tvec, points, max(sigma, rms))
+
+
+@njit(cache=True, error_model="numpy")
+def edge_samples(quad, inner_cells, a, u):
+    """The sample points of `MarkerDetector.refine_edges`' intensity
+    profiles across the sides of the quads (n, 4, 2), in the numpy
+    version's arithmetic to the last bit (compiled: numpy's per-call
+    overhead on these small arrays cost a millisecond a frame).
+
+    Returns (points (n * 4 * len(a), len(u), 2) float32, base (n, 4,
+    len(a), 2) the profiles' centres on the sides, normal (n, 4, 2) the
+    sides' outward normals, s (n, 4, len(u)) the offsets along them,
+    clear (n, 4, len(a)) whether a profile stays clear of the neighbouring
+    sides, cell (n,) the border cell's smallest width, box (4,) the
+    smallest and largest x and y of the points)."""
+    n, na, ns = quad.shape[0], a.shape[0], u.shape[0]
+    normal = np.empty((n, 4, 2))
+    half = np.empty((n, 4))
+    cell = np.empty(n)
+    for m in range(n):
+        c0 = (((quad[m, 0, 0] + quad[m, 1, 0]) + quad[m, 2, 0]) + quad[m, 3, 0]) / 4.0
+        c1 = (((quad[m, 0, 1] + quad[m, 1, 1]) + quad[m, 2, 1]) + quad[m, 3, 1]) / 4.0
+        for k in range(4):
+            j = (k + 1) % 4
+            e0 = quad[m, j, 0] - quad[m, k, 0]
+            e1 = quad[m, j, 1] - quad[m, k, 1]
+            length = max(np.sqrt(e0 * e0 + e1 * e1), 1e-9)
+            n0, n1 = e1 / length, -(e0 / length)
+            m0 = 0.5 * (quad[m, k, 0] + quad[m, j, 0]) - c0
+            m1 = 0.5 * (quad[m, k, 1] + quad[m, j, 1]) - c1
+            if n0 * m0 + n1 * m1 < 0:
+                n0, n1 = -n0, -n1
+            normal[m, k, 0], normal[m, k, 1] = n0, n1
+        for k in range(4):
+            n0, n1 = normal[m, k, 0], normal[m, k, 1]
+            own = n0 * quad[m, k, 0] + n1 * quad[m, k, 1]
+            deepest = -np.inf
+            for j in range(4):
+                depth = -(n0 * quad[m, j, 0] + n1 * quad[m, j, 1]) + own
+                deepest = max(deepest, depth)
+            across = deepest / inner_cells
+            half[m, k] = min(3.0, 0.8 * across)
+            cell[m] = across if k == 0 else min(cell[m], across)
+    s = np.empty((n, 4, ns))
+    base = np.empty((n, 4, na, 2))
+    clear = np.ones((n, 4, na), dtype=np.bool_)
+    points = np.empty((n * 4 * na, ns, 2), dtype=np.float32)
+    box = np.array([np.inf, np.inf, -np.inf, -np.inf])
+    for m in range(n):
+        for k in range(4):
+            j = (k + 1) % 4
+            for b in range(ns):
+                s[m, k, b] = u[b] * half[m, k]
+            for i in range(na):
+                for d in range(2):
+                    base[m, k, i, d] = quad[m, k, d] + a[i] * (
+                        quad[m, j, d] - quad[m, k, d]
+                    )
+            # Profiles that would reach the neighbouring sides.
+            for nb in ((k + 3) % 4, (k + 1) % 4):
+                q0, q1 = normal[m, nb, 0], normal[m, nb, 1]
+                own = q0 * quad[m, nb, 0] + q1 * quad[m, nb, 1]
+                for i in range(na):
+                    dist = -(q0 * base[m, k, i, 0] + q1 * base[m, k, i, 1]) + own
+                    if not dist > 1.5 * half[m, k] + 0.5:
+                        clear[m, k, i] = False
+            for i in range(na):
+                row = (m * 4 + k) * na + i
+                for b in range(ns):
+                    for d in range(2):
+                        v = np.float32(
+                            base[m, k, i, d] + s[m, k, b] * normal[m, k, d]
+                        )
+                        points[row, b, d] = v
+                        box[d] = min(box[d], v)
+                        box[2 + d] = max(box[2 + d], v)
+    return points, base, normal, s, clear, cell, box
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -685,3 +827,9 @@ def warmup():
     kalman_predict(np.zeros(6), P, F, F, 1.0, 1.0)
     kalman_update(np.zeros(6), P, np.zeros(3), np.eye(3), 0.8)
     smallest_eigenvalue(np.eye(3))
+    refined_pose(
+        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, 1.0, np.ones((1, 4, 4))
+    )
+    quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
+    a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
+    edge_samples(quad, 4.0, a, u)

@@ -28,12 +28,13 @@ interpolated, 0.75 cm fitted).
 """
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 
 import cv2
 import numpy as np
 
-from drake_imitation.core.kernels import pinhole_rms, pose_covariance
+from drake_imitation.core.kernels import NEW, pose_covariance, refined_pose
 from drake_imitation.errors import ImitationError
 
 #: Largest difference of any entry of two initial poses (4 x 4: rotation,
@@ -169,6 +170,16 @@ class MarkerCompound:
         """The compound's marker ids, sorted."""
         return sorted(self.X_SM)
 
+    @functools.cached_property
+    def X_MS(self):
+        """mapping marker id -> (4, 4) X_MS = X_SM^-1 (computed once: the
+        tracker needs them in every frame). Read-only arrays."""
+        out = {}
+        for i, X in self.X_SM.items():
+            out[i] = invert(np.asarray(X, dtype=float))
+            out[i].flags.writeable = False
+        return out
+
 
 def cuff_compound(
     name, ids, *, half_width, axial_offset, marker_length, axis_direction=-1.0
@@ -246,13 +257,15 @@ class CompoundEstimate:
     marker_ids: tuple
 
 
-def _adjoint_marker_to_body(X_WM, X_SM):
-    """(6, 6) map of a marker-pose perturbation to the body's (world)."""
-    r = X_WM[:3, :3] @ invert(X_SM)[:3, 3]  # from the marker to S, in W
+def _adjoint_marker_to_body(X_WM, X_MS):
+    """(6, 6) map of a marker-pose perturbation to the body's (world);
+    X_MS = X_SM^-1."""
+    r = X_WM[:3, :3] @ X_MS[:3, 3]  # from the marker to S, in W
     A = np.eye(6)
-    A[3:, :3] = -np.array(
-        [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
-    )
+    # -[r]x
+    A[3, 1], A[3, 2] = r[2], -r[1]
+    A[4, 0], A[4, 2] = -r[2], r[0]
+    A[5, 0], A[5, 1] = r[1], -r[0]
     return A
 
 
@@ -292,8 +305,9 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
     has_cov = all(o.covariance is not None for o in used)
     weights = np.array([max(o.visibility, 1e-12) for o in used])
     weights /= weights.sum()
+    inverses = compound.X_MS
     for obs, w in zip(used, weights, strict=True):
-        X_WS = obs.X_WM @ invert(compound.X_SM[obs.id])
+        X_WS = obs.X_WM @ inverses[obs.id]
         if R is None:
             R, p = X_WS[:3, :3], X_WS[:3, 3].copy()
         else:
@@ -302,7 +316,7 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
             p = (1 - share) * p + share * X_WS[:3, 3]
         total += w
         if has_cov:
-            A = _adjoint_marker_to_body(obs.X_WM, compound.X_SM[obs.id])
+            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
             cov += w**2 * (A @ obs.covariance @ A.T)
     return CompoundEstimate(
         X_WS=transform(R, p),
@@ -423,6 +437,7 @@ def fit_compound_pose(
     Raises:
         ImitationError: A marker id of `corners` is not in the compound.
     """
+    initial_poses = list(initial_poses)
     ids = sorted(int(i) for i in corners)
     for i in ids:
         if i not in compound.X_SM:
@@ -447,7 +462,9 @@ def fit_compound_pose(
         else np.asarray(dist_coeffs, dtype=float).ravel()
     )
     pinhole = not D.any()
+    sigma_px = float(sigma_px)
     fits, tried = [], []
+    fitted = np.empty((len(initial_poses), 4, 4))
     for X0 in initial_poses:
         X0 = np.asarray(X0, dtype=float)
         if any(np.abs(X0 - X).max() < SAME_START for X in tried):
@@ -458,6 +475,21 @@ def fit_compound_pose(
         rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
         tvec = X0[:3, 3].reshape(3, 1).copy()
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
+        if pinhole:
+            status, X, rms, cov = refined_pose(
+                K,
+                rvec.ravel(),
+                tvec.ravel(),
+                obj,
+                img,
+                sigma_px,
+                max_distance,
+                fitted[: len(fits)],
+            )
+            if status == NEW:
+                fitted[len(fits)] = X
+                fits.append(CompoundFit(X, rms, cov, tuple(ids)))
+            continue
         R = cv2.Rodrigues(rvec)[0]
         t = tvec.ravel()
         if (
@@ -472,16 +504,11 @@ def fit_compound_pose(
             for f in fits
         ):
             continue
-        if pinhole:
-            rms = float(pinhole_rms(K, R, t, obj, img))
-        else:
-            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-            rms = float(
-                np.sqrt(
-                    np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1))
-                )
-            )
-        cov = pose_covariance(K, R, t, obj, max(float(sigma_px), rms))
+        proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+        rms = float(
+            np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1)))
+        )
+        cov = pose_covariance(K, R, t, obj, max(sigma_px, rms))
         fits.append(CompoundFit(transform(R, t), rms, cov, tuple(ids)))
     fits.sort(key=lambda f: f.rms_px)
     return fits

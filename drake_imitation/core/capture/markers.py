@@ -49,13 +49,22 @@ from drake_imitation.core.capture.dictionaries import (
     get_dictionary,
     texture_cells,
 )
-from drake_imitation.core.kernels import pinhole_rms, pose_covariance
+from drake_imitation.core.kernels import (
+    edge_samples,
+    pinhole_rms,
+    pose_covariance,
+)
 from drake_imitation.errors import ImitationError
 
 #: Apparent area (pixels^2) from which a marker counts as fully resolved.
 FULL_AREA_PX = 40.0 * 40.0
 #: Default corner noise (pixels, standard deviation) for the covariance.
 DEFAULT_SIGMA_PX = 0.3
+#: Where `MarkerDetector.refine_edges` samples its intensity profiles:
+#: fractions along each side, and offsets across it (in units of the
+#: profile's half length).
+_PROFILE_ALONG = np.linspace(0.05, 0.95, 16)
+_PROFILE_ACROSS = np.linspace(-1.0, 1.0, 9)
 
 
 @dataclasses.dataclass
@@ -362,7 +371,7 @@ class MarkerDetector:
         """
         if len(corners) == 0:
             return corners.copy()
-        g = grey.astype(np.float32)
+        g = np.ascontiguousarray(grey)
         start = corners.astype(float)
         quad = start.copy()
         good = np.ones(len(quad), dtype=bool)
@@ -377,54 +386,33 @@ class MarkerDetector:
         return np.where(good[:, None, None], quad, start)
 
     def _refine_once(self, g, quad):
+        """One iteration of `refine_edges` on the uint8 image g:
+        (corners (n, 4, 2), ok (n,)). The sample points are compiled
+        (`kernels.edge_samples`: the same numbers to the last bit)."""
         n = len(quad)
-        p0 = quad
-        p1 = np.roll(quad, -1, axis=1)
-        length = np.linalg.norm(p1 - p0, axis=2)  # (n, 4)
-        t = (p1 - p0) / np.maximum(length, 1e-9)[..., None]
-        normal = np.stack([t[..., 1], -t[..., 0]], axis=-1)
-        centre = quad.mean(axis=1, keepdims=True)
-        flip = np.sum(normal * (0.5 * (p0 + p1) - centre), axis=2) < 0
-        normal = np.where(flip[..., None], -normal, normal)  # outward
-        # Width of the quad across each side: the border cell's width there.
-        depth = (
-            -np.einsum("nkd,njd->nkj", normal, quad)
-            + np.sum(normal * p0, axis=2)[..., None]
-        )  # (n, 4 sides, 4 corners)
-        cell_across = depth.max(axis=2) / self._inner_cells  # (n, 4)
-        cell = cell_across.min(axis=1)
-        half = np.minimum(3.0, 0.8 * cell_across)  # within the border cell
-        na, ns = 16, 9
-        a = np.linspace(0.05, 0.95, na)
-        u = np.linspace(-1.0, 1.0, ns)  # times `half`
-        s = u[None, None, :] * half[..., None]  # (n, 4, ns)
-        base = (
-            p0[:, :, None, :]
-            + a[None, None, :, None] * (p1 - p0)[:, :, None, :]
-        )  # (n, 4, na, 2)
-        pts = (
-            base[:, :, :, None, :]
-            + s[:, :, None, :, None] * normal[:, :, None, None, :]
-        )  # (n, 4, na, ns, 2)
-        # Profiles that would reach the neighbouring sides are not used.
-        clear = np.ones(base.shape[:3], dtype=bool)
-        for shift in (1, -1):
-            n_nb = np.roll(normal, shift, axis=1)
-            p_nb = (
-                np.roll(p0, shift, axis=1)
-                if shift == 1
-                else np.roll(p0, -1, axis=1)
-            )
-            dist = (
-                -np.einsum("nkd,nkad->nka", n_nb, base)
-                + np.sum(n_nb * p_nb, axis=2)[..., None]
-            )
-            clear &= dist > 1.5 * half[..., None] + 0.5
-        flat = pts.reshape(-1, ns, 2).astype(np.float32)
+        na, ns = len(_PROFILE_ALONG), len(_PROFILE_ACROSS)
+        flat, base, normal, s, clear, cell, box = edge_samples(
+            np.ascontiguousarray(quad, dtype=float),
+            float(self._inner_cells),
+            _PROFILE_ALONG,
+            _PROFILE_ACROSS,
+        )
+        # Only the pixels the profiles reach are converted to float (the
+        # whole image's conversion cost more than the rest): the box of
+        # the samples, one pixel wider for the bilinear interpolation,
+        # clipped to the image (whose border is replicated as before).
+        # Whole-pixel offsets leave the float32 coordinates, hence
+        # remap's interpolation, exactly as they were.
+        height, width = g.shape
+        x0 = max(0, min(int(np.floor(box[0])) - 1, width - 1))
+        y0 = max(0, min(int(np.floor(box[1])) - 1, height - 1))
+        x1 = min(width, max(int(np.floor(box[2])) + 3, x0 + 1))
+        y1 = min(height, max(int(np.floor(box[3])) + 3, y0 + 1))
+        crop = g[y0:y1, x0:x1].astype(np.float32)
         prof = cv2.remap(
-            g,
-            np.ascontiguousarray(flat[..., 0]),
-            np.ascontiguousarray(flat[..., 1]),
+            crop,
+            np.ascontiguousarray(flat[..., 0] - np.float32(x0)),
+            np.ascontiguousarray(flat[..., 1] - np.float32(y0)),
             cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_REPLICATE,
         ).reshape(n, 4, na, ns)
