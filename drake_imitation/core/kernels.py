@@ -749,6 +749,23 @@ def edge_samples(quad, inner_cells, a, u):
     return points, base, normal, s, clear, cell, box
 
 
+@njit(cache=True, error_model="numpy")
+def marker_pose(K, rvec, tvec, points, pixels):
+    """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
+    marker: usable if finite and in front of the camera; X from
+    `rodrigues_matrix`; rms its `pinhole_rms` (compiled: every detection
+    has two)."""
+    X = np.eye(4)
+    if not (np.all(np.isfinite(rvec)) and np.all(np.isfinite(tvec))):
+        return False, X, np.inf
+    if tvec[2] <= 0:
+        return False, X, np.inf
+    R = rodrigues_matrix(rvec)
+    X[:3, :3] = R
+    X[:3, 3] = tvec
+    return True, X, pinhole_rms(K, R, tvec, points, pixels)
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -833,3 +850,4 @@ def warmup():
     quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
+    marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))

@@ -29,6 +29,7 @@ interpolated, 0.75 cm fitted).
 
 import dataclasses
 import functools
+import math
 from collections.abc import Mapping
 
 import cv2
@@ -124,7 +125,8 @@ def slerp(R0, R1, s):
 
 def rotation_angle(R):
     """Angle (rad) of a rotation matrix."""
-    return float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+    trace = float(R[0, 0]) + float(R[1, 1]) + float(R[2, 2])
+    return math.acos(min(1.0, max(-1.0, (trace - 1) / 2)))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -51,7 +51,7 @@ from drake_imitation.core.capture.dictionaries import (
 )
 from drake_imitation.core.kernels import (
     edge_samples,
-    pinhole_rms,
+    marker_pose,
     pose_covariance,
 )
 from drake_imitation.errors import ImitationError
@@ -107,6 +107,21 @@ class MarkerDetection:
     marker_length: float
     X_CM_alternative: np.ndarray = None
     alternative_error_px: float = float("inf")
+
+
+def _copy_detection(d):
+    """A `MarkerDetection` with its own arrays."""
+    return dataclasses.replace(
+        d,
+        corners=d.corners.copy(),
+        rvec=d.rvec.copy(),
+        tvec=d.tvec.copy(),
+        X_CM=d.X_CM.copy(),
+        covariance=d.covariance.copy(),
+        X_CM_alternative=None
+        if d.X_CM_alternative is None
+        else d.X_CM_alternative.copy(),
+    )
 
 
 def to_grey_uint8(image):
@@ -253,6 +268,9 @@ class MarkerDetector:
         self._inner_cells = texture_cells(dictionary)[0]
         self.edge_refinement = bool(edge_refinement)
         self.sigma_px = float(sigma_px)
+        # id -> (its corners, length, camera and noise, MarkerDetection or
+        # None) of its last pose estimate (`detect`).
+        self._last_detections = {}
         self.full_area_px = float(full_area_px)
 
     @property
@@ -465,26 +483,25 @@ class MarkerDetector:
         pinhole = not D.any()
         for k in range(n):
             rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
+            if pinhole:
+                usable, X, rms = marker_pose(K, rvec, tvec, obj, corners)
+                if usable:
+                    poses.append((float(rms), rvec, tvec, X))
+                continue
             if (
                 not (np.isfinite(rvec).all() and np.isfinite(tvec).all())
                 or tvec[2] <= 0
             ):
                 continue
-            R = cv2.Rodrigues(rvec)[0]
             X = np.eye(4)
-            X[:3, :3] = R
+            X[:3, :3] = cv2.Rodrigues(rvec)[0]
             X[:3, 3] = tvec
-            if pinhole:
-                rms = float(pinhole_rms(K, R, tvec, obj, corners))
-            else:
-                proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
-                rms = float(
-                    np.sqrt(
-                        np.mean(
-                            np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1)
-                        )
-                    )
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
+            rms = float(
+                np.sqrt(
+                    np.mean(np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))
                 )
+            )
             poses.append((rms, rvec, tvec, X))
         if not poses:
             return None
@@ -540,14 +557,38 @@ class MarkerDetector:
             if L is None:
                 unknown.append(int(marker_id))
                 continue
-            pose = self.estimate_pose(quad, L, K, D)
-            if pose is None:
+            # A marker whose corners are those of the last image, to the
+            # bit (a still object in a rendered scene), has the same pose.
+            key = (
+                quad.tobytes(),
+                L,
+                K.tobytes(),
+                D.tobytes(),
+                self.sigma_px,
+                self.full_area_px,
+            )
+            last = self._last_detections.get(int(marker_id))
+            if last is not None and last[0] == key:
+                if last[1] is not None:
+                    out.append(_copy_detection(last[1]))
                 continue
-            rvec, tvec, X, rms, alternative = pose
-            d = self._detection(int(marker_id), quad, rvec, tvec, X, rms, L, K)
-            if alternative is not None:
-                d.alternative_error_px, _, _, d.X_CM_alternative = alternative
-            out.append(d)
+            d = None
+            pose = self.estimate_pose(quad, L, K, D)
+            if pose is not None:
+                rvec, tvec, X, rms, alternative = pose
+                d = self._detection(
+                    int(marker_id), quad, rvec, tvec, X, rms, L, K
+                )
+                if alternative is not None:
+                    d.alternative_error_px, _, _, d.X_CM_alternative = (
+                        alternative
+                    )
+            self._last_detections[int(marker_id)] = (
+                key,
+                None if d is None else _copy_detection(d),
+            )
+            if d is not None:
+                out.append(d)
         out.sort(key=lambda d: d.id)
         return (out, unknown) if return_unknown else out
 

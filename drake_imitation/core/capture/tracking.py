@@ -186,6 +186,9 @@ class CompoundTracker:
             for c in marker_set.compounds.values()
             for i in c.ids
         }
+        # (compound, marker ids) -> (corners and starts, fits) of the last
+        # compound fit (`_fit_pose`).
+        self._last_fits = {}
         self._X_MS = {
             i: invert(np.asarray(X, dtype=float))
             for c in marker_set.compounds.values()
@@ -640,16 +643,7 @@ class CompoundTracker:
             if d.X_CM_alternative is not None and len(detections) == 1:
                 starts.append(d.X_CM_alternative @ X_MS)
         corners = {d.id: d.corners for d in detections}
-        compound = self._set.compounds[name]
-        fits = fit_compound_pose(
-            compound,
-            corners,
-            self._K,
-            self._D,
-            starts,
-            sigma_px=self._detector.sigma_px,
-            object_points=self._marker_points,
-        )
+        fits = self._fit_pose(name, corners, starts)
         if not fits:
             return None
         if len(corners) > 1 and fits[0].rms_px > OUTLIER_PX:
@@ -657,15 +651,7 @@ class CompoundTracker:
             # wrong: half hidden, or too oblique): leave each out in turn.
             for d in detections:
                 rest = {i: c for i, c in corners.items() if i != d.id}
-                fits += fit_compound_pose(
-                    compound,
-                    rest,
-                    self._K,
-                    self._D,
-                    starts,
-                    sigma_px=self._detector.sigma_px,
-                    object_points=self._marker_points,
-                )
+                fits += self._fit_pose(name, rest, starts)
             fits.sort(
                 key=lambda f: (
                     f.rms_px > OUTLIER_PX,
@@ -683,6 +669,8 @@ class CompoundTracker:
         ):
             p_joint, P_joint = joint
             plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+            if len(plausible) == 1:
+                return plausible[0]
 
             def off_joint(f):
                 d = f.X_CS[:3, 3] - p_joint
@@ -723,7 +711,35 @@ class CompoundTracker:
             return score
 
         plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        if len(plausible) == 1:
+            return plausible[0]
         return min(plausible, key=surprise)
+
+    def _fit_pose(self, name, corners, starts):
+        """`fit_compound_pose` of compound `name` (a new list). Corners
+        and starts that are those of its last call, to the bit (a still
+        object in a rendered scene), have its fits: the last call's of
+        each compound and marker subset is kept."""
+        ids = tuple(sorted(corners))
+        key = (
+            b"".join(np.asarray(corners[i], dtype=float).tobytes() for i in ids)
+            + b"".join(np.asarray(X, dtype=float).tobytes() for X in starts),
+            self._detector.sigma_px,
+        )
+        last = self._last_fits.get((name, ids))
+        if last is not None and last[0] == key:
+            return list(last[1])
+        fits = fit_compound_pose(
+            self._set.compounds[name],
+            corners,
+            self._K,
+            self._D,
+            starts,
+            sigma_px=self._detector.sigma_px,
+            object_points=self._marker_points,
+        )
+        self._last_fits[(name, ids)] = (key, tuple(fits))
+        return fits
 
     def _choose_pose(self, state, detection, t):
         """X_WM of a detection, resolving IPPE's two-fold ambiguity.
