@@ -173,8 +173,9 @@ def main(argv=None):
         tracked.append(track(tracker, frames))
         detected.append(detect_all())
     n = len(frames)
-    tracker_s, detector_s = statistics.median(tracked), statistics.median(
-        detected
+    tracker_s, detector_s = (
+        statistics.median(tracked),
+        statistics.median(detected),
     )
     print(
         f"{n} frames: tracker {1e3 * tracker_s / n:.2f} ms/frame "

@@ -690,8 +690,13 @@ def edge_samples(quad, inner_cells, a, u):
     half = np.empty((n, 4))
     cell = np.empty(n)
     for m in range(n):
-        c0 = (((quad[m, 0, 0] + quad[m, 1, 0]) + quad[m, 2, 0]) + quad[m, 3, 0]) / 4.0
-        c1 = (((quad[m, 0, 1] + quad[m, 1, 1]) + quad[m, 2, 1]) + quad[m, 3, 1]) / 4.0
+        # numpy's mean over the 4 corners: summed in order, then / 4.
+        c0 = quad[m, 0, 0] + quad[m, 1, 0]
+        c0 = (c0 + quad[m, 2, 0]) + quad[m, 3, 0]
+        c0 = c0 / 4.0
+        c1 = quad[m, 0, 1] + quad[m, 1, 1]
+        c1 = (c1 + quad[m, 2, 1]) + quad[m, 3, 1]
+        c1 = c1 / 4.0
         for k in range(4):
             j = (k + 1) % 4
             e0 = quad[m, j, 0] - quad[m, k, 0]
@@ -733,7 +738,8 @@ def edge_samples(quad, inner_cells, a, u):
                 q0, q1 = normal[m, nb, 0], normal[m, nb, 1]
                 own = q0 * quad[m, nb, 0] + q1 * quad[m, nb, 1]
                 for i in range(na):
-                    dist = -(q0 * base[m, k, i, 0] + q1 * base[m, k, i, 1]) + own
+                    dot = q0 * base[m, k, i, 0] + q1 * base[m, k, i, 1]
+                    dist = -dot + own
                     if not dist > 1.5 * half[m, k] + 0.5:
                         clear[m, k, i] = False
             for i in range(na):
