@@ -845,7 +845,6 @@ def warmup():
     pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
     pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
     F, P = np.eye(6), np.eye(6)
-    kalman_predict(np.zeros(6), P, F, F.copy(), 1.0, 1.0)
     F.flags.writeable = False  # `kalman.transition` caches them read-only
     kalman_predict(np.zeros(6), P, F, F, 1.0, 1.0)
     kalman_update(np.zeros(6), P, np.zeros(3), np.eye(3), 0.8)
@@ -857,3 +856,4 @@ def warmup():
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
     marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
+    rodrigues_matrix(t)

@@ -457,7 +457,7 @@ def fit_compound_pose(
     img = np.concatenate(
         [np.asarray(corners[i], dtype=float).reshape(4, 2) for i in ids]
     )
-    K = np.asarray(camera_matrix, dtype=float)
+    K = np.ascontiguousarray(camera_matrix, dtype=float)
     D = (
         np.zeros(5)
         if dist_coeffs is None

@@ -289,7 +289,7 @@ def rts_smooth(
 
 
 def _check_measurement(z, R):
-    z = np.asarray(z, dtype=float).reshape(-1)
+    z = np.ascontiguousarray(z, dtype=float).reshape(-1)
     R = np.asarray(R, dtype=float)
     if z.shape != (3,) or not np.isfinite(z).all():
         raise ImitationError(f"measurement must be 3 finite numbers, got {z}")

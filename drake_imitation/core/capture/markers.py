@@ -160,7 +160,7 @@ def to_grey_uint8(image):
 
 
 def _check_camera(camera_matrix, dist_coeffs):
-    K = np.asarray(camera_matrix, dtype=float)
+    K = np.ascontiguousarray(camera_matrix, dtype=float)  # for the kernels
     if (
         K.shape != (3, 3)
         or not np.isfinite(K).all()

@@ -205,7 +205,7 @@ class CompoundTracker:
                     f"compound not in the marker set "
                     f"({sorted(marker_set.compounds)})"
                 )
-        self._K = np.asarray(camera_matrix, dtype=float)
+        self._K = np.ascontiguousarray(camera_matrix, dtype=float)
         self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
         self._X_WC = np.asarray(X_WC, dtype=float)
         self._rate = float(rate)
