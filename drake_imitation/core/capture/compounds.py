@@ -300,6 +300,21 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
             used.append(obs)
     if not used:
         return None
+    inverses = compound.X_MS
+    if len(used) == 1:
+        # One marker: the loop below with a weight of exactly 1.
+        (obs,) = used
+        X_WS = obs.X_WM @ inverses[obs.id]
+        cov = None
+        if obs.covariance is not None:
+            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
+            cov = A @ obs.covariance @ A.T
+        return CompoundEstimate(
+            X_WS=transform(X_WS[:3, :3], X_WS[:3, 3]),
+            visibility=float(obs.visibility),
+            covariance=cov,
+            marker_ids=(obs.id,),
+        )
     used.sort(key=lambda o: -o.visibility)
     total = 0.0
     R = p = None
@@ -307,7 +322,6 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
     has_cov = all(o.covariance is not None for o in used)
     weights = np.array([max(o.visibility, 1e-12) for o in used])
     weights /= weights.sum()
-    inverses = compound.X_MS
     for obs, w in zip(used, weights, strict=True):
         X_WS = obs.X_WM @ inverses[obs.id]
         if R is None:

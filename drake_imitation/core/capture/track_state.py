@@ -71,6 +71,42 @@ class TrackedCompound:
         return self.X_WS is not None
 
 
+class JointSamples:
+    """The last `size` joint points of a `joints` child (its origin in its
+    parent's frame, m), in a ring: the tracker needs only their median,
+    so their order is not kept, and a new point overwrites the oldest
+    instead of the list being stacked again in every frame.
+    `np.asarray(samples)` is the (len, 3) array of them."""
+
+    def __init__(self, size):
+        self._points = np.empty((int(size), 3))
+        self._count = 0
+        self._next = 0
+
+    def append(self, point):
+        """Adds a (3,) point, dropping the oldest once `size` are kept."""
+        self._points[self._next] = point
+        self._next = (self._next + 1) % len(self._points)
+        self._count = min(self._count + 1, len(self._points))
+
+    def __len__(self):
+        return self._count
+
+    def __array__(self, dtype=None, copy=None):
+        return np.array(self._points[: self._count], dtype=dtype)
+
+    def median(self):
+        """(3,) the points' median, axis by axis."""
+        return np.median(self._points[: self._count], axis=0)
+
+    def copy(self):
+        """An independent copy."""
+        new = JointSamples.__new__(JointSamples)
+        new._points = self._points.copy()
+        new._count, new._next = self._count, self._next
+        return new
+
+
 class TrackerState:
     """The tracker's abstract state (copied by Drake as a whole)."""
 
@@ -79,7 +115,7 @@ class TrackerState:
         self.compounds = {}
         self.markers = {}
         self.last_time = None
-        self.joints = {}  # child compound -> recent joint points in parent
+        self.joints = {}  # child compound -> its `JointSamples`
         self.frames_since_full = 0  # frames since a whole-image search
         self.detections = []  # the last image's `MarkerDetection`s
         self.stats = dict(
@@ -101,7 +137,7 @@ class TrackerState:
         new.markers = dict(self.markers)
         new.last_time = self.last_time
         new.stats = dict(self.stats)
-        new.joints = {n: list(v) for n, v in self.joints.items()}
+        new.joints = {n: v.copy() for n, v in self.joints.items()}
         new.frames_since_full = self.frames_since_full
         new.detections = list(self.detections)
         return new

@@ -27,6 +27,7 @@ from drake_imitation.core.capture.regions import (
     plan_regions,
 )
 from drake_imitation.core.capture.track_state import (
+    JointSamples,
     MarkerEstimate,
     TrackedCompound,
     TrackerState,
@@ -526,9 +527,10 @@ class CompoundTracker:
             point = invert(state.compounds[parent]["X_WS"]) @ np.append(
                 X_WS[:3, 3], 1
             )
-            samples = state.joints.setdefault(n, [])
+            samples = state.joints.get(n)
+            if samples is None:
+                samples = state.joints[n] = JointSamples(JOINT_SAMPLES)
             samples.append(point[:3])
-            del samples[:-JOINT_SAMPLES]
         z, R = X_WS[:3, 3], covariance[3:, 3:] + self._floor
         if joint is not None:
             # The joint's prediction and the markers' measurement, fused in
@@ -574,7 +576,7 @@ class CompoundTracker:
         compound's origin as its parent's joint point, or None (no parent,
         parent not seen in this frame, too few samples)."""
         parent = self._joints.get(name)
-        samples = state.joints.get(name, [])
+        samples = state.joints.get(name, ())
         if (
             parent is None
             or len(samples) < JOINT_MIN_SAMPLES
@@ -582,7 +584,7 @@ class CompoundTracker:
         ):
             return None
         seen = state.compounds[parent]
-        point = np.median(np.array(samples), axis=0)
+        point = samples.median()
         X_WP = seen["X_WS"]
         r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
