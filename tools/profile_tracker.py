@@ -12,6 +12,10 @@ same frames. Then:
 - always: the median seconds of the tracker and of bare `cv2.aruco`
   detection (grey conversion and `detectMarkers`, the tracker's
   `DetectorParameters`) over `--repeats` interleaved passes;
+- `--trees A B ...`: the timing above in one process per source tree,
+  the trees taking turns for `--rounds` rounds (side by side under the
+  same load); prints each tree's medians of tracker_fps,
+  marker_detector_fps and tracker_over_detector (`bench`'s names);
 - `--dump out.npz`: every frame's outputs (each marker's X_WM and
   X_WM_single, each compound's X_WS, covariance and measurement, each
   Kalman filter's state and covariance) for `--compare a.npz b.npz`, which
@@ -20,13 +24,19 @@ same frames. Then:
     PYTHONPATH=. python tools/profile_tracker.py --frames /tmp/seq.pkl \
         --profile --dump /tmp/new.npz
     python tools/profile_tracker.py --compare /tmp/old.npz /tmp/new.npz
+    python tools/profile_tracker.py --frames /tmp/seq.pkl \
+        --trees /path/to/main /path/to/branch --rounds 3
 """
 
 import argparse
 import cProfile
+import json
+import os
 import pickle
 import pstats
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -108,6 +118,32 @@ def compare(a, b):
     print(f"keys in one dump only: {len(only)} {only[:10]}")
 
 
+def side_by_side(args):
+    """`--trees`: each tree's process in turn, `--rounds` times; prints
+    the medians over its rounds of `bench`'s three tracker figures."""
+    n = len(load_sequence(args.frames)[0])  # rendered before any timing
+    runs = {tree: [] for tree in args.trees}
+    for _ in range(args.rounds):
+        for tree in args.trees:
+            command = [sys.executable, __file__, "--frames", args.frames]
+            command += ["--repeats", str(args.repeats), "--json"]
+            command += ["--regions"] if args.regions else []
+            env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve()))
+            out = subprocess.run(
+                command, env=env, capture_output=True, text=True, check=True
+            ).stdout
+            runs[tree].append(json.loads(out.strip().splitlines()[-1]))
+    for tree, results in runs.items():
+        tracker_s = statistics.median(r["tracker_s"] for r in results)
+        detector_s = statistics.median(r["detector_s"] for r in results)
+        print(
+            f"{tree}: tracker_fps {n / tracker_s:.1f}, marker_detector_fps "
+            f"{n / detector_s:.1f}, tracker_over_detector "
+            f"{detector_s / tracker_s:.3f} (medians of {len(results)} "
+            f"rounds of {args.repeats} passes; {n} frames)"
+        )
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -130,9 +166,24 @@ def main(argv=None):
     parser.add_argument(
         "--compare", nargs=2, metavar="NPZ", help="compare two dumps"
     )
+    parser.add_argument(
+        "--trees",
+        nargs="+",
+        metavar="DIR",
+        help="time each source tree in its own process, taking turns",
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="turns of --trees"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print the timing as JSON"
+    )
     args = parser.parse_args(argv)
     if args.compare:
         compare(*args.compare)
+        return 0
+    if args.trees:
+        side_by_side(args)
         return 0
     import cv2
 
@@ -177,6 +228,9 @@ def main(argv=None):
         statistics.median(tracked),
         statistics.median(detected),
     )
+    if args.json:
+        print(json.dumps({"tracker_s": tracker_s, "detector_s": detector_s}))
+        return 0
     print(
         f"{n} frames: tracker {1e3 * tracker_s / n:.2f} ms/frame "
         f"({n / tracker_s:.1f} fps), detector {1e3 * detector_s / n:.2f} "
