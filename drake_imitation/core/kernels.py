@@ -8,7 +8,14 @@ row at a time (`interpolate_row`), Eq. 18's Gaussians
 (`distance_gaussian_arrays`), the obstacle source's choice and arrays of
 constraints (`closest_in_reach`, `constraint_arrays`) and the whole-body
 distance gradients (`gradients_along_normals`). On 3 x 7 arrays numpy's
-per-call overhead was most of each update. The functions that take any
+per-call overhead was most of each update. So it was in the marker
+tracker's every frame (`core.capture`): a pose's reprojection error and
+covariance (`pinhole_rms`, `pose_covariance`, `marker_pose`,
+`refined_pose` with `rodrigues_matrix`), the Kalman filters' steps
+(`kalman_predict`, `kalman_update`, `smallest_eigenvalue`) and the edge
+refinement's sample points (`edge_samples`), each the same arithmetic
+as the numpy or OpenCV code it replaced (the sample points and the
+Rodrigues formula to the last bit). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
