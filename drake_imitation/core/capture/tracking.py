@@ -190,11 +190,9 @@ class CompoundTracker:
         # (compound, marker ids) -> (corners and starts, fits) of the last
         # compound fit (`_fit_pose`).
         self._last_fits = {}
-        self._X_MS = {
-            i: invert(np.asarray(X, dtype=float))
-            for c in marker_set.compounds.values()
-            for i, X in c.X_SM.items()
-        }
+        self._X_MS = {}
+        for c in marker_set.compounds.values():
+            self._X_MS.update(c.X_MS)
         self._joints = dict(joints or {})
         for child, parent in self._joints.items():
             if (
