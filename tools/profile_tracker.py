@@ -11,7 +11,9 @@ same frames. Then:
   sequence (the top functions by their own time and by cumulative time);
 - always: the median seconds of the tracker and of bare `cv2.aruco`
   detection (grey conversion and `detectMarkers`, the tracker's
-  `DetectorParameters`) over `--repeats` interleaved passes;
+  `DetectorParameters`) over `--repeats` interleaved passes, wall clock
+  (as `bench` measures) and CPU time (`time.process_time`: less moved by
+  other processes on a loaded machine);
 - `--trees A B ...`: the timing above in one process per source tree,
   the trees taking turns for `--rounds` rounds (side by side under the
   same load); prints each tree's medians of tracker_fps,
@@ -134,13 +136,19 @@ def side_by_side(args):
             ).stdout
             runs[tree].append(json.loads(out.strip().splitlines()[-1]))
     for tree, results in runs.items():
-        tracker_s = statistics.median(r["tracker_s"] for r in results)
-        detector_s = statistics.median(r["detector_s"] for r in results)
+        median = {
+            k: statistics.median(r[k] for r in results) for k in results[0]
+        }
         print(
-            f"{tree}: tracker_fps {n / tracker_s:.1f}, marker_detector_fps "
-            f"{n / detector_s:.1f}, tracker_over_detector "
-            f"{detector_s / tracker_s:.3f} (medians of {len(results)} "
-            f"rounds of {args.repeats} passes; {n} frames)"
+            f"{tree}: tracker_fps {n / median['tracker_s']:.1f}, "
+            f"marker_detector_fps {n / median['detector_s']:.1f}, "
+            f"tracker_over_detector "
+            f"{median['detector_s'] / median['tracker_s']:.3f}; in CPU "
+            f"time (process_time): tracker {n / median['tracker_cpu_s']:.1f} "
+            f"frames/s, detector {n / median['detector_cpu_s']:.1f}, ratio "
+            f"{median['detector_cpu_s'] / median['tracker_cpu_s']:.3f} "
+            f"(medians of {len(results)} rounds of {args.repeats} passes; "
+            f"{n} frames)"
         )
 
 
@@ -219,23 +227,40 @@ def main(argv=None):
             bare.detectMarkers(cv2.cvtColor(pixels, cv2.COLOR_RGBA2GRAY))
         return time.perf_counter() - start
 
-    tracked, detected = [], []
+    def cpu(function, *arguments):
+        start = time.process_time()
+        function(*arguments)
+        return time.process_time() - start
+
+    tracked, detected, tracked_cpu, detected_cpu = [], [], [], []
     for _ in range(args.repeats):
         tracked.append(track(tracker, frames))
         detected.append(detect_all())
+        tracked_cpu.append(cpu(track, tracker, frames))
+        detected_cpu.append(cpu(detect_all))
     n = len(frames)
     tracker_s, detector_s = (
         statistics.median(tracked),
         statistics.median(detected),
     )
+    cpu_ratio = statistics.median(detected_cpu) / statistics.median(tracked_cpu)
     if args.json:
-        print(json.dumps({"tracker_s": tracker_s, "detector_s": detector_s}))
+        print(
+            json.dumps(
+                {
+                    "tracker_s": tracker_s,
+                    "detector_s": detector_s,
+                    "tracker_cpu_s": statistics.median(tracked_cpu),
+                    "detector_cpu_s": statistics.median(detected_cpu),
+                }
+            )
+        )
         return 0
     print(
         f"{n} frames: tracker {1e3 * tracker_s / n:.2f} ms/frame "
         f"({n / tracker_s:.1f} fps), detector {1e3 * detector_s / n:.2f} "
         f"ms/frame ({n / detector_s:.1f} fps), tracker_over_detector "
-        f"{detector_s / tracker_s:.3f}"
+        f"{detector_s / tracker_s:.3f}; in CPU time {cpu_ratio:.3f}"
     )
     return 0
 
