@@ -11,9 +11,8 @@ distance gradients (`gradients_along_normals`). On 3 x 7 arrays numpy's
 per-call overhead was most of each update. So it was in the marker
 tracker's every frame (`core.capture`): a pose's reprojection error and
 covariance (`pinhole_rms`, `pose_covariance`, `marker_pose`,
-`refined_pose` with `rodrigues_matrix`), the Kalman filters' steps
-(`kalman_predict`, `kalman_update`, `smallest_eigenvalue`) and the edge
-refinement's sample points (`edge_samples`), each the same arithmetic
+`refined_pose` with `rodrigues_matrix`) and the edge refinement's
+sample points (`edge_samples`), each the same arithmetic
 as the numpy or OpenCV code it replaced (the sample points and the
 Rodrigues formula to the last bit). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
@@ -569,52 +568,6 @@ def pose_covariance(K, R, t, points, sigma):
 
 
 @njit(cache=True, error_model="numpy")
-def kalman_predict(x, P, F, Q, q, max_position_variance):
-    """`PositionKalmanFilter.predict`'s arithmetic: (F x, F P F^T + q Q)
-    with the position variances capped (compiled)."""
-    x_new = F @ x
-    P_new = F @ P @ F.T + q * Q
-    s = np.ones(6)
-    capped = False
-    for k in range(3):
-        d = np.sqrt(max(P_new[k, k], 1e-300))
-        s[k] = min(1.0, np.sqrt(max_position_variance) / d)
-        capped = capped or s[k] < 1.0
-    P_new = 0.5 * (P_new + P_new.T)
-    if capped:
-        for i in range(6):
-            for j in range(6):
-                P_new[i, j] = s[i] * P_new[i, j] * s[j]
-    return x_new, P_new
-
-
-@njit(cache=True, error_model="numpy")
-def kalman_update(x, P, z, R, max_gain):
-    """`PositionKalmanFilter.update`'s arithmetic, ungated: the gain
-    (its largest eigenvalue limited to `max_gain`) and the Joseph form
-    (compiled). Returns (x, P)."""
-    innovation = z - x[:3]
-    S = P[:3, :3] + R
-    S = 0.5 * (S + S.T)
-    K = np.linalg.solve(S, np.ascontiguousarray(P[:, :3].T)).T.copy()
-    eigenvalues = np.linalg.eigvals(K[:3].astype(np.complex128))
-    largest = np.max(np.abs(eigenvalues))
-    if largest > max_gain:
-        K *= max_gain / largest
-    x_new = x + K @ innovation
-    A = np.eye(6)
-    A[:, :3] -= K
-    P_new = A @ P @ A.T + K @ R @ K.T
-    return x_new, 0.5 * (P_new + P_new.T)
-
-
-@njit(cache=True, error_model="numpy")
-def smallest_eigenvalue(R):
-    """The smallest eigenvalue of a symmetric matrix (compiled)."""
-    return np.linalg.eigvalsh(R).min()
-
-
-@njit(cache=True, error_model="numpy")
 def rodrigues_matrix(rvec):
     """(3, 3) rotation of a Rodrigues vector, as `cv2.Rodrigues` computes
     it (compiled)."""
@@ -644,26 +597,26 @@ DIVERGED, DUPLICATE, NEW = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def refined_pose(K, rvec, tvec, points, pixels, sigma, max_distance, fitted):
+def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
     """A refined pose (rvec, tvec) of `points` (n, 3) seen at `pixels`
     (n, 2) through K without distortion, checked and measured (compiled:
     `compounds.fit_compound_pose` calls it for every start).
 
-    Returns (status, X (4, 4), rms px, covariance (6, 6)): status DIVERGED
-    (not finite, behind the camera or farther than `max_distance`),
-    DUPLICATE (within 1e-3 rad and 1e-4 m of a pose of `fitted`
-    (k, 4, 4)) or NEW, with its RMS reprojection error (`pinhole_rms`)
-    and the `pose_covariance` of noise max(sigma, rms)."""
+    Returns (status, X (4, 4), rms px): status DIVERGED (not finite,
+    behind the camera or farther than `max_distance`), DUPLICATE (within
+    1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW, with its
+    RMS reprojection error (`pinhole_rms`). Its covariance is the
+    caller's (`pose_covariance`: compiled on its own, which keeps the
+    first run's compile shorter)."""
     R = rodrigues_matrix(rvec)
     X = np.eye(4)
     X[:3, :3] = R
     X[:3, 3] = tvec
-    none = np.zeros((6, 6))
     if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tvec))):
-        return DIVERGED, X, np.inf, none
+        return DIVERGED, X, np.inf
     distance = np.sqrt(tvec[0] ** 2 + tvec[1] ** 2 + tvec[2] ** 2)
     if tvec[2] <= 0 or distance > max_distance:
-        return DIVERGED, X, np.inf, none
+        return DIVERGED, X, np.inf
     for k in range(fitted.shape[0]):
         trace = 0.0
         for i in range(3):
@@ -674,9 +627,8 @@ def refined_pose(K, rvec, tvec, points, pixels, sigma, max_distance, fitted):
         d1 = tvec[1] - fitted[k, 1, 3]
         d2 = tvec[2] - fitted[k, 2, 3]
         if np.arccos(cosine) < 1e-3 and np.sqrt(d0**2 + d1**2 + d2**2) < 1e-4:
-            return DUPLICATE, X, np.inf, none
-    rms = pinhole_rms(K, R, tvec, points, pixels)
-    return NEW, X, rms, pose_covariance(K, R, tvec, points, max(sigma, rms))
+            return DUPLICATE, X, np.inf
+    return NEW, X, pinhole_rms(K, R, tvec, points, pixels)
 
 
 @njit(cache=True, error_model="numpy")
@@ -851,13 +803,8 @@ def warmup():
     K, R, t = np.eye(3), np.eye(3), np.ones(3)
     pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
     pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
-    F, P = np.eye(6), np.eye(6)
-    F.flags.writeable = False  # `kalman.transition` caches them read-only
-    kalman_predict(np.zeros(6), P, F, F, 1.0, 1.0)
-    kalman_update(np.zeros(6), P, np.zeros(3), np.eye(3), 0.8)
-    smallest_eigenvalue(np.eye(3))
     refined_pose(
-        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, 1.0, np.ones((1, 4, 4))
+        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, np.ones((1, 4, 4))
     )
     quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)

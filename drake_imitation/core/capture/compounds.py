@@ -492,17 +492,23 @@ def fit_compound_pose(
         tvec = X0[:3, 3].reshape(3, 1).copy()
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
         if pinhole:
-            status, X, rms, cov = refined_pose(
+            status, X, rms = refined_pose(
                 K,
                 rvec.ravel(),
                 tvec.ravel(),
                 obj,
                 img,
-                sigma_px,
                 max_distance,
                 fitted[: len(fits)],
             )
             if status == NEW:
+                cov = pose_covariance(
+                    K,
+                    X[:3, :3].copy(),
+                    X[:3, 3].copy(),
+                    obj,
+                    max(sigma_px, rms),
+                )
                 fitted[len(fits)] = X
                 fits.append(CompoundFit(X, rms, cov, tuple(ids)))
             continue

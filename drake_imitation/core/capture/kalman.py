@@ -12,10 +12,7 @@ density `q` (m^2/s^3) per axis:
 Plain numpy rather than cv2.KalmanFilter: the filter is 6-D, the noise
 matrices change with every step (dt, the measurement covariance R), and
 numpy lets the update use the Joseph form and the gain limit below; OpenCV
-would need its matrices rewritten before every call anyway. The
-arithmetic of a step is compiled (`kernels.kalman_predict`,
-`kernels.kalman_update`): on 6 x 6 matrices numpy's per-call overhead was
-most of it, and the tracker runs one filter per compound per frame.
+would need its matrices rewritten before every call anyway.
 
 Dropouts: `predict` alone runs on; the position covariance grows like
 q dt^3 / 3 (and is capped at `max_position_variance`, so that a marker lost
@@ -41,11 +38,6 @@ the good frames on both sides, and no estimate lags the motion.
 
 import numpy as np
 
-from drake_imitation.core.kernels import (
-    kalman_predict,
-    kalman_update,
-    smallest_eigenvalue,
-)
 from drake_imitation.errors import ImitationError
 
 
@@ -131,9 +123,16 @@ class PositionKalmanFilter:
             self.time_since_update += dt
             return
         F, Q = transition(dt)
-        self.x, self.P = kalman_predict(
-            self.x, self.P, F, Q, self.q, self.max_position_variance
-        )
+        self.x = F @ self.x
+        P = F @ self.P @ F.T + self.q * Q
+        # Cap the position variance, scaling the correlations alike.
+        d = np.sqrt(np.maximum(np.diag(P)[:3], 1e-300))
+        s = np.minimum(1.0, np.sqrt(self.max_position_variance) / d)
+        P = 0.5 * (P + P.T)
+        if (s < 1.0).any():
+            S = np.diag(np.concatenate([s, np.ones(3)]))
+            P = S @ P @ S
+        self.P = P
         self.time_since_update += dt
 
     def update(self, z, R):
@@ -150,10 +149,10 @@ class PositionKalmanFilter:
         if not self.initialized:
             self.reset(z, R)
             return True
+        innovation = z - self.x[:3]
+        S = self.P[:3, :3] + R
+        S = 0.5 * (S + S.T)
         if self.gate is not None:
-            innovation = z - self.x[:3]
-            S = self.P[:3, :3] + R
-            S = 0.5 * (S + S.T)
             d2 = float(innovation @ np.linalg.solve(S, innovation))
             if d2 > self.gate**2:
                 self.rejections += 1
@@ -162,9 +161,15 @@ class PositionKalmanFilter:
                     self.restarts += 1
                     return True
                 return False
-        # The gain, its largest eigenvalue limited to max_gain, and the
-        # Joseph form (`kernels.kalman_update`).
-        self.x, self.P = kalman_update(self.x, self.P, z, R, self.max_gain)
+        K = np.linalg.solve(S, self.P[:, :3].T).T  # (6, 3)
+        largest = float(np.max(np.abs(np.linalg.eigvals(K[:3]))))
+        if largest > self.max_gain:
+            K *= self.max_gain / largest
+        self.x = self.x + K @ innovation
+        A = np.eye(6)
+        A[:, :3] -= K
+        P = A @ self.P @ A.T + K @ R @ K.T
+        self.P = 0.5 * (P + P.T)
         self.rejections = 0
         self.time_since_update = 0.0
         return True
@@ -289,7 +294,7 @@ def rts_smooth(
 
 
 def _check_measurement(z, R):
-    z = np.ascontiguousarray(z, dtype=float).reshape(-1)
+    z = np.asarray(z, dtype=float).reshape(-1)
     R = np.asarray(R, dtype=float)
     if z.shape != (3,) or not np.isfinite(z).all():
         raise ImitationError(f"measurement must be 3 finite numbers, got {z}")
@@ -298,6 +303,6 @@ def _check_measurement(z, R):
             f"measurement covariance must be a finite 3x3, got shape {R.shape}"
         )
     R = 0.5 * (R + R.T)
-    if smallest_eigenvalue(R) <= 0:
+    if np.linalg.eigvalsh(R).min() <= 0:
         raise ImitationError("measurement covariance must be positive definite")
     return z, R
