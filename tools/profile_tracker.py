@@ -13,7 +13,8 @@ same frames. Then:
   detection (grey conversion and `detectMarkers`, the tracker's
   `DetectorParameters`) over `--repeats` interleaved passes, wall clock
   (as `bench` measures) and CPU time (`time.process_time`: less moved by
-  other processes on a loaded machine);
+  other processes on a loaded machine, but it counts OpenCV's detection
+  threads too);
 - `--trees A B ...`: the timing above in one process per source tree,
   the trees taking turns for `--rounds` rounds (side by side under the
   same load); prints each tree's medians of tracker_fps,
