@@ -10,7 +10,13 @@ frames of the orientation tracks (`quaternion_matrices`,
 obstacle source's choice and arrays of constraints (`closest_in_reach`,
 `constraint_arrays`) and the whole-body distance gradients
 (`gradients_along_normals`). On 3 x 7 arrays numpy's per-call overhead
-was most of each update. The functions that take any
+was most of each update. So it was in the marker tracker's every frame
+(`core.capture`): a pose's reprojection error and covariance
+(`pinhole_rms`, `pose_covariance`, `marker_pose`, `refined_pose` with
+`rodrigues_matrix`) and the edge refinement's sample points
+(`edge_samples`), each the same arithmetic as the numpy or OpenCV code
+it replaced (the sample points and the Rodrigues formula to the last
+bit). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
@@ -534,6 +540,227 @@ def gradients_along_normals(p_WE, J_v, J_w, points, normals, masks):
     return out
 
 
+@njit(cache=True, error_model="numpy")
+def pinhole_rms(K, R, t, points, pixels):
+    """RMS distance (pixels) of `pixels` (n, 2) from the projections of
+    `points` (n, 3) at the pose (R, t) through K without distortion
+    (`cv2.projectPoints` with zero distortion; compiled: the marker
+    tracker's fits call it for every pose)."""
+    total = 0.0
+    n = points.shape[0]
+    for i in range(n):
+        X = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        X += R[0, 2] * points[i, 2] + t[0]
+        Y = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        Y += R[1, 2] * points[i, 2] + t[1]
+        Z = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        Z += R[2, 2] * points[i, 2] + t[2]
+        z = 1.0 / Z if Z != 0.0 else 1.0
+        du = K[0, 0] * (X * z) + K[0, 2] - pixels[i, 0]
+        dv = K[1, 1] * (Y * z) + K[1, 2] - pixels[i, 1]
+        total += du * du + dv * dv
+    return np.sqrt(total / n)
+
+
+@njit(cache=True, error_model="numpy")
+def pose_covariance(K, R, t, points, sigma):
+    """(6, 6) covariance of (rotation, translation) of the pose (R, t) of
+    `points` (n, 3) from an isotropic pixel noise `sigma`: sigma^2
+    (J^T J + 1e-12 I)^-1, symmetrised, J = `markers.projection_jacobian`
+    (compiled: every marker detection and compound fit has one)."""
+    n = points.shape[0]
+    fx, fy = K[0, 0], K[1, 1]
+    J = np.empty((2 * n, 6))
+    for i in range(n):
+        r0 = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        r0 += R[0, 2] * points[i, 2]
+        r1 = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        r1 += R[1, 2] * points[i, 2]
+        r2 = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        r2 += R[2, 2] * points[i, 2]
+        x, y, z = r0 + t[0], r1 + t[1], r2 + t[2]
+        a, b = fx / z, -fx * x / z**2  # d(u) / d(x, z)
+        c, d = fy / z, -fy * y / z**2  # d(v) / d(y, z)
+        # d(R c)/dw = -[R c]x: columns (0, r2, -r1), (-r2, 0, r0), (r1, -r0, 0)
+        J[2 * i, 0] = -(b * -r1)
+        J[2 * i, 1] = -(a * -r2 + b * r0)
+        J[2 * i, 2] = -(a * r1)
+        J[2 * i, 3], J[2 * i, 4], J[2 * i, 5] = a, 0.0, b
+        J[2 * i + 1, 0] = -(c * r2 + d * -r1)
+        J[2 * i + 1, 1] = -(d * r0)
+        J[2 * i + 1, 2] = -(c * -r0)
+        J[2 * i + 1, 3], J[2 * i + 1, 4], J[2 * i + 1, 5] = 0.0, c, d
+    info = J.T @ J
+    for k in range(6):
+        info[k, k] += 1e-12
+    cov = sigma**2 * np.linalg.inv(info)
+    return 0.5 * (cov + cov.T)
+
+
+@njit(cache=True, error_model="numpy")
+def rodrigues_matrix(rvec):
+    """(3, 3) rotation of a Rodrigues vector, as `cv2.Rodrigues` computes
+    it (compiled)."""
+    theta = np.sqrt(rvec[0] ** 2 + rvec[1] ** 2 + rvec[2] ** 2)
+    R = np.eye(3)
+    if theta < 2.220446049250313e-16:
+        return R
+    c, s = np.cos(theta), np.sin(theta)
+    c1 = 1.0 - c
+    itheta = 1.0 / theta
+    x, y, z = rvec[0] * itheta, rvec[1] * itheta, rvec[2] * itheta
+    # c I + (1 - c) r r^T + s [r]x, summed in OpenCV's order.
+    R[0, 0] = (c + c1 * (x * x)) + s * 0.0
+    R[0, 1] = (0.0 + c1 * (x * y)) + s * -z
+    R[0, 2] = (0.0 + c1 * (x * z)) + s * y
+    R[1, 0] = (0.0 + c1 * (x * y)) + s * z
+    R[1, 1] = (c + c1 * (y * y)) + s * 0.0
+    R[1, 2] = (0.0 + c1 * (y * z)) + s * -x
+    R[2, 0] = (0.0 + c1 * (x * z)) + s * -y
+    R[2, 1] = (0.0 + c1 * (y * z)) + s * x
+    R[2, 2] = (c + c1 * (z * z)) + s * 0.0
+    return R
+
+
+#: What `refined_pose` found of a refined pose.
+DIVERGED, DUPLICATE, NEW = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
+    """A refined pose (rvec, tvec) of `points` (n, 3) seen at `pixels`
+    (n, 2) through K without distortion, checked and measured (compiled:
+    `compounds.fit_compound_pose` calls it for every start).
+
+    Returns (status, X (4, 4), rms px): status DIVERGED (not finite,
+    behind the camera or farther than `max_distance`), DUPLICATE (within
+    1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW, with its
+    RMS reprojection error (`pinhole_rms`). Its covariance is the
+    caller's (`pose_covariance`: compiled on its own, which keeps the
+    first run's compile shorter)."""
+    R = rodrigues_matrix(rvec)
+    X = np.eye(4)
+    X[:3, :3] = R
+    X[:3, 3] = tvec
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tvec))):
+        return DIVERGED, X, np.inf
+    distance = np.sqrt(tvec[0] ** 2 + tvec[1] ** 2 + tvec[2] ** 2)
+    if tvec[2] <= 0 or distance > max_distance:
+        return DIVERGED, X, np.inf
+    for k in range(fitted.shape[0]):
+        trace = 0.0
+        for i in range(3):
+            for j in range(3):
+                trace += R[i, j] * fitted[k, i, j]
+        cosine = min(1.0, max(-1.0, (trace - 1.0) / 2.0))
+        d0 = tvec[0] - fitted[k, 0, 3]
+        d1 = tvec[1] - fitted[k, 1, 3]
+        d2 = tvec[2] - fitted[k, 2, 3]
+        if np.arccos(cosine) < 1e-3 and np.sqrt(d0**2 + d1**2 + d2**2) < 1e-4:
+            return DUPLICATE, X, np.inf
+    return NEW, X, pinhole_rms(K, R, tvec, points, pixels)
+
+
+@njit(cache=True, error_model="numpy")
+def edge_samples(quad, inner_cells, a, u):
+    """The sample points of `MarkerDetector.refine_edges`' intensity
+    profiles across the sides of the quads (n, 4, 2), in the numpy
+    version's arithmetic to the last bit (compiled: numpy's per-call
+    overhead on these small arrays cost a millisecond a frame).
+
+    Returns (points (n * 4 * len(a), len(u), 2) float32, base (n, 4,
+    len(a), 2) the profiles' centres on the sides, normal (n, 4, 2) the
+    sides' outward normals, s (n, 4, len(u)) the offsets along them,
+    clear (n, 4, len(a)) whether a profile stays clear of the neighbouring
+    sides, cell (n,) the border cell's smallest width, box (4,) the
+    smallest and largest x and y of the points)."""
+    n, na, ns = quad.shape[0], a.shape[0], u.shape[0]
+    normal = np.empty((n, 4, 2))
+    half = np.empty((n, 4))
+    cell = np.empty(n)
+    for m in range(n):
+        # numpy's mean over the 4 corners: summed in order, then / 4.
+        c0 = quad[m, 0, 0] + quad[m, 1, 0]
+        c0 = (c0 + quad[m, 2, 0]) + quad[m, 3, 0]
+        c0 = c0 / 4.0
+        c1 = quad[m, 0, 1] + quad[m, 1, 1]
+        c1 = (c1 + quad[m, 2, 1]) + quad[m, 3, 1]
+        c1 = c1 / 4.0
+        for k in range(4):
+            j = (k + 1) % 4
+            e0 = quad[m, j, 0] - quad[m, k, 0]
+            e1 = quad[m, j, 1] - quad[m, k, 1]
+            length = max(np.sqrt(e0 * e0 + e1 * e1), 1e-9)
+            n0, n1 = e1 / length, -(e0 / length)
+            m0 = 0.5 * (quad[m, k, 0] + quad[m, j, 0]) - c0
+            m1 = 0.5 * (quad[m, k, 1] + quad[m, j, 1]) - c1
+            if n0 * m0 + n1 * m1 < 0:
+                n0, n1 = -n0, -n1
+            normal[m, k, 0], normal[m, k, 1] = n0, n1
+        for k in range(4):
+            n0, n1 = normal[m, k, 0], normal[m, k, 1]
+            own = n0 * quad[m, k, 0] + n1 * quad[m, k, 1]
+            deepest = -np.inf
+            for j in range(4):
+                depth = -(n0 * quad[m, j, 0] + n1 * quad[m, j, 1]) + own
+                deepest = max(deepest, depth)
+            across = deepest / inner_cells
+            half[m, k] = min(3.0, 0.8 * across)
+            cell[m] = across if k == 0 else min(cell[m], across)
+    s = np.empty((n, 4, ns))
+    base = np.empty((n, 4, na, 2))
+    clear = np.ones((n, 4, na), dtype=np.bool_)
+    points = np.empty((n * 4 * na, ns, 2), dtype=np.float32)
+    box = np.array([np.inf, np.inf, -np.inf, -np.inf])
+    for m in range(n):
+        for k in range(4):
+            j = (k + 1) % 4
+            for b in range(ns):
+                s[m, k, b] = u[b] * half[m, k]
+            for i in range(na):
+                for d in range(2):
+                    base[m, k, i, d] = quad[m, k, d] + a[i] * (
+                        quad[m, j, d] - quad[m, k, d]
+                    )
+            # Profiles that would reach the neighbouring sides.
+            for nb in ((k + 3) % 4, (k + 1) % 4):
+                q0, q1 = normal[m, nb, 0], normal[m, nb, 1]
+                own = q0 * quad[m, nb, 0] + q1 * quad[m, nb, 1]
+                for i in range(na):
+                    dot = q0 * base[m, k, i, 0] + q1 * base[m, k, i, 1]
+                    dist = -dot + own
+                    if not dist > 1.5 * half[m, k] + 0.5:
+                        clear[m, k, i] = False
+            for i in range(na):
+                row = (m * 4 + k) * na + i
+                for b in range(ns):
+                    for d in range(2):
+                        v = np.float32(
+                            base[m, k, i, d] + s[m, k, b] * normal[m, k, d]
+                        )
+                        points[row, b, d] = v
+                        box[d] = min(box[d], v)
+                        box[2 + d] = max(box[2 + d], v)
+    return points, base, normal, s, clear, cell, box
+
+
+@njit(cache=True, error_model="numpy")
+def marker_pose(K, rvec, tvec, points, pixels):
+    """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
+    marker: usable if finite and in front of the camera; X from
+    `rodrigues_matrix`; rms its `pinhole_rms` (compiled: every detection
+    has two)."""
+    X = np.eye(4)
+    if not (np.all(np.isfinite(rvec)) and np.all(np.isfinite(tvec))):
+        return False, X, np.inf
+    if tvec[2] <= 0:
+        return False, X, np.inf
+    R = rodrigues_matrix(rvec)
+    X[:3, :3] = R
+    X[:3, 3] = tvec
+    return True, X, pinhole_rms(K, R, tvec, points, pixels)
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -610,3 +837,14 @@ def warmup():
         np.ones((1, 3)),
         np.ones((1, 2)),
     )
+    K, R, t = np.eye(3), np.eye(3), np.ones(3)
+    pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
+    pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
+    refined_pose(
+        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, np.ones((1, 4, 4))
+    )
+    quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
+    a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
+    edge_samples(quad, 4.0, a, u)
+    marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
+    rodrigues_matrix(t)

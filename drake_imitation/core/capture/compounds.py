@@ -28,12 +28,20 @@ interpolated, 0.75 cm fitted).
 """
 
 import dataclasses
+import functools
+import math
 from collections.abc import Mapping
 
 import cv2
 import numpy as np
 
+from drake_imitation.core.kernels import NEW, pose_covariance, refined_pose
 from drake_imitation.errors import ImitationError
+
+#: Largest difference of any entry of two initial poses (4 x 4: rotation,
+#: metres) by which `fit_compound_pose` takes them for one: LM converges
+#: from both to the same minimum.
+SAME_START = 1e-9
 
 
 def rotation_about(axis, angle):
@@ -117,7 +125,8 @@ def slerp(R0, R1, s):
 
 def rotation_angle(R):
     """Angle (rad) of a rotation matrix."""
-    return float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+    trace = float(R[0, 0]) + float(R[1, 1]) + float(R[2, 2])
+    return math.acos(min(1.0, max(-1.0, (trace - 1) / 2)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,6 +171,16 @@ class MarkerCompound:
     def ids(self):
         """The compound's marker ids, sorted."""
         return sorted(self.X_SM)
+
+    @functools.cached_property
+    def X_MS(self):
+        """mapping marker id -> (4, 4) X_MS = X_SM^-1 (computed once: the
+        tracker needs them in every frame). Read-only arrays."""
+        out = {}
+        for i, X in self.X_SM.items():
+            out[i] = invert(np.asarray(X, dtype=float))
+            out[i].flags.writeable = False
+        return out
 
 
 def cuff_compound(
@@ -240,13 +259,15 @@ class CompoundEstimate:
     marker_ids: tuple
 
 
-def _adjoint_marker_to_body(X_WM, X_SM):
-    """(6, 6) map of a marker-pose perturbation to the body's (world)."""
-    r = X_WM[:3, :3] @ invert(X_SM)[:3, 3]  # from the marker to S, in W
+def _adjoint_marker_to_body(X_WM, X_MS):
+    """(6, 6) map of a marker-pose perturbation to the body's (world);
+    X_MS = X_SM^-1."""
+    r = X_WM[:3, :3] @ X_MS[:3, 3]  # from the marker to S, in W
     A = np.eye(6)
-    A[3:, :3] = -np.array(
-        [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
-    )
+    # -[r]x
+    A[3, 1], A[3, 2] = r[2], -r[1]
+    A[4, 0], A[4, 2] = -r[2], r[0]
+    A[5, 0], A[5, 1] = r[1], -r[0]
     return A
 
 
@@ -279,6 +300,21 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
             used.append(obs)
     if not used:
         return None
+    inverses = compound.X_MS
+    if len(used) == 1:
+        # One marker: the loop below with a weight of exactly 1.
+        (obs,) = used
+        X_WS = obs.X_WM @ inverses[obs.id]
+        cov = None
+        if obs.covariance is not None:
+            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
+            cov = A @ obs.covariance @ A.T
+        return CompoundEstimate(
+            X_WS=transform(X_WS[:3, :3], X_WS[:3, 3]),
+            visibility=float(obs.visibility),
+            covariance=cov,
+            marker_ids=(obs.id,),
+        )
     used.sort(key=lambda o: -o.visibility)
     total = 0.0
     R = p = None
@@ -287,7 +323,7 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
     weights = np.array([max(o.visibility, 1e-12) for o in used])
     weights /= weights.sum()
     for obs, w in zip(used, weights, strict=True):
-        X_WS = obs.X_WM @ invert(compound.X_SM[obs.id])
+        X_WS = obs.X_WM @ inverses[obs.id]
         if R is None:
             R, p = X_WS[:3, :3], X_WS[:3, 3].copy()
         else:
@@ -296,7 +332,7 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
             p = (1 - share) * p + share * X_WS[:3, 3]
         total += w
         if has_cov:
-            A = _adjoint_marker_to_body(obs.X_WM, compound.X_SM[obs.id])
+            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
             cov += w**2 * (A @ obs.covariance @ A.T)
     return CompoundEstimate(
         X_WS=transform(R, p),
@@ -388,11 +424,13 @@ def fit_compound_pose(
     *,
     sigma_px=0.3,
     max_distance=50.0,
+    object_points=None,
 ):
     """Joint PnP of one compound over all corners of its seen markers.
 
     Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
-    pose; distinct converged poses are returned, best first. A single
+    pose (once: a start within `SAME_START` of an earlier one is not
+    solved again); distinct converged poses are returned, best first. A single
     marker has two nearly equal minima (IPPE's mirrored tilts): pass both
     as initial poses and let the caller choose (history).
 
@@ -404,6 +442,9 @@ def fit_compound_pose(
         sigma_px: Corner noise (pixels) for the covariance.
         max_distance: Fits farther than this (m) or behind the camera are
             discarded (diverged).
+        object_points: mapping marker id -> (4, 3) its corners in S
+            (`compound_corner_points` of that marker alone, which a caller
+            fitting every frame keeps), or None to compute them.
 
     Returns:
         list of `CompoundFit`, lowest `rms_px` first (empty if none
@@ -412,8 +453,7 @@ def fit_compound_pose(
     Raises:
         ImitationError: A marker id of `corners` is not in the compound.
     """
-    from drake_imitation.core.capture.markers import projection_jacobian
-
+    initial_poses = list(initial_poses)
     ids = sorted(int(i) for i in corners)
     for i in ids:
         if i not in compound.X_SM:
@@ -423,22 +463,55 @@ def fit_compound_pose(
             )
     if not ids:
         return []
-    obj = compound_corner_points(compound, ids)
+    obj = (
+        compound_corner_points(compound, ids)
+        if object_points is None
+        else np.concatenate([object_points[i] for i in ids])
+    )
     img = np.concatenate(
         [np.asarray(corners[i], dtype=float).reshape(4, 2) for i in ids]
     )
-    K = np.asarray(camera_matrix, dtype=float)
+    K = np.ascontiguousarray(camera_matrix, dtype=float)
     D = (
         np.zeros(5)
         if dist_coeffs is None
         else np.asarray(dist_coeffs, dtype=float).ravel()
     )
-    fits = []
+    pinhole = not D.any()
+    sigma_px = float(sigma_px)
+    fits, tried = [], []
+    fitted = np.empty((len(initial_poses), 4, 4))
     for X0 in initial_poses:
         X0 = np.asarray(X0, dtype=float)
+        if any(np.abs(X0 - X).max() < SAME_START for X in tried):
+            # The same start again (a lone marker's pose reached two ways):
+            # the same minimum, which the duplicate test below would drop.
+            continue
+        tried.append(X0)
         rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
         tvec = X0[:3, 3].reshape(3, 1).copy()
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
+        if pinhole:
+            status, X, rms = refined_pose(
+                K,
+                rvec.ravel(),
+                tvec.ravel(),
+                obj,
+                img,
+                max_distance,
+                fitted[: len(fits)],
+            )
+            if status == NEW:
+                cov = pose_covariance(
+                    K,
+                    X[:3, :3].copy(),
+                    X[:3, 3].copy(),
+                    obj,
+                    max(sigma_px, rms),
+                )
+                fitted[len(fits)] = X
+                fits.append(CompoundFit(X, rms, cov, tuple(ids)))
+            continue
         R = cv2.Rodrigues(rvec)[0]
         t = tvec.ravel()
         if (
@@ -457,11 +530,7 @@ def fit_compound_pose(
         rms = float(
             np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1)))
         )
-        J = projection_jacobian(K, R, t, obj)
-        info = J.T @ J + 1e-12 * np.eye(6)
-        cov = max(float(sigma_px), rms) ** 2 * np.linalg.inv(info)
-        fits.append(
-            CompoundFit(transform(R, t), rms, 0.5 * (cov + cov.T), tuple(ids))
-        )
+        cov = pose_covariance(K, R, t, obj, max(sigma_px, rms))
+        fits.append(CompoundFit(transform(R, t), rms, cov, tuple(ids)))
     fits.sort(key=lambda f: f.rms_px)
     return fits

@@ -49,12 +49,22 @@ from drake_imitation.core.capture.dictionaries import (
     get_dictionary,
     texture_cells,
 )
+from drake_imitation.core.kernels import (
+    edge_samples,
+    marker_pose,
+    pose_covariance,
+)
 from drake_imitation.errors import ImitationError
 
 #: Apparent area (pixels^2) from which a marker counts as fully resolved.
 FULL_AREA_PX = 40.0 * 40.0
 #: Default corner noise (pixels, standard deviation) for the covariance.
 DEFAULT_SIGMA_PX = 0.3
+#: Where `MarkerDetector.refine_edges` samples its intensity profiles:
+#: fractions along each side, and offsets across it (in units of the
+#: profile's half length).
+_PROFILE_ALONG = np.linspace(0.05, 0.95, 16)
+_PROFILE_ACROSS = np.linspace(-1.0, 1.0, 9)
 
 
 @dataclasses.dataclass
@@ -99,6 +109,21 @@ class MarkerDetection:
     alternative_error_px: float = float("inf")
 
 
+def _copy_detection(d):
+    """A `MarkerDetection` with its own arrays."""
+    return dataclasses.replace(
+        d,
+        corners=d.corners.copy(),
+        rvec=d.rvec.copy(),
+        tvec=d.tvec.copy(),
+        X_CM=d.X_CM.copy(),
+        covariance=d.covariance.copy(),
+        X_CM_alternative=None
+        if d.X_CM_alternative is None
+        else d.X_CM_alternative.copy(),
+    )
+
+
 def to_grey_uint8(image):
     """Converts an image to the (H, W) uint8 grey image the detector needs.
 
@@ -135,7 +160,7 @@ def to_grey_uint8(image):
 
 
 def _check_camera(camera_matrix, dist_coeffs):
-    K = np.asarray(camera_matrix, dtype=float)
+    K = np.ascontiguousarray(camera_matrix, dtype=float)  # for the kernels
     if (
         K.shape != (3, 3)
         or not np.isfinite(K).all()
@@ -243,6 +268,9 @@ class MarkerDetector:
         self._inner_cells = texture_cells(dictionary)[0]
         self.edge_refinement = bool(edge_refinement)
         self.sigma_px = float(sigma_px)
+        # id -> (its corners, length, camera and noise, MarkerDetection or
+        # None) of its last pose estimate (`detect`).
+        self._last_detections = {}
         self.full_area_px = float(full_area_px)
 
     @property
@@ -361,7 +389,7 @@ class MarkerDetector:
         """
         if len(corners) == 0:
             return corners.copy()
-        g = grey.astype(np.float32)
+        g = np.ascontiguousarray(grey)
         start = corners.astype(float)
         quad = start.copy()
         good = np.ones(len(quad), dtype=bool)
@@ -376,54 +404,33 @@ class MarkerDetector:
         return np.where(good[:, None, None], quad, start)
 
     def _refine_once(self, g, quad):
+        """One iteration of `refine_edges` on the uint8 image g:
+        (corners (n, 4, 2), ok (n,)). The sample points are compiled
+        (`kernels.edge_samples`: the same numbers to the last bit)."""
         n = len(quad)
-        p0 = quad
-        p1 = np.roll(quad, -1, axis=1)
-        length = np.linalg.norm(p1 - p0, axis=2)  # (n, 4)
-        t = (p1 - p0) / np.maximum(length, 1e-9)[..., None]
-        normal = np.stack([t[..., 1], -t[..., 0]], axis=-1)
-        centre = quad.mean(axis=1, keepdims=True)
-        flip = np.sum(normal * (0.5 * (p0 + p1) - centre), axis=2) < 0
-        normal = np.where(flip[..., None], -normal, normal)  # outward
-        # Width of the quad across each side: the border cell's width there.
-        depth = (
-            -np.einsum("nkd,njd->nkj", normal, quad)
-            + np.sum(normal * p0, axis=2)[..., None]
-        )  # (n, 4 sides, 4 corners)
-        cell_across = depth.max(axis=2) / self._inner_cells  # (n, 4)
-        cell = cell_across.min(axis=1)
-        half = np.minimum(3.0, 0.8 * cell_across)  # within the border cell
-        na, ns = 16, 9
-        a = np.linspace(0.05, 0.95, na)
-        u = np.linspace(-1.0, 1.0, ns)  # times `half`
-        s = u[None, None, :] * half[..., None]  # (n, 4, ns)
-        base = (
-            p0[:, :, None, :]
-            + a[None, None, :, None] * (p1 - p0)[:, :, None, :]
-        )  # (n, 4, na, 2)
-        pts = (
-            base[:, :, :, None, :]
-            + s[:, :, None, :, None] * normal[:, :, None, None, :]
-        )  # (n, 4, na, ns, 2)
-        # Profiles that would reach the neighbouring sides are not used.
-        clear = np.ones(base.shape[:3], dtype=bool)
-        for shift in (1, -1):
-            n_nb = np.roll(normal, shift, axis=1)
-            p_nb = (
-                np.roll(p0, shift, axis=1)
-                if shift == 1
-                else np.roll(p0, -1, axis=1)
-            )
-            dist = (
-                -np.einsum("nkd,nkad->nka", n_nb, base)
-                + np.sum(n_nb * p_nb, axis=2)[..., None]
-            )
-            clear &= dist > 1.5 * half[..., None] + 0.5
-        flat = pts.reshape(-1, ns, 2).astype(np.float32)
+        na, ns = len(_PROFILE_ALONG), len(_PROFILE_ACROSS)
+        flat, base, normal, s, clear, cell, box = edge_samples(
+            np.ascontiguousarray(quad, dtype=float),
+            float(self._inner_cells),
+            _PROFILE_ALONG,
+            _PROFILE_ACROSS,
+        )
+        # Only the pixels the profiles reach are converted to float (the
+        # whole image's conversion cost more than the rest): the box of
+        # the samples, one pixel wider for the bilinear interpolation,
+        # clipped to the image (whose border is replicated as before).
+        # Whole-pixel offsets leave the float32 coordinates, hence
+        # remap's interpolation, exactly as they were.
+        height, width = g.shape
+        x0 = max(0, min(int(np.floor(box[0])) - 1, width - 1))
+        y0 = max(0, min(int(np.floor(box[1])) - 1, height - 1))
+        x1 = min(width, max(int(np.floor(box[2])) + 3, x0 + 1))
+        y1 = min(height, max(int(np.floor(box[3])) + 3, y0 + 1))
+        crop = g[y0:y1, x0:x1].astype(np.float32)
         prof = cv2.remap(
-            g,
-            np.ascontiguousarray(flat[..., 0]),
-            np.ascontiguousarray(flat[..., 1]),
+            crop,
+            np.ascontiguousarray(flat[..., 0] - np.float32(x0)),
+            np.ascontiguousarray(flat[..., 1] - np.float32(y0)),
             cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_REPLICATE,
         ).reshape(n, 4, na, ns)
@@ -468,26 +475,33 @@ class MarkerDetector:
             solution, or None.
         """
         obj = marker_object_points(marker_length)
+        corners = np.ascontiguousarray(corners, dtype=float)
         n, rvecs, tvecs, errors = cv2.solvePnPGeneric(
             obj, corners.reshape(4, 1, 2), K, D, flags=cv2.SOLVEPNP_IPPE_SQUARE
         )
         poses = []
+        pinhole = not D.any()
         for k in range(n):
             rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
+            if pinhole:
+                usable, X, rms = marker_pose(K, rvec, tvec, obj, corners)
+                if usable:
+                    poses.append((float(rms), rvec, tvec, X))
+                continue
             if (
                 not (np.isfinite(rvec).all() and np.isfinite(tvec).all())
                 or tvec[2] <= 0
             ):
                 continue
+            X = np.eye(4)
+            X[:3, :3] = cv2.Rodrigues(rvec)[0]
+            X[:3, 3] = tvec
             proj, _ = cv2.projectPoints(obj, rvec, tvec, K, D)
             rms = float(
                 np.sqrt(
                     np.mean(np.sum((proj.reshape(4, 2) - corners) ** 2, axis=1))
                 )
             )
-            X = np.eye(4)
-            X[:3, :3] = cv2.Rodrigues(rvec)[0]
-            X[:3, 3] = tvec
             poses.append((rms, rvec, tvec, X))
         if not poses:
             return None
@@ -543,14 +557,38 @@ class MarkerDetector:
             if L is None:
                 unknown.append(int(marker_id))
                 continue
-            pose = self.estimate_pose(quad, L, K, D)
-            if pose is None:
+            # A marker whose corners are those of the last image, to the
+            # bit (a still object in a rendered scene), has the same pose.
+            key = (
+                quad.tobytes(),
+                L,
+                K.tobytes(),
+                D.tobytes(),
+                self.sigma_px,
+                self.full_area_px,
+            )
+            last = self._last_detections.get(int(marker_id))
+            if last is not None and last[0] == key:
+                if last[1] is not None:
+                    out.append(_copy_detection(last[1]))
                 continue
-            rvec, tvec, X, rms, alternative = pose
-            d = self._detection(int(marker_id), quad, rvec, tvec, X, rms, L, K)
-            if alternative is not None:
-                d.alternative_error_px, _, _, d.X_CM_alternative = alternative
-            out.append(d)
+            d = None
+            pose = self.estimate_pose(quad, L, K, D)
+            if pose is not None:
+                rvec, tvec, X, rms, alternative = pose
+                d = self._detection(
+                    int(marker_id), quad, rvec, tvec, X, rms, L, K
+                )
+                if alternative is not None:
+                    d.alternative_error_px, _, _, d.X_CM_alternative = (
+                        alternative
+                    )
+            self._last_detections[int(marker_id)] = (
+                key,
+                None if d is None else _copy_detection(d),
+            )
+            if d is not None:
+                out.append(d)
         out.sort(key=lambda d: d.id)
         return (out, unknown) if return_unknown else out
 
@@ -560,11 +598,10 @@ class MarkerDetector:
         cos_view = float(np.dot(R[:, 2], to_camera))
         area = _quad_area(quad)
         visibility = min(1.0, area / self.full_area_px) * max(0.0, cos_view)
-        J = projection_jacobian(K, R, tvec, marker_object_points(L))
         sigma = max(self.sigma_px, rms)
-        info = J.T @ J + 1e-12 * np.eye(6)
-        cov = sigma**2 * np.linalg.inv(info)
-        cov = 0.5 * (cov + cov.T)
+        cov = pose_covariance(
+            K, np.ascontiguousarray(R), tvec, marker_object_points(L), sigma
+        )
         return MarkerDetection(
             id=marker_id,
             corners=quad.copy(),

@@ -27,6 +27,7 @@ from drake_imitation.core.capture.regions import (
     plan_regions,
 )
 from drake_imitation.core.capture.track_state import (
+    JointSamples,
     MarkerEstimate,
     TrackedCompound,
     TrackerState,
@@ -179,6 +180,19 @@ class CompoundTracker:
             n: compound_corner_points(c, c.ids)
             for n, c in marker_set.compounds.items()
         }
+        # Constants of every frame's fits: each marker's corners and
+        # X_MS = X_SM^-1.
+        self._marker_points = {
+            i: compound_corner_points(c, [i])
+            for c in marker_set.compounds.values()
+            for i in c.ids
+        }
+        # (compound, marker ids) -> (corners and starts, fits) of the last
+        # compound fit (`_fit_pose`).
+        self._last_fits = {}
+        self._X_MS = {}
+        for c in marker_set.compounds.values():
+            self._X_MS.update(c.X_MS)
         self._joints = dict(joints or {})
         for child, parent in self._joints.items():
             if (
@@ -190,7 +204,7 @@ class CompoundTracker:
                     f"compound not in the marker set "
                     f"({sorted(marker_set.compounds)})"
                 )
-        self._K = np.asarray(camera_matrix, dtype=float)
+        self._K = np.ascontiguousarray(camera_matrix, dtype=float)
         self._D = None if dist_coeffs is None else np.asarray(dist_coeffs)
         self._X_WC = np.asarray(X_WC, dtype=float)
         self._rate = float(rate)
@@ -202,6 +216,10 @@ class CompoundTracker:
             parameters=detector_parameters,
         )
         self._X_CW = invert(self._X_WC)
+        self._R_CW = self._X_WC[:3, :3].T.copy()
+        # (6, 6) rotating a pose covariance from the camera to the world.
+        self._A_WC = np.zeros((6, 6))
+        self._A_WC[:3, :3] = self._A_WC[3:, 3:] = self._X_WC[:3, :3]
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
         self._names = list(marker_set.compounds)
@@ -507,9 +525,10 @@ class CompoundTracker:
             point = invert(state.compounds[parent]["X_WS"]) @ np.append(
                 X_WS[:3, 3], 1
             )
-            samples = state.joints.setdefault(n, [])
+            samples = state.joints.get(n)
+            if samples is None:
+                samples = state.joints[n] = JointSamples(JOINT_SAMPLES)
             samples.append(point[:3])
-            del samples[:-JOINT_SAMPLES]
         z, R = X_WS[:3, 3], covariance[3:, 3:] + self._floor
         if joint is not None:
             # The joint's prediction and the markers' measurement, fused in
@@ -555,7 +574,7 @@ class CompoundTracker:
         compound's origin as its parent's joint point, or None (no parent,
         parent not seen in this frame, too few samples)."""
         parent = self._joints.get(name)
-        samples = state.joints.get(name, [])
+        samples = state.joints.get(name, ())
         if (
             parent is None
             or len(samples) < JOINT_MIN_SAMPLES
@@ -563,7 +582,7 @@ class CompoundTracker:
         ):
             return None
         seen = state.compounds[parent]
-        point = np.median(np.array(samples), axis=0)
+        point = samples.median()
         X_WP = seen["X_WS"]
         r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
@@ -586,13 +605,12 @@ class CompoundTracker:
         None)."""
         if joint is None:
             return None
-        R_CW = self._X_WC[:3, :3].T
+        R_CW = self._R_CW
         return (R_CW @ (joint[0] - self._X_WC[:3, 3]), R_CW @ joint[1] @ R_CW.T)
 
     def _to_world(self, covariance):
         """A (6, 6) camera-frame pose covariance in the world frame."""
-        A = np.zeros((6, 6))
-        A[:3, :3] = A[3:, 3:] = self._X_WC[:3, :3]
+        A = self._A_WC
         return A @ covariance @ A.T
 
     def _fit(self, state, name, estimate, detections, t, *, joint=None):
@@ -613,27 +631,19 @@ class CompoundTracker:
         two-fold IPPE ambiguity, whose mirrored pose can fit slightly-off
         corners better. Otherwise the best fit.
         """
-        compound = self._set.compounds[name]
-        X_CW = invert(self._X_WC)
+        X_CW = self._X_CW
         starts = [X_CW @ estimate.X_WS]
         # Several markers: their joint fit has one clear minimum, found
         # from the interpolated pose or the most visible marker's; one
         # marker: both of its IPPE poses.
         best = max(detections, key=lambda d: d.visibility)
         for d in detections if len(detections) == 1 else [best]:
-            X_MS = invert(compound.X_SM[d.id])
+            X_MS = self._X_MS[d.id]
             starts.append(d.X_CM @ X_MS)
             if d.X_CM_alternative is not None and len(detections) == 1:
                 starts.append(d.X_CM_alternative @ X_MS)
         corners = {d.id: d.corners for d in detections}
-        fits = fit_compound_pose(
-            compound,
-            corners,
-            self._K,
-            self._D,
-            starts,
-            sigma_px=self._detector.sigma_px,
-        )
+        fits = self._fit_pose(name, corners, starts)
         if not fits:
             return None
         if len(corners) > 1 and fits[0].rms_px > OUTLIER_PX:
@@ -641,14 +651,7 @@ class CompoundTracker:
             # wrong: half hidden, or too oblique): leave each out in turn.
             for d in detections:
                 rest = {i: c for i, c in corners.items() if i != d.id}
-                fits += fit_compound_pose(
-                    compound,
-                    rest,
-                    self._K,
-                    self._D,
-                    starts,
-                    sigma_px=self._detector.sigma_px,
-                )
+                fits += self._fit_pose(name, rest, starts)
             fits.sort(
                 key=lambda f: (
                     f.rms_px > OUTLIER_PX,
@@ -666,6 +669,8 @@ class CompoundTracker:
         ):
             p_joint, P_joint = joint
             plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+            if len(plausible) == 1:
+                return plausible[0]
 
             def off_joint(f):
                 d = f.X_CS[:3, 3] - p_joint
@@ -706,7 +711,35 @@ class CompoundTracker:
             return score
 
         plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        if len(plausible) == 1:
+            return plausible[0]
         return min(plausible, key=surprise)
+
+    def _fit_pose(self, name, corners, starts):
+        """`fit_compound_pose` of compound `name` (a new list). Corners
+        and starts that are those of its last call, to the bit (a still
+        object in a rendered scene), have its fits: the last call's of
+        each compound and marker subset is kept."""
+        ids = tuple(sorted(corners))
+        key = (
+            b"".join(np.asarray(corners[i], dtype=float).tobytes() for i in ids)
+            + b"".join(np.asarray(X, dtype=float).tobytes() for X in starts),
+            self._detector.sigma_px,
+        )
+        last = self._last_fits.get((name, ids))
+        if last is not None and last[0] == key:
+            return list(last[1])
+        fits = fit_compound_pose(
+            self._set.compounds[name],
+            corners,
+            self._K,
+            self._D,
+            starts,
+            sigma_px=self._detector.sigma_px,
+            object_points=self._marker_points,
+        )
+        self._last_fits[(name, ids)] = (key, tuple(fits))
+        return fits
 
     def _choose_pose(self, state, detection, t):
         """X_WM of a detection, resolving IPPE's two-fold ambiguity.
@@ -727,7 +760,7 @@ class CompoundTracker:
         if last is None or t - last.get("time", -np.inf) > HISTORY_S:
             return X
         X_alt = self._X_WC @ detection.X_CM_alternative
-        X_MS = invert(self._set.compounds[name].X_SM[detection.id])
+        X_MS = self._X_MS[detection.id]
         R_last = last["X_WS"][:3, :3]
         angle = rotation_angle(R_last.T @ (X @ X_MS)[:3, :3])
         angle_alt = rotation_angle(R_last.T @ (X_alt @ X_MS)[:3, :3])
