@@ -277,7 +277,6 @@ def bench_controller(repeats):
     from drake_imitation.systems.relation_controller import RelationController
 
     scenario = load_scenario(MODELS_DIR.parent / "scenarios" / _SCENARIO)
-    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     model = learn_task(
         synthetic_demonstrations(
             num_demos=4, num_samples=40, num_objects=5, orientation=True
@@ -288,6 +287,9 @@ def bench_controller(repeats):
     objects = rng.uniform(-0.5, 0.5, 15)
 
     def controller_of(orientation):
+        # Each its own kinematics: one shared would keep what the other
+        # computed at the same q.
+        kinematics = make_arm_kinematics(scenario.imitator, "imitator")
         policy = IncrementalPolicy(
             model,
             7,
@@ -339,6 +341,7 @@ def bench_controller(repeats):
         lambda: empty.EvalUniquePeriodicDiscreteUpdate(empty_context),
         200 * max(repeats, 1),
     )
+    kinematics = make_arm_kinematics(scenario.imitator, "imitator")
     qs = iter(
         q0 + 0.01 * np.sin(k + np.arange(7))
         for k in range(400 * max(repeats, 1))

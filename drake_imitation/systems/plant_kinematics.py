@@ -69,10 +69,15 @@ class PlantKinematics:
 
     def _set(self, q):
         if self._own_context:
-            q = np.asarray(q, dtype=float)
-            if self._q is not None and np.array_equal(self._q, q):
+            q = np.array(q, dtype=float)
+            kept = self._q
+            if (
+                kept is not None
+                and kept.shape == q.shape
+                and kept.tobytes() == q.tobytes()
+            ):
                 return  # the same q: what was computed at it holds
-            self._q = q.copy()
+            self._q = q
         self.plant.SetPositions(self._context, q)
         self._end_effector = None
         self._pose = None
