@@ -50,12 +50,10 @@ reproduction:
   placements:
     cup: [0.38, -0.16, 0.77]
     target: [0.29, 0.21, 0.72]
-  # 100 Hz: a pick-and-place without obstacles gives the same results
-  # as at 200 Hz within the baseline's tolerances, at half the
-  # controller's cost; the obstacle and whiteboard scenarios keep 200 Hz
-  # (at 100 Hz their clearances fell by 2.5-5 mm and the board's coverage
-  # moved by 0.01-0.02).
-  controller_rate: 100.0
+  # 200 Hz, as pick_and_place_obstacle, whose obstacle-free twin (Fig. 7)
+  # this scenario is: `experiments` takes that twin from this run. (The
+  # other pick-and-places without obstacles run at 100 Hz.)
+  controller_rate: 200.0
 
 # The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
 # and the manipulation course run, keeps every metric of this scenario
