@@ -346,6 +346,22 @@ def imitator_block(text):
     return text[start:end]
 
 
+def arm_task_scenario(arm, task, folder):
+    """The shipped scenario of `task` with `arm`'s imitator block (and the
+    joint constraints off, the bodies differing, unless the arm is the
+    person's), written into `folder` and loaded."""
+    text = (SCENARIOS / TASKS[task]).read_text()
+    arm_text = (SCENARIOS / ARM_SOURCES[arm]).read_text()
+    text = text.replace(imitator_block(text), imitator_block(arm_text))
+    if arm != "human_arm":
+        text = text.replace(
+            "joint_constraints: true", "joint_constraints: false"
+        )
+    path = folder / f"{task}_{arm}.yaml"
+    path.write_text(text)
+    return load_scenario(path)
+
+
 ARM_TASKS = [
     (arm, task) for arm in sorted(ARM_SOURCES) for task in sorted(TASKS)
 ]
@@ -361,16 +377,7 @@ def test_every_task_on_every_arm_runs_or_says_why_not(arm, task, tmp_path):
     from drake_imitation.experiments.experiment import simulate
     from drake_imitation.station.reach import check_reach
 
-    text = (SCENARIOS / TASKS[task]).read_text()
-    arm_text = (SCENARIOS / ARM_SOURCES[arm]).read_text()
-    text = text.replace(imitator_block(text), imitator_block(arm_text))
-    if arm != "human_arm":
-        text = text.replace(
-            "joint_constraints: true", "joint_constraints: false"
-        )
-    path = tmp_path / f"{task}_{arm}.yaml"
-    path.write_text(text)
-    scenario = load_scenario(path)
+    scenario = arm_task_scenario(arm, task, tmp_path)
     scenario.demonstration.num_demonstrations = 1
     scenario.demonstration.duration = [4.0, 4.0]
     if task == "whiteboard":
@@ -484,13 +491,8 @@ def _so101_small_step_from_rest(kp, kd):
     whiteboard's last stroke): the wrist roll's position after 1 s."""
     from drake_imitation.experiments.experiment import reproduction_station
 
-    text = (SCENARIOS / TASKS["whiteboard"]).read_text()
-    arm_text = (SCENARIOS / ARM_SOURCES["so101"]).read_text()
-    text = text.replace(imitator_block(text), imitator_block(arm_text))
     with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "whiteboard_so101.yaml"
-        path.write_text(text)
-        scenario = load_scenario(path)
+        scenario = arm_task_scenario("so101", "whiteboard", Path(folder))
     scenario.imitator.kp, scenario.imitator.kd = kp, kd
     station = reproduction_station(scenario)
     context = station.diagram.CreateDefaultContext()

@@ -19,6 +19,7 @@ to a user; `drake_info` keeps them off stderr unless asked (`--verbose`).
 """
 
 import contextlib
+import re
 import sys
 import threading
 import time
@@ -255,21 +256,17 @@ class _OncePerKind:
     builds, say it once (with a note that the rest are not repeated) and
     not 35 times. Other records pass unchanged."""
 
-    _PARSER_WARNING = None
+    _PARSER_WARNING = re.compile(
+        r"^(?P<file>.+?):\d+: warning: (?P<text>.*)$", re.DOTALL
+    )
 
     def __init__(self):
         self._seen = set()
 
     def filter(self, record):
-        import re
-
         if record.levelno < 30:  # logging.WARNING
             return True
-        if _OncePerKind._PARSER_WARNING is None:
-            _OncePerKind._PARSER_WARNING = re.compile(
-                r"^(?P<file>.+?):\d+: warning: (?P<text>.*)$", re.DOTALL
-            )
-        match = _OncePerKind._PARSER_WARNING.match(record.getMessage())
+        match = self._PARSER_WARNING.match(record.getMessage())
         if match is None:
             return True
         kind = (match["file"], match["text"])
