@@ -544,6 +544,24 @@ class TaskModel:
             orientations[name] = track
         return orientations
 
+    def __reduce__(self):
+        # Pickled as its fields (the read-only mappings as dicts), checked
+        # again on loading: for another process (a sweep worker, the
+        # figure process), not a file format (`save` is).
+        return (
+            TaskModel,
+            (
+                self.duration,
+                dict(self.relations),
+                self.joints,
+                self.gripper,
+                self.bandwidth,
+                self.num_demonstrations,
+                dict(self.orientations),
+                self.estimator,
+            ),
+        )
+
     @property
     def relation_names(self):
         """The object names of the relations, in learning order."""

@@ -24,6 +24,7 @@ from drake_imitation.core.reproduction import IncrementalPolicy
 from drake_imitation.errors import ImitationError, PlanningError
 from drake_imitation.experiments import progress
 from drake_imitation.experiments.failure import failure_reason
+from drake_imitation.experiments.figure_process import INLINE, run_figures
 from drake_imitation.experiments.metrics import (
     marker_capture_metrics,
     measure,
@@ -268,9 +269,10 @@ def _plan_metrics(plan):
     }
 
 
-def _compare_with_incremental(scenario, model, run, free_log, work):
+def _compare_with_incremental(scenario, model, run, free_log, work, figures):
     """Global mode: the incremental method in the same situation (Fig. 10)
-    and the obstacle-free global plan against the incremental motion."""
+    and the obstacle-free global plan against the incremental motion (its
+    figure drawn by `figures`)."""
     from drake_imitation.experiments import plots
 
     incremental = copy.deepcopy(scenario)
@@ -297,7 +299,8 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
         * 1e6
     )
     out["incremental_wall_s"] = inc_run["wall_s"]
-    plots.plot_end_effector_traces(
+    figures.draw(
+        plots.plot_end_effector_traces,
         {"global": run["log"], "incremental": inc_run["log"]},
         work / "global_vs_incremental.png",
         name=scenario_name(scenario),
@@ -322,7 +325,14 @@ def _compare_with_incremental(scenario, model, run, free_log, work):
 
 
 def _reproduce_and_measure(
-    scenario, model, work, meshcat, demos=None, truths=None, shared=None
+    scenario,
+    model,
+    work,
+    meshcat,
+    demos=None,
+    truths=None,
+    shared=None,
+    figures=INLINE,
 ):
     """Runs the reproduction, writes replay and plots, returns metrics.
 
@@ -330,11 +340,14 @@ def _reproduce_and_measure(
     also shows every demonstration's captured hand path beside the true one.
     With `shared` (a `SharedWork`; only for a model learned from the
     scenario's own demonstrations), an incremental reproduction is kept
-    for, and the obstacle-free one taken from, the other runs.
+    for, and the obstacle-free one taken from, the other runs. The plots
+    are drawn by `figures` (a `figure_process.Figures`), the learned
+    relations' first, while the reproduction runs.
     """
     from drake_imitation.experiments import plots
 
     name = scenario_name(scenario)
+    figures.draw(plots.plot_relations, model, work / "relations.png", name=name)
     live = meshcat is not None
     meshcat = meshcat or _replay_meshcat()
     plan = None
@@ -350,7 +363,6 @@ def _reproduce_and_measure(
         except PlanningError as e:
             progress.phase("writing the outputs")
             # The task failed before any motion: the metrics say why.
-            plots.plot_relations(model, work / "relations.png", name=name)
             return {
                 "success": False,
                 "planning_failure": str(e),
@@ -380,7 +392,8 @@ def _reproduce_and_measure(
                 free, model, shown="reproducing without obstacles (Fig. 7)"
             )["log"]
         free_log.save(work / "reproduction_without_obstacles.npz")
-        plots.plot_relation_with_obstacle(
+        figures.draw(
+            plots.plot_relation_with_obstacle,
             model,
             _shown_relation(scenario),
             {"with obstacle": run["log"], "without obstacle": free_log},
@@ -389,7 +402,9 @@ def _reproduce_and_measure(
         )
     if plan is not None:
         metrics.update(
-            _compare_with_incremental(scenario, model, run, free_log, work)
+            _compare_with_incremental(
+                scenario, model, run, free_log, work, figures
+            )
         )
     else:
         updates = np.asarray(run["controller"].update_seconds(run["context"]))
@@ -400,7 +415,8 @@ def _reproduce_and_measure(
         distances = path_distance_to_demos(run["log"], align(demos))
         metrics["path_distance_to_demos_m"] = distances
         metrics["min_path_distance_to_demos_m"] = min(distances)
-        plots.plot_reproduction(
+        figures.draw(
+            plots.plot_reproduction,
             demos,
             run["log"],
             work / "paths.png",
@@ -413,13 +429,13 @@ def _reproduce_and_measure(
     frame_camera(meshcat, _reproduction_points(scenario, run), scenario.task)
     write_replay(meshcat, work / "replay.html")
     if "coverage" in run:
-        plots.plot_board(
+        figures.draw(
+            plots.plot_board,
             *run["coverage"],
             run["log"].end_effector,
             work / "board.png",
             name=name,
         )
-    plots.plot_relations(model, work / "relations.png", name=name)
     run["log"].save(work / "reproduction.npz")
     return metrics
 
@@ -524,7 +540,10 @@ def simulate(
     """
     inputs = [*scenario_inputs(scenario), *inputs]
     about = provenance(scenario)  # the scenario file as it is loaded
-    with output_folder(out_dir, overwrite, inputs) as work:
+    with (
+        output_folder(out_dir, overwrite, inputs) as work,
+        run_figures() as figures,
+    ):
         # Compile (or load) before anything is timed; once the output
         # folder is accepted, so a refused one is its error line alone.
         warmup()
@@ -559,7 +578,11 @@ def simulate(
             demo.save(work / "demos" / f"demo_{i:03d}.npz")
         if captures is not None:
             capture_metrics = marker_capture_metrics(
-                captures, demos, work, name=scenario_name(scenario)
+                captures,
+                demos,
+                work,
+                name=scenario_name(scenario),
+                figures=figures,
             )
         progress.phase(f"learning the task from {_count(demos)}")
         start = time.perf_counter()
@@ -574,12 +597,14 @@ def simulate(
             demos,
             truths=[c["truth"] for c in captures] if captures else None,
             shared=shared,
+            figures=figures,
         )
         metrics.update(
             {"num_demonstrations": len(demos), "learning_s": learning_s}
         )
         if capture_metrics is not None:
             metrics.update(capture_metrics)
+        figures.wait()  # the page shows them
         metrics = _write_outputs(work, metrics, scenario, model, about, page)
     progress.clear()
     return metrics
@@ -694,9 +719,15 @@ def reproduce_saved(
     """
     inputs = [*scenario_inputs(scenario), *inputs]
     about = provenance(scenario, model_file)
-    with output_folder(out_dir, overwrite, inputs) as work:
-        metrics = _reproduce_and_measure(scenario, model, work, meshcat)
+    with (
+        output_folder(out_dir, overwrite, inputs) as work,
+        run_figures() as figures,
+    ):
+        metrics = _reproduce_and_measure(
+            scenario, model, work, meshcat, figures=figures
+        )
         metrics["num_demonstrations"] = model.num_demonstrations
+        figures.wait()  # the page shows them
         metrics = _write_outputs(work, metrics, scenario, model, about, page)
     progress.clear()
     return metrics

@@ -11,6 +11,7 @@ from drake_imitation.core.tasks.whiteboard import (
     in_contact,
     swept_mask,
 )
+from drake_imitation.experiments.figure_process import INLINE
 from drake_imitation.station.validation import reproduced_board
 
 # Largest height of a placed object above (or below) its goal's place
@@ -260,13 +261,14 @@ def success_criteria(scenario, metrics):
     return out
 
 
-def marker_capture_metrics(captures, demos, work, *, name):
+def marker_capture_metrics(captures, demos, work, *, name, figures=INLINE):
     """Accuracy of the marker capture against the logged ground truth.
 
     Means over the demonstrations of `MarkerRecorder.accuracy`; writes
     the ground-truth demonstrations to `demos_truth/` and `capture.png`
     (estimated vs true end-effector path and joint angles of the first
-    demonstration; `name`, the scenario's, in its title).
+    demonstration; `name`, the scenario's, in its title; drawn by
+    `figures`, a `figure_process.Figures`).
     """
     from drake_imitation.experiments import plots
 
@@ -323,7 +325,11 @@ def marker_capture_metrics(captures, demos, work, *, name):
             for a in accuracies
         ],
     }
-    plots.plot_capture(
-        demos[0], captures[0]["truth"], work / "capture.png", name=name
+    figures.draw(
+        plots.plot_capture,
+        demos[0],
+        captures[0]["truth"],
+        work / "capture.png",
+        name=name,
     )
     return out
