@@ -51,6 +51,7 @@ class _Child:
         env["PYTHONPATH"] = os.pathsep.join(
             p for p in (_PACKAGE_ROOT, env.get("PYTHONPATH")) if p
         )
+        self.owner = os.getpid()  # a forked process has none of its own
         self.process = subprocess.Popen(
             [sys.executable, "-m", __name__],
             stdin=subprocess.PIPE,
@@ -105,6 +106,8 @@ _NEXT_ID = [0]
 def _child():
     """The process's child, started (again) if it is not running; None
     where it cannot be had."""
+    if _CHILD and _CHILD[0].owner != os.getpid():
+        _CHILD.clear()  # inherited by a fork: the parent's, not touched
     if _CHILD and not _CHILD[0].alive():
         _CHILD.pop().close()
     if not _CHILD:
@@ -119,7 +122,7 @@ def _child():
 
 @atexit.register
 def _close_child():
-    while _CHILD:
+    if _CHILD and _CHILD[0].owner == os.getpid():
         _CHILD.pop().close()
 
 
