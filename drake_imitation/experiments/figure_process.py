@@ -176,10 +176,10 @@ INLINE = Figures(None)
 
 
 @contextlib.contextmanager
-def run_figures(in_child=True):
+def run_figures():
     """A run's `Figures`; the block's end waits for them (see the module's
-    docstring). `in_child=False`: every figure drawn in this process."""
-    figures = Figures(_child() if in_child else None)
+    docstring)."""
+    figures = Figures(_child())
     try:
         yield figures
     except BaseException:
