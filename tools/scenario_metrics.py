@@ -72,4 +72,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from drake_imitation.experiments.progress import drake_info
+
+    with drake_info(True):  # each parser warning once, as the CLI says it
+        sys.exit(main())
