@@ -69,9 +69,10 @@ def test_nothing_is_compiled_or_imported_at_import():
 def test_a_run_compiles_nothing_more_than_warmup():
     # A short reproduction with the whole-body constraints acting from the
     # start (a ball on the hand), the cup held, and orientation tracks (the
-    # world's and the cup's), in a fresh process: every
-    # compiled function keeps the one signature `kernels.warmup` compiled,
-    # so no timed run pays for the compiler.
+    # world's and the cup's), in a fresh process: the run compiles nothing
+    # that `kernels.warmup` did not, so no timed run pays for the
+    # compiler; with `warmup_capture` (the marker tracker's) every
+    # compiled function has one signature.
     code = """
 import numpy as np
 from numba.core.registry import CPUDispatcher
@@ -87,9 +88,12 @@ from drake_imitation.station.models import make_arm_kinematics
 import sys
 mods = [m for n, m in sys.modules.items() if n.startswith("drake_imitation")]
 def signatures():
+    # (the private ones only compiled code calls: their code is built
+    # into their callers', cached with them)
     return {f"{m.__name__}.{k}": len(v.signatures) for m in mods
             for k, v in vars(m).items() if isinstance(v, CPUDispatcher)
-            and v.py_func.__module__ == m.__name__}
+            and v.py_func.__module__ == m.__name__
+            and not k.startswith("_")}
 from drake_imitation.core import kernels
 kernels.warmup()
 before = signatures()
@@ -107,7 +111,10 @@ model = TaskModel(duration=1.0, relations={"cup": track, "target": track},
 run = run_reproduction(scenario, model, duration=0.1)
 assert run["controller"].update_seconds(run["context"]), "never ran"
 after = signatures()
-assert after == before and set(after.values()) == {1}, (before, after)
+assert after == before, (before, after)
+kernels.warmup_capture()
+after = signatures()
+assert set(after.values()) == {1}, after
 print(len(after), "compiled functions, one signature each")
 """
     result = subprocess.run(

@@ -25,11 +25,21 @@ is checked against its own file only: a compiled function calling one of
 another module would keep running that function's old code after an edit.
 
 Nothing is compiled at import. numba compiles each function at its first
-call (about 15 s in all on a new checkout or after an edit of this file,
-then about 0.2 s from its cache in `__pycache__` or `NUMBA_CACHE_DIR`).
-`warmup()` compiles all of them ahead, for the array types the package
-passes, so that no timed run (a simulation, the planner's budget, the
-bench) times the compiler: `simulate` and `bench` call it first.
+call (some 30 s of CPU in all on a new checkout or after an edit of this
+file, then well under a second from its cache in `__pycache__` or
+`NUMBA_CACHE_DIR`). `warmup()` compiles ahead the functions a simulation
+runs, and `warmup_capture()` the marker tracker's, for the array types
+the package passes, so that no timed run (a simulation, the planner's
+budget, the bench) times the compiler: `simulate` and `bench` call them
+first (`simulate` the tracker's only for a scenario that captures with
+markers or video).
+
+numba's build time grows with the code it generates, and a compiled
+function that calls another builds the callee's code again inside its
+own: so small loops stand here where numpy array expressions would read
+shorter (the same operations in the same order, so the same numbers),
+and the triangular solves are written out rather than np.linalg's LU
+solves, which took numba some 5 s each to build.
 """
 
 import collections
@@ -41,6 +51,16 @@ SOLVED, SINGULAR, NOT_FINITE = 0, 1, 2  # what the compiled solves return
 
 
 @njit(cache=True, error_model="numpy")
+def _all_finite(a):
+    """np.isfinite(a).all() of a float array, without the boolean array
+    (a loop: numba builds it faster than the ufunc and its reduction)."""
+    for x in a.flat:
+        if not np.isfinite(x):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def mapped_information(J, P, w, damping, singular_value_floor):
     """`task_information` on arrays: J (k, m), P (k, k), w (k,) (compiled;
     the controller's step calls it)."""
@@ -49,8 +69,12 @@ def mapped_information(J, P, w, damping, singular_value_floor):
     # J J^T: cheaper than an SVD of J. Squared singular values below floor^2
     # are raised to it, so a singular J stays finite.
     eigenvalues, U = np.linalg.eigh(J @ J.T)
-    scale = 1.0 + damping**2 / np.maximum(eigenvalues, singular_value_floor**2)
-    NJ = ((U * scale) @ U.T) @ J  # A^+
+    scaled = np.empty(U.shape)  # U * (1 + lambda^2 / max(s^2, floor^2))
+    for j in range(len(eigenvalues)):
+        scale = 1.0 + damping**2 / max(eigenvalues[j], singular_value_floor**2)
+        for i in range(len(eigenvalues)):
+            scaled[i, j] = U[i, j] * scale
+    NJ = (scaled @ U.T) @ J  # A^+
     return NJ.T @ (P @ NJ), NJ.T @ w
 
 
@@ -60,10 +84,24 @@ def distance_information_arrays(
 ):
     """`distance_information` on arrays (compiled; the controller's step
     calls it)."""
-    squared = (g * g).sum(axis=1)
-    c = 1.0 + damping**2 / np.maximum(squared, singular_value_floor**2)
-    weight = c / variances
-    return g.T @ ((weight * c)[:, None] * g), g.T @ (weight * displacements)
+    # Each row's squared norm summed in a loop: the same additions in the
+    # same order as (g * g).sum(axis=1), whose compiled form alone took
+    # numba some 2 s to build.
+    squared = np.empty(len(g))
+    for i in range(len(g)):
+        total = 0.0
+        for j in range(g.shape[1]):
+            total += g[i, j] * g[i, j]
+        squared[i] = total
+    weighted = np.empty((len(g), g.shape[1]))  # (weight * c)[:, None] * g
+    weighted_pushes = np.empty(len(g))  # weight * displacements
+    for i in range(len(g)):
+        c = 1.0 + damping**2 / max(squared[i], singular_value_floor**2)
+        weight = c / variances[i]
+        for j in range(g.shape[1]):
+            weighted[i, j] = (weight * c) * g[i, j]
+        weighted_pushes[i] = weight * displacements[i]
+    return g.T @ weighted, g.T @ weighted_pushes
 
 
 @njit(cache=True, error_model="numpy")
@@ -73,7 +111,7 @@ def cholesky_solve(information, eta, covariance):
     definite, or NOT_FINITE). Lambda's lower triangle is read: it is
     symmetric."""
     m = len(eta)
-    if not (np.all(np.isfinite(information)) and np.all(np.isfinite(eta))):
+    if not (_all_finite(information) and _all_finite(eta)):
         return np.zeros(m), np.zeros((0, 0)), NOT_FINITE
     try:
         L = np.linalg.cholesky(information)
@@ -85,10 +123,32 @@ def cholesky_solve(information, eta, covariance):
     pivots = np.diag(L)
     if pivots.min() <= 1e-7 * pivots.max():
         return np.zeros(m), np.zeros((0, 0)), SINGULAR
-    mean = np.linalg.solve(L.T, np.linalg.solve(L, eta))
+    # L L^T mean = eta by forward then back substitution, and L^-1 by
+    # forward substitution on the identity: written out, since numba
+    # builds np.linalg.solve and inv (LU factorisations with pivoting,
+    # which a triangular factor does not need) in some 5 s each.
+    y = np.empty(m)
+    for i in range(m):
+        total = eta[i]
+        for j in range(i):
+            total -= L[i, j] * y[j]
+        y[i] = total / L[i, i]
+    mean = np.empty(m)
+    for i in range(m - 1, -1, -1):
+        total = y[i]
+        for j in range(i + 1, m):
+            total -= L[j, i] * mean[j]
+        mean[i] = total / L[i, i]
     if not covariance:
         return mean, np.zeros((0, 0)), SOLVED
-    inverse_factor = np.linalg.inv(L)
+    inverse_factor = np.zeros((m, m))
+    for c in range(m):
+        inverse_factor[c, c] = 1.0 / L[c, c]
+        for i in range(c + 1, m):
+            total = 0.0
+            for j in range(c, i):
+                total -= L[i, j] * inverse_factor[j, c]
+            inverse_factor[i, c] = total / L[i, i]
     return mean, inverse_factor.T @ inverse_factor, SOLVED
 
 
@@ -153,14 +213,23 @@ relation is used, (m,) joint limits."""
 @njit(cache=True, error_model="numpy")
 def quaternion_matrix(quaternion):
     """(3, 3) rotation of a quaternion (w, x, y, z), normalised first."""
-    w, x, y, z = quaternion / np.sqrt((quaternion * quaternion).sum())
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    total = 0.0  # (quaternion * quaternion).sum(), in its order
+    for i in range(4):
+        total += quaternion[i] * quaternion[i]
+    norm = np.sqrt(total)
+    w, x = quaternion[0] / norm, quaternion[1] / norm
+    y, z = quaternion[2] / norm, quaternion[3] / norm
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - w * z)
+    R[0, 2] = 2 * (x * z + w * y)
+    R[1, 0] = 2 * (x * y + w * z)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - w * x)
+    R[2, 0] = 2 * (x * z - w * y)
+    R[2, 1] = 2 * (y * z + w * x)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
 
 
 @njit(cache=True, error_model="numpy")
@@ -170,7 +239,10 @@ def quaternion_matrices(quaternions):
     update)."""
     out = np.empty((len(quaternions), 3, 3))
     for i in range(len(quaternions)):
-        out[i] = quaternion_matrix(quaternions[i])
+        R = quaternion_matrix(quaternions[i])
+        for a in range(3):  # (element by element: see `select_frames`)
+            for b in range(3):
+                out[i, a, b] = R[a, b]
     return out
 
 
@@ -181,7 +253,9 @@ def select_frames(rotations, free, tracks, objects_of, frames, track_free):
     object take its rotation and whether it is free (the policy's step, at
     every update)."""
     for j in range(len(tracks)):
-        frames[tracks[j]] = rotations[objects_of[j]]
+        for a in range(3):  # (element by element: numba builds an array
+            for b in range(3):  # assignment in seconds)
+                frames[tracks[j], a, b] = rotations[objects_of[j], a, b]
         track_free[tracks[j]] = free[objects_of[j]]
 
 
@@ -189,21 +263,31 @@ def select_frames(rotations, free, tracks, objects_of, frames, track_free):
 def rotation_log(R):
     """The rotation vector (3,) of a rotation matrix: axis times angle in
     [0, pi], stable near 0 and near pi."""
+    # Scalar arithmetic throughout (numba builds it faster than the same
+    # operations on small arrays).
     cosine = min(max((R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0, -1.0), 1.0)
     angle = np.arccos(cosine)
-    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s0, s1, s2 = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
     if angle < 1e-6:  # sin(angle) ~ angle: the skew part is 2 angle axis
-        return 0.5 * skew
+        return np.array([0.5 * s0, 0.5 * s1, 0.5 * s2])
     if angle < np.pi - 1e-3:
-        return angle / (2.0 * np.sin(angle)) * skew
+        f = angle / (2.0 * np.sin(angle))
+        return np.array([f * s0, f * s1, f * s2])
     # Near pi the skew part vanishes: the axis from the symmetric part,
-    # R + I = 2 a a^T (1 - cos) + 2 cos I ~ 2 a a^T, its largest column.
-    B = (R + np.eye(3)) / (1.0 - cosine)
-    j = np.argmax(np.diag(B))
-    axis = B[:, j] / np.sqrt(max(B[j, j], 1e-300))
-    if (axis * skew).sum() < 0.0:
-        axis = -axis
-    return angle * axis
+    # B = (R + I) / (1 - cos) = 2 a a^T (1 - cos) + 2 cos I ~ 2 a a^T, its
+    # column of the largest diagonal element (the first of equals).
+    d = 1.0 - cosine
+    j = 0
+    for i in (1, 2):
+        if (R[i, i] + 1.0) / d > (R[j, j] + 1.0) / d:
+            j = i
+    norm = np.sqrt(max((R[j, j] + 1.0) / d, 1e-300))
+    a0 = ((R[0, j] + (1.0 if j == 0 else 0.0)) / d) / norm
+    a1 = ((R[1, j] + (1.0 if j == 1 else 0.0)) / d) / norm
+    a2 = ((R[2, j] + (1.0 if j == 2 else 0.0)) / d) / norm
+    if (a0 * s0 + a1 * s1) + a2 * s2 < 0.0:
+        a0, a1, a2 = -a0, -a1, -a2
+    return np.array([angle * a0, angle * a1, angle * a2])
 
 
 @njit(cache=True, error_model="numpy")
@@ -311,26 +395,26 @@ def incremental_step(
     q, x_E, J = arm.q, arm.end_effector, arm.jacobian
     n, m = len(objects), len(q)
     if not (
-        np.isfinite(learned.relation_means).all()
-        and np.isfinite(learned.relation_variances).all()
-        and np.isfinite(learned.joint_means).all()
-        and np.isfinite(learned.joint_variances).all()
-        and np.isfinite(q).all()
-        and np.isfinite(x_E).all()
-        and np.isfinite(J).all()
-        and np.isfinite(objects).all()
-        and np.isfinite(prior.task_precision).all()
-        and np.isfinite(prior.task_weighted).all()
-        and np.isfinite(prior.information).all()
-        and np.isfinite(prior.eta).all()
-        and np.isfinite(distances.gradients).all()
-        and np.isfinite(distances.pushes).all()
-        and np.isfinite(distances.variances).all()
-        and np.isfinite(learned.orientation_means).all()
-        and np.isfinite(learned.orientation_variances).all()
-        and np.isfinite(arm.rotation).all()
-        and np.isfinite(arm.angular_jacobian).all()
-        and np.isfinite(orientations.frames).all()
+        _all_finite(learned.relation_means)
+        and _all_finite(learned.relation_variances)
+        and _all_finite(learned.joint_means)
+        and _all_finite(learned.joint_variances)
+        and _all_finite(q)
+        and _all_finite(x_E)
+        and _all_finite(J)
+        and _all_finite(objects)
+        and _all_finite(prior.task_precision)
+        and _all_finite(prior.task_weighted)
+        and _all_finite(prior.information)
+        and _all_finite(prior.eta)
+        and _all_finite(distances.gradients)
+        and _all_finite(distances.pushes)
+        and _all_finite(distances.variances)
+        and _all_finite(learned.orientation_means)
+        and _all_finite(learned.orientation_variances)
+        and _all_finite(arm.rotation)
+        and _all_finite(arm.angular_jacobian)
+        and _all_finite(orientations.frames)
     ):
         return q.copy(), np.zeros((0, 0)), NOT_FINITE
     information, eta = prior.information.copy(), prior.eta.copy()
@@ -358,7 +442,11 @@ def incremental_step(
             wanted += (task_weighted[a] / task_precision[a]) ** 2
     wanted = np.sqrt(wanted)
     if wanted > displacement_cap:
-        task_weighted = task_weighted * (displacement_cap / wanted)
+        scale = displacement_cap / wanted
+        for a in range(3):
+            task_weighted[a] *= scale
+    # (Element by element below, where numpy's array expressions would do:
+    # the same operations, in a fraction of numba's compile time.)
     P = np.zeros((0, 0))
     if len(learned.orientation_means):  # the angular rows
         P, w = orientation_arrays(
@@ -370,31 +458,38 @@ def incremental_step(
             arm.rotation,
             turn_cap,
         )
-    if len(P) and P.any():
+    turning = False
+    for a in range(len(P)):
+        for b in range(len(P)):
+            turning = turning or P[a, b] != 0.0
+    if turning:
         # Eq. 12-13 on the end effector's 6-D task: position and rotation
         # rows in one damped least squares.
-        J6 = np.empty((6, m))
-        J6[:3], J6[3:] = J, arm.angular_jacobian
-        P6, w6 = np.zeros((6, 6)), np.empty(6)
+        J6, P6, w6 = np.empty((6, m)), np.zeros((6, 6)), np.empty(6)
         for a in range(3):
+            for j in range(m):
+                J6[a, j] = J[a, j]
+                J6[3 + a, j] = arm.angular_jacobian[a, j]
             P6[a, a] = task_precision[a]
-        P6[3:, 3:] = P
-        w6[:3], w6[3:] = task_weighted, w
+            for b in range(3):
+                P6[3 + a, 3 + b] = P[a, b]
+            w6[a], w6[3 + a] = task_weighted[a], w[a]
         L, e = mapped_information(
             J6, P6, w6, settings.damping, settings.singular_value_floor
         )
-        information = information + L
-        eta = eta + e
+        _add_information(information, eta, L, e)
     elif n or task_precision.any():  # Eq. 12-13
+        task_diagonal = np.zeros((3, 3))
+        for a in range(3):
+            task_diagonal[a, a] = task_precision[a]
         L, e = mapped_information(
             J,
-            np.diag(task_precision),
+            task_diagonal,
             task_weighted,
             settings.damping,
             settings.singular_value_floor,
         )
-        information = information + L
-        eta = eta + e
+        _add_information(information, eta, L, e)
     if len(distances.gradients):  # the whole-body obstacle constraints
         L, e = distance_information_arrays(
             distances.gradients,
@@ -403,8 +498,7 @@ def incremental_step(
             settings.damping,
             settings.singular_value_floor,
         )
-        information = information + L
-        eta = eta + e
+        _add_information(information, eta, L, e)
     for j in range(m):
         information[j, j] += settings.rest_precision
     if settings.joint_constraints:  # Eq. 14: the joint relation
@@ -418,11 +512,32 @@ def incremental_step(
     # The velocity limit scales the whole step (clipping each joint alone
     # would turn it: the end effector would leave its path and its
     # orientation), then the joint limits clip.
-    over = np.max(np.abs(step) / np.maximum(reach, 1e-300))
+    over = -np.inf  # np.max: a NaN ratio wins
+    for j in range(m):
+        ratio = abs(step[j]) / max(reach[j], 1e-300)
+        if ratio > over or ratio != ratio:
+            over = ratio
     if over > 1.0:
-        step = step / over
-    q_next = np.minimum(np.maximum(q + step, settings.lower), settings.upper)
+        for j in range(m):
+            step[j] = step[j] / over
+    q_next = np.empty(m)
+    for j in range(m):  # np.minimum(np.maximum(q + step, lower), upper)
+        value = q[j] + step[j]  # (a NaN stays NaN; the limits are numbers)
+        if value < settings.lower[j]:
+            value = settings.lower[j]
+        if value > settings.upper[j]:
+            value = settings.upper[j]
+        q_next[j] = value
     return q_next, sigma, status
+
+
+@njit(cache=True, error_model="numpy")
+def _add_information(information, eta, L, e):
+    """information += L and eta += e, in place."""
+    for i in range(len(eta)):
+        eta[i] += e[i]
+        for j in range(len(eta)):
+            information[i, j] += L[i, j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -446,7 +561,14 @@ def interpolate_row(grid, table, t):
 def interpolate_row_into(grid, table, t, out):
     """`interpolate_row` written into `out` (the policy's step keeps one
     row and views of it, instead of slicing a new row at every update)."""
-    i = min(max(np.searchsorted(grid, t), 1), len(grid) - 1)
+    lo, hi = 0, len(grid)  # np.searchsorted(grid, t), written out
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if grid[mid] < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = min(max(lo, 1), len(grid) - 1)
     w = min(max((t - grid[i - 1]) / (grid[i] - grid[i - 1]), 0.0), 1.0)
     for j in range(table.shape[1]):
         out[j] = (1.0 - w) * table[i - 1, j] + w * table[i, j]
@@ -495,20 +617,22 @@ def constraint_arrays(
     nhat_BA_W)."""
     k = len(chosen)
     points, normals = np.empty((k, 3)), np.empty((k, 3))
-    for i in range(k):
+    chosen_distances, alphas = np.empty(k), np.empty(k)
+    betas, length_scales = np.empty(k), np.empty(k)
+    for i in range(k):  # (element by element: see `select_frames`)
         o = obstacles[chosen[i]]
         d = distances[chosen[i]]
-        normals[i] = nhat_BA_W[i] if robot_is_A[i] else -nhat_BA_W[i]
-        points[i] = R_WO[o] @ on_obstacle[i] + p_WO[o] + d * normals[i]
-    ks = obstacles[chosen]
-    return (
-        points,
-        normals,
-        distances[chosen],
-        parameters[0][ks],
-        parameters[1][ks],
-        parameters[2][ks],
-    )
+        for a in range(3):
+            n = nhat_BA_W[i, a]
+            normals[i, a] = n if robot_is_A[i] else -n
+        r = R_WO[o] @ on_obstacle[i]
+        for a in range(3):
+            points[i, a] = (r[a] + p_WO[o, a]) + d * normals[i, a]
+        chosen_distances[i] = d
+        alphas[i] = parameters[0, o]
+        betas[i] = parameters[1, o]
+        length_scales[i] = parameters[2, o]
+    return points, normals, chosen_distances, alphas, betas, length_scales
 
 
 @njit(cache=True, error_model="numpy")
@@ -762,8 +886,10 @@ def marker_pose(K, rvec, tvec, points, pixels):
 
 
 def warmup():
-    """Compiles every function for the arrays the package passes
-    (writable, C-ordered float64, int64 indices, bool masks)."""
+    """Compiles the functions a simulation runs (the controller's, the
+    obstacles', the posture IK's; `warmup_capture` compiles the marker
+    tracker's) for the arrays the package passes (writable, C-ordered
+    float64, int64 indices, bool masks)."""
     m, n = 2, 1
     J, w = np.eye(3)[:, :m].copy(), np.ones(3)
     mapped_information(np.ones((3, m)), np.eye(3), w, 0.1, 1e-3)
@@ -837,6 +963,11 @@ def warmup():
         np.ones((1, 3)),
         np.ones((1, 2)),
     )
+
+
+def warmup_capture():
+    """Compiles the marker tracker's functions (`core.capture`; the runs
+    that capture with markers or video need them), as `warmup`."""
     K, R, t = np.eye(3), np.eye(3), np.ones(3)
     pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
     pose_covariance(K, R, t, np.ones((4, 3)), 1.0)

@@ -857,7 +857,7 @@ def run_benchmarks(repeats=5, log=print):
     `log`). Each benchmark is a `progress` stage."""
     from drake_imitation.experiments.experiment import warmup
 
-    warmup()  # no figure times the compiler
+    warmup(capture=True)  # no figure times the compiler
     figures = {}
     benches = (
         ("controller", bench_controller),

@@ -527,8 +527,8 @@ def simulate(
     with output_folder(out_dir, overwrite, inputs) as work:
         # Compile (or load) before anything is timed; once the output
         # folder is accepted, so a refused one is its error line alone.
-        warmup()
         mode = scenario.demonstration.capture
+        warmup(capture=mode in ("markers", "video"))
         captures = [] if mode == "markers" else (None)
         capture_metrics = None
         if mode == "video":
@@ -589,15 +589,18 @@ def _count(demos):
     return f"{len(demos)} demonstration" + ("s" if len(demos) != 1 else "")
 
 
-def warmup():
-    """`kernels.warmup()`, reported when it takes over a second: numba
-    compiles the kernels on their first use (about a minute), and loads
-    them from its cache after (a fraction of a second to a few)."""
+def warmup(capture=False):
+    """`kernels.warmup()`, and `kernels.warmup_capture()` if `capture`,
+    reported when it takes over a second: numba compiles the kernels on
+    their first use (about half a minute), and loads them from its cache
+    after (a fraction of a second to a few)."""
     with progress.if_slow(
-        "loading the numba kernels (the first run compiles them: about a "
-        "minute, once)"
+        "loading the numba kernels (the first run compiles them: about "
+        "half a minute, once)"
     ):
         kernels.warmup()
+        if capture:
+            kernels.warmup_capture()
 
 
 def video_demonstrations(scenario, work=None):
