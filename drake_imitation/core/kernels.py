@@ -120,8 +120,10 @@ def cholesky_solve(information, eta, covariance):
     # A Cholesky factor of a numerically singular matrix can succeed with a
     # pivot at rounding level: reject a pivot ratio below 1e-7 (condition
     # number above 1e14), where the solution would be rounding noise.
-    pivots = np.diag(L)
-    if pivots.min() <= 1e-7 * pivots.max():
+    smallest, largest = np.inf, -np.inf  # of the pivots, np.diag(L)
+    for i in range(m):
+        smallest, largest = min(smallest, L[i, i]), max(largest, L[i, i])
+    if smallest <= 1e-7 * largest:
         return np.zeros(m), np.zeros((0, 0)), SINGULAR
     # L L^T mean = eta by forward then back substitution, and L^-1 by
     # forward substitution on the identity: written out, since numba
@@ -149,7 +151,14 @@ def cholesky_solve(information, eta, covariance):
             for j in range(c, i):
                 total -= L[i, j] * inverse_factor[j, c]
             inverse_factor[i, c] = total / L[i, i]
-    return mean, inverse_factor.T @ inverse_factor, SOLVED
+    covariance_matrix = np.empty((m, m))  # L^-T L^-1, L^-1 lower
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(i, m):
+                total += inverse_factor[k, i] * inverse_factor[k, j]
+            covariance_matrix[i, j] = covariance_matrix[j, i] = total
+    return mean, covariance_matrix, SOLVED
 
 
 # The compiled step's inputs, grouped and named (numba takes namedtuples
