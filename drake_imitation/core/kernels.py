@@ -25,14 +25,14 @@ is checked against its own file only: a compiled function calling one of
 another module would keep running that function's old code after an edit.
 
 Nothing is compiled at import. numba compiles each function at its first
-call (some 30 s of CPU in all on a new checkout or after an edit of this
-file, then well under a second from its cache in `__pycache__` or
-`NUMBA_CACHE_DIR`). `warmup()` compiles ahead the functions a simulation
-runs, and `warmup_capture()` the marker tracker's, for the array types
-the package passes, so that no timed run (a simulation, the planner's
-budget, the bench) times the compiler: `simulate` and `bench` call them
-first (`simulate` the tracker's only for a scenario that captures with
-markers or video).
+call (some 17 s of CPU for `warmup`'s and 10 s for `warmup_capture`'s on
+a new checkout or after an edit of this file, then well under a second
+from its cache in `__pycache__` or `NUMBA_CACHE_DIR`). `warmup()`
+compiles ahead the functions a simulation runs, and `warmup_capture()`
+the marker tracker's, for the array types the package passes, so that
+no timed run (a simulation, the planner's budget, the bench) times the
+compiler: `simulate` and `bench` call them first (`simulate` the
+tracker's only for a scenario that captures with markers or video).
 
 numba's build time grows with the code it generates, and a compiled
 function that calls another builds the callee's code again inside its

@@ -592,11 +592,11 @@ def _count(demos):
 def warmup(capture=False):
     """`kernels.warmup()`, and `kernels.warmup_capture()` if `capture`,
     reported when it takes over a second: numba compiles the kernels on
-    their first use (about half a minute), and loads them from its cache
+    their first use (about 20 s), and loads them from its cache
     after (a fraction of a second to a few)."""
     with progress.if_slow(
         "loading the numba kernels (the first run compiles them: about "
-        "half a minute, once)"
+        "20 s, once)"
     ):
         kernels.warmup()
         if capture:

@@ -324,8 +324,8 @@ def drake_info_in_worker(shown):
 @contextlib.contextmanager
 def if_slow(text, after=1.0):
     """Context manager: reports the phase `text` only if what it wraps
-    runs for more than `after` seconds (loading the numba kernels: a
-    minute when numba compiles them, well under a second once cached, on
+    runs for more than `after` seconds (loading the numba kernels: some
+    20 s when numba compiles them, well under a second once cached, on
     an idle machine)."""
     if _current is None:
         yield
