@@ -546,8 +546,8 @@ def simulate(
     ):
         # Compile (or load) before anything is timed; once the output
         # folder is accepted, so a refused one is its error line alone.
-        warmup()
         mode = scenario.demonstration.capture
+        warmup(capture=mode in ("markers", "video"))
         captures = [] if mode == "markers" else (None)
         capture_metrics = None
         if mode == "video":
@@ -614,15 +614,18 @@ def _count(demos):
     return f"{len(demos)} demonstration" + ("s" if len(demos) != 1 else "")
 
 
-def warmup():
-    """`kernels.warmup()`, reported when it takes over a second: numba
-    compiles the kernels on their first use (about a minute), and loads
-    them from its cache after (a fraction of a second to a few)."""
+def warmup(capture=False):
+    """`kernels.warmup()`, and `kernels.warmup_capture()` if `capture`,
+    reported when it takes over a second: numba compiles the kernels on
+    their first use (about 20 s), and loads them from its cache
+    after (a fraction of a second to a few)."""
     with progress.if_slow(
-        "loading the numba kernels (the first run compiles them: about a "
-        "minute, once)"
+        "loading the numba kernels (the first run compiles them: about "
+        "20 s, once)"
     ):
         kernels.warmup()
+        if capture:
+            kernels.warmup_capture()
 
 
 def video_demonstrations(scenario, work=None):
