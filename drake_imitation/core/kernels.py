@@ -12,11 +12,14 @@ obstacle source's choice and arrays of constraints (`closest_in_reach`,
 (`gradients_along_normals`). On 3 x 7 arrays numpy's per-call overhead
 was most of each update. So it was in the marker tracker's every frame
 (`core.capture`): a pose's reprojection error and covariance
-(`pinhole_rms`, `pose_covariance`, `marker_pose`, `refined_pose` with
+(`pinhole_rms`, `pose_covariance`, `marker_pose` with
 `rodrigues_matrix`) and the edge refinement's sample points
 (`edge_samples`), each the same arithmetic as the numpy or OpenCV code
 it replaced (the sample points and the Rodrigues formula to the last
-bit). The functions that take any
+bit); and, with numbers of their own, a compound fit's Levenberg-Marquardt
+(`lm_pose`, in place of OpenCV's solvePnPRefineLM: the same minimum,
+converged further) and the Kalman filters' steps (`kalman_predict`,
+`kalman_update`). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
@@ -622,30 +625,137 @@ def rodrigues_matrix(rvec):
     return R
 
 
-#: What `refined_pose` found of a refined pose.
+#: What `lm_pose` found of a refined pose.
 DIVERGED, DUPLICATE, NEW = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
-    """A refined pose (rvec, tvec) of `points` (n, 3) seen at `pixels`
-    (n, 2) through K without distortion, checked and measured (compiled:
-    `compounds.fit_compound_pose` calls it for every start).
+def _rotation_exp(w0, w1, w2):
+    """(3, 3) exp([w]x) of a rotation vector (Rodrigues' formula)."""
+    theta = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    R = np.eye(3)
+    if theta < 1e-300:
+        return R
+    x, y, z = w0 / theta, w1 / theta, w2 / theta
+    c, s = np.cos(theta), np.sin(theta)
+    c1 = 1.0 - c
+    R[0, 0] = c + c1 * x * x
+    R[0, 1] = c1 * x * y - s * z
+    R[0, 2] = c1 * x * z + s * y
+    R[1, 0] = c1 * x * y + s * z
+    R[1, 1] = c + c1 * y * y
+    R[1, 2] = c1 * y * z - s * x
+    R[2, 0] = c1 * x * z - s * y
+    R[2, 1] = c1 * y * z + s * x
+    R[2, 2] = c + c1 * z * z
+    return R
 
-    Returns (status, X (4, 4), rms px): status DIVERGED (not finite,
-    behind the camera or farther than `max_distance`), DUPLICATE (within
-    1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW, with its
-    RMS reprojection error (`pinhole_rms`). Its covariance is the
-    caller's (`pose_covariance`: compiled on its own, which keeps the
-    first run's compile shorter)."""
-    R = rodrigues_matrix(rvec)
+
+@njit(cache=True, error_model="numpy")
+def _residuals_jacobian(K, R, t, points, pixels, J, r):
+    """Fills r (2n,) with the pinhole projections of `points` at (R, t)
+    minus `pixels`, and J (2n, 6) with their derivatives in the
+    perturbation (exp([w]) R, t + dp) (`pose_covariance`'s); returns the
+    squared error, or inf if a point is not in front of the camera."""
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    total = 0.0
+    for i in range(points.shape[0]):
+        r0 = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        r0 += R[0, 2] * points[i, 2]
+        r1 = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        r1 += R[1, 2] * points[i, 2]
+        r2 = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        r2 += R[2, 2] * points[i, 2]
+        x, y, z = r0 + t[0], r1 + t[1], r2 + t[2]
+        if not z > 0.0:
+            return np.inf
+        a, b = fx / z, -fx * x / z**2
+        c, d = fy / z, -fy * y / z**2
+        J[2 * i, 0] = b * r1
+        J[2 * i, 1] = a * r2 - b * r0
+        J[2 * i, 2] = -(a * r1)
+        J[2 * i, 3], J[2 * i, 4], J[2 * i, 5] = a, 0.0, b
+        J[2 * i + 1, 0] = -(c * r2) + d * r1
+        J[2 * i + 1, 1] = -(d * r0)
+        J[2 * i + 1, 2] = c * r0
+        J[2 * i + 1, 3], J[2 * i + 1, 4], J[2 * i + 1, 5] = 0.0, c, d
+        du = fx * x / z + cx - pixels[i, 0]
+        dv = fy * y / z + cy - pixels[i, 1]
+        r[2 * i], r[2 * i + 1] = du, dv
+        total += du * du + dv * dv
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def lm_pose(K, X0, points, pixels, max_distance, fitted, max_iterations):
+    """Levenberg-Marquardt of the pinhole reprojection error of `points`
+    (n, 3) seen at `pixels` (n, 2) from the pose X0 (4, 4), in the
+    perturbation (exp([w]) R, t + dp) (compiled: `fit_compound_pose`'s
+    refinement from each start, in place of OpenCV's solvePnPRefineLM,
+    which converges to the same minimum at many times the cost of its
+    call and Rodrigues conversions).
+
+    Stops when a step changes the pose by less than 1e-10 (rad, m) or the
+    error by less than a relative 1e-15, or after `max_iterations`.
+
+    Returns (status, X (4, 4), rms px): DIVERGED (not
+    finite, behind the camera or farther than `max_distance`), DUPLICATE
+    (within 1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW."""
+    n = points.shape[0]
+    R = X0[:3, :3].copy()
+    t = X0[:3, 3].copy()
+    J = np.empty((2 * n, 6))
+    r = np.empty(2 * n)
+    J_new = np.empty((2 * n, 6))
+    r_new = np.empty(2 * n)
     X = np.eye(4)
-    X[:3, :3] = R
-    X[:3, 3] = tvec
-    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tvec))):
+    error = _residuals_jacobian(K, R, t, points, pixels, J, r)
+    if not np.isfinite(error):
         return DIVERGED, X, np.inf
-    distance = np.sqrt(tvec[0] ** 2 + tvec[1] ** 2 + tvec[2] ** 2)
-    if tvec[2] <= 0 or distance > max_distance:
+    damping = 1e-3
+    A = np.empty((6, 6))
+    g = np.empty(6)
+    for _ in range(max_iterations):
+        H = J.T @ J
+        grad = J.T @ r
+        scale = 0.0
+        for k in range(6):
+            scale = max(scale, H[k, k])
+        accepted = False
+        for _attempt in range(10):
+            for i in range(6):
+                for j in range(6):
+                    A[i, j] = H[i, j]
+                A[i, i] += damping * max(H[i, i], 1e-12 * scale + 1e-300)
+                g[i] = -grad[i]
+            step = np.linalg.solve(A, g)
+            R_new = _rotation_exp(step[0], step[1], step[2]) @ R
+            t_new = t + step[3:]
+            error_new = _residuals_jacobian(
+                K, R_new, t_new, points, pixels, J_new, r_new
+            )
+            if error_new <= error:
+                accepted = True
+                break
+            damping *= 10.0
+        if not accepted:
+            break
+        change = 0.0
+        for k in range(6):
+            change = max(change, abs(step[k]))
+        improvement = error - error_new
+        R, t, error = R_new, t_new, error_new
+        J[:, :] = J_new
+        r[:] = r_new
+        damping = max(damping / 10.0, 1e-12)
+        if change < 1e-10 or improvement <= 1e-15 * error:
+            break
+    X[:3, :3] = R
+    X[:3, 3] = t
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
+        return DIVERGED, X, np.inf
+    distance = np.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
+    if t[2] <= 0 or distance > max_distance:
         return DIVERGED, X, np.inf
     for k in range(fitted.shape[0]):
         trace = 0.0
@@ -653,12 +763,12 @@ def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
             for j in range(3):
                 trace += R[i, j] * fitted[k, i, j]
         cosine = min(1.0, max(-1.0, (trace - 1.0) / 2.0))
-        d0 = tvec[0] - fitted[k, 0, 3]
-        d1 = tvec[1] - fitted[k, 1, 3]
-        d2 = tvec[2] - fitted[k, 2, 3]
+        d0 = t[0] - fitted[k, 0, 3]
+        d1 = t[1] - fitted[k, 1, 3]
+        d2 = t[2] - fitted[k, 2, 3]
         if np.arccos(cosine) < 1e-3 and np.sqrt(d0**2 + d1**2 + d2**2) < 1e-4:
             return DUPLICATE, X, np.inf
-    return NEW, X, pinhole_rms(K, R, tvec, points, pixels)
+    return NEW, X, np.sqrt(error / n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -745,6 +855,115 @@ def edge_samples(quad, inner_cells, a, u):
 
 
 @njit(cache=True, error_model="numpy")
+def refine_edges_once(grey, quad, inner_cells, a, u):
+    """One iteration of `markers.MarkerDetector.refine_edges` on the
+    uint8 image `grey` (H, W): (corners (n, 4, 2), ok (n,)) (compiled:
+    with numpy and cv2.remap its small arrays cost more than OpenCV's
+    whole detection of a frame).
+
+    The profiles across each side at `edge_samples`' points are sampled
+    bilinearly (the image's border replicated; cv2.remap's INTER_LINEAR,
+    but without its 1/32-pixel quantisation of the sample points); the
+    edge point of a profile is the centroid of its positive gradient, a
+    weighted total-least-squares line goes through each side's edge
+    points (the weight a profile's gradient sum, where above 20 and clear
+    of the neighbouring sides), and adjacent lines intersect in the new
+    corners. ok: every side had 4 weighted profiles, the lines intersect
+    (|det| > 1e-3), the corners are finite and the border cell is at
+    least 1.5 px wide."""
+    n, na, ns = quad.shape[0], a.shape[0], u.shape[0]
+    points, base, normal, s, clear, cell, _ = edge_samples(
+        quad, inner_cells, a, u
+    )
+    height, width = grey.shape
+    centre = np.empty((n, 4, 2))
+    direction = np.empty((n, 4, 2))
+    ok = np.ones(n, dtype=np.bool_)
+    profile = np.empty(ns)
+    edge = np.empty((na, 2))
+    weight = np.empty(na)
+    for m in range(n):
+        for k in range(4):
+            used = 0
+            total = 0.0
+            for i in range(na):
+                row = (m * 4 + k) * na + i
+                for b in range(ns):
+                    x = np.float64(points[row, b, 0])
+                    y = np.float64(points[row, b, 1])
+                    fx, fy = np.floor(x), np.floor(y)
+                    ax, ay = x - fx, y - fy
+                    x0 = min(max(int(fx), 0), width - 1)
+                    x1 = min(max(int(fx) + 1, 0), width - 1)
+                    y0 = min(max(int(fy), 0), height - 1)
+                    y1 = min(max(int(fy) + 1, 0), height - 1)
+                    top = (1.0 - ax) * grey[y0, x0] + ax * grey[y0, x1]
+                    bottom = (1.0 - ax) * grey[y1, x0] + ax * grey[y1, x1]
+                    profile[b] = (1.0 - ay) * top + ay * bottom
+                w = 0.0
+                moment = 0.0
+                for b in range(ns - 1):
+                    g = max(profile[b + 1] - profile[b], 0.0)
+                    w += g
+                    moment += g * 0.5 * (s[m, k, b + 1] + s[m, k, b])
+                off = moment / max(w, 1e-9)
+                edge[i, 0] = base[m, k, i, 0] + off * normal[m, k, 0]
+                edge[i, 1] = base[m, k, i, 1] + off * normal[m, k, 1]
+                weight[i] = w if (w > 20.0 and clear[m, k, i]) else 0.0
+                if weight[i] > 0:
+                    used += 1
+                total += weight[i]
+            if used < 4:
+                ok[m] = False
+            total = max(total, 1e-9)
+            c0 = c1 = 0.0
+            for i in range(na):
+                c0 += weight[i] / total * edge[i, 0]
+                c1 += weight[i] / total * edge[i, 1]
+            sxx = sxy = syy = 0.0
+            for i in range(na):
+                d0, d1 = edge[i, 0] - c0, edge[i, 1] - c1
+                wi = weight[i] / total
+                sxx += wi * d0 * d0
+                sxy += wi * d0 * d1
+                syy += wi * d1 * d1
+            # The eigenvector of the larger eigenvalue of [[sxx, sxy],
+            # [sxy, syy]]: the line's direction.
+            half = 0.5 * (sxx - syy)
+            root = np.sqrt(half * half + sxy * sxy)
+            if root == 0.0:
+                e0, e1 = 1.0, 0.0
+            elif half >= 0.0:
+                e0, e1 = half + root, sxy
+            else:
+                e0, e1 = sxy, root - half
+            norm = np.sqrt(e0 * e0 + e1 * e1)
+            centre[m, k, 0], centre[m, k, 1] = c0, c1
+            direction[m, k, 0], direction[m, k, 1] = e0 / norm, e1 / norm
+    new = np.empty((n, 4, 2))
+    for m in range(n):
+        for k in range(4):
+            # Corner k: the intersection of side k - 1 and side k.
+            p = (k + 3) % 4
+            d10, d11 = direction[m, p, 0], direction[m, p, 1]
+            d20, d21 = direction[m, k, 0], direction[m, k, 1]
+            det = d10 * (-d21) - (-d20) * d11
+            if not abs(det) > 1e-3:
+                ok[m] = False
+                det = 1.0
+            r0 = centre[m, k, 0] - centre[m, p, 0]
+            r1 = centre[m, k, 1] - centre[m, p, 1]
+            u1 = (r0 * (-d21) - (-d20) * r1) / det
+            new[m, k, 0] = centre[m, p, 0] + u1 * d10
+            new[m, k, 1] = centre[m, p, 1] + u1 * d11
+            if not (np.isfinite(new[m, k, 0]) and np.isfinite(new[m, k, 1])):
+                ok[m] = False
+        if not cell[m] >= 1.5:
+            ok[m] = False
+    return new, ok
+
+
+@njit(cache=True, error_model="numpy")
 def marker_pose(K, rvec, tvec, points, pixels):
     """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
     marker: usable if finite and in front of the camera; X from
@@ -759,6 +978,71 @@ def marker_pose(K, rvec, tvec, points, pixels):
     X[:3, :3] = R
     X[:3, 3] = tvec
     return True, X, pinhole_rms(K, R, tvec, points, pixels)
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_predict(x, P, F, Q, q, max_position_variance):
+    """(x, P) of `kalman.PositionKalmanFilter.predict`: x' = F x,
+    P' = F P F^T + q Q, symmetrised, its position variances capped at
+    `max_position_variance` (the correlations scaled alike) (compiled:
+    every compound's filter predicts at every frame)."""
+    x_new = F @ x
+    P_new = F @ P @ F.T + q * Q
+    P_new = 0.5 * (P_new + P_new.T)
+    s = np.ones(6)
+    capped = False
+    for k in range(3):
+        d = np.sqrt(max(P_new[k, k], 1e-300))
+        s[k] = min(1.0, np.sqrt(max_position_variance) / d)
+        capped = capped or s[k] < 1.0
+    if capped:
+        for i in range(6):
+            for j in range(6):
+                P_new[i, j] *= s[i] * s[j]
+    return x_new, P_new
+
+
+#: What `kalman_update` did with a measurement.
+KALMAN_USED, KALMAN_GATED, KALMAN_BAD_MEASUREMENT = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_update(x, P, z, R, gate, max_gain):
+    """One position measurement z (3,) with covariance R (3, 3) fused
+    into the filter state (x (6,), P (6, 6)) as
+    `kalman.PositionKalmanFilter.update` does (gain limited to
+    `max_gain`, Joseph form; compiled: every measured compound updates
+    at every frame).
+
+    Returns (status, x, P, R symmetrised): KALMAN_BAD_MEASUREMENT (z or R
+    not finite, R not positive definite; x and P unchanged), KALMAN_GATED
+    (Mahalanobis distance above `gate`, inf for no gate; unchanged) or
+    KALMAN_USED."""
+    for i in range(3):
+        if not np.isfinite(z[i]):
+            return KALMAN_BAD_MEASUREMENT, x, P, R
+        for j in range(3):
+            if not np.isfinite(R[i, j]):
+                return KALMAN_BAD_MEASUREMENT, x, P, R
+    R = 0.5 * (R + R.T)
+    if np.linalg.eigvalsh(R)[0] <= 0:
+        return KALMAN_BAD_MEASUREMENT, x, P, R
+    innovation = z - x[:3]
+    S = P[:3, :3] + R
+    S = 0.5 * (S + S.T)
+    if np.isfinite(gate):
+        d2 = innovation @ np.linalg.solve(S, innovation)
+        if d2 > gate * gate:
+            return KALMAN_GATED, x, P, R
+    G = np.linalg.solve(S, np.ascontiguousarray(P[:, :3].T)).T.copy()
+    largest = np.max(np.abs(np.linalg.eigvals(G[:3].copy())))
+    if largest > max_gain:
+        G *= max_gain / largest
+    x_new = x + G @ innovation
+    A = np.eye(6)
+    A[:, :3] -= G
+    P_new = A @ P @ A.T + G @ R @ G.T
+    return KALMAN_USED, x_new, 0.5 * (P_new + P_new.T), R
 
 
 def warmup():
@@ -840,11 +1124,23 @@ def warmup():
     K, R, t = np.eye(3), np.eye(3), np.ones(3)
     pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
     pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
-    refined_pose(
-        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, np.ones((1, 4, 4))
-    )
     quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
+    refine_edges_once(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u)
     marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
     rodrigues_matrix(t)
+    lm_pose(
+        K,
+        np.eye(4) + 0.0,
+        np.ones((4, 3)),
+        np.ones((4, 2)),
+        1.0,
+        np.ones((0, 4, 4)),
+        1,
+    )
+    x, P6 = np.zeros(6), np.eye(6)
+    F6 = np.eye(6)
+    F6.flags.writeable = False  # as `kalman.transition` keeps them
+    kalman_predict(x, P6, F6, F6, 1.0, 1.0)
+    kalman_update(x, P6, t, R, np.inf, 0.8)

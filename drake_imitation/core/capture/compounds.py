@@ -35,13 +35,17 @@ from collections.abc import Mapping
 import cv2
 import numpy as np
 
-from drake_imitation.core.kernels import NEW, pose_covariance, refined_pose
+from drake_imitation.core.kernels import NEW, lm_pose, pose_covariance
 from drake_imitation.errors import ImitationError
 
 #: Largest difference of any entry of two initial poses (4 x 4: rotation,
 #: metres) by which `fit_compound_pose` takes them for one: LM converges
 #: from both to the same minimum.
 SAME_START = 1e-9
+
+#: Most Levenberg-Marquardt iterations of one start (`kernels.lm_pose`
+#: stops sooner once a step moves the pose by less than 1e-10).
+LM_ITERATIONS = 30
 
 
 def rotation_about(axis, angle):
@@ -428,9 +432,10 @@ def fit_compound_pose(
 ):
     """Joint PnP of one compound over all corners of its seen markers.
 
-    Levenberg-Marquardt (OpenCV's `solvePnPRefineLM`) from each initial
-    pose (once: a start within `SAME_START` of an earlier one is not
-    solved again); distinct converged poses are returned, best first. A single
+    Levenberg-Marquardt from each initial pose (`kernels.lm_pose`
+    without lens distortion, OpenCV's `solvePnPRefineLM` with it; once: a
+    start within `SAME_START` of an earlier one is not solved again);
+    distinct converged poses are returned, best first. A single
     marker has two nearly equal minima (IPPE's mirrored tilts): pass both
     as initial poses and let the caller choose (history).
 
@@ -488,18 +493,15 @@ def fit_compound_pose(
             # the same minimum, which the duplicate test below would drop.
             continue
         tried.append(X0)
-        rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
-        tvec = X0[:3, 3].reshape(3, 1).copy()
-        rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
         if pinhole:
-            status, X, rms = refined_pose(
+            status, X, rms = lm_pose(
                 K,
-                rvec.ravel(),
-                tvec.ravel(),
+                np.ascontiguousarray(X0),
                 obj,
                 img,
                 max_distance,
                 fitted[: len(fits)],
+                LM_ITERATIONS,
             )
             if status == NEW:
                 cov = pose_covariance(
@@ -512,6 +514,9 @@ def fit_compound_pose(
                 fitted[len(fits)] = X
                 fits.append(CompoundFit(X, rms, cov, tuple(ids)))
             continue
+        rvec = cv2.Rodrigues(np.ascontiguousarray(X0[:3, :3]))[0]
+        tvec = X0[:3, 3].reshape(3, 1).copy()
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, D, rvec, tvec)
         R = cv2.Rodrigues(rvec)[0]
         t = tvec.ravel()
         if (

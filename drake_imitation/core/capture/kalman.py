@@ -9,10 +9,11 @@ density `q` (m^2/s^3) per axis:
     update(z, R): K = P H^T (H P H^T + R)^-1, H = [I 0],
                   Joseph form P = (I - K H) P (I - K H)^T + K R K^T.
 
-Plain numpy rather than cv2.KalmanFilter: the filter is 6-D, the noise
-matrices change with every step (dt, the measurement covariance R), and
-numpy lets the update use the Joseph form and the gain limit below; OpenCV
-would need its matrices rewritten before every call anyway.
+Its own (compiled: `kernels.kalman_predict`, `kernels.kalman_update`)
+rather than cv2.KalmanFilter: the filter is 6-D, the noise matrices
+change with every step (dt, the measurement covariance R), and the update
+uses the Joseph form and the gain limit below; OpenCV would need its
+matrices rewritten before every call anyway.
 
 Dropouts: `predict` alone runs on; the position covariance grows like
 q dt^3 / 3 (and is capped at `max_position_variance`, so that a marker lost
@@ -38,6 +39,12 @@ the good frames on both sides, and no estimate lags the motion.
 
 import numpy as np
 
+from drake_imitation.core.kernels import (
+    KALMAN_BAD_MEASUREMENT,
+    KALMAN_GATED,
+    kalman_predict,
+    kalman_update,
+)
 from drake_imitation.errors import ImitationError
 
 
@@ -123,16 +130,9 @@ class PositionKalmanFilter:
             self.time_since_update += dt
             return
         F, Q = transition(dt)
-        self.x = F @ self.x
-        P = F @ self.P @ F.T + self.q * Q
-        # Cap the position variance, scaling the correlations alike.
-        d = np.sqrt(np.maximum(np.diag(P)[:3], 1e-300))
-        s = np.minimum(1.0, np.sqrt(self.max_position_variance) / d)
-        P = 0.5 * (P + P.T)
-        if (s < 1.0).any():
-            S = np.diag(np.concatenate([s, np.ones(3)]))
-            P = S @ P @ S
-        self.P = P
+        self.x, self.P = kalman_predict(
+            self.x, self.P, F, Q, self.q, self.max_position_variance
+        )
         self.time_since_update += dt
 
     def update(self, z, R):
@@ -145,31 +145,34 @@ class PositionKalmanFilter:
         Returns:
             True if used, False if rejected by the gate.
         """
-        z, R = _check_measurement(z, R)
+        z = np.asarray(z, dtype=float).reshape(-1)
+        R = np.asarray(R, dtype=float)
+        if z.shape != (3,) or R.shape != (3, 3) or not self.initialized:
+            z, R = _check_measurement(z, R)
         if not self.initialized:
             self.reset(z, R)
             return True
-        innovation = z - self.x[:3]
-        S = self.P[:3, :3] + R
-        S = 0.5 * (S + S.T)
-        if self.gate is not None:
-            d2 = float(innovation @ np.linalg.solve(S, innovation))
-            if d2 > self.gate**2:
-                self.rejections += 1
-                if self.rejections >= self.max_rejections:
-                    self.reset(z, R)
-                    self.restarts += 1
-                    return True
-                return False
-        K = np.linalg.solve(S, self.P[:, :3].T).T  # (6, 3)
-        largest = float(np.max(np.abs(np.linalg.eigvals(K[:3]))))
-        if largest > self.max_gain:
-            K *= self.max_gain / largest
-        self.x = self.x + K @ innovation
-        A = np.eye(6)
-        A[:, :3] -= K
-        P = A @ self.P @ A.T + K @ R @ K.T
-        self.P = 0.5 * (P + P.T)
+        status, x, P, R = kalman_update(
+            self.x,
+            self.P,
+            z,
+            np.ascontiguousarray(R),
+            np.inf if self.gate is None else self.gate,
+            self.max_gain,
+        )
+        if status == KALMAN_BAD_MEASUREMENT:
+            _check_measurement(z, R)  # raises, saying what is wrong
+            raise ImitationError(
+                "measurement covariance must be positive definite"
+            )
+        if status == KALMAN_GATED:
+            self.rejections += 1
+            if self.rejections >= self.max_rejections:
+                self.reset(z, R)
+                self.restarts += 1
+                return True
+            return False
+        self.x, self.P = x, P
         self.rejections = 0
         self.time_since_update = 0.0
         return True

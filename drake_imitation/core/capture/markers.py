@@ -50,9 +50,9 @@ from drake_imitation.core.capture.dictionaries import (
     texture_cells,
 )
 from drake_imitation.core.kernels import (
-    edge_samples,
     marker_pose,
     pose_covariance,
+    refine_edges_once,
 )
 from drake_imitation.errors import ImitationError
 
@@ -379,8 +379,8 @@ class MarkerDetector:
     def refine_edges(self, grey, corners, iterations=1):
         """Edge-line refinement of (n, 4, 2) corners (see the class).
 
-        Vectorised over all markers and sides: per iteration one bilinear
-        `cv2.remap` samples intensity profiles across every side; the edge
+        Per iteration (compiled, `kernels.refine_edges_once`) intensity
+        profiles across every side are sampled bilinearly; the edge
         point of a profile is the centroid of its positive gradient (dark
         inside to bright outside); a weighted total-least-squares line goes
         through each side's edge points; adjacent lines intersect in the
@@ -405,60 +405,15 @@ class MarkerDetector:
 
     def _refine_once(self, g, quad):
         """One iteration of `refine_edges` on the uint8 image g:
-        (corners (n, 4, 2), ok (n,)). The sample points are compiled
-        (`kernels.edge_samples`: the same numbers to the last bit)."""
-        n = len(quad)
-        na, ns = len(_PROFILE_ALONG), len(_PROFILE_ACROSS)
-        flat, base, normal, s, clear, cell, box = edge_samples(
+        (corners (n, 4, 2), ok (n,)), compiled
+        (`kernels.refine_edges_once`)."""
+        return refine_edges_once(
+            g,
             np.ascontiguousarray(quad, dtype=float),
             float(self._inner_cells),
             _PROFILE_ALONG,
             _PROFILE_ACROSS,
         )
-        # Only the pixels the profiles reach are converted to float (the
-        # whole image's conversion cost more than the rest): the box of
-        # the samples, one pixel wider for the bilinear interpolation,
-        # clipped to the image (whose border is replicated as before).
-        # Whole-pixel offsets leave the float32 coordinates, hence
-        # remap's interpolation, exactly as they were.
-        height, width = g.shape
-        x0 = max(0, min(int(np.floor(box[0])) - 1, width - 1))
-        y0 = max(0, min(int(np.floor(box[1])) - 1, height - 1))
-        x1 = min(width, max(int(np.floor(box[2])) + 3, x0 + 1))
-        y1 = min(height, max(int(np.floor(box[3])) + 3, y0 + 1))
-        crop = g[y0:y1, x0:x1].astype(np.float32)
-        prof = cv2.remap(
-            crop,
-            np.ascontiguousarray(flat[..., 0] - np.float32(x0)),
-            np.ascontiguousarray(flat[..., 1] - np.float32(y0)),
-            cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_REPLICATE,
-        ).reshape(n, 4, na, ns)
-        grad = np.clip(np.diff(prof, axis=3), 0.0, None)
-        w = grad.sum(axis=3)  # (n, 4, na)
-        mid = 0.5 * (s[..., 1:] + s[..., :-1])  # (n, 4, ns - 1)
-        off = np.einsum("nkaj,nkj->nka", grad, mid) / np.maximum(w, 1e-9)
-        edge = base + off[..., None] * normal[:, :, None, :]
-        weight = np.where((w > 20.0) & clear, w, 0.0)
-        ok = (weight > 0).sum(axis=2).min(axis=1) >= 4
-        W = weight / np.maximum(weight.sum(axis=2, keepdims=True), 1e-9)
-        c = np.einsum("nka,nkad->nkd", W, edge)  # (n, 4, 2)
-        d = edge - c[:, :, None, :]
-        cov = np.einsum("nka,nkad,nkae->nkde", W, d, d)
-        _, vecs = np.linalg.eigh(cov)
-        direction = vecs[..., :, 1]  # (n, 4, 2) largest eigenvalue
-        # Corner i: intersection of side i - 1 and side i.
-        c1, d1 = np.roll(c, 1, axis=1), np.roll(direction, 1, axis=1)
-        c2, d2 = c, direction
-        det = d1[..., 0] * (-d2[..., 1]) - (-d2[..., 0]) * d1[..., 1]
-        ok &= (np.abs(det) > 1e-3).all(axis=1)
-        rhs = c2 - c1
-        u1 = (rhs[..., 0] * (-d2[..., 1]) - (-d2[..., 0]) * rhs[..., 1]) / (
-            np.where(np.abs(det) > 1e-3, det, 1.0)
-        )
-        new = c1 + u1[..., None] * d1
-        ok &= np.isfinite(new).all(axis=(1, 2)) & (cell >= 1.5)
-        return new, ok
 
     def estimate_pose(self, corners, marker_length, K, D):
         """Square-marker PnP (IPPE) of one marker.
