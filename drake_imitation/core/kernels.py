@@ -1045,6 +1045,78 @@ def kalman_update(x, P, z, R, gate, max_gain):
     return KALMAN_USED, x_new, 0.5 * (P_new + P_new.T), R
 
 
+#: What `region_box` found.
+REGION_BOUNDED, REGION_UNBOUNDED, REGION_NOT_FINITE = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def region_box(
+    p, P, X_CW, K, width, height, points, R, turn_rad, sigmas, margin
+):
+    """The pixel box of `regions.predicted_region` (its module docstring
+    gives the formula), compiled: the tracker plans every compound's
+    region at every frame.
+
+    R (3, 3) is the last measured rotation, or a (0, 0) array for none.
+    Returns (status, (x0, y0, x1, y1)): REGION_BOUNDED, REGION_UNBOUNDED
+    (a corner's ball reaches the camera's plane) or REGION_NOT_FINITE (p
+    or P holds NaN or infinity)."""
+    box = np.zeros(4, dtype=np.int64)
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
+        return REGION_NOT_FINITE, box
+    S = 0.5 * (P + P.T)
+    spread = np.sqrt(max(0.0, np.linalg.eigvalsh(S)[-1]))
+    n = points.shape[0]
+    if R.shape[0] == 0:
+        largest = 0.0
+        for i in range(n):
+            d = np.sqrt(
+                points[i, 0] ** 2 + points[i, 1] ** 2 + points[i, 2] ** 2
+            )
+            largest = max(largest, d)
+        centres = p.reshape(1, 3).copy()
+        radii = np.array([largest + sigmas * spread])
+    else:
+        centres = np.empty((n, 3))
+        radii = np.empty(n)
+        for i in range(n):
+            d = np.sqrt(
+                points[i, 0] ** 2 + points[i, 1] ** 2 + points[i, 2] ** 2
+            )
+            for k in range(3):
+                centres[i, k] = p[k] + (
+                    R[k, 0] * points[i, 0]
+                    + R[k, 1] * points[i, 1]
+                    + R[k, 2] * points[i, 2]
+                )
+            radii[i] = sigmas * spread + turn_rad * d
+    focal = max(K[0, 0], K[1, 1])
+    u_low = v_low = np.inf
+    u_high = v_high = -np.inf
+    for i in range(centres.shape[0]):
+        q = np.empty(3)
+        for k in range(3):
+            q[k] = (
+                X_CW[k, 0] * centres[i, 0]
+                + X_CW[k, 1] * centres[i, 1]
+                + X_CW[k, 2] * centres[i, 2]
+                + X_CW[k, 3]
+            )
+        z, r = q[2], radii[i]
+        if z <= r + 1e-6:
+            return REGION_UNBOUNDED, box
+        u = (K[0, 0] * q[0] + K[0, 1] * q[1]) / z + K[0, 2]
+        v = K[1, 1] * q[1] / z + K[1, 2]
+        half = focal * r / (z - r) + margin
+        u_low, u_high = min(u_low, u - half), max(u_high, u + half)
+        v_low, v_high = min(v_low, v - half), max(v_high, v + half)
+    box[0] = int(min(max(np.floor(u_low), 0.0), float(width)))
+    box[1] = int(min(max(np.floor(v_low), 0.0), float(height)))
+    box[2] = int(min(max(np.ceil(u_high) + 1.0, 0.0), float(width)))
+    box[3] = int(min(max(np.ceil(v_high) + 1.0, 0.0), float(height)))
+    return REGION_BOUNDED, box
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -1144,3 +1216,17 @@ def warmup():
     F6.flags.writeable = False  # as `kalman.transition` keeps them
     kalman_predict(x, P6, F6, F6, 1.0, 1.0)
     kalman_update(x, P6, t, R, np.inf, 0.8)
+    for rotation in (R, np.zeros((0, 0))):
+        region_box(
+            t,
+            R,
+            np.eye(4),
+            K,
+            640,
+            480,
+            np.ones((4, 3)),
+            rotation,
+            0.1,
+            3.0,
+            8.0,
+        )

@@ -39,6 +39,11 @@ import dataclasses
 
 import numpy as np
 
+from drake_imitation.core.kernels import (
+    REGION_NOT_FINITE,
+    REGION_UNBOUNDED,
+    region_box,
+)
 from drake_imitation.errors import ImitationError
 
 
@@ -138,40 +143,35 @@ def predicted_region(
         ImitationError: A non-finite prediction, or negative `sigmas`,
             `turn_rad` or `margin_px`.
     """
-    p = np.asarray(position, dtype=float).reshape(3)
-    P = np.asarray(position_covariance, dtype=float).reshape(3, 3)
-    if not (np.isfinite(p).all() and np.isfinite(P).all()):
-        raise ImitationError("predicted_region: the prediction is not finite")
     if min(sigmas, margin_px, turn_rad) < 0:
         raise ImitationError(
             f"predicted_region: sigmas, turn_rad and margin_px must be >= 0, "
             f"got {sigmas}, {turn_rad}, {margin_px}"
         )
-    c = np.asarray(points, dtype=float).reshape(-1, 3)
-    X_CW = np.asarray(X_CW, dtype=float)
-    K = np.asarray(camera_matrix, dtype=float)
     width, height = (int(v) for v in image_size)
-    spread = float(np.sqrt(max(0.0, np.linalg.eigvalsh(0.5 * (P + P.T))[-1])))
-    distance = np.linalg.norm(c, axis=1)
-    if rotation is None:
-        centres = p[None, :]
-        radii = np.array([distance.max() + sigmas * spread])
-    else:
-        centres = p + c @ np.asarray(rotation, dtype=float).T
-        radii = sigmas * spread + turn_rad * distance
-    q = centres @ X_CW[:3, :3].T + X_CW[:3, 3]
-    z = q[:, 2]
-    if (z <= radii + 1e-6).any():
-        return None
-    u = (K[0, 0] * q[:, 0] + K[0, 1] * q[:, 1]) / z + K[0, 2]
-    v = K[1, 1] * q[:, 1] / z + K[1, 2]
-    half = max(K[0, 0], K[1, 1]) * radii / (z - radii) + float(margin_px)
-    return Region(
-        int(np.clip(np.floor((u - half).min()), 0, width)),
-        int(np.clip(np.floor((v - half).min()), 0, height)),
-        int(np.clip(np.ceil((u + half).max()) + 1, 0, width)),
-        int(np.clip(np.ceil((v + half).max()) + 1, 0, height)),
+    status, box = region_box(
+        np.ascontiguousarray(position, dtype=float).reshape(3),
+        np.ascontiguousarray(position_covariance, dtype=float).reshape(3, 3),
+        np.ascontiguousarray(X_CW, dtype=float),
+        np.ascontiguousarray(camera_matrix, dtype=float),
+        width,
+        height,
+        np.ascontiguousarray(points, dtype=float).reshape(-1, 3),
+        _NO_ROTATION
+        if rotation is None
+        else np.ascontiguousarray(rotation, dtype=float),
+        float(turn_rad),
+        float(sigmas),
+        float(margin_px),
     )
+    if status == REGION_NOT_FINITE:
+        raise ImitationError("predicted_region: the prediction is not finite")
+    if status == REGION_UNBOUNDED:
+        return None
+    return Region(int(box[0]), int(box[1]), int(box[2]), int(box[3]))
+
+
+_NO_ROTATION = np.zeros((0, 0))
 
 
 def merge_regions(regions, gap=0):
