@@ -1117,6 +1117,159 @@ def region_box(
     return REGION_BOUNDED, box
 
 
+@njit(cache=True, error_model="numpy")
+def column_medians(points):
+    """(m,) the median of each column of `points` (n, m), n > 0
+    (`np.median(points, axis=0)`, compiled: the tracker's joint points
+    take one per frame and joint)."""
+    out = np.empty(points.shape[1])
+    for k in range(points.shape[1]):
+        out[k] = np.median(points[:, k].copy())
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _quaternion(m):
+    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation
+    (`compounds.quaternion_from_rotation`)."""
+    q = np.empty(4)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q[0] = 0.25 * s
+        q[1] = (m[2, 1] - m[1, 2]) / s
+        q[2] = (m[0, 2] - m[2, 0]) / s
+        q[3] = (m[1, 0] - m[0, 1]) / s
+    else:
+        i = 0
+        if m[1, 1] > m[i, i]:
+            i = 1
+        if m[2, 2] > m[i, i]:
+            i = 2
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q /= np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    return q if q[0] >= 0 else -q
+
+
+@njit(cache=True, error_model="numpy")
+def _quaternion_matrix(q):
+    """(3, 3) rotation of a quaternion (w, x, y, z), normalised here
+    (`compounds.rotation_from_quaternion`)."""
+    norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    w, x, y, z = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - z * w)
+    R[0, 2] = 2 * (x * z + y * w)
+    R[1, 0] = 2 * (x * y + z * w)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - x * w)
+    R[2, 0] = 2 * (x * z - y * w)
+    R[2, 1] = 2 * (y * z + x * w)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+@njit(cache=True, error_model="numpy")
+def _slerp(R0, R1, s):
+    """`compounds.slerp`: the rotation a fraction s of the way from R0
+    to R1."""
+    q0, q1 = _quaternion(R0), _quaternion(R1)
+    dot = q0 @ q1
+    if dot < 0:
+        q1, dot = -q1, -dot
+    dot = min(dot, 1.0)
+    theta = np.arccos(dot)
+    if theta < 1e-9:
+        return _quaternion_matrix((1 - s) * q0 + s * q1)
+    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
+    return _quaternion_matrix(q)
+
+
+@njit(cache=True, error_model="numpy")
+def fused_pose(X_WM, X_MS, weights, covariances, has_covariance):
+    """`compounds.fuse_compound`'s interpolation, compiled (every
+    compound at every frame): markers k (X_WM (k, 4, 4), X_MS (k, 4, 4)
+    the inverse of its X_SM, normalised weights (k,), most visible
+    first) folded in one by one, positions linearly and rotations by
+    slerp, each with its share of the accumulated weight; the (6, 6)
+    covariance sum_k w_k^2 A_k C_k A_k^T (A_k the marker-to-body adjoint)
+    if `has_covariance`. Returns (X_WS (4, 4), covariance (6, 6))."""
+    X = np.eye(4)
+    cov = np.zeros((6, 6))
+    R = np.empty((3, 3))
+    p = np.empty(3)
+    total = 0.0
+    for k in range(X_WM.shape[0]):
+        X_WS = X_WM[k] @ X_MS[k]
+        w = weights[k]
+        if k == 0:
+            R = X_WS[:3, :3].copy()
+            p = X_WS[:3, 3].copy()
+        else:
+            share = w / (total + w)
+            R = _slerp(R, X_WS[:3, :3].copy(), share)
+            p = (1 - share) * p + share * X_WS[:3, 3]
+        total += w
+        if has_covariance:
+            r = np.empty(3)
+            for i in range(3):
+                r[i] = (
+                    X_WM[k, i, 0] * X_MS[k, 0, 3]
+                    + X_WM[k, i, 1] * X_MS[k, 1, 3]
+                    + X_WM[k, i, 2] * X_MS[k, 2, 3]
+                )
+            A = np.eye(6)
+            A[3, 1], A[3, 2] = r[2], -r[1]
+            A[4, 0], A[4, 2] = -r[2], r[0]
+            A[5, 0], A[5, 1] = r[1], -r[0]
+            cov += w**2 * (A @ covariances[k] @ A.T)
+    X[:3, :3] = R
+    X[:3, 3] = p
+    return X, cov
+
+
+@njit(cache=True, error_model="numpy")
+def fit_surprise(
+    X_CS,
+    covariance,
+    misfit,
+    p_pred,
+    S_pred,
+    R_last,
+    turn_scale,
+    joint_p,
+    joint_P,
+):
+    """-2 log posterior (up to a constant) of one compound fit
+    (`tracking.CompoundTracker._fit`), compiled: `misfit` plus the squared
+    Mahalanobis distance of its position (X_CS (4, 4), its covariance
+    (6, 6)) from the prediction p_pred with covariance S_pred (the fit's
+    position covariance added here), plus its turn from R_last in units
+    of `turn_scale` squared, plus, if joint_p has 3 entries, the squared
+    Mahalanobis distance from the joint point (joint_P plus the fit's
+    position covariance)."""
+    p = X_CS[:3, 3].copy()
+    C = np.ascontiguousarray(covariance[3:, 3:])
+    d = p - p_pred
+    score = misfit + d @ np.linalg.solve(S_pred + C, d)
+    trace = 0.0
+    for i in range(3):
+        for j in range(3):
+            trace += R_last[i, j] * X_CS[i, j]
+    turn = np.arccos(min(1.0, max(-1.0, (trace - 1.0) / 2.0))) / turn_scale
+    score += turn * turn
+    if joint_p.shape[0] == 3:
+        dj = p - joint_p
+        score += dj @ np.linalg.solve(joint_P + C, dj)
+    return score
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -1216,6 +1369,18 @@ def warmup():
     F6.flags.writeable = False  # as `kalman.transition` keeps them
     kalman_predict(x, P6, F6, F6, 1.0, 1.0)
     kalman_update(x, P6, t, R, np.inf, 0.8)
+    column_medians(np.ones((3, 3)))
+    for joint_p in (t, np.zeros(0)):
+        fit_surprise(
+            np.eye(4), np.eye(6), 0.0, t, R, R, 1.0, joint_p, np.eye(3)
+        )
+    fused_pose(
+        np.ones((2, 4, 4)),
+        np.ones((2, 4, 4)),
+        np.ones(2),
+        np.ones((2, 6, 6)),
+        True,
+    )
     for rotation in (R, np.zeros((0, 0))):
         region_box(
             t,

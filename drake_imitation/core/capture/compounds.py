@@ -35,7 +35,12 @@ from collections.abc import Mapping
 import cv2
 import numpy as np
 
-from drake_imitation.core.kernels import NEW, lm_pose, pose_covariance
+from drake_imitation.core.kernels import (
+    NEW,
+    fused_pose,
+    lm_pose,
+    pose_covariance,
+)
 from drake_imitation.errors import ImitationError
 
 #: Largest difference of any entry of two initial poses (4 x 4: rotation,
@@ -263,18 +268,6 @@ class CompoundEstimate:
     marker_ids: tuple
 
 
-def _adjoint_marker_to_body(X_WM, X_MS):
-    """(6, 6) map of a marker-pose perturbation to the body's (world);
-    X_MS = X_SM^-1."""
-    r = X_WM[:3, :3] @ X_MS[:3, 3]  # from the marker to S, in W
-    A = np.eye(6)
-    # -[r]x
-    A[3, 1], A[3, 2] = r[2], -r[1]
-    A[4, 0], A[4, 2] = -r[2], r[0]
-    A[5, 0], A[5, 1] = r[1], -r[0]
-    return A
-
-
 def fuse_compound(observations, compound, *, min_visibility=0.0):
     """The body's pose from the seen markers of one compound.
 
@@ -305,45 +298,31 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
     if not used:
         return None
     inverses = compound.X_MS
-    if len(used) == 1:
-        # One marker: the loop below with a weight of exactly 1.
-        (obs,) = used
-        X_WS = obs.X_WM @ inverses[obs.id]
-        cov = None
-        if obs.covariance is not None:
-            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
-            cov = A @ obs.covariance @ A.T
-        return CompoundEstimate(
-            X_WS=transform(X_WS[:3, :3], X_WS[:3, 3]),
-            visibility=float(obs.visibility),
-            covariance=cov,
-            marker_ids=(obs.id,),
-        )
     used.sort(key=lambda o: -o.visibility)
-    total = 0.0
-    R = p = None
-    cov = np.zeros((6, 6))
     has_cov = all(o.covariance is not None for o in used)
-    weights = np.array([max(o.visibility, 1e-12) for o in used])
-    weights /= weights.sum()
-    for obs, w in zip(used, weights, strict=True):
-        X_WS = obs.X_WM @ inverses[obs.id]
-        if R is None:
-            R, p = X_WS[:3, :3], X_WS[:3, 3].copy()
-        else:
-            share = w / (total + w)
-            R = slerp(R, X_WS[:3, :3], share)
-            p = (1 - share) * p + share * X_WS[:3, 3]
-        total += w
-        if has_cov:
-            A = _adjoint_marker_to_body(obs.X_WM, inverses[obs.id])
-            cov += w**2 * (A @ obs.covariance @ A.T)
+    if len(used) == 1:
+        weights = _ONE  # exactly 1
+    else:
+        weights = np.array([max(o.visibility, 1e-12) for o in used])
+        weights /= weights.sum()
+    X_WS, cov = fused_pose(
+        np.array([o.X_WM for o in used], dtype=float),
+        np.array([inverses[o.id] for o in used]),
+        weights,
+        np.array([o.covariance for o in used], dtype=float)
+        if has_cov
+        else np.zeros((len(used), 6, 6)),
+        has_cov,
+    )
     return CompoundEstimate(
-        X_WS=transform(R, p),
+        X_WS=X_WS,
         visibility=float(sum(o.visibility for o in used)),
         covariance=cov if has_cov else None,
         marker_ids=tuple(o.id for o in used),
     )
+
+
+_ONE = np.ones(1)
 
 
 def marker_owners(compounds):

@@ -110,17 +110,22 @@ class MarkerDetection:
 
 
 def _copy_detection(d):
-    """A `MarkerDetection` with its own arrays."""
-    return dataclasses.replace(
-        d,
-        corners=d.corners.copy(),
-        rvec=d.rvec.copy(),
-        tvec=d.tvec.copy(),
-        X_CM=d.X_CM.copy(),
-        covariance=d.covariance.copy(),
-        X_CM_alternative=None
-        if d.X_CM_alternative is None
-        else d.X_CM_alternative.copy(),
+    """A `MarkerDetection` with its own arrays (built directly:
+    `dataclasses.replace` cost more than the copies)."""
+    return MarkerDetection(
+        d.id,
+        d.corners.copy(),
+        d.rvec.copy(),
+        d.tvec.copy(),
+        d.X_CM.copy(),
+        d.visibility,
+        d.covariance.copy(),
+        d.reprojection_error_px,
+        d.area_px,
+        d.cos_view_angle,
+        d.marker_length,
+        None if d.X_CM_alternative is None else d.X_CM_alternative.copy(),
+        d.alternative_error_px,
     )
 
 

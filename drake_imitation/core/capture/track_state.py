@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from drake_imitation.core.capture.kalman import PositionKalmanFilter
+from drake_imitation.core.kernels import column_medians
 
 
 @dataclasses.dataclass
@@ -97,7 +98,7 @@ class JointSamples:
 
     def median(self):
         """(3,) the points' median, axis by axis."""
-        return np.median(self._points[: self._count], axis=0)
+        return column_medians(self._points[: self._count])
 
     def copy(self):
         """An independent copy."""

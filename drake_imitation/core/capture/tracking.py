@@ -32,6 +32,7 @@ from drake_imitation.core.capture.track_state import (
     TrackedCompound,
     TrackerState,
 )
+from drake_imitation.core.kernels import fit_surprise
 from drake_imitation.errors import ImitationError
 
 #: How long (s) a compound's last pose helps to resolve IPPE's ambiguity.
@@ -67,6 +68,10 @@ JOINT_PLAY_M = 0.004
 #: RMS reprojection error (px) of the best fit above which a compound's
 #: markers are not used at all in that frame.
 REJECT_PX = 2.0
+
+
+#: `kernels.fit_surprise`'s joint arguments when there is no joint prior.
+_NO_JOINT, _NO_JOINT_COVARIANCE = np.zeros(0), np.zeros((3, 3))
 
 
 #: Kalman q (m^2/s^3) and initial velocity spread (m/s) of static compounds.
@@ -686,33 +691,37 @@ class CompoundTracker:
             or t - last.get("time", -np.inf) > HISTORY_S
         ):
             return fits[0]
+        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        if len(plausible) == 1:
+            return plausible[0]
         # Seen before: the fit that explains the corners and continues the
         # track best (a body cannot turn over in one frame, nor jump).
         R_last = X_CW[:3, :3] @ last["X_WS"][:3, :3]
         p_pred = X_CW[:3, :3] @ track.position + X_CW[:3, 3]
         P_pred = X_CW[:3, :3] @ track.position_covariance @ X_CW[:3, :3].T
+        S_pred = P_pred + self._floor
         frames = max(1.0, (t - last["time"]) * self._rate)
         sigma = max(self._detector.sigma_px, fits[0].rms_px)
+        turn_scale = TURN_PER_FRAME * np.sqrt(frames)
+        joint_p, joint_P = (
+            (_NO_JOINT, _NO_JOINT_COVARIANCE) if joint is None else joint
+        )
 
         def surprise(f):
             corners = 2 * 4 * len(f.marker_ids)
             misfit = corners * (f.rms_px**2 - fits[0].rms_px ** 2) / sigma**2
-            d = f.X_CS[:3, 3] - p_pred
-            S = P_pred + f.covariance[3:, 3:] + self._floor
-            turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
-                TURN_PER_FRAME * np.sqrt(frames)
+            return fit_surprise(
+                f.X_CS,
+                f.covariance,
+                misfit,
+                p_pred,
+                S_pred,
+                R_last,
+                turn_scale,
+                joint_p,
+                joint_P,
             )
-            score = misfit + float(d @ np.linalg.solve(S, d)) + turn**2
-            if joint is not None:
-                dj = f.X_CS[:3, 3] - joint[0]
-                score += float(
-                    dj @ np.linalg.solve(joint[1] + f.covariance[3:, 3:], dj)
-                )
-            return score
 
-        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
-        if len(plausible) == 1:
-            return plausible[0]
         return min(plausible, key=surprise)
 
     def _fit_pose(self, name, corners, starts):
