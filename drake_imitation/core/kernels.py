@@ -1270,6 +1270,41 @@ def fit_surprise(
     return score
 
 
+@njit(cache=True, error_model="numpy")
+def information_fusion(z, R, p, P):
+    """Two Gaussian estimates of one point, (z, R) and (p, P) (3,) and
+    (3, 3), fused in information form: (x, C) with C = (R^-1 + P^-1)^-1
+    symmetrised and x = C (R^-1 z + P^-1 p) (compiled: the tracker fuses a
+    joint child's markers with its parent's joint point at every frame)."""
+    info_z, info_p = np.linalg.inv(R), np.linalg.inv(P)
+    C = np.linalg.inv(info_z + info_p)
+    C = 0.5 * (C + C.T)
+    return C @ (info_z @ z + info_p @ p), C
+
+
+@njit(cache=True, error_model="numpy")
+def joint_point(X_WP, covariance, point, extra):
+    """(position (3,), covariance (3, 3)) in the world of a point fixed in
+    a body (`point` in its frame) whose pose is X_WP (4, 4) with the
+    (6, 6) (rotation, translation) covariance `covariance`, plus `extra`
+    (3, 3) (compiled: the tracker's joint prior at every frame)."""
+    r = np.empty(3)
+    for i in range(3):
+        r[i] = (
+            X_WP[i, 0] * point[0]
+            + X_WP[i, 1] * point[1]
+            + X_WP[i, 2] * point[2]
+        )
+    A = np.zeros((3, 6))
+    # -[r]x, then the identity.
+    A[0, 1], A[0, 2] = r[2], -r[1]
+    A[1, 0], A[1, 2] = -r[2], r[0]
+    A[2, 0], A[2, 1] = r[1], -r[0]
+    A[0, 3] = A[1, 4] = A[2, 5] = 1.0
+    P = A @ covariance @ A.T + extra
+    return r + X_WP[:3, 3], 0.5 * (P + P.T)
+
+
 def warmup():
     """Compiles every function for the arrays the package passes
     (writable, C-ordered float64, int64 indices, bool masks)."""
@@ -1370,6 +1405,8 @@ def warmup():
     kalman_predict(x, P6, F6, F6, 1.0, 1.0)
     kalman_update(x, P6, t, R, np.inf, 0.8)
     column_medians(np.ones((3, 3)))
+    information_fusion(t, R, t, R)
+    joint_point(np.eye(4), np.eye(6), t, R)
     for joint_p in (t, np.zeros(0)):
         fit_surprise(
             np.eye(4), np.eye(6), 0.0, t, R, R, 1.0, joint_p, np.eye(3)

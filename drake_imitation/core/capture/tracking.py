@@ -32,7 +32,11 @@ from drake_imitation.core.capture.track_state import (
     TrackedCompound,
     TrackerState,
 )
-from drake_imitation.core.kernels import fit_surprise
+from drake_imitation.core.kernels import (
+    fit_surprise,
+    information_fusion,
+    joint_point,
+)
 from drake_imitation.errors import ImitationError
 
 #: How long (s) a compound's last pose helps to resolve IPPE's ambiguity.
@@ -227,6 +231,7 @@ class CompoundTracker:
         self._A_WC[:3, :3] = self._A_WC[3:, 3:] = self._X_WC[:3, :3]
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
+        self._joint_extra = JOINT_PLAY_M**2 * np.eye(3) + self._floor
         self._names = list(marker_set.compounds)
         self._q = float(acceleration_psd)
         self._static = set(static_compounds)
@@ -539,10 +544,9 @@ class CompoundTracker:
             # The joint's prediction and the markers' measurement, fused in
             # information form: a lone marker's distance along the ray is
             # its weak direction, the parent's pose fixes it.
-            info_z, info_j = np.linalg.inv(R), np.linalg.inv(joint[1])
-            R = np.linalg.inv(info_z + info_j)
-            R = 0.5 * (R + R.T)
-            z = R @ (info_z @ z + info_j @ joint[0])
+            z, R = information_fusion(
+                np.ascontiguousarray(z), np.ascontiguousarray(R), *joint
+            )
             X_WS = X_WS.copy()
             X_WS[:3, 3] = z
         for i in estimate.marker_ids:
@@ -589,21 +593,9 @@ class CompoundTracker:
         seen = state.compounds[parent]
         point = samples.median()
         X_WP = seen["X_WS"]
-        r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
         # joint's own play (and the error of the learned point).
-        A = np.hstack(
-            [
-                -np.array(
-                    [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
-                ),
-                np.eye(3),
-            ]
-        )
-        P = A @ seen["covariance"] @ A.T + (
-            JOINT_PLAY_M**2 * np.eye(3) + self._floor
-        )
-        return r + X_WP[:3, 3], 0.5 * (P + P.T)
+        return joint_point(X_WP, seen["covariance"], point, self._joint_extra)
 
     def _in_camera(self, joint):
         """A `_joint_prior_world` result in the camera frame (None stays
