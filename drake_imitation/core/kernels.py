@@ -964,6 +964,37 @@ def refine_edges_once(grey, quad, inner_cells, a, u):
 
 
 @njit(cache=True, error_model="numpy")
+def refined_edges(grey, corners, inner_cells, a, u, iterations):
+    """`markers.MarkerDetector.refine_edges`, compiled: `iterations` of
+    `refine_edges_once` on (n, 4, 2) corners; a marker whose refinement
+    failed once, or whose corners moved by more than its smallest side
+    over `inner_cells` (or 3 px), keeps its input corners."""
+    n = corners.shape[0]
+    quad = corners.copy()
+    good = np.ones(n, dtype=np.bool_)
+    for _ in range(iterations):
+        new, ok = refine_edges_once(grey, quad, inner_cells, a, u)
+        for m in range(n):
+            good[m] = good[m] and ok[m]
+            if good[m]:
+                quad[m] = new[m]
+    out = corners.copy()
+    for m in range(n):
+        side = np.inf
+        moved = 0.0
+        for k in range(4):
+            j = (k + 1) % 4
+            e0 = corners[m, j, 0] - corners[m, k, 0]
+            e1 = corners[m, j, 1] - corners[m, k, 1]
+            side = min(side, np.sqrt(e0 * e0 + e1 * e1))
+            for d in range(2):
+                moved = max(moved, abs(quad[m, k, d] - corners[m, k, d]))
+        if good[m] and moved <= max(3.0, side / inner_cells):
+            out[m] = quad[m]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def marker_pose(K, rvec, tvec, points, pixels):
     """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
     marker: usable if finite and in front of the camera; X from
@@ -1387,7 +1418,7 @@ def warmup():
     quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
-    refine_edges_once(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u)
+    refined_edges(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u, 1)
     marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
     rodrigues_matrix(t)
     lm_pose(

@@ -52,7 +52,7 @@ from drake_imitation.core.capture.dictionaries import (
 from drake_imitation.core.kernels import (
     marker_pose,
     pose_covariance,
-    refine_edges_once,
+    refined_edges,
 )
 from drake_imitation.errors import ImitationError
 
@@ -394,30 +394,13 @@ class MarkerDetector:
         """
         if len(corners) == 0:
             return corners.copy()
-        g = np.ascontiguousarray(grey)
-        start = corners.astype(float)
-        quad = start.copy()
-        good = np.ones(len(quad), dtype=bool)
-        for _ in range(iterations):
-            new, ok = self._refine_once(g, quad)
-            good &= ok
-            quad = np.where(good[:, None, None], new, quad)
-        side = np.linalg.norm(np.roll(start, -1, axis=1) - start, axis=2)
-        cell = side.min(axis=1) / self._inner_cells
-        moved = np.abs(quad - start).max(axis=(1, 2))
-        good &= moved <= np.maximum(3.0, cell)
-        return np.where(good[:, None, None], quad, start)
-
-    def _refine_once(self, g, quad):
-        """One iteration of `refine_edges` on the uint8 image g:
-        (corners (n, 4, 2), ok (n,)), compiled
-        (`kernels.refine_edges_once`)."""
-        return refine_edges_once(
-            g,
-            np.ascontiguousarray(quad, dtype=float),
+        return refined_edges(
+            np.ascontiguousarray(grey),
+            np.ascontiguousarray(corners, dtype=float),
             float(self._inner_cells),
             _PROFILE_ALONG,
             _PROFILE_ACROSS,
+            int(iterations),
         )
 
     def estimate_pose(self, corners, marker_length, K, D):
