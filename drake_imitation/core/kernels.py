@@ -1436,6 +1436,14 @@ def warmup():
     kalman_predict(x, P6, F6, F6, 1.0, 1.0)
     kalman_update(x, P6, t, R, np.inf, 0.8)
     column_medians(np.ones((3, 3)))
+    # The helpers the kernels above call, for their own signature too.
+    _rotation_exp(0.1, 0.2, 0.3)
+    _residuals_jacobian(
+        K, R, t, np.ones((4, 3)), np.ones((4, 2)), np.ones((8, 6)), np.ones(8)
+    )
+    refine_edges_once(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u)
+    _slerp(R, R, 0.5)
+    _quaternion_matrix(_quaternion(R))
     information_fusion(t, R, t, R)
     joint_point(np.eye(4), np.eye(6), t, R)
     for joint_p in (t, np.zeros(0)):
