@@ -322,6 +322,7 @@ def fuse_compound(observations, compound, *, min_visibility=0.0):
     )
 
 
+#: `fused_pose`'s weights of a lone marker.
 _ONE = np.ones(1)
 
 
