@@ -12,11 +12,14 @@ obstacle source's choice and arrays of constraints (`closest_in_reach`,
 (`gradients_along_normals`). On 3 x 7 arrays numpy's per-call overhead
 was most of each update. So it was in the marker tracker's every frame
 (`core.capture`): a pose's reprojection error and covariance
-(`pinhole_rms`, `pose_covariance`, `marker_pose`, `refined_pose` with
+(`pinhole_rms`, `pose_covariance`, `marker_pose` with
 `rodrigues_matrix`) and the edge refinement's sample points
 (`edge_samples`), each the same arithmetic as the numpy or OpenCV code
 it replaced (the sample points and the Rodrigues formula to the last
-bit). The functions that take any
+bit); and, with numbers of their own, a compound fit's Levenberg-Marquardt
+(`lm_pose`, in place of OpenCV's solvePnPRefineLM: the same minimum,
+converged further) and the Kalman filters' steps (`kalman_predict`,
+`kalman_update`). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
@@ -755,30 +758,137 @@ def rodrigues_matrix(rvec):
     return R
 
 
-#: What `refined_pose` found of a refined pose.
+#: What `lm_pose` found of a refined pose.
 DIVERGED, DUPLICATE, NEW = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
-    """A refined pose (rvec, tvec) of `points` (n, 3) seen at `pixels`
-    (n, 2) through K without distortion, checked and measured (compiled:
-    `compounds.fit_compound_pose` calls it for every start).
+def _rotation_exp(w0, w1, w2):
+    """(3, 3) exp([w]x) of a rotation vector (Rodrigues' formula)."""
+    theta = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    R = np.eye(3)
+    if theta < 1e-300:
+        return R
+    x, y, z = w0 / theta, w1 / theta, w2 / theta
+    c, s = np.cos(theta), np.sin(theta)
+    c1 = 1.0 - c
+    R[0, 0] = c + c1 * x * x
+    R[0, 1] = c1 * x * y - s * z
+    R[0, 2] = c1 * x * z + s * y
+    R[1, 0] = c1 * x * y + s * z
+    R[1, 1] = c + c1 * y * y
+    R[1, 2] = c1 * y * z - s * x
+    R[2, 0] = c1 * x * z - s * y
+    R[2, 1] = c1 * y * z + s * x
+    R[2, 2] = c + c1 * z * z
+    return R
 
-    Returns (status, X (4, 4), rms px): status DIVERGED (not finite,
-    behind the camera or farther than `max_distance`), DUPLICATE (within
-    1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW, with its
-    RMS reprojection error (`pinhole_rms`). Its covariance is the
-    caller's (`pose_covariance`: compiled on its own, which keeps the
-    first run's compile shorter)."""
-    R = rodrigues_matrix(rvec)
+
+@njit(cache=True, error_model="numpy")
+def _residuals_jacobian(K, R, t, points, pixels, J, r):
+    """Fills r (2n,) with the pinhole projections of `points` at (R, t)
+    minus `pixels`, and J (2n, 6) with their derivatives in the
+    perturbation (exp([w]) R, t + dp) (`pose_covariance`'s); returns the
+    squared error, or inf if a point is not in front of the camera."""
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    total = 0.0
+    for i in range(points.shape[0]):
+        r0 = R[0, 0] * points[i, 0] + R[0, 1] * points[i, 1]
+        r0 += R[0, 2] * points[i, 2]
+        r1 = R[1, 0] * points[i, 0] + R[1, 1] * points[i, 1]
+        r1 += R[1, 2] * points[i, 2]
+        r2 = R[2, 0] * points[i, 0] + R[2, 1] * points[i, 1]
+        r2 += R[2, 2] * points[i, 2]
+        x, y, z = r0 + t[0], r1 + t[1], r2 + t[2]
+        if not z > 0.0:
+            return np.inf
+        a, b = fx / z, -fx * x / z**2
+        c, d = fy / z, -fy * y / z**2
+        J[2 * i, 0] = b * r1
+        J[2 * i, 1] = a * r2 - b * r0
+        J[2 * i, 2] = -(a * r1)
+        J[2 * i, 3], J[2 * i, 4], J[2 * i, 5] = a, 0.0, b
+        J[2 * i + 1, 0] = -(c * r2) + d * r1
+        J[2 * i + 1, 1] = -(d * r0)
+        J[2 * i + 1, 2] = c * r0
+        J[2 * i + 1, 3], J[2 * i + 1, 4], J[2 * i + 1, 5] = 0.0, c, d
+        du = fx * x / z + cx - pixels[i, 0]
+        dv = fy * y / z + cy - pixels[i, 1]
+        r[2 * i], r[2 * i + 1] = du, dv
+        total += du * du + dv * dv
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def lm_pose(K, X0, points, pixels, max_distance, fitted, max_iterations):
+    """Levenberg-Marquardt of the pinhole reprojection error of `points`
+    (n, 3) seen at `pixels` (n, 2) from the pose X0 (4, 4), in the
+    perturbation (exp([w]) R, t + dp) (compiled: `fit_compound_pose`'s
+    refinement from each start, in place of OpenCV's solvePnPRefineLM,
+    which converges to the same minimum at many times the cost of its
+    call and Rodrigues conversions).
+
+    Stops when a step changes the pose by less than 1e-10 (rad, m) or the
+    error by less than a relative 1e-15, or after `max_iterations`.
+
+    Returns (status, X (4, 4), rms px): DIVERGED (not
+    finite, behind the camera or farther than `max_distance`), DUPLICATE
+    (within 1e-3 rad and 1e-4 m of a pose of `fitted` (k, 4, 4)) or NEW."""
+    n = points.shape[0]
+    R = X0[:3, :3].copy()
+    t = X0[:3, 3].copy()
+    J = np.empty((2 * n, 6))
+    r = np.empty(2 * n)
+    J_new = np.empty((2 * n, 6))
+    r_new = np.empty(2 * n)
     X = np.eye(4)
-    X[:3, :3] = R
-    X[:3, 3] = tvec
-    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tvec))):
+    error = _residuals_jacobian(K, R, t, points, pixels, J, r)
+    if not np.isfinite(error):
         return DIVERGED, X, np.inf
-    distance = np.sqrt(tvec[0] ** 2 + tvec[1] ** 2 + tvec[2] ** 2)
-    if tvec[2] <= 0 or distance > max_distance:
+    damping = 1e-3
+    A = np.empty((6, 6))
+    g = np.empty(6)
+    for _ in range(max_iterations):
+        H = J.T @ J
+        grad = J.T @ r
+        scale = 0.0
+        for k in range(6):
+            scale = max(scale, H[k, k])
+        accepted = False
+        for _attempt in range(10):
+            for i in range(6):
+                for j in range(6):
+                    A[i, j] = H[i, j]
+                A[i, i] += damping * max(H[i, i], 1e-12 * scale + 1e-300)
+                g[i] = -grad[i]
+            step = np.linalg.solve(A, g)
+            R_new = _rotation_exp(step[0], step[1], step[2]) @ R
+            t_new = t + step[3:]
+            error_new = _residuals_jacobian(
+                K, R_new, t_new, points, pixels, J_new, r_new
+            )
+            if error_new <= error:
+                accepted = True
+                break
+            damping *= 10.0
+        if not accepted:
+            break
+        change = 0.0
+        for k in range(6):
+            change = max(change, abs(step[k]))
+        improvement = error - error_new
+        R, t, error = R_new, t_new, error_new
+        J[:, :] = J_new
+        r[:] = r_new
+        damping = max(damping / 10.0, 1e-12)
+        if change < 1e-10 or improvement <= 1e-15 * error:
+            break
+    X[:3, :3] = R
+    X[:3, 3] = t
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
+        return DIVERGED, X, np.inf
+    distance = np.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
+    if t[2] <= 0 or distance > max_distance:
         return DIVERGED, X, np.inf
     for k in range(fitted.shape[0]):
         trace = 0.0
@@ -786,12 +896,12 @@ def refined_pose(K, rvec, tvec, points, pixels, max_distance, fitted):
             for j in range(3):
                 trace += R[i, j] * fitted[k, i, j]
         cosine = min(1.0, max(-1.0, (trace - 1.0) / 2.0))
-        d0 = tvec[0] - fitted[k, 0, 3]
-        d1 = tvec[1] - fitted[k, 1, 3]
-        d2 = tvec[2] - fitted[k, 2, 3]
+        d0 = t[0] - fitted[k, 0, 3]
+        d1 = t[1] - fitted[k, 1, 3]
+        d2 = t[2] - fitted[k, 2, 3]
         if np.arccos(cosine) < 1e-3 and np.sqrt(d0**2 + d1**2 + d2**2) < 1e-4:
             return DUPLICATE, X, np.inf
-    return NEW, X, pinhole_rms(K, R, tvec, points, pixels)
+    return NEW, X, np.sqrt(error / n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -878,6 +988,146 @@ def edge_samples(quad, inner_cells, a, u):
 
 
 @njit(cache=True, error_model="numpy")
+def refine_edges_once(grey, quad, inner_cells, a, u):
+    """One iteration of `markers.MarkerDetector.refine_edges` on the
+    uint8 image `grey` (H, W): (corners (n, 4, 2), ok (n,)) (compiled:
+    with numpy and cv2.remap its small arrays cost more than OpenCV's
+    whole detection of a frame).
+
+    The profiles across each side at `edge_samples`' points are sampled
+    bilinearly (the image's border replicated; cv2.remap's INTER_LINEAR,
+    but without its 1/32-pixel quantisation of the sample points); the
+    edge point of a profile is the centroid of its positive gradient, a
+    weighted total-least-squares line goes through each side's edge
+    points (the weight a profile's gradient sum, where above 20 and clear
+    of the neighbouring sides), and adjacent lines intersect in the new
+    corners. ok: every side had 4 weighted profiles, the lines intersect
+    (|det| > 1e-3), the corners are finite and the border cell is at
+    least 1.5 px wide."""
+    n, na, ns = quad.shape[0], a.shape[0], u.shape[0]
+    points, base, normal, s, clear, cell, _ = edge_samples(
+        quad, inner_cells, a, u
+    )
+    height, width = grey.shape
+    centre = np.empty((n, 4, 2))
+    direction = np.empty((n, 4, 2))
+    ok = np.ones(n, dtype=np.bool_)
+    profile = np.empty(ns)
+    edge = np.empty((na, 2))
+    weight = np.empty(na)
+    for m in range(n):
+        for k in range(4):
+            used = 0
+            total = 0.0
+            for i in range(na):
+                row = (m * 4 + k) * na + i
+                for b in range(ns):
+                    x = np.float64(points[row, b, 0])
+                    y = np.float64(points[row, b, 1])
+                    fx, fy = np.floor(x), np.floor(y)
+                    ax, ay = x - fx, y - fy
+                    x0 = min(max(int(fx), 0), width - 1)
+                    x1 = min(max(int(fx) + 1, 0), width - 1)
+                    y0 = min(max(int(fy), 0), height - 1)
+                    y1 = min(max(int(fy) + 1, 0), height - 1)
+                    top = (1.0 - ax) * grey[y0, x0] + ax * grey[y0, x1]
+                    bottom = (1.0 - ax) * grey[y1, x0] + ax * grey[y1, x1]
+                    profile[b] = (1.0 - ay) * top + ay * bottom
+                w = 0.0
+                moment = 0.0
+                for b in range(ns - 1):
+                    g = max(profile[b + 1] - profile[b], 0.0)
+                    w += g
+                    moment += g * 0.5 * (s[m, k, b + 1] + s[m, k, b])
+                off = moment / max(w, 1e-9)
+                edge[i, 0] = base[m, k, i, 0] + off * normal[m, k, 0]
+                edge[i, 1] = base[m, k, i, 1] + off * normal[m, k, 1]
+                weight[i] = w if (w > 20.0 and clear[m, k, i]) else 0.0
+                if weight[i] > 0:
+                    used += 1
+                total += weight[i]
+            if used < 4:
+                ok[m] = False
+            total = max(total, 1e-9)
+            c0 = c1 = 0.0
+            for i in range(na):
+                c0 += weight[i] / total * edge[i, 0]
+                c1 += weight[i] / total * edge[i, 1]
+            sxx = sxy = syy = 0.0
+            for i in range(na):
+                d0, d1 = edge[i, 0] - c0, edge[i, 1] - c1
+                wi = weight[i] / total
+                sxx += wi * d0 * d0
+                sxy += wi * d0 * d1
+                syy += wi * d1 * d1
+            # The eigenvector of the larger eigenvalue of [[sxx, sxy],
+            # [sxy, syy]]: the line's direction.
+            half = 0.5 * (sxx - syy)
+            root = np.sqrt(half * half + sxy * sxy)
+            if root == 0.0:
+                e0, e1 = 1.0, 0.0
+            elif half >= 0.0:
+                e0, e1 = half + root, sxy
+            else:
+                e0, e1 = sxy, root - half
+            norm = np.sqrt(e0 * e0 + e1 * e1)
+            centre[m, k, 0], centre[m, k, 1] = c0, c1
+            direction[m, k, 0], direction[m, k, 1] = e0 / norm, e1 / norm
+    new = np.empty((n, 4, 2))
+    for m in range(n):
+        for k in range(4):
+            # Corner k: the intersection of side k - 1 and side k.
+            p = (k + 3) % 4
+            d10, d11 = direction[m, p, 0], direction[m, p, 1]
+            d20, d21 = direction[m, k, 0], direction[m, k, 1]
+            det = d10 * (-d21) - (-d20) * d11
+            if not abs(det) > 1e-3:
+                ok[m] = False
+                det = 1.0
+            r0 = centre[m, k, 0] - centre[m, p, 0]
+            r1 = centre[m, k, 1] - centre[m, p, 1]
+            u1 = (r0 * (-d21) - (-d20) * r1) / det
+            new[m, k, 0] = centre[m, p, 0] + u1 * d10
+            new[m, k, 1] = centre[m, p, 1] + u1 * d11
+            if not (np.isfinite(new[m, k, 0]) and np.isfinite(new[m, k, 1])):
+                ok[m] = False
+        if not cell[m] >= 1.5:
+            ok[m] = False
+    return new, ok
+
+
+@njit(cache=True, error_model="numpy")
+def refined_edges(grey, corners, inner_cells, a, u, iterations):
+    """`markers.MarkerDetector.refine_edges`, compiled: `iterations` of
+    `refine_edges_once` on (n, 4, 2) corners; a marker whose refinement
+    failed once, or whose corners moved by more than its smallest side
+    over `inner_cells` (or 3 px), keeps its input corners."""
+    n = corners.shape[0]
+    quad = corners.copy()
+    good = np.ones(n, dtype=np.bool_)
+    for _ in range(iterations):
+        new, ok = refine_edges_once(grey, quad, inner_cells, a, u)
+        for m in range(n):
+            good[m] = good[m] and ok[m]
+            if good[m]:
+                quad[m] = new[m]
+    out = corners.copy()
+    for m in range(n):
+        side = np.inf
+        moved = 0.0
+        for k in range(4):
+            j = (k + 1) % 4
+            e0 = corners[m, j, 0] - corners[m, k, 0]
+            e1 = corners[m, j, 1] - corners[m, k, 1]
+            side = min(side, np.sqrt(e0 * e0 + e1 * e1))
+            for d in range(2):
+                moved = max(moved, abs(quad[m, k, d] - corners[m, k, d]))
+        if good[m] and moved <= max(3.0, side / inner_cells):
+            out[m] = quad[m]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def marker_pose(K, rvec, tvec, points, pixels):
     """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
     marker: usable if finite and in front of the camera; X from
@@ -892,6 +1142,331 @@ def marker_pose(K, rvec, tvec, points, pixels):
     X[:3, :3] = R
     X[:3, 3] = tvec
     return True, X, pinhole_rms(K, R, tvec, points, pixels)
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_predict(x, P, F, Q, q, max_position_variance):
+    """(x, P) of `kalman.PositionKalmanFilter.predict`: x' = F x,
+    P' = F P F^T + q Q, symmetrised, its position variances capped at
+    `max_position_variance` (the correlations scaled alike) (compiled:
+    every compound's filter predicts at every frame)."""
+    x_new = F @ x
+    P_new = F @ P @ F.T + q * Q
+    P_new = 0.5 * (P_new + P_new.T)
+    s = np.ones(6)
+    capped = False
+    for k in range(3):
+        d = np.sqrt(max(P_new[k, k], 1e-300))
+        s[k] = min(1.0, np.sqrt(max_position_variance) / d)
+        capped = capped or s[k] < 1.0
+    if capped:
+        for i in range(6):
+            for j in range(6):
+                P_new[i, j] *= s[i] * s[j]
+    return x_new, P_new
+
+
+#: What `kalman_update` did with a measurement.
+KALMAN_USED, KALMAN_GATED, KALMAN_BAD_MEASUREMENT = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def kalman_update(x, P, z, R, gate, max_gain):
+    """One position measurement z (3,) with covariance R (3, 3) fused
+    into the filter state (x (6,), P (6, 6)) as
+    `kalman.PositionKalmanFilter.update` does (gain limited to
+    `max_gain`, Joseph form; compiled: every measured compound updates
+    at every frame).
+
+    Returns (status, x, P, R symmetrised): KALMAN_BAD_MEASUREMENT (z or R
+    not finite, R not positive definite; x and P unchanged), KALMAN_GATED
+    (Mahalanobis distance above `gate`, inf for no gate; unchanged) or
+    KALMAN_USED."""
+    for i in range(3):
+        if not np.isfinite(z[i]):
+            return KALMAN_BAD_MEASUREMENT, x, P, R
+        for j in range(3):
+            if not np.isfinite(R[i, j]):
+                return KALMAN_BAD_MEASUREMENT, x, P, R
+    R = 0.5 * (R + R.T)
+    if np.linalg.eigvalsh(R)[0] <= 0:
+        return KALMAN_BAD_MEASUREMENT, x, P, R
+    innovation = z - x[:3]
+    S = P[:3, :3] + R
+    S = 0.5 * (S + S.T)
+    if np.isfinite(gate):
+        d2 = innovation @ np.linalg.solve(S, innovation)
+        if d2 > gate * gate:
+            return KALMAN_GATED, x, P, R
+    G = np.linalg.solve(S, np.ascontiguousarray(P[:, :3].T)).T.copy()
+    largest = np.max(np.abs(np.linalg.eigvals(G[:3].copy())))
+    if largest > max_gain:
+        G *= max_gain / largest
+    x_new = x + G @ innovation
+    A = np.eye(6)
+    A[:, :3] -= G
+    P_new = A @ P @ A.T + G @ R @ G.T
+    return KALMAN_USED, x_new, 0.5 * (P_new + P_new.T), R
+
+
+#: What `region_box` found.
+REGION_BOUNDED, REGION_UNBOUNDED, REGION_NOT_FINITE = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def region_box(
+    p, P, X_CW, K, width, height, points, R, turn_rad, sigmas, margin
+):
+    """The pixel box of `regions.predicted_region` (its module docstring
+    gives the formula), compiled: the tracker plans every compound's
+    region at every frame.
+
+    R (3, 3) is the last measured rotation, or a (0, 0) array for none.
+    Returns (status, (x0, y0, x1, y1)): REGION_BOUNDED, REGION_UNBOUNDED
+    (a corner's ball reaches the camera's plane) or REGION_NOT_FINITE (p
+    or P holds NaN or infinity)."""
+    box = np.zeros(4, dtype=np.int64)
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
+        return REGION_NOT_FINITE, box
+    S = 0.5 * (P + P.T)
+    spread = np.sqrt(max(0.0, np.linalg.eigvalsh(S)[-1]))
+    n = points.shape[0]
+    if R.shape[0] == 0:
+        largest = 0.0
+        for i in range(n):
+            d = np.sqrt(
+                points[i, 0] ** 2 + points[i, 1] ** 2 + points[i, 2] ** 2
+            )
+            largest = max(largest, d)
+        centres = p.reshape(1, 3).copy()
+        radii = np.array([largest + sigmas * spread])
+    else:
+        centres = np.empty((n, 3))
+        radii = np.empty(n)
+        for i in range(n):
+            d = np.sqrt(
+                points[i, 0] ** 2 + points[i, 1] ** 2 + points[i, 2] ** 2
+            )
+            for k in range(3):
+                centres[i, k] = p[k] + (
+                    R[k, 0] * points[i, 0]
+                    + R[k, 1] * points[i, 1]
+                    + R[k, 2] * points[i, 2]
+                )
+            radii[i] = sigmas * spread + turn_rad * d
+    focal = max(K[0, 0], K[1, 1])
+    u_low = v_low = np.inf
+    u_high = v_high = -np.inf
+    for i in range(centres.shape[0]):
+        q = np.empty(3)
+        for k in range(3):
+            q[k] = (
+                X_CW[k, 0] * centres[i, 0]
+                + X_CW[k, 1] * centres[i, 1]
+                + X_CW[k, 2] * centres[i, 2]
+                + X_CW[k, 3]
+            )
+        z, r = q[2], radii[i]
+        if z <= r + 1e-6:
+            return REGION_UNBOUNDED, box
+        u = (K[0, 0] * q[0] + K[0, 1] * q[1]) / z + K[0, 2]
+        v = K[1, 1] * q[1] / z + K[1, 2]
+        half = focal * r / (z - r) + margin
+        u_low, u_high = min(u_low, u - half), max(u_high, u + half)
+        v_low, v_high = min(v_low, v - half), max(v_high, v + half)
+    box[0] = int(min(max(np.floor(u_low), 0.0), float(width)))
+    box[1] = int(min(max(np.floor(v_low), 0.0), float(height)))
+    box[2] = int(min(max(np.ceil(u_high) + 1.0, 0.0), float(width)))
+    box[3] = int(min(max(np.ceil(v_high) + 1.0, 0.0), float(height)))
+    return REGION_BOUNDED, box
+
+
+@njit(cache=True, error_model="numpy")
+def column_medians(points):
+    """(m,) the median of each column of `points` (n, m), n > 0
+    (`np.median(points, axis=0)`, compiled: the tracker's joint points
+    take one per frame and joint)."""
+    out = np.empty(points.shape[1])
+    for k in range(points.shape[1]):
+        out[k] = np.median(points[:, k].copy())
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _quaternion(m):
+    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation
+    (`compounds.quaternion_from_rotation`)."""
+    q = np.empty(4)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q[0] = 0.25 * s
+        q[1] = (m[2, 1] - m[1, 2]) / s
+        q[2] = (m[0, 2] - m[2, 0]) / s
+        q[3] = (m[1, 0] - m[0, 1]) / s
+    else:
+        i = 0
+        if m[1, 1] > m[i, i]:
+            i = 1
+        if m[2, 2] > m[i, i]:
+            i = 2
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q /= np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    return q if q[0] >= 0 else -q
+
+
+@njit(cache=True, error_model="numpy")
+def _quaternion_matrix(q):
+    """(3, 3) rotation of a quaternion (w, x, y, z), normalised here
+    (`compounds.rotation_from_quaternion`)."""
+    norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    w, x, y, z = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - z * w)
+    R[0, 2] = 2 * (x * z + y * w)
+    R[1, 0] = 2 * (x * y + z * w)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - x * w)
+    R[2, 0] = 2 * (x * z - y * w)
+    R[2, 1] = 2 * (y * z + x * w)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+@njit(cache=True, error_model="numpy")
+def _slerp(R0, R1, s):
+    """`compounds.slerp`: the rotation a fraction s of the way from R0
+    to R1."""
+    q0, q1 = _quaternion(R0), _quaternion(R1)
+    dot = q0 @ q1
+    if dot < 0:
+        q1, dot = -q1, -dot
+    dot = min(dot, 1.0)
+    theta = np.arccos(dot)
+    if theta < 1e-9:
+        return _quaternion_matrix((1 - s) * q0 + s * q1)
+    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
+    return _quaternion_matrix(q)
+
+
+@njit(cache=True, error_model="numpy")
+def fused_pose(X_WM, X_MS, weights, covariances, has_covariance):
+    """`compounds.fuse_compound`'s interpolation, compiled (every
+    compound at every frame): markers k (X_WM (k, 4, 4), X_MS (k, 4, 4)
+    the inverse of its X_SM, normalised weights (k,), most visible
+    first) folded in one by one, positions linearly and rotations by
+    slerp, each with its share of the accumulated weight; the (6, 6)
+    covariance sum_k w_k^2 A_k C_k A_k^T (A_k the marker-to-body adjoint)
+    if `has_covariance`. Returns (X_WS (4, 4), covariance (6, 6))."""
+    X = np.eye(4)
+    cov = np.zeros((6, 6))
+    R = np.empty((3, 3))
+    p = np.empty(3)
+    total = 0.0
+    for k in range(X_WM.shape[0]):
+        X_WS = X_WM[k] @ X_MS[k]
+        w = weights[k]
+        if k == 0:
+            R = X_WS[:3, :3].copy()
+            p = X_WS[:3, 3].copy()
+        else:
+            share = w / (total + w)
+            R = _slerp(R, X_WS[:3, :3].copy(), share)
+            p = (1 - share) * p + share * X_WS[:3, 3]
+        total += w
+        if has_covariance:
+            r = np.empty(3)
+            for i in range(3):
+                r[i] = (
+                    X_WM[k, i, 0] * X_MS[k, 0, 3]
+                    + X_WM[k, i, 1] * X_MS[k, 1, 3]
+                    + X_WM[k, i, 2] * X_MS[k, 2, 3]
+                )
+            A = np.eye(6)
+            A[3, 1], A[3, 2] = r[2], -r[1]
+            A[4, 0], A[4, 2] = -r[2], r[0]
+            A[5, 0], A[5, 1] = r[1], -r[0]
+            cov += w**2 * (A @ covariances[k] @ A.T)
+    X[:3, :3] = R
+    X[:3, 3] = p
+    return X, cov
+
+
+@njit(cache=True, error_model="numpy")
+def fit_surprise(
+    X_CS,
+    covariance,
+    misfit,
+    p_pred,
+    S_pred,
+    R_last,
+    turn_scale,
+    joint_p,
+    joint_P,
+):
+    """-2 log posterior (up to a constant) of one compound fit
+    (`tracking.CompoundTracker._fit`), compiled: `misfit` plus the squared
+    Mahalanobis distance of its position (X_CS (4, 4), its covariance
+    (6, 6)) from the prediction p_pred with covariance S_pred (the fit's
+    position covariance added here), plus its turn from R_last in units
+    of `turn_scale` squared, plus, if joint_p has 3 entries, the squared
+    Mahalanobis distance from the joint point (joint_P plus the fit's
+    position covariance)."""
+    p = X_CS[:3, 3].copy()
+    C = np.ascontiguousarray(covariance[3:, 3:])
+    d = p - p_pred
+    score = misfit + d @ np.linalg.solve(S_pred + C, d)
+    trace = 0.0
+    for i in range(3):
+        for j in range(3):
+            trace += R_last[i, j] * X_CS[i, j]
+    turn = np.arccos(min(1.0, max(-1.0, (trace - 1.0) / 2.0))) / turn_scale
+    score += turn * turn
+    if joint_p.shape[0] == 3:
+        dj = p - joint_p
+        score += dj @ np.linalg.solve(joint_P + C, dj)
+    return score
+
+
+@njit(cache=True, error_model="numpy")
+def information_fusion(z, R, p, P):
+    """Two Gaussian estimates of one point, (z, R) and (p, P) (3,) and
+    (3, 3), fused in information form: (x, C) with C = (R^-1 + P^-1)^-1
+    symmetrised and x = C (R^-1 z + P^-1 p) (compiled: the tracker fuses a
+    joint child's markers with its parent's joint point at every frame)."""
+    info_z, info_p = np.linalg.inv(R), np.linalg.inv(P)
+    C = np.linalg.inv(info_z + info_p)
+    C = 0.5 * (C + C.T)
+    return C @ (info_z @ z + info_p @ p), C
+
+
+@njit(cache=True, error_model="numpy")
+def joint_point(X_WP, covariance, point, extra):
+    """(position (3,), covariance (3, 3)) in the world of a point fixed in
+    a body (`point` in its frame) whose pose is X_WP (4, 4) with the
+    (6, 6) (rotation, translation) covariance `covariance`, plus `extra`
+    (3, 3) (compiled: the tracker's joint prior at every frame)."""
+    r = np.empty(3)
+    for i in range(3):
+        r[i] = (
+            X_WP[i, 0] * point[0]
+            + X_WP[i, 1] * point[1]
+            + X_WP[i, 2] * point[2]
+        )
+    A = np.zeros((3, 6))
+    # -[r]x, then the identity.
+    A[0, 1], A[0, 2] = r[2], -r[1]
+    A[1, 0], A[1, 2] = -r[2], r[0]
+    A[2, 0], A[2, 1] = r[1], -r[0]
+    A[0, 3] = A[1, 4] = A[2, 5] = 1.0
+    P = A @ covariance @ A.T + extra
+    return r + X_WP[:3, 3], 0.5 * (P + P.T)
 
 
 def warmup():
@@ -980,11 +1555,52 @@ def warmup_capture():
     K, R, t = np.eye(3), np.eye(3), np.ones(3)
     pinhole_rms(K, R, t, np.ones((4, 3)), np.ones((4, 2)))
     pose_covariance(K, R, t, np.ones((4, 3)), 1.0)
-    refined_pose(
-        K, t, t, np.ones((4, 3)), np.ones((4, 2)), 1.0, np.ones((1, 4, 4))
-    )
     quad = np.array([[[0.0, 9.0], [9.0, 9.0], [9.0, 0.0], [0.0, 0.0]]])
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
+    refined_edges(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u, 1)
     marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
     rodrigues_matrix(t)
+    lm_pose(
+        K,
+        np.eye(4) + 0.0,
+        np.ones((4, 3)),
+        np.ones((4, 2)),
+        1.0,
+        np.ones((0, 4, 4)),
+        1,
+    )
+    x, P6 = np.zeros(6), np.eye(6)
+    F6 = np.eye(6)
+    F6.flags.writeable = False  # as `kalman.transition` keeps them
+    kalman_predict(x, P6, F6, F6, 1.0, 1.0)
+    kalman_update(x, P6, t, R, np.inf, 0.8)
+    column_medians(np.ones((3, 3)))
+    refine_edges_once(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u)
+    information_fusion(t, R, t, R)
+    joint_point(np.eye(4), np.eye(6), t, R)
+    for joint_p in (t, np.zeros(0)):
+        fit_surprise(
+            np.eye(4), np.eye(6), 0.0, t, R, R, 1.0, joint_p, np.eye(3)
+        )
+    fused_pose(
+        np.ones((2, 4, 4)),
+        np.ones((2, 4, 4)),
+        np.ones(2),
+        np.ones((2, 6, 6)),
+        True,
+    )
+    for rotation in (R, np.zeros((0, 0))):
+        region_box(
+            t,
+            R,
+            np.eye(4),
+            K,
+            640,
+            480,
+            np.ones((4, 3)),
+            rotation,
+            0.1,
+            3.0,
+            8.0,
+        )

@@ -32,6 +32,11 @@ from drake_imitation.core.capture.track_state import (
     TrackedCompound,
     TrackerState,
 )
+from drake_imitation.core.kernels import (
+    fit_surprise,
+    information_fusion,
+    joint_point,
+)
 from drake_imitation.errors import ImitationError
 
 #: How long (s) a compound's last pose helps to resolve IPPE's ambiguity.
@@ -67,6 +72,10 @@ JOINT_PLAY_M = 0.004
 #: RMS reprojection error (px) of the best fit above which a compound's
 #: markers are not used at all in that frame.
 REJECT_PX = 2.0
+
+
+#: `kernels.fit_surprise`'s joint arguments when there is no joint prior.
+_NO_JOINT, _NO_JOINT_COVARIANCE = np.zeros(0), np.zeros((3, 3))
 
 
 #: Kalman q (m^2/s^3) and initial velocity spread (m/s) of static compounds.
@@ -222,6 +231,7 @@ class CompoundTracker:
         self._A_WC[:3, :3] = self._A_WC[3:, 3:] = self._X_WC[:3, :3]
         self._min_visibility = float(min_visibility)
         self._floor = float(position_floor_m) ** 2 * np.eye(3)
+        self._joint_extra = JOINT_PLAY_M**2 * np.eye(3) + self._floor
         self._names = list(marker_set.compounds)
         self._q = float(acceleration_psd)
         self._static = set(static_compounds)
@@ -534,10 +544,9 @@ class CompoundTracker:
             # The joint's prediction and the markers' measurement, fused in
             # information form: a lone marker's distance along the ray is
             # its weak direction, the parent's pose fixes it.
-            info_z, info_j = np.linalg.inv(R), np.linalg.inv(joint[1])
-            R = np.linalg.inv(info_z + info_j)
-            R = 0.5 * (R + R.T)
-            z = R @ (info_z @ z + info_j @ joint[0])
+            z, R = information_fusion(
+                np.ascontiguousarray(z), np.ascontiguousarray(R), *joint
+            )
             X_WS = X_WS.copy()
             X_WS[:3, 3] = z
         for i in estimate.marker_ids:
@@ -584,21 +593,9 @@ class CompoundTracker:
         seen = state.compounds[parent]
         point = samples.median()
         X_WP = seen["X_WS"]
-        r = X_WP[:3, :3] @ point
         # The parent's pose uncertainty carried to the point, plus the
         # joint's own play (and the error of the learned point).
-        A = np.hstack(
-            [
-                -np.array(
-                    [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
-                ),
-                np.eye(3),
-            ]
-        )
-        P = A @ seen["covariance"] @ A.T + (
-            JOINT_PLAY_M**2 * np.eye(3) + self._floor
-        )
-        return r + X_WP[:3, 3], 0.5 * (P + P.T)
+        return joint_point(X_WP, seen["covariance"], point, self._joint_extra)
 
     def _in_camera(self, joint):
         """A `_joint_prior_world` result in the camera frame (None stays
@@ -686,33 +683,37 @@ class CompoundTracker:
             or t - last.get("time", -np.inf) > HISTORY_S
         ):
             return fits[0]
+        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
+        if len(plausible) == 1:
+            return plausible[0]
         # Seen before: the fit that explains the corners and continues the
         # track best (a body cannot turn over in one frame, nor jump).
         R_last = X_CW[:3, :3] @ last["X_WS"][:3, :3]
         p_pred = X_CW[:3, :3] @ track.position + X_CW[:3, 3]
         P_pred = X_CW[:3, :3] @ track.position_covariance @ X_CW[:3, :3].T
+        S_pred = P_pred + self._floor
         frames = max(1.0, (t - last["time"]) * self._rate)
         sigma = max(self._detector.sigma_px, fits[0].rms_px)
+        turn_scale = TURN_PER_FRAME * np.sqrt(frames)
+        joint_p, joint_P = (
+            (_NO_JOINT, _NO_JOINT_COVARIANCE) if joint is None else joint
+        )
 
         def surprise(f):
             corners = 2 * 4 * len(f.marker_ids)
             misfit = corners * (f.rms_px**2 - fits[0].rms_px ** 2) / sigma**2
-            d = f.X_CS[:3, 3] - p_pred
-            S = P_pred + f.covariance[3:, 3:] + self._floor
-            turn = rotation_angle(R_last.T @ f.X_CS[:3, :3]) / (
-                TURN_PER_FRAME * np.sqrt(frames)
+            return fit_surprise(
+                f.X_CS,
+                f.covariance,
+                misfit,
+                p_pred,
+                S_pred,
+                R_last,
+                turn_scale,
+                joint_p,
+                joint_P,
             )
-            score = misfit + float(d @ np.linalg.solve(S, d)) + turn**2
-            if joint is not None:
-                dj = f.X_CS[:3, 3] - joint[0]
-                score += float(
-                    dj @ np.linalg.solve(joint[1] + f.covariance[3:, 3:], dj)
-                )
-            return score
 
-        plausible = [f for f in fits if f.rms_px <= REJECT_PX] or fits[:1]
-        if len(plausible) == 1:
-            return plausible[0]
         return min(plausible, key=surprise)
 
     def _fit_pose(self, name, corners, starts):
