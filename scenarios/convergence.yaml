@@ -67,12 +67,12 @@ reproduction:
   placements:
     cup: [0.44, -0.42, 0.77]
     target: [0.28, 0.58, 0.72]
-  # 100 Hz: a pick-and-place without obstacles gives the same results
-  # as at 200 Hz within the baseline's tolerances, at half the
-  # controller's cost; the obstacle and whiteboard scenarios keep 200 Hz
-  # (at 100 Hz their clearances fell by 2.5-5 mm and the board's coverage
-  # moved by 0.01-0.02).
-  controller_rate: 100.0
+  # 50 Hz (and the grasp latch with it): a pick-and-place without
+  # obstacles gives the same results as at 200 Hz within the baseline's
+  # tolerances, at a quarter of the controller's cost; the obstacle and
+  # whiteboard scenarios keep 200 Hz (at 100 Hz their clearances fell by
+  # 2.5-5 mm and the board's coverage moved by 0.01-0.02).
+  controller_rate: 50.0
 
 # The plant's step stays at the 1 ms default: at 5 ms the cup tilted up
 # to 14.6 degrees in the hand (the suite asks for at most 10).

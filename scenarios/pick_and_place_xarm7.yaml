@@ -64,12 +64,12 @@ reproduction:
   placements:
     cup: [0.33, 0.14, 0.77]
     target: [0.33, -0.16, 0.72]
-  # 100 Hz: a pick-and-place without obstacles gives the same results
-  # as at 200 Hz within the baseline's tolerances, at half the
-  # controller's cost; the obstacle and whiteboard scenarios keep 200 Hz
-  # (at 100 Hz their clearances fell by 2.5-5 mm and the board's coverage
-  # moved by 0.01-0.02).
-  controller_rate: 100.0
+  # 50 Hz (and the grasp latch with it): a pick-and-place without
+  # obstacles gives the same results as at 200 Hz within the baseline's
+  # tolerances, at a quarter of the controller's cost; the obstacle and
+  # whiteboard scenarios keep 200 Hz (at 100 Hz their clearances fell by
+  # 2.5-5 mm and the board's coverage moved by 0.01-0.02).
+  controller_rate: 50.0
 
 # The plant's discrete (SAP) step, seconds: 5 ms, as Drake's hardware_sim
 # and the manipulation course run, keeps every metric of this scenario

@@ -273,3 +273,30 @@ def test_short_run_model_matches_the_demonstration(short_run):
     assert model.duration == pytest.approx(demo.duration)
     assert model.joints is not None
     assert model.joints.dim == demo.num_joints
+
+
+@pytest.mark.parametrize(
+    "name", ["pick_and_place.yaml", "pick_and_place_robot.yaml"]
+)
+def test_the_reproductions_grasp_latch_decides_at_the_controllers_rate(
+    name, shipped_scenario
+):
+    """The gripper command changes only at the controller's updates: the
+    reproduction's latch (and `Station.advance`'s steps) follow its rate,
+    200 Hz and 50 Hz here; a demonstration's keeps the latch's default."""
+    from drake_imitation.experiments.experiment import reproduction_station
+    from drake_imitation.station.station import build_station
+    from drake_imitation.systems.grasp import GraspLatch
+
+    scenario = shipped_scenario(SCENARIOS_DIR / name)
+    station = reproduction_station(scenario)
+    rate = scenario.reproduction.controller_rate
+    assert station.grasp.update_period == pytest.approx(1.0 / rate)
+    demonstration = build_station(
+        scenario,
+        scenario.demonstrator,
+        scenario.reproduction.placements,
+        field="demonstrator",
+        record_rate=5.0,
+    )
+    assert demonstration.grasp.update_period == GraspLatch.DEFAULT_UPDATE_PERIOD

@@ -117,7 +117,9 @@ def make_policy(scenario, model, kinematics):
 
 def reproduction_station(scenario, meshcat=None):
     """The imitator's station in the new situation (placements or board,
-    obstacles), as the reproduction runs it; no controller wired."""
+    obstacles), as the reproduction runs it; no controller wired. Its
+    grasp latch decides at the controller's rate: the gripper command
+    changes at no other time."""
     config = scenario.reproduction
     board, placements = reproduction_placements(scenario)
     return build_station(
@@ -130,6 +132,7 @@ def reproduction_station(scenario, meshcat=None):
         obstacles=config.obstacles,
         obstacle_constraints=config.obstacle_constraints,
         board=board,
+        grasp_period=1.0 / config.controller_rate,
     )
 
 

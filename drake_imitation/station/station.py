@@ -218,6 +218,7 @@ def build_station(
     board=None,
     capture=None,
     capture_seed_offset=0,
+    grasp_period=GraspLatch.DEFAULT_UPDATE_PERIOD,
 ):
     """Builds the world for one demonstration or one reproduction, as one
     Diagram with named ports and no controller (manipulation's
@@ -256,6 +257,10 @@ def build_station(
             `record_rate`, beside the ground-truth recorder), or None.
         capture_seed_offset: Added to the camera's seed (one per
             demonstration).
+        grasp_period: Seconds between the `GraspLatch`'s evaluations of
+            the grasp rule, and between `Station.advance`'s steps (the
+            reproduction's: its controller's period, the rate its gripper
+            command changes at).
 
     Returns:
         A `Station`.
@@ -342,6 +347,7 @@ def build_station(
             tool.GetFixedPoseInBodyFrame(),
             [(b.index(), g) for b, g in zip(bodies, graspable, strict=True)],
             scenario.grasp,
+            update_period=grasp_period,
             welds=welds,
         ),
     )
