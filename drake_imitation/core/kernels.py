@@ -28,8 +28,8 @@ is checked against its own file only: a compiled function calling one of
 another module would keep running that function's old code after an edit.
 
 Nothing is compiled at import. numba compiles each function at its first
-call (some 17 s of CPU for `warmup`'s and 10 s for `warmup_capture`'s on
-a new checkout or after an edit of this file, then well under a second
+call (some 12-17 s of CPU for `warmup`'s and 35 s for `warmup_capture`'s
+on a new checkout or after an edit of this file, then well under a second
 from its cache in `__pycache__` or `NUMBA_CACHE_DIR`). `warmup()`
 compiles ahead the functions a simulation runs, and `warmup_capture()`
 the marker tracker's, for the array types the package passes, so that

@@ -620,11 +620,12 @@ def _count(demos):
 def warmup(capture=False):
     """`kernels.warmup()`, and `kernels.warmup_capture()` if `capture`,
     reported when it takes over a second: numba compiles the kernels on
-    their first use (about 20 s), and loads them from its cache
-    after (a fraction of a second to a few)."""
+    their first use (about 20 s, a minute with the tracker's), and loads
+    them from its cache after (a fraction of a second to a few)."""
+    first = "about a minute" if capture else "about 20 s"
     with progress.if_slow(
-        "loading the numba kernels (the first run compiles them: about "
-        "20 s, once)"
+        f"loading the numba kernels (the first run compiles them: {first}, "
+        "once)"
     ):
         kernels.warmup()
         if capture:
