@@ -1321,25 +1321,6 @@ def _quaternion(m):
 
 
 @njit(cache=True, error_model="numpy")
-def _quaternion_matrix(q):
-    """(3, 3) rotation of a quaternion (w, x, y, z), normalised here
-    (`compounds.rotation_from_quaternion`)."""
-    norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-    w, x, y, z = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
-    R = np.empty((3, 3))
-    R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = 2 * (x * y - z * w)
-    R[0, 2] = 2 * (x * z + y * w)
-    R[1, 0] = 2 * (x * y + z * w)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (y * z - x * w)
-    R[2, 0] = 2 * (x * z - y * w)
-    R[2, 1] = 2 * (y * z + x * w)
-    R[2, 2] = 1 - 2 * (x * x + y * y)
-    return R
-
-
-@njit(cache=True, error_model="numpy")
 def _slerp(R0, R1, s):
     """`compounds.slerp`: the rotation a fraction s of the way from R0
     to R1."""
@@ -1350,9 +1331,9 @@ def _slerp(R0, R1, s):
     dot = min(dot, 1.0)
     theta = np.arccos(dot)
     if theta < 1e-9:
-        return _quaternion_matrix((1 - s) * q0 + s * q1)
+        return quaternion_matrix((1 - s) * q0 + s * q1)
     q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
-    return _quaternion_matrix(q)
+    return quaternion_matrix(q)
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,6 +24,7 @@ for the child before the run's output folder is committed or removed.
 
 import atexit
 import contextlib
+import itertools
 import os
 import pickle
 import queue
@@ -100,7 +101,7 @@ class _Child:
 _UNLOADABLE = "unloadable"
 
 _CHILD = []  # the process's one child, once started
-_NEXT_ID = [0]
+_JOB_IDS = itertools.count(1)  # unique in the process, across runs
 
 
 def _child():
@@ -144,7 +145,7 @@ class Figures:
         except (pickle.PicklingError, TypeError, AttributeError):
             function(*args, **kwargs)
             return
-        job_id = _NEXT_ID[0] = _NEXT_ID[0] + 1
+        job_id = next(_JOB_IDS)
         self._pending[job_id] = (function, args, kwargs)
         self._child.send(job_id, payload)
 
