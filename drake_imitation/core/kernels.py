@@ -12,14 +12,15 @@ obstacle source's choice and arrays of constraints (`closest_in_reach`,
 (`gradients_along_normals`). On 3 x 7 arrays numpy's per-call overhead
 was most of each update. So it was in the marker tracker's every frame
 (`core.capture`): a pose's reprojection error and covariance
-(`pinhole_rms`, `pose_covariance`, `marker_pose` with
-`rodrigues_matrix`) and the edge refinement's sample points
-(`edge_samples`), each the same arithmetic as the numpy or OpenCV code
-it replaced (the sample points and the Rodrigues formula to the last
-bit); and, with numbers of their own, a compound fit's Levenberg-Marquardt
-(`lm_pose`, in place of OpenCV's solvePnPRefineLM: the same minimum,
-converged further) and the Kalman filters' steps (`kalman_predict`,
-`kalman_update`). The functions that take any
+(`pinhole_rms`, `pose_covariance`) and the edge refinement's sample
+points (`edge_samples`), each the same arithmetic as the numpy or OpenCV
+code it replaced (the sample points to the last bit); and, with numbers
+of their own, every marker's two IPPE poses and all a detection reports
+of them (`ippe_square`, `marker_estimates`, in place of OpenCV's
+solvePnPGeneric: the same closed form, within 1e-10), a compound fit's
+Levenberg-Marquardt (`lm_pose`, in place of OpenCV's solvePnPRefineLM:
+the same minimum, converged further) and the Kalman filters' steps
+(`kalman_predict`, `kalman_update`). The functions that take any
 array-like (`fusion.task_information`, `obstacles.distance_gaussians`,
 `PlantKinematics.distance_gradients`, ...) wrap these.
 
@@ -733,31 +734,6 @@ def pose_covariance(K, R, t, points, sigma):
     return 0.5 * (cov + cov.T)
 
 
-@njit(cache=True, error_model="numpy")
-def rodrigues_matrix(rvec):
-    """(3, 3) rotation of a Rodrigues vector, as `cv2.Rodrigues` computes
-    it (compiled)."""
-    theta = np.sqrt(rvec[0] ** 2 + rvec[1] ** 2 + rvec[2] ** 2)
-    R = np.eye(3)
-    if theta < 2.220446049250313e-16:
-        return R
-    c, s = np.cos(theta), np.sin(theta)
-    c1 = 1.0 - c
-    itheta = 1.0 / theta
-    x, y, z = rvec[0] * itheta, rvec[1] * itheta, rvec[2] * itheta
-    # c I + (1 - c) r r^T + s [r]x, summed in OpenCV's order.
-    R[0, 0] = (c + c1 * (x * x)) + s * 0.0
-    R[0, 1] = (0.0 + c1 * (x * y)) + s * -z
-    R[0, 2] = (0.0 + c1 * (x * z)) + s * y
-    R[1, 0] = (0.0 + c1 * (x * y)) + s * z
-    R[1, 1] = (c + c1 * (y * y)) + s * 0.0
-    R[1, 2] = (0.0 + c1 * (y * z)) + s * -x
-    R[2, 0] = (0.0 + c1 * (x * z)) + s * -y
-    R[2, 1] = (0.0 + c1 * (y * z)) + s * x
-    R[2, 2] = (c + c1 * (z * z)) + s * 0.0
-    return R
-
-
 #: What `lm_pose` found of a refined pose.
 DIVERGED, DUPLICATE, NEW = 0, 1, 2
 
@@ -1128,20 +1104,199 @@ def refined_edges(grey, corners, inner_cells, a, u, iterations):
 
 
 @njit(cache=True, error_model="numpy")
-def marker_pose(K, rvec, tvec, points, pixels):
-    """(usable, X (4, 4), rms px) of one PnP solution (rvec, tvec) of a
-    marker: usable if finite and in front of the camera; X from
-    `rodrigues_matrix`; rms its `pinhole_rms` (compiled: every detection
-    has two)."""
-    X = np.eye(4)
-    if not (np.all(np.isfinite(rvec)) and np.all(np.isfinite(tvec))):
-        return False, X, np.inf
-    if tvec[2] <= 0:
-        return False, X, np.inf
-    R = rodrigues_matrix(rvec)
-    X[:3, :3] = R
-    X[:3, 3] = tvec
-    return True, X, pinhole_rms(K, R, tvec, points, pixels)
+def _square_homography(K, quad, half):
+    """(3, 3) H, H[2, 2] = 1, from the plane of a square marker of half
+    side `half` (its corners (-h, h), (h, h), (h, -h), (-h, -h),
+    `markers.marker_object_points`) to the normalized image points K^-1
+    of its pixels `quad` (4, 2): the unit square's projective map onto
+    four points in closed form (Heckbert 1989), after the affine map of
+    the marker's square onto the unit square."""
+    x, y = np.empty(4), np.empty(4)
+    for i in range(4):
+        y[i] = (quad[i, 1] - K[1, 2]) / K[1, 1]
+        x[i] = (quad[i, 0] - K[0, 2] - K[0, 1] * y[i]) / K[0, 0]
+    dx1, dx2 = x[1] - x[2], x[3] - x[2]
+    dy1, dy2 = y[1] - y[2], y[3] - y[2]
+    dx3, dy3 = x[0] - x[1] + x[2] - x[3], y[0] - y[1] + y[2] - y[3]
+    det = dx1 * dy2 - dx2 * dy1
+    g = (dx3 * dy2 - dx2 * dy3) / det
+    k = (dx1 * dy3 - dx3 * dy1) / det
+    # U maps the unit square's (s, t, 1) to the image: (0, 0) -> corner
+    # 0, (1, 0) -> 1, (1, 1) -> 2, (0, 1) -> 3.
+    U = np.empty((3, 3))
+    U[0, 0], U[1, 0] = x[1] - x[0] + g * x[1], y[1] - y[0] + g * y[1]
+    U[0, 1], U[1, 1] = x[3] - x[0] + k * x[3], y[3] - y[0] + k * y[3]
+    U[0, 2], U[1, 2] = x[0], y[0]
+    U[2, 0], U[2, 1], U[2, 2] = g, k, 1.0
+    # (X, Y) of the marker -> (s, t) = ((X + h) / 2h, (h - Y) / 2h).
+    a = 0.5 / half
+    H = np.empty((3, 3))
+    for r in range(3):
+        H[r, 0] = a * U[r, 0]
+        H[r, 1] = -a * U[r, 1]
+        H[r, 2] = 0.5 * (U[r, 0] + U[r, 1]) + U[r, 2]
+    w = H[2, 2]
+    for r in range(3):
+        for c in range(3):
+            H[r, c] /= w
+    return H
+
+
+@njit(cache=True, error_model="numpy")
+def ippe_square(K, quad, length):
+    """The two poses of a square marker of side `length` (m) whose
+    corners are seen at `quad` (4, 2) pixels, OpenCV's order, through K
+    without distortion: Infinitesimal Plane-based Pose Estimation (Collins
+    and Bartoli 2014), the closed form `cv2.solvePnPGeneric` computes with
+    SOLVEPNP_IPPE_SQUARE (compiled: every marker of every frame has one).
+
+    The homography H of the marker's plane (`_square_homography`) is
+    linearised at the marker's centre: its image v = H (0, 0) and its
+    Jacobian J there. With R_v the rotation of the optical axis onto the
+    ray through v, B = [I | -v] R_v[:, :2] and A = B^-1 J, A / gamma (gamma
+    A's larger singular value) is the top-left 2 x 2 block of R_v^T R;
+    orthonormality fixes its third row but for one sign, whence two
+    rotations. Each one's translation is the least-squares fit of the four
+    corners' normalized image points, linear in t.
+
+    Returns:
+        (X (2, 4, 4), rms (2,) pixels), the poses X_CM sorted by their
+        `pinhole_rms` (the better first); a pose that is not finite or
+        puts the marker behind the camera has rms inf.
+    """
+    half = 0.5 * length
+    H = _square_homography(K, quad, half)
+    v0, v1 = H[0, 2], H[1, 2]
+    j00, j01 = H[0, 0] - H[2, 0] * v0, H[0, 1] - H[2, 1] * v0
+    j10, j11 = H[1, 0] - H[2, 0] * v1, H[1, 1] - H[2, 1] * v1
+    norm = np.sqrt(v0 * v0 + v1 * v1 + 1.0)
+    ax, ay, az = v0 / norm, v1 / norm, 1.0 / norm
+    d = 1.0 / (1.0 + az)  # az > 0: v is a finite image point
+    Rv = np.empty((3, 3))
+    Rv[0, 0], Rv[0, 1], Rv[0, 2] = 1.0 - ax * ax * d, -ax * ay * d, ax
+    Rv[1, 0], Rv[1, 1], Rv[1, 2] = -ax * ay * d, 1.0 - ay * ay * d, ay
+    Rv[2, 0], Rv[2, 1], Rv[2, 2] = -ax, -ay, 1.0 - (ax * ax + ay * ay) * d
+    b00, b01 = Rv[0, 0] - v0 * Rv[2, 0], Rv[0, 1] - v0 * Rv[2, 1]
+    b10, b11 = Rv[1, 0] - v1 * Rv[2, 0], Rv[1, 1] - v1 * Rv[2, 1]
+    det = b00 * b11 - b01 * b10
+    a00, a01 = (b11 * j00 - b01 * j10) / det, (b11 * j01 - b01 * j11) / det
+    a10, a11 = (b00 * j10 - b10 * j00) / det, (b00 * j11 - b10 * j01) / det
+    s00, s11 = a00 * a00 + a01 * a01, a10 * a10 + a11 * a11
+    s01 = a00 * a10 + a01 * a11
+    gamma = np.sqrt(
+        0.5 * (s00 + s11 + np.sqrt((s00 - s11) ** 2 + 4.0 * s01 * s01))
+    )
+    r00, r01, r10, r11 = a00 / gamma, a01 / gamma, a10 / gamma, a11 / gamma
+    c0 = np.sqrt(max(0.0, 1.0 - r00 * r00 - r10 * r10))
+    c1 = np.sqrt(max(0.0, 1.0 - r01 * r01 - r11 * r11))
+    if r00 * r01 + r10 * r11 > 0.0:  # the columns are orthogonal
+        c1 = -c1
+    points = np.empty((4, 3))
+    points[0, 0], points[0, 1] = -half, half
+    points[1, 0], points[1, 1] = half, half
+    points[2, 0], points[2, 1] = half, -half
+    points[3, 0], points[3, 1] = -half, -half
+    for i in range(4):
+        points[i, 2] = 0.0
+    X = np.zeros((2, 4, 4))
+    rms = np.empty(2)
+    M = np.empty((3, 3))
+    for k in range(2):
+        sign = 1.0 if k == 0 else -1.0
+        M[0, 0], M[1, 0], M[2, 0] = r00, r10, sign * c0
+        M[0, 1], M[1, 1], M[2, 1] = r01, r11, sign * c1
+        M[0, 2] = M[1, 0] * M[2, 1] - M[2, 0] * M[1, 1]
+        M[1, 2] = M[2, 0] * M[0, 1] - M[0, 0] * M[2, 1]
+        M[2, 2] = M[0, 0] * M[1, 1] - M[1, 0] * M[0, 1]
+        for r in range(3):
+            for c in range(3):
+                X[k, r, c] = (
+                    Rv[r, 0] * M[0, c] + Rv[r, 1] * M[1, c] + Rv[r, 2] * M[2, c]
+                )
+        # t from [1 0 -x; 0 1 -y] t = (x q2 - q0, y q2 - q1), q = R p, for
+        # the corners' normalized points (x, y): its normal equations.
+        sx = sy = sxy = e0 = e1 = e2 = 0.0
+        for i in range(4):
+            yi = (quad[i, 1] - K[1, 2]) / K[1, 1]
+            xi = (quad[i, 0] - K[0, 2] - K[0, 1] * yi) / K[0, 0]
+            q0 = X[k, 0, 0] * points[i, 0] + X[k, 0, 1] * points[i, 1]
+            q1 = X[k, 1, 0] * points[i, 0] + X[k, 1, 1] * points[i, 1]
+            q2 = X[k, 2, 0] * points[i, 0] + X[k, 2, 1] * points[i, 1]
+            f0, f1 = xi * q2 - q0, yi * q2 - q1
+            sx += xi
+            sy += yi
+            sxy += xi * xi + yi * yi
+            e0 += f0
+            e1 += f1
+            e2 -= xi * f0 + yi * f1
+        t2 = (e2 + 0.25 * (sx * e0 + sy * e1)) / (
+            sxy - 0.25 * (sx * sx + sy * sy)
+        )
+        X[k, 0, 3] = 0.25 * (e0 + sx * t2)
+        X[k, 1, 3] = 0.25 * (e1 + sy * t2)
+        X[k, 2, 3] = t2
+        X[k, 3, 3] = 1.0
+        rms[k] = np.inf
+        if _all_finite(X[k]) and t2 > 0.0:
+            rms[k] = pinhole_rms(K, X[k, :3, :3], X[k, :3, 3], points, quad)
+    if rms[1] < rms[0]:
+        rms[0], rms[1] = rms[1], rms[0]
+        best = X[1].copy()
+        X[1] = X[0]
+        X[0] = best
+    return X, rms
+
+
+@njit(cache=True, error_model="numpy")
+def marker_estimates(K, corners, lengths, sigma_px, full_area_px):
+    """What `markers.MarkerDetector.detect` reports of each of n markers
+    seen in one pinhole image, in one call: `ippe_square`'s poses and, of
+    the better one, the view's cosine, the apparent area, the visibility
+    min(1, area / full_area_px) max(0, cosine) and `pose_covariance` at
+    sigma max(sigma_px, rms).
+
+    Args:
+        K: (3, 3) camera matrix. corners: (n, 4, 2) pixels, OpenCV's
+            order. lengths: (n,) the markers' sides (m).
+
+    Returns:
+        (X (n, 2, 4, 4), rms (n, 2), rvec (n, 3), cos_view (n,), area (n,),
+        visibility (n,), covariance (n, 6, 6)); a marker with no usable
+        pose has rms[m, 0] inf (and the rest of its row unset).
+    """
+    n = corners.shape[0]
+    X = np.empty((n, 2, 4, 4))
+    rms = np.empty((n, 2))
+    rvec, cos_view = np.zeros((n, 3)), np.zeros(n)
+    area, visibility = np.zeros(n), np.zeros(n)
+    covariance = np.zeros((n, 6, 6))
+    points = np.zeros((4, 3))
+    for m in range(n):
+        X[m], rms[m] = ippe_square(K, corners[m], lengths[m])
+        if not rms[m, 0] < np.inf:
+            continue
+        R, t = X[m, 0, :3, :3], X[m, 0, :3, 3]
+        distance = np.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+        cos_view[m] = -(R[0, 2] * t[0] + R[1, 2] * t[1] + R[2, 2] * t[2]) / (
+            distance
+        )
+        q = corners[m]
+        area[m] = 0.5 * abs(
+            (q[0, 0] - q[2, 0]) * (q[1, 1] - q[3, 1])
+            - (q[1, 0] - q[3, 0]) * (q[0, 1] - q[2, 1])
+        )
+        visibility[m] = min(1.0, area[m] / full_area_px) * max(0.0, cos_view[m])
+        half = 0.5 * lengths[m]
+        points[0, 0], points[0, 1] = -half, half
+        points[1, 0], points[1, 1] = half, half
+        points[2, 0], points[2, 1] = half, -half
+        points[3, 0], points[3, 1] = -half, -half
+        R = np.ascontiguousarray(R)
+        covariance[m] = pose_covariance(
+            K, R, t.copy(), points, max(sigma_px, rms[m, 0])
+        )
+        rvec[m] = rotation_log(R)
+    return X, rms, rvec, cos_view, area, visibility, covariance
 
 
 @njit(cache=True, error_model="numpy")
@@ -1540,8 +1695,8 @@ def warmup_capture():
     a, u = np.linspace(0.05, 0.95, 16), np.linspace(-1.0, 1.0, 9)
     edge_samples(quad, 4.0, a, u)
     refined_edges(np.zeros((9, 9), dtype=np.uint8), quad, 4.0, a, u, 1)
-    marker_pose(K, t, t, np.ones((4, 3)), np.ones((4, 2)))
-    rodrigues_matrix(t)
+    ippe_square(K, quad[0] + 1.0, 0.04)
+    marker_estimates(K, quad + 1.0, np.ones(1), 0.3, 1600.0)
     lm_pose(
         K,
         np.eye(4) + 0.0,

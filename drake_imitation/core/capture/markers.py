@@ -50,9 +50,11 @@ from drake_imitation.core.capture.dictionaries import (
     texture_cells,
 )
 from drake_imitation.core.kernels import (
-    marker_pose,
+    ippe_square,
+    marker_estimates,
     pose_covariance,
     refined_edges,
+    rotation_log,
 )
 from drake_imitation.errors import ImitationError
 
@@ -107,26 +109,6 @@ class MarkerDetection:
     marker_length: float
     X_CM_alternative: np.ndarray = None
     alternative_error_px: float = float("inf")
-
-
-def _copy_detection(d):
-    """A `MarkerDetection` with its own arrays (built directly:
-    `dataclasses.replace` cost more than the copies)."""
-    return MarkerDetection(
-        d.id,
-        d.corners.copy(),
-        d.rvec.copy(),
-        d.tvec.copy(),
-        d.X_CM.copy(),
-        d.visibility,
-        d.covariance.copy(),
-        d.reprojection_error_px,
-        d.area_px,
-        d.cos_view_angle,
-        d.marker_length,
-        None if d.X_CM_alternative is None else d.X_CM_alternative.copy(),
-        d.alternative_error_px,
-    )
 
 
 def to_grey_uint8(image):
@@ -273,9 +255,6 @@ class MarkerDetector:
         self._inner_cells = texture_cells(dictionary)[0]
         self.edge_refinement = bool(edge_refinement)
         self.sigma_px = float(sigma_px)
-        # id -> (its corners, length, camera and noise, MarkerDetection or
-        # None) of its last pose estimate (`detect`).
-        self._last_detections = {}
         self.full_area_px = float(full_area_px)
 
     @property
@@ -320,10 +299,9 @@ class MarkerDetector:
                     for r in regions
                 ]
             )
+            boxes = [b for b in boxes if b[2] - b[0] >= 8 and b[3] - b[1] >= 8]
             found = []
             for x0, y0, x1, y1 in boxes:
-                if x1 - x0 < 8 or y1 - y0 < 8:
-                    continue
                 crop = grey[y0:y1, x0:x1]
                 found.append(
                     self._detect_in(
@@ -335,6 +313,12 @@ class MarkerDetector:
                         full_size=max(width, height),
                     )
                 )
+        return self._report(found, ids, grey)
+
+    @staticmethod
+    def _report(found, ids, grey):
+        """`detect_corners`' result of `found`, a list of (ids, corners)
+        per searched image: the first of each id, of `ids` only."""
         out_ids, out_corners, seen = [], [], set()
         wanted = None if ids is None else {int(i) for i in ids}
         for found_ids, found_corners in found:
@@ -404,7 +388,8 @@ class MarkerDetector:
         )
 
     def estimate_pose(self, corners, marker_length, K, D):
-        """Square-marker PnP (IPPE) of one marker.
+        """Square-marker PnP (IPPE) of one marker: `kernels.ippe_square`
+        without distortion, OpenCV's SOLVEPNP_IPPE_SQUARE with it.
 
         Args:
             corners: (4, 2) pixels, OpenCV's order.
@@ -417,20 +402,35 @@ class MarkerDetector:
             `alternative` is (rms, rvec, tvec, X_CM) of IPPE's second
             solution, or None.
         """
-        obj = marker_object_points(marker_length)
         corners = np.ascontiguousarray(corners, dtype=float)
-        n, rvecs, tvecs, errors = cv2.solvePnPGeneric(
+        poses = []
+        if not D.any():
+            X, rms = ippe_square(K, corners, float(marker_length))
+            for k in range(2):
+                if rms[k] < np.inf:
+                    R = np.ascontiguousarray(X[k, :3, :3])
+                    poses.append(
+                        (float(rms[k]), rotation_log(R), X[k, :3, 3], X[k])
+                    )
+        else:
+            poses = self._distorted_poses(corners, marker_length, K, D)
+        if not poses:
+            return None
+        rms, rvec, tvec, X = poses[0]
+        alternative = poses[1] if len(poses) > 1 else None
+        return rvec, tvec, X, rms, alternative
+
+    @staticmethod
+    def _distorted_poses(corners, marker_length, K, D):
+        """[(rms, rvec, tvec, X_CM)] of OpenCV's IPPE poses through a lens
+        with distortion, in front of the camera, the better first."""
+        obj = marker_object_points(marker_length)
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
             obj, corners.reshape(4, 1, 2), K, D, flags=cv2.SOLVEPNP_IPPE_SQUARE
         )
         poses = []
-        pinhole = not D.any()
         for k in range(n):
             rvec, tvec = rvecs[k].ravel(), tvecs[k].ravel()
-            if pinhole:
-                usable, X, rms = marker_pose(K, rvec, tvec, obj, corners)
-                if usable:
-                    poses.append((float(rms), rvec, tvec, X))
-                continue
             if (
                 not (np.isfinite(rvec).all() and np.isfinite(tvec).all())
                 or tvec[2] <= 0
@@ -446,12 +446,8 @@ class MarkerDetector:
                 )
             )
             poses.append((rms, rvec, tvec, X))
-        if not poses:
-            return None
         poses.sort(key=lambda p: p[0])
-        rms, rvec, tvec, X = poses[0]
-        alternative = poses[1] if len(poses) > 1 else None
-        return rvec, tvec, X, rms, alternative
+        return poses
 
     def detect(
         self,
@@ -490,8 +486,8 @@ class MarkerDetector:
         )
         if ids.size and self.edge_refinement and not D.any():
             corners = self.refine_edges(grey, corners)
-        out, unknown = [], []
-        for marker_id, quad in zip(ids, corners, strict=True):
+        known, unknown = [], []
+        for k, marker_id in enumerate(ids):
             L = (
                 lengths.get(int(marker_id))
                 if isinstance(lengths, dict)
@@ -499,43 +495,60 @@ class MarkerDetector:
             )
             if L is None:
                 unknown.append(int(marker_id))
-                continue
-            # A marker whose corners are those of the last image, to the
-            # bit (a still object in a rendered scene), has the same pose.
-            key = (
-                quad.tobytes(),
-                L,
-                K.tobytes(),
-                D.tobytes(),
-                self.sigma_px,
-                self.full_area_px,
-            )
-            last = self._last_detections.get(int(marker_id))
-            if last is not None and last[0] == key:
-                if last[1] is not None:
-                    out.append(_copy_detection(last[1]))
-                continue
-            d = None
-            pose = self.estimate_pose(quad, L, K, D)
-            if pose is not None:
-                rvec, tvec, X, rms, alternative = pose
-                d = self._detection(
-                    int(marker_id), quad, rvec, tvec, X, rms, L, K
-                )
-                if alternative is not None:
-                    d.alternative_error_px, _, _, d.X_CM_alternative = (
-                        alternative
+            else:
+                known.append((k, int(marker_id), float(L)))
+        if D.any():
+            out = []
+            for k, marker_id, L in known:
+                pose = self.estimate_pose(corners[k], L, K, D)
+                if pose is not None:
+                    out.append(
+                        self._detection(marker_id, corners[k], *pose, L, K)
                     )
-            self._last_detections[int(marker_id)] = (
-                key,
-                None if d is None else _copy_detection(d),
-            )
-            if d is not None:
-                out.append(d)
+        else:
+            out = self._pinhole_detections(known, corners, K)
         out.sort(key=lambda d: d.id)
         return (out, unknown) if return_unknown else out
 
-    def _detection(self, marker_id, quad, rvec, tvec, X, rms, L, K):
+    def _pinhole_detections(self, known, corners, K):
+        """The `MarkerDetection`s of the (row, id, length) `known` of
+        `corners`, all in one `kernels.marker_estimates` call."""
+        if not known:
+            return []
+        X, rms, rvec, cos_view, area, visibility, covariance = marker_estimates(
+            K,
+            np.ascontiguousarray(corners[[k for k, _, _ in known]]),
+            np.array([L for _, _, L in known]),
+            self.sigma_px,
+            self.full_area_px,
+        )
+        out = []
+        for m, (k, marker_id, L) in enumerate(known):
+            if not rms[m, 0] < np.inf:  # no pose in front of the camera
+                continue
+            d = MarkerDetection(
+                id=marker_id,
+                corners=corners[k].copy(),
+                rvec=rvec[m],
+                tvec=X[m, 0, :3, 3].copy(),
+                X_CM=X[m, 0],
+                visibility=float(visibility[m]),
+                covariance=covariance[m],
+                reprojection_error_px=float(rms[m, 0]),
+                area_px=float(area[m]),
+                cos_view_angle=float(cos_view[m]),
+                marker_length=L,
+            )
+            if rms[m, 1] < np.inf:
+                d.X_CM_alternative = X[m, 1]
+                d.alternative_error_px = float(rms[m, 1])
+            out.append(d)
+        return out
+
+    def _detection(
+        self, marker_id, quad, rvec, tvec, X, rms, alternative, L, K
+    ):
+        """The `MarkerDetection` of one of `estimate_pose`'s poses."""
         R = X[:3, :3]
         to_camera = -tvec / np.linalg.norm(tvec)
         cos_view = float(np.dot(R[:, 2], to_camera))
@@ -557,6 +570,10 @@ class MarkerDetector:
             area_px=float(area),
             cos_view_angle=cos_view,
             marker_length=float(L),
+            X_CM_alternative=None if alternative is None else alternative[3],
+            alternative_error_px=(
+                float("inf") if alternative is None else alternative[0]
+            ),
         )
 
 
