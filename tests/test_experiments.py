@@ -164,6 +164,80 @@ def test_baseline_bad_input():
         grasp_phases([])
 
 
+def test_a_baselines_path_is_played_with_the_hand_held_at_its_start_rotation():
+    """The baselines plan hand positions only; `execute_path` keeps the
+    hand's initial rotation, so a carried cup stays upright (left to the
+    posture term, this path turns the hand by about 58 degrees)."""
+    from drake_imitation.core.kernels import quaternion_matrix
+    from drake_imitation.experiments.baselines import (
+        PlannedPath,
+        execute_path,
+        imitator_start,
+    )
+    from drake_imitation.station.loading import load_scenario
+
+    scenario = load_scenario(SCENARIOS / "convergence.yaml")
+    placements = scenario.reproduction.placements
+    # From the start over the cup, then over the target, hand open.
+    via = np.array(
+        [
+            imitator_start(scenario),
+            np.add(placements["cup"], [0.0, 0.0, 0.12]),
+            np.add(placements["target"], [0.0, 0.0, 0.12]),
+        ]
+    )
+    t = np.linspace(0.0, 4.0, 81)
+    phase = np.interp(t, [0.0, 2.0, 4.0], [0.0, 1.0, 2.0])
+    hand = np.column_stack(
+        [np.interp(phase, [0.0, 1.0, 2.0], via[:, d]) for d in range(3)]
+    )
+    run = execute_path(
+        scenario, PlannedPath(t, hand, np.zeros(len(t))), extra_time=0.0
+    )
+    assert run["rotation_held"]
+    log = run["log"]
+    R0 = quaternion_matrix(np.asarray(log.orientation[0], dtype=float))
+    turns = [
+        np.degrees(
+            np.arccos(
+                np.clip(
+                    (
+                        np.trace(R0.T @ quaternion_matrix(np.asarray(q, float)))
+                        - 1.0
+                    )
+                    / 2.0,
+                    -1.0,
+                    1.0,
+                )
+            )
+        )
+        for q in log.orientation
+    ]
+    assert max(turns) < 2.0
+    assert np.linalg.norm(log.end_effector[-1] - hand[-1]) < 0.005
+
+
+def test_a_path_out_of_reach_at_the_start_rotation_is_solved_for_positions():
+    """Far out to the side the start rotation cannot be kept: the path is
+    still played, for its positions alone."""
+    from drake_imitation.experiments.baselines import (
+        PlannedPath,
+        execute_path,
+        imitator_start,
+    )
+    from drake_imitation.station.loading import load_scenario
+
+    scenario = load_scenario(SCENARIOS / "convergence.yaml")
+    start, far = imitator_start(scenario), np.array([0.45, -0.65, 0.85])
+    t = np.linspace(0.0, 2.0, 41)
+    hand = start + np.outer(t / t[-1], far - start)
+    run = execute_path(
+        scenario, PlannedPath(t, hand, np.zeros(len(t))), extra_time=0.0
+    )
+    assert not run["rotation_held"]
+    assert np.linalg.norm(run["log"].end_effector[-1] - far) < 0.005
+
+
 def test_baselines_module_imports_no_pydrake():
     code = (
         "import sys, drake_imitation.experiments.baselines\n"

@@ -31,10 +31,11 @@ normalisation is what they do), as a 4-D trajectory (x, y, z, gripper):
 A baseline yields a `PlannedPath` (time, hand positions, gripper command),
 which `execute_path` plays on the scenario's imitator arm in the same
 Drake world as our reproduction: inverse kinematics of the path
-(`inverse_kinematics.solve_path`), the same joint-level PD position
-control, the same `GraspLatch` grasp rule. The fitting imports no pydrake;
-`execute_path` loads it on use. The `movement_primitives` and `gmr`
-packages are the optional extra `.[baselines]`.
+(`inverse_kinematics.solve_path`, the hand held at the arm's initial
+rotation: the baselines model no orientation), the same joint-level PD
+position control, the same `GraspLatch` grasp rule. The fitting imports
+no pydrake; `execute_path` loads it on use. The `movement_primitives`
+and `gmr` packages are the optional extra `.[baselines]`.
 """
 
 import dataclasses
@@ -371,7 +372,9 @@ def execute_path(scenario, path, *, extra_time=None):
     """Plays a planned hand path on the scenario's imitator arm.
 
     The path is turned into joint targets by `solve_path` (warm-started
-    from the imitator's initial positions, which are also its posture),
+    from the imitator's initial positions, which are also its posture;
+    the hand held at its initial rotation, as a baseline plans no
+    orientation, unless that puts the path out of reach),
     played by a `SimulatedDemonstrator` under the arm's joint-level PD
     position control, with the gripper command through the `GraspLatch`,
     in the world of `scenario.reproduction` (placements, obstacles).
@@ -385,7 +388,8 @@ def execute_path(scenario, path, *, extra_time=None):
     Returns:
         dict with `station`, `context`, `log` (a `Demonstration` at
         `experiment.LOG_RATE`), `wall_s`, `sim_s`, like
-        `experiment.run_reproduction`.
+        `experiment.run_reproduction`, and `rotation_held` (False: the
+        path was solved for its positions alone).
 
     Raises:
         ImitationError: if the arm cannot reach a point of the path.
@@ -408,13 +412,30 @@ def execute_path(scenario, path, *, extra_time=None):
     arm = scenario.imitator
     kinematics = make_arm_kinematics(arm, "imitator")
     q0 = initial_positions(arm, kinematics.num_positions, "imitator")
+    # The baselines plan positions only. Left to the posture term, the
+    # hand turned by up to 23 degrees between grasp and release, and the
+    # welded cup with it (it landed on its rim): it keeps the rotation it
+    # starts with, so the carried cup stays upright, as our reproduction's
+    # orientation tracks keep it. A path that the held rotation puts out
+    # of reach is solved for its positions alone (a baseline is judged by
+    # its plan, not by a rotation it never chose).
+    held = np.repeat(
+        kinematics.rotation(q0)[None], len(path.end_effector), axis=0
+    )
     try:
-        joints = solve_path(kinematics, path.end_effector, q0, posture=q0)
-    except ImitationError as e:
-        reason = str(e).replace("demonstrator cannot reach ", "")
-        raise ImitationError(
-            f"the imitator cannot reach the planned path: {reason}"
-        ) from None
+        joints = solve_path(
+            kinematics, path.end_effector, q0, posture=q0, orientations=held
+        )
+        rotation_held = True
+    except ImitationError:
+        rotation_held = False
+        try:
+            joints = solve_path(kinematics, path.end_effector, q0, posture=q0)
+        except ImitationError as e:
+            reason = str(e).replace("demonstrator cannot reach ", "")
+            raise ImitationError(
+                f"the imitator cannot reach the planned path: {reason}"
+            ) from None
     gripper = (np.asarray(path.gripper) >= 0.5).astype(float)
     config = scenario.reproduction
     station = build_station(
@@ -443,6 +464,7 @@ def execute_path(scenario, path, *, extra_time=None):
         "log": station.recorder.demonstration(simulator.get_context()),
         "wall_s": time.perf_counter() - start,
         "sim_s": sim_s,
+        "rotation_held": rotation_held,
     }
 
 

@@ -375,7 +375,9 @@ def _study_sections(study):
         f"(end-effector path and gripper command over the phase "
         f"t / duration), "
         f"executed by the same arm (inverse kinematics of the path, "
-        f"the same PD position control, the same grasp rule), on the "
+        f"the hand held at its start rotation where that leaves the "
+        f"path in reach, the same PD position control, the same grasp "
+        f"rule), on the "
         f"seed's new placement and on the scenario's own placement "
         f"beyond every demonstration. `given` says what each method "
         f"knows of the new situation.",
