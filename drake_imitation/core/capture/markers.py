@@ -410,7 +410,12 @@ class MarkerDetector:
                 if rms[k] < np.inf:
                     R = np.ascontiguousarray(X[k, :3, :3])
                     poses.append(
-                        (float(rms[k]), rotation_log(R), X[k, :3, 3], X[k])
+                        (
+                            float(rms[k]),
+                            rotation_log(R),
+                            X[k, :3, 3].copy(),
+                            X[k],
+                        )
                     )
         else:
             poses = self._distorted_poses(corners, marker_length, K, D)
