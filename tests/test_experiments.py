@@ -393,6 +393,12 @@ def test_baselines_and_ours_on_the_same_placements(experiments):
     }
     for row in rows:
         assert row["runs"] == 1 and row["given"]
+        assert 0 <= row["positions_only_runs"] <= row["runs"]
+        if row["method"] == "ours":
+            assert row["positions_only_runs"] == 0
+    assert all(
+        isinstance(r["positions_only"], bool) for r in study["baseline_runs"]
+    )
     for run in study["runs"] + experiments[0]["study"]["runs"]:
         assert np.isfinite(run["placement_error_m"]) or run["error"]
     for row in rows:

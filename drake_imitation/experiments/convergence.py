@@ -93,7 +93,9 @@ class StudyResult:
         return rows
 
     def baseline_summary(self):
-        """One row per (method, placement set), `ours` first."""
+        """One row per (method, placement set), `ours` first, with
+        `positions_only_runs`: the runs whose path was solved for its
+        positions alone (`baselines.execute_path`)."""
         rows = []
         for placement_set in (INSIDE, BEYOND):
             for method in ("ours", *BASELINES):
@@ -109,6 +111,9 @@ class StudyResult:
                     )
                     row["given"] = next(
                         (r["given"] for r in runs if r["given"]), ""
+                    )
+                    row["positions_only_runs"] = sum(
+                        r["positions_only"] for r in runs
                     )
                     rows.append(row)
         return rows
@@ -236,10 +241,13 @@ def _measure(scenario, run_fn, *args):
             "error": str(e),
         }
     metrics = placement_metrics(scenario, run)
-    return {
+    measured = {
         k: metrics[k]
         for k in ("success", "placement_error_m", "grasps", "drops", "tilt_deg")
     } | {"error": ""}
+    if "rotation_held" in run:  # a baseline's path (`execute_path`)
+        measured["positions_only"] = not run["rotation_held"]
+    return measured
 
 
 def run_study(
@@ -450,6 +458,9 @@ def _baseline_row(method, seed, placement_set, measured, given):
             "seed": seed,
             "placement_set": placement_set,
             "given": given,
+            # Solved for its positions alone: the hand's start rotation
+            # put the path out of reach (`baselines.execute_path`).
+            "positions_only": bool(measured.get("positions_only", False)),
         }
     )
     return row

@@ -401,6 +401,7 @@ def _study_sections(study):
             _mm(r["median_error_m"]),
             _mm(r["max_error_m"]),
             r["failed_runs"],
+            r["positions_only_runs"],
         ]
         for r in study["baseline_summary"]
     ]
@@ -417,9 +418,14 @@ def _study_sections(study):
                     "median error [mm]",
                     "max error [mm]",
                     "not executable",
+                    "positions only",
                 ],
                 rows,
             ),
+            "",
+            "`positions only`: paths the arm could not follow with the "
+            "hand held at its start rotation, solved for their positions "
+            "alone (the hand then turns as the posture leaves it).",
             "",
         ]
         reasons = sorted(
