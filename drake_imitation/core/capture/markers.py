@@ -299,9 +299,10 @@ class MarkerDetector:
                     for r in regions
                 ]
             )
-            boxes = [b for b in boxes if b[2] - b[0] >= 8 and b[3] - b[1] >= 8]
             found = []
             for x0, y0, x1, y1 in boxes:
+                if x1 - x0 < 8 or y1 - y0 < 8:
+                    continue
                 crop = grey[y0:y1, x0:x1]
                 found.append(
                     self._detect_in(
@@ -313,12 +314,6 @@ class MarkerDetector:
                         full_size=max(width, height),
                     )
                 )
-        return self._report(found, ids, grey)
-
-    @staticmethod
-    def _report(found, ids, grey):
-        """`detect_corners`' result of `found`, a list of (ids, corners)
-        per searched image: the first of each id, of `ids` only."""
         out_ids, out_corners, seen = [], [], set()
         wanted = None if ids is None else {int(i) for i in ids}
         for found_ids, found_corners in found:
