@@ -1104,6 +1104,18 @@ def refined_edges(grey, corners, inner_cells, a, u, iterations):
 
 
 @njit(cache=True, error_model="numpy")
+def _square_corners(half):
+    """(4, 3) a square marker's corners of half side `half` in its frame,
+    OpenCV's order (`markers.marker_object_points`)."""
+    points = np.zeros((4, 3))
+    points[0, 0], points[0, 1] = -half, half
+    points[1, 0], points[1, 1] = half, half
+    points[2, 0], points[2, 1] = half, -half
+    points[3, 0], points[3, 1] = -half, -half
+    return points
+
+
+@njit(cache=True, error_model="numpy")
 def _square_homography(K, quad, half):
     """(3, 3) H, H[2, 2] = 1, from the plane of a square marker of half
     side `half` (its corners (-h, h), (h, h), (h, -h), (-h, -h),
@@ -1191,13 +1203,7 @@ def ippe_square(K, quad, length):
     c1 = np.sqrt(max(0.0, 1.0 - r01 * r01 - r11 * r11))
     if r00 * r01 + r10 * r11 > 0.0:  # the columns are orthogonal
         c1 = -c1
-    points = np.empty((4, 3))
-    points[0, 0], points[0, 1] = -half, half
-    points[1, 0], points[1, 1] = half, half
-    points[2, 0], points[2, 1] = half, -half
-    points[3, 0], points[3, 1] = -half, -half
-    for i in range(4):
-        points[i, 2] = 0.0
+    points = _square_corners(half)
     X = np.zeros((2, 4, 4))
     rms = np.empty(2)
     M = np.empty((3, 3))
@@ -1270,7 +1276,6 @@ def marker_estimates(K, corners, lengths, sigma_px, full_area_px):
     rvec, cos_view = np.zeros((n, 3)), np.zeros(n)
     area, visibility = np.zeros(n), np.zeros(n)
     covariance = np.zeros((n, 6, 6))
-    points = np.zeros((4, 3))
     for m in range(n):
         X[m], rms[m] = ippe_square(K, corners[m], lengths[m])
         if not rms[m, 0] < np.inf:
@@ -1286,14 +1291,13 @@ def marker_estimates(K, corners, lengths, sigma_px, full_area_px):
             - (q[1, 0] - q[3, 0]) * (q[0, 1] - q[2, 1])
         )
         visibility[m] = min(1.0, area[m] / full_area_px) * max(0.0, cos_view[m])
-        half = 0.5 * lengths[m]
-        points[0, 0], points[0, 1] = -half, half
-        points[1, 0], points[1, 1] = half, half
-        points[2, 0], points[2, 1] = half, -half
-        points[3, 0], points[3, 1] = -half, -half
         R = np.ascontiguousarray(R)
         covariance[m] = pose_covariance(
-            K, R, t.copy(), points, max(sigma_px, rms[m, 0])
+            K,
+            R,
+            t.copy(),
+            _square_corners(0.5 * lengths[m]),
+            max(sigma_px, rms[m, 0]),
         )
         rvec[m] = rotation_log(R)
     return X, rms, rvec, cos_view, area, visibility, covariance
@@ -1449,8 +1453,7 @@ def column_medians(points):
 
 @njit(cache=True, error_model="numpy")
 def _quaternion(m):
-    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation
-    (`compounds.quaternion_from_rotation`)."""
+    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation."""
     q = np.empty(4)
     tr = m[0, 0] + m[1, 1] + m[2, 2]
     if tr > 0:
@@ -1476,9 +1479,9 @@ def _quaternion(m):
 
 
 @njit(cache=True, error_model="numpy")
-def _slerp(R0, R1, s):
-    """`compounds.slerp`: the rotation a fraction s of the way from R0
-    to R1."""
+def slerp(R0, R1, s):
+    """The rotation a fraction s in [0, 1] of the way from R0 to R1
+    (3, 3), along the geodesic (`compounds.slerp` wraps it)."""
     q0, q1 = _quaternion(R0), _quaternion(R1)
     dot = q0 @ q1
     if dot < 0:
@@ -1513,7 +1516,7 @@ def fused_pose(X_WM, X_MS, weights, covariances, has_covariance):
             p = X_WS[:3, 3].copy()
         else:
             share = w / (total + w)
-            R = _slerp(R, X_WS[:3, :3].copy(), share)
+            R = slerp(R, X_WS[:3, :3].copy(), share)
             p = (1 - share) * p + share * X_WS[:3, 3]
         total += w
         if has_covariance:
@@ -1719,6 +1722,7 @@ def warmup_capture():
         fit_surprise(
             np.eye(4), np.eye(6), 0.0, t, R, R, 1.0, joint_p, np.eye(3)
         )
+    slerp(np.eye(3), np.eye(3), 0.5)
     fused_pose(
         np.ones((2, 4, 4)),
         np.ones((2, 4, 4)),

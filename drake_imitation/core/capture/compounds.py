@@ -41,6 +41,9 @@ from drake_imitation.core.kernels import (
     lm_pose,
     pose_covariance,
 )
+from drake_imitation.core.kernels import (
+    slerp as compiled_slerp,  # `slerp` below takes any array-like
+)
 from drake_imitation.errors import ImitationError
 
 #: Largest difference of any entry of two initial poses (4 x 4: rotation,
@@ -80,56 +83,14 @@ def invert(X):
     return out
 
 
-def quaternion_from_rotation(R):
-    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation."""
-    m = np.asarray(R, dtype=float)
-    tr = np.trace(m)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [
-            0.25 * s,
-            (m[2, 1] - m[1, 2]) / s,
-            (m[0, 2] - m[2, 0]) / s,
-            (m[1, 0] - m[0, 1]) / s,
-        ]
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
-        q = np.empty(4)
-        q[0] = (m[k, j] - m[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (m[j, i] + m[i, j]) / s
-        q[1 + k] = (m[k, i] + m[i, k]) / s
-    q = np.asarray(q, dtype=float)
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
-
-
-def rotation_from_quaternion(q):
-    """(3, 3) rotation of a quaternion (w, x, y, z) (normalised here)."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 def slerp(R0, R1, s):
-    """Rotation a fraction `s` in [0, 1] of the way from R0 to R1 (3x3)."""
-    q0, q1 = quaternion_from_rotation(R0), quaternion_from_rotation(R1)
-    dot = float(np.dot(q0, q1))
-    if dot < 0:
-        q1, dot = -q1, -dot
-    dot = min(dot, 1.0)
-    theta = np.arccos(dot)
-    if theta < 1e-9:
-        return rotation_from_quaternion((1 - s) * q0 + s * q1)
-    q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
-    return rotation_from_quaternion(q)
+    """Rotation a fraction `s` in [0, 1] of the way from R0 to R1 (3x3)
+    (`kernels.slerp`, which the compound fusion runs compiled)."""
+    return compiled_slerp(
+        np.ascontiguousarray(R0, dtype=float),
+        np.ascontiguousarray(R1, dtype=float),
+        float(s),
+    )
 
 
 def rotation_angle(R):
